@@ -1,0 +1,1 @@
+anchorloc_add_layer(eval DEPS anchorloc_estimators)

@@ -1,0 +1,1 @@
+anchorloc_add_layer(features DEPS anchorloc_scene)

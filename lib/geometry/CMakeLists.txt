@@ -1,0 +1,1 @@
+anchorloc_add_layer(geometry DEPS anchorloc_util)

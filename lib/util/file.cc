@@ -1,0 +1,106 @@
+#include "util/file.h"
+
+#include <fstream>
+#include <random>
+#include <sstream>
+
+#include <unistd.h>
+
+#include "util/error.h"
+
+namespace anchorloc {
+namespace fs = std::filesystem;
+
+void RequireFile(const fs::path& path, const std::string& what) {
+  std::error_code ec;
+  if (!fs::exists(path, ec)) ThrowError(what, " ", path.string(), " does not exist");
+  if (!fs::is_regular_file(path, ec)) {
+    ThrowError(what, " ", path.string(), " is not a regular file");
+  }
+}
+
+void RequireDirectory(const fs::path& path, const std::string& what) {
+  std::error_code ec;
+  if (!fs::exists(path, ec)) ThrowError(what, " ", path.string(), " does not exist");
+  if (!fs::is_directory(path, ec)) {
+    ThrowError(what, " ", path.string(), " is not a directory");
+  }
+}
+
+std::string ReadFileContents(const fs::path& path) {
+  std::ifstream file(path, std::ios::binary);
+  if (!file) ThrowError(path.string(), ": cannot open for reading");
+  std::ostringstream contents;
+  contents << file.rdbuf();
+  if (file.bad()) ThrowError(path.string(), ": read error");
+  return contents.str();
+}
+
+std::vector<std::string> ReadLines(const fs::path& path) {
+  std::ifstream file(path);
+  if (!file) ThrowError(path.string(), ": cannot open for reading");
+  std::vector<std::string> lines;
+  std::string line;
+  while (std::getline(file, line)) {
+    if (!line.empty() && line.back() == '\r') line.pop_back();
+    lines.push_back(std::move(line));
+  }
+  if (file.bad()) ThrowError(path.string(), ": read error");
+  return lines;
+}
+
+AtomicOutputDir::AtomicOutputDir(const fs::path& final_path, bool overwrite)
+    : final_path_(final_path), overwrite_(overwrite) {
+  std::error_code ec;
+  if (final_path_.empty()) ThrowError("output path is empty");
+  if (fs::exists(final_path_, ec) && !overwrite_) {
+    ThrowError("output path ", final_path_.string(),
+               " exists; remove it or pass --overwrite 1");
+  }
+  fs::path parent = final_path_.parent_path();
+  if (parent.empty()) parent = ".";
+  if (!fs::is_directory(parent, ec)) {
+    ThrowError("output path ", final_path_.string(), ": parent folder ",
+               parent.string(), " does not exist");
+  }
+  std::random_device device;
+  std::ostringstream suffix;
+  suffix << ".tmp-" << ::getpid() << "-" << std::hex << device();
+  temp_path_ = final_path_;
+  temp_path_ += suffix.str();
+  if (!fs::create_directory(temp_path_, ec)) {
+    ThrowError("output path ", final_path_.string(),
+               ": cannot create temporary folder ", temp_path_.string(), ": ",
+               ec.message());
+  }
+}
+
+AtomicOutputDir::~AtomicOutputDir() {
+  if (!committed_) {
+    std::error_code ec;
+    fs::remove_all(temp_path_, ec);
+  }
+}
+
+void AtomicOutputDir::Commit() {
+  std::error_code ec;
+  if (fs::exists(final_path_, ec)) {
+    if (!overwrite_) {
+      ThrowError("output path ", final_path_.string(),
+                 " appeared while writing; not replaced");
+    }
+    fs::remove_all(final_path_, ec);
+    if (ec) {
+      ThrowError("output path ", final_path_.string(),
+                 ": cannot remove old output: ", ec.message());
+    }
+  }
+  fs::rename(temp_path_, final_path_, ec);
+  if (ec) {
+    ThrowError("output path ", final_path_.string(), ": cannot rename ",
+               temp_path_.string(), " into place: ", ec.message());
+  }
+  committed_ = true;
+}
+
+}  // namespace anchorloc

@@ -1,0 +1,31 @@
+#!/usr/bin/env bash
+# Installs the Debian 12 packages anchorloc needs, only those that are missing.
+# Usage: scripts/install_dependencies.sh
+set -euo pipefail
+
+packages=(
+  build-essential cmake ninja-build pkg-config git
+  colmap sqlite3
+  libceres-dev libeigen3-dev libboost-program-options-dev libsqlite3-dev
+  libgoogle-glog-dev libgflags-dev libgtest-dev libpng-dev
+  libnanoflann-dev libcairo2-dev
+)
+
+missing=()
+for package in "${packages[@]}"; do
+  if ! dpkg-query -W -f='${Status}' "$package" 2>/dev/null | grep -q "install ok installed"; then
+    missing+=("$package")
+  fi
+done
+
+if [ ${#missing[@]} -eq 0 ]; then
+  exit 0
+fi
+
+echo "Installing: ${missing[*]}" >&2
+sudo_cmd=()
+if [ "$(id -u)" -ne 0 ]; then
+  sudo_cmd=(sudo)
+fi
+"${sudo_cmd[@]}" apt-get update
+DEBIAN_FRONTEND=noninteractive "${sudo_cmd[@]}" apt-get install -y --no-install-recommends "${missing[@]}"

@@ -1,0 +1,1 @@
+anchorloc_add_tests(estimators DEPS anchorloc_estimators)

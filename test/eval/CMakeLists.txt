@@ -1,0 +1,1 @@
+anchorloc_add_tests(eval DEPS anchorloc_eval)

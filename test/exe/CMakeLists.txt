@@ -1,0 +1,1 @@
+anchorloc_add_tests(exe DEPS anchorloc_exe)

@@ -1,0 +1,1 @@
+anchorloc_add_tests(features DEPS anchorloc_features)

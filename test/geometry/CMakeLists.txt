@@ -1,0 +1,1 @@
+anchorloc_add_tests(geometry DEPS anchorloc_geometry)

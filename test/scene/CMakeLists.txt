@@ -1,0 +1,1 @@
+anchorloc_add_tests(scene DEPS anchorloc_scene)

@@ -1,0 +1,1 @@
+anchorloc_add_tests(sfm DEPS anchorloc_sfm)

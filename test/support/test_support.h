@@ -1,0 +1,52 @@
+// Helpers shared by the test suites: temporary folders, running programs
+// (the real colmap binary among them) and comparing files.
+#pragma once
+
+#include <filesystem>
+#include <string>
+
+namespace anchorloc::test {
+
+// A fresh folder under the test's working directory, removed on destruction
+// unless the environment variable ANCHORLOC_KEEP_TEST_DIRS is set.
+class TempDir {
+ public:
+  explicit TempDir(const std::string& name);
+  ~TempDir();
+  TempDir(const TempDir&) = delete;
+  TempDir& operator=(const TempDir&) = delete;
+  const std::filesystem::path& path() const { return path_; }
+  std::filesystem::path operator/(const std::string& child) const {
+    return path_ / child;
+  }
+
+ private:
+  std::filesystem::path path_;
+};
+
+// Result of running a shell command.
+struct CommandResult {
+  int exit_code = -1;
+  std::string output;  // stdout and stderr, interleaved.
+};
+
+// Runs `command` through /bin/sh, capturing its output.
+CommandResult RunCommand(const std::string& command);
+
+// Runs `colmap <arguments>` headless (QT_QPA_PLATFORM=offscreen); on failure
+// the returned output holds colmap's log.
+CommandResult RunColmap(const std::string& arguments);
+
+// Path of one of our command executables in the build tree.
+std::filesystem::path CommandPath(const std::string& name);
+
+// True if both files exist and have identical bytes.
+bool FilesIdentical(const std::filesystem::path& a, const std::filesystem::path& b);
+
+// FNV-1a 64-bit hash of a file's bytes (to check inputs are left unchanged).
+uint64_t HashFile(const std::filesystem::path& path);
+
+// Quotes a path for /bin/sh.
+std::string ShellQuote(const std::string& text);
+
+}  // namespace anchorloc::test

@@ -1,0 +1,1 @@
+anchorloc_add_tests(synthetic DEPS anchorloc_synthetic)

@@ -1,0 +1,1 @@
+anchorloc_add_tests(util DEPS anchorloc_util)

@@ -1,0 +1,73 @@
+#include "util/file.h"
+
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "support/test_support.h"
+#include "util/error.h"
+#include "util/string.h"
+
+namespace anchorloc {
+namespace {
+namespace fs = std::filesystem;
+
+TEST(AtomicOutputDir, CommitRenamesIntoPlace) {
+  test::TempDir dir("atomic");
+  const fs::path out = dir / "out";
+  {
+    AtomicOutputDir output(out, /*overwrite=*/false);
+    std::ofstream(output.path() / "a.txt") << "x";
+    EXPECT_FALSE(fs::exists(out));
+    output.Commit();
+  }
+  EXPECT_TRUE(fs::exists(out / "a.txt"));
+}
+
+TEST(AtomicOutputDir, WithoutCommitLeavesNothing) {
+  test::TempDir dir("atomic");
+  const fs::path out = dir / "out";
+  fs::path temp;
+  {
+    AtomicOutputDir output(out, /*overwrite=*/false);
+    temp = output.path();
+    std::ofstream(output.path() / "a.txt") << "x";
+  }
+  EXPECT_FALSE(fs::exists(out));
+  EXPECT_FALSE(fs::exists(temp));
+  EXPECT_TRUE(fs::is_empty(dir.path()));
+}
+
+TEST(AtomicOutputDir, RefusesExistingUnlessOverwrite) {
+  test::TempDir dir("atomic");
+  const fs::path out = dir / "out";
+  fs::create_directory(out);
+  std::ofstream(out / "old.txt") << "old";
+  EXPECT_THROW(AtomicOutputDir(out, /*overwrite=*/false), Error);
+  AtomicOutputDir output(out, /*overwrite=*/true);
+  std::ofstream(output.path() / "new.txt") << "new";
+  output.Commit();
+  EXPECT_TRUE(fs::exists(out / "new.txt"));
+  EXPECT_FALSE(fs::exists(out / "old.txt"));
+}
+
+TEST(ReadLines, MissingFileNamesIt) {
+  try {
+    ReadLines("/nonexistent/list.txt");
+    FAIL() << "no error";
+  } catch (const Error& error) {
+    EXPECT_NE(std::string(error.what()).find("/nonexistent/list.txt"), std::string::npos);
+  }
+}
+
+TEST(String, SplitAndTrim) {
+  EXPECT_EQ(StringSplit("a,,b", ","), (std::vector<std::string>{"a", "", "b"}));
+  EXPECT_EQ(SplitWhitespace("  a \t b\n"), (std::vector<std::string>{"a", "b"}));
+  EXPECT_EQ(StringTrim(" \tx y \n"), "x y");
+  EXPECT_TRUE(StringStartsWith("query/000001.png", "query/"));
+  EXPECT_TRUE(StringEndsWith("images.bin", ".bin"));
+  EXPECT_FALSE(StringEndsWith("a", "images.bin"));
+}
+
+}  // namespace
+}  // namespace anchorloc
