@@ -1,0 +1,121 @@
+#include "exe/option_manager.h"
+
+#include <iostream>
+
+#include <boost/program_options.hpp>
+#include <glog/logging.h>
+
+#include "util/error.h"
+
+namespace anchorloc {
+namespace po = boost::program_options;
+
+struct OptionManager::Impl {
+  std::string command_name;
+  std::string usage;
+  po::options_description description{"Options"};
+  std::vector<std::pair<std::string, std::function<bool()>>> checks;
+};
+
+OptionManager::OptionManager(std::string command_name, std::string usage)
+    : impl_(std::make_unique<Impl>()) {
+  impl_->command_name = std::move(command_name);
+  impl_->usage = std::move(usage);
+  impl_->description.add_options()("help,h", "print the options with their defaults");
+}
+
+OptionManager::~OptionManager() = default;
+
+void OptionManager::AddRequired(const std::string& name, std::string* value,
+                                const std::string& help) {
+  impl_->description.add_options()(name.c_str(), po::value<std::string>(value)->required(),
+                                   help.c_str());
+}
+
+void OptionManager::AddRequired(const std::string& name, int* value,
+                                const std::string& help) {
+  impl_->description.add_options()(name.c_str(), po::value<int>(value)->required(),
+                                   help.c_str());
+}
+
+void OptionManager::AddDefault(const std::string& name, std::string* value,
+                               const std::string& help) {
+  impl_->description.add_options()(
+      name.c_str(), po::value<std::string>(value)->default_value(*value), help.c_str());
+}
+
+void OptionManager::AddDefault(const std::string& name, int* value,
+                               const std::string& help) {
+  impl_->description.add_options()(name.c_str(), po::value<int>(value)->default_value(*value),
+                                   help.c_str());
+}
+
+void OptionManager::AddDefault(const std::string& name, double* value,
+                               const std::string& help) {
+  impl_->description.add_options()(
+      name.c_str(), po::value<double>(value)->default_value(*value), help.c_str());
+}
+
+void OptionManager::AddDefault(const std::string& name, bool* value,
+                               const std::string& help) {
+  // COLMAP's convention: booleans take a value, `--flag 1` or `--flag 0`.
+  impl_->description.add_options()(
+      name.c_str(), po::value<bool>(value)->default_value(*value, *value ? "1" : "0"),
+      help.c_str());
+}
+
+void OptionManager::AddDefault(const std::string& name, uint64_t* value,
+                               const std::string& help) {
+  impl_->description.add_options()(
+      name.c_str(), po::value<uint64_t>(value)->default_value(*value), help.c_str());
+}
+
+void OptionManager::AddRepeated(const std::string& name, std::vector<std::string>* values,
+                                const std::string& help) {
+  impl_->description.add_options()(
+      name.c_str(), po::value<std::vector<std::string>>(values)->composing(), help.c_str());
+}
+
+void OptionManager::AddCheck(const std::string& what, std::function<bool()> check) {
+  impl_->checks.emplace_back(what, std::move(check));
+}
+
+ParseStatus OptionManager::Parse(int argc, const char* const* argv) {
+  po::variables_map variables;
+  try {
+    po::store(po::parse_command_line(argc, argv, impl_->description), variables);
+    if (variables.count("help") > 0) {
+      std::cout << impl_->usage << "\n\n" << impl_->description << std::endl;
+      return ParseStatus::kHelpPrinted;
+    }
+    po::notify(variables);
+  } catch (const po::error& error) {
+    std::cerr << impl_->command_name << ": " << error.what() << " (see -h)" << std::endl;
+    return ParseStatus::kError;
+  }
+  for (const auto& [what, check] : impl_->checks) {
+    if (!check()) {
+      std::cerr << impl_->command_name << ": invalid " << what << " options (see -h)"
+                << std::endl;
+      return ParseStatus::kError;
+    }
+  }
+  return ParseStatus::kOk;
+}
+
+int RunGuarded(const std::string& command_name, const std::function<int()>& body) {
+  if (!google::IsGoogleLoggingInitialized()) {
+    google::InitGoogleLogging(command_name.c_str());
+    FLAGS_logtostderr = true;
+  }
+  try {
+    return body();
+  } catch (const Error& error) {
+    LOG(ERROR) << command_name << ": " << error.what();
+  } catch (const std::exception& error) {
+    LOG(ERROR) << command_name << ": unexpected error: " << error.what();
+  }
+  return EXIT_FAILURE;
+}
+
+}  // namespace anchorloc

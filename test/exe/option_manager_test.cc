@@ -1,0 +1,73 @@
+#include "exe/option_manager.h"
+
+#include <gtest/gtest.h>
+
+#include "util/error.h"
+
+namespace anchorloc {
+namespace {
+
+struct ExampleOptions {
+  int num_temporal_neighbors = 25;  // frames
+  double max_error = 4.0;           // pixels
+  bool Check() const { return num_temporal_neighbors > 0 && max_error > 0; }
+};
+
+TEST(OptionManager, ParsesSectionKeysAndPaths) {
+  ExampleOptions options;
+  std::string database_path;
+  bool overwrite = false;
+  OptionManager manager("example", "example --database_path D");
+  manager.AddRequired("database_path", &database_path, "database");
+  manager.AddDefault("Example.num_temporal_neighbors", &options.num_temporal_neighbors, "n");
+  manager.AddDefault("Example.max_error", &options.max_error, "px");
+  manager.AddDefault("overwrite", &overwrite, "replace output");
+  manager.AddCheck("Example", [&] { return options.Check(); });
+  const char* argv[] = {"example", "--database_path", "db.db",
+                        "--Example.num_temporal_neighbors", "7", "--overwrite", "1"};
+  ASSERT_EQ(manager.Parse(7, argv), ParseStatus::kOk);
+  EXPECT_EQ(database_path, "db.db");
+  EXPECT_EQ(options.num_temporal_neighbors, 7);
+  EXPECT_EQ(options.max_error, 4.0);
+  EXPECT_TRUE(overwrite);
+}
+
+TEST(OptionManager, MissingRequiredUnknownAndFailedCheckAreErrors) {
+  ExampleOptions options;
+  std::string database_path;
+  OptionManager manager("example", "usage");
+  manager.AddRequired("database_path", &database_path, "database");
+  manager.AddDefault("Example.num_temporal_neighbors", &options.num_temporal_neighbors, "n");
+  manager.AddCheck("Example", [&] { return options.Check(); });
+  const char* missing[] = {"example"};
+  EXPECT_EQ(manager.Parse(1, missing), ParseStatus::kError);
+  const char* unknown[] = {"example", "--database_path", "d", "--bogus", "1"};
+  EXPECT_EQ(manager.Parse(5, unknown), ParseStatus::kError);
+  const char* bad_value[] = {"example", "--database_path", "d",
+                             "--Example.num_temporal_neighbors", "0"};
+  EXPECT_EQ(manager.Parse(5, bad_value), ParseStatus::kError);
+  const char* not_a_number[] = {"example", "--database_path", "d",
+                                "--Example.num_temporal_neighbors", "x"};
+  EXPECT_EQ(manager.Parse(5, not_a_number), ParseStatus::kError);
+}
+
+TEST(OptionManager, HelpListsDefaults) {
+  ExampleOptions options;
+  OptionManager manager("example", "usage");
+  manager.AddDefault("Example.max_error", &options.max_error, "px");
+  const char* argv[] = {"example", "-h"};
+  testing::internal::CaptureStdout();
+  EXPECT_EQ(manager.Parse(2, argv), ParseStatus::kHelpPrinted);
+  const std::string help = testing::internal::GetCapturedStdout();
+  EXPECT_NE(help.find("--Example.max_error"), std::string::npos);
+  EXPECT_NE(help.find("(=4)"), std::string::npos);
+}
+
+TEST(RunGuarded, ErrorsBecomeNonZeroExit) {
+  EXPECT_EQ(RunGuarded("t", [] { return 0; }), 0);
+  EXPECT_NE(RunGuarded("t", []() -> int { ThrowError("images.bin: bad"); }), 0);
+  EXPECT_NE(RunGuarded("t", []() -> int { throw std::runtime_error("x"); }), 0);
+}
+
+}  // namespace
+}  // namespace anchorloc
