@@ -40,7 +40,7 @@ class Reconstruction {
   const Point3D& GetPoint3D(point3D_t point3D_id) const;
   Point3D& GetPoint3D(point3D_t point3D_id);
 
-  // Image with that name, or nullptr.
+  // Image with that name, or nullptr (linear search).
   const Image* FindImageWithName(const std::string& name) const;
 
   // Adders; throw if the id is taken (or, for images, the camera is missing).
@@ -59,10 +59,20 @@ class Reconstruction {
   // Removes a point and unlinks every image point2D that referred to it.
   void DeletePoint3D(point3D_t point3D_id);
 
+  // Names of the sources of each kind of record, used in CheckConsistency's
+  // messages (e.g. the paths of cameras.bin, images.bin, points3D.bin).
+  struct SourceNames {
+    std::string cameras;
+    std::string images;
+    std::string points3D;
+  };
+
   // Throws anchorloc::Error (prefixed with `source`, e.g. a folder name) if
   // images refer to missing cameras or points, points to missing images or
   // out-of-range points2D, or the two directions of a link disagree.
   void CheckConsistency(const std::string& source) const;
+  // As above, naming the source of each kind of record in the messages.
+  void CheckConsistency(const SourceNames& sources) const;
 
  private:
   std::unordered_map<camera_t, Camera> cameras_;
@@ -70,8 +80,13 @@ class Reconstruction {
   std::unordered_map<point3D_t, Point3D> points3D_;
   std::vector<camera_t> camera_order_;
   std::vector<image_t> image_order_;
-  std::vector<point3D_t> point3D_order_;  // may hold deleted ids; filtered on read
+  // May hold deleted ids (filtered by Point3DIds); compacted when more than
+  // half are stale and before an id is added explicitly, so no id repeats.
+  std::vector<point3D_t> point3D_order_;
+  size_t num_deleted_points3D_ = 0;
   point3D_t max_point3D_id_ = 0;
+
+  void CompactPoint3DOrder();
 };
 
 }  // namespace anchorloc
