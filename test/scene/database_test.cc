@@ -1,6 +1,7 @@
 #include "scene/database.h"
 
 #include <cmath>
+#include <algorithm>
 #include <fstream>
 #include <random>
 #include <sstream>
@@ -273,6 +274,282 @@ TEST(Database, WritesIntoColmapSchemaAndReadsBack) {
   const Database database = Database::Open(path);
   EXPECT_TRUE(database.IsReadOnly());
   ExpectSyntheticContent(database);
+}
+
+
+TEST(Database, CreatesColmapSchemaThatColmapReads) {
+  TempDir dir("db_schema");
+  const fs::path ours = dir / "ours.db";
+  const fs::path reference = dir / "colmap.db";
+  CreateColmapDatabase(reference);
+  {
+    Database database(ours, Database::Mode::kReadWrite);
+    WriteSyntheticContent(&database);
+  }
+  for (const char* table :
+       {"cameras", "images", "keypoints", "descriptors", "matches", "two_view_geometries"}) {
+    const std::string query = std::string("PRAGMA table_info(") + table + ")";
+    EXPECT_EQ(Sql(ours, query), Sql(reference, query)) << table;
+    const std::string indices = std::string("PRAGMA index_list(") + table + ")";
+    EXPECT_EQ(Sql(ours, indices), Sql(reference, indices)) << table;
+  }
+  EXPECT_EQ(Sql(ours, "PRAGMA user_version"), "3800");
+  EXPECT_EQ(Sql(ours, "PRAGMA foreign_key_list(keypoints)"),
+            Sql(reference, "PRAGMA foreign_key_list(keypoints)"));
+
+  // colmap reads every table of our file through its own Database class.
+  const fs::path merged = dir / "merged.db";
+  const test::CommandResult result = RunColmap(
+      "database_merger --database_path1 " + ShellQuote(ours.string()) + " --database_path2 " +
+      ShellQuote(reference.string()) + " --merged_database_path " + ShellQuote(merged.string()));
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+
+  // The merger renumbers: cameras 1, 5 -> 1, 2 and images 1, 2, 9 -> 1, 2, 3.
+  const Database database(merged);
+  ASSERT_EQ(database.NumImages(), 3u);
+  EXPECT_EQ(database.ReadCamera(1).params, MakeCamera(1).params);
+  EXPECT_EQ(database.ReadCamera(2).model_id, CameraModelId::kPinhole);
+  EXPECT_EQ(database.ReadImage(1).prior_tvec, Eigen::Vector3d(1.25, -2.5, 3.75));
+  EXPECT_EQ(database.ReadImage(1).prior_qvec, Eigen::Vector4d(0.5, 0.5, -0.5, 0.5));
+  EXPECT_FALSE(database.ReadImage(2).prior_qvec.has_value());
+  EXPECT_EQ(database.ReadImageWithName("other.jpg")->image_id, 3u);
+  EXPECT_EQ(database.ReadImage(3).camera_id, 2u);
+  EXPECT_EQ(database.ReadKeypoints(1).xy, MakeKeypoints(50, true, 1).xy);
+  EXPECT_EQ(database.ReadKeypoints(1).affine, MakeKeypoints(50, true, 1).affine);
+  // colmap gives 2-column keypoints the identity shape and stores 6 columns.
+  const FeatureKeypoints keypoints2 = database.ReadKeypoints(2);
+  EXPECT_EQ(keypoints2.xy, MakeKeypoints(60, false, 2).xy);
+  ASSERT_TRUE(keypoints2.HasAffineShape());
+  EXPECT_EQ(keypoints2.affine.row(7), Eigen::RowVector4f(1, 0, 0, 1));
+  EXPECT_EQ(database.ReadDescriptors(2), MakeDescriptors(60, 4));
+  EXPECT_EQ(database.ReadMatches(1, 2), MakeMatches(40));
+  EXPECT_EQ(database.ReadMatches(3, 2), MakeMatches(10));
+  const TwoViewGeometry truth = MakeTwoViewGeometry();
+  const TwoViewGeometry geometry = database.ReadTwoViewGeometry(1, 2);
+  EXPECT_EQ(geometry.config, truth.config);
+  EXPECT_EQ(geometry.inlier_matches, truth.inlier_matches);
+  EXPECT_EQ(geometry.F, truth.F);  // colmap's transposes cancel: bit-exact
+  EXPECT_EQ(geometry.E, truth.E);
+  EXPECT_EQ(geometry.H, truth.H);
+  EXPECT_EQ(geometry.qvec, truth.qvec);
+  EXPECT_EQ(geometry.tvec, truth.tvec);
+}
+
+
+// ---------------------------------------------------------------------------
+// Real colmap feature extraction and matching on rendered images.
+
+// A grey texture of random blurred discs and boxes (fixed seed, raw mt19937
+// output so the image is the same on every platform).
+std::vector<uint8_t> RenderTexture(int width, int height, uint32_t seed) {
+  std::mt19937 rng(seed);
+  std::vector<float> pixels(static_cast<size_t>(width) * height, 128.0f);
+  for (int shape = 0; shape < 400; ++shape) {
+    const int cx = rng() % width;
+    const int cy = rng() % height;
+    const int radius = 3 + rng() % 14;
+    const float value = static_cast<float>(rng() % 256);
+    const bool disc = rng() % 2 == 0;
+    for (int y = std::max(0, cy - radius); y < std::min(height, cy + radius); ++y) {
+      for (int x = std::max(0, cx - radius); x < std::min(width, cx + radius); ++x) {
+        if (disc && (x - cx) * (x - cx) + (y - cy) * (y - cy) > radius * radius) continue;
+        pixels[y * width + x] = value;
+      }
+    }
+  }
+  // Two 3x3 box blurs soften the edges so SIFT sees stable blobs.
+  for (int pass = 0; pass < 2; ++pass) {
+    std::vector<float> blurred = pixels;
+    for (int y = 1; y + 1 < height; ++y) {
+      for (int x = 1; x + 1 < width; ++x) {
+        float sum = 0;
+        for (int dy = -1; dy <= 1; ++dy) {
+          for (int dx = -1; dx <= 1; ++dx) sum += pixels[(y + dy) * width + x + dx];
+        }
+        blurred[y * width + x] = sum / 9.0f;
+      }
+    }
+    pixels.swap(blurred);
+  }
+  std::vector<uint8_t> bytes(pixels.size());
+  for (size_t i = 0; i < pixels.size(); ++i) bytes[i] = static_cast<uint8_t>(pixels[i]);
+  return bytes;
+}
+
+// Writes the window [x0, x0 + width) x [0, height) of a texture as binary PGM.
+void WritePgmCrop(const fs::path& path, const std::vector<uint8_t>& texture, int texture_width,
+                  int x0, int width, int height) {
+  std::ofstream file(path, std::ios::binary);
+  file << "P5\n" << width << " " << height << "\n255\n";
+  for (int y = 0; y < height; ++y) {
+    file.write(reinterpret_cast<const char*>(texture.data() + y * texture_width + x0), width);
+  }
+  ASSERT_TRUE(file.good()) << path;
+}
+
+// Three 320x240 views of one texture shifted by kShift pixels each: image k
+// sees texture column x at image column x - k * kShift.
+constexpr int kTextureWidth = 480;
+constexpr int kImageWidth = 320;
+constexpr int kImageHeight = 240;
+constexpr int kShift = 60;
+
+class ColmapDatabaseTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new TempDir("db_colmap");
+    const fs::path images = *dir_ / "images";
+    fs::create_directories(images);
+    const std::vector<uint8_t> texture = RenderTexture(kTextureWidth, kImageHeight, 7);
+    for (int k = 0; k < 3; ++k) {
+      WritePgmCrop(images / ("view" + std::to_string(k) + ".pgm"), texture, kTextureWidth,
+                   k * kShift, kImageWidth, kImageHeight);
+    }
+    database_path_ = new fs::path(*dir_ / "database.db");
+    const std::string db = ShellQuote(database_path_->string());
+    test::CommandResult result = RunColmap(
+        "feature_extractor --database_path " + db + " --image_path " +
+        ShellQuote(images.string()) +
+        " --ImageReader.single_camera 1 --SiftExtraction.use_gpu 0"
+        " --SiftExtraction.num_threads 2");
+    ASSERT_EQ(result.exit_code, 0) << result.output;
+    result = RunColmap("exhaustive_matcher --database_path " + db +
+                       " --SiftMatching.use_gpu 0 --SiftMatching.num_threads 2");
+    ASSERT_EQ(result.exit_code, 0) << result.output;
+  }
+  static void TearDownTestSuite() {
+    delete database_path_;
+    delete dir_;
+  }
+
+  static TempDir* dir_;
+  static fs::path* database_path_;
+};
+TempDir* ColmapDatabaseTest::dir_ = nullptr;
+fs::path* ColmapDatabaseTest::database_path_ = nullptr;
+
+TEST_F(ColmapDatabaseTest, CountsEqualWhatSqliteReports) {
+  const fs::path& path = *database_path_;
+  const Database database(path);
+  const std::vector<image_t> image_ids = database.ReadAllImageIds();
+  ASSERT_EQ(image_ids, (std::vector<image_t>{1, 2, 3}));
+  for (int k = 0; k < 3; ++k) {
+    EXPECT_EQ(database.ReadImage(k + 1).name, "view" + std::to_string(k) + ".pgm");
+  }
+  EXPECT_EQ(std::to_string(database.NumCameras()), Sql(path, "SELECT COUNT(*) FROM cameras"));
+  for (const image_t image_id : image_ids) {
+    const std::string id = std::to_string(image_id);
+    const std::string rows = Sql(path, "SELECT rows FROM keypoints WHERE image_id=" + id);
+    const FeatureKeypoints keypoints = database.ReadKeypoints(image_id);
+    EXPECT_EQ(std::to_string(database.NumKeypoints(image_id)), rows);
+    EXPECT_EQ(std::to_string(keypoints.size()), rows);
+    EXPECT_GT(keypoints.size(), 100u) << "too few SIFT features to test anything";
+    EXPECT_TRUE(keypoints.HasAffineShape());  // colmap 3.8 stores 6 columns
+    EXPECT_GE(keypoints.xy.minCoeff(), 0.0f);
+    EXPECT_LE(keypoints.xy.col(0).maxCoeff(), kImageWidth);
+    const FeatureDescriptors descriptors = database.ReadDescriptors(image_id);
+    EXPECT_EQ(std::to_string(descriptors.rows()),
+              Sql(path, "SELECT rows FROM descriptors WHERE image_id=" + id));
+    EXPECT_EQ(descriptors.cols(), 128);
+    // colmap stores L1-root-normalized SIFT scaled to uint8: not all zero.
+    EXPECT_GT(descriptors.cast<int>().sum(), 0);
+  }
+  for (size_t i = 0; i < image_ids.size(); ++i) {
+    for (size_t j = i + 1; j < image_ids.size(); ++j) {
+      const std::string pair = std::to_string(ImagePairToPairId(image_ids[i], image_ids[j]));
+      EXPECT_EQ(std::to_string(database.NumMatches(image_ids[i], image_ids[j])),
+                Sql(path, "SELECT rows FROM matches WHERE pair_id=" + pair));
+      EXPECT_EQ(std::to_string(database.ReadMatches(image_ids[j], image_ids[i]).rows()),
+                Sql(path, "SELECT rows FROM matches WHERE pair_id=" + pair));
+      EXPECT_EQ(std::to_string(database.ReadTwoViewGeometry(image_ids[i], image_ids[j])
+                                   .inlier_matches.rows()),
+                Sql(path, "SELECT rows FROM two_view_geometries WHERE pair_id=" + pair));
+    }
+  }
+  std::ostringstream verified;
+  for (const ImagePairCount& pair : database.ReadVerifiedImagePairs()) {
+    verified << pair.pair_id << "|" << pair.count << "\n";
+  }
+  std::string listed = verified.str();
+  if (!listed.empty()) listed.pop_back();
+  EXPECT_EQ(listed, Sql(path, "SELECT pair_id, rows FROM two_view_geometries WHERE rows > 0"));
+  EXPECT_FALSE(listed.empty());
+}
+
+
+// Transfer error |x2 - H x1| in pixels of each inlier match.
+std::vector<double> HomographyErrors(const Eigen::Matrix3d& H, const FeatureKeypoints& keypoints1,
+                                     const FeatureKeypoints& keypoints2,
+                                     const FeatureMatches& matches) {
+  std::vector<double> errors;
+  for (int i = 0; i < matches.rows(); ++i) {
+    const Eigen::Vector2d x1 = keypoints1.xy.row(matches(i, 0)).transpose().cast<double>();
+    const Eigen::Vector2d x2 = keypoints2.xy.row(matches(i, 1)).transpose().cast<double>();
+    errors.push_back((x2 - (H * x1.homogeneous()).hnormalized()).norm());
+  }
+  return errors;
+}
+
+// Sampson distance in pixels of each inlier match to x2^T F x1 = 0.
+std::vector<double> SampsonErrors(const Eigen::Matrix3d& F, const FeatureKeypoints& keypoints1,
+                                  const FeatureKeypoints& keypoints2,
+                                  const FeatureMatches& matches) {
+  std::vector<double> errors;
+  for (int i = 0; i < matches.rows(); ++i) {
+    const Eigen::Vector3d x1 =
+        keypoints1.xy.row(matches(i, 0)).transpose().cast<double>().homogeneous();
+    const Eigen::Vector3d x2 =
+        keypoints2.xy.row(matches(i, 1)).transpose().cast<double>().homogeneous();
+    const Eigen::Vector3d Fx1 = F * x1;
+    const Eigen::Vector3d Ftx2 = F.transpose() * x2;
+    const double denominator = Fx1.head<2>().squaredNorm() + Ftx2.head<2>().squaredNorm();
+    errors.push_back(std::abs(x2.dot(Fx1)) / std::sqrt(denominator));
+  }
+  return errors;
+}
+
+double MaxOf(const std::vector<double>& values) {
+  return values.empty() ? 0.0 : *std::max_element(values.begin(), values.end());
+}
+
+// Fraction of values below `threshold`.
+double Fraction(const std::vector<double>& values, double threshold) {
+  const auto below = std::count_if(values.begin(), values.end(),
+                                   [threshold](double value) { return value < threshold; });
+  return values.empty() ? 0.0 : static_cast<double>(below) / values.size();
+}
+
+TEST_F(ColmapDatabaseTest, TwoViewGeometryIsOrientedAsAsked) {
+  const Database database(*database_path_);
+  for (const ImagePairCount& pair : database.ReadVerifiedImagePairs()) {
+    const FeatureKeypoints keypoints1 = database.ReadKeypoints(pair.image_id1);
+    const FeatureKeypoints keypoints2 = database.ReadKeypoints(pair.image_id2);
+    const TwoViewGeometry forward = database.ReadTwoViewGeometry(pair.image_id1, pair.image_id2);
+    const TwoViewGeometry backward = database.ReadTwoViewGeometry(pair.image_id2, pair.image_id1);
+    ASSERT_TRUE(forward.H && forward.F && backward.H && backward.F);
+    // View k is the texture shifted left by k * kShift, and images are view0..2.
+    const double shift = (pair.image_id2 - pair.image_id1) * kShift;
+    EXPECT_NEAR((*forward.H)(0, 2) / (*forward.H)(2, 2), -shift, 1.0);
+    EXPECT_NEAR((*backward.H)(0, 2) / (*backward.H)(2, 2), shift, 1.0);
+    const std::vector<double> h_forward =
+        HomographyErrors(*forward.H, keypoints1, keypoints2, forward.inlier_matches);
+    const std::vector<double> h_backward =
+        HomographyErrors(*backward.H, keypoints2, keypoints1, backward.inlier_matches);
+    const std::vector<double> f_forward =
+        SampsonErrors(*forward.F, keypoints1, keypoints2, forward.inlier_matches);
+    const std::vector<double> f_backward =
+        SampsonErrors(*backward.F, keypoints2, keypoints1, backward.inlier_matches);
+    // colmap's RANSAC threshold is 4 px; these views are exact shifts, so the
+    // F inliers sit well below 1 px and almost all of them fit H within 4 px.
+    EXPECT_LT(MaxOf(f_forward), 1.0);
+    EXPECT_LT(MaxOf(f_backward), 1.0);
+    EXPECT_GE(Fraction(h_forward, 4.0), 0.95);
+    EXPECT_GE(Fraction(h_backward, 4.0), 0.95);
+    // The inverted H maps back: H_backward * H_forward ~ identity (up to scale).
+    const Eigen::Matrix3d product = *backward.H * *forward.H;
+    EXPECT_LT((product / product(2, 2) - Eigen::Matrix3d::Identity()).norm(), 1e-9);
+    EXPECT_EQ(backward.inlier_matches.col(0), forward.inlier_matches.col(1));
+  }
 }
 
 }  // namespace
