@@ -433,9 +433,6 @@ TEST_F(ColmapDatabaseTest, CountsEqualWhatSqliteReports) {
   const Database database(path);
   const std::vector<image_t> image_ids = database.ReadAllImageIds();
   ASSERT_EQ(image_ids, (std::vector<image_t>{1, 2, 3}));
-  for (int k = 0; k < 3; ++k) {
-    EXPECT_EQ(database.ReadImage(k + 1).name, "view" + std::to_string(k) + ".pgm");
-  }
   EXPECT_EQ(std::to_string(database.NumCameras()), Sql(path, "SELECT COUNT(*) FROM cameras"));
   for (const image_t image_id : image_ids) {
     const std::string id = std::to_string(image_id);
@@ -519,6 +516,12 @@ double Fraction(const std::vector<double>& values, double threshold) {
   return values.empty() ? 0.0 : static_cast<double>(below) / values.size();
 }
 
+int ViewIndex(const Database& database, image_t image_id) {
+  const std::string name = database.ReadImage(image_id).name;
+  EXPECT_EQ(name.substr(0, 4), "view") << name;
+  return name.size() > 4 ? name[4] - '0' : -1;
+}
+
 TEST_F(ColmapDatabaseTest, TwoViewGeometryIsOrientedAsAsked) {
   const Database database(*database_path_);
   for (const ImagePairCount& pair : database.ReadVerifiedImagePairs()) {
@@ -527,8 +530,10 @@ TEST_F(ColmapDatabaseTest, TwoViewGeometryIsOrientedAsAsked) {
     const TwoViewGeometry forward = database.ReadTwoViewGeometry(pair.image_id1, pair.image_id2);
     const TwoViewGeometry backward = database.ReadTwoViewGeometry(pair.image_id2, pair.image_id1);
     ASSERT_TRUE(forward.H && forward.F && backward.H && backward.F);
-    // View k is the texture shifted left by k * kShift, and images are view0..2.
-    const double shift = (pair.image_id2 - pair.image_id1) * kShift;
+    // View k is the texture shifted left by k * kShift (colmap numbers the
+    // files in directory order, so take k from the name "view<k>.pgm").
+    const double shift =
+        (ViewIndex(database, pair.image_id2) - ViewIndex(database, pair.image_id1)) * kShift;
     EXPECT_NEAR((*forward.H)(0, 2) / (*forward.H)(2, 2), -shift, 1.0);
     EXPECT_NEAR((*backward.H)(0, 2) / (*backward.H)(2, 2), shift, 1.0);
     const std::vector<double> h_forward =
@@ -550,6 +555,209 @@ TEST_F(ColmapDatabaseTest, TwoViewGeometryIsOrientedAsAsked) {
     EXPECT_LT((product / product(2, 2) - Eigen::Matrix3d::Identity()).norm(), 1e-9);
     EXPECT_EQ(backward.inlier_matches.col(0), forward.inlier_matches.col(1));
   }
+}
+
+
+TEST_F(ColmapDatabaseTest, ReadOnlyOpenLeavesFileUntouched) {
+  const fs::path& path = *database_path_;
+  const uint64_t hash = HashFile(path);
+  const auto modified = fs::last_write_time(path);
+  {
+    Database database(path);
+    for (const image_t image_id : database.ReadAllImageIds()) {
+      database.ReadKeypoints(image_id);
+      database.ReadDescriptors(image_id);
+    }
+    database.ReadVerifiedImagePairs();
+    const std::string error = ErrorOf([&] { database.WriteCamera(MakeCamera(1)); });
+    EXPECT_NE(error.find(path.string()), std::string::npos) << error;
+    EXPECT_NE(error.find("read-only"), std::string::npos) << error;
+    EXPECT_NE(ErrorOf([&] { database.WriteKeypoints(1, FeatureKeypoints()); }), "");
+    EXPECT_NE(ErrorOf([&] { database.DeleteMatches(1, 2); }), "");
+    EXPECT_EQ(database.NumCameras(), 1u);
+  }
+  EXPECT_EQ(HashFile(path), hash);
+  EXPECT_EQ(fs::last_write_time(path), modified);
+  // Not even SQLite's side files appear.
+  EXPECT_FALSE(fs::exists(path.string() + "-wal"));
+  EXPECT_FALSE(fs::exists(path.string() + "-shm"));
+}
+
+TEST(Database, ReadOnlySeesCommittedWritesOfAnOpenWriter) {
+  TempDir dir("db_wal");
+  const fs::path path = dir / "database.db";
+  Database writer(path, Database::Mode::kReadWrite);
+  writer.WriteCamera(MakeCamera(1));
+  ASSERT_TRUE(fs::exists(path.string() + "-wal"));  // WAL like colmap
+  const Database reader(path);
+  EXPECT_EQ(reader.NumCameras(), 1u);
+  EXPECT_EQ(reader.ReadCamera(1).params, MakeCamera(1).params);
+}
+
+// A copy of the real colmap database to corrupt with the sqlite3 CLI.
+class CorruptDatabaseTest : public ColmapDatabaseTest {
+ protected:
+  void SetUp() override {
+    path_ = *dir_ / (std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) +
+                     ".db");
+    fs::copy_file(*database_path_, path_, fs::copy_options::overwrite_existing);
+  }
+  void TearDown() override { fs::remove(path_); }
+
+  // Error message of opening (and optionally reading via `read`) the copy.
+  template <typename Function>
+  std::string OpenError(Function read) {
+    return ErrorOf([&] { read(Database(path_)); });
+  }
+  void Corrupt(const std::string& query) { Sql(path_, query); }
+
+  fs::path path_;
+};
+
+void ExpectMentions(const std::string& error, const std::vector<std::string>& words) {
+  ASSERT_FALSE(error.empty()) << "no anchorloc::Error was thrown";
+  for (const std::string& word : words) {
+    EXPECT_NE(error.find(word), std::string::npos) << "'" << word << "' not in: " << error;
+  }
+}
+
+TEST(DatabaseErrors, NotSqliteOrMissingFile) {
+  TempDir dir("db_errors");
+  const fs::path text = dir / "notes.db";
+  std::ofstream(text) << "this is not an SQLite file, it is long enough to have a header....\n"
+                      << std::string(200, 'x');
+  const uint64_t hash = HashFile(text);
+  ExpectMentions(ErrorOf([&] { Database database(text); }), {text.string(), "not an SQLite"});
+  ExpectMentions(ErrorOf([&] { Database database(text, Database::Mode::kReadWrite); }),
+                 {text.string(), "not an SQLite"});
+  EXPECT_EQ(HashFile(text), hash);
+  const fs::path missing = dir / "missing.db";
+  ExpectMentions(ErrorOf([&] { Database database(missing); }), {missing.string(), "no such"});
+  EXPECT_FALSE(fs::exists(missing));
+}
+
+TEST_F(CorruptDatabaseTest, MissingKeypointsTable) {
+  Corrupt("DROP TABLE keypoints");
+  ExpectMentions(OpenError([](const Database&) {}), {path_.string(), "keypoints", "missing"});
+}
+
+TEST_F(CorruptDatabaseTest, MissingColumn) {
+  Corrupt("ALTER TABLE matches DROP COLUMN data");
+  ExpectMentions(OpenError([](const Database&) {}), {path_.string(), "matches", "'data'"});
+}
+
+TEST_F(CorruptDatabaseTest, KeypointsBlobOfWrongSize) {
+  const std::string rows = Sql(path_, "SELECT rows FROM keypoints WHERE image_id=2");
+  Corrupt("UPDATE keypoints SET rows = rows + 1 WHERE image_id = 2");
+  const size_t expected = (std::stoul(rows) + 1) * 6 * 4;
+  ExpectMentions(OpenError([](const Database& database) { database.ReadKeypoints(2); }),
+                 {path_.string(), "keypoints of image 2", std::to_string(expected),
+                  std::to_string(expected - 24)});
+  // The other images still read.
+  EXPECT_EQ(OpenError([](const Database& database) { database.ReadKeypoints(1); }), "");
+}
+
+TEST_F(CorruptDatabaseTest, OtherBlobsOfWrongSize) {
+  Corrupt("UPDATE descriptors SET data = substr(data, 1, 100) WHERE image_id = 3");
+  ExpectMentions(OpenError([](const Database& database) { database.ReadDescriptors(3); }),
+                 {"descriptors of image 3", "100 bytes"});
+  Corrupt("UPDATE keypoints SET cols = 3, rows = 2, data = zeroblob(24) WHERE image_id = 1");
+  ExpectMentions(OpenError([](const Database& database) { database.ReadKeypoints(1); }),
+                 {"keypoints of image 1", "3 columns"});
+  const std::string pair = std::to_string(ImagePairToPairId(1, 2));
+  Corrupt("UPDATE matches SET data = substr(data, 1, 12) WHERE pair_id = " + pair);
+  ExpectMentions(OpenError([](const Database& database) { database.ReadMatches(2, 1); }),
+                 {"matches of pair " + pair, "12 bytes"});
+  Corrupt("UPDATE two_view_geometries SET H = zeroblob(64) WHERE pair_id = " + pair);
+  ExpectMentions(OpenError([](const Database& database) { database.ReadTwoViewGeometry(1, 2); }),
+                 {"two_view_geometries of pair " + pair, "H blob has 64 bytes"});
+  Corrupt("UPDATE cameras SET params = zeroblob(8)");
+  ExpectMentions(OpenError([](const Database& database) { database.ReadAllCameras(); }),
+                 {"camera 1", "8 bytes", "SIMPLE_RADIAL"});
+  Corrupt("UPDATE cameras SET model = 99");
+  ExpectMentions(OpenError([](const Database& database) { database.ReadCamera(1); }),
+                 {"camera 1", "99"});
+}
+
+TEST_F(CorruptDatabaseTest, NewerColmapSchemaIsAccepted) {
+  // COLMAP >= 3.10 moved priors out of `images` and added rigs, frames, ...
+  Corrupt(
+      "CREATE TABLE rigs (rig_id INTEGER PRIMARY KEY, ref_sensor_id INTEGER);"
+      "CREATE TABLE frames (frame_id INTEGER PRIMARY KEY, rig_id INTEGER);"
+      "CREATE TABLE pose_priors (pose_prior_id INTEGER PRIMARY KEY, position BLOB);"
+      "ALTER TABLE descriptors ADD COLUMN type INTEGER NOT NULL DEFAULT 0;"
+      "ALTER TABLE images DROP COLUMN prior_qw; ALTER TABLE images DROP COLUMN prior_tz;");
+  {
+    const Database database(path_);
+    EXPECT_EQ(database.NumImages(), 3u);
+    EXPECT_EQ(database.ReadImage(2).name.substr(0, 4), "view");
+    EXPECT_FALSE(database.ReadImage(2).prior_qvec.has_value());
+    EXPECT_EQ(database.ReadDescriptors(2).rows(),
+              static_cast<int>(database.NumKeypoints(2)));
+  }
+  Database database(path_, Database::Mode::kReadWrite);
+  DatabaseImage image;
+  image.name = "new.pgm";
+  image.camera_id = 1;
+  EXPECT_EQ(database.WriteImage(image), 4u);
+  image.name = "with_prior.pgm";
+  image.prior_tvec = Eigen::Vector3d(1, 2, 3);
+  ExpectMentions(ErrorOf([&] { database.WriteImage(image); }), {"with_prior.pgm", "prior"});
+}
+
+TEST(DatabaseWrites, TransactionsCommitOrRollBack) {
+  TempDir dir("db_transaction");
+  Database database(dir / "database.db", Database::Mode::kReadWrite);
+  {
+    DatabaseTransaction transaction(&database);
+    database.WriteCamera(MakeCamera(1));
+  }
+  EXPECT_EQ(database.NumCameras(), 1u);
+  try {
+    DatabaseTransaction transaction(&database);
+    database.WriteCamera(MakeCamera(1));
+    database.WriteCamera(MakeCamera(1), /*use_camera_id=*/true);  // id 1 exists: throws
+    FAIL() << "duplicate camera id was accepted";
+  } catch (const Error& error) {
+    ExpectMentions(error.what(), {"camera 1", "UNIQUE"});
+  }
+  EXPECT_EQ(database.NumCameras(), 1u);  // the first write was rolled back too
+  DatabaseImage image;
+  image.name = "a.png";
+  image.camera_id = 1;
+  database.WriteImage(image);
+  database.WriteKeypoints(1, MakeKeypoints(3, false, 1));
+  ExpectMentions(ErrorOf([&] { database.WriteKeypoints(1, MakeKeypoints(3, false, 1)); }),
+                 {"keypoints of image 1"});
+  // Foreign keys are on, as in colmap: no features for a missing image.
+  ExpectMentions(ErrorOf([&] { database.WriteDescriptors(7, MakeDescriptors(2, 1)); }),
+                 {"descriptors of image 7", "FOREIGN KEY"});
+  Camera bad = MakeCamera(2);
+  bad.params.pop_back();
+  ExpectMentions(ErrorOf([&] { database.WriteCamera(bad); }), {"3 params", "needs 4"});
+  database.WriteMatches(1, 2, MakeMatches(4));
+  database.DeleteMatches(2, 1);
+  EXPECT_FALSE(database.ExistsMatches(1, 2));
+}
+
+TEST(TwoViewGeometry, InvertTwiceIsIdentity) {
+  const TwoViewGeometry geometry = MakeTwoViewGeometry();
+  const TwoViewGeometry inverted = InvertTwoViewGeometry(geometry);
+  EXPECT_EQ(*inverted.F, geometry.F->transpose());
+  EXPECT_LT((*inverted.H * *geometry.H - Eigen::Matrix3d::Identity()).norm(), 1e-12);
+  // cam1_from_cam2 composed with cam2_from_cam1 is the identity.
+  const Eigen::Quaterniond q12((*geometry.qvec)(0), (*geometry.qvec)(1), (*geometry.qvec)(2),
+                               (*geometry.qvec)(3));
+  const Eigen::Quaterniond q21((*inverted.qvec)(0), (*inverted.qvec)(1), (*inverted.qvec)(2),
+                               (*inverted.qvec)(3));
+  EXPECT_LT((q21 * (q12 * Eigen::Vector3d(1, 2, 3) + *geometry.tvec) + *inverted.tvec -
+             Eigen::Vector3d(1, 2, 3)).norm(), 1e-12);
+  const TwoViewGeometry twice = InvertTwoViewGeometry(inverted);
+  EXPECT_EQ(twice.inlier_matches, geometry.inlier_matches);
+  EXPECT_EQ(*twice.F, *geometry.F);
+  EXPECT_LT((*twice.H - *geometry.H).norm(), 1e-9);
+  EXPECT_LT((*twice.qvec - *geometry.qvec).norm(), 1e-15);
+  EXPECT_LT((*twice.tvec - *geometry.tvec).norm(), 1e-14);
 }
 
 }  // namespace
