@@ -2,6 +2,7 @@
 
 #include <sqlite3.h>
 
+#include <cctype>
 #include <cmath>
 #include <cstring>
 #include <exception>
@@ -302,11 +303,12 @@ Database::Database(const fs::path& path, Mode mode) : impl_(std::make_unique<Imp
   int rc = SQLITE_OK;
   if (mode == Mode::kReadOnly) {
     if (!fs::is_regular_file(path, ec)) ThrowError(file, ": cannot open database: no such file");
-    // A cleanly closed database (no -wal file) is opened immutable: then
-    // SQLite creates no -shm/-wal files either and works on read-only media.
-    // A -wal file means another connection is live or crashed: read through it.
-    const bool has_wal = fs::exists(file + "-wal", ec);
-    const std::string uri = FileUri(path) + (has_wal ? "?mode=ro" : "?mode=ro&immutable=1");
+    // A cleanly closed database (no -wal or -journal file) is opened
+    // immutable: then SQLite creates no -shm/-wal files either and works on
+    // read-only media. A side file means another connection is live or
+    // crashed: then read through it with normal locking.
+    const bool live = fs::exists(file + "-wal", ec) || fs::exists(file + "-journal", ec);
+    const std::string uri = FileUri(path) + (live ? "?mode=ro" : "?mode=ro&immutable=1");
     rc = sqlite3_open_v2(uri.c_str(), &impl_->db, SQLITE_OPEN_READONLY | SQLITE_OPEN_URI,
                          nullptr);
   } else {

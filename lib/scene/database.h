@@ -112,12 +112,14 @@ struct ImagePairCount {
   size_t count = 0;
 };
 
-// A COLMAP database.db. Read-only by default: then the file is opened with
-// SQLITE_OPEN_READONLY and never modified. Read-write creates the file with the
-// COLMAP 3.8 schema if needed. Opening throws anchorloc::Error naming the file
-// if it is not SQLite or lacks a required table or column; tables and columns
-// of newer COLMAP versions are accepted. Reads of malformed rows throw naming
-// the table, the row and the sizes. Not thread-safe; move-only.
+// A COLMAP database.db. Read-only by default: the file is opened with
+// SQLITE_OPEN_READONLY and never modified. If no writer is live at open time
+// (no -wal/-journal file) it is opened immutable and no side files appear, so
+// no other process may start writing it meanwhile. Read-write creates the file
+// with the COLMAP 3.8 schema if needed. Opening throws anchorloc::Error naming
+// the file if it is not SQLite or lacks a required table or column; tables and
+// columns of newer COLMAP versions are accepted. Reads of malformed rows throw
+// naming the table, the row and the sizes. Not thread-safe; move-only.
 class Database {
  public:
   enum class Mode { kReadOnly, kReadWrite };
