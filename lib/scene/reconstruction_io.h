@@ -2,8 +2,12 @@
 #pragma once
 
 #include <filesystem>
+#include <string>
+
+#include <Eigen/Core>
 
 #include "scene/reconstruction.h"
+#include "util/binary_io.h"
 
 namespace anchorloc {
 
@@ -13,6 +17,8 @@ namespace anchorloc {
 // the file, the record and the problem on malformed input.
 Reconstruction ReadReconstruction(const std::filesystem::path& folder);
 
+// Read cameras/images/points3D.{bin,txt} of a folder; throw as above. Both
+// check the model with Reconstruction::CheckConsistency after reading.
 Reconstruction ReadReconstructionBinary(const std::filesystem::path& folder);
 Reconstruction ReadReconstructionText(const std::filesystem::path& folder);
 
@@ -24,4 +30,30 @@ void WriteReconstructionBinary(const Reconstruction& reconstruction,
 void WriteReconstructionText(const Reconstruction& reconstruction,
                              const std::filesystem::path& folder);
 
+namespace internal {
+
+// ReadReconstructionBinary on bytes already in memory; each reader's name()
+// stands for its file in error messages (lets tests corrupt bytes cheaply).
+Reconstruction ReadReconstructionBinary(BinaryReader* cameras, BinaryReader* images,
+                                        BinaryReader* points3D);
+
+// Largest deviation of a quaternion's norm from 1 that the readers accept.
+constexpr double kMaxQuaternionNormError = 1e-6;
+
+// What is wrong with a camera read from a file (parameter count, non-finite
+// parameters), or an empty string if nothing is.
+std::string CameraProblem(const Camera& camera);
+
+// What is wrong with a quaternion read from a file (non-finite, or norm off
+// by more than kMaxQuaternionNormError), or an empty string.
+std::string QuaternionProblem(const Eigen::Quaterniond& rotation);
+
+// The quaternion as COLMAP writes it, (w, x, y, z) and normalized; one that
+// is already unit to rounding (|norm - 1| <= 4 eps) is returned unchanged.
+Eigen::Vector4d QvecForWriting(const Eigen::Quaterniond& rotation);
+
+// Observations counted over images, as COLMAP's file headers count them.
+size_t NumObservationsOfImages(const Reconstruction& reconstruction);
+
+}  // namespace internal
 }  // namespace anchorloc
