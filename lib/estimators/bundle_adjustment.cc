@@ -1,0 +1,488 @@
+#include "estimators/bundle_adjustment.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <thread>
+#include <vector>
+
+#include <ceres/ceres.h>
+#include <glog/logging.h>
+
+#include "estimators/cost_functions.h"
+#include "util/error.h"
+
+namespace anchorloc {
+namespace {
+
+std::unique_ptr<ceres::LossFunction> CreateLossFunction(
+    const BundleAdjustmentOptions& options) {
+  using Type = BundleAdjustmentOptions::LossFunctionType;
+  switch (options.loss_function_type) {
+    case Type::kTrivial:
+      // Ceres treats a null loss as the squared loss, without the per-residual
+      // virtual call.
+      return nullptr;
+    case Type::kSoftL1:
+      return std::make_unique<ceres::SoftLOneLoss>(options.loss_function_scale);
+    case Type::kCauchy:
+      return std::make_unique<ceres::CauchyLoss>(options.loss_function_scale);
+    case Type::kHuber:
+      return std::make_unique<ceres::HuberLoss>(options.loss_function_scale);
+  }
+  LOG(FATAL) << "unknown loss function type";
+  return nullptr;
+}
+
+// Indices of the camera parameters that options keep fixed for a variable
+// camera, sorted and unique.
+std::vector<int> FixedParamIndices(const Camera& camera,
+                                   const BundleAdjustmentOptions& options) {
+  std::vector<int> fixed;
+  auto append = [&fixed](const std::vector<size_t>& indices) {
+    for (const size_t index : indices) fixed.push_back(static_cast<int>(index));
+  };
+  if (!options.refine_focal_length) append(camera.FocalLengthIdxs());
+  if (!options.refine_principal_point) append(camera.PrincipalPointIdxs());
+  if (!options.refine_extra_params) append(camera.ExtraParamsIdxs());
+  std::sort(fixed.begin(), fixed.end());
+  fixed.erase(std::unique(fixed.begin(), fixed.end()), fixed.end());
+  return fixed;
+}
+
+void ValidateCamera(const Camera& camera) {
+  const int model_id = static_cast<int>(camera.model_id);
+  if (!IsSupportedCameraModel(model_id)) {
+    ThrowUnsupportedCameraModel(model_id);
+  }
+  if (!camera.HasValidParams()) {
+    ThrowError("BundleAdjuster: camera ", camera.camera_id, " (",
+               CameraModelName(camera.model_id), ") has ",
+               camera.params.size(), " parameters; the model needs ",
+               CameraModelNumParams(camera.model_id));
+  }
+}
+
+// sqrt(sum of squared residuals / number of 2D observations), no loss.
+double RmsReprojectionError(ceres::Problem* problem) {
+  ceres::Problem::EvaluateOptions evaluate_options;
+  evaluate_options.apply_loss_function = false;
+  evaluate_options.num_threads = 1;
+  std::vector<double> residuals;
+  double cost = 0.0;
+  if (!problem->Evaluate(evaluate_options, &cost, &residuals, nullptr,
+                         nullptr) ||
+      residuals.empty()) {
+    return std::numeric_limits<double>::quiet_NaN();
+  }
+  double sum = 0.0;
+  for (const double residual : residuals) sum += residual * residual;
+  return std::sqrt(sum / (residuals.size() / 2));
+}
+
+BundleAdjustmentSummary::Termination ConvertTermination(
+    ceres::TerminationType type) {
+  using Termination = BundleAdjustmentSummary::Termination;
+  switch (type) {
+    case ceres::CONVERGENCE:
+    case ceres::USER_SUCCESS:
+      return Termination::kConvergence;
+    case ceres::NO_CONVERGENCE:
+      return Termination::kNoConvergence;
+    case ceres::FAILURE:
+    case ceres::USER_FAILURE:
+      return Termination::kFailure;
+  }
+  return Termination::kFailure;
+}
+
+const char* TerminationName(BundleAdjustmentSummary::Termination termination) {
+  using Termination = BundleAdjustmentSummary::Termination;
+  switch (termination) {
+    case Termination::kNotSolved:
+      return "not solved";
+    case Termination::kConvergence:
+      return "convergence";
+    case Termination::kNoConvergence:
+      return "no convergence";
+    case Termination::kFailure:
+      return "failure";
+  }
+  return "unknown";
+}
+
+}  // namespace
+
+bool BundleAdjustmentOptions::Check() const {
+  return loss_function_scale > 0.0 && max_num_images_dense_schur >= 0 &&
+         max_num_images_sparse_schur >= max_num_images_dense_schur &&
+         max_num_iterations >= 1 && max_linear_solver_iterations >= 1 &&
+         function_tolerance >= 0.0 && gradient_tolerance >= 0.0 &&
+         parameter_tolerance >= 0.0 &&
+         min_num_residuals_for_multi_threading >= 0;
+}
+
+// ---------------------------------------------------------------------------
+// BundleAdjustmentConfig
+
+void BundleAdjustmentConfig::AddImage(image_t image_id) {
+  image_ids_.insert(image_id);
+}
+
+bool BundleAdjustmentConfig::HasImage(image_t image_id) const {
+  return image_ids_.count(image_id) > 0;
+}
+
+void BundleAdjustmentConfig::RemoveImage(image_t image_id) {
+  image_ids_.erase(image_id);
+  constant_poses_.erase(image_id);
+}
+
+void BundleAdjustmentConfig::SetConstantCamPose(image_t image_id) {
+  if (!HasImage(image_id)) {
+    ThrowError("BundleAdjustmentConfig: SetConstantCamPose(", image_id,
+               ") before AddImage(", image_id, ")");
+  }
+  constant_poses_.insert(image_id);
+}
+
+void BundleAdjustmentConfig::SetVariableCamPose(image_t image_id) {
+  if (!HasImage(image_id)) {
+    ThrowError("BundleAdjustmentConfig: SetVariableCamPose(", image_id,
+               ") before AddImage(", image_id, ")");
+  }
+  constant_poses_.erase(image_id);
+}
+
+bool BundleAdjustmentConfig::HasConstantCamPose(image_t image_id) const {
+  return constant_poses_.count(image_id) > 0;
+}
+
+void BundleAdjustmentConfig::SetVariableIntrinsics(camera_t camera_id) {
+  variable_intrinsics_.insert(camera_id);
+}
+
+void BundleAdjustmentConfig::SetConstantIntrinsics(camera_t camera_id) {
+  variable_intrinsics_.erase(camera_id);
+}
+
+bool BundleAdjustmentConfig::HasConstantIntrinsics(camera_t camera_id) const {
+  return variable_intrinsics_.count(camera_id) == 0;
+}
+
+void BundleAdjustmentConfig::AddVariablePoint(point3D_t point3D_id) {
+  constant_points_.erase(point3D_id);
+  variable_points_.insert(point3D_id);
+}
+
+void BundleAdjustmentConfig::SetConstantPoint(point3D_t point3D_id) {
+  variable_points_.erase(point3D_id);
+  constant_points_.insert(point3D_id);
+}
+
+bool BundleAdjustmentConfig::HasVariablePoint(point3D_t point3D_id) const {
+  return variable_points_.count(point3D_id) > 0;
+}
+
+bool BundleAdjustmentConfig::HasConstantPoint(point3D_t point3D_id) const {
+  return constant_points_.count(point3D_id) > 0;
+}
+
+void BundleAdjustmentConfig::RemovePoint(point3D_t point3D_id) {
+  variable_points_.erase(point3D_id);
+  constant_points_.erase(point3D_id);
+}
+
+// ---------------------------------------------------------------------------
+// BundleAdjustmentSummary
+
+bool BundleAdjustmentSummary::IsUsable() const {
+  return (termination == Termination::kConvergence ||
+          termination == Termination::kNoConvergence) &&
+         num_residuals > 0 && std::isfinite(final_cost);
+}
+
+std::string BundleAdjustmentSummary::BriefReport() const {
+  return StrCat("bundle adjustment: ", TerminationName(termination), " after ",
+                num_iterations, " iterations (", solve_time_s, " s); ",
+                num_observations, " observations, ", num_parameter_blocks,
+                " parameter blocks (", num_constant_parameter_blocks,
+                " constant); variable poses/points/cameras ",
+                num_variable_poses, "/", num_variable_points, "/",
+                num_variable_cameras, ", constant points/cameras ",
+                num_constant_points, "/", num_constant_cameras,
+                "; RMS error ", initial_rms_error_px, " -> ",
+                final_rms_error_px, " px; cost ", initial_cost, " -> ",
+                final_cost, "; ", message);
+}
+
+// ---------------------------------------------------------------------------
+// BundleAdjuster
+
+BundleAdjuster::BundleAdjuster(const BundleAdjustmentOptions& options,
+                               const BundleAdjustmentConfig& config)
+    : options_(options), config_(config) {
+  if (!options_.Check()) {
+    ThrowError("BundleAdjustmentOptions: invalid values (loss_function_scale=",
+               options_.loss_function_scale,
+               ", max_num_iterations=", options_.max_num_iterations,
+               ", max_num_images_dense_schur=",
+               options_.max_num_images_dense_schur,
+               ", max_num_images_sparse_schur=",
+               options_.max_num_images_sparse_schur, ")");
+  }
+}
+
+BundleAdjuster::~BundleAdjuster() = default;
+
+bool BundleAdjuster::IsPointConstant(point3D_t point3D_id,
+                                     const Reconstruction& reconstruction) {
+  const auto cached = point_is_constant_.find(point3D_id);
+  if (cached != point_is_constant_.end()) {
+    return cached->second;
+  }
+  bool constant = false;
+  if (config_.HasConstantPoint(point3D_id)) {
+    constant = true;
+  } else if (!config_.HasVariablePoint(point3D_id)) {
+    // A point also seen by images outside the problem must stay where those
+    // images see it, or the adjustment would silently break them.
+    for (const TrackElement& element :
+         reconstruction.GetPoint3D(point3D_id).track) {
+      if (!config_.HasImage(element.image_id)) {
+        constant = true;
+        break;
+      }
+    }
+  }
+  point_is_constant_.emplace(point3D_id, constant);
+  return constant;
+}
+
+bool BundleAdjuster::IsIntrinsicsConstant(const Camera& camera) const {
+  return config_.HasConstantIntrinsics(camera.camera_id) ||
+         FixedParamIndices(camera, options_).size() == camera.params.size();
+}
+
+void BundleAdjuster::AddObservation(Image* image, bool constant_pose,
+                                    const Point2D& point2D,
+                                    Reconstruction* reconstruction) {
+  const point3D_t point3D_id = point2D.point3D_id;
+  const bool constant_point = IsPointConstant(point3D_id, *reconstruction);
+  Camera& camera = reconstruction->GetCamera(image->camera_id);
+  const bool constant_intrinsics = IsIntrinsicsConstant(camera);
+  if (constant_pose && constant_point && constant_intrinsics) {
+    return;
+  }
+  ValidateCamera(camera);
+  Point3D& point3D = reconstruction->GetPoint3D(point3D_id);
+
+  if (constant_pose) {
+    problem_->AddResidualBlock(
+        CreateReprojectionErrorConstantPoseCostFunction(
+            camera.model_id, image->cam_from_world, point2D.xy),
+        loss_function_.get(), point3D.xyz.data(), camera.params.data());
+  } else {
+    problem_->AddResidualBlock(
+        CreateReprojectionErrorCostFunction(camera.model_id, point2D.xy),
+        loss_function_.get(), image->cam_from_world.rotation.coeffs().data(),
+        image->cam_from_world.translation.data(), point3D.xyz.data(),
+        camera.params.data());
+    variable_poses_in_problem_.insert(image->image_id);
+  }
+  ++num_observations_;
+  cameras_in_problem_.insert(camera.camera_id);
+  (constant_point ? constant_points_in_problem_ : variable_points_in_problem_)
+      .insert(point3D_id);
+}
+
+void BundleAdjuster::ParameterizeProblem(Reconstruction* reconstruction) {
+  for (const point3D_t point3D_id : constant_points_in_problem_) {
+    problem_->SetParameterBlockConstant(
+        reconstruction->GetPoint3D(point3D_id).xyz.data());
+  }
+  for (const image_t image_id : variable_poses_in_problem_) {
+    // Eigen stores coeffs() as (x, y, z, w); ceres::QuaternionManifold would
+    // read w first and perturb the wrong components.
+    problem_->SetManifold(
+        reconstruction->GetImage(image_id).cam_from_world.rotation.coeffs().data(),
+        new ceres::EigenQuaternionManifold);
+  }
+  for (const camera_t camera_id : cameras_in_problem_) {
+    Camera& camera = reconstruction->GetCamera(camera_id);
+    if (IsIntrinsicsConstant(camera)) {
+      problem_->SetParameterBlockConstant(camera.params.data());
+      continue;
+    }
+    const std::vector<int> fixed = FixedParamIndices(camera, options_);
+    if (!fixed.empty()) {
+      problem_->SetManifold(
+          camera.params.data(),
+          new ceres::SubsetManifold(static_cast<int>(camera.params.size()),
+                                    fixed));
+    }
+  }
+}
+
+BundleAdjustmentSummary BundleAdjuster::Solve(Reconstruction* reconstruction) {
+  CHECK(reconstruction != nullptr);
+  point_is_constant_.clear();
+  constant_points_in_problem_.clear();
+  variable_points_in_problem_.clear();
+  cameras_in_problem_.clear();
+  variable_poses_in_problem_.clear();
+  num_observations_ = 0;
+
+  loss_function_ = CreateLossFunction(options_);
+  ceres::Problem::Options problem_options;
+  problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  problem_ = std::make_unique<ceres::Problem>(problem_options);
+
+  for (const image_t image_id : config_.Images()) {
+    Image& image = reconstruction->GetImage(image_id);
+    const bool constant_pose = config_.HasConstantCamPose(image_id);
+    if (!constant_pose) {
+      // The cost function assumes a unit quaternion; only variable poses may
+      // be touched.
+      image.cam_from_world.rotation.normalize();
+    }
+    for (const Point2D& point2D : image.points2D) {
+      if (point2D.HasPoint3D()) {
+        AddObservation(&image, constant_pose, point2D, reconstruction);
+      }
+    }
+  }
+  // Observations of explicit points in images outside the config enter with
+  // their poses fixed.
+  for (const auto* explicit_points :
+       {&config_.VariablePoints(), &config_.ConstantPoints()}) {
+    for (const point3D_t point3D_id : *explicit_points) {
+      const Point3D& point3D = reconstruction->GetPoint3D(point3D_id);
+      for (const TrackElement& element : point3D.track) {
+        if (config_.HasImage(element.image_id)) {
+          continue;
+        }
+        Image& image = reconstruction->GetImage(element.image_id);
+        if (element.point2D_idx >= image.points2D.size()) {
+          ThrowError("BundleAdjuster: point ", point3D_id, " refers to point2D ",
+                     element.point2D_idx, " of image ", element.image_id,
+                     ", which has ", image.points2D.size());
+        }
+        AddObservation(&image, /*constant_pose=*/true,
+                       image.points2D[element.point2D_idx], reconstruction);
+      }
+    }
+  }
+  ParameterizeProblem(reconstruction);
+
+  BundleAdjustmentSummary summary;
+  summary.num_observations = num_observations_;
+  summary.num_residuals = static_cast<size_t>(problem_->NumResiduals());
+  summary.num_parameter_blocks =
+      static_cast<size_t>(problem_->NumParameterBlocks());
+  std::vector<double*> blocks;
+  problem_->GetParameterBlocks(&blocks);
+  for (double* block : blocks) {
+    if (problem_->IsParameterBlockConstant(block)) {
+      ++summary.num_constant_parameter_blocks;
+    }
+  }
+  summary.num_variable_poses = variable_poses_in_problem_.size();
+  summary.num_variable_points = variable_points_in_problem_.size();
+  summary.num_constant_points = constant_points_in_problem_.size();
+  for (const camera_t camera_id : cameras_in_problem_) {
+    if (IsIntrinsicsConstant(reconstruction->GetCamera(camera_id))) {
+      ++summary.num_constant_cameras;
+    } else {
+      ++summary.num_variable_cameras;
+    }
+  }
+  if (summary.num_residuals == 0) {
+    summary.message = "no observation with a variable parameter";
+    return summary;
+  }
+
+  ceres::Solver::Options solver_options;
+  solver_options.max_num_iterations = options_.max_num_iterations;
+  solver_options.max_linear_solver_iterations =
+      options_.max_linear_solver_iterations;
+  solver_options.function_tolerance = options_.function_tolerance;
+  solver_options.gradient_tolerance = options_.gradient_tolerance;
+  solver_options.parameter_tolerance = options_.parameter_tolerance;
+  solver_options.minimizer_progress_to_stdout = false;
+  solver_options.logging_type = ceres::SILENT;
+
+  using Solver = BundleAdjustmentOptions::LinearSolverType;
+  Solver solver = options_.linear_solver_type;
+  const bool has_sparse =
+      solver_options.sparse_linear_algebra_library_type != ceres::NO_SPARSE;
+  if (solver == Solver::kAuto) {
+    const size_t num_poses = summary.num_variable_poses;
+    if (num_poses <= static_cast<size_t>(options_.max_num_images_dense_schur)) {
+      solver = Solver::kDenseSchur;
+    } else if (num_poses <=
+                   static_cast<size_t>(options_.max_num_images_sparse_schur) &&
+               has_sparse) {
+      solver = Solver::kSparseSchur;
+    } else {
+      solver = Solver::kIterativeSchur;
+    }
+  }
+  switch (solver) {
+    case Solver::kAuto:
+    case Solver::kDenseSchur:
+      solver_options.linear_solver_type = ceres::DENSE_SCHUR;
+      break;
+    case Solver::kSparseSchur:
+      solver_options.linear_solver_type = ceres::SPARSE_SCHUR;
+      break;
+    case Solver::kIterativeSchur:
+      solver_options.linear_solver_type = ceres::ITERATIVE_SCHUR;
+      solver_options.preconditioner_type = ceres::SCHUR_JACOBI;
+      break;
+  }
+
+  int num_threads = options_.num_threads;
+  if (num_threads <= 0) {
+    num_threads = std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  }
+  if (problem_->NumResiduals() < options_.min_num_residuals_for_multi_threading) {
+    num_threads = 1;
+  }
+  solver_options.num_threads = num_threads;
+
+  std::string solver_error;
+  if (!solver_options.IsValid(&solver_error)) {
+    ThrowError("BundleAdjuster: invalid Ceres options: ", solver_error);
+  }
+
+  summary.initial_rms_error_px = RmsReprojectionError(problem_.get());
+  ceres::Solver::Summary ceres_summary;
+  ceres::Solve(solver_options, problem_.get(), &ceres_summary);
+  summary.final_rms_error_px = RmsReprojectionError(problem_.get());
+
+  for (const image_t image_id : variable_poses_in_problem_) {
+    reconstruction->GetImage(image_id).cam_from_world.rotation.normalize();
+  }
+
+  summary.termination = ConvertTermination(ceres_summary.termination_type);
+  summary.message = ceres_summary.message;
+  summary.initial_cost = ceres_summary.initial_cost;
+  summary.final_cost = ceres_summary.final_cost;
+  summary.num_iterations =
+      static_cast<int>(ceres_summary.iterations.size()) - 1;
+  summary.solve_time_s = ceres_summary.total_time_in_seconds;
+  if (options_.print_summary) {
+    LOG(INFO) << summary.BriefReport();
+  }
+  return summary;
+}
+
+BundleAdjustmentSummary BundleAdjust(const BundleAdjustmentOptions& options,
+                                     const BundleAdjustmentConfig& config,
+                                     Reconstruction* reconstruction) {
+  BundleAdjuster adjuster(options, config);
+  return adjuster.Solve(reconstruction);
+}
+
+}  // namespace anchorloc
