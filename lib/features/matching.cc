@@ -5,6 +5,7 @@
 #include <thread>
 #include <vector>
 
+#include "features/matching_kernels.h"
 #include "util/error.h"
 
 namespace anchorloc {
@@ -14,35 +15,11 @@ namespace {
 // while they are scanned right after the GEMM that wrote them.
 constexpr Eigen::Index kTileRows = 256;
 constexpr Eigen::Index kTileCols = 1024;
-// Independent accumulators per row scan, so the compiler can vectorize it.
-constexpr int kLanes = 16;
 // Below this many descriptor pairs a second thread costs more than it saves.
 constexpr double kMinPairsPerThread = 1 << 20;
 
 using FloatDescriptors = Eigen::Matrix<float, Eigen::Dynamic, 128, Eigen::RowMajor>;
 using TileMatrix = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
-
-// Largest and second-largest similarity of one descriptor against a range of
-// others, and the index of the largest (-1 while no similarity is > 0).
-// Equal to COLMAP's sequential scan: best is the first maximum, second the
-// maximum of the remaining values (so a tie gives second == best).
-struct TopTwo {
-  float best = 0.0f;
-  float second = 0.0f;
-  int index = -1;
-};
-
-// Merges the result over later indices into the result over earlier ones,
-// giving what one sequential scan over both ranges would.
-void MergeLater(const TopTwo& later, TopTwo* earlier) {
-  if (later.best > earlier->best) {
-    earlier->second = std::max(earlier->best, later.second);
-    earlier->best = later.best;
-    earlier->index = later.index;
-  } else {
-    earlier->second = std::max(earlier->second, later.best);
-  }
-}
 
 // Per-column TopTwo over the rows seen so far, stored as separate arrays so
 // the column update vectorizes.
@@ -53,56 +30,6 @@ struct ColumnStates {
   std::vector<float> second;
   std::vector<int> index;
 };
-
-// Updates the row states (rows row_begin...) and column states (columns
-// col_begin...) with one tile, visiting values in increasing index order.
-void ScanTile(const SimilarityTile& tile, Eigen::Index row_begin, Eigen::Index col_begin,
-              TopTwo* row_states, ColumnStates* column_states) {
-  const int cols = static_cast<int>(tile.cols());
-  float* col_best = column_states->best.data() + col_begin;
-  float* col_second = column_states->second.data() + col_begin;
-  int* col_index = column_states->index.data() + col_begin;
-  for (Eigen::Index r = 0; r < tile.rows(); ++r) {
-    const float* values = tile.data() + r * cols;
-    const int row_index = static_cast<int>(row_begin + r);
-    float lane_best[kLanes] = {};
-    float lane_second[kLanes] = {};
-    int lane_index[kLanes];
-    std::fill(lane_index, lane_index + kLanes, -1);
-    int c = 0;
-    for (; c + kLanes <= cols; c += kLanes) {
-      for (int l = 0; l < kLanes; ++l) {
-        const float value = values[c + l];
-        lane_second[l] = std::max(lane_second[l], std::min(lane_best[l], value));
-        lane_index[l] = value > lane_best[l] ? c + l : lane_index[l];
-        lane_best[l] = std::max(lane_best[l], value);
-        float& best = col_best[c + l];
-        col_second[c + l] = std::max(col_second[c + l], std::min(best, value));
-        col_index[c + l] = value > best ? row_index : col_index[c + l];
-        best = std::max(best, value);
-      }
-    }
-    TopTwo row_result;
-    for (int l = 0; l < kLanes; ++l) {
-      // Lanes hold interleaved indices; merging them in any order gives the
-      // same best/second values, and the index only matters when best is
-      // unique, where it is the same too.
-      MergeLater(TopTwo{lane_best[l], lane_second[l], lane_index[l]}, &row_result);
-    }
-    for (; c < cols; ++c) {
-      const float value = values[c];
-      MergeLater(TopTwo{value, 0.0f, value > 0.0f ? c : -1}, &row_result);
-      float& best = col_best[c];
-      col_second[c] = std::max(col_second[c], std::min(best, value));
-      col_index[c] = value > best ? row_index : col_index[c];
-      best = std::max(best, value);
-    }
-    if (row_result.index >= 0) {
-      row_result.index += static_cast<int>(col_begin);
-    }
-    MergeLater(row_result, &row_states[row_index]);
-  }
-}
 
 // Scans rows [row_begin, row_end) of descriptors1 against all of descriptors2.
 void ScanRows(const FeatureDescriptors& descriptors1, const FloatDescriptors& descriptors2,
@@ -118,12 +45,16 @@ void ScanRows(const FeatureDescriptors& descriptors1, const FloatDescriptors& de
       SimilarityTile tile(buffer.data(), num_rows, num_cols);
       // Products of uint8 values summed over 128 dimensions stay below 2^24,
       // so float arithmetic yields the exact integer dot products.
-      tile.noalias() = rows1.middleRows(r0 - row_begin, num_rows) *
-                       descriptors2.middleRows(c0, num_cols).transpose();
+      ComputeSimilarityTile(rows1.data() + (r0 - row_begin) * kSiftDescriptorDim, num_rows,
+                            descriptors2.data() + c0 * kSiftDescriptorDim, num_cols,
+                            kSiftDescriptorDim, tile.data());
       if (filter) {
         filter(r0, c0, tile);
       }
-      ScanTile(tile, r0, c0, row_states, column_states);
+      ScanSimilarityTile(tile.data(), static_cast<int>(num_rows), static_cast<int>(num_cols),
+                         static_cast<int>(r0), static_cast<int>(c0), row_states,
+                         column_states->best.data(), column_states->second.data(),
+                         column_states->index.data());
     }
   }
 }

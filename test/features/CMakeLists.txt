@@ -1,5 +1,9 @@
 anchorloc_add_tests(features DEPS anchorloc_features)
 
+# Times our matcher on one pair of a COLMAP database (scripts/benchmark_matching.sh).
+add_executable(features_match_database_pair match_database_pair.cc)
+target_link_libraries(features_match_database_pair PRIVATE anchorloc_features)
+
 # Google Benchmark executables (not run by ctest):
 #   build/test/features/features_matching_benchmark
 find_package(benchmark QUIET)
