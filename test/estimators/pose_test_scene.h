@@ -23,20 +23,27 @@ struct PoseScene {
   double scene_size = 0.0;  // Bounding-box diagonal of points3D (meters).
 };
 
-// A 1920x1080 SIMPLE_RADIAL camera (f = 1000 px, k = -0.05) at a random pose
-// seeing num_points world points at depths [2, 12] m spread over the image.
-// The last round(outlier_ratio * num_points) observations are replaced by
-// random pixels at least 50 px from the true projection; inliers get
-// Gaussian pixel noise of sigma noise_px.
+// The default test camera: 1920x1080 SIMPLE_RADIAL, f = 1000 px, k = -0.05.
+inline Camera DefaultPoseSceneCamera() {
+  Camera camera =
+      Camera::Create(1, CameraModelId::kSimpleRadial, 1000.0, 1920, 1080);
+  camera.params[3] = -0.05;
+  return camera;
+}
+
+// `camera` (1920x1080 pixels) at a random pose seeing num_points world points
+// at depths [2, 12] m spread over the image. The last
+// round(outlier_ratio * num_points) observations are replaced by random
+// pixels at least 50 px from the true projection; inliers get Gaussian pixel
+// noise of sigma noise_px.
 inline PoseScene MakePoseScene(size_t num_points, double outlier_ratio,
-                               double noise_px, uint64_t seed) {
+                               double noise_px, uint64_t seed,
+                               const Camera& camera = DefaultPoseSceneCamera()) {
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> normal(0.0, 1.0);
   std::uniform_real_distribution<double> uniform(0.0, 1.0);
   PoseScene scene;
-  scene.camera = Camera::Create(1, CameraModelId::kSimpleRadial, 1000.0, 1920,
-                                1080);
-  scene.camera.params[3] = -0.05;
+  scene.camera = camera;
   scene.cam_from_world = Rigid3d(
       Eigen::Quaterniond(normal(rng), normal(rng), normal(rng), normal(rng))
           .normalized(),
