@@ -1,0 +1,112 @@
+#include "eval/trajectory_io.h"
+
+#include <cmath>
+#include <fstream>
+#include <iomanip>
+#include <limits>
+
+#include "scene/reconstruction_io.h"
+#include "util/error.h"
+#include "util/file.h"
+#include "util/string.h"
+
+namespace anchorloc {
+namespace fs = std::filesystem;
+namespace {
+
+constexpr int kNumTumFields = 8;
+
+// Parses a whole field as a finite double; throws naming the location otherwise.
+double ParseFiniteDouble(const std::string& field, const std::string& location,
+                         const char* what) {
+  size_t consumed = 0;
+  double value = 0;
+  try {
+    value = std::stod(field, &consumed);
+  } catch (const std::exception&) {
+    consumed = 0;
+  }
+  if (consumed == 0 || consumed != field.size()) {
+    ThrowError(location, ": ", what, " '", field, "' is not a number");
+  }
+  if (!std::isfinite(value)) {
+    ThrowError(location, ": ", what, " '", field, "' is not finite");
+  }
+  return value;
+}
+
+bool HasWhitespace(const std::string& text) {
+  for (const char c : text) {
+    if (std::isspace(static_cast<unsigned char>(c))) return true;
+  }
+  return false;
+}
+
+}  // namespace
+
+Trajectory ReadTumTrajectory(const fs::path& path) {
+  RequireFile(path, "TUM trajectory");
+  const std::vector<std::string> lines = ReadLines(path);
+  Trajectory trajectory;
+  static const char* const kFieldNames[kNumTumFields] = {"name", "tx", "ty", "tz",
+                                                         "qx",   "qy", "qz", "qw"};
+  for (size_t line_index = 0; line_index < lines.size(); ++line_index) {
+    const std::string line = StringTrim(lines[line_index]);
+    if (line.empty() || line[0] == '#') continue;
+    const std::string location = StrCat(path.string(), ": line ", line_index + 1);
+    const std::vector<std::string> fields = SplitWhitespace(line);
+    if (fields.size() != kNumTumFields) {
+      ThrowError(location, ": expected ", kNumTumFields,
+                 " fields 'name tx ty tz qx qy qz qw', found ", fields.size());
+    }
+    double values[kNumTumFields] = {};
+    for (int i = 1; i < kNumTumFields; ++i) {
+      values[i] = ParseFiniteDouble(fields[i], location, kFieldNames[i]);
+    }
+    const Eigen::Vector3d world_center(values[1], values[2], values[3]);
+    // Eigen's constructor takes (w, x, y, z); the file stores x y z w.
+    Eigen::Quaterniond world_from_cam(values[7], values[4], values[5], values[6]);
+    const double norm = world_from_cam.norm();
+    if (norm < 1e-12) ThrowError(location, ": quaternion has zero norm");
+    world_from_cam.coeffs() /= norm;
+    const Rigid3d cam_from_world =
+        Rigid3d(world_from_cam, world_center).Inverse();
+    trajectory.Add(fields[0], cam_from_world, location);
+  }
+  return trajectory;
+}
+
+void WriteTumTrajectory(const Trajectory& trajectory, const fs::path& path) {
+  std::ofstream file(path);
+  if (!file) ThrowError(path.string(), ": cannot open for writing");
+  file << "# TUM trajectory written by anchorloc\n"
+       << "# name tx ty tz qx qy qz qw (camera centre in world, world_from_cam rotation)\n";
+  file << std::setprecision(std::numeric_limits<double>::max_digits10);
+  for (const std::string& name : trajectory.Names()) {
+    if (name.empty() || HasWhitespace(name) || name[0] == '#') {
+      ThrowError(path.string(), ": frame name '", name,
+                 "' is empty, starts with '#' or contains whitespace; TUM cannot store it");
+    }
+    const Rigid3d world_from_cam = trajectory.Find(name)->Inverse();
+    const Eigen::Vector3d& center = world_from_cam.translation;
+    const Eigen::Quaterniond& q = world_from_cam.rotation;
+    file << name << ' ' << center.x() << ' ' << center.y() << ' ' << center.z() << ' '
+         << q.x() << ' ' << q.y() << ' ' << q.z() << ' ' << q.w() << '\n';
+  }
+  file.flush();
+  if (!file) ThrowError(path.string(), ": write error");
+}
+
+Trajectory ReadTrajectory(const fs::path& path) {
+  std::error_code ec;
+  if (fs::is_directory(path, ec)) {
+    return TrajectoryFromReconstruction(ReadReconstruction(path), path.string());
+  }
+  if (!fs::exists(path, ec)) {
+    ThrowError("trajectory ", path.string(),
+               " does not exist (expected a COLMAP model folder or a TUM file)");
+  }
+  return ReadTumTrajectory(path);
+}
+
+}  // namespace anchorloc
