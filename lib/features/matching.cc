@@ -19,7 +19,6 @@ constexpr Eigen::Index kTileCols = 1024;
 constexpr double kMinPairsPerThread = 1 << 20;
 
 using FloatDescriptors = Eigen::Matrix<float, Eigen::Dynamic, 128, Eigen::RowMajor>;
-using TileMatrix = Eigen::Matrix<float, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
 // Per-column TopTwo over the rows seen so far, stored as separate arrays so
 // the column update vectorizes.
