@@ -1,0 +1,310 @@
+#include "eval/evaluation_report.h"
+
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <iomanip>
+#include <sstream>
+
+#include "util/error.h"
+
+namespace anchorloc {
+namespace {
+
+std::string Percent(size_t part, size_t whole) {
+  if (whole == 0) return "n/a";
+  return FormatValue(100.0 * static_cast<double>(part) / static_cast<double>(whole), 1) + "%";
+}
+
+std::string EscapeMarkdownCell(const std::string& text) {
+  std::string escaped;
+  for (const char c : text) {
+    if (c == '|') escaped += '\\';
+    escaped += c;
+  }
+  return escaped;
+}
+
+std::string JsonString(const std::string& text) {
+  std::string quoted = "\"";
+  for (const unsigned char c : text) {
+    switch (c) {
+      case '"':
+        quoted += "\\\"";
+        break;
+      case '\\':
+        quoted += "\\\\";
+        break;
+      case '\n':
+        quoted += "\\n";
+        break;
+      case '\t':
+        quoted += "\\t";
+        break;
+      default:
+        if (c < 0x20) {
+          char buffer[8];
+          std::snprintf(buffer, sizeof(buffer), "\\u%04x", c);
+          quoted += buffer;
+        } else {
+          quoted += static_cast<char>(c);
+        }
+    }
+  }
+  return quoted + "\"";
+}
+
+// A JSON number with round-trip precision, or null for NaN and infinities.
+std::string JsonNumber(double value) {
+  if (!std::isfinite(value)) return "null";
+  std::ostringstream stream;
+  stream << std::setprecision(17) << value;
+  return stream.str();
+}
+
+std::string CsvField(const std::string& text) {
+  if (text.find_first_of(",\"\n\r") == std::string::npos) return text;
+  std::string quoted = "\"";
+  for (const char c : text) {
+    if (c == '"') quoted += '"';
+    quoted += c;
+  }
+  return quoted + "\"";
+}
+
+std::string CsvNumber(double value) {
+  if (std::isnan(value)) return "";
+  std::ostringstream stream;
+  stream << std::setprecision(17) << value;
+  return stream.str();
+}
+
+void WriteFile(const std::filesystem::path& path, const std::string& contents) {
+  std::ofstream file(path, std::ios::binary);
+  if (!file) ThrowError(path.string(), ": cannot open for writing");
+  file << contents;
+  file.flush();
+  if (!file) ThrowError(path.string(), ": write error");
+}
+
+std::string ThresholdText(double threshold_mm) {
+  std::ostringstream stream;
+  stream << threshold_mm;
+  return stream.str();
+}
+
+}  // namespace
+
+std::string FormatCount(size_t count) {
+  std::string digits = std::to_string(count);
+  std::string grouped;
+  for (size_t i = 0; i < digits.size(); ++i) {
+    if (i > 0 && (digits.size() - i) % 3 == 0) grouped += ',';
+    grouped += digits[i];
+  }
+  return grouped;
+}
+
+std::string FormatValue(double value, int decimals) {
+  if (std::isnan(value)) return "n/a";
+  char buffer[64];
+  std::snprintf(buffer, sizeof(buffer), "%.*f", decimals, value);
+  return buffer;
+}
+
+std::string FormatResultsTable(const std::vector<EstimateEvaluation>& evaluations,
+                               const EvaluationOptions& options) {
+  const std::string largest = ThresholdText(options.thresholds_mm.back());
+  std::vector<std::string> header = {"Method", "#Cameras", "Mean error [mm]",
+                                     "Median error [mm]", "Median rot. error [deg]"};
+  for (const double threshold : options.thresholds_mm) {
+    header.push_back("<= " + ThresholdText(threshold) + " mm");
+  }
+  header.push_back("Wrong (> " + largest + " mm)");
+
+  std::vector<std::vector<std::string>> rows;
+  for (const EstimateEvaluation& evaluation : evaluations) {
+    const EstimateSummary& summary = evaluation.summary;
+    std::vector<std::string> row = {
+        EscapeMarkdownCell(evaluation.label),
+        FormatCount(summary.num_registered) + " (" +
+            Percent(summary.num_registered, summary.num_frames) + ")",
+        FormatValue(summary.mean_position_error_mm, 2),
+        FormatValue(summary.median_position_error_mm, 2),
+        FormatValue(summary.median_rotation_error_deg, 2)};
+    for (const size_t count : summary.num_within_threshold) {
+      row.push_back(evaluation.alignment.success ? Percent(count, summary.num_with_truth)
+                                                 : "n/a");
+    }
+    row.push_back(evaluation.alignment.success ? FormatCount(summary.num_wrong) : "n/a");
+    rows.push_back(std::move(row));
+  }
+
+  std::vector<size_t> widths(header.size(), 3);
+  for (size_t c = 0; c < header.size(); ++c) {
+    widths[c] = std::max(widths[c], header[c].size());
+    for (const auto& row : rows) widths[c] = std::max(widths[c], row[c].size());
+  }
+  std::ostringstream table;
+  // The label column is left-aligned, numbers right-aligned.
+  auto write_row = [&](const std::vector<std::string>& cells) {
+    table << '|';
+    for (size_t c = 0; c < cells.size(); ++c) {
+      table << ' ' << (c == 0 ? std::left : std::right) << std::setw(widths[c]) << cells[c]
+            << " |";
+    }
+    table << '\n';
+  };
+  write_row(header);
+  table << '|';
+  for (size_t c = 0; c < header.size(); ++c) {
+    table << (c == 0 ? ' ' + std::string(widths[c], '-') + " |"
+                     : ' ' + std::string(widths[c] - 1, '-') + ": |");
+  }
+  table << '\n';
+  for (const auto& row : rows) write_row(row);
+  return table.str();
+}
+
+void WriteMetricsJson(const std::vector<EstimateEvaluation>& evaluations,
+                      const EvaluationOptions& options, const EvaluationInputs& inputs,
+                      const std::filesystem::path& path) {
+  std::ostringstream json;
+  json << "{\n";
+  json << "  \"ground_truth_path\": " << JsonString(inputs.ground_truth_path) << ",\n";
+  json << "  \"image_list_path\": " << JsonString(inputs.image_list_path) << ",\n";
+  json << "  \"reference_path\": " << JsonString(inputs.reference_path) << ",\n";
+  json << "  \"num_truth_frames\": " << inputs.num_truth_frames << ",\n";
+  json << "  \"num_excluded_reference_frames\": " << inputs.num_excluded_reference_frames
+       << ",\n";
+  json << "  \"alignment\": " << JsonString(AlignmentTypeName(options.alignment)) << ",\n";
+  json << "  \"alignment_max_error_mm\": " << JsonNumber(options.alignment_max_error_mm)
+       << ",\n";
+  json << "  \"mm_per_unit\": " << JsonNumber(options.mm_per_unit) << ",\n";
+  json << "  \"thresholds_mm\": [";
+  for (size_t t = 0; t < options.thresholds_mm.size(); ++t) {
+    json << (t > 0 ? ", " : "") << JsonNumber(options.thresholds_mm[t]);
+  }
+  json << "],\n  \"estimates\": [";
+  for (size_t e = 0; e < evaluations.size(); ++e) {
+    const EstimateEvaluation& evaluation = evaluations[e];
+    const EstimateSummary& summary = evaluation.summary;
+    const AlignmentResult& alignment = evaluation.alignment;
+    const Sim3d& sim3 = alignment.truth_from_estimate_world;
+    json << (e > 0 ? "," : "") << "\n    {\n";
+    json << "      \"label\": " << JsonString(evaluation.label) << ",\n";
+    json << "      \"path\": "
+         << JsonString(e < inputs.estimate_paths.size() ? inputs.estimate_paths[e] : "")
+         << ",\n";
+    json << "      \"alignment\": {\"type\": " << JsonString(AlignmentTypeName(alignment.type))
+         << ", \"success\": " << (alignment.success ? "true" : "false")
+         << ", \"num_common_frames\": " << alignment.num_common_frames
+         << ", \"num_inliers\": " << alignment.num_inliers
+         << ", \"scale\": " << JsonNumber(sim3.scale) << ", \"rotation_wxyz\": ["
+         << JsonNumber(sim3.rotation.w()) << ", " << JsonNumber(sim3.rotation.x()) << ", "
+         << JsonNumber(sim3.rotation.y()) << ", " << JsonNumber(sim3.rotation.z())
+         << "], \"translation\": [" << JsonNumber(sim3.translation.x()) << ", "
+         << JsonNumber(sim3.translation.y()) << ", " << JsonNumber(sim3.translation.z())
+         << "]},\n";
+    json << "      \"num_frames\": " << summary.num_frames << ",\n";
+    json << "      \"num_with_truth\": " << summary.num_with_truth << ",\n";
+    json << "      \"num_registered\": " << summary.num_registered << ",\n";
+    json << "      \"registered_percent\": "
+         << JsonNumber(summary.num_frames == 0
+                           ? NAN
+                           : 100.0 * summary.num_registered / summary.num_frames)
+         << ",\n";
+    json << "      \"num_measured\": " << summary.num_measured << ",\n";
+    json << "      \"mean_position_error_mm\": " << JsonNumber(summary.mean_position_error_mm)
+         << ",\n";
+    json << "      \"median_position_error_mm\": "
+         << JsonNumber(summary.median_position_error_mm) << ",\n";
+    json << "      \"mean_rotation_error_deg\": " << JsonNumber(summary.mean_rotation_error_deg)
+         << ",\n";
+    json << "      \"median_rotation_error_deg\": "
+         << JsonNumber(summary.median_rotation_error_deg) << ",\n";
+    json << "      \"within_thresholds\": [";
+    for (size_t t = 0; t < summary.num_within_threshold.size(); ++t) {
+      const size_t count = summary.num_within_threshold[t];
+      json << (t > 0 ? ", " : "") << "{\"threshold_mm\": "
+           << JsonNumber(options.thresholds_mm[t]) << ", \"count\": " << count
+           << ", \"percent\": "
+           << JsonNumber(summary.num_with_truth == 0
+                             ? NAN
+                             : 100.0 * count / summary.num_with_truth)
+           << "}";
+    }
+    json << "],\n";
+    json << "      \"num_wrong\": " << summary.num_wrong << "\n    }";
+  }
+  json << "\n  ]\n}\n";
+  WriteFile(path, json.str());
+}
+
+void WriteErrorsCsv(const std::vector<EstimateEvaluation>& evaluations,
+                    const std::filesystem::path& path) {
+  std::ostringstream csv;
+  csv << "estimate,frame_index,image_name,has_truth,registered,alignment_inlier,"
+         "position_error_mm,rotation_error_deg\n";
+  for (const EstimateEvaluation& evaluation : evaluations) {
+    for (const FrameEvaluation& frame : evaluation.frames) {
+      csv << CsvField(evaluation.label) << ',' << frame.frame_index << ','
+          << CsvField(frame.name) << ',' << int(frame.has_truth) << ','
+          << int(frame.registered) << ',' << int(frame.alignment_inlier) << ','
+          << CsvNumber(frame.position_error_mm) << ',' << CsvNumber(frame.rotation_error_deg)
+          << '\n';
+    }
+  }
+  WriteFile(path, csv.str());
+}
+
+void WriteReportMarkdown(const std::vector<EstimateEvaluation>& evaluations,
+                         const EvaluationOptions& options, const EvaluationInputs& inputs,
+                         const std::vector<std::string>& plot_files,
+                         const std::filesystem::path& path) {
+  const size_t num_frames = evaluations.empty() ? 0 : evaluations.front().summary.num_frames;
+  const size_t num_with_truth =
+      evaluations.empty() ? 0 : evaluations.front().summary.num_with_truth;
+  std::ostringstream md;
+  md << "# Trajectory evaluation\n\n";
+  md << "- Ground truth: `" << inputs.ground_truth_path << "` ("
+     << FormatCount(inputs.num_truth_frames) << " frames)\n";
+  if (!inputs.reference_path.empty()) {
+    md << "- Reference model: `" << inputs.reference_path << "` ("
+       << FormatCount(inputs.num_excluded_reference_frames)
+       << " of its images excluded from the evaluation)\n";
+  }
+  md << "- Evaluated frames: " << FormatCount(num_frames)
+     << (inputs.image_list_path.empty() ? " (every truth frame"
+                                        : " (listed in `" + inputs.image_list_path + "`")
+     << (inputs.reference_path.empty() ? ")" : ", minus reference images)") << "; "
+     << FormatCount(num_with_truth) << " with truth\n";
+  md << "- Alignment: " << AlignmentTypeName(options.alignment);
+  if (options.alignment != AlignmentType::kNone) {
+    md << " (Umeyama in RANSAC on camera centres, inlier threshold "
+       << ThresholdText(options.alignment_max_error_mm) << " mm)";
+  }
+  md << "\n- Units: " << ThresholdText(options.mm_per_unit) << " mm per model unit\n\n";
+  md << "## Results\n\n" << FormatResultsTable(evaluations, options) << "\n";
+  md << "#Cameras: evaluated frames the estimate holds (percentage of the evaluated "
+        "frames). Errors: over registered frames with truth; position error is the "
+        "distance between camera centres, rotation error the angle of R_est^T R_gt. "
+        "Threshold columns: share of the evaluated frames with truth within the "
+        "threshold (unregistered frames count as failures). Wrong: registered frames "
+        "beyond the largest threshold.\n\n";
+  md << "## Alignment\n\n| Estimate | Type | Aligned | Common frames | Inliers | Scale |\n"
+     << "| --- | --- | --- | ---: | ---: | ---: |\n";
+  for (const EstimateEvaluation& evaluation : evaluations) {
+    const AlignmentResult& alignment = evaluation.alignment;
+    md << "| " << EscapeMarkdownCell(evaluation.label) << " | "
+       << AlignmentTypeName(alignment.type) << " | " << (alignment.success ? "yes" : "no")
+       << " | " << FormatCount(alignment.num_common_frames) << " | "
+       << FormatCount(alignment.num_inliers) << " | "
+       << FormatValue(alignment.truth_from_estimate_world.scale, 6) << " |\n";
+  }
+  md << "\n## Plots\n\n";
+  for (const std::string& file : plot_files) md << "![" << file << "](" << file << ")\n\n";
+  WriteFile(path, md.str());
+}
+
+}  // namespace anchorloc

@@ -1,0 +1,53 @@
+// Text outputs of a trajectory evaluation: the results table (markdown, for
+// stdout and docs), metrics.json, errors.csv and report.md.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "eval/trajectory_evaluation.h"
+
+namespace anchorloc {
+
+// Where the evaluated data came from, recorded in the reports.
+struct EvaluationInputs {
+  std::string ground_truth_path;
+  std::vector<std::string> estimate_paths;  // one per evaluation, same order
+  std::string image_list_path;              // empty if not given
+  std::string reference_path;               // empty if not given
+  size_t num_truth_frames = 0;
+  size_t num_excluded_reference_frames = 0;  // frames dropped as reference images
+};
+
+// Formats a count with thousands separators: 2247 -> "2,247".
+std::string FormatCount(size_t count);
+
+// Formats a value with `decimals` decimals, or "n/a" if NaN.
+std::string FormatValue(double value, int decimals);
+
+// The results table as GitHub markdown, one row per estimate: #Cameras (%),
+// mean and median position error [mm], median rotation error [deg], the
+// share within each threshold and the count beyond the largest. Columns are
+// padded so that the raw text reads as a table too.
+std::string FormatResultsTable(const std::vector<EstimateEvaluation>& evaluations,
+                               const EvaluationOptions& options);
+
+// Writes metrics.json: inputs, options and each estimate's alignment and summary.
+void WriteMetricsJson(const std::vector<EstimateEvaluation>& evaluations,
+                      const EvaluationOptions& options, const EvaluationInputs& inputs,
+                      const std::filesystem::path& path);
+
+// Writes errors.csv: one row per estimate and evaluated frame; errors empty
+// when not measured.
+void WriteErrorsCsv(const std::vector<EstimateEvaluation>& evaluations,
+                    const std::filesystem::path& path);
+
+// Writes report.md: inputs, the table, alignment details and the plots
+// (PNG files named in `plot_files`, relative to the report).
+void WriteReportMarkdown(const std::vector<EstimateEvaluation>& evaluations,
+                         const EvaluationOptions& options, const EvaluationInputs& inputs,
+                         const std::vector<std::string>& plot_files,
+                         const std::filesystem::path& path);
+
+}  // namespace anchorloc

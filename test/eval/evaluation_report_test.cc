@@ -1,0 +1,106 @@
+#include "eval/evaluation_report.h"
+
+#include <gtest/gtest.h>
+
+#include "eval/eval_test_util.h"
+#include "support/test_support.h"
+#include "util/file.h"
+#include "util/string.h"
+
+namespace anchorloc {
+namespace {
+
+// Two estimates of a 10-frame truth: one exact but missing frames 8 and 9, one
+// with frame 3 off by 1.5 mm and frame 4 off by 30 mm.
+std::vector<EstimateEvaluation> MakeEvaluations(const EvaluationOptions& options) {
+  const Trajectory truth = test::MakeHelixTrajectory(10);
+  Trajectory partial;
+  for (size_t i = 0; i < 8; ++i) partial.Add(test::FrameName(i), *truth.Find(test::FrameName(i)));
+  Trajectory noisy;
+  for (size_t i = 0; i < 10; ++i) {
+    Rigid3d world_from_cam = truth.Find(test::FrameName(i))->Inverse();
+    if (i == 3) world_from_cam.translation.x() += 1.5;
+    if (i == 4) world_from_cam.translation.y() += 30;
+    noisy.Add(test::FrameName(i), world_from_cam.Inverse());
+  }
+  const auto frames = SelectEvaluationFrames(truth, {}, {});
+  return {EvaluateEstimate(truth, partial, frames, options, "Partial"),
+          EvaluateEstimate(truth, noisy, frames, options, "Noisy, with comma")};
+}
+
+TEST(EvaluationReport, FormatsCountsAndValues) {
+  EXPECT_EQ(FormatCount(0), "0");
+  EXPECT_EQ(FormatCount(999), "999");
+  EXPECT_EQ(FormatCount(2247), "2,247");
+  EXPECT_EQ(FormatCount(1234567), "1,234,567");
+  EXPECT_EQ(FormatValue(0.4249, 2), "0.42");
+  EXPECT_EQ(FormatValue(std::nan(""), 2), "n/a");
+}
+
+TEST(EvaluationReport, TableIsMarkdownWithOneRowPerEstimate) {
+  const EvaluationOptions options;
+  const std::string table = FormatResultsTable(MakeEvaluations(options), options);
+  const std::vector<std::string> lines = StringSplit(StringTrim(table), "\n");
+  ASSERT_EQ(lines.size(), 4u);  // header, alignment row, two estimates
+  for (const std::string& line : lines) {
+    EXPECT_TRUE(StringStartsWith(line, "| ") && StringEndsWith(line, " |")) << line;
+    EXPECT_EQ(line.size(), lines[0].size()) << "columns padded to equal width";
+  }
+  EXPECT_NE(lines[0].find("| Method "), std::string::npos);
+  EXPECT_NE(lines[0].find("<= 1 mm"), std::string::npos);
+  EXPECT_NE(lines[0].find("Wrong (> 5 mm)"), std::string::npos);
+  EXPECT_NE(lines[1].find("---: |"), std::string::npos);
+  // Partial: 8 of 10 registered, all exact; shares over the 10 truth frames.
+  const std::vector<std::string> partial = StringSplit(lines[2], "|");
+  EXPECT_EQ(StringTrim(partial[1]), "Partial");
+  EXPECT_EQ(StringTrim(partial[2]), "8 (80.0%)");
+  EXPECT_EQ(StringTrim(partial[3]), "0.00");
+  EXPECT_EQ(StringTrim(partial[6]), "80.0%");
+  EXPECT_EQ(StringTrim(partial[9]), "0");
+  // Noisy: mean (1.5 + 30) / 10, median 0, 8 within 1 mm, 9 within 2 and 5, one wrong.
+  const std::vector<std::string> noisy = StringSplit(lines[3], "|");
+  EXPECT_EQ(StringTrim(noisy[2]), "10 (100.0%)");
+  EXPECT_EQ(StringTrim(noisy[3]), "3.15");
+  EXPECT_EQ(StringTrim(noisy[4]), "0.00");
+  EXPECT_EQ(StringTrim(noisy[6]), "80.0%");
+  EXPECT_EQ(StringTrim(noisy[7]), "90.0%");
+  EXPECT_EQ(StringTrim(noisy[8]), "90.0%");
+  EXPECT_EQ(StringTrim(noisy[9]), "1");
+}
+
+TEST(EvaluationReport, WritesJsonCsvAndMarkdown) {
+  test::TempDir dir("report");
+  const EvaluationOptions options;
+  const auto evaluations = MakeEvaluations(options);
+  EvaluationInputs inputs;
+  inputs.ground_truth_path = "gt \"model\"";
+  inputs.estimate_paths = {"a", "b"};
+  inputs.num_truth_frames = 10;
+  WriteMetricsJson(evaluations, options, inputs, dir / "metrics.json");
+  WriteErrorsCsv(evaluations, dir / "errors.csv");
+  WriteReportMarkdown(evaluations, options, inputs, {"plot.png"}, dir / "report.md");
+
+  const std::string json = ReadFileContents(dir / "metrics.json");
+  EXPECT_NE(json.find("\"ground_truth_path\": \"gt \\\"model\\\"\""), std::string::npos);
+  EXPECT_NE(json.find("\"num_registered\": 8,"), std::string::npos);
+  EXPECT_NE(json.find("\"mean_position_error_mm\": 3.15"), std::string::npos);
+  EXPECT_NE(json.find("{\"threshold_mm\": 2, \"count\": 9, \"percent\": 90}"),
+            std::string::npos);
+  EXPECT_EQ(json.find("nan"), std::string::npos);
+
+  const std::vector<std::string> csv = ReadLines(dir / "errors.csv");
+  ASSERT_EQ(csv.size(), 1u + 2 * 10);
+  EXPECT_EQ(csv[0],
+            "estimate,frame_index,image_name,has_truth,registered,alignment_inlier,"
+            "position_error_mm,rotation_error_deg");
+  EXPECT_EQ(csv[9], "Partial,8,frame_000008.png,1,0,0,,");
+  EXPECT_TRUE(StringStartsWith(csv[15], "\"Noisy, with comma\",4,frame_000004.png,1,1,0,30"))
+      << csv[15];
+
+  const std::string md = ReadFileContents(dir / "report.md");
+  EXPECT_NE(md.find(FormatResultsTable(evaluations, options)), std::string::npos);
+  EXPECT_NE(md.find("![plot.png](plot.png)"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace anchorloc
