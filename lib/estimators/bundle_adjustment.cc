@@ -333,6 +333,8 @@ BundleAdjustmentSummary BundleAdjuster::Solve(Reconstruction* reconstruction) {
   variable_poses_in_problem_.clear();
   num_observations_ = 0;
 
+  // The previous problem refers to the previous loss function: drop it first.
+  problem_.reset();
   loss_function_ = CreateLossFunction(options_);
   ceres::Problem::Options problem_options;
   problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;

@@ -277,4 +277,25 @@ std::optional<Eigen::Vector3d> TriangulatePoint(
   return point3D;
 }
 
+std::optional<Eigen::Vector3d> TriangulateTrack(
+    const Reconstruction& reconstruction,
+    const std::vector<TrackElement>& track,
+    const TriangulationOptions& options) {
+  std::vector<TriangulationObservation> observations;
+  observations.reserve(track.size());
+  for (const TrackElement& element : track) {
+    const Image& image = reconstruction.GetImage(element.image_id);
+    if (element.point2D_idx >= image.points2D.size()) {
+      ThrowError("TriangulateTrack: image ", element.image_id, " has no point2D ",
+                 element.point2D_idx, " (it has ", image.points2D.size(), ")");
+    }
+    TriangulationObservation observation;
+    observation.cam_from_world = image.cam_from_world;
+    observation.camera = &reconstruction.GetCamera(image.camera_id);
+    observation.point2D = image.points2D[element.point2D_idx].xy;
+    observations.push_back(observation);
+  }
+  return TriangulatePoint(observations, options);
+}
+
 }  // namespace anchorloc

@@ -15,6 +15,8 @@
 
 #include "geometry/rigid3.h"
 #include "scene/camera.h"
+#include "scene/point3d.h"
+#include "scene/reconstruction.h"
 
 namespace anchorloc {
 
@@ -100,6 +102,14 @@ struct TriangulationObservation {
 // options.Check() fails or an observation has no camera.
 std::optional<Eigen::Vector3d> TriangulatePoint(
     const std::vector<TriangulationObservation>& observations,
+    const TriangulationOptions& options);
+
+// TriangulatePoint on the observations of a track in `reconstruction` (its
+// images' poses, cameras and keypoints). Throws anchorloc::Error if an image
+// is missing or a keypoint index is out of range.
+std::optional<Eigen::Vector3d> TriangulateTrack(
+    const Reconstruction& reconstruction,
+    const std::vector<TrackElement>& track,
     const TriangulationOptions& options);
 
 // Largest pairwise triangulation angle in radians over all pairs of poses.

@@ -6,6 +6,7 @@
 
 #include <gtest/gtest.h>
 
+#include "estimators/track_builder.h"
 #include "util/error.h"
 
 namespace anchorloc {
@@ -320,6 +321,49 @@ TEST(TriangulationTest, TriangulatePointPreconditions) {
   EXPECT_THROW(TriangulatePoint(observations, bad), Error);
   observations[1].camera = nullptr;
   EXPECT_THROW(TriangulatePoint(observations, TriangulationOptions()), Error);
+}
+
+TEST(TriangulationTest, TracksFromMatchesTriangulateInAReconstruction) {
+  // Three images see 20 points; keypoint k of every image is point k. Matches
+  // (1,2) and (2,3) chain into tracks that TriangulateTrack recovers.
+  std::mt19937 rng(19);
+  Reconstruction reconstruction;
+  reconstruction.AddCamera(MakeSimpleRadialCamera());
+  const std::vector<Rigid3d> poses = MakePoses(3, &rng);
+  std::vector<Eigen::Vector3d> points;
+  for (int k = 0; k < 20; ++k) points.push_back(RandomPoint(&rng));
+  for (image_t image_id = 1; image_id <= 3; ++image_id) {
+    Image image;
+    image.image_id = image_id;
+    image.name = "image" + std::to_string(image_id);
+    image.camera_id = 2;
+    image.cam_from_world = poses[image_id - 1];
+    for (const Eigen::Vector3d& point : points) {
+      Point2D point2D;
+      point2D.xy = reconstruction.GetCamera(2).ImgFromCam(image.cam_from_world * point);
+      image.points2D.push_back(point2D);
+    }
+    reconstruction.AddImage(image);
+  }
+  PairwiseMatches matches(20, 2);
+  for (int k = 0; k < 20; ++k) matches.row(k) << k, k;
+  TrackBuilder builder;
+  builder.AddMatches(1, 2, matches);
+  builder.AddMatches(2, 3, matches);
+  const auto tracks = builder.Build(TrackBuilderOptions());
+  ASSERT_EQ(tracks.size(), 20u);
+  for (const auto& track : tracks) {
+    ASSERT_EQ(track.size(), 3u);
+    const std::optional<Eigen::Vector3d> point =
+        TriangulateTrack(reconstruction, track, TriangulationOptions());
+    ASSERT_TRUE(point.has_value());
+    EXPECT_LT((*point - points[track[0].point2D_idx]).norm(), 1e-8);
+  }
+  TrackElement bad;
+  bad.image_id = 1;
+  bad.point2D_idx = 20;
+  EXPECT_THROW(TriangulateTrack(reconstruction, {tracks[0][0], bad}, TriangulationOptions()),
+               Error);
 }
 
 }  // namespace
