@@ -1,13 +1,13 @@
 #include "synthetic/png_io.h"
 
-#include <png.h>
-
 #include <cerrno>
 #include <csetjmp>
 #include <cstdio>
 #include <cstring>
 #include <string>
 #include <vector>
+
+#include <png.h>
 
 #include "util/error.h"
 

@@ -2,9 +2,10 @@
 // at a SyntheticScene, lit by a point light at the camera centre.
 #pragma once
 
-#include <Eigen/Core>
 #include <cstdint>
 #include <vector>
+
+#include <Eigen/Core>
 
 #include "geometry/rigid3.h"
 #include "scene/camera.h"

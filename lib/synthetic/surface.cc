@@ -1,8 +1,9 @@
 #include "synthetic/surface.h"
 
-#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+
+#include <Eigen/Geometry>
 
 #include "util/error.h"
 

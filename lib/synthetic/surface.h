@@ -3,8 +3,9 @@
 // and maps them both ways to 3D, so ground truth is exact.
 #pragma once
 
-#include <Eigen/Core>
 #include <optional>
+
+#include <Eigen/Core>
 
 #include "synthetic/texture.h"
 

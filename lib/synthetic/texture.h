@@ -3,9 +3,10 @@
 // view (what SIFT matching and exact ground truth need).
 #pragma once
 
-#include <Eigen/Core>
 #include <memory>
 #include <vector>
+
+#include <Eigen/Core>
 
 namespace anchorloc {
 

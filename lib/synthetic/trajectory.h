@@ -2,9 +2,10 @@
 // poses sampled over a frame's exposure (for motion blur).
 #pragma once
 
-#include <Eigen/Core>
 #include <functional>
 #include <vector>
+
+#include <Eigen/Core>
 
 #include "geometry/rigid3.h"
 

@@ -1,8 +1,8 @@
 #include "synthetic/png_io.h"
 
-#include <gtest/gtest.h>
-
 #include <fstream>
+
+#include <gtest/gtest.h>
 
 #include "support/test_support.h"
 #include "util/error.h"

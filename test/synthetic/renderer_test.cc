@@ -1,12 +1,13 @@
 #include "synthetic/renderer.h"
 
-#include <gtest/gtest.h>
-
-#include <Eigen/Geometry>
 #include <cmath>
 #include <memory>
 #include <random>
 
+#include <Eigen/Geometry>
+#include <gtest/gtest.h>
+
+#include "synthetic/dark_centroid.h"
 #include "synthetic/trajectory.h"
 #include "util/error.h"
 
@@ -108,29 +109,6 @@ TEST(Renderer, RayThroughProjectedPointHitsIt) {
   EXPECT_GT(num_checked, 1000);
 }
 
-// Intensity-weighted centroid of a dark blob: weights are the darkness below
-// the brightest pixel within `radius` px of `guess`; pixel (c, r) sits at its
-// centre (c + 0.5, r + 0.5).
-Eigen::Vector2d DarkCentroid(const Bitmap& bitmap, const Eigen::Vector2d& guess, double radius) {
-  std::vector<std::pair<Eigen::Vector2d, double>> samples;
-  double brightest = 0.0;
-  for (int row = 0; row < bitmap.height; ++row) {
-    for (int column = 0; column < bitmap.width; ++column) {
-      const Eigen::Vector2d center(column + 0.5, row + 0.5);
-      if ((center - guess).norm() > radius) continue;
-      brightest = std::max(brightest, static_cast<double>(bitmap.At(column, row)));
-      samples.emplace_back(center, bitmap.At(column, row));
-    }
-  }
-  Eigen::Vector2d sum = Eigen::Vector2d::Zero();
-  double weight_sum = 0.0;
-  for (const auto& [center, value] : samples) {
-    sum += (brightest - value) * center;
-    weight_sum += brightest - value;
-  }
-  return weight_sum > 0.0 ? Eigen::Vector2d(sum / weight_sum) : guess;
-}
-
 // Largest distance (px) between a rendered marker's dark centroid and the
 // projection of its centre, over a 7 x 5 grid of markers (dark 8 mm discs on
 // bright 20 mm rings) on a wall 300 mm ahead, for markers fully in view.
@@ -164,7 +142,7 @@ double MaxMarkerError(const Camera& camera, const Rigid3d& cam_from_world,
         pixel.x() > camera.width - radius_px - 2 || pixel.y() > camera.height - radius_px - 2) {
       continue;
     }
-    max_error = std::max(max_error, (DarkCentroid(bitmap, pixel, radius_px) - pixel).norm());
+    max_error = std::max(max_error, (test::DarkCentroid(bitmap, pixel, radius_px) - pixel).norm());
     ++num_checked;
   }
   EXPECT_GE(num_checked, 20);

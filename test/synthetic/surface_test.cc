@@ -1,11 +1,11 @@
 #include "synthetic/surface.h"
 
-#include <gtest/gtest.h>
-
-#include <Eigen/Geometry>
 #include <cmath>
 #include <memory>
 #include <random>
+
+#include <Eigen/Geometry>
+#include <gtest/gtest.h>
 
 #include "synthetic/synthetic_scene.h"
 #include "util/error.h"

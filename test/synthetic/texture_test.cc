@@ -1,10 +1,10 @@
 #include "synthetic/texture.h"
 
-#include <gtest/gtest.h>
-
-#include <Eigen/Geometry>
 #include <cmath>
 #include <memory>
+
+#include <Eigen/Geometry>
+#include <gtest/gtest.h>
 
 #include "util/error.h"
 
