@@ -1,8 +1,13 @@
 anchorloc_add_tests(features DEPS anchorloc_features)
+# The comparison with real colmap renders its images with the synthetic layer.
+target_link_libraries(features_colmap_matching_test PRIVATE anchorloc_synthetic)
 
 # Times our matcher on one pair of a COLMAP database (scripts/benchmark_matching.sh).
 add_executable(features_match_database_pair match_database_pair.cc)
 target_link_libraries(features_match_database_pair PRIVATE anchorloc_features)
+
+add_executable(features_render_test_scene render_test_scene.cc)
+target_link_libraries(features_render_test_scene PRIVATE anchorloc_synthetic)
 
 # Google Benchmark executables (not run by ctest):
 #   build/test/features/features_matching_benchmark
