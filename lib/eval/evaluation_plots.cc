@@ -55,6 +55,21 @@ double ClampToAxis(double value, const AxisScale& axis) {
   return std::clamp(value, axis.min, axis.max);
 }
 
+// The label of a log error axis; says so when tiny errors sit on its edge.
+std::string ErrorAxisLabel(const std::vector<EstimateEvaluation>& evaluations,
+                           const AxisScale& axis) {
+  bool clamped = false;
+  for (const EstimateEvaluation& evaluation : evaluations) {
+    for (const FrameEvaluation& frame : evaluation.frames) {
+      clamped = clamped || frame.position_error_mm < axis.min;
+    }
+  }
+  const std::string label = "position error [mm] (log scale";
+  if (!clamped) return label + ")";
+  const std::string edge = FormatTickLabel(axis.min);
+  return StrCat(label, "; below ", edge, " drawn at ", edge, ")");
+}
+
 std::string PanelLetter(size_t index) {
   return StrCat("(", static_cast<char>('a' + index % 26), ") ");
 }
@@ -245,7 +260,7 @@ void WriteErrorByFramePlot(const std::vector<EstimateEvaluation>& evaluations,
   panel.height = kPanelHeight;
   panel.x = {-0.5, std::max<double>(num_frames, 1) - 0.5, false};
   panel.y = ErrorAxis(evaluations, options);
-  DrawPanelAxes(canvas, panel, "", "position error [mm] (log scale)",
+  DrawPanelAxes(canvas, panel, "", ErrorAxisLabel(evaluations, panel.y),
                 "Position error against frame index", AxesStyle{false, true});
 
   canvas.SetLineWidth(1.0);
@@ -321,7 +336,7 @@ void WriteCumulativeErrorPlot(const std::vector<EstimateEvaluation>& evaluations
   panel.height = kPanelHeight;
   panel.x = ErrorAxis(evaluations, options);
   panel.y = {0, 100, false};
-  DrawPanelAxes(canvas, panel, "position error [mm] (log scale)",
+  DrawPanelAxes(canvas, panel, ErrorAxisLabel(evaluations, panel.x),
                 "frames within error [%]", "Cumulative position error");
 
   canvas.SetLineWidth(1.0);
@@ -330,8 +345,9 @@ void WriteCumulativeErrorPlot(const std::vector<EstimateEvaluation>& evaluations
   for (const double threshold : options.thresholds_mm) {
     const double px = panel.ToPixel(threshold, 0).x();
     canvas.Line(px, panel.top, px, panel.top + panel.height);
-    canvas.Text(StrCat(FormatTickLabel(threshold), " mm"), px + 3, panel.top + panel.height - 4,
-                11, TextAlign::kStart, TextAlign::kEnd);
+    // Vertical, reading upwards from below the top edge, right of the line.
+    canvas.Text(StrCat(FormatTickLabel(threshold), " mm"), px + 3, panel.top + 4, 11,
+                TextAlign::kEnd, TextAlign::kStart, /*vertical=*/true);
   }
   canvas.SetDash(0, 0);
   canvas.ClipRect(panel.left, panel.top, panel.width, panel.height);

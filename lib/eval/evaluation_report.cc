@@ -286,11 +286,11 @@ void WriteReportMarkdown(const std::vector<EstimateEvaluation>& evaluations,
   }
   md << "\n- Units: " << ThresholdText(options.mm_per_unit) << " mm per model unit\n\n";
   md << "## Results\n\n" << FormatResultsTable(evaluations, options) << "\n";
-  md << "#Cameras: evaluated frames the estimate holds (percentage of the evaluated "
-        "frames). Errors: over registered frames with truth; position error is the "
+  md << "**#Cameras**: evaluated frames the estimate holds (percentage of the evaluated "
+        "frames). **Errors**: over registered frames with truth; position error is the "
         "distance between camera centres, rotation error the angle of R_est^T R_gt. "
-        "Threshold columns: share of the evaluated frames with truth within the "
-        "threshold (unregistered frames count as failures). Wrong: registered frames "
+        "**Threshold columns**: share of the evaluated frames with truth within the "
+        "threshold (unregistered frames count as failures). **Wrong**: registered frames "
         "beyond the largest threshold.\n\n";
   md << "## Alignment\n\n| Estimate | Type | Aligned | Common frames | Inliers | Scale |\n"
      << "| --- | --- | --- | ---: | ---: | ---: |\n";

@@ -4,6 +4,7 @@
 #include <fstream>
 #include <iomanip>
 #include <limits>
+#include <unordered_map>
 
 #include "scene/reconstruction_io.h"
 #include "util/error.h"
@@ -95,6 +96,24 @@ void WriteTumTrajectory(const Trajectory& trajectory, const fs::path& path) {
   }
   file.flush();
   if (!file) ThrowError(path.string(), ": write error");
+}
+
+std::vector<std::string> ReadImageList(const fs::path& path) {
+  RequireFile(path, "image list");
+  const std::vector<std::string> lines = ReadLines(path);
+  std::vector<std::string> names;
+  std::unordered_map<std::string, size_t> first_line;
+  for (size_t line_index = 0; line_index < lines.size(); ++line_index) {
+    std::string name = StringTrim(lines[line_index]);
+    if (name.empty() || name[0] == '#') continue;
+    const auto [it, inserted] = first_line.emplace(name, line_index + 1);
+    if (!inserted) {
+      ThrowError(path.string(), ": line ", line_index + 1, ": image '", name,
+                 "' already listed on line ", it->second);
+    }
+    names.push_back(std::move(name));
+  }
+  return names;
 }
 
 Trajectory ReadTrajectory(const fs::path& path) {

@@ -9,6 +9,7 @@
 
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include "eval/trajectory.h"
 
@@ -28,5 +29,10 @@ void WriteTumTrajectory(const Trajectory& trajectory, const std::filesystem::pat
 // Reads a trajectory from a COLMAP model folder (binary or text; registered
 // images only) or, if `path` is a regular file, from a TUM file.
 Trajectory ReadTrajectory(const std::filesystem::path& path);
+
+// Reads an image list (COLMAP's --image_list_path): one image name a line,
+// surrounding whitespace trimmed, blank lines and '#' comments skipped.
+// Throws naming the file and line if a name appears twice.
+std::vector<std::string> ReadImageList(const std::filesystem::path& path);
 
 }  // namespace anchorloc

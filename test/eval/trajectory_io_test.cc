@@ -133,3 +133,25 @@ TEST(ReadTrajectory, MissingPathAndDuplicateNamesThrow) {
 
 }  // namespace
 }  // namespace anchorloc
+
+namespace anchorloc {
+namespace {
+
+TEST(ImageList, TrimsSkipsCommentsAndRejectsDuplicates) {
+  test::TempDir dir("list");
+  std::ofstream(dir / "list.txt") << "# frames\n  a.png \n\nb.png\r\n";
+  EXPECT_EQ(ReadImageList(dir / "list.txt"), std::vector<std::string>({"a.png", "b.png"}));
+  std::ofstream(dir / "dup.txt") << "a.png\nb.png\na.png\n";
+  try {
+    ReadImageList(dir / "dup.txt");
+    FAIL() << "duplicate accepted";
+  } catch (const Error& error) {
+    EXPECT_NE(std::string(error.what()).find("line 3: image 'a.png' already listed on line 1"),
+              std::string::npos)
+        << error.what();
+  }
+  EXPECT_THROW(ReadImageList(dir / "missing.txt"), Error);
+}
+
+}  // namespace
+}  // namespace anchorloc

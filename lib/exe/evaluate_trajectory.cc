@@ -1,0 +1,216 @@
+#include "exe/evaluate_trajectory.h"
+
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <unordered_set>
+
+#include <glog/logging.h>
+
+#include "eval/evaluation_outputs.h"
+#include "eval/trajectory_io.h"
+#include "exe/option_manager.h"
+#include "util/error.h"
+#include "util/file.h"
+#include "util/string.h"
+
+namespace anchorloc {
+namespace fs = std::filesystem;
+namespace {
+
+constexpr const char* kCommand = "evaluate_trajectory";
+constexpr const char* kUsage =
+    "evaluate_trajectory --ground_truth_path GT --estimate_path E1 [--estimate_path E2 ...]\n"
+    "                    [--label NAME ...] [--image_list_path FRAMES] [--reference_path REF]\n"
+    "                    [--alignment none|se3|sim3] [--output_path REPORT_DIR]\n"
+    "                    [--Evaluation.thresholds 1,2,5]\n"
+    "Models are COLMAP folders (binary or text) or TUM files; frames pair by image name.";
+
+// "1,2,5" -> {1, 2, 5}; throws naming the option on anything else.
+std::vector<double> ParseThresholds(const std::string& text) {
+  std::vector<double> thresholds;
+  for (const std::string& field : StringSplit(text, ",")) {
+    const std::string trimmed = StringTrim(field);
+    size_t consumed = 0;
+    double value = 0;
+    try {
+      value = std::stod(trimmed, &consumed);
+    } catch (const std::exception&) {
+      consumed = 0;
+    }
+    if (trimmed.empty() || consumed != trimmed.size()) {
+      ThrowError("--Evaluation.thresholds '", text, "': '", trimmed, "' is not a number");
+    }
+    thresholds.push_back(value);
+  }
+  return thresholds;
+}
+
+// The default label of an estimate: its folder or file name (a trailing
+// numeric model folder such as sparse/0 takes its parent's name too).
+std::string DefaultLabel(const std::string& path) {
+  fs::path p = fs::path(path).lexically_normal();
+  if (p.filename().empty()) p = p.parent_path();
+  std::string label = fs::is_regular_file(p) ? p.stem().string() : p.filename().string();
+  const bool numeric = !label.empty() && label.find_first_not_of("0123456789") == std::string::npos;
+  if (numeric && !p.parent_path().filename().empty()) {
+    label = p.parent_path().filename().string() + "/" + label;
+  }
+  return label.empty() ? path : label;
+}
+
+std::vector<std::string> MakeLabels(const std::vector<std::string>& paths,
+                                    const std::vector<std::string>& given) {
+  if (!given.empty()) {
+    if (given.size() != paths.size()) {
+      ThrowError("--label given ", given.size(), " times for ", paths.size(),
+                 " --estimate_path; give one label per estimate or none");
+    }
+    return given;
+  }
+  std::vector<std::string> labels;
+  std::unordered_set<std::string> seen;
+  bool unique = true;
+  for (const std::string& path : paths) {
+    labels.push_back(DefaultLabel(path));
+    unique = seen.insert(labels.back()).second && unique;
+  }
+  return unique ? labels : paths;
+}
+
+}  // namespace
+
+int RunEvaluateTrajectory(int argc, char** argv) {
+  return RunGuarded(kCommand, [&]() -> int {
+    std::string ground_truth_path;
+    std::vector<std::string> estimate_paths;
+    std::vector<std::string> labels_given;
+    std::string image_list_path;
+    std::string reference_path;
+    std::string alignment = "none";
+    std::string output_path;
+    bool overwrite = false;
+    std::string thresholds = "1,2,5";
+    EvaluationOptions options;
+    PlotOptions plot_options;
+
+    OptionManager manager(kCommand, kUsage);
+    manager.AddRequired("ground_truth_path", &ground_truth_path,
+                        "truth: COLMAP model folder or TUM file");
+    manager.AddRepeated("estimate_path", &estimate_paths,
+                        "estimate to evaluate (repeatable): COLMAP model folder or TUM file");
+    manager.AddRepeated("label", &labels_given,
+                        "name of each estimate in the table, in --estimate_path order "
+                        "(default: folder or file name)");
+    manager.AddDefault("image_list_path", &image_list_path,
+                       "frames to evaluate, one image name a line (default: every truth frame)");
+    manager.AddDefault("reference_path", &reference_path,
+                       "reference model whose image names are excluded from the evaluation");
+    manager.AddDefault("alignment", &alignment,
+                       "none | se3 | sim3: how each estimate is aligned to the truth");
+    manager.AddDefault("output_path", &output_path,
+                       "report folder (metrics.json, errors.csv, report.md, PNG plots)");
+    manager.AddDefault("overwrite", &overwrite, "replace an existing --output_path");
+    manager.AddDefault("Evaluation.thresholds", &thresholds,
+                       "position-error thresholds in mm, ascending, comma separated");
+    manager.AddDefault("Evaluation.mm_per_unit", &options.mm_per_unit,
+                       "millimetres per model unit (1000 for models in metres)");
+    manager.AddDefault("Evaluation.alignment_max_error_mm", &options.alignment_max_error_mm,
+                       "se3/sim3: RANSAC inlier threshold on camera centres, mm");
+    manager.AddDefault("Evaluation.alignment_min_num_frames", &options.alignment_min_num_frames,
+                       "se3/sim3: fewest common frames to align (>= 3)");
+    manager.AddDefault("Evaluation.alignment_max_num_trials", &options.alignment_max_num_trials,
+                       "se3/sim3: RANSAC trial bound");
+    manager.AddDefault("Evaluation.alignment_confidence", &options.alignment_confidence,
+                       "se3/sim3: RANSAC confidence, in (0, 1)");
+    manager.AddDefault("Evaluation.random_seed", &options.random_seed,
+                       "se3/sim3: RANSAC sampler seed");
+    manager.AddDefault("Plot.top_view", &plot_options.top_view,
+                       "plane of the top-view plot: pca | xy | xz | yz");
+    manager.AddDefault("Plot.panel_size_px", &plot_options.panel_size_px,
+                       "longer side of each top-view panel, pixels");
+    manager.AddCheck("Plot", [&] { return plot_options.Check(); });
+    const ParseStatus status = manager.Parse(argc, argv);
+    if (status == ParseStatus::kHelpPrinted) return EXIT_SUCCESS;
+    if (status == ParseStatus::kError) return EXIT_FAILURE;
+
+    if (estimate_paths.empty()) ThrowError("give at least one --estimate_path");
+    options.alignment = ParseAlignmentType(alignment);
+    options.thresholds_mm = ParseThresholds(thresholds);
+    if (!options.Check()) {
+      ThrowError("invalid Evaluation options: thresholds must be positive and ascending, "
+                 "mm_per_unit and alignment_max_error_mm positive, alignment_min_num_frames "
+                 ">= 3, alignment_confidence in (0, 1)");
+    }
+    const std::vector<std::string> labels = MakeLabels(estimate_paths, labels_given);
+
+    // Claim the output first so that a refused folder fails before the work.
+    std::unique_ptr<AtomicOutputDir> output;
+    if (!output_path.empty()) output = std::make_unique<AtomicOutputDir>(output_path, overwrite);
+
+    const Trajectory truth = ReadTrajectory(ground_truth_path);
+    LOG(INFO) << "ground truth " << ground_truth_path << ": " << truth.Size() << " frames";
+    std::unordered_set<std::string> excluded;
+    EvaluationInputs inputs;
+    if (!reference_path.empty()) {
+      const Trajectory reference = ReadTrajectory(reference_path);
+      excluded.insert(reference.Names().begin(), reference.Names().end());
+    }
+    std::vector<std::string> image_list;
+    if (!image_list_path.empty()) {
+      image_list = ReadImageList(image_list_path);
+      if (image_list.empty()) ThrowError(image_list_path, ": the image list is empty");
+    }
+    const std::vector<std::string> frames = SelectEvaluationFrames(truth, image_list, excluded);
+    const size_t num_candidates = image_list.empty() ? truth.Size() : image_list.size();
+    inputs.num_excluded_reference_frames = num_candidates - frames.size();
+    if (frames.empty()) {
+      ThrowError("no frames to evaluate (", num_candidates, " candidates, ",
+                 inputs.num_excluded_reference_frames, " of them reference images)");
+    }
+    LOG(INFO) << "evaluating " << frames.size() << " frames"
+              << (excluded.empty() ? ""
+                                   : StrCat(" (", inputs.num_excluded_reference_frames,
+                                            " reference images excluded)"));
+
+    std::vector<EstimateEvaluation> evaluations;
+    for (size_t e = 0; e < estimate_paths.size(); ++e) {
+      const Trajectory estimate = ReadTrajectory(estimate_paths[e]);
+      evaluations.push_back(EvaluateEstimate(truth, estimate, frames, options, labels[e]));
+      const EstimateEvaluation& evaluation = evaluations.back();
+      if (evaluation.summary.num_registered == 0) {
+        LOG(WARNING) << labels[e] << ": none of its " << estimate.Size()
+                     << " images is an evaluated frame; do the image names match the "
+                        "truth's (e.g. a folder prefix)?";
+      }
+      const AlignmentResult& alignment_result = evaluation.alignment;
+      std::string alignment_text = "no alignment";
+      if (alignment_result.type != AlignmentType::kNone) {
+        alignment_text = StrCat(AlignmentTypeName(alignment_result.type), " alignment ",
+                                alignment_result.success ? "on " : "FAILED on ",
+                                alignment_result.num_common_frames, " common frames, ",
+                                alignment_result.num_inliers, " inliers, scale ",
+                                alignment_result.truth_from_estimate_world.scale);
+      }
+      LOG(INFO) << labels[e] << " (" << estimate_paths[e] << "): "
+                << evaluation.summary.num_registered << " of " << frames.size()
+                << " frames registered; " << alignment_text;
+    }
+
+    std::cout << FormatResultsTable(evaluations, options) << std::flush;
+
+    if (output) {
+      inputs.ground_truth_path = ground_truth_path;
+      inputs.estimate_paths = estimate_paths;
+      inputs.image_list_path = image_list_path;
+      inputs.reference_path = reference_path;
+      inputs.num_truth_frames = truth.Size();
+      WriteEvaluationOutputs(output->path(), truth, evaluations, options, plot_options, inputs);
+      output->Commit();
+      LOG(INFO) << "wrote " << output->final_path().string();
+    }
+    return EXIT_SUCCESS;
+  });
+}
+
+}  // namespace anchorloc

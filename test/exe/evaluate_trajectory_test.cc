@@ -1,0 +1,182 @@
+// Command-level tests of evaluate_trajectory on files written by our own
+// writers (COLMAP binary/text models, TUM trajectories) in a temporary folder.
+#include "exe/evaluate_trajectory.h"
+
+#include <fstream>
+
+#include <gtest/gtest.h>
+
+#include "eval/eval_test_util.h"
+#include "eval/trajectory_io.h"
+#include "scene/reconstruction_io.h"
+#include "support/test_support.h"
+#include "util/file.h"
+#include "util/string.h"
+
+namespace anchorloc {
+namespace {
+namespace fs = std::filesystem;
+
+int Run(std::vector<std::string> args) {
+  args.insert(args.begin(), "evaluate_trajectory");
+  std::vector<char*> argv;
+  for (std::string& arg : args) argv.push_back(arg.data());
+  return RunEvaluateTrajectory(static_cast<int>(argv.size()), argv.data());
+}
+
+// Runs the command and returns its stdout.
+std::string RunCapturingStdout(const std::vector<std::string>& args, int* exit_code) {
+  testing::internal::CaptureStdout();
+  *exit_code = Run(args);
+  return testing::internal::GetCapturedStdout();
+}
+
+// A truth model holding 60 query frames and 10 reference images (all passes),
+// the reference model, and two estimates:
+//   text model "ours": query frames 0..53 exact but frame 5 off by 12 mm,
+//                      plus the reference images (as anchor_register keeps them);
+//   TUM "sfm":         query frames 20..59 in a scaled world (on-the-fly SfM).
+struct Scene {
+  test::TempDir dir{"evaluate"};
+  Trajectory truth_query = test::MakeHelixTrajectory(60);
+  Scene() {
+    Trajectory truth = truth_query;
+    Trajectory reference;
+    for (size_t i = 0; i < 10; ++i) {
+      const Rigid3d pose(test::RandomRotation(&rng), Eigen::Vector3d(i, 0, 0));
+      truth.Add("db_" + test::FrameName(i), pose);
+      reference.Add("db_" + test::FrameName(i), pose);
+    }
+    Trajectory ours = reference;
+    for (size_t i = 0; i < 54; ++i) {
+      Rigid3d world_from_cam = truth_query.Find(test::FrameName(i))->Inverse();
+      if (i == 5) world_from_cam.translation.z() += 12;
+      ours.Add(test::FrameName(i), world_from_cam.Inverse());
+    }
+    Trajectory sfm_in_truth;
+    for (size_t i = 20; i < 60; ++i) {
+      sfm_in_truth.Add(test::FrameName(i), *truth_query.Find(test::FrameName(i)));
+    }
+    const Trajectory sfm = test::TransformTrajectory(
+        sfm_in_truth, 0.01, Eigen::Quaterniond(Eigen::AngleAxisd(2.0, Eigen::Vector3d::UnitX())),
+        Eigen::Vector3d(0.3, 0.1, -2));
+    for (const char* folder : {"truth", "reference", "ours"}) fs::create_directories(dir / folder);
+    WriteReconstructionBinary(test::MakeReconstruction(truth), dir / "truth");
+    WriteReconstructionBinary(test::MakeReconstruction(reference), dir / "reference");
+    WriteReconstructionText(test::MakeReconstruction(ours, 40, 2), dir / "ours");
+    WriteTumTrajectory(sfm, dir / "sfm.txt");
+  }
+  std::mt19937 rng{21};
+};
+
+TEST(EvaluateTrajectory, PrintsTheTableAndWritesTheReport) {
+  Scene scene;
+  const fs::path report = scene.dir / "report";
+  int exit_code = -1;
+  const std::string table = RunCapturingStdout(
+      {"--ground_truth_path", (scene.dir / "truth").string(), "--reference_path",
+       (scene.dir / "reference").string(), "--estimate_path", (scene.dir / "ours").string(),
+       "--estimate_path", (scene.dir / "sfm.txt").string(), "--label", "Ours", "--label",
+       "On-the-fly SfM", "--alignment", "sim3", "--output_path", report.string()},
+      &exit_code);
+  ASSERT_EQ(exit_code, 0);
+  const std::vector<std::string> lines = StringSplit(StringTrim(table), "\n");
+  ASSERT_EQ(lines.size(), 4u) << table;
+  // Ours: 54 of the 60 query frames (reference images excluded), one wrong.
+  const std::vector<std::string> ours = StringSplit(lines[2], "|");
+  EXPECT_EQ(StringTrim(ours[1]), "Ours");
+  EXPECT_EQ(StringTrim(ours[2]), "54 (90.0%)");
+  EXPECT_EQ(StringTrim(ours[3]), "0.22");  // 12 mm / 54
+  EXPECT_EQ(StringTrim(ours[4]), "0.00");
+  EXPECT_EQ(StringTrim(ours[9]), "1");
+  // On-the-fly SfM: 40 frames, sim3 recovers the scale 100 exactly.
+  const std::vector<std::string> sfm = StringSplit(lines[3], "|");
+  EXPECT_EQ(StringTrim(sfm[2]), "40 (66.7%)");
+  EXPECT_EQ(StringTrim(sfm[3]), "0.00");
+  EXPECT_EQ(StringTrim(sfm[8]), "66.7%");
+  EXPECT_EQ(StringTrim(sfm[9]), "0");
+
+  for (const char* file : {"metrics.json", "errors.csv", "report.md", "trajectory_top.png",
+                           "error_by_frame.png", "cumulative_error.png"}) {
+    EXPECT_TRUE(fs::is_regular_file(report / file)) << file;
+  }
+  const std::string json = ReadFileContents(report / "metrics.json");
+  EXPECT_NE(json.find("\"num_excluded_reference_frames\": 10"), std::string::npos);
+  EXPECT_NE(json.find("\"num_frames\": 60"), std::string::npos);
+  EXPECT_EQ(ReadLines(report / "errors.csv").size(), 1u + 2 * 60);
+  EXPECT_NE(ReadFileContents(report / "report.md").find(table), std::string::npos);
+  // Nothing else beside the report: the temporary folder was renamed.
+  size_t num_entries = 0;
+  for (const auto& entry : fs::directory_iterator(scene.dir.path())) {
+    (void)entry;
+    ++num_entries;
+  }
+  EXPECT_EQ(num_entries, 5u);  // truth, reference, ours, sfm.txt, report
+}
+
+TEST(EvaluateTrajectory, ImageListSelectsFramesAndDefaultLabelsAreNames) {
+  Scene scene;
+  std::ofstream(scene.dir / "frames.txt") << "# query frames\n"
+                                          << test::FrameName(0) << "\n\n"
+                                          << test::FrameName(5) << "\n"
+                                          << test::FrameName(58) << "\n";
+  int exit_code = -1;
+  const std::string table = RunCapturingStdout(
+      {"--ground_truth_path", (scene.dir / "truth").string(), "--estimate_path",
+       (scene.dir / "ours").string(), "--image_list_path", (scene.dir / "frames.txt").string(),
+       "--Evaluation.thresholds", "0.5,20"},
+      &exit_code);
+  ASSERT_EQ(exit_code, 0);
+  EXPECT_NE(table.find("| ours "), std::string::npos) << table;
+  EXPECT_NE(table.find("2 (66.7%)"), std::string::npos) << table;
+  EXPECT_NE(table.find("Wrong (> 20 mm)"), std::string::npos) << table;
+  EXPECT_NE(table.find("<= 0.5 mm"), std::string::npos) << table;
+}
+
+TEST(EvaluateTrajectory, RefusesAnExistingOutputUnlessOverwrite) {
+  Scene scene;
+  const fs::path report = scene.dir / "report";
+  fs::create_directories(report);
+  std::ofstream(report / "old.txt") << "old";
+  const std::vector<std::string> args = {"--ground_truth_path", (scene.dir / "truth").string(),
+                                         "--estimate_path", (scene.dir / "sfm.txt").string(),
+                                         "--alignment", "sim3", "--output_path", report.string()};
+  int exit_code = -1;
+  RunCapturingStdout(args, &exit_code);
+  EXPECT_NE(exit_code, 0);
+  EXPECT_TRUE(fs::exists(report / "old.txt"));
+  std::vector<std::string> overwrite = args;
+  overwrite.insert(overwrite.end(), {"--overwrite", "1"});
+  RunCapturingStdout(overwrite, &exit_code);
+  EXPECT_EQ(exit_code, 0);
+  EXPECT_FALSE(fs::exists(report / "old.txt"));
+  EXPECT_TRUE(fs::exists(report / "metrics.json"));
+}
+
+TEST(EvaluateTrajectory, BadArgumentsFail) {
+  Scene scene;
+  const std::vector<std::string> base = {"--ground_truth_path", (scene.dir / "truth").string(),
+                                         "--estimate_path", (scene.dir / "ours").string()};
+  auto with = [&](std::vector<std::string> extra) {
+    std::vector<std::string> args = base;
+    args.insert(args.end(), extra.begin(), extra.end());
+    int exit_code = -1;
+    RunCapturingStdout(args, &exit_code);
+    return exit_code;
+  };
+  EXPECT_EQ(with({}), 0);
+  EXPECT_NE(with({"--alignment", "affine"}), 0);
+  EXPECT_NE(with({"--Evaluation.thresholds", "1,x"}), 0);
+  EXPECT_NE(with({"--Evaluation.thresholds", "5,1"}), 0);
+  EXPECT_NE(with({"--label", "a", "--label", "b"}), 0);
+  EXPECT_NE(with({"--Plot.top_view", "side"}), 0);
+  EXPECT_NE(with({"--estimate_path", (scene.dir / "missing").string()}), 0);
+  int exit_code = -1;
+  RunCapturingStdout({"-h"}, &exit_code);
+  EXPECT_EQ(exit_code, 0);
+  RunCapturingStdout({"--ground_truth_path", (scene.dir / "truth").string()}, &exit_code);
+  EXPECT_NE(exit_code, 0);
+}
+
+}  // namespace
+}  // namespace anchorloc
