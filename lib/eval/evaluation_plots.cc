@@ -15,6 +15,7 @@ namespace {
 
 constexpr Color kTruthColor = {0.62, 0.62, 0.62, 1.0};
 constexpr Color kTextColor = {0, 0, 0, 1};
+constexpr Color kThresholdColor = {0.3, 0.3, 0.3, 1.0};
 
 // Margins around a panel, in pixels: room for tick labels, axis labels, title.
 constexpr double kMarginLeft = 90;
@@ -265,12 +266,10 @@ void WriteErrorByFramePlot(const std::vector<EstimateEvaluation>& evaluations,
 
   canvas.SetLineWidth(1.0);
   canvas.SetDash(6, 4);
-  canvas.SetColor({0.3, 0.3, 0.3});
+  canvas.SetColor(kThresholdColor);
   for (const double threshold : options.thresholds_mm) {
     const double py = panel.ToPixel(0, threshold).y();
     canvas.Line(panel.left, py, panel.left + panel.width, py);
-    canvas.Text(StrCat(FormatTickLabel(threshold), " mm"), panel.left + panel.width - 4, py - 3,
-                11, TextAlign::kEnd, TextAlign::kEnd);
   }
   canvas.SetDash(0, 0);
   canvas.ClipRect(panel.left, panel.top, panel.width, panel.height);
@@ -285,6 +284,17 @@ void WriteErrorByFramePlot(const std::vector<EstimateEvaluation>& evaluations,
     }
   }
   canvas.ResetClip();
+  // Threshold labels on top of the points, on a light box so they stay legible.
+  for (const double threshold : options.thresholds_mm) {
+    const std::string text = StrCat(FormatTickLabel(threshold), " mm");
+    const double width = canvas.TextWidth(text, 11);
+    const double x = panel.left + panel.width - 4;
+    const double y = panel.ToPixel(0, threshold).y() - 3;
+    canvas.SetColor({1, 1, 1, 0.85});
+    canvas.FillRect(x - width - 2, y - 10, width + 4, 11);
+    canvas.SetColor(kThresholdColor);
+    canvas.Text(text, x, y, 11, TextAlign::kEnd, TextAlign::kEnd);
+  }
   DrawLegend(canvas, panel.left + panel.width + 20, panel.top, labels, colors);
 
   // The strip: one row per estimate, a tick for every frame it lacks.
@@ -341,13 +351,10 @@ void WriteCumulativeErrorPlot(const std::vector<EstimateEvaluation>& evaluations
 
   canvas.SetLineWidth(1.0);
   canvas.SetDash(6, 4);
-  canvas.SetColor({0.3, 0.3, 0.3});
+  canvas.SetColor(kThresholdColor);
   for (const double threshold : options.thresholds_mm) {
     const double px = panel.ToPixel(threshold, 0).x();
     canvas.Line(px, panel.top, px, panel.top + panel.height);
-    // Vertical, reading upwards from below the top edge, right of the line.
-    canvas.Text(StrCat(FormatTickLabel(threshold), " mm"), px + 3, panel.top + 4, 11,
-                TextAlign::kEnd, TextAlign::kStart, /*vertical=*/true);
   }
   canvas.SetDash(0, 0);
   canvas.ClipRect(panel.left, panel.top, panel.width, panel.height);
@@ -372,6 +379,17 @@ void WriteCumulativeErrorPlot(const std::vector<EstimateEvaluation>& evaluations
     canvas.Polyline(points);
   }
   canvas.ResetClip();
+  // Threshold labels: vertical, reading upwards from below the top edge,
+  // right of their line, on a light box above the curves.
+  for (const double threshold : options.thresholds_mm) {
+    const std::string text = StrCat(FormatTickLabel(threshold), " mm");
+    const double px = panel.ToPixel(threshold, 0).x();
+    canvas.SetColor({1, 1, 1, 0.85});
+    canvas.FillRect(px + 2, panel.top + 2, 11, canvas.TextWidth(text, 11) + 4);
+    canvas.SetColor(kThresholdColor);
+    canvas.Text(text, px + 3, panel.top + 4, 11, TextAlign::kEnd, TextAlign::kStart,
+                /*vertical=*/true);
+  }
   DrawLegend(canvas, panel.left + panel.width + 20, panel.top, labels, colors);
   canvas.WritePng(path);
 }
