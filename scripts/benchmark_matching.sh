@@ -11,9 +11,11 @@
 #
 # Usage: scripts/benchmark_matching.sh [--build_dir DIR] [--image_path DIR]
 #          [--image1 NAME --image2 NAME] [--work_dir DIR] [--repetitions N]
-#          [--max_num_features N]
-# Without --image_path, renders two frames of the synthetic test scene
-# (needs the features_render_test_scene tool of the build).
+#          [--max_num_features N] [--peak_threshold T]
+# Without --image_path, renders two 1280 x 960 frames of the synthetic test
+# scene (needs the features_render_test_scene tool of the build). SIFT runs with
+# peak_threshold 0.004 (colmap: 0.0067; max_num_features 8192), which gives
+# about 4500 features per rendered frame.
 set -euo pipefail
 
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -24,6 +26,7 @@ image2=""
 work_dir=""
 repetitions=5
 max_num_features=8192
+peak_threshold=0.004
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --build_dir) build_dir="$2"; shift 2 ;;
@@ -33,7 +36,8 @@ while [[ $# -gt 0 ]]; do
     --work_dir) work_dir="$2"; shift 2 ;;
     --repetitions) repetitions="$2"; shift 2 ;;
     --max_num_features) max_num_features="$2"; shift 2 ;;
-    -h|--help) sed -n '2,19p' "$0"; exit 0 ;;
+    --peak_threshold) peak_threshold="$2"; shift 2 ;;
+    -h|--help) sed -n '2,/^set -euo/p' "$0" | sed '$d'; exit 0 ;;
     *) echo "benchmark_matching.sh: unknown argument $1" >&2; exit 2 ;;
   esac
 done
@@ -72,7 +76,8 @@ database="$work_dir/features.db"
 rm -f "$database"
 colmap feature_extractor --database_path "$database" --image_path "$image_path" \
   --ImageReader.single_camera 1 --SiftExtraction.use_gpu 0 \
-  --SiftExtraction.max_num_features "$max_num_features" > "$work_dir/extraction.log" 2>&1 ||
+  --SiftExtraction.max_num_features "$max_num_features" \
+  --SiftExtraction.peak_threshold "$peak_threshold" > "$work_dir/extraction.log" 2>&1 ||
   { cat "$work_dir/extraction.log" >&2; exit 1; }
 printf '%s %s\n' "$image1" "$image2" > "$work_dir/pair.txt"
 
@@ -101,7 +106,7 @@ ours1_ms="$(median "${ours1_times[@]}")"
 ours2_ms="$(median "${ours2_times[@]}")"
 value() { awk -v k="$1" '$1 == k { $1 = ""; print substr($0, 2) }' "$work_dir/ours1.txt"; }
 
-echo "pair: $image1 $image2 ($(value descriptors) descriptors)"
+echo "pair: $image1 $image2 ($(value descriptors) descriptors), our kernels: $(value kernels_isa)"
 echo "colmap CPU matcher (matching + verification): ${colmap_ms} ms (median of $repetitions)"
 echo "ours, 1 thread:  ${ours1_ms} ms"
 echo "ours, 2 threads: ${ours2_ms} ms"

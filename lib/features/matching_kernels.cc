@@ -1,9 +1,9 @@
-// This file may be compiled with -mavx2 -mfma while the rest of the project
-// is not. Capping Eigen's alignment at 16 bytes keeps every Eigen object's
+// This file may be compiled with -mavx2 -mfma (-mavx512f) while the rest of
+// the project is not. Capping Eigen's alignment at 16 bytes keeps every Eigen object's
 // layout and allocation identical to the other translation units (Eigen then
 // uses unaligned AVX loads), and the interface passes raw pointers only.
-// CMake enables the flags only if the build host runs AVX2 and FMA, since
-// the linker may share Eigen's instantiations from here with other files.
+// CMake enables the flags only if the build host runs them, since the linker
+// may share Eigen's instantiations from here with other files.
 #define EIGEN_MAX_ALIGN_BYTES 16
 #define EIGEN_MAX_STATIC_ALIGN_BYTES 16
 
@@ -103,11 +103,13 @@ void ScanSimilarityTile(const float* tile, int num_rows, int num_cols, int row_b
   }
 }
 
-bool MatchingKernelsUseAvx2() {
-#if defined(__AVX2__) && defined(__FMA__)
-  return true;
+const char* MatchingKernelsIsa() {
+#if defined(__AVX512F__)
+  return "AVX512";
+#elif defined(__AVX2__) && defined(__FMA__)
+  return "AVX2";
 #else
-  return false;
+  return "default";
 #endif
 }
 

@@ -1,7 +1,7 @@
 // The inner loops of descriptor matching: the float GEMM of a tile of the
 // similarity matrix and the scan for the two best values per row and column.
-// Their own translation unit, so that it alone can be compiled for AVX2 + FMA
-// (see lib/features/CMakeLists.txt). Internal to lib/features.
+// Their own translation unit, so that it alone can be compiled for AVX-512 or
+// AVX2 + FMA (see lib/features/CMakeLists.txt). Internal to lib/features.
 #pragma once
 
 #include <cstddef>
@@ -43,7 +43,8 @@ void ScanSimilarityTile(const float* tile, int num_rows, int num_cols, int row_b
                         int col_begin, TopTwo* row_states, float* col_best,
                         float* col_second, int* col_index);
 
-// True if this build compiled the kernels for AVX2 + FMA.
-bool MatchingKernelsUseAvx2();
+// The instruction set the kernels were compiled for: "AVX512", "AVX2" or
+// "default".
+const char* MatchingKernelsIsa();
 
 }  // namespace anchorloc

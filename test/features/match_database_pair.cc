@@ -4,7 +4,7 @@
 //
 // Usage: features_match_database_pair <database.db> <image_name1> <image_name2>
 //            [num_threads=1] [repetitions=5]
-// Prints "key value" lines: ours_ms (median), ours_matches, colmap_matches,
+// Prints "key value" lines: kernels_isa, descriptors, ours_ms (median), ours_matches, colmap_matches,
 // colmap_in_ours, colmap_in_ours_ratio.
 #include <algorithm>
 #include <iostream>
@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "features/matching.h"
+#include "features/matching_kernels.h"
 #include "scene/database.h"
 #include "util/error.h"
 #include "util/timer.h"
@@ -45,7 +46,8 @@ int main(int argc, char** argv) {
       times_ms.push_back(timer.ElapsedMilliseconds());
     }
     std::sort(times_ms.begin(), times_ms.end());
-    std::cout << "descriptors " << descriptors1.rows() << " " << descriptors2.rows() << "\n"
+    std::cout << "kernels_isa " << MatchingKernelsIsa() << "\n"
+              << "descriptors " << descriptors1.rows() << " " << descriptors2.rows() << "\n"
               << "ours_ms " << times_ms[times_ms.size() / 2] << "\n"
               << "ours_matches " << matches.size() << "\n";
 

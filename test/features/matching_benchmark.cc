@@ -1,10 +1,12 @@
 // Timings of the descriptor matchers (run by hand, not by ctest).
 #include <random>
+#include <string>
 
 #include <benchmark/benchmark.h>
 
 #include "features/guided_matching.h"
 #include "features/matching.h"
+#include "features/matching_kernels.h"
 #include "features/test_descriptors.h"
 
 namespace anchorloc {
@@ -27,6 +29,7 @@ void BM_MatchDescriptors4000(benchmark::State& state) {
     benchmark::DoNotOptimize(num_matches);
   }
   state.counters["matches"] = static_cast<double>(num_matches);
+  state.SetLabel(std::string("kernels: ") + MatchingKernelsIsa());
 }
 BENCHMARK(BM_MatchDescriptors4000)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 
