@@ -28,10 +28,8 @@ set(ANCHORLOC_MATCHING_ISA ${matching_isa_default} CACHE STRING
     "Instruction set of the matching kernels: AVX512, AVX2 (with FMA) or NONE")
 set_property(CACHE ANCHORLOC_MATCHING_ISA PROPERTY STRINGS AVX512 AVX2 NONE)
 if(ANCHORLOC_MATCHING_ISA STREQUAL "AVX512")
-  # -Wno-maybe-uninitialized: GCC 12 warns falsely inside its own
-  # avx512fintrin.h for Eigen's AVX-512 packet reductions.
   set_source_files_properties(matching_kernels.cc PROPERTIES
-                              COMPILE_OPTIONS "-mavx2;-mfma;-mavx512f;-Wno-maybe-uninitialized")
+                              COMPILE_OPTIONS "-mavx2;-mfma;-mavx512f")
 elseif(ANCHORLOC_MATCHING_ISA STREQUAL "AVX2")
   set_source_files_properties(matching_kernels.cc PROPERTIES COMPILE_OPTIONS "-mavx2;-mfma")
 elseif(NOT ANCHORLOC_MATCHING_ISA STREQUAL "NONE")

@@ -11,7 +11,13 @@
 
 #include <algorithm>
 
+// GCC 12 warns falsely (its bug 105593) inside its own AVX-512 intrinsics
+// headers, which Eigen includes here first.
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wuninitialized"
+#pragma GCC diagnostic ignored "-Wmaybe-uninitialized"
 #include <Eigen/Core>
+#pragma GCC diagnostic pop
 
 namespace anchorloc {
 namespace {
