@@ -185,6 +185,15 @@ TEST(MatchDescriptors, FilterRemovesPairs) {
   EXPECT_NE(matches, MatchDescriptors(descriptors1, descriptors2, {}));
 }
 
+TEST(FeatureMatch, MatrixRoundTrip) {
+  const std::vector<FeatureMatch> matches = {{0, 5}, {7, 2}, {3, 3}};
+  const FeatureMatches matrix = ToMatchMatrix(matches);
+  ASSERT_EQ(matrix.rows(), 3);
+  EXPECT_EQ(matrix(1, 0), 7u);
+  EXPECT_EQ(matrix(1, 1), 2u);
+  EXPECT_EQ(FromMatchMatrix(matrix), matches);
+}
+
 TEST(DescriptorDistance, MatchesColmapNormalization) {
   EXPECT_FLOAT_EQ(DescriptorDistanceFromDot(512.0f * 512.0f), 0.0f);
   EXPECT_FLOAT_EQ(DescriptorDistanceFromDot(2.0f * 512.0f * 512.0f), 0.0f);
