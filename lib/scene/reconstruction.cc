@@ -176,6 +176,22 @@ void Reconstruction::AddObservation(const point3D_t point3D_id,
   point3D.track.push_back(element);
 }
 
+void Reconstruction::DeleteObservation(const image_t image_id, const point2D_t point2D_idx) {
+  Image& image = GetImage(image_id);
+  if (point2D_idx >= image.points2D.size()) {
+    ThrowError("image ", image_id, " has no point2D ", point2D_idx, " (it has ",
+               image.points2D.size(), ")");
+  }
+  Point2D& point2D = image.points2D[point2D_idx];
+  if (!point2D.HasPoint3D()) {
+    ThrowError("image ", image_id, " point2D ", point2D_idx, " observes no point3D");
+  }
+  std::vector<TrackElement>& track = GetPoint3D(point2D.point3D_id).track;
+  const auto it = std::find(track.begin(), track.end(), TrackElement{image_id, point2D_idx});
+  if (it != track.end()) track.erase(it);
+  point2D.point3D_id = kInvalidPoint3DId;
+}
+
 void Reconstruction::DeletePoint3D(const point3D_t point3D_id) {
   const auto it = points3D_.find(point3D_id);
   if (it == points3D_.end()) ThrowError("point3D ", point3D_id, " does not exist");

@@ -56,6 +56,10 @@ class Reconstruction {
 
   // Adds an observation to a point's track and links the image's point2D.
   void AddObservation(point3D_t point3D_id, const TrackElement& element);
+  // Unlinks an image's point2D from its 3D point and removes that element
+  // from the point's track; the point stays even if its track becomes short.
+  // Throws anchorloc::Error if the image, the point2D or its link is missing.
+  void DeleteObservation(image_t image_id, point2D_t point2D_idx);
   // Removes a point and unlinks every image point2D that referred to it.
   void DeletePoint3D(point3D_t point3D_id);
 

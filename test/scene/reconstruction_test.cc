@@ -111,6 +111,21 @@ TEST(Reconstruction, AddPoint3DRejectsBadTracksWithoutSideEffects) {
   reconstruction.CheckConsistency("test");
 }
 
+TEST(Reconstruction, DeleteObservationUnlinksOneElement) {
+  Reconstruction reconstruction = MakeTwoImageReconstruction();
+  const point3D_t id = reconstruction.AddPoint3D(Eigen::Vector3d::Zero(), {{7, 0}, {3, 4}});
+  reconstruction.AddObservation(id, {7, 2});
+  reconstruction.DeleteObservation(7, 0);
+  EXPECT_FALSE(reconstruction.GetImage(7).points2D[0].HasPoint3D());
+  EXPECT_EQ(reconstruction.GetImage(7).points2D[2].point3D_id, id);
+  EXPECT_EQ(reconstruction.GetPoint3D(id).track,
+            (std::vector<TrackElement>{{3, 4}, {7, 2}}));
+  EXPECT_THROW(reconstruction.DeleteObservation(7, 0), Error);   // no longer linked
+  EXPECT_THROW(reconstruction.DeleteObservation(7, 99), Error);  // no such point2D
+  EXPECT_THROW(reconstruction.DeleteObservation(9, 0), Error);   // no such image
+  reconstruction.CheckConsistency("test");
+}
+
 TEST(Reconstruction, DeletePoint3DUnlinksAndKeepsOrder) {
   Reconstruction reconstruction = MakeTwoImageReconstruction();
   std::vector<point3D_t> ids;
