@@ -40,6 +40,8 @@ Reconstruction ReadReconstruction(const fs::path& folder) {
   }
   std::set<std::string> used;
   for (const char* stem : kModelStems) used.insert(std::string(stem) + extension);
+  // colmap 3.8's mapper writes its options beside every model it saves.
+  used.insert("project.ini");
   std::set<std::string> ignored;  // sorted, so the warning is reproducible
   for (const fs::directory_entry& entry : fs::directory_iterator(folder)) {
     const std::string name = entry.path().filename().string();
