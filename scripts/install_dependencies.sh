@@ -8,7 +8,7 @@ packages=(
   colmap sqlite3
   libceres-dev libeigen3-dev libboost-program-options-dev libsqlite3-dev
   libgoogle-glog-dev libgflags-dev libgtest-dev libpng-dev
-  libnanoflann-dev libcairo2-dev
+  libnanoflann-dev libcairo2-dev libtorch-dev
 )
 
 missing=()

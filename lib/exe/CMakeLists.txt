@@ -1,1 +1,1 @@
-anchorloc_add_layer(exe DEPS anchorloc_sfm anchorloc_eval anchorloc_synthetic Boost::program_options gflags)
+anchorloc_add_layer(exe DEPS anchorloc_sfm anchorloc_eval anchorloc_anchors anchorloc_synthetic Boost::program_options gflags)

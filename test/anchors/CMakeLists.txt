@@ -1,0 +1,1 @@
+anchorloc_add_tests(anchors DEPS anchorloc_anchors)
