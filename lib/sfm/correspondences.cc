@@ -1,0 +1,57 @@
+#include "sfm/correspondences.h"
+
+#include <algorithm>
+
+#include "util/error.h"
+
+namespace anchorloc {
+
+void CorrespondenceCollector::Add(point2D_t point2D_idx, point3D_t point3D_id) {
+  std::vector<Candidate>& candidates = votes_[point2D_idx];
+  ++num_votes_;
+  for (Candidate& candidate : candidates) {
+    if (candidate.point3D_id == point3D_id) {
+      ++candidate.num_votes;
+      return;
+    }
+  }
+  candidates.push_back({point3D_id, 1});
+}
+
+size_t CorrespondenceCollector::AddMatches(const Reconstruction& reconstruction,
+                                           image_t candidate_image_id,
+                                           const std::vector<FeatureMatch>& frame_to_candidate) {
+  const Image& candidate = reconstruction.GetImage(candidate_image_id);
+  size_t num_added = 0;
+  for (const FeatureMatch& match : frame_to_candidate) {
+    if (match.point2D_idx2 >= candidate.points2D.size()) {
+      ThrowError("image ", candidate_image_id, " (", candidate.name, ") has ",
+                 candidate.points2D.size(), " points2D but a match refers to keypoint ",
+                 match.point2D_idx2, "; does the database belong to this model?");
+    }
+    const Point2D& point2D = candidate.points2D[match.point2D_idx2];
+    if (!point2D.HasPoint3D()) continue;
+    Add(match.point2D_idx1, point2D.point3D_id);
+    ++num_added;
+  }
+  return num_added;
+}
+
+std::vector<Correspondence2D3D> CorrespondenceCollector::Resolve() const {
+  std::vector<Correspondence2D3D> correspondences;
+  correspondences.reserve(votes_.size());
+  for (const auto& [point2D_idx, candidates] : votes_) {
+    const Candidate* best = &candidates.front();
+    for (const Candidate& candidate : candidates) {
+      if (candidate.num_votes > best->num_votes) best = &candidate;
+    }
+    correspondences.push_back({point2D_idx, best->point3D_id, best->num_votes});
+  }
+  std::sort(correspondences.begin(), correspondences.end(),
+            [](const Correspondence2D3D& a, const Correspondence2D3D& b) {
+              return a.point2D_idx < b.point2D_idx;
+            });
+  return correspondences;
+}
+
+}  // namespace anchorloc

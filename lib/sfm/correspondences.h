@@ -1,0 +1,51 @@
+// 2D-3D correspondences of a frame collected through its 2D-2D matches with
+// images of the model: keypoint i of the frame matched to keypoint j of a
+// model image that observes 3D point p gives (i, p). Several candidates vote;
+// each keypoint keeps the 3D point with the most votes.
+#pragma once
+
+#include <unordered_map>
+#include <vector>
+
+#include "features/types.h"
+#include "scene/reconstruction.h"
+#include "util/types.h"
+
+namespace anchorloc {
+
+// One correspondence of a frame's keypoint with a 3D point of the model.
+struct Correspondence2D3D {
+  point2D_t point2D_idx = kInvalidPoint2DIdx;
+  point3D_t point3D_id = kInvalidPoint3DId;
+  size_t num_votes = 0;  // matches that proposed it
+};
+
+// Accumulates votes (keypoint, 3D point) and resolves them per keypoint.
+class CorrespondenceCollector {
+ public:
+  // One vote for keypoint point2D_idx of the frame seeing point3D_id.
+  void Add(point2D_t point2D_idx, point3D_t point3D_id);
+
+  // Adds a vote for every match (frame keypoint, candidate keypoint) whose
+  // candidate keypoint has a 3D point in `reconstruction`; returns how many.
+  // Throws anchorloc::Error if a candidate keypoint index is out of range.
+  size_t AddMatches(const Reconstruction& reconstruction, image_t candidate_image_id,
+                    const std::vector<FeatureMatch>& frame_to_candidate);
+
+  // Votes received so far (before resolving).
+  size_t NumVotes() const { return num_votes_; }
+
+  // One correspondence per keypoint: the 3D point with the most votes (ties:
+  // the one voted for first), sorted by keypoint index.
+  std::vector<Correspondence2D3D> Resolve() const;
+
+ private:
+  struct Candidate {
+    point3D_t point3D_id;
+    size_t num_votes;
+  };
+  std::unordered_map<point2D_t, std::vector<Candidate>> votes_;
+  size_t num_votes_ = 0;
+};
+
+}  // namespace anchorloc

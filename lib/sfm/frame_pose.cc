@@ -1,0 +1,129 @@
+#include "sfm/frame_pose.h"
+
+#include <algorithm>
+#include <unordered_map>
+
+#include <glog/logging.h>
+
+#include "estimators/absolute_pose.h"
+#include "estimators/pose_refinement.h"
+#include "estimators/triangulation.h"
+#include "sfm/frame_triangulation.h"
+#include "util/error.h"
+
+namespace anchorloc {
+
+bool FramePoseOptions::Check() const {
+  return max_error_px > 0 && min_num_inliers >= 3 && min_inlier_ratio > 0 &&
+         min_inlier_ratio <= 1 && min_num_trials <= max_num_trials && max_num_trials >= 1 &&
+         refine_loss_scale > 0;
+}
+
+std::optional<FramePoseEstimate> EstimateFramePose(const Camera& camera,
+                                                   const std::vector<Eigen::Vector2d>& points2D,
+                                                   const std::vector<Eigen::Vector3d>& points3D,
+                                                   const FramePoseOptions& options) {
+  if (!options.Check()) ThrowError("invalid FramePoseOptions");
+  if (points2D.size() != points3D.size()) {
+    ThrowError("EstimateFramePose: ", points2D.size(), " points2D but ", points3D.size(),
+               " points3D");
+  }
+  if (points2D.size() < options.min_num_inliers) return std::nullopt;
+  AbsolutePoseEstimationOptions ransac;
+  ransac.ransac_options.max_error = options.max_error_px;
+  ransac.ransac_options.min_inlier_ratio = options.min_inlier_ratio;
+  ransac.ransac_options.min_num_trials = options.min_num_trials;
+  ransac.ransac_options.max_num_trials = options.max_num_trials;
+  ransac.ransac_options.random_seed = options.random_seed;
+  ransac.min_num_inliers = options.min_num_inliers;
+  std::optional<AbsolutePoseResult> result =
+      EstimateAbsolutePose(ransac, camera, points2D, points3D);
+  if (!result) return std::nullopt;
+
+  FramePoseEstimate estimate;
+  estimate.cam_from_world = result->cam_from_world;
+  AbsolutePoseRefinementOptions refinement;
+  refinement.loss_function_scale = options.refine_loss_scale;
+  refinement.max_num_iterations = 50;
+  RefineAbsolutePose(refinement, result->inlier_mask, points2D, points3D, camera,
+                     &estimate.cam_from_world);
+
+  estimate.inlier_mask.assign(points2D.size(), 0);
+  double error_sum = 0.0;
+  for (size_t i = 0; i < points2D.size(); ++i) {
+    const double error =
+        CalculateReprojectionError(estimate.cam_from_world, camera, points2D[i], points3D[i]);
+    if (error > options.max_error_px) continue;
+    estimate.inlier_mask[i] = 1;
+    ++estimate.num_inliers;
+    error_sum += error;
+  }
+  if (estimate.num_inliers < options.min_num_inliers) return std::nullopt;
+  estimate.mean_reproj_error_px = error_sum / static_cast<double>(estimate.num_inliers);
+  return estimate;
+}
+
+std::vector<size_t> CorrespondencesNearPrior(const Camera& camera,
+                                             const Rigid3d& cam_from_world,
+                                             const std::vector<Eigen::Vector2d>& points2D,
+                                             const std::vector<Eigen::Vector3d>& points3D,
+                                             double radius_px) {
+  std::vector<size_t> indices;
+  for (size_t i = 0; i < points2D.size(); ++i) {
+    if (CalculateReprojectionError(cam_from_world, camera, points2D[i], points3D[i]) <=
+        radius_px) {
+      indices.push_back(i);
+    }
+  }
+  return indices;
+}
+
+size_t LinkPoseInliers(Reconstruction* reconstruction, image_t image_id,
+                       const std::vector<Correspondence2D3D>& correspondences,
+                       const std::vector<char>& inlier_mask) {
+  CHECK_EQ(correspondences.size(), inlier_mask.size());
+  const Image& image = reconstruction->GetImage(image_id);
+  const Camera& camera = reconstruction->GetCamera(image.camera_id);
+  struct Best {
+    point2D_t point2D_idx;
+    double error;
+  };
+  std::unordered_map<point3D_t, Best> best;
+  for (size_t i = 0; i < correspondences.size(); ++i) {
+    if (!inlier_mask[i]) continue;
+    const Correspondence2D3D& c = correspondences[i];
+    if (image.points2D.at(c.point2D_idx).HasPoint3D()) continue;
+    const double error =
+        CalculateReprojectionError(image.cam_from_world, camera, image.points2D[c.point2D_idx].xy,
+                                   reconstruction->GetPoint3D(c.point3D_id).xyz);
+    const auto it = best.find(c.point3D_id);
+    if (it == best.end() || error < it->second.error) best[c.point3D_id] = {c.point2D_idx, error};
+  }
+  // Link in keypoint order so that tracks do not depend on hashing.
+  std::vector<std::pair<point2D_t, point3D_t>> links;
+  for (const auto& [point3D_id, choice] : best) links.emplace_back(choice.point2D_idx, point3D_id);
+  std::sort(links.begin(), links.end());
+  size_t num_links = 0;
+  for (const auto& [point2D_idx, point3D_id] : links) {
+    if (TrackHasImage(reconstruction->GetPoint3D(point3D_id), image_id)) continue;
+    reconstruction->AddObservation(point3D_id, {image_id, point2D_idx});
+    ++num_links;
+  }
+  return num_links;
+}
+
+double MedianPointDepth(const Reconstruction& reconstruction, image_t image_id) {
+  const Image& image = reconstruction.GetImage(image_id);
+  std::vector<double> depths;
+  for (const Point2D& point2D : image.points2D) {
+    if (!point2D.HasPoint3D()) continue;
+    const Eigen::Vector3d in_cam =
+        image.cam_from_world * reconstruction.GetPoint3D(point2D.point3D_id).xyz;
+    if (in_cam.z() > 0) depths.push_back(in_cam.z());
+  }
+  if (depths.empty()) return 0.0;
+  std::nth_element(depths.begin(), depths.begin() + depths.size() / 2, depths.end());
+  return depths[depths.size() / 2];
+}
+
+}  // namespace anchorloc

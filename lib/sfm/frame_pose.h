@@ -1,0 +1,72 @@
+// Absolute pose of one frame from its 2D-3D correspondences: P3P in
+// LO-RANSAC (Persson & Nordberg 2018; Chum et al. 2003) with a robust Ceres
+// refinement (estimators/absolute_pose.h, pose_refinement.h), then the
+// inliers recounted in pixels under the refined pose.
+#pragma once
+
+#include <optional>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "geometry/rigid3.h"
+#include "scene/camera.h"
+#include "scene/reconstruction.h"
+#include "sfm/correspondences.h"
+
+namespace anchorloc {
+
+struct FramePoseOptions {
+  // RANSAC inlier threshold on the reprojection error, pixels.
+  double max_error_px = 8.0;
+  // Fewest inliers (after refinement) for a pose to be accepted.
+  size_t min_num_inliers = 30;
+  // Worst inlier ratio RANSAC plans its trials for, in (0, 1].
+  double min_inlier_ratio = 0.1;
+  // Bounds on RANSAC trials.
+  size_t min_num_trials = 50;
+  size_t max_num_trials = 5000;
+  // Sampler seed (fixed: runs are repeatable).
+  int64_t random_seed = 0;
+  // Scale (pixels) of the Cauchy loss of the final refinement.
+  double refine_loss_scale = 1.0;
+
+  bool Check() const;
+};
+
+// An accepted pose.
+struct FramePoseEstimate {
+  Rigid3d cam_from_world;
+  std::vector<char> inlier_mask;   // per correspondence, under the refined pose
+  size_t num_inliers = 0;
+  double mean_reproj_error_px = 0;  // over the inliers
+};
+
+// Pose of `camera` seeing points3D[i] at pixels points2D[i]; nullopt if RANSAC
+// fails or fewer than min_num_inliers remain. Throws anchorloc::Error on
+// invalid options or differing sizes.
+std::optional<FramePoseEstimate> EstimateFramePose(const Camera& camera,
+                                                   const std::vector<Eigen::Vector2d>& points2D,
+                                                   const std::vector<Eigen::Vector3d>& points3D,
+                                                   const FramePoseOptions& options);
+
+// Indices of the correspondences whose 3D point projects (in front of the
+// camera) within radius_px of its keypoint under cam_from_world: the ones a
+// pose prior supports.
+std::vector<size_t> CorrespondencesNearPrior(const Camera& camera,
+                                             const Rigid3d& cam_from_world,
+                                             const std::vector<Eigen::Vector2d>& points2D,
+                                             const std::vector<Eigen::Vector3d>& points3D,
+                                             double radius_px);
+
+// Links the inlier keypoints of a registered image to their 3D points; a 3D
+// point takes at most one keypoint (the one reprojecting best) and none if
+// it already has an observation in the image. Returns the links made.
+size_t LinkPoseInliers(Reconstruction* reconstruction, image_t image_id,
+                       const std::vector<Correspondence2D3D>& correspondences,
+                       const std::vector<char>& inlier_mask);
+
+// Median depth (camera z) of the image's observed 3D points; 0 if none.
+double MedianPointDepth(const Reconstruction& reconstruction, image_t image_id);
+
+}  // namespace anchorloc

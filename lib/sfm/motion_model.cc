@@ -1,0 +1,52 @@
+#include "sfm/motion_model.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace anchorloc {
+
+double RotationDifferenceDeg(const Rigid3d& a, const Rigid3d& b) {
+  return a.rotation.angularDistance(b.rotation) * 180.0 / M_PI;
+}
+
+double CenterDistance(const Rigid3d& a, const Rigid3d& b) {
+  return (ProjectionCenter(a) - ProjectionCenter(b)).norm();
+}
+
+Rigid3d ExtrapolatePose(const Rigid3d& previous, const Rigid3d& last, double fraction) {
+  const Eigen::Vector3d center_previous = ProjectionCenter(previous);
+  const Eigen::Vector3d center_last = ProjectionCenter(last);
+  const Eigen::Vector3d center = center_last + fraction * (center_last - center_previous);
+  // Relative rotation last_from_previous in the camera frame, raised to
+  // `fraction` through its angle-axis form (slerp also handles fraction > 1).
+  const Eigen::AngleAxisd step(last.rotation * previous.rotation.inverse());
+  const Eigen::Quaterniond scaled(Eigen::AngleAxisd(fraction * step.angle(), step.axis()));
+  const Eigen::Quaterniond rotation = (scaled * last.rotation).normalized();
+  return Rigid3d(rotation, rotation * -center);
+}
+
+Rigid3d InterpolatePose(const Rigid3d& a, const Rigid3d& b, double t) {
+  return ExtrapolatePose(b, a, -t);
+}
+
+bool MotionCheckOptions::Check() const {
+  return max_rotation_change_deg >= 0 && rotation_speed_factor >= 0 &&
+         max_translation_change_depth_ratio > 0 && translation_speed_factor >= 0;
+}
+
+MotionCheckResult CheckMotion(const MotionPrior& prior, const Rigid3d& estimated,
+                              const MotionCheckOptions& options) {
+  MotionCheckResult result;
+  const double steps = std::max(1.0, prior.num_steps);
+  result.translation_change = CenterDistance(prior.predicted_cam_from_world, estimated);
+  result.rotation_change_deg = RotationDifferenceDeg(prior.predicted_cam_from_world, estimated);
+  result.translation_bound = options.max_translation_change_depth_ratio * prior.scene_depth +
+                             options.translation_speed_factor * prior.speed * steps;
+  result.rotation_bound_deg = options.max_rotation_change_deg +
+                              options.rotation_speed_factor * prior.angular_speed_deg * steps;
+  result.plausible = result.translation_change <= result.translation_bound &&
+                     result.rotation_change_deg <= result.rotation_bound_deg;
+  return result;
+}
+
+}  // namespace anchorloc

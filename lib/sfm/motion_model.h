@@ -1,0 +1,73 @@
+// The motion prior of sequential registration: a constant-velocity
+// prediction of the next pose and the check that an estimated pose is a
+// plausible motion from it. In a scene of repeated parts (a ring of identical
+// swirlers) a pose at a wrong copy fits the features just as well; only its
+// distance from the prediction gives it away.
+#pragma once
+
+#include <optional>
+
+#include "geometry/rigid3.h"
+
+namespace anchorloc {
+
+// Angle in degrees of the rotation between two poses' orientations.
+double RotationDifferenceDeg(const Rigid3d& a, const Rigid3d& b);
+
+// Distance between the projection centres of two poses.
+double CenterDistance(const Rigid3d& a, const Rigid3d& b);
+
+// Pose moved on from `last` by `fraction` times the motion from `previous` to
+// `last` (centre extrapolated linearly, rotation by the relative rotation's
+// angle scaled by `fraction`): fraction 1 is the constant-velocity prediction
+// one step ahead when the two were one step apart, 0 returns `last`.
+Rigid3d ExtrapolatePose(const Rigid3d& previous, const Rigid3d& last, double fraction);
+
+// The pose a fraction t in [0, 1] of the way from `a` to `b` (linear centre,
+// slerp rotation).
+Rigid3d InterpolatePose(const Rigid3d& a, const Rigid3d& b, double t);
+
+// The prior of one frame.
+struct MotionPrior {
+  Rigid3d predicted_cam_from_world;
+  // Recent speed per frame step: centre distance (model units) and rotation
+  // (degrees); 0 if only one registered frame is known.
+  double speed = 0.0;
+  double angular_speed_deg = 0.0;
+  // Frame steps from the last registered frame to this one (>= 1).
+  double num_steps = 1.0;
+  // Median depth of the last registered frame's 3D points (model units);
+  // the scale of the translation floor.
+  double scene_depth = 0.0;
+};
+
+// Bounds on the change from the prediction.
+struct MotionCheckOptions {
+  // Rotation allowed beyond the prediction, degrees, plus
+  // rotation_speed_factor times the recent rotation per step times the steps.
+  double max_rotation_change_deg = 10.0;
+  double rotation_speed_factor = 3.0;
+  // Translation allowed, as a fraction of the scene depth, plus
+  // translation_speed_factor times the recent speed times the steps.
+  double max_translation_change_depth_ratio = 0.25;
+  double translation_speed_factor = 3.0;
+
+  // True if every bound is non-negative and the depth ratio positive.
+  bool Check() const;
+};
+
+// What CheckMotion measured and decided.
+struct MotionCheckResult {
+  bool plausible = false;
+  double translation_change = 0.0;  // model units
+  double rotation_change_deg = 0.0;
+  double translation_bound = 0.0;
+  double rotation_bound_deg = 0.0;
+};
+
+// Whether `estimated` is a plausible motion from the prior's prediction:
+// both the centre distance and the rotation change within their bounds.
+MotionCheckResult CheckMotion(const MotionPrior& prior, const Rigid3d& estimated,
+                              const MotionCheckOptions& options);
+
+}  // namespace anchorloc

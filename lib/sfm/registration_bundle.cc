@@ -1,0 +1,75 @@
+#include "sfm/registration_bundle.h"
+
+#include <tuple>
+#include <unordered_set>
+
+#include "estimators/triangulation.h"
+#include "sfm/frame_triangulation.h"
+#include "util/error.h"
+
+namespace anchorloc {
+
+RegistrationBundleSummary AdjustRegisteredFrames(
+    Reconstruction* reconstruction, const std::vector<image_t>& image_ids,
+    const std::function<bool(point3D_t)>& is_frozen_point,
+    const RegistrationBundleOptions& options) {
+  if (!options.Check()) ThrowError("invalid RegistrationBundleOptions");
+  RegistrationBundleSummary summary;
+  BundleAdjustmentConfig config;
+  for (const image_t image_id : image_ids) {
+    const Image& image = reconstruction->GetImage(image_id);
+    config.AddImage(image_id);
+    for (const Point2D& point2D : image.points2D) {
+      if (!point2D.HasPoint3D()) continue;
+      // Explicit status for every point: a frozen point whose observations
+      // all lie in adjusted frames would otherwise be made variable.
+      if (is_frozen_point(point2D.point3D_id)) {
+        config.SetConstantPoint(point2D.point3D_id);
+      } else {
+        config.AddVariablePoint(point2D.point3D_id);
+      }
+    }
+  }
+  summary.solve = BundleAdjust(options.solver, config, reconstruction);
+  // Refresh the stored error of the free points.
+  for (const point3D_t point3D_id : config.VariablePoints()) {
+    if (!reconstruction->ExistsPoint3D(point3D_id)) continue;
+    Point3D& point3D = reconstruction->GetPoint3D(point3D_id);
+    point3D.error = MeanReprojectionError(*reconstruction, point3D);
+  }
+  std::tie(summary.num_filtered_observations, summary.num_deleted_points) = FilterObservations(
+      reconstruction, image_ids, is_frozen_point, options.max_reproj_error_px);
+  return summary;
+}
+
+std::pair<size_t, size_t> FilterObservations(
+    Reconstruction* reconstruction, const std::vector<image_t>& image_ids,
+    const std::function<bool(point3D_t)>& is_frozen_point, double max_error_px) {
+  size_t num_filtered = 0;
+  std::unordered_set<point3D_t> touched;
+  for (const image_t image_id : image_ids) {
+    Image& image = reconstruction->GetImage(image_id);
+    const Camera& camera = reconstruction->GetCamera(image.camera_id);
+    for (point2D_t idx = 0; idx < image.points2D.size(); ++idx) {
+      const point3D_t point3D_id = image.points2D[idx].point3D_id;
+      if (point3D_id == kInvalidPoint3DId) continue;
+      const double error =
+          CalculateReprojectionError(image.cam_from_world, camera, image.points2D[idx].xy,
+                                     reconstruction->GetPoint3D(point3D_id).xyz);
+      if (error <= max_error_px) continue;
+      reconstruction->DeleteObservation(image_id, idx);
+      touched.insert(point3D_id);
+      ++num_filtered;
+    }
+  }
+  size_t num_deleted = 0;
+  for (const point3D_t point3D_id : touched) {
+    if (is_frozen_point(point3D_id)) continue;
+    if (reconstruction->GetPoint3D(point3D_id).track.size() >= 2) continue;
+    reconstruction->DeletePoint3D(point3D_id);
+    ++num_deleted;
+  }
+  return {num_filtered, num_deleted};
+}
+
+}  // namespace anchorloc

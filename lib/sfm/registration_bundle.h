@@ -1,0 +1,56 @@
+// Bundle adjustment of registered query frames against a frozen reference:
+// the poses of the chosen frames and the points that are not frozen are
+// refined; every other pose, every intrinsic and every frozen point is
+// constant (Ceres constant blocks: bit-identical), as the paper prescribes
+// (Taira et al., Sec. 2.1 and 2.2). Afterwards observations of the adjusted
+// frames that reproject badly are unlinked.
+#pragma once
+
+#include <functional>
+#include <vector>
+
+#include "estimators/bundle_adjustment.h"
+#include "scene/reconstruction.h"
+#include "util/types.h"
+
+namespace anchorloc {
+
+struct RegistrationBundleOptions {
+  // How Ceres solves; the loss is robust (Cauchy, 1 px) by default.
+  BundleAdjustmentOptions solver;
+  // Observations of the adjusted frames with a larger reprojection error
+  // (pixels) are unlinked after the solve; new points left with fewer than
+  // two observations are deleted.
+  double max_reproj_error_px = 4.0;
+
+  RegistrationBundleOptions() {
+    solver.loss_function_type = BundleAdjustmentOptions::LossFunctionType::kCauchy;
+    solver.loss_function_scale = 1.0;
+    solver.max_num_iterations = 50;
+  }
+  bool Check() const { return solver.Check() && max_reproj_error_px > 0; }
+};
+
+struct RegistrationBundleSummary {
+  BundleAdjustmentSummary solve;
+  size_t num_filtered_observations = 0;
+  size_t num_deleted_points = 0;
+};
+
+// Adjusts the poses of `image_ids` (all registered) and the points they
+// observe for which is_frozen_point is false; frozen points are constant, and
+// observations of the free points in other images enter with constant poses.
+// Throws anchorloc::Error if an image is missing or the options are invalid.
+RegistrationBundleSummary AdjustRegisteredFrames(
+    Reconstruction* reconstruction, const std::vector<image_t>& image_ids,
+    const std::function<bool(point3D_t)>& is_frozen_point,
+    const RegistrationBundleOptions& options);
+
+// Unlinks observations in `image_ids` whose reprojection error exceeds
+// max_error_px and deletes non-frozen points left with fewer than two
+// observations. Returns (unlinked observations, deleted points).
+std::pair<size_t, size_t> FilterObservations(
+    Reconstruction* reconstruction, const std::vector<image_t>& image_ids,
+    const std::function<bool(point3D_t)>& is_frozen_point, double max_error_px);
+
+}  // namespace anchorloc

@@ -1,0 +1,265 @@
+// Components of registration: pair index, feature cache, spatial candidates,
+// correspondence votes, the motion prior and its check against a pose at a
+// repeated part of the ring.
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "sfm/correspondences.h"
+#include "sfm/feature_cache.h"
+#include "sfm/frame_pose.h"
+#include "sfm/motion_model.h"
+#include "sfm/pair_index.h"
+#include "sfm/reference_index.h"
+#include "sfm/ring_scene.h"
+#include "support/test_support.h"
+#include "util/error.h"
+
+namespace anchorloc {
+namespace {
+
+TEST(VerifiedPairIndex, RanksPartnersByInliersAndIgnoresEmptyPairs) {
+  std::vector<ImagePairCount> pairs;
+  auto add = [&](image_t a, image_t b, size_t count) {
+    ImagePairCount pair;
+    pair.pair_id = ImagePairToPairId(a, b);
+    pair.count = count;
+    pairs.push_back(pair);
+  };
+  add(1, 2, 50);
+  add(3, 1, 80);
+  add(1, 4, 50);
+  add(2, 4, 0);
+  const VerifiedPairIndex index(pairs);
+  EXPECT_EQ(index.NumPairs(), 3u);
+  EXPECT_EQ(index.NumInliers(1, 3), 80u);
+  EXPECT_EQ(index.NumInliers(3, 1), 80u);
+  EXPECT_FALSE(index.HasPair(2, 4));
+  const std::vector<PairPartner>& partners = index.Partners(1);
+  ASSERT_EQ(partners.size(), 3u);
+  EXPECT_EQ(partners[0].image_id, 3u);  // most inliers
+  EXPECT_EQ(partners[1].image_id, 2u);  // tie broken by the smaller id
+  EXPECT_EQ(partners[2].image_id, 4u);
+  EXPECT_TRUE(index.Partners(99).empty());
+}
+
+TEST(FeatureCache, ReadsOnceAndEvictsLeastRecentlyUsed) {
+  test::TempDir dir("feature_cache");
+  {
+    Database database = Database::Open(dir / "database.db", Database::Mode::kReadWrite);
+    database.WriteCamera(Camera::Create(1, CameraModelId::kSimplePinhole, 100, 64, 48), true);
+    std::mt19937 rng(3);
+    for (image_t id = 1; id <= 3; ++id) {
+      DatabaseImage image;
+      image.image_id = id;
+      image.name = StrCat("image", id);
+      image.camera_id = 1;
+      database.WriteImage(image, true);
+      FeatureKeypoints keypoints;
+      keypoints.xy.setConstant(10 + id, 2, static_cast<float>(id));
+      database.WriteKeypoints(id, keypoints);
+      database.WriteDescriptors(id, test::RandomDescriptors(10 + id, &rng));
+    }
+  }
+  const Database database = Database::Open(dir / "database.db");
+  FeatureCache cache(&database, 2);
+  const auto first = cache.Keypoints(1);
+  EXPECT_EQ(first->size(), 11u);
+  EXPECT_EQ((*first)[0], Eigen::Vector2d(1, 1));
+  cache.Keypoints(1);
+  EXPECT_EQ(cache.NumReads(), 1u);
+  cache.Keypoints(2);
+  cache.Keypoints(1);  // 1 becomes the most recent
+  cache.Keypoints(3);  // evicts 2
+  EXPECT_EQ(cache.NumCachedKeypoints(), 2u);
+  EXPECT_EQ(cache.NumReads(), 3u);
+  cache.Keypoints(1);
+  EXPECT_EQ(cache.NumReads(), 3u);
+  cache.Keypoints(2);
+  EXPECT_EQ(cache.NumReads(), 4u);
+  EXPECT_EQ(first->size(), 11u);  // still valid after eviction
+  EXPECT_EQ(cache.Descriptors(3)->rows(), 13);
+  EXPECT_THROW(cache.Keypoints(7), Error);
+}
+
+TEST(ReferenceCameraIndex, NearestCentresWithinViewingAngleAsBruteForce) {
+  std::mt19937 rng(11);
+  std::normal_distribution<double> normal(0.0, 1.0);
+  Reconstruction reconstruction;
+  reconstruction.AddCamera(Camera::Create(1, CameraModelId::kSimplePinhole, 100, 64, 48));
+  std::vector<image_t> ids;
+  for (image_t id = 1; id <= 500; ++id) {
+    Image image;
+    image.image_id = id;
+    image.camera_id = 1;
+    const Eigen::Quaterniond rotation =
+        Eigen::Quaterniond(normal(rng), normal(rng), normal(rng), normal(rng)).normalized();
+    image.cam_from_world = Rigid3d(rotation, 10.0 * Eigen::Vector3d(normal(rng), normal(rng),
+                                                                    normal(rng)));
+    reconstruction.AddImage(image);
+    ids.push_back(id);
+  }
+  const ReferenceCameraIndex index(reconstruction, ids);
+  for (int trial = 0; trial < 20; ++trial) {
+    const Rigid3d query(
+        Eigen::Quaterniond(normal(rng), normal(rng), normal(rng), normal(rng)).normalized(),
+        10.0 * Eigen::Vector3d(normal(rng), normal(rng), normal(rng)));
+    // Brute force over all 500 (num_searched = all) must agree exactly.
+    const std::vector<SpatialNeighbor> found = index.Nearest(query, 8, 70.0, 500);
+    std::vector<std::pair<double, image_t>> expected;
+    for (const image_t id : ids) {
+      const Rigid3d& pose = reconstruction.GetImage(id).cam_from_world;
+      const double cos_angle = ViewingDirection(pose).dot(ViewingDirection(query));
+      if (std::acos(std::clamp(cos_angle, -1.0, 1.0)) * 180.0 / M_PI > 70.0) continue;
+      expected.emplace_back(CenterDistance(pose, query), id);
+    }
+    std::sort(expected.begin(), expected.end());
+    ASSERT_EQ(found.size(), 8u);
+    for (size_t i = 0; i < found.size(); ++i) {
+      EXPECT_EQ(found[i].image_id, expected[i].second);
+      EXPECT_NEAR(found[i].distance, expected[i].first, 1e-9);
+      EXPECT_LE(found[i].angle_deg, 70.0);
+    }
+  }
+  // Searching only the 8 nearest centres returns those passing the angle test.
+  const Rigid3d query = reconstruction.GetImage(1).cam_from_world;
+  const std::vector<SpatialNeighbor> few = index.Nearest(query, 8, 70.0, 8);
+  ASSERT_FALSE(few.empty());
+  EXPECT_EQ(few[0].image_id, 1u);
+  EXPECT_NEAR(few[0].distance, 0.0, 1e-9);
+}
+
+TEST(CorrespondenceCollector, MajorityVotePerKeypoint) {
+  CorrespondenceCollector collector;
+  collector.Add(5, 100);
+  collector.Add(5, 200);
+  collector.Add(5, 200);
+  collector.Add(2, 300);
+  collector.Add(2, 400);  // tie: the first voted wins
+  collector.Add(9, 100);
+  EXPECT_EQ(collector.NumVotes(), 6u);
+  const std::vector<Correspondence2D3D> resolved = collector.Resolve();
+  ASSERT_EQ(resolved.size(), 3u);
+  EXPECT_EQ(resolved[0].point2D_idx, 2u);
+  EXPECT_EQ(resolved[0].point3D_id, 300u);
+  EXPECT_EQ(resolved[1].point2D_idx, 5u);
+  EXPECT_EQ(resolved[1].point3D_id, 200u);
+  EXPECT_EQ(resolved[1].num_votes, 2u);
+  EXPECT_EQ(resolved[2].point3D_id, 100u);
+}
+
+TEST(CorrespondenceCollector, MatchesThroughCandidateObservations) {
+  test::RingSceneOptions options;
+  options.num_reference_per_pass = 12;
+  options.num_query = 1;
+  const test::RingScene scene = test::MakeRingScene(options);
+  const image_t candidate = scene.reference_ids[0];
+  const Image& image = scene.reference.GetImage(candidate);
+  std::vector<FeatureMatch> matches;
+  size_t expected = 0;
+  for (point2D_t k = 0; k < image.points2D.size(); ++k) {
+    matches.push_back({k + 1000, k});
+    expected += image.points2D[k].HasPoint3D() ? 1 : 0;
+  }
+  CorrespondenceCollector collector;
+  EXPECT_EQ(collector.AddMatches(scene.reference, candidate, matches), expected);
+  for (const Correspondence2D3D& c : collector.Resolve()) {
+    EXPECT_EQ(image.points2D[c.point2D_idx - 1000].point3D_id, c.point3D_id);
+  }
+  matches.push_back({0, static_cast<point2D_t>(image.points2D.size())});
+  EXPECT_THROW(collector.AddMatches(scene.reference, candidate, matches), Error);
+}
+
+TEST(MotionModel, ConstantVelocityExtrapolationAndInterpolation) {
+  const Rigid3d a = test::RingCameraPose(10.0, 150.0, 0.0, 2.0);
+  const Rigid3d b = test::RingCameraPose(11.5, 150.0, 0.5, 3.0);
+  const Rigid3d c = test::RingCameraPose(13.0, 150.0, 1.0, 4.0);
+  // On a circle the centre step is a chord, not a straight line: compare the
+  // rotation exactly and the centre to the chord's sagitta (150 mm * (1 -
+  // cos 1.5 deg) * 2 = 0.1 mm).
+  const Rigid3d predicted = ExtrapolatePose(a, b, 1.0);
+  EXPECT_LT(RotationDifferenceDeg(predicted, c), 1e-9 + 1e-6);
+  EXPECT_LT(CenterDistance(predicted, c), 0.11);
+  EXPECT_LT(CenterDistance(ExtrapolatePose(a, b, 0.0), b), 1e-12);
+  const Rigid3d middle = InterpolatePose(a, c, 0.5);
+  EXPECT_LT(RotationDifferenceDeg(middle, b), 1e-6);
+  EXPECT_LT(CenterDistance(middle, b), 0.06);
+}
+
+TEST(MotionModel, RejectsAPoseOneRingCopyAwayAndAcceptsTheTrueStep) {
+  // A camera moving 1.5 degrees a frame along the ring (3.9 mm); the wall is
+  // 50 mm away. The true next pose passes; the same view one copy (18
+  // degrees) further round the ring fails on rotation and translation.
+  MotionPrior prior;
+  const Rigid3d previous = test::RingCameraPose(40.0, 150.0, 0.0);
+  const Rigid3d last = test::RingCameraPose(41.5, 150.0, 0.0);
+  prior.predicted_cam_from_world = ExtrapolatePose(previous, last, 1.0);
+  prior.speed = CenterDistance(previous, last);
+  prior.angular_speed_deg = RotationDifferenceDeg(previous, last);
+  prior.scene_depth = 50.0;
+  const MotionCheckOptions options;
+  const Rigid3d truth = test::RingCameraPose(43.2, 150.0, 0.4, 1.0);
+  const MotionCheckResult ok = CheckMotion(prior, truth, options);
+  EXPECT_TRUE(ok.plausible) << ok.translation_change << " " << ok.rotation_change_deg;
+  for (const double copy_deg : {18.0, -18.0}) {
+    const Rigid3d wrong = truth * test::RingRotation(copy_deg).Inverse();
+    const MotionCheckResult result = CheckMotion(prior, wrong, options);
+    EXPECT_FALSE(result.plausible);
+    EXPECT_NEAR(result.rotation_change_deg, std::abs(copy_deg) + 0.0, 3.0);
+    EXPECT_GT(result.translation_change, result.translation_bound);
+  }
+  // After 4 missed frames the bounds widen with the steps.
+  prior.num_steps = 5;
+  EXPECT_GT(CheckMotion(prior, truth, options).translation_bound, ok.translation_bound);
+}
+
+TEST(FramePose, PriorGateRecoversTheTruePoseWhenAWrongCopyDominates) {
+  // 60% of the correspondences see the copy 18 degrees round the ring (as
+  // from retrieval of a repeated swirler), 40% the true place: RANSAC on all
+  // finds the wrong copy, the motion check rejects it, and the correspondences
+  // near the prediction give back the true pose.
+  std::mt19937 rng(5);
+  const Camera camera = Camera::Create(1, CameraModelId::kSimplePinhole, 250.0, 320, 240);
+  const Rigid3d truth = test::RingCameraPose(60.0, 150.0, 1.0, 2.0);
+  const Rigid3d wrong = truth * test::RingRotation(18.0).Inverse();
+  std::uniform_real_distribution<double> u(5.0, 315.0), v(5.0, 235.0), depth(40.0, 60.0);
+  std::normal_distribution<double> noise(0.0, 0.3);
+  std::vector<Eigen::Vector2d> points2D;
+  std::vector<Eigen::Vector3d> points3D;
+  for (int i = 0; i < 500; ++i) {
+    const bool wrong_copy = i % 5 < 3;
+    const Rigid3d& pose = wrong_copy ? wrong : truth;
+    const Eigen::Vector2d pixel(u(rng), v(rng));
+    points3D.push_back(pose.Inverse() * (depth(rng) * camera.CamFromImg(pixel).homogeneous()));
+    points2D.push_back(pixel + Eigen::Vector2d(noise(rng), noise(rng)));
+  }
+  FramePoseOptions options;
+  const std::optional<FramePoseEstimate> all = EstimateFramePose(camera, points2D, points3D, options);
+  ASSERT_TRUE(all.has_value());
+  EXPECT_LT(CenterDistance(all->cam_from_world, wrong), 0.1);
+
+  MotionPrior prior;
+  prior.predicted_cam_from_world = test::RingCameraPose(58.8, 150.0, 0.5, 1.0);
+  prior.speed = 3.9;
+  prior.angular_speed_deg = 1.5;
+  prior.scene_depth = 50.0;
+  EXPECT_FALSE(CheckMotion(prior, all->cam_from_world, MotionCheckOptions()).plausible);
+
+  const std::vector<size_t> near = CorrespondencesNearPrior(
+      camera, prior.predicted_cam_from_world, points2D, points3D, /*radius_px=*/60.0);
+  std::vector<Eigen::Vector2d> gated2D;
+  std::vector<Eigen::Vector3d> gated3D;
+  for (const size_t i : near) {
+    gated2D.push_back(points2D[i]);
+    gated3D.push_back(points3D[i]);
+  }
+  const std::optional<FramePoseEstimate> gated = EstimateFramePose(camera, gated2D, gated3D, options);
+  ASSERT_TRUE(gated.has_value());
+  EXPECT_LT(CenterDistance(gated->cam_from_world, truth), 0.05);  // mm
+  EXPECT_LT(RotationDifferenceDeg(gated->cam_from_world, truth), 0.05);
+  EXPECT_TRUE(CheckMotion(prior, gated->cam_from_world, MotionCheckOptions()).plausible);
+  EXPECT_LT(gated->mean_reproj_error_px, 1.0);
+}
+
+}  // namespace
+}  // namespace anchorloc
