@@ -89,6 +89,7 @@ struct InlierSupportMeasurer {
     size_t num_inliers = 0;
     double residual_sum = std::numeric_limits<double>::max();
   };
+  // Counts residuals <= max_residual (both squared) and sums them.
   static Support Evaluate(const std::vector<double>& residuals,
                           double max_residual);
   // True if support1 is strictly better than support2.
@@ -102,8 +103,10 @@ struct MEstimatorSupportMeasurer {
     size_t num_inliers = 0;
     double score = std::numeric_limits<double>::max();
   };
+  // Counts the inliers and sums min(residual, max_residual).
   static Support Evaluate(const std::vector<double>& residuals,
                           double max_residual);
+  // True if support1 has the strictly smaller score.
   static bool IsLeftBetter(const Support& support1, const Support& support2);
 };
 
