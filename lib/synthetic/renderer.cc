@@ -73,25 +73,52 @@ double Renderer::TraceRadiance(const Ray& ray, const Eigen::Vector3d& light_posi
   return albedo * irradiance;
 }
 
+std::vector<int> ExposureSchedule(int supersampling, int num_poses) {
+  const int samples_per_pixel = supersampling * supersampling;
+  std::vector<int> schedule;
+  if (num_poses <= 0 || samples_per_pixel % num_poses != 0) return schedule;
+  // (sx, sy) -> sx * n + (sx + sy) mod n is a permutation of 0 .. n^2 - 1
+  // that puts neighbouring samples at different times (a Latin square for
+  // num_poses = n), so each pose gets n^2 / num_poses samples spread over
+  // the pixel instead of one band of it.
+  for (int sy = 0; sy < supersampling; ++sy) {
+    for (int sx = 0; sx < supersampling; ++sx) {
+      schedule.push_back((sx * supersampling + (sx + sy) % supersampling) % num_poses);
+    }
+  }
+  return schedule;
+}
+
 void Renderer::RenderRows(const std::vector<Rigid3d>& world_from_cams, uint64_t frame_index,
                           int row_begin, int row_end, Bitmap* bitmap) const {
   const int n = options_.supersampling;
   const int samples_per_pixel = n * n;
-  const double inverse_count = 1.0 / (samples_per_pixel * world_from_cams.size());
+  const std::vector<int> schedule =
+      ExposureSchedule(n, static_cast<int>(world_from_cams.size()));
+  const double inverse_count =
+      1.0 / (schedule.empty() ? samples_per_pixel * world_from_cams.size() : samples_per_pixel);
   const double inverse_gamma = 1.0 / options_.gamma;
   const uint64_t frame_key = HashCombine(options_.seed, frame_index);
+  std::vector<Eigen::Matrix3d> rotations;
+  for (const Rigid3d& world_from_cam : world_from_cams) {
+    rotations.push_back(world_from_cam.rotation.toRotationMatrix());
+  }
+  auto trace = [&](size_t sample, size_t pose) {
+    Ray ray;
+    ray.origin = world_from_cams[pose].translation;  // the light sits here too
+    ray.direction = rotations[pose] * sample_rays_in_cam_[sample].cast<double>();
+    return sample_gains_[sample] * TraceRadiance(ray, ray.origin);
+  };
   for (int row = row_begin; row < row_end; ++row) {
     for (int column = 0; column < bitmap->width; ++column) {
       const size_t pixel_index = static_cast<size_t>(row) * bitmap->width + column;
       const size_t first_sample = pixel_index * samples_per_pixel;
       double sum = 0.0;
-      for (const Rigid3d& world_from_cam : world_from_cams) {
-        Ray ray;
-        ray.origin = world_from_cam.translation;  // the light sits here too
-        for (int s = 0; s < samples_per_pixel; ++s) {
-          ray.direction =
-              world_from_cam.rotation * sample_rays_in_cam_[first_sample + s].cast<double>();
-          sum += sample_gains_[first_sample + s] * TraceRadiance(ray, ray.origin);
+      if (!schedule.empty()) {
+        for (int s = 0; s < samples_per_pixel; ++s) sum += trace(first_sample + s, schedule[s]);
+      } else {
+        for (size_t pose = 0; pose < world_from_cams.size(); ++pose) {
+          for (int s = 0; s < samples_per_pixel; ++s) sum += trace(first_sample + s, pose);
         }
       }
       const double radiance = std::min(1.0, std::max(0.0, sum * inverse_count));

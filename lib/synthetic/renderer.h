@@ -41,6 +41,11 @@ struct RenderOptions {
   bool Check() const;
 };
 
+// The exposure pose of each of the supersampling^2 samples of a pixel
+// (row-major), each pose used equally often; empty if num_poses does not
+// divide supersampling^2.
+std::vector<int> ExposureSchedule(int supersampling, int num_poses);
+
 // Renders grey images of a scene through one camera. Keeps references to the
 // scene, which must outlive the renderer.
 class Renderer {
@@ -50,6 +55,9 @@ class Renderer {
 
   // Renders one 8-bit grey frame as the mean over exposure poses (one pose:
   // a sharp frame; several spread over the shutter time: motion blur).
+  // If the pose count divides the samples per pixel (supersampling^2), each
+  // sample is traced at one pose (ExposureSchedule), so blur costs no extra
+  // rays; otherwise every sample is traced at every pose.
   // `frame_index` keys the sensor noise.
   Bitmap Render(const std::vector<Rigid3d>& exposure_cam_from_world, uint64_t frame_index) const;
   Bitmap Render(const Rigid3d& cam_from_world, uint64_t frame_index) const;

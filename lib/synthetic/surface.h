@@ -27,6 +27,14 @@ struct SurfaceHit {
   int surface_index = -1;                             // set by SyntheticScene
 };
 
+// A sphere that contains a surface: rays that miss it cannot hit the surface.
+struct BoundingSphere {
+  Eigen::Vector3d center = Eigen::Vector3d::Zero();
+  double radius_mm = 0.0;
+  // False only if no point of the sphere lies on the ray within (t_min, t_max).
+  bool MayHit(const Ray& ray, double t_min, double t_max) const;
+};
+
 // An orthonormal right-handed frame (u, v, normal) at a point; built from a
 // normal and a hint for u (projected onto the plane).
 struct SurfaceFrame {
@@ -46,8 +54,16 @@ class Surface {
   explicit Surface(TexturePtr texture);
   virtual ~Surface() = default;
 
-  // Nearest hit with t in (t_min, t_max), or nullopt.
-  virtual std::optional<SurfaceHit> Intersect(const Ray& ray, double t_min, double t_max) const = 0;
+  // Nearest hit with t in (t_min, t_max), or nullopt: IntersectDistance, then HitAt.
+  std::optional<SurfaceHit> Intersect(const Ray& ray, double t_min, double t_max) const;
+  // Distance *t in (t_min, t_max) of the nearest hit; false if none. The
+  // cheap part of Intersect, which a scene runs on every surface.
+  virtual bool IntersectDistance(const Ray& ray, double t_min, double t_max, double* t) const = 0;
+  // The hit record (point, normal facing the ray, uv) at a distance t that
+  // IntersectDistance returned for this ray; surface_index is left at -1.
+  virtual SurfaceHit HitAt(const Ray& ray, double t) const = 0;
+  // A sphere containing the surface.
+  virtual BoundingSphere Bounds() const = 0;
   // World point at surface coordinates uv (mm); ignores the surface's limits.
   virtual Eigen::Vector3d PointAt(const Eigen::Vector2d& uv_mm) const = 0;
   // Surface coordinates (mm) of a world point on the surface (the inverse of
@@ -66,7 +82,9 @@ class RectangleSurface : public Surface {
  public:
   RectangleSurface(const SurfaceFrame& frame, double half_size_u_mm, double half_size_v_mm,
                    TexturePtr texture);
-  std::optional<SurfaceHit> Intersect(const Ray& ray, double t_min, double t_max) const override;
+  bool IntersectDistance(const Ray& ray, double t_min, double t_max, double* t) const override;
+  SurfaceHit HitAt(const Ray& ray, double t) const override;
+  BoundingSphere Bounds() const override;
   Eigen::Vector3d PointAt(const Eigen::Vector2d& uv_mm) const override;
   Eigen::Vector2d SurfaceCoordinates(const Eigen::Vector3d& point) const override;
 
@@ -82,7 +100,9 @@ class AnnulusSurface : public Surface {
  public:
   AnnulusSurface(const SurfaceFrame& frame, double inner_radius_mm, double outer_radius_mm,
                  TexturePtr texture);
-  std::optional<SurfaceHit> Intersect(const Ray& ray, double t_min, double t_max) const override;
+  bool IntersectDistance(const Ray& ray, double t_min, double t_max, double* t) const override;
+  SurfaceHit HitAt(const Ray& ray, double t) const override;
+  BoundingSphere Bounds() const override;
   Eigen::Vector3d PointAt(const Eigen::Vector2d& uv_mm) const override;
   Eigen::Vector2d SurfaceCoordinates(const Eigen::Vector3d& point) const override;
 
@@ -104,7 +124,9 @@ class CylinderSurface : public Surface {
  public:
   CylinderSurface(const SurfaceFrame& frame, double radius_mm, double z_min_mm, double z_max_mm,
                   CylinderSide side, TexturePtr texture);
-  std::optional<SurfaceHit> Intersect(const Ray& ray, double t_min, double t_max) const override;
+  bool IntersectDistance(const Ray& ray, double t_min, double t_max, double* t) const override;
+  SurfaceHit HitAt(const Ray& ray, double t) const override;
+  BoundingSphere Bounds() const override;
   Eigen::Vector3d PointAt(const Eigen::Vector2d& uv_mm) const override;
   Eigen::Vector2d SurfaceCoordinates(const Eigen::Vector3d& point) const override;
 

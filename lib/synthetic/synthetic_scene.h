@@ -10,6 +10,8 @@
 namespace anchorloc {
 
 // The world (mm) as a list of surfaces; the nearest hit along a ray wins.
+// Each surface's bounding sphere is tested first, so small parts (a probe
+// tube, a boss) cost little for the rays that miss them.
 class SyntheticScene {
  public:
   // Adds a surface; returns its index (SurfaceHit::surface_index).
@@ -24,6 +26,7 @@ class SyntheticScene {
 
  private:
   std::vector<std::shared_ptr<const Surface>> surfaces_;
+  std::vector<BoundingSphere> bounds_;  // surfaces_[i]->Bounds()
 };
 
 }  // namespace anchorloc

@@ -265,6 +265,9 @@ TEST(Renderer, MotionBlurAveragesExposurePoses) {
   noise.cell_size_mm = 15.0;
   const SyntheticScene scene = MakeBox(300, 250, 300, std::make_shared<FbmNoiseTexture>(noise));
   RenderOptions options = NoiselessOptions();  // no clamping: radiance stays below 1
+  // One sample per pixel: 2 poses do not divide it, so every sample is
+  // traced at both poses and the frame is exactly their mean.
+  options.supersampling = 1;
   const Renderer renderer(scene, WideCamera(), options);
   const Rigid3d a = LookAt({0, 0, 150}, {0, 250, 150}, {0, 0, 1});
   const Rigid3d b = LookAt({20, 0, 150}, {30, 250, 150}, {0, 0, 1});
@@ -284,6 +287,54 @@ TEST(Renderer, MotionBlurAveragesExposurePoses) {
   ASSERT_EQ(poses.size(), 4u);
   EXPECT_NEAR(ProjectionCenter(poses[0]).x(), 20.0 * 0.3125, 1e-9);  // t = 0.3125
   EXPECT_NEAR(ProjectionCenter(poses[3]).x(), 20.0 * 0.6875, 1e-9);  // t = 0.6875
+}
+
+TEST(ExposureSchedule, EveryPoseEquallyOftenAndSpread) {
+  for (int n = 1; n <= 4; ++n) {
+    for (int num_poses = 1; num_poses <= n * n; ++num_poses) {
+      const std::vector<int> schedule = ExposureSchedule(n, num_poses);
+      if ((n * n) % num_poses != 0) {
+        EXPECT_TRUE(schedule.empty()) << n << " " << num_poses;
+        continue;
+      }
+      ASSERT_EQ(schedule.size(), static_cast<size_t>(n * n));
+      std::vector<int> counts(num_poses, 0);
+      for (const int pose : schedule) ++counts.at(pose);
+      for (const int count : counts) EXPECT_EQ(count, n * n / num_poses);
+      if (num_poses == n && n > 1) {  // a Latin square: each row and column sees every pose
+        for (int i = 0; i < n; ++i) {
+          std::vector<int> in_row(n, 0), in_column(n, 0);
+          for (int j = 0; j < n; ++j) {
+            ++in_row.at(schedule[i * n + j]);
+            ++in_column.at(schedule[j * n + i]);
+          }
+          for (int j = 0; j < n; ++j) EXPECT_EQ(in_row[j] + in_column[j], 2);
+        }
+      }
+    }
+  }
+  EXPECT_EQ(ExposureSchedule(2, 2), (std::vector<int>{0, 1, 1, 0}));  // a checkerboard
+}
+
+// With 2 x 2 samples and 2 poses each sample is traced once, at one pose:
+// the frame is the two sharp frames' mean up to sampling (seen: mean
+// difference 0.28 grey levels; bound 1), at the cost of a sharp frame.
+TEST(Renderer, InterleavedMotionBlurApproximatesTheMean) {
+  FbmNoiseOptions noise;
+  noise.cell_size_mm = 15.0;
+  const SyntheticScene scene = MakeBox(300, 250, 300, std::make_shared<FbmNoiseTexture>(noise));
+  const Renderer renderer(scene, WideCamera(), NoiselessOptions());
+  const Rigid3d a = LookAt({0, 0, 150}, {0, 250, 150}, {0, 0, 1});
+  const Rigid3d b = LookAt({20, 0, 150}, {30, 250, 150}, {0, 0, 1});
+  const Bitmap sharp_a = renderer.Render(a, 0);
+  const Bitmap sharp_b = renderer.Render(b, 0);
+  const Bitmap blurred = renderer.Render(std::vector<Rigid3d>{a, b}, 0);
+  double sum_difference = 0.0;
+  for (size_t i = 0; i < blurred.data.size(); ++i) {
+    sum_difference += std::abs(blurred.data[i] - 0.5 * (sharp_a.data[i] + sharp_b.data[i]));
+  }
+  EXPECT_LT(sum_difference / blurred.data.size(), 1.0);
+  EXPECT_EQ(renderer.Render(std::vector<Rigid3d>{a, a}, 0).data, sharp_a.data);
 }
 
 TEST(Renderer, RejectsInvalidInput) {
