@@ -37,20 +37,25 @@ size_t CorrespondenceCollector::AddMatches(const Reconstruction& reconstruction,
   return num_added;
 }
 
-std::vector<Correspondence2D3D> CorrespondenceCollector::Resolve() const {
+std::vector<Correspondence2D3D> CorrespondenceCollector::Resolve(
+    size_t max_per_keypoint) const {
   std::vector<Correspondence2D3D> correspondences;
   correspondences.reserve(votes_.size());
+  std::vector<Candidate> sorted;
   for (const auto& [point2D_idx, candidates] : votes_) {
-    const Candidate* best = &candidates.front();
-    for (const Candidate& candidate : candidates) {
-      if (candidate.num_votes > best->num_votes) best = &candidate;
+    sorted = candidates;
+    std::stable_sort(sorted.begin(), sorted.end(), [](const Candidate& a, const Candidate& b) {
+      return a.num_votes > b.num_votes;
+    });
+    for (size_t i = 0; i < sorted.size() && i < max_per_keypoint; ++i) {
+      correspondences.push_back({point2D_idx, sorted[i].point3D_id, sorted[i].num_votes});
     }
-    correspondences.push_back({point2D_idx, best->point3D_id, best->num_votes});
   }
-  std::sort(correspondences.begin(), correspondences.end(),
-            [](const Correspondence2D3D& a, const Correspondence2D3D& b) {
-              return a.point2D_idx < b.point2D_idx;
-            });
+  std::stable_sort(correspondences.begin(), correspondences.end(),
+                   [](const Correspondence2D3D& a, const Correspondence2D3D& b) {
+                     if (a.point2D_idx != b.point2D_idx) return a.point2D_idx < b.point2D_idx;
+                     return a.num_votes > b.num_votes;
+                   });
   return correspondences;
 }
 

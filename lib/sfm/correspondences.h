@@ -1,7 +1,8 @@
 // 2D-3D correspondences of a frame collected through its 2D-2D matches with
 // images of the model: keypoint i of the frame matched to keypoint j of a
 // model image that observes 3D point p gives (i, p). Several candidates vote;
-// each keypoint keeps the 3D point with the most votes.
+// each keypoint keeps its few most voted 3D points, so that RANSAC can still
+// pick the true one where a repeated part outvoted it.
 #pragma once
 
 #include <unordered_map>
@@ -35,9 +36,10 @@ class CorrespondenceCollector {
   // Votes received so far (before resolving).
   size_t NumVotes() const { return num_votes_; }
 
-  // One correspondence per keypoint: the 3D point with the most votes (ties:
-  // the one voted for first), sorted by keypoint index.
-  std::vector<Correspondence2D3D> Resolve() const;
+  // Up to max_per_keypoint correspondences per keypoint: its 3D points by
+  // decreasing votes (ties: the one voted for first); sorted by keypoint
+  // index, then votes.
+  std::vector<Correspondence2D3D> Resolve(size_t max_per_keypoint = 1) const;
 
  private:
   struct Candidate {

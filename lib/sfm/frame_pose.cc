@@ -84,11 +84,13 @@ size_t LinkPoseInliers(Reconstruction* reconstruction, image_t image_id,
   CHECK_EQ(correspondences.size(), inlier_mask.size());
   const Image& image = reconstruction->GetImage(image_id);
   const Camera& camera = reconstruction->GetCamera(image.camera_id);
-  struct Best {
+  struct Link {
     point2D_t point2D_idx;
+    point3D_t point3D_id;
     double error;
   };
-  std::unordered_map<point3D_t, Best> best;
+  // One point per keypoint, then one keypoint per point, the best first.
+  std::unordered_map<point2D_t, Link> by_keypoint;
   for (size_t i = 0; i < correspondences.size(); ++i) {
     if (!inlier_mask[i]) continue;
     const Correspondence2D3D& c = correspondences[i];
@@ -96,12 +98,22 @@ size_t LinkPoseInliers(Reconstruction* reconstruction, image_t image_id,
     const double error =
         CalculateReprojectionError(image.cam_from_world, camera, image.points2D[c.point2D_idx].xy,
                                    reconstruction->GetPoint3D(c.point3D_id).xyz);
-    const auto it = best.find(c.point3D_id);
-    if (it == best.end() || error < it->second.error) best[c.point3D_id] = {c.point2D_idx, error};
+    const auto it = by_keypoint.find(c.point2D_idx);
+    if (it == by_keypoint.end() || error < it->second.error) {
+      by_keypoint[c.point2D_idx] = {c.point2D_idx, c.point3D_id, error};
+    }
+  }
+  std::unordered_map<point3D_t, Link> by_point;
+  for (const auto& [point2D_idx, link] : by_keypoint) {
+    const auto it = by_point.find(link.point3D_id);
+    if (it == by_point.end() || link.error < it->second.error ||
+        (link.error == it->second.error && link.point2D_idx < it->second.point2D_idx)) {
+      by_point[link.point3D_id] = link;
+    }
   }
   // Link in keypoint order so that tracks do not depend on hashing.
   std::vector<std::pair<point2D_t, point3D_t>> links;
-  for (const auto& [point3D_id, choice] : best) links.emplace_back(choice.point2D_idx, point3D_id);
+  for (const auto& [point3D_id, link] : by_point) links.emplace_back(link.point2D_idx, point3D_id);
   std::sort(links.begin(), links.end());
   size_t num_links = 0;
   for (const auto& [point2D_idx, point3D_id] : links) {

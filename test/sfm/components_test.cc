@@ -146,6 +146,14 @@ TEST(CorrespondenceCollector, MajorityVotePerKeypoint) {
   EXPECT_EQ(resolved[1].point3D_id, 200u);
   EXPECT_EQ(resolved[1].num_votes, 2u);
   EXPECT_EQ(resolved[2].point3D_id, 100u);
+  // Two per keypoint: the runner-up follows the winner.
+  const std::vector<Correspondence2D3D> two = collector.Resolve(2);
+  ASSERT_EQ(two.size(), 5u);
+  EXPECT_EQ(two[0].point3D_id, 300u);
+  EXPECT_EQ(two[1].point3D_id, 400u);
+  EXPECT_EQ(two[2].point3D_id, 200u);
+  EXPECT_EQ(two[3].point3D_id, 100u);
+  EXPECT_EQ(two[3].point2D_idx, 5u);
 }
 
 TEST(CorrespondenceCollector, MatchesThroughCandidateObservations) {

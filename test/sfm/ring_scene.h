@@ -35,6 +35,7 @@ struct RingSceneOptions {
   double clutter_ratio = 0.2;       // unmatched keypoints per real one
   int num_true_retrieval = 4;       // reference partners in the database
   int num_wrong_retrieval = 6;      // partners one or two copies away
+  double reference_point_ratio = 0.7;  // tracks the reference model reconstructed
   uint32_t seed = 7;
 };
 
@@ -185,8 +186,9 @@ inline RingScene MakeRingScene(const RingSceneOptions& options = RingSceneOption
       if (ids[k] >= 0) tracks[ids[k]].push_back({image_id, static_cast<point2D_t>(k)});
     }
   }
+  std::bernoulli_distribution reconstructed(options.reference_point_ratio);
   for (const auto& [point, track] : tracks) {
-    if (track.size() < 2) continue;
+    if (track.size() < 2 || !reconstructed(rng)) continue;
     const point3D_t id = scene.reference.AddPoint3D(scene.points[point], track);
     scene.reference.GetPoint3D(id).error = 0.3;
   }

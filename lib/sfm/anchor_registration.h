@@ -1,0 +1,89 @@
+// Anchor registration (Taira et al., Sec. 2.1): key frames whose place is
+// roughly known are registered to the reference model. Each anchor is matched
+// with reference images (those listed for it, else its verified partners in
+// the database), 2D-3D correspondences are collected through the reference
+// observations, P3P LO-RANSAC and a refinement give its pose; then new points
+// are triangulated among anchors and reference images and a bundle
+// adjustment refines the anchors and new points with every reference pose,
+// intrinsic and point held constant.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include "scene/database.h"
+#include "scene/reconstruction.h"
+#include "sfm/candidate_matching.h"
+#include "sfm/frame_pose.h"
+#include "sfm/frame_triangulation.h"
+#include "sfm/registration_bundle.h"
+
+namespace anchorloc {
+
+// One line of an anchor list: the anchor's image name, then optionally the
+// reference images near its known place (the "location knowledge").
+struct AnchorSpec {
+  std::string name;
+  std::vector<std::string> reference_names;
+};
+
+// Reads an anchor list: `anchor_name [reference_name ...]` a line, fields
+// separated by whitespace, blank lines and '#' comments skipped. Throws
+// naming the file and line if an anchor appears twice or the list is empty.
+std::vector<AnchorSpec> ReadAnchorList(const std::filesystem::path& path);
+
+struct AnchorRegistrationOptions {
+  // Verified database partners tried per anchor without listed references,
+  // best (most inliers) first.
+  int max_num_candidates = 30;
+  // Matching: database inliers where present, else brute force (ratio 0.8,
+  // max distance 0.7 rad, cross check).
+  CandidateMatchingOptions matching;
+  // 3D points kept per keypoint (by votes) for RANSAC to choose from.
+  int max_correspondences_per_keypoint = 4;
+  // Pose: RANSAC threshold 8 px, >= 30 inliers.
+  FramePoseOptions pose;
+  // Triangulate new points among anchors and reference images.
+  bool triangulate = true;
+  FrameTriangulationOptions triangulation;
+  // Bundle-adjust anchors and new points (reference frozen).
+  bool bundle_adjust = true;
+  RegistrationBundleOptions bundle;
+  // Images whose features stay in memory.
+  int feature_cache_size = 256;
+
+  bool Check() const;
+};
+
+// What happened to one anchor.
+struct AnchorResult {
+  std::string name;
+  image_t image_id = kInvalidImageId;
+  bool registered = false;
+  std::string failure;  // why not, if not registered
+  size_t num_candidates = 0;
+  size_t num_matched_candidates = 0;
+  size_t num_correspondences = 0;
+  size_t num_inliers = 0;
+  double mean_reproj_error_px = 0.0;
+  double time_ms = 0.0;
+};
+
+struct AnchorRegistrationSummary {
+  std::vector<AnchorResult> anchors;  // in list order
+  size_t num_registered = 0;
+  size_t num_new_points = 0;
+  RegistrationBundleSummary bundle;
+};
+
+// Registers the anchors into `model` (the reference: every image of it) in
+// place. Throws anchorloc::Error if an anchor or listed reference image is
+// unknown, an anchor is already in the model, or the model does not belong
+// to the database. Anchors that fail are reported, not thrown.
+AnchorRegistrationSummary RegisterAnchors(const Database& database,
+                                          const std::vector<AnchorSpec>& anchors,
+                                          const AnchorRegistrationOptions& options,
+                                          Reconstruction* model);
+
+}  // namespace anchorloc

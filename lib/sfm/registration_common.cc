@@ -1,0 +1,68 @@
+#include "sfm/registration_common.h"
+
+#include <algorithm>
+
+#include "util/error.h"
+
+namespace anchorloc {
+
+void CheckModelMatchesDatabase(const Reconstruction& model, const Database& database,
+                               const std::string& model_source) {
+  std::unordered_map<image_t, DatabaseImage> by_id;
+  for (DatabaseImage& image : database.ReadAllImages()) by_id.emplace(image.image_id, image);
+  for (const image_t image_id : model.ImageIds()) {
+    const Image& image = model.GetImage(image_id);
+    const auto it = by_id.find(image_id);
+    if (it == by_id.end()) {
+      ThrowError(model_source, ": image ", image_id, " (", image.name, ") is not in ",
+                 database.path().string(), "; was the model built from this database?");
+    }
+    if (it->second.name != image.name) {
+      ThrowError(model_source, ": image ", image_id, " is named '", image.name, "' but ",
+                 database.path().string(), " names image ", image_id, " '", it->second.name,
+                 "'; was the model built from this database?");
+    }
+    const size_t num_keypoints = database.NumKeypoints(image_id);
+    if (num_keypoints != image.points2D.size()) {
+      ThrowError(model_source, ": image ", image_id, " (", image.name, ") has ",
+                 image.points2D.size(), " points2D but ", database.path().string(), " has ",
+                 num_keypoints, " keypoints for it; was the model built from this database?");
+    }
+  }
+}
+
+std::unordered_map<std::string, DatabaseImage> DatabaseImagesByName(const Database& database) {
+  std::unordered_map<std::string, DatabaseImage> by_name;
+  for (DatabaseImage& image : database.ReadAllImages()) {
+    std::string name = image.name;
+    by_name.emplace(std::move(name), std::move(image));
+  }
+  return by_name;
+}
+
+void AddCameraIfMissing(const Database& database, camera_t camera_id,
+                        Reconstruction* reconstruction) {
+  if (reconstruction->ExistsCamera(camera_id)) return;
+  reconstruction->AddCamera(database.ReadCamera(camera_id));
+}
+
+void AddRegisteredImage(const DatabaseImage& database_image,
+                        const KeypointPositionList& keypoints, const Rigid3d& cam_from_world,
+                        Reconstruction* reconstruction) {
+  Image image;
+  image.image_id = database_image.image_id;
+  image.name = database_image.name;
+  image.camera_id = database_image.camera_id;
+  image.cam_from_world = cam_from_world;
+  image.points2D.resize(keypoints.size());
+  for (size_t i = 0; i < keypoints.size(); ++i) image.points2D[i].xy = keypoints[i];
+  reconstruction->AddImage(std::move(image));
+}
+
+point3D_t MaxPoint3DId(const Reconstruction& reconstruction) {
+  point3D_t max_id = 0;
+  for (const point3D_t id : reconstruction.Point3DIds()) max_id = std::max(max_id, id);
+  return max_id;
+}
+
+}  // namespace anchorloc

@@ -1,0 +1,42 @@
+// Checks and helpers shared by anchor and sequential registration: the model
+// must belong to the database, frames enter the model as images whose
+// points2D are their database keypoints.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <unordered_map>
+#include <vector>
+
+#include "scene/database.h"
+#include "scene/reconstruction.h"
+#include "sfm/feature_cache.h"
+
+namespace anchorloc {
+
+// Throws anchorloc::Error naming `model_source` and the image unless every
+// image of the model exists in the database under the same id and name and
+// has as many points2D as the database has keypoints (a model of another
+// database otherwise; COLMAP's mapper keeps database ids and keypoints).
+void CheckModelMatchesDatabase(const Reconstruction& model, const Database& database,
+                               const std::string& model_source);
+
+// Database images by name (one query).
+std::unordered_map<std::string, DatabaseImage> DatabaseImagesByName(const Database& database);
+
+// Adds the database's camera `camera_id` to the model unless it has it (the
+// model's refined intrinsics win).
+void AddCameraIfMissing(const Database& database, camera_t camera_id,
+                        Reconstruction* reconstruction);
+
+// Adds a registered image: database id, name and camera, the pose, and one
+// point2D (without a 3D point) per keypoint.
+void AddRegisteredImage(const DatabaseImage& database_image,
+                        const KeypointPositionList& keypoints, const Rigid3d& cam_from_world,
+                        Reconstruction* reconstruction);
+
+// Largest point3D id of a model (0 if none): points created later get larger
+// ids, so `id <= this` tells the input points apart.
+point3D_t MaxPoint3DId(const Reconstruction& reconstruction);
+
+}  // namespace anchorloc

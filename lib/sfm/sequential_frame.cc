@@ -1,0 +1,272 @@
+// One frame of sequential registration: its motion prior, candidates,
+// matches, 2D-3D correspondences, pose and triangulation.
+#include <algorithm>
+#include <cmath>
+
+#include <glog/logging.h>
+
+#include "estimators/triangulation.h"
+#include "sfm/correspondences.h"
+#include "sfm/registration_common.h"
+#include "sfm/sequential_registrar.h"
+#include "util/error.h"
+
+namespace anchorloc::internal {
+
+const Rigid3d& SequentialRegistrar::Pose(size_t index) const {
+  return model_->GetImage(frames_[index].image.image_id).cam_from_world;
+}
+
+std::optional<size_t> SequentialRegistrar::NearestRegistered(size_t index, int step,
+                                                             int max_gap) const {
+  for (int d = 1; d <= max_gap; ++d) {
+    const long j = static_cast<long>(index) + step * d;
+    if (j < 0 || j >= static_cast<long>(frames_.size())) break;
+    if (frames_[static_cast<size_t>(j)].registered) return static_cast<size_t>(j);
+  }
+  return std::nullopt;
+}
+
+MotionPrior SequentialRegistrar::PriorFromSide(size_t index, size_t last) const {
+  MotionPrior prior;
+  prior.predicted_cam_from_world = Pose(last);
+  prior.num_steps = std::abs(static_cast<double>(index) - static_cast<double>(last));
+  prior.scene_depth = frames_[last].scene_depth;
+  // The registered frame before `last`, seen from `index`, gives the velocity.
+  const int away = last < index ? -1 : 1;
+  const std::optional<size_t> previous =
+      NearestRegistered(last, away, options_.max_velocity_gap);
+  if (previous) {
+    const double gap = std::abs(static_cast<double>(last) - static_cast<double>(*previous));
+    prior.predicted_cam_from_world =
+        ExtrapolatePose(Pose(*previous), Pose(last), prior.num_steps / gap);
+    prior.speed = CenterDistance(Pose(*previous), Pose(last)) / gap;
+    prior.angular_speed_deg = RotationDifferenceDeg(Pose(*previous), Pose(last)) / gap;
+  }
+  return prior;
+}
+
+std::optional<MotionPrior> SequentialRegistrar::MakePrior(size_t index, Mode mode) const {
+  const int gap = options_.max_temporal_gap;
+  switch (mode) {
+    case Mode::kRelocalize:
+      return std::nullopt;
+    case Mode::kTrack:
+    case Mode::kAnchorCheck: {
+      const std::optional<size_t> last = NearestRegistered(index, -direction_, gap);
+      if (!last) return std::nullopt;
+      return PriorFromSide(index, *last);
+    }
+    case Mode::kRetry: {
+      const std::optional<size_t> before = NearestRegistered(index, -1, gap);
+      const std::optional<size_t> after = NearestRegistered(index, +1, gap);
+      if (before && after) {
+        MotionPrior prior;
+        const double span = static_cast<double>(*after - *before);
+        prior.predicted_cam_from_world =
+            InterpolatePose(Pose(*before), Pose(*after), (index - *before) / span);
+        prior.speed = CenterDistance(Pose(*before), Pose(*after)) / span;
+        prior.angular_speed_deg = RotationDifferenceDeg(Pose(*before), Pose(*after)) / span;
+        prior.num_steps = static_cast<double>(std::min(index - *before, *after - index));
+        prior.scene_depth = 0.5 * (frames_[*before].scene_depth + frames_[*after].scene_depth);
+        return prior;
+      }
+      if (before) return PriorFromSide(index, *before);
+      if (after) return PriorFromSide(index, *after);
+      return std::nullopt;
+    }
+  }
+  return std::nullopt;
+}
+
+std::vector<FrameCandidate> SequentialRegistrar::SelectCandidates(size_t index,
+                                                                  const MotionPrior* prior,
+                                                                  Mode mode) {
+  std::vector<FrameCandidate> candidates;
+  std::unordered_set<image_t> chosen;
+  auto add = [&](image_t image_id, CandidateKind kind) {
+    if (chosen.insert(image_id).second) candidates.push_back({image_id, kind});
+  };
+  const bool tracking = prior != nullptr && mode != Mode::kRelocalize;
+  if (tracking && options_.use_spatial_candidates) {
+    for (const SpatialNeighbor& neighbor : reference_index_->Nearest(
+             prior->predicted_cam_from_world, static_cast<size_t>(options_.num_spatial_neighbors),
+             options_.spatial_max_angle_deg, static_cast<size_t>(options_.spatial_num_searched))) {
+      add(neighbor.image_id, CandidateKind::kSpatial);
+    }
+  }
+  if (options_.use_retrieval_candidates || mode == Mode::kRelocalize) {
+    const image_t image_id = frames_[index].image.image_id;
+    const size_t max_num = static_cast<size_t>(options_.num_retrieval_candidates);
+    size_t num = 0;
+    const auto listed = retrieval_.find(image_id);
+    if (listed != retrieval_.end()) {
+      for (const image_t other : listed->second) {
+        if (num >= max_num) break;
+        if (reference_ids_.count(other) == 0) continue;
+        add(other, CandidateKind::kRetrieval);
+        ++num;
+      }
+    } else {
+      for (const PairPartner& partner : pairs_.Partners(image_id)) {
+        if (num >= max_num) break;
+        if (reference_ids_.count(partner.image_id) == 0) continue;
+        add(partner.image_id, CandidateKind::kRetrieval);
+        ++num;
+      }
+    }
+  }
+  if (tracking && options_.use_temporal_candidates) {
+    size_t num = 0;
+    for (int d = 1; d <= options_.max_temporal_gap &&
+                    num < static_cast<size_t>(options_.num_temporal_neighbors);
+         ++d) {
+      for (const int step : {-direction_, direction_}) {
+        const long j = static_cast<long>(index) + step * d;
+        if (j < 0 || j >= static_cast<long>(frames_.size())) continue;
+        if (!frames_[static_cast<size_t>(j)].registered) continue;
+        if (num >= static_cast<size_t>(options_.num_temporal_neighbors)) break;
+        add(frames_[static_cast<size_t>(j)].image.image_id, CandidateKind::kTemporal);
+        ++num;
+      }
+    }
+  }
+  return candidates;
+}
+
+SequentialRegistrar::Attempt SequentialRegistrar::EstimatePose(size_t index, Mode mode) {
+  Attempt attempt;
+  Frame& frame = frames_[index];
+  FrameRecord& record = frame.record;
+  record.num_spatial = record.num_retrieval = record.num_temporal = 0;
+  record.num_correspondences = record.num_inliers = 0;
+  record.mean_reproj_error_px = 0.0;
+  record.prior_gated = false;
+  const std::optional<MotionPrior> prior = MakePrior(index, mode);
+  if (mode != Mode::kRelocalize && !prior) return attempt;
+  const std::vector<FrameCandidate> candidates =
+      SelectCandidates(index, prior ? &*prior : nullptr, mode);
+  AddCameraIfMissing(database_, frame.image.camera_id, model_);
+  const Camera& camera = model_->GetCamera(frame.image.camera_id);
+  attempt.matches =
+      matcher_->Match(*model_, frame.image.image_id, camera, candidates,
+                      prior ? &prior->predicted_cam_from_world : nullptr);
+  CorrespondenceCollector collector;
+  for (const CandidateMatches& candidate : attempt.matches) {
+    switch (candidate.kind) {
+      case CandidateKind::kSpatial: ++record.num_spatial; break;
+      case CandidateKind::kRetrieval: ++record.num_retrieval; break;
+      case CandidateKind::kTemporal: ++record.num_temporal; break;
+      case CandidateKind::kListed: break;
+    }
+    collector.AddMatches(*model_, candidate.image_id, candidate.matches);
+  }
+  attempt.correspondences = collector.Resolve(
+      static_cast<size_t>(options_.max_correspondences_per_keypoint));
+  record.num_correspondences = attempt.correspondences.size();
+  const std::shared_ptr<const KeypointPositionList> keypoints =
+      features_.Keypoints(frame.image.image_id);
+  std::vector<Eigen::Vector2d> points2D;
+  std::vector<Eigen::Vector3d> points3D;
+  points2D.reserve(attempt.correspondences.size());
+  points3D.reserve(attempt.correspondences.size());
+  for (const Correspondence2D3D& c : attempt.correspondences) {
+    points2D.push_back(keypoints->at(c.point2D_idx));
+    points3D.push_back(model_->GetPoint3D(c.point3D_id).xyz);
+  }
+  FramePoseOptions pose_options = options_.pose;
+  if (mode == Mode::kRelocalize) {
+    pose_options.min_num_inliers = static_cast<size_t>(options_.relocalization_min_num_inliers);
+  }
+  std::optional<FramePoseEstimate> estimate =
+      EstimateFramePose(camera, points2D, points3D, pose_options);
+  if (estimate && prior &&
+      !CheckMotion(*prior, estimate->cam_from_world, options_.motion).plausible) {
+    // A repeated part elsewhere may have won: try again with only the
+    // correspondences that the prediction supports.
+    record.prior_gated = true;
+    const std::vector<size_t> near =
+        CorrespondencesNearPrior(camera, prior->predicted_cam_from_world, points2D, points3D,
+                                 options_.prior_gate_radius_px);
+    std::vector<Eigen::Vector2d> near2D;
+    std::vector<Eigen::Vector3d> near3D;
+    for (const size_t i : near) {
+      near2D.push_back(points2D[i]);
+      near3D.push_back(points3D[i]);
+    }
+    estimate = EstimateFramePose(camera, near2D, near3D, pose_options);
+    if (estimate && !CheckMotion(*prior, estimate->cam_from_world, options_.motion).plausible) {
+      estimate.reset();
+    }
+    if (estimate) {
+      // Inliers over all correspondences under the gated pose.
+      estimate->inlier_mask.assign(points2D.size(), 0);
+      estimate->num_inliers = 0;
+      double sum = 0.0;
+      for (size_t i = 0; i < points2D.size(); ++i) {
+        const double error = CalculateReprojectionError(estimate->cam_from_world, camera,
+                                                        points2D[i], points3D[i]);
+        if (error > pose_options.max_error_px) continue;
+        estimate->inlier_mask[i] = 1;
+        ++estimate->num_inliers;
+        sum += error;
+      }
+      estimate->mean_reproj_error_px = sum / std::max<size_t>(1, estimate->num_inliers);
+    }
+  }
+  if (!estimate) return attempt;
+  record.num_inliers = estimate->num_inliers;
+  record.mean_reproj_error_px = estimate->mean_reproj_error_px;
+  attempt.estimate = std::move(*estimate);
+  attempt.success = true;
+  return attempt;
+}
+
+void SequentialRegistrar::Triangulate(size_t index, Attempt* attempt) {
+  const image_t frame_id = frames_[index].image.image_id;
+  const Image& frame = model_->GetImage(frame_id);
+  const Camera& camera = model_->GetCamera(frame.camera_id);
+  std::vector<TriangulationPartner> partners;
+  int num_computed = 0;
+  for (CandidateMatches& candidate : attempt->matches) {
+    if (candidate.kind != CandidateKind::kTemporal) continue;
+    TriangulationPartner partner;
+    partner.image_id = candidate.image_id;
+    if (candidate.source == MatchSource::kDatabase ||
+        num_computed >= options_.max_num_computed_triangulation_pairs) {
+      partner.matches = candidate.matches;
+    } else {
+      // Guided 2D-3D matches cover only keypoints with points; new points
+      // need all keypoints, matched along the epipolar lines of the poses.
+      const Image& other = model_->GetImage(candidate.image_id);
+      partner.matches = MatchEpipolarGuided(
+          camera, frame.cam_from_world, *features_.Keypoints(frame_id),
+          *features_.Descriptors(frame_id), model_->GetCamera(other.camera_id),
+          other.cam_from_world, *features_.Keypoints(other.image_id),
+          *features_.Descriptors(other.image_id), options_.matching.guided);
+      candidate.matches = partner.matches;
+      ++num_computed;
+    }
+    partners.push_back(std::move(partner));
+  }
+  TriangulateFrame(model_, frame_id, partners, options_.triangulation);
+}
+
+void SequentialRegistrar::RecordComputedMatches(size_t index,
+                                                const std::vector<CandidateMatches>& matches) {
+  const image_t frame_id = frames_[index].image.image_id;
+  const Image& frame = model_->GetImage(frame_id);
+  for (const CandidateMatches& candidate : matches) {
+    if (candidate.source == MatchSource::kDatabase) continue;
+    const Image& other = model_->GetImage(candidate.image_id);
+    std::vector<FeatureMatch> verified = FilterMatchesByEpipolarError(
+        model_->GetCamera(frame.camera_id), frame.cam_from_world, *features_.Keypoints(frame_id),
+        model_->GetCamera(other.camera_id), other.cam_from_world,
+        *features_.Keypoints(other.image_id), candidate.matches,
+        options_.matching.guided.max_epipolar_error);
+    if (verified.size() < options_.matching.min_num_matches) continue;
+    summary_.computed_matches[{frame_id, candidate.image_id}] = std::move(verified);
+  }
+}
+
+}  // namespace anchorloc::internal

@@ -1,0 +1,97 @@
+// The state machine behind RegisterSequence (sfm/sequential_registration.h);
+// internal to lib/sfm. sequential_registration.cc drives the passes, retries
+// and bundle adjustments; sequential_frame.cc registers one frame.
+#pragma once
+
+#include <memory>
+#include <optional>
+#include <unordered_map>
+#include <unordered_set>
+#include <vector>
+
+#include "sfm/feature_cache.h"
+#include "sfm/pair_index.h"
+#include "sfm/reference_index.h"
+#include "sfm/sequential_registration.h"
+#include "util/timer.h"
+
+namespace anchorloc::internal {
+
+class SequentialRegistrar {
+ public:
+  SequentialRegistrar(const Database& database, const std::vector<std::string>& frame_names,
+                      const SequentialRegistrationOptions& options, Reconstruction* model,
+                      const std::map<image_t, std::vector<image_t>>& retrieval,
+                      const std::function<void(const RegistrationProgress&)>& progress);
+
+  SequentialRegistrationSummary Run();
+
+ private:
+  // What a frame attempt may use.
+  enum class Mode { kTrack, kRetry, kRelocalize, kAnchorCheck };
+
+  struct Frame {
+    DatabaseImage image;
+    bool anchor = false;      // registered in the input model
+    bool registered = false;
+    bool retried = false;
+    double scene_depth = 0.0;  // median depth of its points when registered
+    FrameRecord record;
+  };
+
+  // The outcome of estimating one frame's pose (nothing committed yet).
+  struct Attempt {
+    bool success = false;
+    FramePoseEstimate estimate;
+    std::vector<Correspondence2D3D> correspondences;
+    std::vector<CandidateMatches> matches;
+  };
+
+  // Passes (sequential_registration.cc).
+  void RunPass(int direction);
+  bool RegisterFrame(size_t index, Mode mode, RegistrationMethod method);
+  void CheckAnchor(size_t index);
+  void RetryPending(size_t current, bool all);
+  void Commit(size_t index, Attempt* attempt);
+  void LocalBundleAdjustment();
+  void FinalBundleAdjustment();
+  void ReportProgress();
+
+  // One frame (sequential_frame.cc).
+  std::optional<MotionPrior> MakePrior(size_t index, Mode mode) const;
+  MotionPrior PriorFromSide(size_t index, size_t last) const;
+  std::vector<FrameCandidate> SelectCandidates(size_t index, const MotionPrior* prior, Mode mode);
+  Attempt EstimatePose(size_t index, Mode mode);
+  void Triangulate(size_t index, Attempt* attempt);
+  void RecordComputedMatches(size_t index, const std::vector<CandidateMatches>& matches);
+  const Rigid3d& Pose(size_t index) const;
+  // Nearest registered frame before (step -1) or after (+1) `index` within
+  // max_temporal_gap, if any.
+  std::optional<size_t> NearestRegistered(size_t index, int step, int max_gap) const;
+
+  const Database& database_;
+  const SequentialRegistrationOptions options_;
+  Reconstruction* model_;
+  const std::map<image_t, std::vector<image_t>>& retrieval_;
+  std::function<void(const RegistrationProgress&)> progress_;
+
+  std::vector<Frame> frames_;
+  std::unordered_map<image_t, size_t> frame_of_image_;
+  std::unordered_set<image_t> reference_ids_;
+  point3D_t max_input_point3D_id_ = 0;
+  VerifiedPairIndex pairs_;
+  FeatureCache features_;
+  std::unique_ptr<ReferenceCameraIndex> reference_index_;
+  std::unique_ptr<CandidateMatcher> matcher_;
+
+  int direction_ = 1;  // of the current pass
+  std::vector<size_t> registration_order_;
+  std::vector<size_t> pending_retries_;
+  int num_since_local_ba_ = 0;
+  size_t num_done_ = 0;
+  size_t num_registered_ = 0;
+  Timer timer_;
+  SequentialRegistrationSummary summary_;
+};
+
+}  // namespace anchorloc::internal

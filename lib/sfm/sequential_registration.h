@@ -1,0 +1,160 @@
+// Sequential registration (Taira et al., Sec. 2.2, "recursive 3D
+// reconstruction"): starting at the earliest registered anchor, each frame is
+// matched with spatial neighbours of its predicted pose, retrieval candidates
+// and the last registered frames; its 2D-3D correspondences (reference points
+// and points triangulated from earlier frames) give a P3P LO-RANSAC pose that
+// must be a plausible motion from the prediction; new points are triangulated
+// with the temporal frames; a windowed bundle adjustment runs every few
+// registered frames and a final one over all frames, the reference frozen.
+// Beyond the paper: a backward pass for frames before the earliest anchor,
+// one retry of failed frames once later frames added points, relocalisation
+// by retrieval alone after consecutive failures, later anchors as drift checks.
+#pragma once
+
+#include <functional>
+#include <map>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "scene/database.h"
+#include "scene/reconstruction.h"
+#include "sfm/candidate_matching.h"
+#include "sfm/frame_pose.h"
+#include "sfm/frame_triangulation.h"
+#include "sfm/motion_model.h"
+#include "sfm/registration_bundle.h"
+
+namespace anchorloc {
+
+struct SequentialRegistrationOptions {
+  // Spatial candidates: reference images nearest the predicted pose.
+  bool use_spatial_candidates = true;
+  int num_spatial_neighbors = 10;       // images
+  double spatial_max_angle_deg = 60.0;  // between optical axes
+  int spatial_num_searched = 50;        // nearest centres examined
+  // Retrieval candidates: reference images with the most verified matches
+  // in the database (or from --retrieval_list_path), paper: 20.
+  bool use_retrieval_candidates = true;
+  int num_retrieval_candidates = 20;
+  // Temporal candidates: registered frames nearest in time, paper: 25.
+  bool use_temporal_candidates = true;
+  int num_temporal_neighbors = 25;
+  // Registered frames farther away in the sequence (frames) are not used as
+  // temporal candidates, nor for the velocity of the prediction.
+  int max_temporal_gap = 50;
+  int max_velocity_gap = 5;
+
+  // Matching: database inliers where present, else guided (radius 20 px) or
+  // brute force; computed pairs need >= 15 matches.
+  CandidateMatchingOptions matching;
+  // 3D points kept per keypoint (by votes) for RANSAC to choose from.
+  int max_correspondences_per_keypoint = 4;
+  // Pose: RANSAC threshold 8 px, >= 30 inliers.
+  FramePoseOptions pose;
+  // Motion plausibility bounds (degrees, fraction of scene depth, factors
+  // on the recent speed).
+  MotionCheckOptions motion;
+  // If the pose from all correspondences is implausible, RANSAC again on the
+  // correspondences within this radius (pixels) of the prediction.
+  double prior_gate_radius_px = 60.0;
+
+  // New points from matches with the temporal frames (angle >= 1.5 deg,
+  // reprojection <= 4 px).
+  bool triangulate = true;
+  FrameTriangulationOptions triangulation;
+  // Temporal frames without database matches get epipolar-guided matches for
+  // triangulation, at most this many per frame (GEMM cost).
+  int max_num_computed_triangulation_pairs = 3;
+
+  // Windowed bundle adjustment every local_ba_interval registered frames
+  // over the last local_ba_window registered frames; final one over all.
+  int local_ba_interval = 10;
+  int local_ba_window = 20;
+  int local_ba_max_iterations = 25;
+  bool final_ba = true;
+  int final_ba_max_iterations = 50;
+  RegistrationBundleOptions bundle;
+
+  // Beyond the paper.
+  bool backward_pass = true;      // frames before the earliest anchor
+  bool retry_failed = true;       // retry a failed frame once
+  int retry_delay = 5;            // ... after this many later frames
+  bool relocalize = true;         // retrieval alone after failures
+  int max_consecutive_failures = 5;
+  int relocalization_min_num_inliers = 60;
+
+  // Images whose features stay in memory.
+  int feature_cache_size = 256;
+  // Keep the matches computed here for output (matches.txt / database).
+  bool record_computed_matches = false;
+
+  bool Check() const;
+};
+
+// How a frame was registered.
+enum class RegistrationMethod { kNone, kAnchor, kForward, kBackward, kRetry, kRelocalized };
+const char* RegistrationMethodName(RegistrationMethod method);
+
+// One row of registration_log.csv.
+struct FrameRecord {
+  std::string name;
+  image_t image_id = kInvalidImageId;
+  bool registered = false;
+  RegistrationMethod method = RegistrationMethod::kNone;
+  size_t num_spatial = 0;  // candidates per kind (with matches)
+  size_t num_retrieval = 0;
+  size_t num_temporal = 0;
+  size_t num_correspondences = 0;  // 2D-3D
+  size_t num_inliers = 0;
+  double mean_reproj_error_px = 0.0;
+  double time_ms = 0.0;
+  // The pose from all correspondences was implausible; the one kept came
+  // from those near the prediction (a repeated part had won).
+  bool prior_gated = false;
+  // Anchors reached by tracking: distance (model units) and rotation (deg)
+  // between the tracked pose and the anchor's own.
+  std::optional<double> anchor_jump;
+  std::optional<double> anchor_jump_deg;
+};
+
+// Progress after each frame.
+struct RegistrationProgress {
+  size_t num_done = 0;
+  size_t num_frames = 0;
+  size_t num_registered = 0;
+  double elapsed_s = 0.0;
+};
+
+struct SequentialRegistrationSummary {
+  std::vector<FrameRecord> frames;  // in frame order
+  size_t num_registered = 0;
+  size_t num_new_points = 0;
+  size_t num_local_bundle_adjustments = 0;
+  RegistrationBundleSummary final_bundle;
+  double registration_time_s = 0.0;  // passes (without the final BA)
+  double final_ba_time_s = 0.0;
+  // Computed matches (if recorded): (frame, other) -> matches from frame.
+  std::map<std::pair<image_t, image_t>, std::vector<FeatureMatch>> computed_matches;
+};
+
+// Registers `frame_names` (in time order) into `model`, which holds the
+// reference and the registered anchors (the frames already in it). Every
+// image of the model not among the frames is reference: its pose, camera
+// and points are never changed; all points of the input model stay constant.
+// Throws anchorloc::Error if a frame is not in the database, no frame is
+// registered in the model, or the model does not belong to the database.
+// `retrieval` (may be empty) maps a frame to its retrieval list (image ids,
+// best first), replacing the database ranking.
+SequentialRegistrationSummary RegisterSequence(
+    const Database& database, const std::vector<std::string>& frame_names,
+    const SequentialRegistrationOptions& options, Reconstruction* model,
+    const std::map<image_t, std::vector<image_t>>& retrieval = {},
+    const std::function<void(const RegistrationProgress&)>& progress = nullptr);
+
+// Writes registration_log.csv: a header, then one line per frame.
+void WriteRegistrationLog(const std::vector<FrameRecord>& frames,
+                          const std::filesystem::path& path);
+
+}  // namespace anchorloc

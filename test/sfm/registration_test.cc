@@ -1,0 +1,230 @@
+// Anchor and sequential registration on the synthetic ring (test/sfm/
+// ring_scene.h): accuracy against the truth, the reference left bit-identical,
+// the repeated copies of the ring never winning, and the extra passes.
+#include <algorithm>
+#include <cstring>
+#include <iostream>
+
+#include <gtest/gtest.h>
+
+#include "sfm/anchor_registration.h"
+#include "sfm/motion_model.h"
+#include "sfm/registration_bundle.h"
+#include "sfm/ring_scene.h"
+#include "sfm/sequential_registration.h"
+#include "support/test_support.h"
+#include "util/error.h"
+
+namespace anchorloc {
+namespace {
+
+bool SameBits(double a, double b) { return std::memcmp(&a, &b, sizeof(double)) == 0; }
+
+// Every reference pose, camera and point of `before` is bit-identical in `after`.
+void ExpectReferenceBitIdentical(const Reconstruction& before, const Reconstruction& after) {
+  for (const camera_t id : before.CameraIds()) {
+    const Camera& a = before.GetCamera(id);
+    const Camera& b = after.GetCamera(id);
+    ASSERT_EQ(a.params.size(), b.params.size());
+    for (size_t i = 0; i < a.params.size(); ++i) EXPECT_TRUE(SameBits(a.params[i], b.params[i]));
+  }
+  size_t num_differing = 0;
+  for (const image_t id : before.ImageIds()) {
+    const Rigid3d& a = before.GetImage(id).cam_from_world;
+    const Rigid3d& b = after.GetImage(id).cam_from_world;
+    for (int k = 0; k < 4; ++k) num_differing += SameBits(a.rotation.coeffs()[k], b.rotation.coeffs()[k]) ? 0 : 1;
+    for (int k = 0; k < 3; ++k) num_differing += SameBits(a.translation[k], b.translation[k]) ? 0 : 1;
+  }
+  for (const point3D_t id : before.Point3DIds()) {
+    ASSERT_TRUE(after.ExistsPoint3D(id)) << "reference point " << id << " was deleted";
+    const Point3D& a = before.GetPoint3D(id);
+    const Point3D& b = after.GetPoint3D(id);
+    for (int k = 0; k < 3; ++k) num_differing += SameBits(a.xyz[k], b.xyz[k]) ? 0 : 1;
+    num_differing += a.color == b.color && SameBits(a.error, b.error) ? 0 : 1;
+  }
+  EXPECT_EQ(num_differing, 0u);
+}
+
+struct Errors {
+  size_t num_registered = 0;
+  double median = 0.0;
+  double max = 0.0;
+};
+
+Errors PositionErrors(const test::RingScene& scene, const Reconstruction& model,
+                      const std::vector<std::string>& names) {
+  std::vector<double> errors;
+  for (const std::string& name : names) {
+    const Image* image = model.FindImageWithName(name);
+    if (image == nullptr) continue;
+    errors.push_back(CenterDistance(image->cam_from_world, scene.truth.at(name)));
+  }
+  Errors result;
+  result.num_registered = errors.size();
+  if (errors.empty()) return result;
+  std::sort(errors.begin(), errors.end());
+  result.median = errors[errors.size() / 2];
+  result.max = errors.back();
+  return result;
+}
+
+class RingRegistration : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    scene_ = new test::RingScene(test::MakeRingScene());
+    dir_ = new test::TempDir("ring_registration");
+    test::WriteRingDatabase(*scene_, *dir_ / "database.db");
+  }
+  static void TearDownTestSuite() {
+    delete dir_;
+    delete scene_;
+  }
+  // Registers anchors at the given query indices (location knowledge: the
+  // two true nearest reference images).
+  static Reconstruction WithAnchors(const Database& database, const std::vector<int>& indices,
+                                    AnchorRegistrationSummary* summary = nullptr) {
+    Reconstruction model = scene_->reference;
+    std::vector<AnchorSpec> anchors;
+    for (const int i : indices) {
+      AnchorSpec spec;
+      spec.name = scene_->query_names[i];
+      for (const image_t id :
+           test::NearestReferenceImages(*scene_, scene_->truth.at(spec.name), 2)) {
+        spec.reference_names.push_back(scene_->reference.GetImage(id).name);
+      }
+      anchors.push_back(spec);
+    }
+    const AnchorRegistrationSummary result =
+        RegisterAnchors(database, anchors, AnchorRegistrationOptions(), &model);
+    if (summary != nullptr) *summary = result;
+    return model;
+  }
+  static test::RingScene* scene_;
+  static test::TempDir* dir_;
+};
+
+test::RingScene* RingRegistration::scene_ = nullptr;
+test::TempDir* RingRegistration::dir_ = nullptr;
+
+TEST_F(RingRegistration, AnchorsRegisterAccuratelyAndLeaveTheReferenceUnchanged) {
+  const Database database = Database::Open(*dir_ / "database.db");
+  AnchorRegistrationSummary summary;
+  const Reconstruction model = WithAnchors(database, {10, 60}, &summary);
+  ASSERT_EQ(summary.num_registered, 2u);
+  EXPECT_GT(summary.num_new_points, 0u);
+  const Errors errors = PositionErrors(*scene_, model, {scene_->query_names[10],
+                                                        scene_->query_names[60]});
+  EXPECT_EQ(errors.num_registered, 2u);
+  EXPECT_LT(errors.max, 0.1);  // mm; keypoint noise 0.3 px at 50 mm depth
+  ExpectReferenceBitIdentical(scene_->reference, model);
+  model.CheckConsistency("anchored model");
+}
+
+TEST_F(RingRegistration, AnchorListErrorsNameTheImage) {
+  const Database database = Database::Open(*dir_ / "database.db");
+  Reconstruction model = scene_->reference;
+  AnchorSpec unknown{"query/missing.png", {}};
+  EXPECT_THROW(RegisterAnchors(database, {unknown}, AnchorRegistrationOptions(), &model), Error);
+  AnchorSpec reference{scene_->reference.GetImage(1).name, {}};
+  EXPECT_THROW(RegisterAnchors(database, {reference}, AnchorRegistrationOptions(), &model), Error);
+  AnchorSpec bad_listed{scene_->query_names[0], {"db9/none.png"}};
+  EXPECT_THROW(RegisterAnchors(database, {bad_listed}, AnchorRegistrationOptions(), &model), Error);
+}
+
+TEST_F(RingRegistration, SequentialRegistersForwardBackwardAndChecksDrift) {
+  const Database database = Database::Open(*dir_ / "database.db");
+  Reconstruction model = WithAnchors(database, {10, 60});
+  const Reconstruction anchored = model;
+  const SequentialRegistrationSummary summary =
+      RegisterSequence(database, scene_->query_names, SequentialRegistrationOptions(), &model);
+  const Errors errors = PositionErrors(*scene_, model, scene_->query_names);
+  const size_t num_frames = scene_->query_names.size();
+  EXPECT_GE(errors.num_registered, num_frames * 95 / 100);
+  EXPECT_EQ(summary.num_registered, errors.num_registered);
+  EXPECT_LT(errors.median, 0.2);  // mm
+  EXPECT_LT(errors.max, 1.0);     // no frame at a repeated copy (18 deg = 62 mm away)
+  ExpectReferenceBitIdentical(scene_->reference, model);
+  model.CheckConsistency("registered model");
+  ASSERT_EQ(summary.frames.size(), num_frames);
+  size_t num_backward = 0;
+  for (size_t i = 0; i < num_frames; ++i) {
+    const FrameRecord& record = summary.frames[i];
+    EXPECT_EQ(record.name, scene_->query_names[i]);
+    if (record.method == RegistrationMethod::kBackward) ++num_backward;
+    if (i < 10 && record.registered) {
+      EXPECT_TRUE(record.method == RegistrationMethod::kBackward ||
+                  record.method == RegistrationMethod::kRetry);
+    }
+  }
+  EXPECT_GE(num_backward, 9u);
+  EXPECT_EQ(summary.frames[10].method, RegistrationMethod::kAnchor);
+  ASSERT_TRUE(summary.frames[60].anchor_jump.has_value());
+  EXPECT_LT(*summary.frames[60].anchor_jump, 0.5);  // mm of drift over 50 frames
+  EXPECT_GT(summary.num_new_points, 0u);
+  EXPECT_GT(summary.num_local_bundle_adjustments, 0u);
+}
+
+TEST(RingRegistrationRepeatedParts, WrongCopiesOutvotingTheTruthNeverWin) {
+  // Retrieval alone, one true reference partner against six one or two
+  // copies (18 / 36 degrees) round the ring: RANSAC over all correspondences
+  // often lands on a copy; the motion check must reject it and the prior gate
+  // recover the true place. Every registered frame is within 1 mm (a copy is
+  // 62 mm away).
+  test::RingSceneOptions scene_options;
+  scene_options.num_true_retrieval = 1;
+  scene_options.num_wrong_retrieval = 6;
+  scene_options.num_query = 40;
+  const test::RingScene scene = test::MakeRingScene(scene_options);
+  test::TempDir dir("ring_repeated_parts");
+  test::WriteRingDatabase(scene, dir / "database.db");
+  const Database database = Database::Open(dir / "database.db");
+  Reconstruction model = scene.reference;
+  AnchorSpec anchor{scene.query_names[0], {}};
+  for (const image_t id : test::NearestReferenceImages(scene, scene.truth.at(anchor.name), 2)) {
+    anchor.reference_names.push_back(scene.reference.GetImage(id).name);
+  }
+  ASSERT_EQ(RegisterAnchors(database, {anchor}, AnchorRegistrationOptions(), &model)
+                .num_registered, 1u);
+  SequentialRegistrationOptions options;
+  options.use_spatial_candidates = false;
+  options.use_temporal_candidates = false;
+  options.relocalize = false;
+  options.final_ba = false;
+  const SequentialRegistrationSummary summary =
+      RegisterSequence(database, scene.query_names, options, &model);
+  const Errors errors = PositionErrors(scene, model, scene.query_names);
+  EXPECT_GE(errors.num_registered, scene.query_names.size() * 9 / 10);
+  EXPECT_LT(errors.max, 1.0);
+  size_t num_gated = 0;
+  for (const FrameRecord& record : summary.frames) num_gated += record.prior_gated ? 1 : 0;
+  EXPECT_GT(num_gated, 0u);  // the situation did arise
+}
+
+TEST_F(RingRegistration, WindowedBundleAdjustmentKeepsTheReferenceBitIdentical) {
+  const Database database = Database::Open(*dir_ / "database.db");
+  Reconstruction model = WithAnchors(database, {10, 11, 12, 13});
+  // Perturb the anchors so the solve has work to do.
+  std::vector<image_t> ids;
+  for (const int i : {10, 11, 12, 13}) {
+    Image& image = model.GetImage(scene_->query_ids[i]);
+    image.cam_from_world.translation += Eigen::Vector3d(0.3, -0.2, 0.1);
+    ids.push_back(image.image_id);
+  }
+  const point3D_t max_reference = [&] {
+    point3D_t max_id = 0;
+    for (const point3D_t id : scene_->reference.Point3DIds()) max_id = std::max(max_id, id);
+    return max_id;
+  }();
+  const RegistrationBundleSummary summary = AdjustRegisteredFrames(
+      &model, ids, [&](point3D_t id) { return id <= max_reference; },
+      RegistrationBundleOptions());
+  ASSERT_TRUE(summary.solve.IsUsable());
+  EXPECT_GT(summary.solve.num_constant_points, 0u);
+  EXPECT_EQ(summary.solve.num_variable_poses, 4u);
+  ExpectReferenceBitIdentical(scene_->reference, model);
+  const Errors errors = PositionErrors(*scene_, model, {scene_->query_names[10]});
+  EXPECT_LT(errors.max, 0.1);  // mm: the perturbation is undone
+}
+
+}  // namespace
+}  // namespace anchorloc
