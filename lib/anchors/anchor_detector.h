@@ -1,0 +1,132 @@
+// The CNN anchor detector of Taira et al. (Sec. 4, "CNN anchor detector"): a
+// ResNet18 cut after conv3_x scoring how likely a frame sees the insert
+// point, trained from scratch on hand-labelled reference frames with a margin
+// loss. Torch-free interface; libtorch stays in lib/anchors/*.cc.
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "anchors/image_preprocessing.h"
+
+namespace anchorloc {
+
+// Training and scoring settings; CLI section "AnchorDetector".
+struct AnchorDetectorOptions {
+  // Longer side of the network input in pixels; the shorter side keeps the
+  // frames' aspect ratio (128 -> 128 x 96 for 4:3 frames).
+  int image_size = 128;
+  // Passes over the training frames.
+  int epochs = 12;
+  // Frames per training batch, half anchors and half others.
+  int batch_size = 32;
+  // Adam step size at the first epoch (cosine decay to 0 at the last).
+  double learning_rate = 2e-3;
+  // Adam L2 weight decay.
+  double weight_decay = 1e-4;
+  // Hinge margin m of the loss max(0, m - y s), y = +1 anchor / -1 other.
+  double margin = 1.0;
+  // Fraction of each class held out for validation (0 = none).
+  double validation_fraction = 0.2;
+  // Augmentation: brightness offset uniform in [-b, b] (grey levels in [0, 1]).
+  double max_brightness = 0.1;
+  // Augmentation: contrast factor uniform in [1 - c, 1 + c].
+  double max_contrast = 0.2;
+  // Augmentation: shift uniform in +-(fraction x side) pixels on each axis.
+  double max_shift_fraction = 0.06;
+  // Seeds the weights, the validation split, batches and augmentation.
+  uint64_t random_seed = 1;
+  // CPU threads for libtorch and image loading (0 = every core).
+  int num_threads = 0;
+  // predict: frames kept as anchors, the highest scores (paper: 32).
+  int num_anchors = 32;
+  bool Check() const;
+};
+
+// Figures of one training epoch.
+struct AnchorEpochReport {
+  int epoch = 0;                      // 1-based
+  double train_loss = 0.0;            // mean hinge loss over the epoch's batches
+  double validation_loss = 0.0;       // class-balanced hinge loss (NaN without validation)
+  double validation_precision = 0.0;  // of frames scored > 0 (NaN if none or no validation)
+  double validation_recall = 0.0;     // anchors scored > 0 / anchors
+  // Precision of the k best-scored validation frames, k = validation anchors.
+  double validation_precision_at_k = 0.0;
+  double seconds = 0.0;
+};
+
+// Summary of a training run.
+struct AnchorTrainingReport {
+  int num_train_anchors = 0;
+  int num_train_others = 0;
+  int num_validation_anchors = 0;
+  int num_validation_others = 0;
+  std::vector<AnchorEpochReport> epochs;
+  // Epoch whose weights were kept: best validation precision@k, then lowest
+  // validation loss (the last epoch without validation).
+  int best_epoch = 0;
+  double seconds = 0.0;
+};
+
+// Called after every training batch with (epoch, batch, num_batches,
+// running mean loss of the epoch); and after every epoch.
+using AnchorBatchCallback = std::function<void(int, int, int, double)>;
+using AnchorEpochCallback = std::function<void(const AnchorEpochReport&)>;
+
+// The network with its input size and normalisation (what the model file holds).
+class AnchorDetector {
+ public:
+  // An untrained network for input_width x input_height inputs, weights drawn
+  // with `seed` (this seeds libtorch's global generator).
+  AnchorDetector(int input_width, int input_height, uint64_t seed);
+  ~AnchorDetector();
+  AnchorDetector(AnchorDetector&&) noexcept;
+  AnchorDetector& operator=(AnchorDetector&&) noexcept;
+
+  // Reads a model file written by Save; throws naming the file if it is not one.
+  static AnchorDetector Load(const std::filesystem::path& path);
+
+  // Writes the weights, input size and normalisation to `path` (through a
+  // temporary file renamed into place). Throws on a write error.
+  void Save(const std::filesystem::path& path) const;
+
+  // Trains on images at the input size (see LoadNetworkInputs) with their
+  // labels: fixed-seed stratified validation split, class-balanced batches,
+  // augmentation, Adam with cosine decay; sets the normalisation from the
+  // training frames and keeps the best epoch's weights. Throws if the sizes
+  // disagree, the options are invalid or a class has no training frame.
+  AnchorTrainingReport Train(const std::vector<GreyImage>& images,
+                             const std::vector<bool>& is_anchor,
+                             const AnchorDetectorOptions& options,
+                             const AnchorBatchCallback& on_batch = {},
+                             const AnchorEpochCallback& on_epoch = {});
+
+  // Anchor score of each image (resized to the input size if it differs);
+  // deterministic for a given thread count. Throws if an image is empty.
+  std::vector<float> Score(const std::vector<GreyImage>& images, int num_threads = 0) const;
+
+  int input_width() const;
+  int input_height() const;
+  // Grey-level normalisation applied before the network: (x - mean) / stddev.
+  float normalization_mean() const;
+  float normalization_stddev() const;
+
+  // (name, number of values) of every trainable parameter tensor, in the
+  // network's registration order (torchvision names, e.g. "layer2.0.conv1.weight").
+  std::vector<std::pair<std::string, int64_t>> ParameterCounts() const;
+  // Total number of trainable values.
+  int64_t NumParameters() const;
+
+  struct Impl;
+
+ private:
+  explicit AnchorDetector(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace anchorloc

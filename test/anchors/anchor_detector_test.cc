@@ -1,0 +1,150 @@
+#include "anchors/anchor_detector.h"
+
+#include <algorithm>
+#include <fstream>
+#include <memory>
+
+#include <gtest/gtest.h>
+
+#include "anchors/anchor_test_scene.h"
+#include "support/test_support.h"
+#include "util/error.h"
+
+namespace anchorloc {
+namespace {
+namespace fs = std::filesystem;
+
+constexpr int kWidth = 64;
+constexpr int kHeight = 48;
+
+// One detector trained on a tiny rendered set, shared by the tests below
+// (training is the slow part: about 10 s on two idle cores).
+class TrainedDetector : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    const auto train = test::RenderAnchorTestFrames(48, /*seed=*/1, kWidth, kHeight);
+    ASSERT_EQ(train.size(), 48u);
+    options_ = new AnchorDetectorOptions;
+    options_->image_size = kWidth;
+    options_->epochs = 5;
+    options_->batch_size = 16;
+    options_->validation_fraction = 0.25;
+    detector_ = new AnchorDetector(kWidth, kHeight, options_->random_seed);
+    report_ = new AnchorTrainingReport(
+        detector_->Train(test::GreyImages(train), test::Labels(train), *options_));
+    held_out_ = new std::vector<test::AnchorTestFrame>(
+        test::RenderAnchorTestFrames(40, /*seed=*/2, kWidth, kHeight));
+  }
+  static void TearDownTestSuite() {
+    delete detector_;
+    delete report_;
+    delete held_out_;
+    delete options_;
+  }
+  static AnchorDetectorOptions* options_;
+  static AnchorDetector* detector_;
+  static AnchorTrainingReport* report_;
+  static std::vector<test::AnchorTestFrame>* held_out_;
+};
+AnchorDetectorOptions* TrainedDetector::options_ = nullptr;
+AnchorDetector* TrainedDetector::detector_ = nullptr;
+AnchorTrainingReport* TrainedDetector::report_ = nullptr;
+std::vector<test::AnchorTestFrame>* TrainedDetector::held_out_ = nullptr;
+
+TEST_F(TrainedDetector, ReportCountsTheStratifiedSplit) {
+  // 24 anchors and 24 others, a quarter of each held out.
+  EXPECT_EQ(report_->num_train_anchors, 18);
+  EXPECT_EQ(report_->num_train_others, 18);
+  EXPECT_EQ(report_->num_validation_anchors, 6);
+  EXPECT_EQ(report_->num_validation_others, 6);
+  ASSERT_EQ(report_->epochs.size(), 5u);
+  EXPECT_GE(report_->best_epoch, 1);
+  EXPECT_LE(report_->best_epoch, 5);
+  for (const AnchorEpochReport& epoch : report_->epochs) {
+    EXPECT_TRUE(std::isfinite(epoch.train_loss));
+    EXPECT_GE(epoch.validation_precision_at_k, 0.0);
+    EXPECT_LE(epoch.validation_precision_at_k, 1.0);
+  }
+  // The loss falls: the last epoch's training loss is well under the first's.
+  EXPECT_LT(report_->epochs.back().train_loss, 0.5 * report_->epochs.front().train_loss);
+  // The normalisation comes from the training frames (grey levels in [0, 1]).
+  EXPECT_GT(detector_->normalization_mean(), 0.05f);
+  EXPECT_LT(detector_->normalization_mean(), 0.95f);
+  EXPECT_GT(detector_->normalization_stddev(), 0.01f);
+}
+
+TEST_F(TrainedDetector, SeparatesHeldOutInsertPointFrames) {
+  ASSERT_EQ(held_out_->size(), 40u);
+  const std::vector<float> scores = detector_->Score(test::GreyImages(*held_out_));
+  const std::vector<bool> labels = test::Labels(*held_out_);
+  ASSERT_EQ(scores.size(), labels.size());
+  float min_anchor = 1e30f, max_other = -1e30f;
+  int correct_sign = 0;
+  for (size_t i = 0; i < scores.size(); ++i) {
+    (labels[i] ? min_anchor : max_other) =
+        labels[i] ? std::min(min_anchor, scores[i]) : std::max(max_other, scores[i]);
+    correct_sign += (scores[i] > 0.0f) == labels[i] ? 1 : 0;
+  }
+  // Every anchor outranks every other frame (so the top-20 are the 20
+  // anchors), and at least 38 of the 40 frames fall on the right side of 0.
+  EXPECT_GT(min_anchor, max_other);
+  EXPECT_GE(correct_sign, 38);
+}
+
+TEST_F(TrainedDetector, SaveThenLoadGivesIdenticalScores) {
+  test::TempDir dir("save_load");
+  detector_->Save(dir / "model.pt");
+  EXPECT_TRUE(fs::is_regular_file(dir / "model.pt"));
+  // Only the model file is left behind (the temporary one was renamed).
+  EXPECT_EQ(std::distance(fs::directory_iterator(dir.path()), fs::directory_iterator()), 1);
+  const AnchorDetector loaded = AnchorDetector::Load(dir / "model.pt");
+  EXPECT_EQ(loaded.input_width(), kWidth);
+  EXPECT_EQ(loaded.input_height(), kHeight);
+  EXPECT_EQ(loaded.normalization_mean(), detector_->normalization_mean());
+  EXPECT_EQ(loaded.normalization_stddev(), detector_->normalization_stddev());
+  const std::vector<GreyImage> images = test::GreyImages(*held_out_);
+  // Bit-identical: same weights, same batch composition, same thread count.
+  EXPECT_EQ(loaded.Score(images, 2), detector_->Score(images, 2));
+}
+
+TEST_F(TrainedDetector, ScoresAnyInputSizeAfterResampling) {
+  // A frame at twice the size is area-resampled to 64 x 48 first: it must
+  // score exactly as its own 2x2 block means do.
+  const auto frames = test::RenderAnchorTestFrames(2, /*seed=*/3, 2 * kWidth, 2 * kHeight);
+  const std::vector<GreyImage> large = test::GreyImages(frames);
+  std::vector<GreyImage> small;
+  for (const GreyImage& image : large) small.push_back(ResizeArea(image, kWidth, kHeight));
+  EXPECT_EQ(detector_->Score(large, 2), detector_->Score(small, 2));
+}
+
+TEST(AnchorDetector, LoadRejectsOtherFilesNamingThem) {
+  test::TempDir dir("bad_model");
+  std::ofstream(dir / "junk.pt") << "not a model";
+  try {
+    AnchorDetector::Load(dir / "junk.pt");
+    FAIL() << "loaded junk";
+  } catch (const Error& error) {
+    EXPECT_NE(std::string(error.what()).find("junk.pt"), std::string::npos) << error.what();
+  }
+  EXPECT_THROW(AnchorDetector::Load(dir / "missing.pt"), Error);
+}
+
+TEST(AnchorDetector, TrainRejectsBadInputs) {
+  AnchorDetector detector(kWidth, kHeight, 1);
+  AnchorDetectorOptions options;
+  options.epochs = 1;
+  std::vector<GreyImage> images(4, GreyImage(kWidth, kHeight));
+  // One class only.
+  EXPECT_THROW(detector.Train(images, {false, false, false, false}, options), Error);
+  // Sizes disagree.
+  EXPECT_THROW(detector.Train(images, {true, false}, options), Error);
+  // Wrong input size.
+  images[0] = GreyImage(kWidth + 1, kHeight);
+  EXPECT_THROW(detector.Train(images, {true, false, true, false}, options), Error);
+  options.batch_size = 1;
+  EXPECT_THROW(detector.Train(images, {true, false, true, false}, options), Error);
+  EXPECT_THROW(AnchorDetector(8, 8, 1), Error);
+}
+
+}  // namespace
+}  // namespace anchorloc
