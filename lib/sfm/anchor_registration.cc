@@ -83,6 +83,11 @@ AnchorRegistrationSummary RegisterAnchors(const Database& database,
   const auto is_frozen_point = [max_input_point3D_id](point3D_t id) {
     return id <= max_input_point3D_id;
   };
+  const std::vector<image_t> reference_ids = model->ImageIds();
+  std::unordered_set<camera_t> reference_cameras;
+  for (const image_t image_id : reference_ids) {
+    reference_cameras.insert(model->GetImage(image_id).camera_id);
+  }
   const VerifiedPairIndex pairs(database.ReadVerifiedImagePairs());
   FeatureCache features(&database, static_cast<size_t>(options.feature_cache_size));
   CandidateMatcher matcher(&database, &features, &pairs, options.matching);
@@ -120,7 +125,8 @@ AnchorRegistrationSummary RegisterAnchors(const Database& database,
       }
     }
     result.num_candidates = candidates.size();
-    AddCameraIfMissing(database, anchor.camera_id, model);
+    AddCameraIfMissing(database, anchor.camera_id, model,
+                       options.intrinsics_from_reference ? &reference_ids : nullptr);
     const Camera& camera = model->GetCamera(anchor.camera_id);
     std::vector<CandidateMatches> matches =
         matcher.Match(*model, anchor.image_id, camera, candidates, nullptr);
@@ -196,7 +202,18 @@ AnchorRegistrationSummary RegisterAnchors(const Database& database,
     summary.num_new_points = new_point_ids.size();
   }
   if (options.bundle_adjust && !registered_ids.empty()) {
-    summary.bundle = AdjustRegisteredFrames(model, registered_ids, is_frozen_point, options.bundle);
+    std::vector<camera_t> variable_cameras;
+    if (options.refine_intrinsics) {
+      std::unordered_set<camera_t> seen;
+      for (const image_t image_id : registered_ids) {
+        const camera_t camera_id = model->GetImage(image_id).camera_id;
+        if (reference_cameras.count(camera_id) == 0 && seen.insert(camera_id).second) {
+          variable_cameras.push_back(camera_id);
+        }
+      }
+    }
+    summary.bundle = AdjustRegisteredFrames(model, registered_ids, is_frozen_point,
+                                            options.bundle, variable_cameras);
     LOG(INFO) << "anchor bundle adjustment: " << summary.bundle.solve.BriefReport() << "; "
               << summary.bundle.num_filtered_observations << " observations filtered";
   }

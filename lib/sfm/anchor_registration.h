@@ -50,6 +50,11 @@ struct AnchorRegistrationOptions {
   // Bundle-adjust anchors and new points (reference frozen).
   bool bundle_adjust = true;
   RegistrationBundleOptions bundle;
+  // An anchor camera missing from the model takes the intrinsics of the
+  // reference camera of its model and size (see AddCameraIfMissing).
+  bool intrinsics_from_reference = true;
+  // Refine the intrinsics of anchor cameras no reference image uses.
+  bool refine_intrinsics = false;
   // Images whose features stay in memory.
   int feature_cache_size = 256;
 

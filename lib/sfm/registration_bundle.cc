@@ -12,10 +12,11 @@ namespace anchorloc {
 RegistrationBundleSummary AdjustRegisteredFrames(
     Reconstruction* reconstruction, const std::vector<image_t>& image_ids,
     const std::function<bool(point3D_t)>& is_frozen_point,
-    const RegistrationBundleOptions& options) {
+    const RegistrationBundleOptions& options, const std::vector<camera_t>& variable_cameras) {
   if (!options.Check()) ThrowError("invalid RegistrationBundleOptions");
   RegistrationBundleSummary summary;
   BundleAdjustmentConfig config;
+  for (const camera_t camera_id : variable_cameras) config.SetVariableIntrinsics(camera_id);
   for (const image_t image_id : image_ids) {
     const Image& image = reconstruction->GetImage(image_id);
     config.AddImage(image_id);

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include <glog/logging.h>
+
 #include "util/error.h"
 
 namespace anchorloc {
@@ -40,10 +42,39 @@ std::unordered_map<std::string, DatabaseImage> DatabaseImagesByName(const Databa
   return by_name;
 }
 
-void AddCameraIfMissing(const Database& database, camera_t camera_id,
-                        Reconstruction* reconstruction) {
-  if (reconstruction->ExistsCamera(camera_id)) return;
-  reconstruction->AddCamera(database.ReadCamera(camera_id));
+bool AddCameraIfMissing(const Database& database, camera_t camera_id,
+                        Reconstruction* reconstruction,
+                        const std::vector<image_t>* reference_image_ids) {
+  if (reconstruction->ExistsCamera(camera_id)) return false;
+  Camera camera = database.ReadCamera(camera_id);
+  if (reference_image_ids == nullptr) {
+    reconstruction->AddCamera(camera);
+    return false;
+  }
+  std::unordered_map<camera_t, size_t> num_images;
+  for (const image_t image_id : *reference_image_ids) {
+    ++num_images[reconstruction->GetImage(image_id).camera_id];
+  }
+  camera_t best = kInvalidCameraId;
+  for (const auto& [reference_camera_id, count] : num_images) {
+    const Camera& reference = reconstruction->GetCamera(reference_camera_id);
+    if (reference.model_id != camera.model_id || reference.width != camera.width ||
+        reference.height != camera.height) {
+      continue;
+    }
+    if (best == kInvalidCameraId || count > num_images[best] ||
+        (count == num_images[best] && reference_camera_id < best)) {
+      best = reference_camera_id;
+    }
+  }
+  const bool from_reference = best != kInvalidCameraId;
+  if (from_reference) camera.params = reconstruction->GetCamera(best).params;
+  LOG(INFO) << "camera " << camera_id << ": "
+            << (from_reference ? StrCat("intrinsics of reference camera ", best)
+                               : std::string("no reference camera of its model and size; "
+                                             "intrinsics from the database"));
+  reconstruction->AddCamera(camera);
+  return from_reference;
 }
 
 void AddRegisteredImage(const DatabaseImage& database_image,

@@ -25,9 +25,15 @@ void CheckModelMatchesDatabase(const Reconstruction& model, const Database& data
 std::unordered_map<std::string, DatabaseImage> DatabaseImagesByName(const Database& database);
 
 // Adds the database's camera `camera_id` to the model unless it has it (the
-// model's refined intrinsics win).
-void AddCameraIfMissing(const Database& database, camera_t camera_id,
-                        Reconstruction* reconstruction);
+// model's refined intrinsics win). With `reference_image_ids` given, a new
+// camera takes the parameters of the reference camera of the same model and
+// image size that most of those images use: the same device filmed the
+// reference and the query (one camera per pass folder in the database), and
+// the database holds only colmap's initial guess (focal = 1.2 x max side).
+// Returns true if the parameters came from a reference camera.
+bool AddCameraIfMissing(const Database& database, camera_t camera_id,
+                        Reconstruction* reconstruction,
+                        const std::vector<image_t>* reference_image_ids = nullptr);
 
 // Adds a registered image: database id, name and camera, the pose, and one
 // point2D (without a 3D point) per keypoint.

@@ -146,7 +146,8 @@ SequentialRegistrar::Attempt SequentialRegistrar::EstimatePose(size_t index, Mod
   if (mode != Mode::kRelocalize && !prior) return attempt;
   const std::vector<FrameCandidate> candidates =
       SelectCandidates(index, prior ? &*prior : nullptr, mode);
-  AddCameraIfMissing(database_, frame.image.camera_id, model_);
+  AddCameraIfMissing(database_, frame.image.camera_id, model_,
+                     options_.intrinsics_from_reference ? &reference_list_ : nullptr);
   const Camera& camera = model_->GetCamera(frame.image.camera_id);
   attempt.matches =
       matcher_->Match(*model_, frame.image.image_id, camera, candidates,

@@ -78,6 +78,7 @@ class SequentialRegistrar {
   std::vector<Frame> frames_;
   std::unordered_map<image_t, size_t> frame_of_image_;
   std::unordered_set<image_t> reference_ids_;
+  std::vector<image_t> reference_list_;
   point3D_t max_input_point3D_id_ = 0;
   VerifiedPairIndex pairs_;
   FeatureCache features_;

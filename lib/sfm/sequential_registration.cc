@@ -112,6 +112,7 @@ SequentialRegistrar::SequentialRegistrar(
     if (frame_of_image_.count(image_id) == 0) reference.push_back(image_id);
   }
   reference_ids_.insert(reference.begin(), reference.end());
+  reference_list_ = reference;
   reference_index_ = std::make_unique<ReferenceCameraIndex>(*model_, reference);
   max_input_point3D_id_ = MaxPoint3DId(*model_);
   pairs_ = VerifiedPairIndex(database_.ReadVerifiedImagePairs());
@@ -289,8 +290,23 @@ void SequentialRegistrar::FinalBundleAdjustment() {
   RegistrationBundleOptions bundle = options_.bundle;
   bundle.solver.max_num_iterations = options_.final_ba_max_iterations;
   const point3D_t max_input = max_input_point3D_id_;
+  std::vector<camera_t> variable_cameras;
+  if (options_.refine_intrinsics) {
+    std::unordered_set<camera_t> reference_cameras;
+    for (const image_t image_id : reference_list_) {
+      reference_cameras.insert(model_->GetImage(image_id).camera_id);
+    }
+    std::unordered_set<camera_t> seen;
+    for (const image_t image_id : registered) {
+      const camera_t camera_id = model_->GetImage(image_id).camera_id;
+      if (reference_cameras.count(camera_id) == 0 && seen.insert(camera_id).second) {
+        variable_cameras.push_back(camera_id);
+      }
+    }
+  }
   summary_.final_bundle = AdjustRegisteredFrames(
-      model_, registered, [max_input](point3D_t id) { return id <= max_input; }, bundle);
+      model_, registered, [max_input](point3D_t id) { return id <= max_input; }, bundle,
+      variable_cameras);
   summary_.final_ba_time_s = timer.ElapsedSeconds();
   LOG(INFO) << "final bundle adjustment over " << registered.size()
             << " frames: " << summary_.final_bundle.solve.BriefReport() << "; "

@@ -85,6 +85,12 @@ struct SequentialRegistrationOptions {
   int max_consecutive_failures = 5;
   int relocalization_min_num_inliers = 60;
 
+  // A frame camera missing from the model takes the intrinsics of the
+  // reference camera of its model and size (see AddCameraIfMissing).
+  bool intrinsics_from_reference = true;
+  // Refine, in the final adjustment, the intrinsics of frame cameras that no
+  // reference image uses.
+  bool refine_intrinsics = false;
   // Images whose features stay in memory.
   int feature_cache_size = 256;
   // Keep the matches computed here for output (matches.txt / database).

@@ -1,0 +1,209 @@
+#include "exe/anchor_register.h"
+
+#include <fstream>
+#include <iomanip>
+#include <memory>
+
+#include <glog/logging.h>
+
+#include "exe/option_manager.h"
+#include "scene/reconstruction_io.h"
+#include "sfm/anchor_registration.h"
+#include "util/error.h"
+#include "util/file.h"
+#include "util/timer.h"
+
+namespace anchorloc {
+namespace internal {
+
+void AddMatchingOptions(const std::string& section, CandidateMatchingOptions* options,
+                        OptionManager* manager) {
+  const std::string s = section + ".";
+  manager->AddDefault(s + "use_database_matches", &options->use_database_matches,
+                      "take verified inlier matches from the database where the pair has them");
+  manager->AddDefault(s + "compute_missing_matches", &options->compute_missing_matches,
+                      "compute matches (in memory) for pairs the database lacks");
+  manager->AddDefault(s + "min_num_matches", &options->min_num_matches,
+                      "computed pairs with fewer matches are dropped");
+  manager->AddDefault(s + "guided_search_radius_px", &options->guided.search_radius,
+                      "guided matching: radius around a projected point, pixels");
+  manager->AddDefault(s + "max_epipolar_error_px", &options->guided.max_epipolar_error,
+                      "epipolar-guided matching and checks: Sampson error bound, pixels");
+  manager->AddDefault(s + "guided_max_ratio", &options->guided.max_ratio,
+                      "guided matching: Lowe ratio bound");
+  manager->AddDefault(s + "guided_max_distance", &options->guided.max_distance,
+                      "guided matching: descriptor distance bound, radians");
+  manager->AddDefault(s + "guided_cross_check", &options->guided.cross_check,
+                      "guided matching: mutual best only");
+  manager->AddDefault(s + "brute_force_max_ratio", &options->brute_force.max_ratio,
+                      "brute-force matching: Lowe ratio bound");
+  manager->AddDefault(s + "brute_force_max_distance", &options->brute_force.max_distance,
+                      "brute-force matching: descriptor distance bound, radians");
+  manager->AddDefault(s + "brute_force_cross_check", &options->brute_force.cross_check,
+                      "brute-force matching: mutual best only");
+}
+
+void AddPoseOptions(const std::string& section, FramePoseOptions* options,
+                    RegistrationCliExtras* extras, OptionManager* manager) {
+  const std::string s = section + ".";
+  manager->AddDefault(s + "max_error_px", &options->max_error_px,
+                      "RANSAC inlier threshold on the reprojection error, pixels");
+  manager->AddDefault(s + "min_num_inliers", &options->min_num_inliers,
+                      "fewest pose inliers for a frame to register");
+  manager->AddDefault(s + "min_inlier_ratio", &options->min_inlier_ratio,
+                      "worst inlier ratio RANSAC plans its trials for, (0, 1]");
+  manager->AddDefault(s + "min_num_ransac_trials", &options->min_num_trials,
+                      "fewest RANSAC trials");
+  manager->AddDefault(s + "max_num_ransac_trials", &options->max_num_trials,
+                      "most RANSAC trials");
+  extras->random_seed = static_cast<int>(options->random_seed);
+  manager->AddDefault(s + "random_seed", &extras->random_seed,
+                      "RANSAC sampler seed (>= 0 repeatable, -1 random)");
+  manager->AddDefault(s + "refine_loss_scale_px", &options->refine_loss_scale,
+                      "Cauchy loss scale of the pose refinement, pixels");
+}
+
+void AddTriangulationOptions(const std::string& section, FrameTriangulationOptions* options,
+                             OptionManager* manager) {
+  const std::string s = section + ".";
+  manager->AddDefault(s + "min_tri_angle_deg", &options->triangulation.min_tri_angle_deg,
+                      "new points: smallest triangulation angle, degrees");
+  manager->AddDefault(s + "max_tri_reproj_error_px", &options->triangulation.max_reproj_error_px,
+                      "new points: largest reprojection error in any view, pixels");
+  manager->AddDefault(s + "max_link_error_px", &options->max_link_error_px,
+                      "largest reprojection error to link a keypoint to an existing point, pixels");
+  manager->AddDefault(s + "link_partner_keypoints", &options->link_partner_keypoints,
+                      "link matched keypoints of earlier frames to the new frame's points");
+}
+
+void AddBundleOptions(const std::string& section, RegistrationBundleOptions* options,
+                      RegistrationCliExtras* extras, OptionManager* manager) {
+  const std::string s = section + ".";
+  manager->AddDefault(s + "ba_max_reproj_error_px", &options->max_reproj_error_px,
+                      "after bundle adjustment, observations above this error are unlinked, px");
+  manager->AddDefault(s + "ba_loss_scale_px", &options->solver.loss_function_scale,
+                      "Cauchy loss scale of bundle adjustment, pixels");
+  manager->AddDefault(s + "ba_refine_focal_length", &options->solver.refine_focal_length,
+                      "with refine_intrinsics: refine the focal length");
+  manager->AddDefault(s + "ba_refine_principal_point", &options->solver.refine_principal_point,
+                      "with refine_intrinsics: refine the principal point");
+  manager->AddDefault(s + "ba_refine_extra_params", &options->solver.refine_extra_params,
+                      "with refine_intrinsics: refine the distortion");
+  manager->AddDefault(s + "num_threads", &extras->num_threads,
+                      "threads of bundle adjustment (<= 0: all cores)");
+}
+
+void ApplyExtras(const RegistrationCliExtras& extras, CandidateMatchingOptions* matching,
+                 FramePoseOptions* pose, RegistrationBundleOptions* bundle) {
+  pose->random_seed = extras.random_seed;
+  bundle->solver.num_threads = extras.num_threads;
+  // Matching is per pair and small; one thread avoids oversubscription.
+  (void)matching;
+}
+
+}  // namespace internal
+
+namespace {
+
+constexpr const char* kCommand = "anchor_register";
+constexpr const char* kUsage =
+    "anchor_register --database_path D --reference_path REF --anchor_list_path A\n"
+    "                --output_path OUT [--overwrite 1] [--AnchorRegistration.<option> ...]\n"
+    "Registers anchor frames (A: 'anchor_name [reference_name ...]' a line) to the reference\n"
+    "model REF and writes the augmented model (COLMAP binary) to OUT.";
+
+void WriteAnchorLog(const AnchorRegistrationSummary& summary, const std::filesystem::path& path) {
+  std::ofstream stream(path);
+  if (!stream) ThrowError(path.string(), ": cannot open for writing");
+  stream << "name,registered,candidates,matched_candidates,matches_2d3d,inliers,"
+            "mean_reproj_error_px,ms,failure\n"
+         << std::setprecision(6);
+  for (const AnchorResult& anchor : summary.anchors) {
+    stream << anchor.name << ',' << (anchor.registered ? 1 : 0) << ',' << anchor.num_candidates
+           << ',' << anchor.num_matched_candidates << ',' << anchor.num_correspondences << ','
+           << anchor.num_inliers << ',' << anchor.mean_reproj_error_px << ',' << anchor.time_ms
+           << ",\"" << anchor.failure << "\"\n";
+  }
+  stream.close();
+  if (!stream) ThrowError(path.string(), ": write failed");
+}
+
+}  // namespace
+
+int RunAnchorRegister(int argc, char** argv) {
+  return RunGuarded(kCommand, [&]() -> int {
+    std::string database_path;
+    std::string reference_path;
+    std::string anchor_list_path;
+    std::string output_path;
+    bool overwrite = false;
+    AnchorRegistrationOptions options;
+    internal::RegistrationCliExtras extras;
+    const std::string s = "AnchorRegistration";
+
+    OptionManager manager(kCommand, kUsage);
+    manager.AddRequired("database_path", &database_path, "COLMAP database.db (read only)");
+    manager.AddRequired("reference_path", &reference_path, "reference model folder");
+    manager.AddRequired("anchor_list_path", &anchor_list_path,
+                        "anchor list: 'anchor_name [reference_name ...]' a line");
+    manager.AddRequired("output_path", &output_path, "folder of the augmented model");
+    manager.AddDefault("overwrite", &overwrite, "replace an existing --output_path");
+    manager.AddDefault(s + ".max_num_candidates", &options.max_num_candidates,
+                       "anchors without listed images: verified partners tried, best first");
+    manager.AddDefault(s + ".max_correspondences_per_keypoint",
+                       &options.max_correspondences_per_keypoint,
+                       "3D points kept per keypoint (by votes) for RANSAC");
+    internal::AddMatchingOptions(s, &options.matching, &manager);
+    internal::AddPoseOptions(s, &options.pose, &extras, &manager);
+    manager.AddDefault(s + ".triangulate", &options.triangulate,
+                       "triangulate new points among anchors and reference images");
+    internal::AddTriangulationOptions(s, &options.triangulation, &manager);
+    manager.AddDefault(s + ".bundle_adjust", &options.bundle_adjust,
+                       "bundle-adjust anchors and new points (reference frozen)");
+    manager.AddDefault(s + ".ba_max_num_iterations", &options.bundle.solver.max_num_iterations,
+                       "bundle adjustment iterations");
+    internal::AddBundleOptions(s, &options.bundle, &extras, &manager);
+    manager.AddDefault(s + ".intrinsics_from_reference", &options.intrinsics_from_reference,
+                       "an anchor camera missing from REF takes the intrinsics of the reference "
+                       "camera of its model and size");
+    manager.AddDefault(s + ".refine_intrinsics", &options.refine_intrinsics,
+                       "refine intrinsics of anchor cameras that no reference image uses");
+    manager.AddDefault(s + ".feature_cache_size", &options.feature_cache_size,
+                       "images whose features stay in memory");
+    manager.AddCheck(s, [&] { return options.Check(); });
+    const ParseStatus status = manager.Parse(argc, argv);
+    if (status == ParseStatus::kHelpPrinted) return EXIT_SUCCESS;
+    if (status == ParseStatus::kError) return EXIT_FAILURE;
+    internal::ApplyExtras(extras, &options.matching, &options.pose, &options.bundle);
+
+    AtomicOutputDir output(output_path, overwrite);
+    RequireFile(database_path, "--database_path");
+    RequireDirectory(reference_path, "--reference_path");
+    const std::vector<AnchorSpec> anchors = ReadAnchorList(anchor_list_path);
+    const Database database = Database::Open(database_path);
+    Reconstruction model = ReadReconstruction(reference_path);
+    LOG(INFO) << "reference " << reference_path << ": " << model.NumImages() << " images, "
+              << model.NumPoints3D() << " points; " << anchors.size() << " anchors";
+    Timer timer;
+    const AnchorRegistrationSummary summary = RegisterAnchors(database, anchors, options, &model);
+    if (summary.num_registered == 0) {
+      ThrowError("none of the ", anchors.size(), " anchors could be registered (see the log)");
+    }
+    WriteReconstructionBinary(model, output.path());
+    WriteAnchorLog(summary, output.path() / "anchor_log.csv");
+    // The registered anchors, for sequential_register without --image_list_path.
+    std::ofstream names(output.path() / "anchors.txt");
+    for (const AnchorResult& anchor : summary.anchors) {
+      if (anchor.registered) names << anchor.name << '\n';
+    }
+    names.close();
+    if (!names) ThrowError((output.path() / "anchors.txt").string(), ": write failed");
+    output.Commit();
+    LOG(INFO) << summary.num_registered << " of " << anchors.size() << " anchors registered, "
+              << summary.num_new_points << " new points, " << timer.ElapsedSeconds()
+              << " s; wrote " << output.final_path().string();
+    return EXIT_SUCCESS;
+  });
+}
+
+}  // namespace anchorloc

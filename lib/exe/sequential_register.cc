@@ -1,0 +1,289 @@
+#include "exe/sequential_register.h"
+
+#include <algorithm>
+#include <cstdio>
+#include <fstream>
+#include <memory>
+#include <unordered_set>
+
+#include <glog/logging.h>
+
+#include "eval/trajectory.h"
+#include "eval/trajectory_io.h"
+#include "exe/anchor_register.h"
+#include "exe/option_manager.h"
+#include "scene/reconstruction_io.h"
+#include "sfm/retrieval_list.h"
+#include "sfm/sequential_registration.h"
+#include "util/error.h"
+#include "util/file.h"
+#include "util/timer.h"
+
+namespace anchorloc {
+namespace fs = std::filesystem;
+namespace {
+
+constexpr const char* kCommand = "sequential_register";
+constexpr const char* kUsage =
+    "sequential_register --database_path D --input_path AUGMENTED --output_path OUT\n"
+    "                    [--image_list_path FRAMES] [--retrieval_list_path LIST]\n"
+    "                    [--overwrite 1] [--SequentialRegistration.<option> ...]\n"
+    "Registers the frames (FRAMES in time order, else the database images outside the\n"
+    "reference sorted by name) into AUGMENTED (anchor_register's output) and writes\n"
+    "OUT/{cameras,images,points3D}.bin, trajectory.txt (TUM), registration_log.csv.";
+
+// Frames without --image_list_path: database images outside the input model
+// plus the anchors anchor_register listed in INPUT/anchors.txt, by name.
+std::vector<std::string> DefaultFrames(const Database& database, const Reconstruction& model,
+                                       const fs::path& input_path) {
+  std::unordered_set<std::string> in_model;
+  for (const image_t id : model.ImageIds()) in_model.insert(model.GetImage(id).name);
+  std::vector<std::string> frames;
+  for (const DatabaseImage& image : database.ReadAllImages()) {
+    if (in_model.count(image.name) == 0) frames.push_back(image.name);
+  }
+  const fs::path anchors = input_path / "anchors.txt";
+  if (!fs::exists(anchors)) {
+    ThrowError(anchors.string(), " is missing, so the anchors cannot be told from the reference; "
+               "give --image_list_path (the frames in time order, anchors included)");
+  }
+  for (const std::string& name : ReadImageList(anchors)) {
+    if (in_model.count(name) == 0) {
+      ThrowError(anchors.string(), ": anchor '", name, "' is not in the input model");
+    }
+    frames.push_back(name);
+  }
+  std::sort(frames.begin(), frames.end());
+  return frames;
+}
+
+// Prints "frames done, registered %, frames/s, ETA" on one stderr line,
+// at most twice a second.
+class ProgressLine {
+ public:
+  void Update(const RegistrationProgress& progress) {
+    const bool last = progress.num_done >= progress.num_frames;
+    if (!last && printed_ && since_print_.ElapsedSeconds() < 0.5) return;
+    since_print_.Restart();
+    printed_ = true;
+    const double rate = progress.elapsed_s > 0 ? progress.num_done / progress.elapsed_s : 0.0;
+    const double eta = rate > 0 ? (progress.num_frames - progress.num_done) / rate : 0.0;
+    std::fprintf(stderr, "\r%s: %zu/%zu frames, %.1f%% registered, %.1f frames/s, ETA %.0f s   ",
+                 kCommand, progress.num_done, progress.num_frames,
+                 progress.num_done > 0 ? 100.0 * progress.num_registered / progress.num_done : 0.0,
+                 rate, eta);
+    if (last) std::fprintf(stderr, "\n");
+    std::fflush(stderr);
+  }
+
+ private:
+  Timer since_print_;
+  bool printed_ = false;
+};
+
+void WriteMatchList(const Reconstruction& model,
+                    const std::map<std::pair<image_t, image_t>, std::vector<FeatureMatch>>& matches,
+                    const fs::path& path) {
+  std::ofstream stream(path);
+  if (!stream) ThrowError(path.string(), ": cannot open for writing");
+  for (const auto& [pair, list] : matches) {
+    stream << model.GetImage(pair.first).name << ' ' << model.GetImage(pair.second).name << '\n';
+    for (const FeatureMatch& match : list) {
+      stream << match.point2D_idx1 << ' ' << match.point2D_idx2 << '\n';
+    }
+    stream << '\n';
+  }
+  stream.close();
+  if (!stream) ThrowError(path.string(), ": write failed");
+}
+
+// Stores computed pairs the database lacks, as matches and inlier matches.
+size_t WriteMatchesToDatabase(
+    const fs::path& database_path,
+    const std::map<std::pair<image_t, image_t>, std::vector<FeatureMatch>>& matches) {
+  Database database = Database::Open(database_path, Database::Mode::kReadWrite);
+  DatabaseTransaction transaction(&database);
+  size_t num_written = 0;
+  for (const auto& [pair, list] : matches) {
+    if (database.ExistsTwoViewGeometry(pair.first, pair.second)) continue;
+    const FeatureMatches matrix = ToMatchMatrix(list);
+    if (!database.ExistsMatches(pair.first, pair.second)) {
+      database.WriteMatches(pair.first, pair.second, matrix);
+    }
+    TwoViewGeometry geometry;
+    geometry.config = TwoViewGeometryConfig::kCalibrated;
+    geometry.inlier_matches = matrix;
+    database.WriteTwoViewGeometry(pair.first, pair.second, geometry);
+    ++num_written;
+  }
+  transaction.Commit();
+  return num_written;
+}
+
+}  // namespace
+
+int RunSequentialRegister(int argc, char** argv) {
+  return RunGuarded(kCommand, [&]() -> int {
+    std::string database_path;
+    std::string input_path;
+    std::string output_path;
+    std::string image_list_path;
+    std::string retrieval_list_path;
+    bool overwrite = false;
+    bool write_computed_matches = false;
+    bool write_matches_to_database = false;
+    SequentialRegistrationOptions o;
+    internal::RegistrationCliExtras extras;
+    const std::string s = "SequentialRegistration.";
+
+    OptionManager m(kCommand, kUsage);
+    m.AddRequired("database_path", &database_path,
+                  "COLMAP database.db (read only unless --write_matches_to_database 1)");
+    m.AddRequired("input_path", &input_path, "augmented model folder (anchor_register output)");
+    m.AddRequired("output_path", &output_path, "output folder");
+    m.AddDefault("image_list_path", &image_list_path,
+                 "frames in time order, anchors included (default: database images outside "
+                 "the reference, by name)");
+    m.AddDefault("retrieval_list_path", &retrieval_list_path,
+                 "retrieval candidates: colmap vocab_tree_retriever output or "
+                 "'query reference' pairs (default: database verified partners)");
+    m.AddDefault("overwrite", &overwrite, "replace an existing --output_path");
+    m.AddDefault("write_computed_matches", &write_computed_matches,
+                 "write the matches computed here to OUT/matches.txt (matches_importer format)");
+    m.AddDefault("write_matches_to_database", &write_matches_to_database,
+                 "store the computed matches in the database (opens it read-write)");
+    m.AddDefault(s + "use_spatial_candidates", &o.use_spatial_candidates,
+                 "match reference images nearest the predicted pose");
+    m.AddDefault(s + "num_spatial_neighbors", &o.num_spatial_neighbors, "spatial candidates");
+    m.AddDefault(s + "spatial_max_angle_deg", &o.spatial_max_angle_deg,
+                 "spatial candidates: largest angle between optical axes, degrees");
+    m.AddDefault(s + "spatial_num_searched", &o.spatial_num_searched,
+                 "spatial candidates: nearest camera centres examined");
+    m.AddDefault(s + "use_retrieval_candidates", &o.use_retrieval_candidates,
+                 "match the best retrieved reference images");
+    m.AddDefault(s + "num_retrieval_candidates", &o.num_retrieval_candidates,
+                 "retrieval candidates (paper: 20)");
+    m.AddDefault(s + "use_temporal_candidates", &o.use_temporal_candidates,
+                 "match the registered frames nearest in time");
+    m.AddDefault(s + "num_temporal_neighbors", &o.num_temporal_neighbors,
+                 "temporal candidates (paper: 25)");
+    m.AddDefault(s + "max_temporal_gap", &o.max_temporal_gap,
+                 "registered frames farther away (frames) are no temporal candidates or priors");
+    m.AddDefault(s + "max_velocity_gap", &o.max_velocity_gap,
+                 "largest gap (frames) between the two frames giving the velocity");
+    m.AddDefault(s + "max_correspondences_per_keypoint", &o.max_correspondences_per_keypoint,
+                 "3D points kept per keypoint (by votes) for RANSAC");
+    internal::AddMatchingOptions("SequentialRegistration", &o.matching, &m);
+    internal::AddPoseOptions("SequentialRegistration", &o.pose, &extras, &m);
+    m.AddDefault(s + "max_rotation_change_deg", &o.motion.max_rotation_change_deg,
+                 "motion check: rotation allowed beyond the prediction, degrees");
+    m.AddDefault(s + "rotation_speed_factor", &o.motion.rotation_speed_factor,
+                 "motion check: plus this times the recent rotation per frame times the gap");
+    m.AddDefault(s + "max_translation_change_depth_ratio",
+                 &o.motion.max_translation_change_depth_ratio,
+                 "motion check: translation allowed, as a fraction of the scene depth");
+    m.AddDefault(s + "translation_speed_factor", &o.motion.translation_speed_factor,
+                 "motion check: plus this times the recent speed times the gap");
+    m.AddDefault(s + "prior_gate_radius_px", &o.prior_gate_radius_px,
+                 "implausible pose: retry with correspondences this close to the prediction, px");
+    m.AddDefault(s + "triangulate", &o.triangulate, "triangulate new points with temporal frames");
+    internal::AddTriangulationOptions("SequentialRegistration", &o.triangulation, &m);
+    m.AddDefault(s + "max_num_computed_triangulation_pairs",
+                 &o.max_num_computed_triangulation_pairs,
+                 "temporal frames without database matches matched epipolar-guided, per frame");
+    m.AddDefault(s + "local_ba_interval", &o.local_ba_interval,
+                 "windowed bundle adjustment every this many registered frames (paper: 10)");
+    m.AddDefault(s + "local_ba_window", &o.local_ba_window, "frames of the windowed adjustment");
+    m.AddDefault(s + "local_ba_max_iterations", &o.local_ba_max_iterations,
+                 "iterations of the windowed adjustment");
+    m.AddDefault(s + "final_ba", &o.final_ba, "final adjustment over all frames and new points");
+    m.AddDefault(s + "final_ba_max_iterations", &o.final_ba_max_iterations,
+                 "iterations of the final adjustment");
+    internal::AddBundleOptions("SequentialRegistration", &o.bundle, &extras, &m);
+    m.AddDefault(s + "backward_pass", &o.backward_pass,
+                 "register frames before the earliest anchor backwards");
+    m.AddDefault(s + "retry_failed", &o.retry_failed, "retry each failed frame once");
+    m.AddDefault(s + "retry_delay", &o.retry_delay, "... after this many later frames");
+    m.AddDefault(s + "relocalize", &o.relocalize,
+                 "after consecutive failures, register by retrieval alone");
+    m.AddDefault(s + "max_consecutive_failures", &o.max_consecutive_failures,
+                 "failures before relocalisation");
+    m.AddDefault(s + "relocalization_min_num_inliers", &o.relocalization_min_num_inliers,
+                 "pose inliers a relocalised frame needs");
+    m.AddDefault(s + "intrinsics_from_reference", &o.intrinsics_from_reference,
+                 "a frame camera missing from the model takes the intrinsics of the reference "
+                 "camera of its model and size");
+    m.AddDefault(s + "refine_intrinsics", &o.refine_intrinsics,
+                 "final adjustment: refine intrinsics of frame cameras no reference image uses");
+    m.AddDefault(s + "feature_cache_size", &o.feature_cache_size,
+                 "images whose features stay in memory");
+    m.AddCheck("SequentialRegistration", [&] { return o.Check(); });
+    const ParseStatus status = m.Parse(argc, argv);
+    if (status == ParseStatus::kHelpPrinted) return EXIT_SUCCESS;
+    if (status == ParseStatus::kError) return EXIT_FAILURE;
+    internal::ApplyExtras(extras, &o.matching, &o.pose, &o.bundle);
+    o.record_computed_matches = write_computed_matches || write_matches_to_database;
+
+    AtomicOutputDir output(output_path, overwrite);
+    RequireFile(database_path, "--database_path");
+    RequireDirectory(input_path, "--input_path");
+    Reconstruction model = ReadReconstruction(input_path);
+    SequentialRegistrationSummary summary;
+    {
+      const Database database = Database::Open(database_path);
+      const std::vector<std::string> frames = image_list_path.empty()
+                                                  ? DefaultFrames(database, model, input_path)
+                                                  : ReadImageList(image_list_path);
+      if (frames.empty()) ThrowError("no frames to register");
+      std::map<image_t, std::vector<image_t>> retrieval;
+      if (!retrieval_list_path.empty()) {
+        std::unordered_map<std::string, image_t> id_of;
+        for (const DatabaseImage& image : database.ReadAllImages()) {
+          id_of.emplace(image.name, image.image_id);
+        }
+        for (const auto& [query, names] : ReadRetrievalList(retrieval_list_path)) {
+          const auto query_id = id_of.find(query);
+          if (query_id == id_of.end()) continue;
+          std::vector<image_t>& ids = retrieval[query_id->second];
+          for (const std::string& name : names) {
+            const auto it = id_of.find(name);
+            if (it != id_of.end()) ids.push_back(it->second);
+          }
+        }
+        LOG(INFO) << retrieval_list_path << ": retrieval lists of " << retrieval.size()
+                  << " images";
+      }
+      LOG(INFO) << "input " << input_path << ": " << model.NumImages() << " images, "
+                << model.NumPoints3D() << " points; " << frames.size() << " frames";
+      ProgressLine progress;
+      summary = RegisterSequence(database, frames, o, &model, retrieval,
+                                 [&](const RegistrationProgress& p) { progress.Update(p); });
+    }
+    WriteReconstructionBinary(model, output.path());
+    Trajectory trajectory;
+    for (const FrameRecord& frame : summary.frames) {
+      if (frame.registered) trajectory.Add(frame.name, model.GetImage(frame.image_id).cam_from_world);
+    }
+    WriteTumTrajectory(trajectory, output.path() / "trajectory.txt");
+    WriteRegistrationLog(summary.frames, output.path() / "registration_log.csv");
+    if (write_computed_matches) {
+      WriteMatchList(model, summary.computed_matches, output.path() / "matches.txt");
+    }
+    if (write_matches_to_database) {
+      const size_t num = WriteMatchesToDatabase(database_path, summary.computed_matches);
+      LOG(INFO) << "wrote " << num << " computed pairs to " << database_path;
+    }
+    output.Commit();
+    const size_t num_frames = summary.frames.size();
+    LOG(INFO) << summary.num_registered << " of " << num_frames << " frames registered ("
+              << 100.0 * summary.num_registered / std::max<size_t>(1, num_frames) << "%), "
+              << summary.num_new_points << " new points; registration "
+              << summary.registration_time_s << " s ("
+              << num_frames / std::max(1e-9, summary.registration_time_s)
+              << " frames/s), final adjustment " << summary.final_ba_time_s << " s; wrote "
+              << output.final_path().string();
+    return EXIT_SUCCESS;
+  });
+}
+
+}  // namespace anchorloc

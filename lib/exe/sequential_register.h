@@ -1,0 +1,13 @@
+// The sequential_register command (docs/usage.md): registers every frame of a
+// video in time order into an augmented model (reference + anchors) and
+// writes the model, the trajectory (TUM) and a per-frame log.
+#pragma once
+
+namespace anchorloc {
+
+// sequential_register --database_path D --input_path AUGMENTED --output_path
+// OUT [--image_list_path FRAMES] [--SequentialRegistration.<option> ...].
+// Returns 0 on success (or after -h), non-zero on error.
+int RunSequentialRegister(int argc, char** argv);
+
+}  // namespace anchorloc
