@@ -471,8 +471,9 @@ BundleAdjustmentSummary BundleAdjuster::Solve(Reconstruction* reconstruction) {
   summary.message = ceres_summary.message;
   summary.initial_cost = ceres_summary.initial_cost;
   summary.final_cost = ceres_summary.final_cost;
+  // Ceres lists the initial evaluation as iteration 0.
   summary.num_iterations =
-      static_cast<int>(ceres_summary.iterations.size()) - 1;
+      std::max(0, static_cast<int>(ceres_summary.iterations.size()) - 1);
   summary.solve_time_s = ceres_summary.total_time_in_seconds;
   if (options_.print_summary) {
     LOG(INFO) << summary.BriefReport();
