@@ -57,12 +57,14 @@ torch::Tensor MakeInputBatch(const AnchorDetector::Impl& impl, const std::vector
     for (int64_t i = 0; i < num_pixels; ++i) out[i] = (image.pixels[i] - impl.mean) * scale;
   }
   // ResNet takes three channels; the grey frame is fed to all of them.
-  return batch.expand({count, 3, impl.input_height, impl.input_width}).contiguous();
+  // Channels-last (NHWC) is the layout oneDNN's convolutions run fastest on.
+  return batch.expand({count, 3, impl.input_height, impl.input_width})
+      .contiguous(at::MemoryFormat::ChannelsLast);
 }
 
 std::vector<float> ScoreImages(AnchorDetector::Impl& impl, const std::vector<GreyImage>& images,
                                int batch_size) {
-  torch::NoGradGuard no_grad;
+  c10::InferenceMode inference;
   impl.network->eval();
   std::vector<float> scores;
   scores.reserve(images.size());

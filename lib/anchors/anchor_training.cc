@@ -6,6 +6,7 @@
 #include <limits>
 #include <random>
 
+#include <torch/nn/modules/batchnorm.h>
 #include <torch/optim/adam.h>
 #include <torch/utils.h>
 
@@ -64,6 +65,42 @@ void RestoreState(const std::vector<torch::Tensor>& state, torch::nn::Module& mo
   size_t index = 0;
   for (torch::Tensor& tensor : module.parameters()) tensor.copy_(state[index++]);
   for (torch::Tensor& tensor : module.buffers()) tensor.copy_(state[index++]);
+}
+
+// Re-estimates the batch-norm running statistics of the current weights as
+// exact averages over class-balanced batches of unaugmented training frames
+// (at most kMaxRecalibrationFrames a class). The exponential averages kept
+// during training lag behind weights that change quickly on a few hundred
+// frames, which shifts every evaluation-mode score.
+constexpr size_t kMaxRecalibrationFrames = 64;
+
+void RecalibrateBatchNorm(AnchorDetector::Impl& impl, const std::vector<GreyImage>& images,
+                          const std::vector<size_t>& anchors, const std::vector<size_t>& others,
+                          int batch_size) {
+  torch::NoGradGuard no_grad;
+  std::vector<torch::nn::BatchNorm2dImpl*> norms;
+  for (const auto& module : impl.network->modules(/*include_self=*/false)) {
+    if (auto* norm = module->as<torch::nn::BatchNorm2d>()) norms.push_back(norm);
+  }
+  std::vector<c10::optional<double>> momenta;
+  for (auto* norm : norms) {
+    momenta.push_back(norm->options.momentum());
+    norm->options.momentum(c10::nullopt);  // cumulative average
+    norm->reset_running_stats();
+  }
+  impl.network->train();
+  const size_t per_class = std::min(kMaxRecalibrationFrames, std::max(anchors.size(), others.size()));
+  const size_t half = std::max(1, batch_size / 2);
+  for (size_t begin = 0; begin < per_class; begin += half) {
+    std::vector<size_t> indices;
+    for (size_t k = begin; k < std::min(per_class, begin + half); ++k) {
+      indices.push_back(anchors[k % anchors.size()]);
+      indices.push_back(others[k % others.size()]);
+    }
+    impl.network->forward(MakeInputBatch(impl, images, indices));
+  }
+  for (size_t i = 0; i < norms.size(); ++i) norms[i]->options.momentum(momenta[i]);
+  impl.network->eval();
 }
 
 // Validation figures of one epoch from scores and labels.
@@ -222,6 +259,7 @@ AnchorTrainingReport AnchorDetector::Train(const std::vector<GreyImage>& images,
       if (on_batch) on_batch(epoch, batch + 1, num_batches, loss_sum / (batch + 1));
     }
 
+    RecalibrateBatchNorm(*impl_, images, anchors, others, options.batch_size);
     AnchorEpochReport epoch_report;
     epoch_report.epoch = epoch;
     epoch_report.train_loss = loss_sum / num_batches;

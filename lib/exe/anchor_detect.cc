@@ -1,0 +1,284 @@
+#include "exe/anchor_detect.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <unistd.h>
+#include <unordered_map>
+
+#include <glog/logging.h>
+
+#include "anchors/anchor_detector.h"
+#include "anchors/anchor_io.h"
+#include "anchors/image_preprocessing.h"
+#include "eval/trajectory_io.h"
+#include "exe/option_manager.h"
+#include "synthetic/png_io.h"
+#include "util/error.h"
+#include "util/file.h"
+#include "util/timer.h"
+
+namespace anchorloc {
+namespace fs = std::filesystem;
+namespace {
+
+constexpr const char* kCommand = "anchor_detect";
+constexpr const char* kUsage =
+    "anchor_detect train   --image_path IMAGES --annotation_path LABELS --output_path MODEL\n"
+    "                      [--AnchorDetector.epochs 12] [--AnchorDetector.image_size 128] ...\n"
+    "anchor_detect predict --image_path IMAGES --model_path MODEL --image_list_path FRAMES\n"
+    "                      --output_path ANCHORS_DIR [--AnchorDetector.num_anchors 32]\n"
+    "                      [--annotation_path LABELS]\n"
+    "The CNN anchor detector of Taira et al.: a ResNet18 cut after conv3_x scoring whether a\n"
+    "frame sees the insert point. train fits it on the frames listed in LABELS ('name 0|1');\n"
+    "predict scores every frame of FRAMES and writes ANCHORS_DIR/scores.csv and\n"
+    "ANCHORS_DIR/anchors.txt (the num_anchors best, the anchor_register input).";
+// Frames decoded and scored at a time by predict (bounds the memory).
+constexpr size_t kPredictChunk = 256;
+
+// A one-line progress bar on stderr, redrawn in place; silent unless stderr
+// is a terminal, so logs and pipes stay clean.
+class ProgressBar {
+ public:
+  ProgressBar() : enabled_(::isatty(STDERR_FILENO) == 1) {}
+  ~ProgressBar() { Finish(); }
+  void Update(const std::string& prefix, size_t done, size_t total, const std::string& suffix) {
+    if (!enabled_ || total == 0) return;
+    constexpr int kWidth = 30;
+    const int filled = static_cast<int>(kWidth * done / total);
+    std::fprintf(stderr, "\r%s [%s%s] %zu/%zu %s\033[K", prefix.c_str(),
+                 std::string(filled, '#').c_str(), std::string(kWidth - filled, '.').c_str(),
+                 done, total, suffix.c_str());
+    std::fflush(stderr);
+    drawn_ = true;
+  }
+  void Finish() {
+    if (drawn_) std::fprintf(stderr, "\r\033[K");
+    drawn_ = false;
+  }
+
+ private:
+  bool enabled_;
+  bool drawn_ = false;
+};
+
+std::string FormatFraction(double value) {
+  if (std::isnan(value)) return "  -  ";
+  char buffer[16];
+  std::snprintf(buffer, sizeof(buffer), "%.3f", value);
+  return buffer;
+}
+
+void AddCommonOptions(OptionManager* manager, AnchorDetectorOptions* options) {
+  manager->AddDefault("AnchorDetector.num_threads", &options->num_threads,
+                      "CPU threads for the network and image decoding (0 = every core)");
+}
+
+int RunTrain(int argc, char** argv) {
+  std::string image_path, annotation_path, output_path;
+  bool overwrite = false;
+  AnchorDetectorOptions options;
+  OptionManager manager("anchor_detect train", kUsage);
+  manager.AddRequired("image_path", &image_path, "root folder of the images");
+  manager.AddRequired("annotation_path", &annotation_path,
+                      "labels: 'image_name 0|1' lines; only these frames are used");
+  manager.AddRequired("output_path", &output_path, "model file to write");
+  manager.AddDefault("overwrite", &overwrite, "replace an existing --output_path");
+  manager.AddDefault("AnchorDetector.image_size", &options.image_size,
+                     "longer side of the network input, pixels (aspect ratio kept)");
+  manager.AddDefault("AnchorDetector.epochs", &options.epochs, "passes over the training frames");
+  manager.AddDefault("AnchorDetector.batch_size", &options.batch_size,
+                     "frames per batch, half anchors and half others");
+  manager.AddDefault("AnchorDetector.learning_rate", &options.learning_rate,
+                     "Adam step size at the first epoch (cosine decay)");
+  manager.AddDefault("AnchorDetector.weight_decay", &options.weight_decay, "Adam L2 weight decay");
+  manager.AddDefault("AnchorDetector.margin", &options.margin,
+                     "hinge margin m of max(0, m - y * score)");
+  manager.AddDefault("AnchorDetector.validation_fraction", &options.validation_fraction,
+                     "fraction of each class held out for validation, in [0, 1)");
+  manager.AddDefault("AnchorDetector.max_brightness", &options.max_brightness,
+                     "augmentation: brightness offset up to +-this (grey levels in [0, 1])");
+  manager.AddDefault("AnchorDetector.max_contrast", &options.max_contrast,
+                     "augmentation: contrast factor in [1 - c, 1 + c]");
+  manager.AddDefault("AnchorDetector.max_shift_fraction", &options.max_shift_fraction,
+                     "augmentation: shift up to +-this fraction of each side");
+  manager.AddDefault("AnchorDetector.random_seed", &options.random_seed,
+                     "seeds weights, split, batches and augmentation");
+  AddCommonOptions(&manager, &options);
+  manager.AddCheck("AnchorDetector", [&] { return options.Check(); });
+  const ParseStatus status = manager.Parse(argc, argv);
+  if (status == ParseStatus::kHelpPrinted) return EXIT_SUCCESS;
+  if (status == ParseStatus::kError) return EXIT_FAILURE;
+
+  RequireDirectory(image_path, "image folder");
+  std::error_code ec;
+  if (fs::exists(output_path, ec) && !overwrite) {
+    ThrowError("output path ", output_path, " exists; remove it or pass --overwrite 1");
+  }
+  const fs::path parent = fs::path(output_path).parent_path();
+  if (!parent.empty() && !fs::is_directory(parent, ec)) {
+    ThrowError("output path ", output_path, ": parent folder ", parent.string(),
+               " does not exist");
+  }
+  const std::vector<AnchorLabel> labels = ReadAnchorLabels(annotation_path);
+  std::vector<std::string> names;
+  std::vector<bool> is_anchor;
+  for (const AnchorLabel& label : labels) {
+    names.push_back(label.name);
+    is_anchor.push_back(label.is_anchor);
+  }
+  if (names.empty()) ThrowError(annotation_path, ": no labelled frames");
+  const Bitmap first = ReadPng(fs::path(image_path) / names[0]);
+  int width = 0, height = 0;
+  NetworkInputSize(first.width, first.height, options.image_size, &width, &height);
+  const size_t num_anchors = std::count(is_anchor.begin(), is_anchor.end(), true);
+  LOG(INFO) << "training on " << names.size() << " labelled frames (" << num_anchors
+            << " see the insert point) at " << width << "x" << height << " from " << first.width
+            << "x" << first.height;
+
+  const Timer timer;
+  ProgressBar bar;
+  const std::vector<GreyImage> images =
+      LoadNetworkInputs(image_path, names, width, height, options.num_threads,
+                        [&](size_t done) { bar.Update("loading", done, names.size(), ""); });
+  bar.Finish();
+  LOG(INFO) << "loaded " << images.size() << " frames in " << timer.ElapsedSeconds() << " s";
+
+  AnchorDetector detector(width, height, options.random_seed);
+  const auto on_batch = [&](int epoch, int batch, int num_batches, double loss) {
+    bar.Update("epoch " + std::to_string(epoch) + "/" + std::to_string(options.epochs), batch,
+               num_batches, "loss " + FormatFraction(loss));
+  };
+  const auto on_epoch = [&](const AnchorEpochReport& epoch) {
+    bar.Finish();
+    char line[256];
+    std::snprintf(line, sizeof(line),
+                  "epoch %2d/%d  loss %.4f  val loss %.4f  precision %s  recall %s  "
+                  "precision@k %s  %.1f s",
+                  epoch.epoch, options.epochs, epoch.train_loss, epoch.validation_loss,
+                  FormatFraction(epoch.validation_precision).c_str(),
+                  FormatFraction(epoch.validation_recall).c_str(),
+                  FormatFraction(epoch.validation_precision_at_k).c_str(), epoch.seconds);
+    std::cout << line << std::endl;
+  };
+  const AnchorTrainingReport report = detector.Train(images, is_anchor, options, on_batch, on_epoch);
+  detector.Save(output_path);
+  std::cout << "trained on " << report.num_train_anchors << " anchor + " << report.num_train_others
+            << " other frames, validated on " << report.num_validation_anchors << " + "
+            << report.num_validation_others << "; kept epoch " << report.best_epoch << "; "
+            << "training " << FormatFraction(report.seconds) << " s, total "
+            << FormatFraction(timer.ElapsedSeconds()) << " s" << std::endl;
+  LOG(INFO) << "wrote " << output_path;
+  return EXIT_SUCCESS;
+}
+
+int RunPredict(int argc, char** argv) {
+  std::string image_path, model_path, image_list_path, output_path, annotation_path;
+  bool overwrite = false;
+  AnchorDetectorOptions options;
+  OptionManager manager("anchor_detect predict", kUsage);
+  manager.AddRequired("image_path", &image_path, "root folder of the images");
+  manager.AddRequired("model_path", &model_path, "model file written by anchor_detect train");
+  manager.AddRequired("image_list_path", &image_list_path,
+                      "frames to score, one image name a line");
+  manager.AddRequired("output_path", &output_path,
+                      "folder to write: anchors.txt (best first) and scores.csv (list order)");
+  manager.AddDefault("overwrite", &overwrite, "replace an existing --output_path");
+  manager.AddDefault("annotation_path", &annotation_path,
+                     "optional labels ('name 0|1'): report the precision of the anchors");
+  manager.AddDefault("AnchorDetector.num_anchors", &options.num_anchors,
+                     "frames kept as anchors, the highest scores");
+  AddCommonOptions(&manager, &options);
+  manager.AddCheck("AnchorDetector", [&] { return options.Check(); });
+  const ParseStatus status = manager.Parse(argc, argv);
+  if (status == ParseStatus::kHelpPrinted) return EXIT_SUCCESS;
+  if (status == ParseStatus::kError) return EXIT_FAILURE;
+
+  RequireDirectory(image_path, "image folder");
+  const AnchorDetector detector = AnchorDetector::Load(model_path);
+  const std::vector<std::string> names = ReadImageList(image_list_path);
+  if (names.empty()) ThrowError(image_list_path, ": the image list is empty");
+  std::vector<AnchorLabel> labels;
+  if (!annotation_path.empty()) labels = ReadAnchorLabels(annotation_path);
+  AtomicOutputDir output(output_path, overwrite);
+  LOG(INFO) << "scoring " << names.size() << " frames at " << detector.input_width() << "x"
+            << detector.input_height();
+
+  const Timer timer;
+  double load_seconds = 0.0;
+  ProgressBar bar;
+  std::vector<float> scores;
+  for (size_t begin = 0; begin < names.size(); begin += kPredictChunk) {
+    const std::vector<std::string> chunk(names.begin() + begin,
+                                         names.begin() + std::min(names.size(), begin + kPredictChunk));
+    const Timer load_timer;
+    const std::vector<GreyImage> images = LoadNetworkInputs(
+        image_path, chunk, detector.input_width(), detector.input_height(), options.num_threads);
+    load_seconds += load_timer.ElapsedSeconds();
+    const std::vector<float> chunk_scores = detector.Score(images, options.num_threads);
+    scores.insert(scores.end(), chunk_scores.begin(), chunk_scores.end());
+    bar.Update("scoring", scores.size(), names.size(), "");
+  }
+  bar.Finish();
+  const double seconds = timer.ElapsedSeconds();
+
+  const std::vector<size_t> top = TopScoringIndices(scores, options.num_anchors);
+  if (static_cast<int>(top.size()) < options.num_anchors) {
+    LOG(WARNING) << "only " << top.size() << " frames to choose " << options.num_anchors
+                 << " anchors from: all are anchors";
+  }
+  std::vector<std::string> anchors;
+  for (const size_t index : top) anchors.push_back(names[index]);
+  WriteAnchorScores(names, scores, output.path() / "scores.csv");
+  WriteAnchorList(anchors, output.path() / "anchors.txt");
+  output.Commit();
+  size_t num_positive = 0;
+  for (const float score : scores) num_positive += score > 0.0f ? 1 : 0;
+  char line[256];
+  std::snprintf(line, sizeof(line),
+                "scored %zu frames in %.2f s (%.1f frames/s; decoding %.2f s, network %.2f s); "
+                "%zu score > 0; kept %zu anchors, scores %.3f .. %.3f",
+                names.size(), seconds, names.size() / seconds, load_seconds,
+                seconds - load_seconds, num_positive, top.size(), scores[top.front()],
+                scores[top.back()]);
+  std::cout << line << std::endl;
+
+  if (!labels.empty()) {
+    std::unordered_map<std::string, bool> label_of;
+    for (const AnchorLabel& label : labels) label_of[label.name] = label.is_anchor;
+    size_t labelled = 0, correct = 0;
+    for (const std::string& name : anchors) {
+      const auto it = label_of.find(name);
+      if (it == label_of.end()) continue;
+      ++labelled;
+      correct += it->second ? 1 : 0;
+    }
+    std::snprintf(line, sizeof(line), "anchor precision %zu/%zu = %.3f (%zu anchors unlabelled)",
+                  correct, labelled, labelled > 0 ? static_cast<double>(correct) / labelled : 0.0,
+                  anchors.size() - labelled);
+    std::cout << line << std::endl;
+  }
+  LOG(INFO) << "wrote " << output.final_path().string();
+  return EXIT_SUCCESS;
+}
+
+}  // namespace
+
+int RunAnchorDetect(int argc, char** argv) {
+  return RunGuarded(kCommand, [&]() -> int {
+    const std::string mode = argc >= 2 ? argv[1] : "";
+    if (mode == "train") return RunTrain(argc - 1, argv + 1);
+    if (mode == "predict") return RunPredict(argc - 1, argv + 1);
+    if (mode == "-h" || mode == "--help") {
+      std::cout << kUsage << "\nRun 'anchor_detect train -h' or 'anchor_detect predict -h' for "
+                             "every option.\n";
+      return EXIT_SUCCESS;
+    }
+    ThrowError(mode.empty() ? "no mode given" : "unknown mode '" + mode + "'",
+               "; expected 'anchor_detect train ...' or 'anchor_detect predict ...' (-h: usage)");
+  });
+}
+
+}  // namespace anchorloc
