@@ -1,1 +1,1 @@
-anchorloc_add_tests(anchors DEPS anchorloc_anchors)
+anchorloc_add_tests(anchors DEPS anchorloc_anchors anchorloc_exe)

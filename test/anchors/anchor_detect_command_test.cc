@@ -1,0 +1,99 @@
+// The anchor_detect command end to end on a tiny rendered set: train writes a
+// model, predict writes scores.csv and the top-k anchors.txt atomically.
+#include "exe/anchor_detect.h"
+
+#include <fstream>
+#include <iomanip>
+
+#include <gtest/gtest.h>
+
+#include "anchors/anchor_io.h"
+#include "anchors/anchor_test_scene.h"
+#include "support/test_support.h"
+#include "util/file.h"
+
+namespace anchorloc {
+namespace {
+namespace fs = std::filesystem;
+
+int RunCommandLine(std::vector<std::string> arguments) {
+  arguments.insert(arguments.begin(), "anchor_detect");
+  std::vector<char*> argv;
+  for (std::string& argument : arguments) argv.push_back(argument.data());
+  return RunAnchorDetect(static_cast<int>(argv.size()), argv.data());
+}
+
+TEST(AnchorDetectCommand, TrainThenPredictWritesScoresAndTopAnchors) {
+  test::TempDir dir("command");
+  const fs::path images = dir / "images";
+  {
+    std::ofstream labels(dir / "labels.txt");
+    test::WriteAnchorTestFrames(test::RenderAnchorTestFrames(16, 1), images, "db", &labels);
+    std::ofstream query_labels(dir / "query_labels.txt");
+    test::WriteAnchorTestFrames(test::RenderAnchorTestFrames(12, 2), images, "query",
+                                &query_labels);
+  }
+  std::ofstream list(dir / "query.txt");
+  for (int i = 0; i < 12; ++i) list << "query/frame_" << std::setw(4) << std::setfill('0') << i << ".png\n";
+  list.close();
+
+  const std::string model = (dir / "model.pt").string();
+  const std::vector<std::string> train = {
+      "train", "--image_path", images.string(), "--annotation_path", (dir / "labels.txt").string(),
+      "--output_path", model, "--AnchorDetector.epochs", "2", "--AnchorDetector.image_size", "64",
+      "--AnchorDetector.batch_size", "8"};
+  ASSERT_EQ(RunCommandLine(train), 0);
+  ASSERT_TRUE(fs::is_regular_file(model));
+  // The model exists: a second run without --overwrite is refused before training.
+  EXPECT_NE(RunCommandLine(train), 0);
+
+  const fs::path out = dir / "anchors";
+  const std::vector<std::string> predict = {
+      "predict", "--image_path", images.string(), "--model_path", model, "--image_list_path",
+      (dir / "query.txt").string(), "--output_path", out.string(),
+      "--AnchorDetector.num_anchors", "5", "--annotation_path", (dir / "query_labels.txt").string()};
+  ASSERT_EQ(RunCommandLine(predict), 0);
+  std::vector<std::string> names;
+  std::vector<float> scores;
+  ReadAnchorScores(out / "scores.csv", &names, &scores);
+  EXPECT_EQ(names, ReadLines(dir / "query.txt"));  // every frame, in list order
+  std::vector<std::string> expected_anchors;
+  for (const size_t index : TopScoringIndices(scores, 5)) expected_anchors.push_back(names[index]);
+  EXPECT_EQ(ReadLines(out / "anchors.txt"), expected_anchors);
+  // Only the two files, and no temporary folder beside the output (images,
+  // three text files, the model and the anchors folder).
+  EXPECT_EQ(std::distance(fs::directory_iterator(out), fs::directory_iterator()), 2);
+  EXPECT_EQ(std::distance(fs::directory_iterator(dir.path()), fs::directory_iterator()), 6);
+  EXPECT_NE(RunCommandLine(predict), 0);  // exists, no --overwrite
+  std::vector<std::string> overwrite = predict;
+  overwrite.insert(overwrite.end(), {"--overwrite", "1"});
+  EXPECT_EQ(RunCommandLine(overwrite), 0);
+}
+
+TEST(AnchorDetectCommand, BadInvocationsFailWithoutOutput) {
+  test::TempDir dir("command_errors");
+  EXPECT_NE(RunCommandLine({}), 0);
+  EXPECT_NE(RunCommandLine({"classify"}), 0);
+  EXPECT_EQ(RunCommandLine({"-h"}), 0);
+  EXPECT_EQ(RunCommandLine({"train", "-h"}), 0);
+  EXPECT_EQ(RunCommandLine({"predict", "-h"}), 0);
+  // Missing required options, invalid options, missing files.
+  EXPECT_NE(RunCommandLine({"train", "--image_path", dir.path().string()}), 0);
+  std::ofstream(dir / "labels.txt") << "a.png 1\n";
+  EXPECT_NE(RunCommandLine({"train", "--image_path", dir.path().string(), "--annotation_path",
+                 (dir / "labels.txt").string(), "--output_path", (dir / "m.pt").string(),
+                 "--AnchorDetector.epochs", "0"}),
+            0);
+  EXPECT_NE(RunCommandLine({"train", "--image_path", dir.path().string(), "--annotation_path",
+                 (dir / "labels.txt").string(), "--output_path", (dir / "m.pt").string()}),
+            0);  // a.png does not exist
+  EXPECT_NE(RunCommandLine({"predict", "--image_path", dir.path().string(), "--model_path",
+                 (dir / "labels.txt").string(), "--image_list_path", (dir / "labels.txt").string(),
+                 "--output_path", (dir / "out").string()}),
+            0);  // not a model
+  EXPECT_FALSE(fs::exists(dir / "m.pt"));
+  EXPECT_FALSE(fs::exists(dir / "out"));
+}
+
+}  // namespace
+}  // namespace anchorloc
