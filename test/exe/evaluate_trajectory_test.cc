@@ -13,6 +13,10 @@
 #include "util/file.h"
 #include "util/string.h"
 
+// Fontconfig (under cairo's text) keeps its configuration cache until exit
+// by design; LeakSanitizer (ANCHORLOC_SANITIZE builds) would report it.
+extern "C" const char* __lsan_default_suppressions() { return "leak:libfontconfig.so"; }
+
 namespace anchorloc {
 namespace {
 namespace fs = std::filesystem;
