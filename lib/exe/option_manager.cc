@@ -1,6 +1,7 @@
 #include "exe/option_manager.h"
 
 #include <iostream>
+#include <sstream>
 
 #include <boost/program_options.hpp>
 #include <glog/logging.h>
@@ -9,6 +10,25 @@
 
 namespace anchorloc {
 namespace po = boost::program_options;
+
+namespace {
+
+// The shortest decimal text that reads back as `value` (0.9999, not
+// 0.99990000000000001), so -h shows defaults as they were written.
+std::string ShortestText(double value) {
+  for (int precision = 1; precision < 17; ++precision) {
+    std::ostringstream text;
+    text.precision(precision);
+    text << value;
+    if (std::stod(text.str()) == value) return text.str();
+  }
+  std::ostringstream text;
+  text.precision(17);
+  text << value;
+  return text.str();
+}
+
+}  // namespace
 
 struct OptionManager::Impl {
   std::string command_name;
@@ -53,7 +73,8 @@ void OptionManager::AddDefault(const std::string& name, int* value,
 void OptionManager::AddDefault(const std::string& name, double* value,
                                const std::string& help) {
   impl_->description.add_options()(
-      name.c_str(), po::value<double>(value)->default_value(*value), help.c_str());
+      name.c_str(), po::value<double>(value)->default_value(*value, ShortestText(*value)),
+      help.c_str());
 }
 
 void OptionManager::AddDefault(const std::string& name, bool* value,

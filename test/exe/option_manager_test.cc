@@ -55,12 +55,15 @@ TEST(OptionManager, HelpListsDefaults) {
   ExampleOptions options;
   OptionManager manager("example", "usage");
   manager.AddDefault("Example.max_error", &options.max_error, "px");
+  double confidence = 0.9999;
+  manager.AddDefault("Example.confidence", &confidence, "probability");
   const char* argv[] = {"example", "-h"};
   testing::internal::CaptureStdout();
   EXPECT_EQ(manager.Parse(2, argv), ParseStatus::kHelpPrinted);
   const std::string help = testing::internal::GetCapturedStdout();
   EXPECT_NE(help.find("--Example.max_error"), std::string::npos);
   EXPECT_NE(help.find("(=4)"), std::string::npos);
+  EXPECT_NE(help.find("(=0.9999)"), std::string::npos) << help;
 }
 
 TEST(RunGuarded, ErrorsBecomeNonZeroExit) {
