@@ -1,0 +1,294 @@
+// The whole chain on a rendered inspection: synthesize_inspection --preset
+// test, scripts/build_reference.sh (stock colmap: features, sequential and
+// retrieval matching, mapper, alignment to the millimetre truth), then our
+// anchor_register on the labelled anchors and sequential_register on the
+// query pass. The frames must register (>= 95%) within 1 mm median of the
+// truth, the reference must come out bit-identical and the database
+// untouched, and -h of both commands must list every option with a default.
+#include <algorithm>
+#include <cstring>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "anchors/anchor_io.h"
+#include "geometry/rigid3.h"
+#include "scene/reconstruction_io.h"
+#include "support/test_support.h"
+#include "util/error.h"
+#include "util/file.h"
+#include "util/string.h"
+
+namespace anchorloc {
+namespace {
+namespace fs = std::filesystem;
+using test::CommandPath;
+using test::RunCommand;
+using test::ShellQuote;
+
+// The source tree (scripts/ lives there), from this file's path.
+fs::path SourceRoot() { return fs::path(__FILE__).parent_path().parent_path().parent_path(); }
+
+std::string Quote(const fs::path& path) { return ShellQuote(path.string()); }
+
+bool SameBits(double a, double b) { return std::memcmp(&a, &b, sizeof(double)) == 0; }
+
+class RegistrationChain : public testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new test::TempDir("registration_e2e");
+    log_ = new std::string;
+    const fs::path data = dir_->path() / "data";
+    if (!Run(StrCat(Quote(CommandPath("synthesize_inspection")), " --preset test --output_path ",
+                    Quote(data)))) {
+      return;
+    }
+    if (!Run(StrCat("bash ", Quote(SourceRoot() / "scripts" / "build_reference.sh"), " ",
+                    Quote(data)))) {
+      return;
+    }
+    // Anchors: the first query frames labelled as seeing the insert point.
+    std::ofstream anchors(dir_->path() / "anchors.txt");
+    size_t num_anchors = 0;
+    for (const AnchorLabel& label : ReadAnchorLabels(data / "anchor_labels.txt")) {
+      if (label.is_anchor && StringStartsWith(label.name, "query/") && num_anchors < 3) {
+        anchors << label.name << '\n';
+        ++num_anchors;
+      }
+    }
+    anchors.close();
+    std::ofstream frames(dir_->path() / "frames.txt");
+    std::vector<std::string> names;
+    for (const auto& entry : fs::directory_iterator(data / "images" / "query")) {
+      names.push_back("query/" + entry.path().filename().string());
+    }
+    std::sort(names.begin(), names.end());
+    for (const std::string& name : names) frames << name << '\n';
+    frames.close();
+    num_query_ = names.size();
+    database_hash_before_ = test::HashFile(data / "database.db");
+    if (!Run(StrCat(Quote(CommandPath("anchor_register")), " --database_path ",
+                    Quote(data / "database.db"), " --reference_path ", Quote(data / "reference"),
+                    " --anchor_list_path ", Quote(dir_->path() / "anchors.txt"),
+                    " --output_path ", Quote(dir_->path() / "augmented")))) {
+      return;
+    }
+    if (!Run(StrCat(Quote(CommandPath("sequential_register")), " --database_path ",
+                    Quote(data / "database.db"), " --input_path ",
+                    Quote(dir_->path() / "augmented"), " --image_list_path ",
+                    Quote(dir_->path() / "frames.txt"), " --output_path ",
+                    Quote(dir_->path() / "registered")))) {
+      return;
+    }
+    database_hash_after_ = test::HashFile(data / "database.db");
+    chain_ok_ = true;
+  }
+
+  static void TearDownTestSuite() {
+    delete dir_;
+    delete log_;
+  }
+
+  static bool Run(const std::string& command) {
+    const test::CommandResult result = RunCommand(command);
+    *log_ += "$ " + command + "\n" + result.output + "\n";
+    return result.exit_code == 0;
+  }
+
+  void SetUp() override { ASSERT_TRUE(chain_ok_) << "the chain failed:\n" << *log_; }
+
+  static fs::path Data() { return dir_->path() / "data"; }
+
+  static test::TempDir* dir_;
+  static std::string* log_;
+  static bool chain_ok_;
+  static uint64_t database_hash_before_;
+  static uint64_t database_hash_after_;
+  static size_t num_query_;
+};
+
+test::TempDir* RegistrationChain::dir_ = nullptr;
+std::string* RegistrationChain::log_ = nullptr;
+bool RegistrationChain::chain_ok_ = false;
+uint64_t RegistrationChain::database_hash_before_ = 0;
+uint64_t RegistrationChain::database_hash_after_ = 1;
+size_t RegistrationChain::num_query_ = 0;
+
+// Position errors (mm) of the named images of `model` against the truth.
+std::vector<double> PositionErrors(const Reconstruction& model, const Reconstruction& truth,
+                                   const std::string& prefix) {
+  std::vector<double> errors;
+  for (const image_t id : model.ImageIds()) {
+    const Image& image = model.GetImage(id);
+    if (!StringStartsWith(image.name, prefix)) continue;
+    const Image* true_image = truth.FindImageWithName(image.name);
+    if (true_image == nullptr) continue;
+    errors.push_back((ProjectionCenter(image.cam_from_world) -
+                      ProjectionCenter(true_image->cam_from_world)).norm());
+  }
+  std::sort(errors.begin(), errors.end());
+  return errors;
+}
+
+double Median(const std::vector<double>& values) {
+  return values.empty() ? -1.0 : values[values.size() / 2];
+}
+
+TEST_F(RegistrationChain, FramesRegisterWithinAMillimetre) {
+  const Reconstruction truth = ReadReconstruction(Data() / "ground_truth");
+  const Reconstruction registered = ReadReconstruction(dir_->path() / "registered");
+  const std::vector<double> errors = PositionErrors(registered, truth, "query/");
+  // The reference's own accuracy bounds ours; report it with a failure.
+  const std::vector<double> reference_errors =
+      PositionErrors(ReadReconstruction(Data() / "reference"), truth, "db");
+  EXPECT_GE(errors.size() * 100, num_query_ * 95) << errors.size() << " of " << num_query_;
+  EXPECT_LT(Median(errors), 1.0) << "median error (mm); the reference's own median error is "
+                                 << Median(reference_errors) << " mm";
+  std::cout << errors.size() << " of " << num_query_ << " frames registered, median error "
+            << Median(errors) << " mm, worst " << (errors.empty() ? -1.0 : errors.back())
+            << " mm (reference: median " << Median(reference_errors) << " mm)\n";
+}
+
+TEST_F(RegistrationChain, ReferenceBitIdenticalAndDatabaseUnchanged) {
+  EXPECT_EQ(database_hash_before_, database_hash_after_);
+  const Reconstruction reference = ReadReconstruction(Data() / "reference");
+  const Reconstruction registered = ReadReconstruction(dir_->path() / "registered");
+  size_t num_differing = 0;
+  for (const camera_t id : reference.CameraIds()) {
+    const std::vector<double>& a = reference.GetCamera(id).params;
+    const std::vector<double>& b = registered.GetCamera(id).params;
+    ASSERT_EQ(a.size(), b.size());
+    for (size_t i = 0; i < a.size(); ++i) num_differing += SameBits(a[i], b[i]) ? 0 : 1;
+  }
+  for (const image_t id : reference.ImageIds()) {
+    ASSERT_TRUE(registered.ExistsImage(id));
+    const Rigid3d& a = reference.GetImage(id).cam_from_world;
+    const Rigid3d& b = registered.GetImage(id).cam_from_world;
+    for (int k = 0; k < 4; ++k) {
+      num_differing += SameBits(a.rotation.coeffs()[k], b.rotation.coeffs()[k]) ? 0 : 1;
+    }
+    for (int k = 0; k < 3; ++k) num_differing += SameBits(a.translation[k], b.translation[k]) ? 0 : 1;
+  }
+  for (const point3D_t id : reference.Point3DIds()) {
+    ASSERT_TRUE(registered.ExistsPoint3D(id)) << "reference point " << id << " was removed";
+    const Point3D& a = reference.GetPoint3D(id);
+    const Point3D& b = registered.GetPoint3D(id);
+    for (int k = 0; k < 3; ++k) num_differing += SameBits(a.xyz[k], b.xyz[k]) ? 0 : 1;
+    num_differing += (a.color == b.color && SameBits(a.error, b.error)) ? 0 : 1;
+  }
+  EXPECT_EQ(num_differing, 0u);
+}
+
+TEST_F(RegistrationChain, OutputsAreCompleteAndOpenInColmap) {
+  const fs::path out = dir_->path() / "registered";
+  const Reconstruction registered = ReadReconstruction(out);
+  size_t num_registered_query = 0;
+  for (const image_t id : registered.ImageIds()) {
+    num_registered_query += StringStartsWith(registered.GetImage(id).name, "query/") ? 1 : 0;
+  }
+  size_t num_tum = 0;
+  for (const std::string& line : ReadLines(out / "trajectory.txt")) {
+    if (!line.empty() && line[0] != '#') ++num_tum;
+  }
+  EXPECT_EQ(num_tum, num_registered_query);
+  const std::vector<std::string> log = ReadLines(out / "registration_log.csv");
+  ASSERT_FALSE(log.empty());
+  EXPECT_TRUE(StringStartsWith(log[0], "name,registered,how,"));
+  EXPECT_EQ(log.size(), num_query_ + 1);
+  const test::CommandResult analyzer = test::RunColmap("model_analyzer --path " + Quote(out));
+  EXPECT_EQ(analyzer.exit_code, 0) << analyzer.output;
+  EXPECT_NE(analyzer.output.find(StrCat("Registered images: ", registered.NumImages())),
+            std::string::npos)
+      << analyzer.output;
+}
+
+// The option names -h prints ("  --name ..." lines) and whether each shows a default.
+std::vector<std::pair<std::string, bool>> HelpOptions(const std::string& output) {
+  std::vector<std::pair<std::string, bool>> options;
+  std::istringstream stream(output);
+  std::string line;
+  while (std::getline(stream, line)) {
+    if (!StringStartsWith(line, "  --")) continue;
+    const std::string name = SplitWhitespace(line)[0].substr(2);
+    options.emplace_back(name, line.find("(=") != std::string::npos);
+  }
+  return options;
+}
+
+void ExpectHelpLists(const std::string& command, const std::set<std::string>& without_default,
+                     const std::set<std::string>& expected) {
+  const test::CommandResult result = RunCommand(Quote(CommandPath(command)) + " -h");
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  std::set<std::string> listed;
+  for (const auto& [name, has_default] : HelpOptions(result.output)) {
+    listed.insert(name);
+    EXPECT_TRUE(has_default || without_default.count(name) > 0) << command << " --" << name;
+  }
+  EXPECT_EQ(listed, expected) << command << " -h:\n" << result.output;
+}
+
+std::set<std::string> WithSection(const std::string& section,
+                                  const std::vector<std::string>& names,
+                                  std::set<std::string> base) {
+  for (const std::string& name : names) base.insert(section + "." + name);
+  return base;
+}
+
+const std::vector<std::string> kSharedOptions = {
+    "max_correspondences_per_keypoint", "use_database_matches", "compute_missing_matches",
+    "min_num_matches", "guided_search_radius_px", "max_epipolar_error_px", "guided_max_ratio",
+    "guided_max_distance", "guided_cross_check", "brute_force_max_ratio",
+    "brute_force_max_distance", "brute_force_cross_check", "max_error_px", "min_num_inliers",
+    "min_inlier_ratio", "min_num_ransac_trials", "max_num_ransac_trials", "random_seed",
+    "refine_loss_scale_px", "triangulate", "min_tri_angle_deg", "max_tri_reproj_error_px",
+    "max_link_error_px", "link_partner_keypoints", "ba_max_reproj_error_px", "ba_loss_scale_px",
+    "ba_refine_focal_length", "ba_refine_principal_point", "ba_refine_extra_params",
+    "num_threads", "intrinsics_from_reference", "refine_intrinsics", "feature_cache_size"};
+
+TEST(RegistrationCommands, HelpListsEveryOptionWithItsDefault) {
+  std::vector<std::string> anchor = kSharedOptions;
+  for (const char* name : {"max_num_candidates", "bundle_adjust", "ba_max_num_iterations"}) {
+    anchor.push_back(name);
+  }
+  ExpectHelpLists("anchor_register",
+                  {"database_path", "reference_path", "anchor_list_path", "output_path"},
+                  WithSection("AnchorRegistration", anchor,
+                              {"database_path", "reference_path", "anchor_list_path",
+                               "output_path", "overwrite"}));
+  std::vector<std::string> sequential = kSharedOptions;
+  for (const char* name :
+       {"use_spatial_candidates", "num_spatial_neighbors", "spatial_max_angle_deg",
+        "spatial_num_searched", "use_retrieval_candidates", "num_retrieval_candidates",
+        "use_temporal_candidates", "num_temporal_neighbors", "max_temporal_gap",
+        "max_velocity_gap", "max_rotation_change_deg", "rotation_speed_factor",
+        "max_translation_change_depth_ratio", "translation_speed_factor",
+        "prior_gate_radius_px", "max_num_computed_triangulation_pairs", "local_ba_interval",
+        "local_ba_window", "local_ba_max_iterations", "final_ba", "final_ba_max_iterations",
+        "backward_pass", "retry_failed", "retry_delay", "relocalize",
+        "max_consecutive_failures", "relocalization_min_num_inliers"}) {
+    sequential.push_back(name);
+  }
+  // Required options and the optional paths (empty default, explained in the help).
+  ExpectHelpLists("sequential_register",
+                  {"database_path", "input_path", "output_path", "image_list_path",
+                   "retrieval_list_path"},
+                  WithSection("SequentialRegistration", sequential,
+                              {"database_path", "input_path", "output_path",
+                               "image_list_path", "retrieval_list_path", "overwrite",
+                               "write_computed_matches", "write_matches_to_database"}));
+  // A wrong value names the option and fails.
+  const test::CommandResult bad = RunCommand(
+      Quote(CommandPath("sequential_register")) +
+      " --database_path x --input_path y --output_path z --SequentialRegistration.local_ba_window 0");
+  EXPECT_NE(bad.exit_code, 0);
+  EXPECT_NE(bad.output.find("SequentialRegistration"), std::string::npos) << bad.output;
+}
+
+}  // namespace
+}  // namespace anchorloc
