@@ -27,6 +27,10 @@ struct RegistrationBundleOptions {
     solver.loss_function_type = BundleAdjustmentOptions::LossFunctionType::kCauchy;
     solver.loss_function_scale = 1.0;
     solver.max_num_iterations = 50;
+    // Registration refines poses that start close to the optimum; a relative
+    // cost change of 1e-6 is far below the pixel noise (COLMAP's mapper uses
+    // the same for its local adjustments).
+    solver.function_tolerance = 1e-6;
   }
   bool Check() const { return solver.Check() && max_reproj_error_px > 0; }
 };

@@ -1,19 +1,25 @@
 // Components of registration: pair index, feature cache, spatial candidates,
 // correspondence votes, the motion prior and its check against a pose at a
 // repeated part of the ring.
+#include <filesystem>
+#include <fstream>
 #include <random>
 
 #include <gtest/gtest.h>
 
+#include "sfm/anchor_registration.h"
 #include "sfm/correspondences.h"
 #include "sfm/feature_cache.h"
 #include "sfm/frame_pose.h"
 #include "sfm/motion_model.h"
 #include "sfm/pair_index.h"
 #include "sfm/reference_index.h"
+#include "sfm/retrieval_list.h"
+#include "sfm/sequential_registration.h"
 #include "sfm/ring_scene.h"
 #include "support/test_support.h"
 #include "util/error.h"
+#include "util/file.h"
 
 namespace anchorloc {
 namespace {
@@ -267,6 +273,79 @@ TEST(FramePose, PriorGateRecoversTheTruePoseWhenAWrongCopyDominates) {
   EXPECT_LT(RotationDifferenceDeg(gated->cam_from_world, truth), 0.05);
   EXPECT_TRUE(CheckMotion(prior, gated->cam_from_world, MotionCheckOptions()).plausible);
   EXPECT_LT(gated->mean_reproj_error_px, 1.0);
+}
+
+}  // namespace
+}  // namespace anchorloc
+
+namespace anchorloc {
+namespace {
+
+void WriteText(const std::filesystem::path& path, const std::string& text) {
+  std::ofstream stream(path);
+  stream << text;
+}
+
+TEST(RetrievalList, ReadsVocabTreeRetrieverOutputAndPairLists) {
+  test::TempDir dir("retrieval_list");
+  WriteText(dir / "retriever.txt",
+            "Reading database...\n"
+            "Querying for image query/000001.png [1/2] in 0.012s\n"
+            "  image_id=3, image_name=db1/000007.png, score=0.5\n"
+            "  image_id=9, image_name=db2/000001.png, score=0.25\n"
+            "Querying for image query/000002.png [2/2] in 0.010s\n"
+            "  image_id=4, image_name=db1/000008.png, score=0.75\n");
+  const auto lists = ReadRetrievalList(dir / "retriever.txt");
+  ASSERT_EQ(lists.size(), 2u);
+  EXPECT_EQ(lists.at("query/000001.png"),
+            (std::vector<std::string>{"db1/000007.png", "db2/000001.png"}));
+  EXPECT_EQ(lists.at("query/000002.png"), (std::vector<std::string>{"db1/000008.png"}));
+  WriteText(dir / "pairs.txt", "# pairs\nq1 r1\nq1 r2\n\nq2 r1\n");
+  const auto pairs = ReadRetrievalList(dir / "pairs.txt");
+  EXPECT_EQ(pairs.at("q1"), (std::vector<std::string>{"r1", "r2"}));
+  WriteText(dir / "bad.txt", "q1 r1\nq1 r2 r3\n");
+  try {
+    ReadRetrievalList(dir / "bad.txt");
+    FAIL() << "expected an error";
+  } catch (const Error& error) {
+    EXPECT_NE(std::string(error.what()).find("bad.txt:2"), std::string::npos) << error.what();
+  }
+}
+
+TEST(AnchorList, ReadsNamesWithLocationKnowledgeAndRejectsRepeats) {
+  test::TempDir dir("anchor_list");
+  WriteText(dir / "anchors.txt", "# anchors\nquery/1.png\nquery/5.png db1/3.png db2/4.png  # near\n\n");
+  const std::vector<AnchorSpec> anchors = ReadAnchorList(dir / "anchors.txt");
+  ASSERT_EQ(anchors.size(), 2u);
+  EXPECT_EQ(anchors[0].name, "query/1.png");
+  EXPECT_TRUE(anchors[0].reference_names.empty());
+  EXPECT_EQ(anchors[1].reference_names, (std::vector<std::string>{"db1/3.png", "db2/4.png"}));
+  WriteText(dir / "repeat.txt", "a\nb\na x\n");
+  EXPECT_THROW(ReadAnchorList(dir / "repeat.txt"), Error);
+  WriteText(dir / "empty.txt", "# nothing\n");
+  EXPECT_THROW(ReadAnchorList(dir / "empty.txt"), Error);
+}
+
+TEST(RegistrationLog, OneRowPerFrameWithTheDocumentedColumns) {
+  test::TempDir dir("registration_log");
+  FrameRecord anchor;
+  anchor.name = "q/0.png";
+  anchor.registered = true;
+  anchor.method = RegistrationMethod::kAnchor;
+  anchor.anchor_jump = 0.25;
+  anchor.anchor_jump_deg = 0.5;
+  FrameRecord failed;
+  failed.name = "q/1.png";
+  failed.num_spatial = 3;
+  WriteRegistrationLog({anchor, failed}, dir / "log.csv");
+  const std::vector<std::string> lines = ReadLines(dir / "log.csv");
+  ASSERT_EQ(lines.size(), 3u);
+  EXPECT_EQ(lines[0],
+            "name,registered,how,spatial_candidates,retrieval_candidates,temporal_candidates,"
+            "matches_2d3d,inliers,mean_reproj_error_px,ms,prior_gated,anchor_jump,"
+            "anchor_jump_deg");
+  EXPECT_EQ(lines[1], "q/0.png,1,anchor,0,0,0,0,0,0,0,0,0.25,0.5");
+  EXPECT_EQ(lines[2], "q/1.png,0,none,3,0,0,0,0,0,0,0,,");
 }
 
 }  // namespace

@@ -200,6 +200,78 @@ TEST(RingRegistrationRepeatedParts, WrongCopiesOutvotingTheTruthNeverWin) {
   EXPECT_GT(num_gated, 0u);  // the situation did arise
 }
 
+// Anchor 0 registered into a fresh copy of the scene's reference.
+Reconstruction AnchorFirstFrame(const test::RingScene& scene, const Database& database) {
+  Reconstruction model = scene.reference;
+  AnchorSpec anchor{scene.query_names[0], {}};
+  for (const image_t id : test::NearestReferenceImages(scene, scene.truth.at(anchor.name), 2)) {
+    anchor.reference_names.push_back(scene.reference.GetImage(id).name);
+  }
+  RegisterAnchors(database, {anchor}, AnchorRegistrationOptions(), &model);
+  return model;
+}
+
+TEST(RingRegistrationRecovery, FailedFrameIsRetriedOnceLaterFramesAreIn) {
+  // Frame 12 has database matches only with later frames and none with the
+  // reference; without spatial candidates and computed matches it cannot
+  // register when first reached, but can once frames 13.. are registered.
+  test::RingSceneOptions scene_options;
+  scene_options.num_query = 30;
+  scene_options.isolated_query = 12;
+  const test::RingScene scene = test::MakeRingScene(scene_options);
+  test::TempDir dir("ring_retry");
+  test::WriteRingDatabase(scene, dir / "database.db");
+  const Database database = Database::Open(dir / "database.db");
+  Reconstruction model = AnchorFirstFrame(scene, database);
+  SequentialRegistrationOptions options;
+  options.use_spatial_candidates = false;
+  options.matching.compute_missing_matches = false;
+  options.relocalize = false;
+  const SequentialRegistrationSummary summary =
+      RegisterSequence(database, scene.query_names, options, &model);
+  EXPECT_EQ(summary.frames[12].method, RegistrationMethod::kRetry);
+  EXPECT_TRUE(summary.frames[12].registered);
+  EXPECT_EQ(summary.frames[13].method, RegistrationMethod::kForward);
+  const Errors errors = PositionErrors(scene, model, scene.query_names);
+  EXPECT_EQ(errors.num_registered, 30u);
+  EXPECT_LT(errors.max, 0.5);
+  // Without retries the frame stays out.
+  options.retry_failed = false;
+  Reconstruction no_retry = AnchorFirstFrame(scene, database);
+  EXPECT_FALSE(RegisterSequence(database, scene.query_names, options, &no_retry)
+                   .frames[12].registered);
+}
+
+TEST(RingRegistrationRecovery, RelocalisesByRetrievalAfterABlindStretch) {
+  // Frames 10..15 see nothing; with priors only from frames <= 3 away,
+  // frame 16 has none and is relocalised by retrieval (after 5 failures),
+  // tracking resumes from it.
+  test::RingSceneOptions scene_options;
+  scene_options.num_query = 30;
+  scene_options.blank_begin = 10;
+  scene_options.blank_end = 16;
+  const test::RingScene scene = test::MakeRingScene(scene_options);
+  test::TempDir dir("ring_relocalise");
+  test::WriteRingDatabase(scene, dir / "database.db");
+  const Database database = Database::Open(dir / "database.db");
+  Reconstruction model = AnchorFirstFrame(scene, database);
+  SequentialRegistrationOptions options;
+  options.max_temporal_gap = 3;
+  options.retry_failed = false;
+  const SequentialRegistrationSummary summary =
+      RegisterSequence(database, scene.query_names, options, &model);
+  for (int i = 10; i < 16; ++i) EXPECT_FALSE(summary.frames[i].registered) << i;
+  EXPECT_EQ(summary.frames[16].method, RegistrationMethod::kRelocalized);
+  EXPECT_EQ(summary.frames[17].method, RegistrationMethod::kForward);
+  const Errors errors = PositionErrors(scene, model, scene.query_names);
+  EXPECT_EQ(errors.num_registered, 24u);
+  EXPECT_LT(errors.max, 0.5);
+  // Without relocalisation nothing after the stretch registers.
+  options.relocalize = false;
+  Reconstruction stuck = AnchorFirstFrame(scene, database);
+  EXPECT_EQ(RegisterSequence(database, scene.query_names, options, &stuck).num_registered, 10u);
+}
+
 TEST_F(RingRegistration, WindowedBundleAdjustmentKeepsTheReferenceBitIdentical) {
   const Database database = Database::Open(*dir_ / "database.db");
   Reconstruction model = WithAnchors(database, {10, 11, 12, 13});

@@ -36,6 +36,11 @@ struct RingSceneOptions {
   int num_true_retrieval = 4;       // reference partners in the database
   int num_wrong_retrieval = 6;      // partners one or two copies away
   double reference_point_ratio = 0.7;  // tracks the reference model reconstructed
+  // Query frames [blank_begin, blank_end) see nothing (200 clutter keypoints).
+  int blank_begin = -1;
+  int blank_end = -1;
+  // A query frame whose database pairs are only with later query frames.
+  int isolated_query = -1;
   uint32_t seed = 7;
 };
 
@@ -84,11 +89,12 @@ namespace internal {
 
 // Keypoints, descriptors and point ids of one view.
 inline void ObserveRing(RingScene* scene, image_t image_id, const Rigid3d& cam_from_world,
-                        const FeatureDescriptors& pattern_descriptors, std::mt19937* rng) {
+                        const FeatureDescriptors& pattern_descriptors, std::mt19937* rng,
+                        bool blank = false) {
   std::normal_distribution<double> noise(0.0, scene->options.keypoint_noise_px);
   std::vector<Eigen::Vector2d> xy;
   std::vector<int> ids;
-  for (size_t p = 0; p < scene->points.size(); ++p) {
+  for (size_t p = 0; p < (blank ? 0 : scene->points.size()); ++p) {
     const Eigen::Vector3d in_cam = cam_from_world * scene->points[p];
     if (in_cam.z() < 10.0 || in_cam.z() > 90.0) continue;
     const Eigen::Vector2d pixel = scene->camera.ImgFromCam(in_cam);
@@ -101,7 +107,8 @@ inline void ObserveRing(RingScene* scene, image_t image_id, const Rigid3d& cam_f
   }
   std::uniform_real_distribution<double> u(0.0, static_cast<double>(scene->camera.width));
   std::uniform_real_distribution<double> v(0.0, static_cast<double>(scene->camera.height));
-  const int num_clutter = static_cast<int>(scene->options.clutter_ratio * ids.size());
+  const int num_clutter =
+      blank ? 200 : static_cast<int>(scene->options.clutter_ratio * ids.size());
   for (int i = 0; i < num_clutter; ++i) {
     xy.emplace_back(u(*rng), v(*rng));
     ids.push_back(-1);
@@ -198,7 +205,8 @@ inline RingScene MakeRingScene(const RingSceneOptions& options = RingSceneOption
                                         3.0 * std::sin(0.05 * i));
     const image_t image_id = next_id++;
     const std::string name = StrCat("query/", 2000 + i, ".png");
-    internal::ObserveRing(&scene, image_id, pose, pattern_descriptors, &rng);
+    const bool blank = i >= options.blank_begin && i < options.blank_end;
+    internal::ObserveRing(&scene, image_id, pose, pattern_descriptors, &rng, blank);
     scene.truth[name] = pose;
     scene.query_ids.push_back(image_id);
     scene.query_names.push_back(name);

@@ -93,10 +93,13 @@ inline void WriteRingDatabase(const RingScene& scene, const std::filesystem::pat
     database.WriteTwoViewGeometry(image_id1, image_id2, geometry);
   };
   const size_t num_query = scene.query_ids.size();
+  const size_t isolated = static_cast<size_t>(scene.options.isolated_query);
   for (size_t i = 0; i < num_query; ++i) {
     for (size_t j = i + 1; j < std::min(num_query, i + 26); ++j) {
+      if (j == isolated) continue;  // isolated: pairs with later frames only
       write_pair(scene.query_ids[i], scene.query_ids[j], /*by_pattern=*/false);
     }
+    if (i == isolated) continue;
     const Rigid3d& pose = scene.truth.at(scene.query_names[i]);
     for (const image_t ref : NearestReferenceImages(scene, pose, scene.options.num_true_retrieval)) {
       write_pair(scene.query_ids[i], ref, /*by_pattern=*/true);
