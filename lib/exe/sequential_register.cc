@@ -13,6 +13,7 @@
 #include "exe/anchor_register.h"
 #include "exe/option_manager.h"
 #include "scene/reconstruction_io.h"
+#include "sfm/registration_checkpoint.h"
 #include "sfm/retrieval_list.h"
 #include "sfm/sequential_registration.h"
 #include "util/error.h"
@@ -132,6 +133,7 @@ int RunSequentialRegister(int argc, char** argv) {
     bool overwrite = false;
     bool write_computed_matches = false;
     bool write_matches_to_database = false;
+    bool resume = false;
     SequentialRegistrationOptions o;
     internal::RegistrationCliExtras extras;
     const std::string s = "SequentialRegistration.";
@@ -148,6 +150,8 @@ int RunSequentialRegister(int argc, char** argv) {
                  "retrieval candidates: colmap vocab_tree_retriever output or "
                  "'query reference' pairs (default: database verified partners)");
     m.AddDefault("overwrite", &overwrite, "replace an existing --output_path");
+    m.AddDefault("resume", &resume,
+                 "continue from OUT.checkpoint (left by an interrupted run) if it exists");
     m.AddDefault("write_computed_matches", &write_computed_matches,
                  "write the matches computed here to OUT/matches.txt (matches_importer format)");
     m.AddDefault("write_matches_to_database", &write_matches_to_database,
@@ -217,6 +221,8 @@ int RunSequentialRegister(int argc, char** argv) {
                  "final adjustment: refine intrinsics of frame cameras no reference image uses");
     m.AddDefault(s + "feature_cache_size", &o.feature_cache_size,
                  "images whose features stay in memory");
+    m.AddDefault(s + "checkpoint_interval", &o.checkpoint_interval,
+                 "write OUT.checkpoint (model + state) every this many frames; 0: never");
     m.AddCheck("SequentialRegistration", [&] { return o.Check(); });
     const ParseStatus status = m.Parse(argc, argv);
     if (status == ParseStatus::kHelpPrinted) return EXIT_SUCCESS;
@@ -227,14 +233,25 @@ int RunSequentialRegister(int argc, char** argv) {
     AtomicOutputDir output(output_path, overwrite);
     RequireFile(database_path, "--database_path");
     RequireDirectory(input_path, "--input_path");
+    const fs::path checkpoint_path =
+        fs::path(fs::path(output_path).lexically_normal().string() + ".checkpoint");
     Reconstruction model = ReadReconstruction(input_path);
     SequentialRegistrationSummary summary;
     {
       const Database database = Database::Open(database_path);
+      // Frames from the input model (a checkpoint's model holds frames too).
       const std::vector<std::string> frames = image_list_path.empty()
                                                   ? DefaultFrames(database, model, input_path)
                                                   : ReadImageList(image_list_path);
       if (frames.empty()) ThrowError("no frames to register");
+      std::unique_ptr<RegistrationState> resume_state;
+      if (resume && fs::exists(checkpoint_path)) {
+        resume_state =
+            std::make_unique<RegistrationState>(ReadCheckpoint(checkpoint_path, &model));
+        LOG(INFO) << "resuming from " << checkpoint_path.string();
+      } else if (resume) {
+        LOG(INFO) << "no " << checkpoint_path.string() << ": starting from the anchors";
+      }
       std::map<image_t, std::vector<image_t>> retrieval;
       if (!retrieval_list_path.empty()) {
         std::unordered_map<std::string, image_t> id_of;
@@ -256,8 +273,13 @@ int RunSequentialRegister(int argc, char** argv) {
       LOG(INFO) << "input " << input_path << ": " << model.NumImages() << " images, "
                 << model.NumPoints3D() << " points; " << frames.size() << " frames";
       ProgressLine progress;
-      summary = RegisterSequence(database, frames, o, &model, retrieval,
-                                 [&](const RegistrationProgress& p) { progress.Update(p); });
+      SequentialRegistrationHooks hooks;
+      hooks.progress = [&](const RegistrationProgress& p) { progress.Update(p); };
+      hooks.checkpoint = [&](const Reconstruction& current, const RegistrationState& state) {
+        WriteCheckpoint(current, state, checkpoint_path);
+      };
+      hooks.resume = resume_state.get();
+      summary = RegisterSequence(database, frames, o, &model, retrieval, hooks);
     }
     WriteReconstructionBinary(model, output.path());
     Trajectory trajectory;
@@ -274,6 +296,7 @@ int RunSequentialRegister(int argc, char** argv) {
       LOG(INFO) << "wrote " << num << " computed pairs to " << database_path;
     }
     output.Commit();
+    fs::remove_all(checkpoint_path);
     const size_t num_frames = summary.frames.size();
     LOG(INFO) << summary.num_registered << " of " << num_frames << " frames registered ("
               << 100.0 * summary.num_registered / std::max<size_t>(1, num_frames) << "%), "

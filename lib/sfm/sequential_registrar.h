@@ -22,7 +22,7 @@ class SequentialRegistrar {
   SequentialRegistrar(const Database& database, const std::vector<std::string>& frame_names,
                       const SequentialRegistrationOptions& options, Reconstruction* model,
                       const std::map<image_t, std::vector<image_t>>& retrieval,
-                      const std::function<void(const RegistrationProgress&)>& progress);
+                      const SequentialRegistrationHooks& hooks);
 
   SequentialRegistrationSummary Run();
 
@@ -48,7 +48,10 @@ class SequentialRegistrar {
   };
 
   // Passes (sequential_registration.cc).
+  void StartFromAnchors();
+  void ResumeFrom(const RegistrationState& state);
   void RunPass(int direction);
+  void MaybeCheckpoint();
   bool RegisterFrame(size_t index, Mode mode, RegistrationMethod method);
   void CheckAnchor(size_t index);
   void RetryPending(size_t current, bool all);
@@ -73,7 +76,7 @@ class SequentialRegistrar {
   const SequentialRegistrationOptions options_;
   Reconstruction* model_;
   const std::map<image_t, std::vector<image_t>>& retrieval_;
-  std::function<void(const RegistrationProgress&)> progress_;
+  SequentialRegistrationHooks hooks_;
 
   std::vector<Frame> frames_;
   std::unordered_map<image_t, size_t> frame_of_image_;
@@ -86,6 +89,12 @@ class SequentialRegistrar {
   std::unique_ptr<CandidateMatcher> matcher_;
 
   int direction_ = 1;  // of the current pass
+  size_t earliest_anchor_ = 0;
+  int stage_ = 0;            // RegistrationState::Stage
+  long next_index_ = 0;      // next frame of the current pass
+  int consecutive_failures_ = 0;
+  int num_since_checkpoint_ = 0;
+  double elapsed_before_s_ = 0.0;  // of the run a resume continues
   std::vector<size_t> registration_order_;
   std::vector<size_t> pending_retries_;
   int num_since_local_ba_ = 0;

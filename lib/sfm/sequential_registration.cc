@@ -6,6 +6,7 @@
 
 #include <glog/logging.h>
 
+#include "sfm/registration_checkpoint.h"
 #include "sfm/registration_common.h"
 #include "sfm/sequential_registrar.h"
 #include "util/error.h"
@@ -22,7 +23,8 @@ bool SequentialRegistrationOptions::Check() const {
          max_num_computed_triangulation_pairs >= 0 && local_ba_interval >= 1 &&
          local_ba_window >= 1 && local_ba_max_iterations >= 1 && final_ba_max_iterations >= 1 &&
          bundle.Check() && retry_delay >= 1 && max_consecutive_failures >= 1 &&
-         relocalization_min_num_inliers >= 3 && feature_cache_size >= 1;
+         relocalization_min_num_inliers >= 3 && feature_cache_size >= 1 &&
+         checkpoint_interval >= 0;
 }
 
 const char* RegistrationMethodName(RegistrationMethod method) {
@@ -64,9 +66,9 @@ SequentialRegistrationSummary RegisterSequence(
     const Database& database, const std::vector<std::string>& frame_names,
     const SequentialRegistrationOptions& options, Reconstruction* model,
     const std::map<image_t, std::vector<image_t>>& retrieval,
-    const std::function<void(const RegistrationProgress&)>& progress) {
+    const SequentialRegistrationHooks& hooks) {
   internal::SequentialRegistrar registrar(database, frame_names, options, model, retrieval,
-                                          progress);
+                                          hooks);
   return registrar.Run();
 }
 
@@ -76,12 +78,12 @@ SequentialRegistrar::SequentialRegistrar(
     const Database& database, const std::vector<std::string>& frame_names,
     const SequentialRegistrationOptions& options, Reconstruction* model,
     const std::map<image_t, std::vector<image_t>>& retrieval,
-    const std::function<void(const RegistrationProgress&)>& progress)
+    const SequentialRegistrationHooks& hooks)
     : database_(database),
       options_(options),
       model_(model),
       retrieval_(retrieval),
-      progress_(progress),
+      hooks_(hooks),
       features_(&database, static_cast<size_t>(std::max(1, options.feature_cache_size))) {
   if (!options_.Check()) ThrowError("invalid SequentialRegistration options");
   CheckModelMatchesDatabase(*model_, database_, "input model");
@@ -125,28 +127,29 @@ SequentialRegistrar::SequentialRegistrar(
 
 SequentialRegistrationSummary SequentialRegistrar::Run() {
   timer_.Restart();
-  size_t earliest = frames_.size();
-  for (size_t i = 0; i < frames_.size(); ++i) {
-    if (!frames_[i].anchor) continue;
-    earliest = std::min(earliest, i);
-    registration_order_.push_back(i);
-    ++num_registered_;
+  using Stage = RegistrationState::Stage;
+  if (hooks_.resume != nullptr) {
+    ResumeFrom(*hooks_.resume);
+  } else {
+    StartFromAnchors();
   }
-  if (earliest == frames_.size()) {
-    ThrowError("no frame of the list is registered in the input model: register anchors first "
-               "(anchor_register)");
+  if (stage_ == static_cast<int>(Stage::kForward)) {
+    direction_ = 1;
+    RunPass(+1);
+    stage_ = static_cast<int>(Stage::kBackward);
+    next_index_ = static_cast<long>(earliest_anchor_) - 1;
+    consecutive_failures_ = 0;
   }
-  num_done_ = 1;  // the earliest anchor; later ones count when the pass reaches them
-  LOG(INFO) << registration_order_.size() << " anchors; the earliest is frame " << earliest
-            << " (" << frames_[earliest].record.name << ")";
-  direction_ = 1;
-  RunPass(+1);
-  if (options_.backward_pass) {
+  if (stage_ == static_cast<int>(Stage::kBackward)) {
     direction_ = -1;
-    RunPass(-1);
+    if (options_.backward_pass) RunPass(-1);
+    stage_ = static_cast<int>(Stage::kRetries);
   }
-  if (options_.retry_failed) RetryPending(0, /*all=*/true);
-  summary_.registration_time_s = timer_.ElapsedSeconds();
+  if (stage_ == static_cast<int>(Stage::kRetries)) {
+    if (options_.retry_failed) RetryPending(0, /*all=*/true);
+    stage_ = static_cast<int>(Stage::kDone);
+  }
+  summary_.registration_time_s = elapsed_before_s_ + timer_.ElapsedSeconds();
   if (options_.final_ba) FinalBundleAdjustment();
   for (const Frame& frame : frames_) summary_.frames.push_back(frame.record);
   summary_.num_registered = num_registered_;
@@ -156,36 +159,118 @@ SequentialRegistrationSummary SequentialRegistrar::Run() {
   return std::move(summary_);
 }
 
+void SequentialRegistrar::StartFromAnchors() {
+  earliest_anchor_ = frames_.size();
+  for (size_t i = 0; i < frames_.size(); ++i) {
+    if (!frames_[i].anchor) continue;
+    earliest_anchor_ = std::min(earliest_anchor_, i);
+    registration_order_.push_back(i);
+    ++num_registered_;
+  }
+  if (earliest_anchor_ == frames_.size()) {
+    ThrowError("no frame of the list is registered in the input model: register anchors first "
+               "(anchor_register)");
+  }
+  num_done_ = 1;  // the earliest anchor; later ones count when the pass reaches them
+  stage_ = static_cast<int>(RegistrationState::Stage::kForward);
+  next_index_ = static_cast<long>(earliest_anchor_) + 1;
+  LOG(INFO) << registration_order_.size() << " anchors; the earliest is frame "
+            << earliest_anchor_ << " (" << frames_[earliest_anchor_].record.name << ")";
+}
+
+void SequentialRegistrar::ResumeFrom(const RegistrationState& state) {
+  if (state.frames.size() != frames_.size()) {
+    ThrowError("the checkpoint holds ", state.frames.size(), " frames, the frame list ",
+               frames_.size(), "; resume with the same frames");
+  }
+  earliest_anchor_ = frames_.size();
+  for (size_t i = 0; i < frames_.size(); ++i) {
+    const RegistrationState::Frame& saved = state.frames[i];
+    if (saved.record.name != frames_[i].record.name) {
+      ThrowError("frame ", i, " is '", frames_[i].record.name, "' but the checkpoint has '",
+                 saved.record.name, "'; resume with the same frames");
+    }
+    Frame& frame = frames_[i];
+    frame.anchor = saved.anchor;
+    frame.registered = saved.registered;
+    frame.retried = saved.retried;
+    frame.scene_depth = saved.scene_depth;
+    frame.record = saved.record;
+    if (frame.registered != model_->ExistsImage(frame.image.image_id)) {
+      ThrowError("checkpoint: frame '", frame.record.name, "' is ",
+                 frame.registered ? "registered" : "not registered",
+                 " in the state but not so in the model");
+    }
+    if (frame.anchor) earliest_anchor_ = std::min(earliest_anchor_, i);
+  }
+  if (earliest_anchor_ == frames_.size()) ThrowError("checkpoint: no anchor among the frames");
+  max_input_point3D_id_ = state.max_input_point3D_id;
+  registration_order_ = state.registration_order;
+  pending_retries_ = state.pending_retries;
+  num_since_local_ba_ = state.num_since_local_ba;
+  num_done_ = state.num_done;
+  num_registered_ = state.num_registered;
+  summary_.num_local_bundle_adjustments = state.num_local_bundle_adjustments;
+  elapsed_before_s_ = state.elapsed_s;
+  stage_ = static_cast<int>(state.stage);
+  next_index_ = state.next_index;
+  consecutive_failures_ = state.consecutive_failures;
+  LOG(INFO) << "resuming at stage " << stage_ << ", frame " << next_index_ << ": "
+            << num_registered_ << " of " << frames_.size() << " frames registered";
+}
+
+void SequentialRegistrar::MaybeCheckpoint() {
+  if (options_.checkpoint_interval <= 0 || !hooks_.checkpoint) return;
+  if (++num_since_checkpoint_ < options_.checkpoint_interval) return;
+  num_since_checkpoint_ = 0;
+  RegistrationState state;
+  state.stage = static_cast<RegistrationState::Stage>(stage_);
+  state.next_index = next_index_;
+  state.consecutive_failures = consecutive_failures_;
+  state.max_input_point3D_id = max_input_point3D_id_;
+  for (const Frame& frame : frames_) {
+    state.frames.push_back(
+        {frame.anchor, frame.registered, frame.retried, frame.scene_depth, frame.record});
+  }
+  state.registration_order = registration_order_;
+  state.pending_retries = pending_retries_;
+  state.num_since_local_ba = num_since_local_ba_;
+  state.num_done = num_done_;
+  state.num_registered = num_registered_;
+  state.num_local_bundle_adjustments = summary_.num_local_bundle_adjustments;
+  state.elapsed_s = elapsed_before_s_ + timer_.ElapsedSeconds();
+  hooks_.checkpoint(*model_, state);
+}
+
 void SequentialRegistrar::RunPass(int direction) {
-  size_t earliest = 0;
-  while (!frames_[earliest].anchor) ++earliest;
-  int consecutive_failures = 0;
   const RegistrationMethod method =
       direction > 0 ? RegistrationMethod::kForward : RegistrationMethod::kBackward;
-  for (long i = static_cast<long>(earliest) + direction;
-       i >= 0 && i < static_cast<long>(frames_.size()); i += direction) {
-    const size_t index = static_cast<size_t>(i);
+  for (; next_index_ >= 0 && next_index_ < static_cast<long>(frames_.size());) {
+    const size_t index = static_cast<size_t>(next_index_);
+    next_index_ += direction;
     if (frames_[index].anchor) {
       CheckAnchor(index);
-      consecutive_failures = 0;
+      consecutive_failures_ = 0;
+      MaybeCheckpoint();
       continue;
     }
     if (frames_[index].registered) continue;
     bool registered = RegisterFrame(index, Mode::kTrack, method);
     if (!registered) {
-      ++consecutive_failures;
-      if (options_.relocalize && consecutive_failures >= options_.max_consecutive_failures) {
+      ++consecutive_failures_;
+      if (options_.relocalize && consecutive_failures_ >= options_.max_consecutive_failures) {
         registered = RegisterFrame(index, Mode::kRelocalize, RegistrationMethod::kRelocalized);
       }
     }
     ++num_done_;
     if (registered) {
-      consecutive_failures = 0;
+      consecutive_failures_ = 0;
       if (options_.retry_failed) RetryPending(index, /*all=*/false);
     } else if (options_.retry_failed) {
       pending_retries_.push_back(index);
     }
     ReportProgress();
+    MaybeCheckpoint();
   }
 }
 
@@ -314,13 +399,13 @@ void SequentialRegistrar::FinalBundleAdjustment() {
 }
 
 void SequentialRegistrar::ReportProgress() {
-  if (!progress_) return;
+  if (!hooks_.progress) return;
   RegistrationProgress progress;
   progress.num_done = std::min(num_done_, frames_.size());
   progress.num_frames = frames_.size();
   progress.num_registered = num_registered_;
-  progress.elapsed_s = timer_.ElapsedSeconds();
-  progress_(progress);
+  progress.elapsed_s = elapsed_before_s_ + timer_.ElapsedSeconds();
+  hooks_.progress(progress);
 }
 
 }  // namespace internal

@@ -95,6 +95,9 @@ struct SequentialRegistrationOptions {
   int feature_cache_size = 256;
   // Keep the matches computed here for output (matches.txt / database).
   bool record_computed_matches = false;
+  // Hand a checkpoint (model + RegistrationState) to the hook every this many
+  // processed frames; 0: never.
+  int checkpoint_interval = 100;
 
   bool Check() const;
 };
@@ -145,6 +148,19 @@ struct SequentialRegistrationSummary {
   std::map<std::pair<image_t, image_t>, std::vector<FeatureMatch>> computed_matches;
 };
 
+struct RegistrationState;
+
+// Callbacks of a run and the state to resume from.
+struct SequentialRegistrationHooks {
+  // After each frame.
+  std::function<void(const RegistrationProgress&)> progress;
+  // Every options.checkpoint_interval frames, between two frames.
+  std::function<void(const Reconstruction&, const RegistrationState&)> checkpoint;
+  // Continue this state (from ReadCheckpoint; `model` must be the checkpoint's
+  // model and `frame_names` the same list) instead of starting at the anchors.
+  const RegistrationState* resume = nullptr;
+};
+
 // Registers `frame_names` (in time order) into `model`, which holds the
 // reference and the registered anchors (the frames already in it). Every
 // image of the model not among the frames is reference: its pose, camera
@@ -157,7 +173,7 @@ SequentialRegistrationSummary RegisterSequence(
     const Database& database, const std::vector<std::string>& frame_names,
     const SequentialRegistrationOptions& options, Reconstruction* model,
     const std::map<image_t, std::vector<image_t>>& retrieval = {},
-    const std::function<void(const RegistrationProgress&)>& progress = nullptr);
+    const SequentialRegistrationHooks& hooks = SequentialRegistrationHooks());
 
 // Writes registration_log.csv: a header, then one line per frame.
 void WriteRegistrationLog(const std::vector<FrameRecord>& frames,

@@ -271,7 +271,7 @@ TEST(RegistrationCommands, HelpListsEveryOptionWithItsDefault) {
         "prior_gate_radius_px", "max_num_computed_triangulation_pairs", "local_ba_interval",
         "local_ba_window", "local_ba_max_iterations", "final_ba", "final_ba_max_iterations",
         "backward_pass", "retry_failed", "retry_delay", "relocalize",
-        "max_consecutive_failures", "relocalization_min_num_inliers"}) {
+        "max_consecutive_failures", "relocalization_min_num_inliers", "checkpoint_interval"}) {
     sequential.push_back(name);
   }
   // Required options and the optional paths (empty default, explained in the help).
@@ -280,7 +280,7 @@ TEST(RegistrationCommands, HelpListsEveryOptionWithItsDefault) {
                    "retrieval_list_path"},
                   WithSection("SequentialRegistration", sequential,
                               {"database_path", "input_path", "output_path",
-                               "image_list_path", "retrieval_list_path", "overwrite",
+                               "image_list_path", "retrieval_list_path", "overwrite", "resume",
                                "write_computed_matches", "write_matches_to_database"}));
   // A wrong value names the option and fails.
   const test::CommandResult bad = RunCommand(

@@ -3,6 +3,7 @@
 // the repeated copies of the ring never winning, and the extra passes.
 #include <algorithm>
 #include <cstring>
+#include <fstream>
 #include <iostream>
 
 #include <gtest/gtest.h>
@@ -10,10 +11,12 @@
 #include "sfm/anchor_registration.h"
 #include "sfm/motion_model.h"
 #include "sfm/registration_bundle.h"
+#include "sfm/registration_checkpoint.h"
 #include "sfm/ring_scene.h"
 #include "sfm/sequential_registration.h"
 #include "support/test_support.h"
 #include "util/error.h"
+#include "util/file.h"
 
 namespace anchorloc {
 namespace {
@@ -270,6 +273,94 @@ TEST(RingRegistrationRecovery, RelocalisesByRetrievalAfterABlindStretch) {
   options.relocalize = false;
   Reconstruction stuck = AnchorFirstFrame(scene, database);
   EXPECT_EQ(RegisterSequence(database, scene.query_names, options, &stuck).num_registered, 10u);
+}
+
+TEST_F(RingRegistration, ResumedFromACheckpointEndsAsTheUninterruptedRun) {
+  const Database database = Database::Open(*dir_ / "database.db");
+  SequentialRegistrationOptions options;
+  options.checkpoint_interval = 15;
+  Reconstruction uninterrupted = WithAnchors(database, {10, 60});
+  const Reconstruction anchored = uninterrupted;
+  int num_checkpoints = 0;
+  SequentialRegistrationHooks hooks;
+  hooks.checkpoint = [&](const Reconstruction& model, const RegistrationState& state) {
+    // The third checkpoint goes through the files, as an interrupted run's would.
+    if (++num_checkpoints == 3) WriteCheckpoint(model, state, *dir_ / "checkpoint");
+  };
+  const SequentialRegistrationSummary full =
+      RegisterSequence(database, scene_->query_names, options, &uninterrupted, {}, hooks);
+  ASSERT_GE(num_checkpoints, 4);
+
+  Reconstruction resumed_model;
+  const RegistrationState state = ReadCheckpoint(*dir_ / "checkpoint", &resumed_model);
+  EXPECT_EQ(state.stage, RegistrationState::Stage::kForward);
+  EXPECT_GT(state.num_registered, 20u);
+  SequentialRegistrationHooks resume;
+  resume.resume = &state;
+  const SequentialRegistrationSummary resumed =
+      RegisterSequence(database, scene_->query_names, options, &resumed_model, {}, resume);
+  EXPECT_EQ(resumed.num_registered, full.num_registered);
+  ASSERT_EQ(resumed.frames.size(), full.frames.size());
+  for (size_t i = 0; i < full.frames.size(); ++i) {
+    EXPECT_EQ(resumed.frames[i].registered, full.frames[i].registered) << i;
+    EXPECT_EQ(resumed.frames[i].method, full.frames[i].method) << i;
+    EXPECT_EQ(resumed.frames[i].num_inliers, full.frames[i].num_inliers) << i;
+    if (!full.frames[i].registered) continue;
+    // The same computation on the same numbers (the model round-trips
+    // exactly); only point ids of deleted points may differ.
+    EXPECT_LT(CenterDistance(resumed_model.GetImage(full.frames[i].image_id).cam_from_world,
+                             uninterrupted.GetImage(full.frames[i].image_id).cam_from_world),
+              1e-6)
+        << i;
+  }
+  ExpectReferenceBitIdentical(scene_->reference, resumed_model);
+  // A state for another frame list is refused.
+  std::vector<std::string> fewer(scene_->query_names.begin(), scene_->query_names.end() - 1);
+  Reconstruction other;
+  ReadCheckpoint(*dir_ / "checkpoint", &other);
+  EXPECT_THROW(RegisterSequence(database, fewer, options, &other, {}, resume), Error);
+}
+
+TEST(RegistrationState, RoundTripsThroughTextAndRejectsCorruption) {
+  test::TempDir dir("registration_state");
+  RegistrationState state;
+  state.stage = RegistrationState::Stage::kBackward;
+  state.next_index = 7;
+  state.max_input_point3D_id = 12345;
+  state.elapsed_s = 1.0 / 3.0;
+  state.registration_order = {0};
+  state.pending_retries = {0};
+  RegistrationState::Frame frame;
+  frame.anchor = true;
+  frame.registered = true;
+  frame.scene_depth = 0.1;
+  frame.record.name = "query/000003.png";
+  frame.record.image_id = 9;
+  frame.record.method = RegistrationMethod::kAnchor;
+  frame.record.anchor_jump = 2.0 / 3.0;
+  state.frames = {frame};
+  WriteRegistrationState(state, dir / "state.txt");
+  const RegistrationState read = ReadRegistrationState(dir / "state.txt");
+  EXPECT_EQ(read.stage, state.stage);
+  EXPECT_EQ(read.next_index, 7);
+  EXPECT_EQ(read.max_input_point3D_id, 12345u);
+  EXPECT_EQ(read.elapsed_s, state.elapsed_s);  // 17 digits: exact
+  EXPECT_EQ(read.registration_order, state.registration_order);
+  ASSERT_EQ(read.frames.size(), 1u);
+  EXPECT_EQ(read.frames[0].scene_depth, 0.1);
+  EXPECT_EQ(read.frames[0].record.anchor_jump, state.frames[0].record.anchor_jump);
+  EXPECT_FALSE(read.frames[0].record.anchor_jump_deg.has_value());
+  std::vector<std::string> lines = ReadLines(dir / "state.txt");
+  lines[2] = "next_index seven";
+  std::ofstream corrupt(dir / "corrupt.txt");
+  for (const std::string& line : lines) corrupt << line << '\n';
+  corrupt.close();
+  try {
+    ReadRegistrationState(dir / "corrupt.txt");
+    FAIL() << "expected an error";
+  } catch (const Error& error) {
+    EXPECT_NE(std::string(error.what()).find("corrupt.txt:3"), std::string::npos) << error.what();
+  }
 }
 
 TEST_F(RingRegistration, WindowedBundleAdjustmentKeepsTheReferenceBitIdentical) {

@@ -1,0 +1,51 @@
+// Where a sequential registration stands between two frames, written every
+// few frames with the model so that an interrupted run can continue
+// (sequential_register --resume 1) instead of starting over.
+#pragma once
+
+#include <filesystem>
+#include <vector>
+
+#include "scene/reconstruction.h"
+#include "sfm/sequential_registration.h"
+
+namespace anchorloc {
+
+struct RegistrationState {
+  enum class Stage : int { kForward = 0, kBackward = 1, kRetries = 2, kDone = 3 };
+  Stage stage = Stage::kForward;
+  long next_index = 0;  // next frame of the current pass
+  int consecutive_failures = 0;
+  // Points with larger ids were created by this run (the rest are frozen).
+  point3D_t max_input_point3D_id = 0;
+
+  struct Frame {
+    bool anchor = false;
+    bool registered = false;
+    bool retried = false;
+    double scene_depth = 0.0;
+    FrameRecord record;
+  };
+  std::vector<Frame> frames;  // in frame order
+  std::vector<size_t> registration_order;
+  std::vector<size_t> pending_retries;
+  int num_since_local_ba = 0;
+  size_t num_done = 0;
+  size_t num_registered = 0;
+  size_t num_local_bundle_adjustments = 0;
+  double elapsed_s = 0.0;
+};
+
+// Writes / reads the state as text (state.txt); numbers round-trip exactly.
+// Reading throws anchorloc::Error naming the file and line on malformed input.
+void WriteRegistrationState(const RegistrationState& state, const std::filesystem::path& path);
+RegistrationState ReadRegistrationState(const std::filesystem::path& path);
+
+// A checkpoint folder: the model (COLMAP binary) and state.txt. Written to a
+// temporary folder beside `folder` and renamed over it, so a crash during the
+// write leaves the previous checkpoint.
+void WriteCheckpoint(const Reconstruction& model, const RegistrationState& state,
+                     const std::filesystem::path& folder);
+RegistrationState ReadCheckpoint(const std::filesystem::path& folder, Reconstruction* model);
+
+}  // namespace anchorloc
