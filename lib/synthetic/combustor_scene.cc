@@ -33,8 +33,21 @@ TexturePtr MetalTexture(const CombustorOptions& options, uint64_t seed, double u
   coarse.contrast = 0.06;
   coarse.u_period_mm = u_period_mm;
   coarse.seed = HashCombine(seed, 2);
-  return std::make_shared<ProductTexture>(std::make_shared<FbmNoiseTexture>(fine),
-                                          std::make_shared<FbmNoiseTexture>(coarse));
+  TexturePtr metal = std::make_shared<ProductTexture>(std::make_shared<FbmNoiseTexture>(fine),
+                                                     std::make_shared<FbmNoiseTexture>(coarse));
+  if (options.deposit_density_per_cm2 <= 0.0 || options.deposit_contrast <= 0.0) return metal;
+  // One candidate spot per 4 mm cell; the probability sets the density.
+  RandomSpotsOptions deposits;
+  deposits.cell_size_mm = 4.0;
+  deposits.probability = std::min(1.0, options.deposit_density_per_cm2 * 0.16);
+  deposits.min_radius_mm = 0.3;
+  deposits.max_radius_mm = 1.2;
+  deposits.min_albedo = std::max(0.0, options.metal_albedo - options.deposit_contrast);
+  deposits.max_albedo = std::min(1.0, options.metal_albedo + options.deposit_contrast);
+  deposits.edge_width_mm = 0.25;
+  deposits.u_period_mm = u_period_mm;
+  deposits.seed = HashCombine(seed, 3);
+  return std::make_shared<RandomSpotsTexture>(metal, deposits);
 }
 
 SootOptions MakeSootOptions(const CombustorOptions& options) {
@@ -194,7 +207,9 @@ bool CombustorOptions::Check() const {
          num_swirlers >= 1 && num_swirlers <= 360 && cooling_hole_pitch_mm > 0.0 &&
          cooling_hole_radius_mm > 0.0 && 2.0 * cooling_hole_radius_mm < cooling_hole_pitch_mm &&
          dilution_hole_radius_mm > 0.0 && metal_albedo >= 0.0 && metal_albedo <= 1.0 &&
-         texture_contrast >= 0.0 && texture_cell_mm > 0.0 && soot_strength >= 0.0 &&
+         texture_contrast >= 0.0 && texture_cell_mm > 0.0 &&
+         deposit_density_per_cm2 >= 0.0 && deposit_density_per_cm2 <= 6.25 &&
+         deposit_contrast >= 0.0 && soot_strength >= 0.0 &&
          soot_strength <= 1.0 && streak_strength >= 0.0 && streak_strength <= 1.0 &&
          port_height_mm - kPortPlateRadiusMm >= 0.0 &&
          port_height_mm + kPortPlateRadiusMm <= height_mm && probe_length_mm > 0.0 &&

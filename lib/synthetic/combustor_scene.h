@@ -36,6 +36,11 @@ struct CombustorOptions {
   double metal_albedo = 0.5;
   double texture_contrast = 0.08;
   double texture_cell_mm = 2.0;
+  // Deposits and pits: small spots (0.3 to 1.2 mm) of random albedo within
+  // deposit_contrast of the metal, deposit_density per cm^2 of wall; what
+  // lets SIFT tell one cooling hole from the next nearby.
+  double deposit_density_per_cm2 = 0.5;
+  double deposit_contrast = 0.25;
   // Slow soot field (largest albedo loss) and hot streaks behind each swirler.
   double soot_strength = 0.3;
   double streak_strength = 0.12;

@@ -110,9 +110,12 @@ InspectionDatasetOptions InspectionPreset(const std::string& name) {
     options.height = 240;
     options.combustor.texel_mm = 0.15;
     for (InspectionPassOptions* pass : {&options.db1, &options.db2, &options.query}) {
+      // Out 45 degrees (2.5 swirler sectors) and back: each pass ends where
+      // the next begins, so the sequential matcher's seams join like places.
       pass->num_frames = 80;
       pass->frame_rate_hz = 15.0;
-      pass->sweep_deg = 100.0;
+      pass->sweep_deg = 45.0;
+      pass->out_and_back = 1;
       pass->wobble_cycles = 1.0;
     }
     options.query.num_pauses = 1;

@@ -19,6 +19,7 @@ void AddPass(const std::string& section, InspectionPassOptions* pass,
   add("frame_rate_hz", &pass->frame_rate_hz, "frames per second (Hz)");
   add("start_angle_deg", &pass->start_angle_deg, "ring angle of the first frame (deg; port at Combustor.port_angle_deg)");
   add("sweep_deg", &pass->sweep_deg, "ring angle travelled (deg; sign = direction)");
+  add("out_and_back", &pass->out_and_back, "1: out by sweep_deg and back to the start");
   add("radius_mm", &pass->radius_mm, "mean camera distance from the engine axis (mm)");
   add("height_mm", &pass->height_mm, "mean camera height above the exit plane (mm)");
   add("radius_wobble_mm", &pass->radius_wobble_mm, "slow radial drift amplitude (mm)");
@@ -110,6 +111,9 @@ std::vector<InspectionParameter> InspectionParameters(InspectionDatasetOptions* 
   add("Combustor.metal_albedo", &c.metal_albedo, "mean metal albedo, in [0, 1]");
   add("Combustor.texture_contrast", &c.texture_contrast, "fine metal noise amplitude (albedo)");
   add("Combustor.texture_cell_mm", &c.texture_cell_mm, "coarsest cell of the fine metal noise (mm)");
+  add("Combustor.deposit_density_per_cm2", &c.deposit_density_per_cm2,
+      "small deposits and pits per cm^2 of wall (0: none; at most 6.25)");
+  add("Combustor.deposit_contrast", &c.deposit_contrast, "deposit albedo range about the metal's");
   add("Combustor.soot_strength", &c.soot_strength, "largest albedo loss of the soot field");
   add("Combustor.streak_strength", &c.streak_strength, "albedo loss of the hot streaks");
   add("Combustor.port_angle_deg", &c.port_angle_deg, "ring angle of the insert point (deg)");

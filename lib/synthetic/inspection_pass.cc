@@ -73,7 +73,8 @@ class PassPath {
   }
 
   Rigid3d CamFromWorld(double t) const {
-    const double s = Progress(t);
+    double s = Progress(t);
+    if (options_.out_and_back != 0) s = 1.0 - std::abs(1.0 - 2.0 * s);
     const double angle = (options_.start_angle_deg + options_.sweep_deg * s) * kDegree;
     const Eigen::Vector3d radial(std::cos(angle), std::sin(angle), 0.0);
     const Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();
@@ -171,7 +172,7 @@ double DistanceToSegment(const Eigen::Vector3d& point, const Eigen::Vector3d& a,
 }  // namespace
 
 bool InspectionPassOptions::Check() const {
-  return num_frames >= 1 && frame_rate_hz > 0.0 && radius_wobble_mm >= 0.0 &&
+  return num_frames >= 1 && frame_rate_hz > 0.0 && (out_and_back == 0 || out_and_back == 1) && radius_wobble_mm >= 0.0 &&
          height_wobble_mm >= 0.0 && wobble_cycles >= 0.0 && std::abs(pitch_deg) < 75.0 &&
          speed_variation >= 0.0 && speed_variation < 1.0 && num_pauses >= 0 &&
          pause_duration_s > 0.0 && initial_turn_s > 0.0 && jitter_mm >= 0.0 && jitter_deg >= 0.0 && jitter_hz > 0.0 &&
@@ -182,6 +183,11 @@ bool InspectionPassOptions::Check() const {
 CameraTrajectory MakeInspectionTrajectory(const InspectionPassOptions& options,
                                           const CombustorOptions& combustor) {
   if (!options.Check()) ThrowError("InspectionPassOptions: invalid options");
+  const double duration_s = std::max(1, options.num_frames - 1) / options.frame_rate_hz;
+  if (options.num_pauses * (options.pause_duration_s + 2.0 * kPauseRampS) > 0.8 * duration_s) {
+    ThrowError("InspectionPassOptions: ", options.num_pauses, " stops of ",
+               options.pause_duration_s, " s do not fit in a pass of ", duration_s, " s");
+  }
   const auto path = std::make_shared<const PassPath>(options, combustor);
   return [path](double t) { return path->CamFromWorld(t); };
 }

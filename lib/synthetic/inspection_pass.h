@@ -21,6 +21,9 @@ struct InspectionPassOptions {
   // port_angle_deg) and the ring angle travelled over the pass (sign = direction).
   double start_angle_deg = -25.0;
   double sweep_deg = 385.0;
+  // 1: go out by sweep_deg over the first half of the pass and come back to
+  // the start (the probe is pulled out), still facing the outward direction.
+  int out_and_back = 0;
   // Mean camera distance from the engine axis and height above the exit (mm),
   // with slow drifts of these amplitudes (mm), wobble_cycles cycles a pass.
   double radius_mm = 125.0;
@@ -28,7 +31,7 @@ struct InspectionPassOptions {
   double radius_wobble_mm = 5.0;
   double height_wobble_mm = 5.0;
   double wobble_cycles = 3.0;
-  // Viewing direction: yaw from the direction of travel towards the outer
+  // Viewing direction: yaw from the outward direction of travel towards the outer
   // liner, pitch towards the dome (deg), with slow look-around amplitudes (deg).
   double yaw_deg = 50.0;
   double pitch_deg = 15.0;

@@ -170,11 +170,13 @@ AlignmentErrors CompareToTruth(const Reconstruction& truth, const Reconstruction
   return errors;
 }
 
-// Real COLMAP (CPU SIFT, sequential matching, mapper) registers all 30
-// frames in one model that matches the truth (seen: 0.12 mm RMS, 0.17 deg).
+// Real COLMAP (CPU SIFT, sequential matching, mapper) registers all 12
+// frames of a shortened sweep in one model that matches the truth (seen:
+// 0.12 mm RMS, 0.13 deg; 10 s of CPU).
 TEST(TestScene, ColmapReconstructsEveryFrame) {
   const test::TempDir dir("test_scene_colmap");
-  const TestSceneOptions options;  // 30 frames, 320 x 240
+  TestSceneOptions options;  // 320 x 240
+  options.num_frames = 12;   // the same sweep in larger steps: a short test
   const Reconstruction truth = RenderTestScene(options, dir.path());
   const std::string database = test::ShellQuote((dir / "database.db").string());
   const std::string images = test::ShellQuote((dir / "images").string());

@@ -1,0 +1,194 @@
+#!/usr/bin/env bash
+# Builds the reference model of a synthesize_inspection dataset with stock
+# colmap 3.8 (CPU only) and aligns it to the ground-truth millimetre frame.
+#
+#   1. feature_extractor: SIFT for db1, db2, then query (one SIMPLE_RADIAL
+#      camera per pass folder, starting from the calibrated intrinsics of
+#      ground_truth/cameras.txt) into DATA_DIR/database.db.
+#   2. vocab_tree_builder: a vocabulary tree on the reference images only
+#      (built on a copy of the database taken before the query is extracted).
+#   3. sequential_matcher: overlap 25 in name order, which runs over each pass
+#      (plus the seams db1 end -> db2 start -> query start). No quadratic
+#      overlap and no loop detection: both would pair frames of different
+#      swirler sectors, which the repeated parts make look alike.
+#   4. Query against reference: vocab_tree_retriever ranks the reference
+#      images for each query frame (the reference alone is indexed; colmap's
+#      vocab_tree_matcher would index the query frames too and spend retrieval
+#      slots on them), then matches_importer matches and verifies each query
+#      frame against its 20 best reference images.
+#   5. mapper on the reference images only (--image_list_path), intrinsics
+#      kept at the calibration.
+#   6. model_aligner: a similarity from the largest model to the true camera
+#      centres of the reference images (never the query's), robust (RANSAC).
+# Result: DATA_DIR/reference/ (COLMAP binary model, mm), DATA_DIR/database.db,
+# DATA_DIR/build_reference_timings.txt ("step wall_s cpu_s" lines).
+#
+# Usage: scripts/build_reference.sh DATA_DIR [--num_threads N]
+#          [--max_num_features N] [--num_visual_words N] [--overlap N]
+#          [--num_images N] [--max_num_trials N] [--max_alignment_error_mm E]
+#          [--keep_work 1]
+# Defaults depend on DATA_DIR/scene.txt's preset (test: 1024 features and
+# 256 words; otherwise 2048 features and 4096 words); 2 threads.
+set -euo pipefail
+
+usage() { sed -n '2,/^set -euo/p' "$0" | sed '$d' | sed 's/^# \{0,1\}//'; }
+if [[ $# -lt 1 || "$1" == "-h" || "$1" == "--help" ]]; then usage; exit 0; fi
+data_dir="$(cd "$1" && pwd)"
+shift
+preset="$(sed -n 's/^preset = //p' "$data_dir/scene.txt" 2>/dev/null || true)"
+num_threads=2
+overlap=25
+num_images=20
+max_num_trials=200
+keep_work=0
+if [[ "$preset" == "test" ]]; then
+  max_num_features=1024
+  num_visual_words=256
+  max_alignment_error_mm=5
+else
+  max_num_features=2048
+  num_visual_words=4096
+  max_alignment_error_mm=3
+fi
+while [[ $# -gt 0 ]]; do
+  case "$1" in
+    --num_threads) num_threads="$2"; shift 2 ;;
+    --max_num_features) max_num_features="$2"; shift 2 ;;
+    --num_visual_words) num_visual_words="$2"; shift 2 ;;
+    --overlap) overlap="$2"; shift 2 ;;
+    --num_images) num_images="$2"; shift 2 ;;
+    --max_num_trials) max_num_trials="$2"; shift 2 ;;
+    --max_alignment_error_mm) max_alignment_error_mm="$2"; shift 2 ;;
+    --keep_work) keep_work="$2"; shift 2 ;;
+    *) echo "build_reference.sh: unknown option $1 (see -h)" >&2; exit 2 ;;
+  esac
+done
+for required in images/db1 images/db2 images/query ground_truth/images.txt; do
+  if [[ ! -e "$data_dir/$required" ]]; then
+    echo "build_reference.sh: $data_dir/$required is missing (not a synthesize_inspection dataset?)" >&2
+    exit 1
+  fi
+done
+
+export QT_QPA_PLATFORM=offscreen
+colmap_bin="${COLMAP:-colmap}"
+work="$data_dir/build_reference_work"
+rm -rf "$work" "$data_dir/reference" "$data_dir/database.db"
+mkdir -p "$work"
+timings="$data_dir/build_reference_timings.txt"
+: > "$timings"
+log="$work/colmap.log"
+
+# Runs one named step, appending "name wall_s cpu_s" (cpu = user + system
+# of the step's processes) to the timings file; on failure prints the tail
+# of colmap's log.
+step() {
+  local name="$1"
+  shift
+  local times
+  if ! times=$( { TIMEFORMAT='%R %U %S'; time "$@" >> "$log" 2>&1; } 2>&1 ); then
+    echo "build_reference.sh: step '$name' failed; end of $log:" >&2
+    tail -n 30 "$log" >&2
+    exit 1
+  fi
+  read -r wall user system <<< "$times"
+  printf '%s %.1f %.1f\n' "$name" "$wall" "$(echo "$user + $system" | bc)" >> "$timings"
+  echo "build_reference.sh: $name done ($wall s)" >&2
+}
+
+(cd "$data_dir/images" && ls db1/*.png db2/*.png) > "$work/reference_images.txt"
+(cd "$data_dir/images" && ls query/*.png) > "$work/query_images.txt"
+database="$data_dir/database.db"
+sift_extraction=(--SiftExtraction.use_gpu 0 --SiftExtraction.num_threads "$num_threads"
+                 --SiftExtraction.max_num_features "$max_num_features")
+# Verification RANSAC stops after max_num_trials: frames 25 apart or of the
+# wrong sector share few true matches, and colmap's default (10000 trials
+# for each of E, F, H) made verification 90% of the matching time.
+sift_matching=(--SiftMatching.use_gpu 0 --SiftMatching.num_threads "$num_threads"
+               --SiftMatching.max_num_trials "$max_num_trials")
+
+# The borescope is calibrated: every pass's camera starts from the true
+# intrinsics (cameras.txt: ID SIMPLE_RADIAL W H f cx cy k), which the mapper
+# then keeps fixed.
+camera_params="$(awk '!/^#/ && NF >= 8 { print $5 "," $6 "," $7 "," $8; exit }' \
+  "$data_dir/ground_truth/cameras.txt")"
+extract() {
+  "$colmap_bin" feature_extractor --database_path "$database" --image_path "$data_dir/images" \
+    --image_list_path "$1" --ImageReader.single_camera_per_folder 1 \
+    --ImageReader.camera_model SIMPLE_RADIAL --ImageReader.camera_params "$camera_params" \
+    "${sift_extraction[@]}"
+}
+step extract_reference extract "$work/reference_images.txt"
+cp "$database" "$work/reference_only.db"
+step extract_query extract "$work/query_images.txt"
+
+step vocab_tree_builder "$colmap_bin" vocab_tree_builder --database_path "$work/reference_only.db" \
+  --vocab_tree_path "$work/vocab_tree.bin" --num_visual_words "$num_visual_words"
+rm -f "$work/reference_only.db"
+
+step sequential_matcher "$colmap_bin" sequential_matcher --database_path "$database" \
+  "${sift_matching[@]}" --SequentialMatching.overlap "$overlap" \
+  --SequentialMatching.quadratic_overlap 0 --SequentialMatching.loop_detection 0
+
+step vocab_tree_retriever bash -c '"$0" vocab_tree_retriever --database_path "$1" \
+  --vocab_tree_path "$2" --database_image_list_path "$3" --query_image_list_path "$4" \
+  --num_images "$5" > "$6"' "$colmap_bin" "$database" "$work/vocab_tree.bin" \
+  "$work/reference_images.txt" "$work/query_images.txt" "$num_images" "$work/retrieval.txt"
+# "Querying for image query/000001.png [2/80] in 0.01s" then "  image_id=3, image_name=db1/..., score=..."
+awk '/^Querying for image /{query=$4} /image_name=/{sub(/.*image_name=/, ""); sub(/,.*/, ""); print query, $0}' \
+  "$work/retrieval.txt" > "$work/query_pairs.txt"
+step query_matching "$colmap_bin" matches_importer --database_path "$database" \
+  --match_list_path "$work/query_pairs.txt" --match_type pairs "${sift_matching[@]}"
+
+mkdir -p "$work/sparse"
+step mapper "$colmap_bin" mapper --database_path "$database" --image_path "$data_dir/images" \
+  --image_list_path "$work/reference_images.txt" --output_path "$work/sparse" \
+  --Mapper.num_threads "$num_threads" --Mapper.ba_refine_focal_length 0 \
+  --Mapper.ba_refine_extra_params 0
+
+# The largest model (most registered images).
+best_model=""
+best_count=-1
+for model in "$work"/sparse/*/; do
+  [[ -f "$model/images.bin" ]] || continue
+  count=$("$colmap_bin" model_analyzer --path "$model" 2>&1 | sed -n 's/.*Registered images: *//p')
+  if [[ -n "$count" && "$count" -gt "$best_count" ]]; then best_count=$count; best_model=$model; fi
+done
+if [[ -z "$best_model" ]]; then
+  echo "build_reference.sh: the mapper produced no model; see $log" >&2
+  exit 1
+fi
+echo "build_reference.sh: largest model $best_model: $best_count images" >&2
+
+# True camera centres C = -R^T t of the reference images (COLMAP images.txt:
+# IMAGE_ID QW QX QY QZ TX TY TZ CAMERA_ID NAME, then a points line).
+awk 'BEGIN { data = 0 }
+  /^#/ { next }
+  {
+    if (data % 2 == 0) {
+      w = $2; x = $3; y = $4; z = $5; tx = $6; ty = $7; tz = $8; name = $10
+      if (name ~ /^db[12]\//) {
+        # Columns of R (R^T t = (r1 . t, r2 . t, r3 . t) with r_i the columns).
+        cx = -((1 - 2*(y*y + z*z)) * tx + (2*(x*y + w*z)) * ty + (2*(x*z - w*y)) * tz)
+        cy = -((2*(x*y - w*z)) * tx + (1 - 2*(x*x + z*z)) * ty + (2*(y*z + w*x)) * tz)
+        cz = -((2*(x*z + w*y)) * tx + (2*(y*z - w*x)) * ty + (1 - 2*(x*x + y*y)) * tz)
+        printf "%s %.9f %.9f %.9f\n", name, cx, cy, cz
+      }
+    }
+    data++
+  }' "$data_dir/ground_truth/images.txt" > "$work/reference_positions.txt"
+
+mkdir -p "$data_dir/reference"
+step model_aligner "$colmap_bin" model_aligner --input_path "$best_model" \
+  --output_path "$data_dir/reference" --ref_images_path "$work/reference_positions.txt" \
+  --ref_is_gps 0 --alignment_type custom --robust_alignment 1 \
+  --robust_alignment_max_error "$max_alignment_error_mm"
+
+if [[ "$keep_work" == "0" ]]; then
+  keep=("$work/colmap.log" "$work/reference_images.txt" "$work/query_images.txt"
+        "$work/query_pairs.txt" "$work/reference_positions.txt" "$work/vocab_tree.bin")
+  find "$work" -mindepth 1 -maxdepth 1 $(printf -- '! -path %s ' "${keep[@]}") -exec rm -rf {} +
+fi
+total=$(awk '{ s += $2; c += $3 } END { printf "%.1f %.1f", s, c }' "$timings")
+echo "total $total" >> "$timings"
+echo "build_reference.sh: reference model in $data_dir/reference ($best_count of $(wc -l < "$work/reference_images.txt") reference images; wall, cpu s: $total)" >&2
