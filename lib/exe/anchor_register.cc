@@ -93,12 +93,11 @@ void AddBundleOptions(const std::string& section, RegistrationBundleOptions* opt
                       "threads of bundle adjustment (<= 0: all cores)");
 }
 
-void ApplyExtras(const RegistrationCliExtras& extras, CandidateMatchingOptions* matching,
-                 FramePoseOptions* pose, RegistrationBundleOptions* bundle) {
+void ApplyExtras(const RegistrationCliExtras& extras, FramePoseOptions* pose,
+                 RegistrationBundleOptions* bundle) {
   pose->random_seed = extras.random_seed;
+  // Matching stays on one thread (pairs are small); the adjustments use these.
   bundle->solver.num_threads = extras.num_threads;
-  // Matching is per pair and small; one thread avoids oversubscription.
-  (void)matching;
 }
 
 }  // namespace internal
@@ -174,7 +173,7 @@ int RunAnchorRegister(int argc, char** argv) {
     const ParseStatus status = manager.Parse(argc, argv);
     if (status == ParseStatus::kHelpPrinted) return EXIT_SUCCESS;
     if (status == ParseStatus::kError) return EXIT_FAILURE;
-    internal::ApplyExtras(extras, &options.matching, &options.pose, &options.bundle);
+    internal::ApplyExtras(extras, &options.pose, &options.bundle);
 
     AtomicOutputDir output(output_path, overwrite);
     RequireFile(database_path, "--database_path");

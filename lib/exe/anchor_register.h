@@ -38,8 +38,8 @@ void AddTriangulationOptions(const std::string& section, FrameTriangulationOptio
 void AddBundleOptions(const std::string& section, RegistrationBundleOptions* options,
                       RegistrationCliExtras* extras, OptionManager* manager);
 // Copies the extras into the groups.
-void ApplyExtras(const RegistrationCliExtras& extras, CandidateMatchingOptions* matching,
-                 FramePoseOptions* pose, RegistrationBundleOptions* bundle);
+void ApplyExtras(const RegistrationCliExtras& extras, FramePoseOptions* pose,
+                 RegistrationBundleOptions* bundle);
 
 }  // namespace internal
 }  // namespace anchorloc

@@ -188,6 +188,11 @@ int RunSequentialRegister(int argc, char** argv) {
                  "motion check: translation allowed, as a fraction of the scene depth");
     m.AddDefault(s + "translation_speed_factor", &o.motion.translation_speed_factor,
                  "motion check: plus this times the recent speed times the gap");
+    m.AddDefault(s + "rotation_bound_cap_deg", &o.motion.rotation_bound_cap_deg,
+                 "motion check: the rotation bound never exceeds this, degrees");
+    m.AddDefault(s + "translation_bound_cap_depth_ratio",
+                 &o.motion.translation_bound_cap_depth_ratio,
+                 "motion check: the translation bound never exceeds this times the scene depth");
     m.AddDefault(s + "prior_gate_radius_px", &o.prior_gate_radius_px,
                  "implausible pose: retry with correspondences this close to the prediction, px");
     m.AddDefault(s + "triangulate", &o.triangulate, "triangulate new points with temporal frames");
@@ -227,7 +232,7 @@ int RunSequentialRegister(int argc, char** argv) {
     const ParseStatus status = m.Parse(argc, argv);
     if (status == ParseStatus::kHelpPrinted) return EXIT_SUCCESS;
     if (status == ParseStatus::kError) return EXIT_FAILURE;
-    internal::ApplyExtras(extras, &o.matching, &o.pose, &o.bundle);
+    internal::ApplyExtras(extras, &o.pose, &o.bundle);
     o.record_computed_matches = write_computed_matches || write_matches_to_database;
 
     AtomicOutputDir output(output_path, overwrite);

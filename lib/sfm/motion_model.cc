@@ -31,7 +31,9 @@ Rigid3d InterpolatePose(const Rigid3d& a, const Rigid3d& b, double t) {
 
 bool MotionCheckOptions::Check() const {
   return max_rotation_change_deg >= 0 && rotation_speed_factor >= 0 &&
-         max_translation_change_depth_ratio > 0 && translation_speed_factor >= 0;
+         max_translation_change_depth_ratio > 0 && translation_speed_factor >= 0 &&
+         rotation_bound_cap_deg >= max_rotation_change_deg &&
+         translation_bound_cap_depth_ratio >= max_translation_change_depth_ratio;
 }
 
 MotionCheckResult CheckMotion(const MotionPrior& prior, const Rigid3d& estimated,
@@ -40,10 +42,14 @@ MotionCheckResult CheckMotion(const MotionPrior& prior, const Rigid3d& estimated
   const double steps = std::max(1.0, prior.num_steps);
   result.translation_change = CenterDistance(prior.predicted_cam_from_world, estimated);
   result.rotation_change_deg = RotationDifferenceDeg(prior.predicted_cam_from_world, estimated);
-  result.translation_bound = options.max_translation_change_depth_ratio * prior.scene_depth +
-                             options.translation_speed_factor * prior.speed * steps;
-  result.rotation_bound_deg = options.max_rotation_change_deg +
-                              options.rotation_speed_factor * prior.angular_speed_deg * steps;
+  result.translation_bound =
+      std::min(options.max_translation_change_depth_ratio * prior.scene_depth +
+                   options.translation_speed_factor * prior.speed * steps,
+               options.translation_bound_cap_depth_ratio * prior.scene_depth);
+  result.rotation_bound_deg =
+      std::min(options.max_rotation_change_deg +
+                   options.rotation_speed_factor * prior.angular_speed_deg * steps,
+               options.rotation_bound_cap_deg);
   result.plausible = result.translation_change <= result.translation_bound &&
                      result.rotation_change_deg <= result.rotation_bound_deg;
   return result;

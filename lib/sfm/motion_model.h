@@ -51,8 +51,13 @@ struct MotionCheckOptions {
   // translation_speed_factor times the recent speed times the steps.
   double max_translation_change_depth_ratio = 0.25;
   double translation_speed_factor = 3.0;
+  // Caps on the bounds however long the gap: a repeated part one period away
+  // (18 degrees round a ring of 20) must stay outside them.
+  double rotation_bound_cap_deg = 12.0;
+  double translation_bound_cap_depth_ratio = 0.6;
 
-  // True if every bound is non-negative and the depth ratio positive.
+  // True if every bound is non-negative, the depth ratio positive and each
+  // cap at least its floor.
   bool Check() const;
 };
 

@@ -13,6 +13,7 @@
 
 namespace anchorloc::internal {
 
+
 const Rigid3d& SequentialRegistrar::Pose(size_t index) const {
   return model_->GetImage(frames_[index].image.image_id).cam_from_world;
 }
@@ -179,13 +180,14 @@ SequentialRegistrar::Attempt SequentialRegistrar::EstimatePose(size_t index, Mod
   if (mode == Mode::kRelocalize) {
     pose_options.min_num_inliers = static_cast<size_t>(options_.relocalization_min_num_inliers);
   }
-  std::optional<FramePoseEstimate> estimate =
-      EstimateFramePose(camera, points2D, points3D, pose_options);
-  if (estimate && prior &&
-      !CheckMotion(*prior, estimate->cam_from_world, options_.motion).plausible) {
-    // A repeated part elsewhere may have won: try again with only the
-    // correspondences that the prediction supports.
-    record.prior_gated = true;
+  const auto plausible = [&](const std::optional<FramePoseEstimate>& pose) {
+    return pose && (!prior || CheckMotion(*prior, pose->cam_from_world, options_.motion).plausible);
+  };
+  std::optional<FramePoseEstimate> estimate;
+  if (prior) {
+    // The correspondences the prediction supports first: with repeated parts
+    // round the ring, those of a wrong copy lie far from it; and RANSAC on a
+    // mostly-inlier set stops after few trials.
     const std::vector<size_t> near =
         CorrespondencesNearPrior(camera, prior->predicted_cam_from_world, points2D, points3D,
                                  options_.prior_gate_radius_px);
@@ -196,10 +198,8 @@ SequentialRegistrar::Attempt SequentialRegistrar::EstimatePose(size_t index, Mod
       near3D.push_back(points3D[i]);
     }
     estimate = EstimateFramePose(camera, near2D, near3D, pose_options);
-    if (estimate && !CheckMotion(*prior, estimate->cam_from_world, options_.motion).plausible) {
-      estimate.reset();
-    }
-    if (estimate) {
+    if (plausible(estimate)) {
+      record.prior_gated = true;
       // Inliers over all correspondences under the gated pose.
       estimate->inlier_mask.assign(points2D.size(), 0);
       estimate->num_inliers = 0;
@@ -213,7 +213,15 @@ SequentialRegistrar::Attempt SequentialRegistrar::EstimatePose(size_t index, Mod
         sum += error;
       }
       estimate->mean_reproj_error_px = sum / std::max<size_t>(1, estimate->num_inliers);
+    } else {
+      estimate.reset();
     }
+  }
+  if (!estimate) {
+    // No prior, or the prediction was off: all correspondences, and the
+    // motion check still applies.
+    estimate = EstimateFramePose(camera, points2D, points3D, pose_options);
+    if (!plausible(estimate)) estimate.reset();
   }
   if (!estimate) return attempt;
   record.num_inliers = estimate->num_inliers;

@@ -56,8 +56,8 @@ struct SequentialRegistrationOptions {
   // Motion plausibility bounds (degrees, fraction of scene depth, factors
   // on the recent speed).
   MotionCheckOptions motion;
-  // If the pose from all correspondences is implausible, RANSAC again on the
-  // correspondences within this radius (pixels) of the prediction.
+  // RANSAC first on the correspondences within this radius (pixels) of the
+  // prediction; on all of them if that gives no plausible pose.
   double prior_gate_radius_px = 60.0;
 
   // New points from matches with the temporal frames (angle >= 1.5 deg,
@@ -71,8 +71,8 @@ struct SequentialRegistrationOptions {
   // Windowed bundle adjustment every local_ba_interval registered frames
   // over the last local_ba_window registered frames; final one over all.
   int local_ba_interval = 10;
-  int local_ba_window = 20;
-  int local_ba_max_iterations = 25;
+  int local_ba_window = 10;
+  int local_ba_max_iterations = 10;
   bool final_ba = true;
   int final_ba_max_iterations = 50;
   RegistrationBundleOptions bundle;
@@ -119,8 +119,9 @@ struct FrameRecord {
   size_t num_inliers = 0;
   double mean_reproj_error_px = 0.0;
   double time_ms = 0.0;
-  // The pose from all correspondences was implausible; the one kept came
-  // from those near the prediction (a repeated part had won).
+  // The pose came from the correspondences near the prediction (the normal
+  // case while tracking); false: from all of them (no prior, or the gated
+  // ones gave no plausible pose).
   bool prior_gated = false;
   // Anchors reached by tracking: distance (model units) and rotation (deg)
   // between the tracked pose and the anchor's own.

@@ -5,6 +5,10 @@
 // query pass. The frames must register (>= 95%) within 1 mm median of the
 // truth, the reference must come out bit-identical and the database
 // untouched, and -h of both commands must list every option with a default.
+// The same commands also run on a reference that colmap's point_triangulator
+// builds from the true reference poses on the same database: that isolates
+// our registration from the mapper's accuracy (repeated parts can fold a
+// mapper model onto itself).
 #include <algorithm>
 #include <cstring>
 #include <filesystem>
@@ -19,6 +23,7 @@
 
 #include "anchors/anchor_io.h"
 #include "geometry/rigid3.h"
+#include "scene/database.h"
 #include "scene/reconstruction_io.h"
 #include "support/test_support.h"
 #include "util/error.h"
@@ -73,6 +78,7 @@ class RegistrationChain : public testing::Test {
     frames.close();
     num_query_ = names.size();
     database_hash_before_ = test::HashFile(data / "database.db");
+    BuildTruthPoseReference();
     if (!Run(StrCat(Quote(CommandPath("anchor_register")), " --database_path ",
                     Quote(data / "database.db"), " --reference_path ", Quote(data / "reference"),
                     " --anchor_list_path ", Quote(dir_->path() / "anchors.txt"),
@@ -88,6 +94,58 @@ class RegistrationChain : public testing::Test {
     }
     database_hash_after_ = test::HashFile(data / "database.db");
     chain_ok_ = true;
+    // Our commands on the truth-pose reference.
+    truth_chain_ok_ =
+        truth_reference_ok_ &&
+        Run(StrCat(Quote(CommandPath("anchor_register")), " --database_path ",
+                   Quote(data / "database.db"), " --reference_path ",
+                   Quote(dir_->path() / "truth_reference"), " --anchor_list_path ",
+                   Quote(dir_->path() / "anchors.txt"), " --output_path ",
+                   Quote(dir_->path() / "truth_augmented"))) &&
+        Run(StrCat(Quote(CommandPath("sequential_register")), " --database_path ",
+                   Quote(data / "database.db"), " --input_path ",
+                   Quote(dir_->path() / "truth_augmented"), " --image_list_path ",
+                   Quote(dir_->path() / "frames.txt"), " --output_path ",
+                   Quote(dir_->path() / "truth_registered")));
+  }
+
+  // The reference images at their true poses (database ids and cameras, the
+  // true intrinsics), triangulated by colmap point_triangulator, which keeps
+  // poses and intrinsics fixed. It opens its database read-write, so it gets
+  // a copy; the ids are the same.
+  static void BuildTruthPoseReference() {
+    const Reconstruction truth = ReadReconstruction(Data() / "ground_truth");
+    const Camera& true_camera = truth.GetCamera(truth.CameraIds().front());
+    Reconstruction input;
+    {
+      const Database database = Database::Open(Data() / "database.db");
+      for (const DatabaseImage& image : database.ReadAllImages()) {
+        if (!StringStartsWith(image.name, "db")) continue;
+        const Image* true_image = truth.FindImageWithName(image.name);
+        if (true_image == nullptr) continue;
+        if (!input.ExistsCamera(image.camera_id)) {
+          Camera camera = database.ReadCamera(image.camera_id);
+          camera.params = true_camera.params;
+          input.AddCamera(camera);
+        }
+        Image reference;
+        reference.image_id = image.image_id;
+        reference.name = image.name;
+        reference.camera_id = image.camera_id;
+        reference.cam_from_world = true_image->cam_from_world;
+        input.AddImage(reference);
+      }
+    }
+    const fs::path in = dir_->path() / "truth_reference_input";
+    fs::create_directories(in);
+    fs::create_directories(dir_->path() / "truth_reference");
+    WriteReconstructionText(input, in);
+    const fs::path database_copy = dir_->path() / "truth_reference_database.db";
+    fs::copy_file(Data() / "database.db", database_copy);
+    truth_reference_ok_ = Run(StrCat(
+        "QT_QPA_PLATFORM=offscreen colmap point_triangulator --database_path ",
+        Quote(database_copy), " --image_path ", Quote(Data() / "images"),
+        " --input_path ", Quote(in), " --output_path ", Quote(dir_->path() / "truth_reference")));
   }
 
   static void TearDownTestSuite() {
@@ -108,6 +166,8 @@ class RegistrationChain : public testing::Test {
   static test::TempDir* dir_;
   static std::string* log_;
   static bool chain_ok_;
+  static bool truth_reference_ok_;
+  static bool truth_chain_ok_;
   static uint64_t database_hash_before_;
   static uint64_t database_hash_after_;
   static size_t num_query_;
@@ -116,6 +176,8 @@ class RegistrationChain : public testing::Test {
 test::TempDir* RegistrationChain::dir_ = nullptr;
 std::string* RegistrationChain::log_ = nullptr;
 bool RegistrationChain::chain_ok_ = false;
+bool RegistrationChain::truth_reference_ok_ = false;
+bool RegistrationChain::truth_chain_ok_ = false;
 uint64_t RegistrationChain::database_hash_before_ = 0;
 uint64_t RegistrationChain::database_hash_after_ = 1;
 size_t RegistrationChain::num_query_ = 0;
@@ -153,6 +215,18 @@ TEST_F(RegistrationChain, FramesRegisterWithinAMillimetre) {
   std::cout << errors.size() << " of " << num_query_ << " frames registered, median error "
             << Median(errors) << " mm, worst " << (errors.empty() ? -1.0 : errors.back())
             << " mm (reference: median " << Median(reference_errors) << " mm)\n";
+}
+
+TEST_F(RegistrationChain, OnATruthPoseReferenceFramesRegisterWithinAMillimetre) {
+  ASSERT_TRUE(truth_chain_ok_) << *log_;
+  const Reconstruction truth = ReadReconstruction(Data() / "ground_truth");
+  const Reconstruction registered = ReadReconstruction(dir_->path() / "truth_registered");
+  const std::vector<double> errors = PositionErrors(registered, truth, "query/");
+  EXPECT_GE(errors.size() * 100, num_query_ * 95) << errors.size() << " of " << num_query_;
+  EXPECT_LT(Median(errors), 1.0);
+  std::cout << "truth-pose reference: " << errors.size() << " of " << num_query_
+            << " frames registered, median error " << Median(errors) << " mm, worst "
+            << (errors.empty() ? -1.0 : errors.back()) << " mm\n";
 }
 
 TEST_F(RegistrationChain, ReferenceBitIdenticalAndDatabaseUnchanged) {
@@ -268,6 +342,7 @@ TEST(RegistrationCommands, HelpListsEveryOptionWithItsDefault) {
         "use_temporal_candidates", "num_temporal_neighbors", "max_temporal_gap",
         "max_velocity_gap", "max_rotation_change_deg", "rotation_speed_factor",
         "max_translation_change_depth_ratio", "translation_speed_factor",
+        "rotation_bound_cap_deg", "translation_bound_cap_depth_ratio",
         "prior_gate_radius_px", "max_num_computed_triangulation_pairs", "local_ba_interval",
         "local_ba_window", "local_ba_max_iterations", "final_ba", "final_ba_max_iterations",
         "backward_pass", "retry_failed", "retry_delay", "relocalize",

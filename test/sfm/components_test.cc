@@ -222,9 +222,16 @@ TEST(MotionModel, RejectsAPoseOneRingCopyAwayAndAcceptsTheTrueStep) {
     EXPECT_NEAR(result.rotation_change_deg, std::abs(copy_deg) + 0.0, 3.0);
     EXPECT_GT(result.translation_change, result.translation_bound);
   }
-  // After 4 missed frames the bounds widen with the steps.
+  // After 4 missed frames the bounds widen with the steps, up to the caps,
+  // which keep the copies out however long the gap.
   prior.num_steps = 5;
   EXPECT_GT(CheckMotion(prior, truth, options).translation_bound, ok.translation_bound);
+  prior.num_steps = 50;
+  const MotionCheckResult wide = CheckMotion(prior, truth * test::RingRotation(18.0).Inverse(),
+                                             options);
+  EXPECT_DOUBLE_EQ(wide.rotation_bound_deg, options.rotation_bound_cap_deg);
+  EXPECT_DOUBLE_EQ(wide.translation_bound, 0.6 * 50.0);
+  EXPECT_FALSE(wide.plausible);
 }
 
 TEST(FramePose, PriorGateRecoversTheTruePoseWhenAWrongCopyDominates) {

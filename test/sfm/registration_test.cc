@@ -167,42 +167,6 @@ TEST_F(RingRegistration, SequentialRegistersForwardBackwardAndChecksDrift) {
   EXPECT_GT(summary.num_local_bundle_adjustments, 0u);
 }
 
-TEST(RingRegistrationRepeatedParts, WrongCopiesOutvotingTheTruthNeverWin) {
-  // Retrieval alone, one true reference partner against six one or two
-  // copies (18 / 36 degrees) round the ring: RANSAC over all correspondences
-  // often lands on a copy; the motion check must reject it and the prior gate
-  // recover the true place. Every registered frame is within 1 mm (a copy is
-  // 62 mm away).
-  test::RingSceneOptions scene_options;
-  scene_options.num_true_retrieval = 1;
-  scene_options.num_wrong_retrieval = 6;
-  scene_options.num_query = 40;
-  const test::RingScene scene = test::MakeRingScene(scene_options);
-  test::TempDir dir("ring_repeated_parts");
-  test::WriteRingDatabase(scene, dir / "database.db");
-  const Database database = Database::Open(dir / "database.db");
-  Reconstruction model = scene.reference;
-  AnchorSpec anchor{scene.query_names[0], {}};
-  for (const image_t id : test::NearestReferenceImages(scene, scene.truth.at(anchor.name), 2)) {
-    anchor.reference_names.push_back(scene.reference.GetImage(id).name);
-  }
-  ASSERT_EQ(RegisterAnchors(database, {anchor}, AnchorRegistrationOptions(), &model)
-                .num_registered, 1u);
-  SequentialRegistrationOptions options;
-  options.use_spatial_candidates = false;
-  options.use_temporal_candidates = false;
-  options.relocalize = false;
-  options.final_ba = false;
-  const SequentialRegistrationSummary summary =
-      RegisterSequence(database, scene.query_names, options, &model);
-  const Errors errors = PositionErrors(scene, model, scene.query_names);
-  EXPECT_GE(errors.num_registered, scene.query_names.size() * 9 / 10);
-  EXPECT_LT(errors.max, 1.0);
-  size_t num_gated = 0;
-  for (const FrameRecord& record : summary.frames) num_gated += record.prior_gated ? 1 : 0;
-  EXPECT_GT(num_gated, 0u);  // the situation did arise
-}
-
 // Anchor 0 registered into a fresh copy of the scene's reference.
 Reconstruction AnchorFirstFrame(const test::RingScene& scene, const Database& database) {
   Reconstruction model = scene.reference;
@@ -212,6 +176,44 @@ Reconstruction AnchorFirstFrame(const test::RingScene& scene, const Database& da
   }
   RegisterAnchors(database, {anchor}, AnchorRegistrationOptions(), &model);
   return model;
+}
+
+TEST(RingRegistrationRepeatedParts, WrongCopiesOutvotingTheTruthNeverWin) {
+  // Retrieval alone, one true reference partner against six one or two
+  // copies (18 / 36 degrees) round the ring: RANSAC over all correspondences
+  // often lands on a copy. The prior gate keeps every registered frame
+  // within 1 mm (a copy is 62 mm away).
+  test::RingSceneOptions scene_options;
+  scene_options.num_true_retrieval = 1;
+  scene_options.num_wrong_retrieval = 6;
+  scene_options.num_query = 40;
+  const test::RingScene scene = test::MakeRingScene(scene_options);
+  test::TempDir dir("ring_repeated_parts");
+  test::WriteRingDatabase(scene, dir / "database.db");
+  const Database database = Database::Open(dir / "database.db");
+  SequentialRegistrationOptions options;
+  options.use_spatial_candidates = false;
+  options.use_temporal_candidates = false;
+  options.relocalize = false;
+  options.retry_failed = false;
+  options.final_ba = false;
+  Reconstruction model = AnchorFirstFrame(scene, database);
+  const SequentialRegistrationSummary gated =
+      RegisterSequence(database, scene.query_names, options, &model);
+  const Errors errors = PositionErrors(scene, model, scene.query_names);
+  EXPECT_GE(errors.num_registered, scene.query_names.size() * 9 / 10);
+  EXPECT_LT(errors.max, 1.0);
+
+  options.prior_gate_radius_px = 1e6;  // every correspondence passes the gate
+  Reconstruction open_gate = AnchorFirstFrame(scene, database);
+  const SequentialRegistrationSummary open =
+      RegisterSequence(database, scene.query_names, options, &open_gate);
+  // Without the gate the copies win RANSAC: the motion check rejects them
+  // frame after frame, until the stale prediction (no velocity yet, truth 15
+  // degrees on) sits nearer a copy than the truth and tracking locks onto it.
+  // The gate is what keeps the true place.
+  EXPECT_LT(open.num_registered, gated.num_registered);
+  EXPECT_GT(PositionErrors(scene, open_gate, scene.query_names).max, 10.0);
 }
 
 TEST(RingRegistrationRecovery, FailedFrameIsRetriedOnceLaterFramesAreIn) {
