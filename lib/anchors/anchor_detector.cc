@@ -33,7 +33,8 @@ std::map<std::string, std::vector<int64_t>> TensorShapes(torch::nn::Module& modu
 
 bool AnchorDetectorOptions::Check() const {
   return image_size >= 16 && epochs >= 1 && batch_size >= 2 && learning_rate > 0.0 &&
-         weight_decay >= 0.0 && margin > 0.0 && validation_fraction >= 0.0 &&
+         weight_decay >= 0.0 && average_fraction >= 0.0 && average_fraction <= 1.0 &&
+         averaging_learning_rate > 0.0 && margin > 0.0 && validation_fraction >= 0.0 &&
          validation_fraction < 1.0 && max_brightness >= 0.0 && max_contrast >= 0.0 &&
          max_contrast < 1.0 && max_shift_fraction >= 0.0 && max_shift_fraction < 0.5 &&
          num_threads >= 0 && num_anchors >= 1;

@@ -22,11 +22,17 @@ struct AnchorDetectorOptions {
   // frames' aspect ratio (128 -> 128 x 96 for 4:3 frames).
   int image_size = 128;
   // Passes over the training frames.
-  int epochs = 12;
+  int epochs = 30;
   // Frames per training batch, half anchors and half others.
   int batch_size = 32;
-  // Adam step size at the first epoch (cosine decay to 0 at the last).
+  // Adam step size at the first epoch (cosine decay to 0 at the last, or to
+  // averaging_learning_rate where averaging starts).
   double learning_rate = 2e-3;
+  // Fraction of the epochs, at the end, whose weights are averaged (stochastic
+  // weight averaging) at the constant step averaging_learning_rate; the model
+  // is that average. 0 = no averaging: keep the best epoch's weights.
+  double average_fraction = 0.34;
+  double averaging_learning_rate = 5e-4;
   // Adam L2 weight decay.
   double weight_decay = 1e-4;
   // Hinge margin m of the loss max(0, m - y s), y = +1 anchor / -1 other.
@@ -39,6 +45,9 @@ struct AnchorDetectorOptions {
   double max_contrast = 0.2;
   // Augmentation: shift uniform in +-(fraction x side) pixels on each axis.
   double max_shift_fraction = 0.06;
+  // Augmentation: mirror left-right and top-bottom, each with probability 0.5
+  // Off: on the benchmark it made the query anchors worse (docs/anchor_detect.md).
+  bool random_flips = false;
   // Seeds the weights, the validation split, batches and augmentation.
   uint64_t random_seed = 1;
   // CPU threads for libtorch and image loading (0 = every core).
@@ -67,9 +76,13 @@ struct AnchorTrainingReport {
   int num_validation_anchors = 0;
   int num_validation_others = 0;
   std::vector<AnchorEpochReport> epochs;
-  // Epoch whose weights were kept: best validation precision@k, then lowest
-  // validation loss (the last epoch without validation).
+  // Without averaging: the epoch whose weights were kept, best validation
+  // precision@k, then lowest validation loss (the last without validation).
   int best_epoch = 0;
+  // With averaging: how many final epochs were averaged (else 0), and the
+  // validation figures of the averaged weights (epoch 0, no training loss).
+  int num_averaged_epochs = 0;
+  AnchorEpochReport averaged;
   double seconds = 0.0;
 };
 
@@ -97,8 +110,9 @@ class AnchorDetector {
 
   // Trains on images at the input size (see LoadNetworkInputs) with their
   // labels: fixed-seed stratified validation split, class-balanced batches,
-  // augmentation, Adam with cosine decay; sets the normalisation from the
-  // training frames and keeps the best epoch's weights. Throws if the sizes
+  // augmentation, Adam with cosine decay, weight averaging over the last
+  // epochs (or the best epoch's weights); sets the normalisation from the
+  // training frames. Throws if the sizes
   // disagree, the options are invalid or a class has no training frame.
   AnchorTrainingReport Train(const std::vector<GreyImage>& images,
                              const std::vector<bool>& is_anchor,

@@ -103,6 +103,21 @@ void RecalibrateBatchNorm(AnchorDetector::Impl& impl, const std::vector<GreyImag
   impl.network->eval();
 }
 
+// Folds the current parameters into their running mean.
+void AccumulateAverage(torch::nn::Module& module, std::vector<torch::Tensor>* average,
+                       int64_t* count) {
+  torch::NoGradGuard no_grad;
+  const std::vector<torch::Tensor> parameters = module.parameters();
+  ++*count;
+  if (average->empty()) {
+    for (const torch::Tensor& parameter : parameters) average->push_back(parameter.detach().clone());
+    return;
+  }
+  for (size_t i = 0; i < parameters.size(); ++i) {
+    (*average)[i].add_(parameters[i].detach() - (*average)[i], 1.0 / static_cast<double>(*count));
+  }
+}
+
 // Validation figures of one epoch from scores and labels.
 void EvaluateValidation(const std::vector<float>& scores, const std::vector<bool>& labels,
                         double margin, AnchorEpochReport* report) {
@@ -222,13 +237,32 @@ AnchorTrainingReport AnchorDetector::Train(const std::vector<GreyImage>& images,
   std::uniform_int_distribution<int> shift_x(-max_shift_x, max_shift_x);
   std::uniform_int_distribution<int> shift_y(-max_shift_y, max_shift_y);
 
+  // Stochastic weight averaging (Izmailov et al., "Averaging Weights Leads to
+  // Wider Optima and Better Generalization", UAI 2018): the last
+  // num_averaged epochs run at a constant step and the weights after each of
+  // their batches are averaged. Before them the step decays from
+  // learning_rate along a cosine (to averaging_learning_rate, or to 0).
+  const int num_averaged =
+      options.average_fraction > 0.0
+          ? std::clamp(static_cast<int>(std::lround(options.average_fraction * options.epochs)),
+                       1, options.epochs)
+          : 0;
+  const int first_averaged = options.epochs - num_averaged + 1;
+  const double final_rate = num_averaged > 0 ? options.averaging_learning_rate : 0.0;
+  const int num_decay_epochs = first_averaged - 1;
+  std::vector<torch::Tensor> average;  // running mean of the parameters
+  int64_t num_snapshots = 0;
+
   std::vector<torch::Tensor> best_state;
   double best_precision = -1.0;
   double best_loss = std::numeric_limits<double>::infinity();
   for (int epoch = 1; epoch <= options.epochs; ++epoch) {
     const Timer epoch_timer;
+    const bool averaging = epoch >= first_averaged;
     const double learning_rate =
-        options.learning_rate * 0.5 * (1.0 + std::cos(M_PI * (epoch - 1) / options.epochs));
+        averaging ? final_rate
+                  : final_rate + (options.learning_rate - final_rate) * 0.5 *
+                                     (1.0 + std::cos(M_PI * (epoch - 1) / num_decay_epochs));
     for (auto& group : optimizer.param_groups()) {
       static_cast<torch::optim::AdamOptions&>(group.options()).lr(learning_rate);
     }
@@ -245,6 +279,10 @@ AnchorTrainingReport AnchorDetector::Train(const std::vector<GreyImage>& images,
         augmentation.contrast = contrast(rng);
         augmentation.shift_x = shift_x(rng);
         augmentation.shift_y = shift_y(rng);
+        if (options.random_flips) {
+          augmentation.flip_x = (rng() & 1) != 0;
+          augmentation.flip_y = (rng() & 1) != 0;
+        }
         batch_images.push_back(Augment(images[index], augmentation));
         labels.push_back(anchor ? 1.0f : -1.0f);
       }
@@ -256,6 +294,7 @@ AnchorTrainingReport AnchorDetector::Train(const std::vector<GreyImage>& images,
       loss.backward();
       optimizer.step();
       loss_sum += loss.item<double>();
+      if (averaging) AccumulateAverage(network, &average, &num_snapshots);
       if (on_batch) on_batch(epoch, batch + 1, num_batches, loss_sum / (batch + 1));
     }
 
@@ -276,7 +315,7 @@ AnchorTrainingReport AnchorDetector::Train(const std::vector<GreyImage>& images,
     const double loss = epoch_report.validation_loss;
     const bool better = validation_images.empty() || precision > best_precision ||
                         (precision == best_precision && loss < best_loss);
-    if (better) {
+    if (better && num_averaged == 0) {
       best_precision = precision;
       best_loss = loss;
       report.best_epoch = epoch;
@@ -285,7 +324,21 @@ AnchorTrainingReport AnchorDetector::Train(const std::vector<GreyImage>& images,
     }
     if (on_epoch) on_epoch(epoch_report);
   }
-  if (!best_state.empty()) RestoreState(best_state, network);
+  if (num_averaged > 0) {
+    const Timer average_timer;
+    torch::NoGradGuard no_grad;
+    size_t index = 0;
+    for (torch::Tensor& parameter : network.parameters()) parameter.copy_(average[index++]);
+    RecalibrateBatchNorm(*impl_, images, anchors, others, options.batch_size);
+    report.num_averaged_epochs = num_averaged;
+    report.averaged.epoch = 0;
+    report.averaged.train_loss = std::numeric_limits<double>::quiet_NaN();
+    EvaluateValidation(ScoreImages(*impl_, validation_images, kValidationBatchSize),
+                       validation_labels, options.margin, &report.averaged);
+    report.averaged.seconds = average_timer.ElapsedSeconds();
+  } else if (!best_state.empty()) {
+    RestoreState(best_state, network);
+  }
   network.eval();
   report.seconds = timer.ElapsedSeconds();
   return report;

@@ -171,9 +171,11 @@ GreyImage Augment(const GreyImage& image, const Augmentation& augmentation) {
   GreyImage shifted(image.width, image.height);
   double sum = 0.0;
   for (int r = 0; r < image.height; ++r) {
-    const int source_row = std::clamp(r - augmentation.shift_y, 0, image.height - 1);
+    int source_row = std::clamp(r - augmentation.shift_y, 0, image.height - 1);
+    if (augmentation.flip_y) source_row = image.height - 1 - source_row;
     for (int c = 0; c < image.width; ++c) {
-      const int source_column = std::clamp(c - augmentation.shift_x, 0, image.width - 1);
+      int source_column = std::clamp(c - augmentation.shift_x, 0, image.width - 1);
+      if (augmentation.flip_x) source_column = image.width - 1 - source_column;
       shifted.At(c, r) = image.At(source_column, source_row);
       sum += shifted.At(c, r);
     }

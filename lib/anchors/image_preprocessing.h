@@ -57,9 +57,11 @@ struct Augmentation {
   float contrast = 1.0f;    // scales deviations from the image mean
   int shift_x = 0;          // content moves right by this many pixels
   int shift_y = 0;          // content moves down by this many pixels
+  bool flip_x = false;      // mirror left-right (before the shift)
+  bool flip_y = false;      // mirror top-bottom (before the shift)
 };
 
-// Applies an augmentation: shift with edge pixels replicated, then contrast
+// Applies an augmentation: mirroring, shift with edge pixels replicated, then contrast
 // about the image mean and brightness, clamped to [0, 1].
 GreyImage Augment(const GreyImage& image, const Augmentation& augmentation);
 

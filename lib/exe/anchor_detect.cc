@@ -27,7 +27,7 @@ namespace {
 constexpr const char* kCommand = "anchor_detect";
 constexpr const char* kUsage =
     "anchor_detect train   --image_path IMAGES --annotation_path LABELS --output_path MODEL\n"
-    "                      [--AnchorDetector.epochs 12] [--AnchorDetector.image_size 128] ...\n"
+    "                      [--AnchorDetector.epochs 30] [--AnchorDetector.image_size 128] ...\n"
     "anchor_detect predict --image_path IMAGES --model_path MODEL --image_list_path FRAMES\n"
     "                      --output_path ANCHORS_DIR [--AnchorDetector.num_anchors 32]\n"
     "                      [--annotation_path LABELS]\n"
@@ -93,6 +93,11 @@ int RunTrain(int argc, char** argv) {
                      "frames per batch, half anchors and half others");
   manager.AddDefault("AnchorDetector.learning_rate", &options.learning_rate,
                      "Adam step size at the first epoch (cosine decay)");
+  manager.AddDefault("AnchorDetector.average_fraction", &options.average_fraction,
+                     "final fraction of the epochs whose weights are averaged (SWA); "
+                     "0 = keep the best epoch");
+  manager.AddDefault("AnchorDetector.averaging_learning_rate", &options.averaging_learning_rate,
+                     "constant Adam step while averaging");
   manager.AddDefault("AnchorDetector.weight_decay", &options.weight_decay, "Adam L2 weight decay");
   manager.AddDefault("AnchorDetector.margin", &options.margin,
                      "hinge margin m of max(0, m - y * score)");
@@ -104,6 +109,8 @@ int RunTrain(int argc, char** argv) {
                      "augmentation: contrast factor in [1 - c, 1 + c]");
   manager.AddDefault("AnchorDetector.max_shift_fraction", &options.max_shift_fraction,
                      "augmentation: shift up to +-this fraction of each side");
+  manager.AddDefault("AnchorDetector.random_flips", &options.random_flips,
+                     "augmentation: mirror left-right and top-bottom, each with probability 0.5");
   manager.AddDefault("AnchorDetector.random_seed", &options.random_seed,
                      "seeds weights, split, batches and augmentation");
   AddCommonOptions(&manager, &options);
@@ -151,24 +158,34 @@ int RunTrain(int argc, char** argv) {
     bar.Update("epoch " + std::to_string(epoch) + "/" + std::to_string(options.epochs), batch,
                num_batches, "loss " + FormatFraction(loss));
   };
-  const auto on_epoch = [&](const AnchorEpochReport& epoch) {
-    bar.Finish();
+  const auto format_epoch = [&](const std::string& what, const AnchorEpochReport& epoch) {
     char line[256];
     std::snprintf(line, sizeof(line),
-                  "epoch %2d/%d  loss %.4f  val loss %.4f  precision %s  recall %s  "
-                  "precision@k %s  %.1f s",
-                  epoch.epoch, options.epochs, epoch.train_loss, epoch.validation_loss,
+                  "%s  loss %.4f  val loss %.4f  precision %s  recall %s  precision@k %s  %.1f s",
+                  what.c_str(), epoch.train_loss, epoch.validation_loss,
                   FormatFraction(epoch.validation_precision).c_str(),
                   FormatFraction(epoch.validation_recall).c_str(),
                   FormatFraction(epoch.validation_precision_at_k).c_str(), epoch.seconds);
-    std::cout << line << std::endl;
+    return std::string(line);
+  };
+  const auto on_epoch = [&](const AnchorEpochReport& epoch) {
+    bar.Finish();
+    char what[32];
+    std::snprintf(what, sizeof(what), "epoch %2d/%d", epoch.epoch, options.epochs);
+    std::cout << format_epoch(what, epoch) << std::endl;
   };
   const AnchorTrainingReport report = detector.Train(images, is_anchor, options, on_batch, on_epoch);
+  std::string kept = "kept epoch " + std::to_string(report.best_epoch);
+  if (report.num_averaged_epochs > 0) {
+    std::cout << format_epoch("averaged   ", report.averaged) << std::endl;
+    kept = "kept the weights averaged over the last " + std::to_string(report.num_averaged_epochs) +
+           " epochs";
+  }
   detector.Save(output_path);
   std::cout << "trained on " << report.num_train_anchors << " anchor + " << report.num_train_others
             << " other frames, validated on " << report.num_validation_anchors << " + "
-            << report.num_validation_others << "; kept epoch " << report.best_epoch << "; "
-            << "training " << FormatFraction(report.seconds) << " s, total "
+            << report.num_validation_others << "; " << kept << "; training "
+            << FormatFraction(report.seconds) << " s, total "
             << FormatFraction(timer.ElapsedSeconds()) << " s" << std::endl;
   LOG(INFO) << "wrote " << output_path;
   return EXIT_SUCCESS;

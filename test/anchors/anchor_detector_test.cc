@@ -58,8 +58,12 @@ TEST_F(TrainedDetector, ReportCountsTheStratifiedSplit) {
   EXPECT_EQ(report_->num_validation_anchors, 6);
   EXPECT_EQ(report_->num_validation_others, 6);
   ASSERT_EQ(report_->epochs.size(), 5u);
-  EXPECT_GE(report_->best_epoch, 1);
-  EXPECT_LE(report_->best_epoch, 5);
+  // Default: the weights of the last round(0.34 x 5) = 2 epochs are averaged.
+  EXPECT_EQ(report_->best_epoch, 0);
+  EXPECT_EQ(report_->num_averaged_epochs, 2);
+  EXPECT_GE(report_->averaged.validation_precision_at_k, 0.0);
+  EXPECT_LE(report_->averaged.validation_precision_at_k, 1.0);
+  EXPECT_TRUE(std::isfinite(report_->averaged.validation_loss));
   for (const AnchorEpochReport& epoch : report_->epochs) {
     EXPECT_TRUE(std::isfinite(epoch.train_loss));
     EXPECT_GE(epoch.validation_precision_at_k, 0.0);
@@ -115,6 +119,32 @@ TEST_F(TrainedDetector, ScoresAnyInputSizeAfterResampling) {
   std::vector<GreyImage> small;
   for (const GreyImage& image : large) small.push_back(ResizeArea(image, kWidth, kHeight));
   EXPECT_EQ(detector_->Score(large, 2), detector_->Score(small, 2));
+}
+
+TEST(AnchorDetector, WithoutAveragingTheBestValidationEpochIsKept) {
+  const auto frames = test::RenderAnchorTestFrames(12, /*seed=*/4, kWidth, kHeight);
+  AnchorDetectorOptions options;
+  options.epochs = 3;
+  options.batch_size = 4;
+  options.average_fraction = 0.0;
+  options.validation_fraction = 0.25;
+  AnchorDetector detector(kWidth, kHeight, options.random_seed);
+  const AnchorTrainingReport report =
+      detector.Train(test::GreyImages(frames), test::Labels(frames), options);
+  EXPECT_EQ(report.num_averaged_epochs, 0);
+  ASSERT_EQ(report.epochs.size(), 3u);
+  // The kept epoch: highest precision@k, ties broken by the lowest loss.
+  int expected = 0;
+  for (int e = 1; e < 3; ++e) {
+    const AnchorEpochReport& a = report.epochs[e];
+    const AnchorEpochReport& b = report.epochs[expected];
+    if (a.validation_precision_at_k > b.validation_precision_at_k ||
+        (a.validation_precision_at_k == b.validation_precision_at_k &&
+         a.validation_loss < b.validation_loss)) {
+      expected = e;
+    }
+  }
+  EXPECT_EQ(report.best_epoch, expected + 1);
 }
 
 TEST(AnchorDetector, LoadRejectsOtherFilesNamingThem) {

@@ -85,6 +85,15 @@ TEST(Augment, ShiftReplicatesEdgesThenContrastAndBrightness) {
       EXPECT_NEAR(shifted.At(c, r), image.At(std::max(c - 2, 0), std::min(r + 1, 3)), 1e-6f);
     }
   }
+  Augmentation mirror = shift;
+  mirror.flip_x = mirror.flip_y = true;
+  const GreyImage mirrored = Augment(image, mirror);
+  for (int r = 0; r < 4; ++r) {
+    for (int c = 0; c < 5; ++c) {
+      EXPECT_NEAR(mirrored.At(c, r),
+                  image.At(4 - std::max(c - 2, 0), 3 - std::min(r + 1, 3)), 1e-6f);
+    }
+  }
   GreyImage flat(2, 1);
   flat.pixels = {0.4f, 0.6f};
   Augmentation photometric;
