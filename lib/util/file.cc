@@ -4,7 +4,10 @@
 #include <random>
 #include <sstream>
 
+#include <signal.h>
 #include <unistd.h>
+
+#include <cerrno>
 
 #include "util/error.h"
 
@@ -49,6 +52,33 @@ std::vector<std::string> ReadLines(const fs::path& path) {
   return lines;
 }
 
+namespace {
+
+// Removes FINAL.tmp-<pid>-<hex> folders beside `final_path` whose process no
+// longer exists: what a killed run (SIGKILL, power loss) left behind. Folders
+// of live processes, and names not of that form, are left alone.
+void RemoveStaleTempSiblings(const fs::path& final_path) {
+  const std::string prefix = final_path.filename().string() + ".tmp-";
+  fs::path parent = final_path.parent_path();
+  if (parent.empty()) parent = ".";
+  std::error_code ec;
+  for (const auto& entry : fs::directory_iterator(parent, ec)) {
+    const std::string name = entry.path().filename().string();
+    if (name.compare(0, prefix.size(), prefix) != 0) continue;
+    const size_t dash = name.find('-', prefix.size());
+    if (dash == std::string::npos || dash == prefix.size()) continue;
+    const std::string pid_text = name.substr(prefix.size(), dash - prefix.size());
+    if (pid_text.find_first_not_of("0123456789") != std::string::npos) continue;
+    const long pid = std::stol(pid_text);
+    if (pid <= 0 || pid == ::getpid()) continue;
+    if (::kill(static_cast<pid_t>(pid), 0) == 0 || errno != ESRCH) continue;
+    std::error_code remove_ec;
+    fs::remove_all(entry.path(), remove_ec);
+  }
+}
+
+}  // namespace
+
 AtomicOutputDir::AtomicOutputDir(const fs::path& final_path, bool overwrite)
     : final_path_(final_path), overwrite_(overwrite) {
   std::error_code ec;
@@ -63,6 +93,7 @@ AtomicOutputDir::AtomicOutputDir(const fs::path& final_path, bool overwrite)
     ThrowError("output path ", final_path_.string(), ": parent folder ",
                parent.string(), " does not exist");
   }
+  RemoveStaleTempSiblings(final_path_);
   std::random_device device;
   std::ostringstream suffix;
   suffix << ".tmp-" << ::getpid() << "-" << std::hex << device();

@@ -21,7 +21,8 @@ std::vector<std::string> ReadLines(const std::filesystem::path& path);
 
 // A folder written under a temporary name beside its final path and renamed
 // into place by Commit(), so readers never see a half-written output.
-// Without Commit() the temporary folder is removed on destruction.
+// Without Commit() the temporary folder is removed on destruction; temporary
+// folders of dead processes (a killed earlier run) are removed on construction.
 class AtomicOutputDir {
  public:
   // Throws if `final_path` exists and `overwrite` is false, or if the parent

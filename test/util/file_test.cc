@@ -1,6 +1,9 @@
 #include "util/file.h"
 
+#include <unistd.h>
+
 #include <fstream>
+#include <string>
 
 #include <gtest/gtest.h>
 
@@ -49,6 +52,25 @@ TEST(AtomicOutputDir, RefusesExistingUnlessOverwrite) {
   output.Commit();
   EXPECT_TRUE(fs::exists(out / "new.txt"));
   EXPECT_FALSE(fs::exists(out / "old.txt"));
+}
+
+// A killed run's OUT.tmp-<pid>-* goes; a live process's and other names stay.
+TEST(AtomicOutputDir, RemovesTempFoldersOfDeadProcesses) {
+  test::TempDir dir("atomic");
+  const fs::path out = dir / "out";
+  // Pid 2^22 + 1 is above Linux's largest pid (pid_max <= 2^22).
+  const fs::path stale = dir / "out.tmp-4194305-abc";
+  const fs::path live = dir / ("out.tmp-" + std::to_string(::getppid()) + "-abc");
+  const fs::path other = dir / "out.tmp-notapid";
+  for (const fs::path& folder : {stale, live, other}) fs::create_directory(folder);
+  {
+    AtomicOutputDir output(out, /*overwrite=*/false);
+    output.Commit();
+  }
+  EXPECT_FALSE(fs::exists(stale));
+  EXPECT_TRUE(fs::exists(live));
+  EXPECT_TRUE(fs::exists(other));
+  EXPECT_TRUE(fs::exists(out));
 }
 
 TEST(ReadLines, MissingFileNamesIt) {
