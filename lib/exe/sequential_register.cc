@@ -12,9 +12,10 @@
 #include "eval/trajectory_io.h"
 #include "exe/anchor_register.h"
 #include "exe/option_manager.h"
+#include "exe/progress_line.h"
 #include "scene/reconstruction_io.h"
 #include "sfm/registration_checkpoint.h"
-#include "sfm/retrieval_list.h"
+#include "sfm/retrieval_candidates.h"
 #include "sfm/sequential_registration.h"
 #include "util/error.h"
 #include "util/file.h"
@@ -57,30 +58,6 @@ std::vector<std::string> DefaultFrames(const Database& database, const Reconstru
   std::sort(frames.begin(), frames.end());
   return frames;
 }
-
-// Prints "frames done, registered %, frames/s, ETA" on one stderr line,
-// at most twice a second.
-class ProgressLine {
- public:
-  void Update(const RegistrationProgress& progress) {
-    const bool last = progress.num_done >= progress.num_frames;
-    if (!last && printed_ && since_print_.ElapsedSeconds() < 0.5) return;
-    since_print_.Restart();
-    printed_ = true;
-    const double rate = progress.elapsed_s > 0 ? progress.num_done / progress.elapsed_s : 0.0;
-    const double eta = rate > 0 ? (progress.num_frames - progress.num_done) / rate : 0.0;
-    std::fprintf(stderr, "\r%s: %zu/%zu frames, %.1f%% registered, %.1f frames/s, ETA %.0f s   ",
-                 kCommand, progress.num_done, progress.num_frames,
-                 progress.num_done > 0 ? 100.0 * progress.num_registered / progress.num_done : 0.0,
-                 rate, eta);
-    if (last) std::fprintf(stderr, "\n");
-    std::fflush(stderr);
-  }
-
- private:
-  Timer since_print_;
-  bool printed_ = false;
-};
 
 void WriteMatchList(const Reconstruction& model,
                     const std::map<std::pair<image_t, image_t>, std::vector<FeatureMatch>>& matches,
@@ -248,7 +225,10 @@ int RunSequentialRegister(int argc, char** argv) {
       const std::vector<std::string> frames = image_list_path.empty()
                                                   ? DefaultFrames(database, model, input_path)
                                                   : ReadImageList(image_list_path);
-      if (frames.empty()) ThrowError("no frames to register");
+      if (frames.empty()) {
+        ThrowError(image_list_path.empty() ? std::string("no frames to register")
+                                           : image_list_path + ": the image list is empty");
+      }
       std::unique_ptr<RegistrationState> resume_state;
       if (resume && fs::exists(checkpoint_path)) {
         resume_state =
@@ -259,25 +239,13 @@ int RunSequentialRegister(int argc, char** argv) {
       }
       std::map<image_t, std::vector<image_t>> retrieval;
       if (!retrieval_list_path.empty()) {
-        std::unordered_map<std::string, image_t> id_of;
-        for (const DatabaseImage& image : database.ReadAllImages()) {
-          id_of.emplace(image.name, image.image_id);
-        }
-        for (const auto& [query, names] : ReadRetrievalList(retrieval_list_path)) {
-          const auto query_id = id_of.find(query);
-          if (query_id == id_of.end()) continue;
-          std::vector<image_t>& ids = retrieval[query_id->second];
-          for (const std::string& name : names) {
-            const auto it = id_of.find(name);
-            if (it != id_of.end()) ids.push_back(it->second);
-          }
-        }
+        retrieval = ReadRetrievalListIds(retrieval_list_path, database);
         LOG(INFO) << retrieval_list_path << ": retrieval lists of " << retrieval.size()
                   << " images";
       }
       LOG(INFO) << "input " << input_path << ": " << model.NumImages() << " images, "
                 << model.NumPoints3D() << " points; " << frames.size() << " frames";
-      ProgressLine progress;
+      ProgressLine progress(kCommand);
       SequentialRegistrationHooks hooks;
       hooks.progress = [&](const RegistrationProgress& p) { progress.Update(p); };
       hooks.checkpoint = [&](const Reconstruction& current, const RegistrationState& state) {

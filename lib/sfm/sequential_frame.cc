@@ -8,6 +8,7 @@
 #include "estimators/triangulation.h"
 #include "sfm/correspondences.h"
 #include "sfm/registration_common.h"
+#include "sfm/retrieval_candidates.h"
 #include "sfm/sequential_registrar.h"
 #include "util/error.h"
 
@@ -97,24 +98,10 @@ std::vector<FrameCandidate> SequentialRegistrar::SelectCandidates(size_t index,
     }
   }
   if (options_.use_retrieval_candidates || mode == Mode::kRelocalize) {
-    const image_t image_id = frames_[index].image.image_id;
-    const size_t max_num = static_cast<size_t>(options_.num_retrieval_candidates);
-    size_t num = 0;
-    const auto listed = retrieval_.find(image_id);
-    if (listed != retrieval_.end()) {
-      for (const image_t other : listed->second) {
-        if (num >= max_num) break;
-        if (reference_ids_.count(other) == 0) continue;
-        add(other, CandidateKind::kRetrieval);
-        ++num;
-      }
-    } else {
-      for (const PairPartner& partner : pairs_.Partners(image_id)) {
-        if (num >= max_num) break;
-        if (reference_ids_.count(partner.image_id) == 0) continue;
-        add(partner.image_id, CandidateKind::kRetrieval);
-        ++num;
-      }
+    for (const image_t other : RetrievalCandidates(
+             frames_[index].image.image_id, pairs_, retrieval_, reference_ids_,
+             static_cast<size_t>(options_.num_retrieval_candidates))) {
+      add(other, CandidateKind::kRetrieval);
     }
   }
   if (tracking && options_.use_temporal_candidates) {

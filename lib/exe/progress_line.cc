@@ -1,0 +1,22 @@
+#include "exe/progress_line.h"
+
+#include <cstdio>
+
+namespace anchorloc {
+
+void ProgressLine::Update(const RegistrationProgress& progress) {
+  const bool last = progress.num_done >= progress.num_frames;
+  if (!last && printed_ && since_print_.ElapsedSeconds() < 0.5) return;
+  since_print_.Restart();
+  printed_ = true;
+  const double rate = progress.elapsed_s > 0 ? progress.num_done / progress.elapsed_s : 0.0;
+  const double eta = rate > 0 ? (progress.num_frames - progress.num_done) / rate : 0.0;
+  std::fprintf(stderr, "\r%s: %zu/%zu frames, %.1f%% registered, %.1f frames/s, ETA %.0f s   ",
+               command_.c_str(), progress.num_done, progress.num_frames,
+               progress.num_done > 0 ? 100.0 * progress.num_registered / progress.num_done : 0.0,
+               rate, eta);
+  if (last) std::fprintf(stderr, "\n");
+  std::fflush(stderr);
+}
+
+}  // namespace anchorloc
