@@ -15,11 +15,23 @@ endif()
 
 option(ANCHORLOC_BUILD_TESTS "Build the GoogleTest suites" ON)
 option(ANCHORLOC_SANITIZE "Build with AddressSanitizer and UBSan" OFF)
+option(ANCHORLOC_FUZZ "Build the libFuzzer harnesses of test/fuzz (clang; implies ASan + UBSan)" OFF)
 
 add_compile_options(-Wall -Wextra)
-if(ANCHORLOC_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer)
-  add_link_options(-fsanitize=address,undefined)
+if(ANCHORLOC_SANITIZE OR ANCHORLOC_FUZZ)
+  # Any undefined behaviour aborts (UBSan would otherwise print and go on, and
+  # a test or fuzz run would still pass).
+  add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all
+                      -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined -fno-sanitize-recover=all)
+endif()
+if(ANCHORLOC_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "ANCHORLOC_FUZZ needs clang, e.g. -DCMAKE_CXX_COMPILER=clang++-14")
+  endif()
+  # Coverage feedback for libFuzzer in every library; only the harnesses link
+  # libFuzzer's main (test/fuzz/CMakeLists.txt), so unit tests still link.
+  add_compile_options(-fsanitize=fuzzer-no-link)
 endif()
 
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
@@ -40,4 +52,7 @@ if(ANCHORLOC_BUILD_TESTS)
   find_package(GTest REQUIRED)
   enable_testing()
   add_subdirectory(test)
+endif()
+if(ANCHORLOC_FUZZ)
+  add_subdirectory(test/fuzz)
 endif()

@@ -9,6 +9,7 @@ packages=(
   libceres-dev libeigen3-dev libboost-program-options-dev libsqlite3-dev
   libgoogle-glog-dev libgflags-dev libgtest-dev libpng-dev
   libnanoflann-dev libcairo2-dev libtorch-dev
+  clang-14 libclang-rt-14-dev  # sanitizer and libFuzzer builds (.ci/run, scripts/fuzz.sh)
 )
 
 missing=()
