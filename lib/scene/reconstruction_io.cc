@@ -34,6 +34,20 @@ Reconstruction ReadReconstruction(const fs::path& folder) {
   } else if (HasAllFiles(folder, ".txt")) {
     extension = ".txt";
   } else {
+    // A partial model (a copy that stopped half way): name what is missing.
+    for (const char* ext : {".bin", ".txt"}) {
+      std::string missing;
+      size_t num_missing = 0;
+      for (const char* stem : kModelStems) {
+        std::error_code ec;
+        if (fs::is_regular_file(folder / (std::string(stem) + ext), ec)) continue;
+        missing += StrCat(num_missing++ > 0 ? " and " : "", stem, ext);
+      }
+      if (num_missing < kModelStems.size()) {
+        ThrowError("model folder ", folder.string(), ": ", missing,
+                   num_missing > 1 ? " are" : " is", " missing");
+      }
+    }
     ThrowError("model folder ", folder.string(),
                " holds neither cameras.bin, images.bin, points3D.bin nor "
                "cameras.txt, images.txt, points3D.txt");

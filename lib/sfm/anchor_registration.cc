@@ -18,6 +18,7 @@ namespace anchorloc {
 std::vector<AnchorSpec> ReadAnchorList(const std::filesystem::path& path) {
   std::vector<AnchorSpec> anchors;
   std::unordered_map<std::string, size_t> line_of;
+  RequireFile(path, "anchor list");
   const std::vector<std::string> lines = ReadLines(path);
   for (size_t i = 0; i < lines.size(); ++i) {
     std::string line = lines[i];

@@ -242,6 +242,13 @@ TEST(ReconstructionIo, ReadReconstructionDetectsFormatAndIgnoresExtraFiles) {
   ExpectReconstructionsEqual(original, ReadReconstruction(dir / "txt"));
   fs::create_directories(dir / "empty");
   ExpectReadError([&] { ReadReconstruction(dir / "empty"); }, {"neither cameras.bin"});
+  // A partial model names the missing file.
+  fs::remove(dir / "bin" / "images.bin");
+  ExpectReadError([&] { ReadReconstruction(dir / "bin"); }, {"images.bin is missing"});
+  fs::remove(dir / "txt" / "cameras.txt");
+  fs::remove(dir / "txt" / "points3D.txt");
+  ExpectReadError([&] { ReadReconstruction(dir / "txt"); },
+                  {"cameras.txt and points3D.txt are missing"});
 }
 
 class CorruptedImagesBin : public ::testing::Test {
