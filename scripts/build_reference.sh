@@ -27,8 +27,11 @@
 #          [--max_num_features N] [--num_visual_words N] [--overlap N]
 #          [--num_images N] [--max_num_trials N] [--max_alignment_error_mm E]
 #          [--keep_work 1]
-# Defaults depend on DATA_DIR/scene.txt's preset (test: 1024 features and
-# 256 words; otherwise 2048 features and 4096 words); 2 threads.
+# Defaults depend on DATA_DIR/scene.txt's preset (test: 1024 features from
+# the upsampled image, 256 words, overlap 10, 10 images per query; otherwise
+# 320 features from the full-size image, 4096 words, overlap 25, 20 images
+# per query); 2 threads. The vocabulary is
+# trained on the descriptors of at most 300 reference images.
 set -euo pipefail
 
 usage() { sed -n '2,/^set -euo/p' "$0" | sed '$d' | sed 's/^# \{0,1\}//'; }
@@ -39,15 +42,26 @@ preset="$(sed -n 's/^preset = //p' "$data_dir/scene.txt" 2>/dev/null || true)"
 num_threads=2
 overlap=25
 num_images=20
+vocab_max_num_images=300
 max_num_trials=200
 keep_work=0
 if [[ "$preset" == "test" ]]; then
+  # Sized for CI (under 3 minutes with rendering on 2 cores): fewer pairs.
   max_num_features=1024
   num_visual_words=256
+  overlap=10
+  num_images=10
   max_alignment_error_mm=5
+  first_octave=-1
 else
-  max_num_features=2048
+  # Sized for 30 minutes on 2 cores: colmap's CPU matcher costs ~40 ms a pair
+  # at ~350 features (FLANN trees built for every pair), and overlap 25 over
+  # 3 x 600 frames is 45000 pairs. SIFT from the full-size image (first
+  # octave 0, not upsampled) keeps 350 of the strongest features in a third
+  # of the extraction time.
+  max_num_features=320
   num_visual_words=4096
+  first_octave=0
   max_alignment_error_mm=3
 fi
 while [[ $# -gt 0 ]]; do
@@ -100,7 +114,8 @@ step() {
 (cd "$data_dir/images" && ls query/*.png) > "$work/query_images.txt"
 database="$data_dir/database.db"
 sift_extraction=(--SiftExtraction.use_gpu 0 --SiftExtraction.num_threads "$num_threads"
-                 --SiftExtraction.max_num_features "$max_num_features")
+                 --SiftExtraction.max_num_features "$max_num_features"
+                 --SiftExtraction.first_octave "$first_octave")
 # Verification RANSAC stops after max_num_trials: frames 25 apart or of the
 # wrong sector share few true matches, and colmap's default (10000 trials
 # for each of E, F, H) made verification 90% of the matching time.
@@ -122,8 +137,11 @@ step extract_reference extract "$work/reference_images.txt"
 cp "$database" "$work/reference_only.db"
 step extract_query extract "$work/query_images.txt"
 
+num_reference=$(wc -l < "$work/reference_images.txt")
+if (( vocab_max_num_images > num_reference )); then vocab_max_num_images=$num_reference; fi
 step vocab_tree_builder "$colmap_bin" vocab_tree_builder --database_path "$work/reference_only.db" \
-  --vocab_tree_path "$work/vocab_tree.bin" --num_visual_words "$num_visual_words"
+  --vocab_tree_path "$work/vocab_tree.bin" --num_visual_words "$num_visual_words" \
+  --max_num_images "$vocab_max_num_images"
 rm -f "$work/reference_only.db"
 
 step sequential_matcher "$colmap_bin" sequential_matcher --database_path "$database" \
@@ -144,7 +162,8 @@ mkdir -p "$work/sparse"
 step mapper "$colmap_bin" mapper --database_path "$database" --image_path "$data_dir/images" \
   --image_list_path "$work/reference_images.txt" --output_path "$work/sparse" \
   --Mapper.num_threads "$num_threads" --Mapper.ba_refine_focal_length 0 \
-  --Mapper.ba_refine_extra_params 0
+  --Mapper.ba_refine_extra_params 0 --Mapper.ba_global_images_ratio 1.2 \
+  --Mapper.ba_global_points_ratio 1.2
 
 # The largest model (most registered images).
 best_model=""

@@ -103,23 +103,21 @@ double BakedTexture::Albedo(const Eigen::Vector2d& uv_mm) const {
   const double y_floor = std::floor(y);
   const double fx = x - x_floor;
   const double fy = y - y_floor;
-  int i0 = 0, i1 = 0;
-  const long long ix = static_cast<long long>(x_floor);
+  int i0 = static_cast<int>(std::clamp(x_floor, -1e9, 1e9));
+  int i1 = i0 + 1;
   if (periodic) {
     // u lies within a period or two of the grid (a cylinder's u is in
     // (-pi r, pi r]), so a few subtractions beat an integer division.
-    long long wrapped = ix;
-    while (wrapped < 0) wrapped += num_u_;
-    while (wrapped >= num_u_) wrapped -= num_u_;
-    i0 = static_cast<int>(wrapped);
+    while (i0 < 0) i0 += num_u_;
+    while (i0 >= num_u_) i0 -= num_u_;
     i1 = i0 + 1 == num_u_ ? 0 : i0 + 1;
   } else {
-    i0 = static_cast<int>(std::clamp<long long>(ix, 0, num_u_ - 1));
-    i1 = static_cast<int>(std::clamp<long long>(ix + 1, 0, num_u_ - 1));
+    i0 = std::clamp(i0, 0, num_u_ - 1);
+    i1 = std::clamp(i1, 0, num_u_ - 1);
   }
-  const long long iy = static_cast<long long>(y_floor);
-  const int j0 = static_cast<int>(std::clamp<long long>(iy, 0, num_v_ - 1));
-  const int j1 = static_cast<int>(std::clamp<long long>(iy + 1, 0, num_v_ - 1));
+  const int y_index = static_cast<int>(std::clamp(y_floor, -1.0, static_cast<double>(num_v_)));
+  const int j0 = std::clamp(y_index, 0, num_v_ - 1);
+  const int j1 = std::clamp(y_index + 1, 0, num_v_ - 1);
   const double bottom = (1.0 - fx) * texels_[TexelIndex(i0, j0)] + fx * texels_[TexelIndex(i1, j0)];
   const double top = (1.0 - fx) * texels_[TexelIndex(i0, j1)] + fx * texels_[TexelIndex(i1, j1)];
   return ((1.0 - fy) * bottom + fy * top) * (1.0 / kTexelScale);

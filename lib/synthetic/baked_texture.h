@@ -65,9 +65,10 @@ class BakedTexture : public Texture {
   // those of neighbouring rays share cache lines whatever the direction of
   // the image rows across the texture.
   static constexpr int kTileSize = 8;
-  size_t TexelIndex(int i, int j) const {
-    const size_t tile = static_cast<size_t>(j / kTileSize) * num_tiles_u_ + i / kTileSize;
-    return tile * (kTileSize * kTileSize) + (j % kTileSize) * kTileSize + i % kTileSize;
+  size_t TexelIndex(int i, int j) const {  // 0 <= i < num_u_, 0 <= j < num_v_
+    const unsigned ui = static_cast<unsigned>(i), uj = static_cast<unsigned>(j);
+    const size_t tile = static_cast<size_t>(uj / kTileSize) * num_tiles_u_ + ui / kTileSize;
+    return tile * (kTileSize * kTileSize) + (uj % kTileSize) * kTileSize + ui % kTileSize;
   }
 
   int num_tiles_u_ = 0;

@@ -27,19 +27,19 @@ struct CombustorOptions {
   int num_swirlers = 20;
   // Effusion cooling holes along each liner row: pitch (fitted so that each
   // swirler sector holds a whole number) and radius (mm).
-  double cooling_hole_pitch_mm = 6.0;
+  double cooling_hole_pitch_mm = 10.0;
   double cooling_hole_radius_mm = 0.6;
   double dilution_hole_radius_mm = 4.0;
   double dilution_hole_height_mm = 34.0;
   // Metal: mean albedo and the amplitude (albedo units) and coarsest cell
   // (mm) of its fine noise: what SIFT can tell places apart by.
   double metal_albedo = 0.5;
-  double texture_contrast = 0.08;
+  double texture_contrast = 0.15;
   double texture_cell_mm = 2.0;
   // Deposits and pits: small spots (0.3 to 1.2 mm) of random albedo within
   // deposit_contrast of the metal, deposit_density per cm^2 of wall; what
   // lets SIFT tell one cooling hole from the next nearby.
-  double deposit_density_per_cm2 = 0.5;
+  double deposit_density_per_cm2 = 1.5;
   double deposit_contrast = 0.25;
   // Slow soot field (largest albedo loss) and hot streaks behind each swirler.
   double soot_strength = 0.3;

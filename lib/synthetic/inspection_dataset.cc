@@ -24,7 +24,7 @@ void SetDefaultPasses(InspectionDatasetOptions* options) {
   db1.sweep_deg = 385.0;
   db1.radius_mm = 124.0;
   db1.height_mm = 36.0;
-  db1.yaw_deg = 50.0;
+  db1.yaw_deg = 65.0;  // sideways onto the outer liner: parallax, little repetition in view
   db1.pitch_deg = 15.0;
   db1.yaw_wobble_deg = 12.0;
   db1.pitch_wobble_deg = 8.0;
@@ -40,9 +40,9 @@ void SetDefaultPasses(InspectionDatasetOptions* options) {
   db2.start_angle_deg = -20.0;
   db2.radius_mm = 138.0;
   db2.height_mm = 40.0;
-  db2.yaw_deg = -40.0;
+  db2.yaw_deg = -65.0;  // sideways onto the inner liner
   db2.pitch_deg = 20.0;
-  db2.initial_yaw_offset_deg = 80.0;  // looks at the port first
+  db2.initial_yaw_offset_deg = 120.0;  // looks at the port first
   db2.initial_turn_s = 3.0;
 
   InspectionPassOptions& query = options->query;

@@ -166,14 +166,20 @@ CylinderSurface::CylinderSurface(const SurfaceFrame& frame, double radius_mm, do
   if (!(radius_mm > 0.0 && z_max_mm > z_min_mm)) {
     ThrowError("CylinderSurface: need radius > 0 and z_min < z_max");
   }
+  world_axes_ = frame_.u_axis == Eigen::Vector3d::UnitX() &&
+                frame_.v_axis == Eigen::Vector3d::UnitY() && frame_.normal == Eigen::Vector3d::UnitZ();
+}
+
+Eigen::Vector3d CylinderSurface::ToLocal(const Eigen::Vector3d& vector) const {
+  return world_axes_ ? vector : anchorloc::ToLocal(frame_, vector);
 }
 
 double CylinderSurface::Circumference() const { return 2.0 * M_PI * radius_mm_; }
 
 bool CylinderSurface::IntersectDistance(const Ray& ray, double t_min, double t_max,
                                         double* t) const {
-  const Eigen::Vector3d origin = ToLocal(frame_, ray.origin - frame_.origin);
-  const Eigen::Vector3d direction = ToLocal(frame_, ray.direction);
+  const Eigen::Vector3d origin = ToLocal(ray.origin - frame_.origin);
+  const Eigen::Vector3d direction = ToLocal(ray.direction);
   // |origin_xy + t direction_xy|^2 = r^2, written as a t^2 + 2 b t + c = 0.
   const double a = direction.x() * direction.x() + direction.y() * direction.y();
   if (a < 1e-15) return false;  // parallel to the axis
@@ -208,8 +214,8 @@ bool CylinderSurface::IntersectDistance(const Ray& ray, double t_min, double t_m
 }
 
 SurfaceHit CylinderSurface::HitAt(const Ray& ray, double t) const {
-  const Eigen::Vector3d local = ToLocal(frame_, ray.At(t) - frame_.origin);
-  const Eigen::Vector3d direction = ToLocal(frame_, ray.direction);
+  const Eigen::Vector3d local = ToLocal(ray.At(t) - frame_.origin);
+  const Eigen::Vector3d direction = ToLocal(ray.direction);
   const Eigen::Vector2d radial = Eigen::Vector2d(local.x(), local.y()) / radius_mm_;
   // > 0: the ray leaves the cylinder here, so it sees the inner wall.
   const double outward = radial.x() * direction.x() + radial.y() * direction.y();
@@ -236,7 +242,7 @@ Eigen::Vector3d CylinderSurface::PointAt(const Eigen::Vector2d& uv_mm) const {
 }
 
 Eigen::Vector2d CylinderSurface::SurfaceCoordinates(const Eigen::Vector3d& point) const {
-  const Eigen::Vector3d local = ToLocal(frame_, point - frame_.origin);
+  const Eigen::Vector3d local = ToLocal(point - frame_.origin);
   return Eigen::Vector2d(radius_mm_ * std::atan2(local.y(), local.x()), local.z());
 }
 

@@ -135,7 +135,12 @@ class CylinderSurface : public Surface {
   double Circumference() const;
 
  private:
+  // Coordinates in the frame; a shortcut when the frame is the world's axes
+  // (the combustor liners), the common case on every ray.
+  Eigen::Vector3d ToLocal(const Eigen::Vector3d& vector) const;
+
   SurfaceFrame frame_;
+  bool world_axes_ = false;
   double radius_mm_;
   double z_min_mm_;
   double z_max_mm_;

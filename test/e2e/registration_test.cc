@@ -202,6 +202,39 @@ double Median(const std::vector<double>& values) {
   return values.empty() ? -1.0 : values[values.size() / 2];
 }
 
+// scripts/build_reference.sh: at least 90% of the 160 db1 + db2 frames
+// registered, camera centres within 1 mm of the truth (median) and 5 mm (90th
+// percentile) after model_aligner, no query frame in the reference; the
+// ground truth parses as a COLMAP text model. Seen: 160 of 160, median 0.3 mm.
+TEST_F(RegistrationChain, ReferenceIsInTheTruthFrame) {
+  const Reconstruction truth = ReadReconstructionText(Data() / "ground_truth");
+  ASSERT_EQ(truth.NumImages(), 240u);
+  ASSERT_EQ(truth.NumCameras(), 3u);
+  const Reconstruction reference = ReadReconstruction(Data() / "reference");
+  for (const image_t image_id : reference.ImageIds()) {
+    const std::string& name = reference.GetImage(image_id).name;
+    EXPECT_TRUE(StringStartsWith(name, "db1/") || StringStartsWith(name, "db2/")) << name;
+  }
+  const std::vector<double> errors = PositionErrors(reference, truth, "db");
+  ASSERT_FALSE(errors.empty());
+  EXPECT_GE(errors.size() * 10, 160u * 9) << errors.size() << " of 160";
+  EXPECT_LT(Median(errors), 1.0);
+  EXPECT_LT(errors[errors.size() * 9 / 10], 5.0);
+  std::cout << "reference: " << errors.size() << " of 160 registered, median "
+            << Median(errors) << " mm, p90 " << errors[errors.size() * 9 / 10] << " mm; "
+            << ReadLines(Data() / "build_reference_timings.txt").back() << " (step wall s, cpu s)\n";
+}
+
+// A dataset folder that exists is refused without --overwrite and left as it was.
+TEST_F(RegistrationChain, SynthesizeRefusesAnExistingOutput) {
+  const uint64_t scene_hash = test::HashFile(Data() / "scene.txt");
+  const test::CommandResult result = RunCommand(
+      StrCat(Quote(CommandPath("synthesize_inspection")), " --preset test --output_path ",
+             Quote(Data())));
+  EXPECT_NE(result.exit_code, 0) << result.output;
+  EXPECT_EQ(test::HashFile(Data() / "scene.txt"), scene_hash);
+}
+
 TEST_F(RegistrationChain, FramesRegisterWithinAMillimetre) {
   const Reconstruction truth = ReadReconstruction(Data() / "ground_truth");
   const Reconstruction registered = ReadReconstruction(dir_->path() / "registered");

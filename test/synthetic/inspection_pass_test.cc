@@ -1,0 +1,120 @@
+#include "synthetic/inspection_pass.h"
+
+#include <cmath>
+
+#include <gtest/gtest.h>
+
+#include "util/error.h"
+
+namespace anchorloc {
+namespace {
+
+constexpr double kDegree = M_PI / 180.0;
+
+double RingAngleDeg(const Rigid3d& cam_from_world) {
+  const Eigen::Vector3d center = ProjectionCenter(cam_from_world);
+  return std::atan2(center.y(), center.x()) / kDegree;
+}
+
+TEST(InspectionPass, FramesFollowTheRingAtTheirOffsets) {
+  InspectionPassOptions options;
+  options.num_frames = 120;
+  options.sweep_deg = 90.0;
+  options.jitter_mm = 0.0;
+  const CombustorOptions combustor;
+  const std::vector<SyntheticFrame> frames = MakeInspectionPass("db1", options, combustor);
+  ASSERT_EQ(frames.size(), 120u);
+  EXPECT_EQ(frames[0].name, "db1/000000.png");
+  EXPECT_EQ(frames[119].name, "db1/000119.png");
+  EXPECT_NEAR(RingAngleDeg(frames[0].cam_from_world), options.start_angle_deg, 1e-6);
+  EXPECT_NEAR(RingAngleDeg(frames[119].cam_from_world), options.start_angle_deg + 90.0, 1e-6);
+  double previous = RingAngleDeg(frames[0].cam_from_world);
+  for (const SyntheticFrame& frame : frames) {
+    const Eigen::Vector3d center = ProjectionCenter(frame.cam_from_world);
+    const double radius = std::hypot(center.x(), center.y());
+    EXPECT_NEAR(radius, options.radius_mm, options.radius_wobble_mm + 1e-9);
+    EXPECT_NEAR(center.z(), options.height_mm, options.height_wobble_mm + 1e-9);
+    const double angle = RingAngleDeg(frame.cam_from_world);
+    EXPECT_GE(angle, previous - 1e-9);  // never backwards
+    EXPECT_LT(angle - previous, 3.0);   // no jumps
+    previous = angle;
+    ASSERT_EQ(frame.exposure_cam_from_world.size(), static_cast<size_t>(options.exposure_samples));
+    // Mid-exposure: the exposure poses straddle the frame's pose.
+    const Eigen::Vector3d first = ProjectionCenter(frame.exposure_cam_from_world.front());
+    const Eigen::Vector3d last = ProjectionCenter(frame.exposure_cam_from_world.back());
+    EXPECT_NEAR(((first + last) / 2.0 - center).norm(), 0.0, 0.01);
+  }
+  // The view: yaw from the direction of travel towards the outer liner.
+  const Rigid3d& pose = frames[60].cam_from_world;
+  const Eigen::Vector3d forward = pose.rotation.inverse() * Eigen::Vector3d::UnitZ();
+  const Eigen::Vector3d center = ProjectionCenter(pose);
+  const Eigen::Vector3d radial = Eigen::Vector3d(center.x(), center.y(), 0.0).normalized();
+  EXPECT_GT(forward.dot(radial), 0.0);  // yaw 50: towards the outer liner
+}
+
+TEST(InspectionPass, OutAndBackReturnsAndPausesStop) {
+  InspectionPassOptions options;
+  options.num_frames = 300;
+  options.sweep_deg = 60.0;
+  options.out_and_back = 1;
+  options.num_pauses = 2;
+  options.pause_duration_s = 1.0;
+  options.jitter_mm = 0.0;
+  options.speed_variation = 0.0;
+  const std::vector<SyntheticFrame> frames = MakeInspectionPass("query", options, CombustorOptions());
+  EXPECT_NEAR(RingAngleDeg(frames.front().cam_from_world), options.start_angle_deg, 1e-6);
+  EXPECT_NEAR(RingAngleDeg(frames.back().cam_from_world), options.start_angle_deg, 1e-6);
+  double farthest = -180.0;
+  int num_still = 0;
+  for (size_t k = 0; k + 1 < frames.size(); ++k) {
+    farthest = std::max(farthest, RingAngleDeg(frames[k].cam_from_world));
+    const double step = std::abs(RingAngleDeg(frames[k + 1].cam_from_world) -
+                                 RingAngleDeg(frames[k].cam_from_world));
+    if (step < 1e-3) ++num_still;
+  }
+  EXPECT_NEAR(farthest, options.start_angle_deg + 60.0, 0.5);
+  // Two stops of 1 s at 30 Hz: about 60 frames that do not travel.
+  EXPECT_GT(num_still, 40);
+  EXPECT_LT(num_still, 90);
+}
+
+TEST(InspectionPass, RefusesCamerasInsideWallsOrTube) {
+  InspectionPassOptions options;
+  options.num_frames = 50;
+  options.radius_mm = 158.0;  // 2 mm from the outer liner
+  EXPECT_THROW(MakeInspectionPass("db1", options, CombustorOptions()), Error);
+  options = InspectionPassOptions();
+  options.num_frames = 50;
+  options.start_angle_deg = -5.0;
+  options.sweep_deg = 10.0;
+  options.radius_mm = 150.0;  // through the guide tube at 55 mm
+  options.height_mm = 55.0;
+  options.height_wobble_mm = 0.0;
+  EXPECT_THROW(MakeInspectionPass("db1", options, CombustorOptions()), Error);
+  options = InspectionPassOptions();
+  options.num_frames = 10;
+  options.num_pauses = 3;  // stops longer than the pass
+  EXPECT_THROW(MakeInspectionPass("db1", options, CombustorOptions()), Error);
+  options = InspectionPassOptions();
+  options.exposure_samples = 0;
+  EXPECT_THROW(MakeInspectionPass("db1", options, CombustorOptions()), Error);
+}
+
+TEST(InspectionPass, SameSeedSamePath) {
+  InspectionPassOptions options;
+  options.num_frames = 40;
+  const auto a = MakeInspectionPass("db1", options, CombustorOptions());
+  const auto b = MakeInspectionPass("db1", options, CombustorOptions());
+  options.seed = 2;
+  const auto c = MakeInspectionPass("db1", options, CombustorOptions());
+  double difference = 0.0;
+  for (size_t k = 0; k < a.size(); ++k) {
+    EXPECT_EQ(a[k].cam_from_world.translation, b[k].cam_from_world.translation);
+    EXPECT_EQ(a[k].cam_from_world.rotation.coeffs(), b[k].cam_from_world.rotation.coeffs());
+    difference += (a[k].cam_from_world.translation - c[k].cam_from_world.translation).norm();
+  }
+  EXPECT_GT(difference, 1.0);
+}
+
+}  // namespace
+}  // namespace anchorloc
