@@ -113,10 +113,21 @@ std::optional<Rigid3d> DatabaseImage::PriorCamFromWorld() const {
   return Rigid3d(QuaternionFromWxyz(*prior_qvec).normalized(), *prior_tvec);
 }
 
+namespace {
+
+// Swaps the two columns of `matches`. An empty matrix has no data pointer, and
+// taking its second column would offset a null pointer (undefined behaviour,
+// found by test/fuzz/database_blobs_fuzzer.cc): COLMAP stores rows=0 for
+// every pair that failed verification.
+void SwapMatchColumns(FeatureMatches* matches) {
+  if (matches->rows() > 0) matches->col(0).swap(matches->col(1));
+}
+
+}  // namespace
+
 TwoViewGeometry InvertTwoViewGeometry(const TwoViewGeometry& geometry) {
   TwoViewGeometry inverted = geometry;
-  inverted.inlier_matches.col(0) = geometry.inlier_matches.col(1);
-  inverted.inlier_matches.col(1) = geometry.inlier_matches.col(0);
+  SwapMatchColumns(&inverted.inlier_matches);
   if (geometry.F) inverted.F = geometry.F->transpose();
   if (geometry.E) inverted.E = geometry.E->transpose();
   // COLMAP leaves H zero when it was not estimated; a singular H stays as is.
@@ -634,7 +645,7 @@ FeatureMatches Database::ReadMatches(image_t image_id1, image_t image_id2) const
   stmt.BindInt64(1, ImagePairToPairId(image_id1, image_id2));
   if (!stmt.Step()) return FeatureMatches();
   FeatureMatches matches = ReadMatchesBlob(stmt, 0);
-  if (SwapImagePair(image_id1, image_id2)) matches.col(0).swap(matches.col(1));
+  if (SwapImagePair(image_id1, image_id2)) SwapMatchColumns(&matches);
   return matches;
 }
 
@@ -777,7 +788,7 @@ void Database::WriteMatches(image_t image_id1, image_t image_id2,
                             const FeatureMatches& matches) {
   impl_->RequireWritable("write matches");
   FeatureMatches stored = matches;
-  if (SwapImagePair(image_id1, image_id2)) stored.col(0).swap(stored.col(1));
+  if (SwapImagePair(image_id1, image_id2)) SwapMatchColumns(&stored);
   InsertMatrixRow(*impl_, "matches", "pair_id", ImagePairToPairId(image_id1, image_id2),
                   stored.rows(), 2, stored.data(), stored.size() * sizeof(uint32_t),
                   StrCat("cannot write matches of ", PairName(image_id1, image_id2)));

@@ -760,5 +760,37 @@ TEST(TwoViewGeometry, InvertTwiceIsIdentity) {
   EXPECT_LT((*twice.tvec - *geometry.tvec).norm(), 1e-14);
 }
 
+// Regression (found by test/fuzz/database_blobs_fuzzer.cc): COLMAP stores
+// rows=0 and a NULL blob for pairs that failed verification; reading or
+// writing such a pair against its stored orientation swapped the columns of
+// an empty matrix, offsetting a null pointer. Under ANCHORLOC_SANITIZE (UBSan,
+// no recovery) that aborted this test.
+TEST(Database, EmptyMatchesInBothOrientations) {
+  TempDir dir("db_empty_matches");
+  Database database(dir / "database.db", Database::Mode::kReadWrite);
+  const camera_t camera_id = database.WriteCamera(
+      Camera::Create(kInvalidCameraId, CameraModelId::kSimpleRadial, 100.0, 64, 48));
+  for (const char* name : {"a.png", "b.png"}) {
+    DatabaseImage image;
+    image.name = name;
+    image.camera_id = camera_id;
+    database.WriteImage(image);
+  }
+  TwoViewGeometry degenerate;
+  degenerate.config = TwoViewGeometryConfig::kDegenerate;
+  // Written as (2, 1): stored for (1, 2) after swapping / inverting.
+  database.WriteMatches(2, 1, FeatureMatches());
+  database.WriteTwoViewGeometry(2, 1, degenerate);
+  EXPECT_EQ(database.ReadMatches(1, 2).rows(), 0);
+  EXPECT_EQ(database.ReadMatches(2, 1).rows(), 0);
+  for (const auto& [id1, id2] : {std::pair<image_t, image_t>{1, 2}, {2, 1}}) {
+    const TwoViewGeometry read = database.ReadTwoViewGeometry(id1, id2);
+    EXPECT_EQ(read.config, TwoViewGeometryConfig::kDegenerate);
+    EXPECT_EQ(read.inlier_matches.rows(), 0);
+    EXPECT_FALSE(read.F.has_value());
+  }
+  EXPECT_EQ(InvertTwoViewGeometry(degenerate).inlier_matches.rows(), 0);
+}
+
 }  // namespace
 }  // namespace anchorloc
