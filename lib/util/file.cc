@@ -4,7 +4,9 @@
 #include <random>
 #include <sstream>
 
+#include <fcntl.h>
 #include <signal.h>
+#include <stdio.h>
 #include <unistd.h>
 
 #include <cerrno>
@@ -120,6 +122,16 @@ void AtomicOutputDir::Commit() {
       ThrowError("output path ", final_path_.string(),
                  " appeared while writing; not replaced");
     }
+    // Swap old and new in one step, so that a kill at any moment leaves one
+    // of them at the final path (the old one, now at the temporary name, is
+    // removed here or, after a kill, by the next run as a dead process's).
+    if (::renameat2(AT_FDCWD, temp_path_.c_str(), AT_FDCWD, final_path_.c_str(),
+                    RENAME_EXCHANGE) == 0) {
+      committed_ = true;
+      fs::remove_all(temp_path_, ec);
+      return;
+    }
+    // Not supported by this file system: remove, then rename.
     fs::remove_all(final_path_, ec);
     if (ec) {
       ThrowError("output path ", final_path_.string(),

@@ -52,6 +52,10 @@ TEST(AtomicOutputDir, RefusesExistingUnlessOverwrite) {
   output.Commit();
   EXPECT_TRUE(fs::exists(out / "new.txt"));
   EXPECT_FALSE(fs::exists(out / "old.txt"));
+  // The old folder (swapped out to the temporary name) is gone too.
+  size_t num_entries = 0;
+  for (const auto& entry : fs::directory_iterator(dir.path())) num_entries += entry.exists();
+  EXPECT_EQ(num_entries, 1u);
 }
 
 // A killed run's OUT.tmp-<pid>-* goes; a live process's and other names stay.
