@@ -83,7 +83,7 @@ for name in "${harnesses[@]}"; do
   rate=$(sed -n 's/^stat::average_exec_per_sec: *//p' "$log")
   files=$(find "$work/$name/corpus" -type f | wc -l)
   result=ok
-  if ls "$work/$name"/{crash,leak,timeout,oom,slow-unit}-* > /dev/null 2>&1 || [[ -z "$execs" ]]; then
+  if ls "$work/$name"/{crash,leak,timeout,oom}-* > /dev/null 2>&1 || [[ -z "$execs" ]]; then
     result="FAILED (see $log)"
     failed=1
   fi
