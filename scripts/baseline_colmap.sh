@@ -16,7 +16,12 @@
 #       --Mapper.fix_existing_images 1`: incremental SfM continued from the
 #       reference with its poses fixed (its points may move); the query frames
 #       register and triangulate new points. No --image_list_path: colmap
-#       needs the reference images in its database cache too.
+#       needs the reference images in its database cache too. colmap 3.8
+#       normalizes the model after every global bundle adjustment (a
+#       similarity: centroid to the origin, extent to 10) even with fixed
+#       images, so the result is mapped back into the reference frame by
+#       model_aligner on the reference images' input camera centres (exact up
+#       to rounding: their poses were held fixed before each normalization).
 #
 # The matches are the database's (build_reference.sh: sequential matching,
 # overlap in name order, and each query frame with its retrieved reference
@@ -143,13 +148,42 @@ if [[ ",$only," == *",b,"* ]]; then
     "${mapper_options[@]}" || { empty_model "$out_dir/image_registrator"; status=1; }
 fi
 
+# Camera centres C = -R^T t of every image of a COLMAP images.txt ($1) as
+# "name x y z" lines (the model_aligner --ref_images_path format).
+camera_centres() {
+  awk 'BEGIN { data = 0 }
+    /^#/ { next }
+    {
+      if (data % 2 == 0) {
+        w = $2; x = $3; y = $4; z = $5; tx = $6; ty = $7; tz = $8
+        cx = -((1 - 2*(y*y + z*z)) * tx + (2*(x*y + w*z)) * ty + (2*(x*z - w*y)) * tz)
+        cy = -((2*(x*y - w*z)) * tx + (1 - 2*(x*x + z*z)) * ty + (2*(y*z + w*x)) * tz)
+        cz = -((2*(x*z + w*y)) * tx + (2*(y*z - w*x)) * ty + (1 - 2*(x*x + y*y)) * tz)
+        printf "%s %.12g %.12g %.12g\n", $10, cx, cy, cz
+      }
+      data++
+    }' "$1"
+}
+
 if [[ ",$only," == *",c,"* ]]; then
-  rm -rf "$out_dir/mapper_fix_existing"
-  mkdir -p "$out_dir/mapper_fix_existing"
-  step mapper_fix_existing "$colmap_bin" mapper --database_path "$database" \
-    --image_path "$data_dir/images" --input_path "$data_dir/reference" \
-    --output_path "$out_dir/mapper_fix_existing" --Mapper.fix_existing_images 1 \
-    "${mapper_options[@]}" || { empty_model "$out_dir/mapper_fix_existing"; status=1; }
+  rm -rf "$out_dir/mapper_fix_existing" "$work/fix_existing"
+  mkdir -p "$out_dir/mapper_fix_existing" "$work/fix_existing" "$work/reference_txt"
+  if step mapper_fix_existing "$colmap_bin" mapper --database_path "$database" \
+      --image_path "$data_dir/images" --input_path "$data_dir/reference" \
+      --output_path "$work/fix_existing" --Mapper.fix_existing_images 1 \
+      "${mapper_options[@]}"; then
+    "$colmap_bin" model_converter --input_path "$data_dir/reference" \
+      --output_path "$work/reference_txt" --output_type TXT >> "$log" 2>&1
+    camera_centres "$work/reference_txt/images.txt" > "$work/reference_centres.txt"
+    step mapper_fix_existing_realign "$colmap_bin" model_aligner \
+      --input_path "$work/fix_existing" --output_path "$out_dir/mapper_fix_existing" \
+      --ref_images_path "$work/reference_centres.txt" --ref_is_gps 0 \
+      --alignment_type custom --robust_alignment 1 --robust_alignment_max_error 0.1 \
+      || { empty_model "$out_dir/mapper_fix_existing"; status=1; }
+  else
+    empty_model "$out_dir/mapper_fix_existing"
+    status=1
+  fi
 fi
 
 if [[ "$keep_work" == "0" ]]; then rm -rf "$work"; fi
