@@ -1,11 +1,14 @@
 #include "sfm/anchor_registration.h"
 
+#include <algorithm>
+#include <numeric>
 #include <unordered_map>
 #include <unordered_set>
 
 #include <glog/logging.h>
 
 #include "sfm/correspondences.h"
+#include "sfm/motion_model.h"
 #include "sfm/pair_index.h"
 #include "sfm/registration_common.h"
 #include "util/error.h"
@@ -40,9 +43,59 @@ std::vector<AnchorSpec> ReadAnchorList(const std::filesystem::path& path) {
   return anchors;
 }
 
+bool AnchorConsistencyOptions::Check() const {
+  return max_frame_gap >= 1 && max_rotation_deg > 0.0 && max_distance_depth_ratio > 0.0;
+}
+
 bool AnchorRegistrationOptions::Check() const {
-  return max_num_candidates >= 1 && max_correspondences_per_keypoint >= 1 && matching.Check() && pose.Check() &&
-         triangulation.Check() && bundle.Check() && feature_cache_size >= 1;
+  return max_num_candidates >= 1 && max_correspondences_per_keypoint >= 1 && matching.Check() &&
+         pose.Check() && triangulation.Check() && bundle.Check() && feature_cache_size >= 1 &&
+         consistency.Check();
+}
+
+std::vector<bool> FindConsistentAnchors(const std::vector<AnchorPose>& anchors,
+                                        const AnchorConsistencyOptions& options) {
+  const size_t n = anchors.size();
+  std::vector<size_t> order(n);
+  std::iota(order.begin(), order.end(), 0);
+  std::sort(order.begin(), order.end(), [&anchors](size_t a, size_t b) {
+    return anchors[a].frame_index < anchors[b].frame_index;
+  });
+  const auto near = [&anchors, &options](size_t a, size_t b) {
+    const size_t fa = anchors[a].frame_index, fb = anchors[b].frame_index;
+    return (fa > fb ? fa - fb : fb - fa) <= static_cast<size_t>(options.max_frame_gap);
+  };
+  // Union-find over consistent pairs.
+  std::vector<size_t> parent(n);
+  std::iota(parent.begin(), parent.end(), 0);
+  const auto find = [&parent](size_t i) {
+    while (parent[i] != i) i = parent[i] = parent[parent[i]];
+    return i;
+  };
+  for (size_t i = 0; i < n; ++i) {
+    for (size_t j = i + 1; j < n && near(order[i], order[j]); ++j) {
+      const AnchorPose& a = anchors[order[i]];
+      const AnchorPose& b = anchors[order[j]];
+      const double depth = 0.5 * (a.scene_depth + b.scene_depth);
+      if (RotationDifferenceDeg(a.cam_from_world, b.cam_from_world) <= options.max_rotation_deg &&
+          CenterDistance(a.cam_from_world, b.cam_from_world) <=
+              options.max_distance_depth_ratio * depth) {
+        parent[find(order[i])] = find(order[j]);
+      }
+    }
+  }
+  std::vector<size_t> group_size(n, 0);
+  for (size_t i = 0; i < n; ++i) ++group_size[find(i)];
+  std::vector<bool> keep(n, true);
+  for (size_t i = 0; i < n; ++i) {
+    for (size_t j = 0; j < n && keep[order[i]]; ++j) {
+      if (near(order[i], order[j]) &&
+          group_size[find(order[j])] > group_size[find(order[i])]) {
+        keep[order[i]] = false;
+      }
+    }
+  }
+  return keep;
 }
 
 namespace {
@@ -52,6 +105,31 @@ struct RegisteredAnchor {
   image_t image_id;
   std::vector<CandidateMatches> matches;
 };
+
+// An anchor whose pose was found, before the consistency check.
+struct PosedAnchor {
+  size_t result_index;  // into the summary's anchors
+  DatabaseImage image;
+  std::shared_ptr<const KeypointPositionList> keypoints;
+  FramePoseEstimate estimate;
+  std::vector<Correspondence2D3D> correspondences;
+  std::vector<CandidateMatches> matches;
+  AnchorPose pose;
+};
+
+// Median depth in the camera of the inlier correspondences' points.
+double MedianInlierDepth(const Reconstruction& model, const FramePoseEstimate& estimate,
+                         const std::vector<Correspondence2D3D>& correspondences) {
+  std::vector<double> depths;
+  for (size_t i = 0; i < correspondences.size(); ++i) {
+    if (!estimate.inlier_mask[i]) continue;
+    depths.push_back(
+        (estimate.cam_from_world * model.GetPoint3D(correspondences[i].point3D_id).xyz).z());
+  }
+  if (depths.empty()) return 0.0;
+  std::nth_element(depths.begin(), depths.begin() + depths.size() / 2, depths.end());
+  return depths[depths.size() / 2];
+}
 
 // Computed (not database) matches of a registered pair that satisfy the
 // epipolar constraint of the two poses.
@@ -93,8 +171,19 @@ AnchorRegistrationSummary RegisterAnchors(const Database& database,
   FeatureCache features(&database, static_cast<size_t>(options.feature_cache_size));
   CandidateMatcher matcher(&database, &features, &pairs, options.matching);
 
+  // Time order of the frames: the non-reference database images by name.
+  std::vector<std::string> frame_names;
+  for (const auto& [name, image] : by_name) {
+    if (reference_by_name.count(name) == 0) frame_names.push_back(name);
+  }
+  std::sort(frame_names.begin(), frame_names.end());
+  const auto frame_index_of = [&frame_names](const std::string& name) {
+    return static_cast<size_t>(std::lower_bound(frame_names.begin(), frame_names.end(), name) -
+                               frame_names.begin());
+  };
+
   AnchorRegistrationSummary summary;
-  std::vector<RegisteredAnchor> registered;
+  std::vector<PosedAnchor> posed_anchors;
   for (const AnchorSpec& spec : anchors) {
     Timer timer;
     AnchorResult result;
@@ -156,24 +245,50 @@ AnchorRegistrationSummary RegisterAnchors(const Database& database,
       result.failure = StrCat("no pose with >= ", options.pose.min_num_inliers, " inliers from ",
                               correspondences.size(), " 2D-3D correspondences");
     } else {
-      AddRegisteredImage(anchor, *keypoints, estimate->cam_from_world, model);
-      LinkPoseInliers(model, anchor.image_id, correspondences, estimate->inlier_mask);
-      result.registered = true;
       result.num_inliers = estimate->num_inliers;
       result.mean_reproj_error_px = estimate->mean_reproj_error_px;
-      registered.push_back({anchor.image_id, std::move(matches)});
-      ++summary.num_registered;
+      PosedAnchor posed{summary.anchors.size(), anchor, keypoints, *estimate,
+                        correspondences, std::move(matches), AnchorPose()};
+      posed.pose.frame_index = frame_index_of(anchor.name);
+      posed.pose.cam_from_world = estimate->cam_from_world;
+      posed.pose.scene_depth = MedianInlierDepth(*model, *estimate, correspondences);
+      posed_anchors.push_back(std::move(posed));
     }
     result.time_ms = timer.ElapsedMilliseconds();
     LOG(INFO) << "anchor " << spec.name << ": "
-              << (result.registered ? StrCat("registered, ", result.num_inliers, " inliers of ",
-                                             result.num_correspondences, ", ",
-                                             result.mean_reproj_error_px, " px")
-                                    : StrCat("NOT registered: ", result.failure))
+              << (estimate ? StrCat("pose with ", result.num_inliers, " inliers of ",
+                                    result.num_correspondences, ", ",
+                                    result.mean_reproj_error_px, " px")
+                           : StrCat("NOT registered: ", result.failure))
               << " (" << result.num_matched_candidates << "/" << result.num_candidates
               << " candidates matched)";
     summary.anchors.push_back(std::move(result));
   }
+
+  // A pose at a repeated part elsewhere disagrees with the anchors around it.
+  std::vector<AnchorPose> poses;
+  for (const PosedAnchor& posed : posed_anchors) poses.push_back(posed.pose);
+  const std::vector<bool> consistent = options.reject_inconsistent
+                                           ? FindConsistentAnchors(poses, options.consistency)
+                                           : std::vector<bool>(poses.size(), true);
+  std::vector<RegisteredAnchor> registered;
+  for (size_t i = 0; i < posed_anchors.size(); ++i) {
+    PosedAnchor& posed = posed_anchors[i];
+    AnchorResult& result = summary.anchors[posed.result_index];
+    if (!consistent[i]) {
+      result.failure = "its pose disagrees with the anchors near it in time (a repeated part?)";
+      LOG(WARNING) << "anchor " << result.name << " rejected: " << result.failure;
+      continue;
+    }
+    AddRegisteredImage(posed.image, *posed.keypoints, posed.estimate.cam_from_world, model);
+    LinkPoseInliers(model, posed.image.image_id, posed.correspondences,
+                    posed.estimate.inlier_mask);
+    result.registered = true;
+    registered.push_back({posed.image.image_id, std::move(posed.matches)});
+    ++summary.num_registered;
+  }
+  LOG(INFO) << summary.num_registered << " of " << anchors.size() << " anchors registered ("
+            << posed_anchors.size() - summary.num_registered << " rejected as inconsistent)";
 
   std::vector<image_t> registered_ids;
   for (const RegisteredAnchor& anchor : registered) registered_ids.push_back(anchor.image_id);

@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "geometry/rigid3.h"
 #include "scene/database.h"
 #include "scene/reconstruction.h"
 #include "sfm/candidate_matching.h"
@@ -32,6 +33,34 @@ struct AnchorSpec {
 // separated by whitespace, blank lines and '#' comments skipped. Throws
 // naming the file and line if an anchor appears twice or the list is empty.
 std::vector<AnchorSpec> ReadAnchorList(const std::filesystem::path& path);
+
+// When two anchors close in time are consistent.
+struct AnchorConsistencyOptions {
+  // Anchors at most this many frames apart (in the time order of the
+  // non-reference database images, by name) are compared.
+  int max_frame_gap = 10;
+  // Consistent: rotations within this angle (degrees; a repeated part of a
+  // ring of 20 is 18 degrees away) and centres within this fraction of the
+  // median scene depth of the two anchors.
+  double max_rotation_deg = 10.0;
+  double max_distance_depth_ratio = 0.5;
+
+  bool Check() const;
+};
+
+// One anchor pose for FindConsistentAnchors.
+struct AnchorPose {
+  size_t frame_index = 0;  // position in time order
+  Rigid3d cam_from_world;
+  double scene_depth = 0.0;  // median depth of its inlier points (model units)
+};
+
+// Groups anchors into chains of pairwise consistent anchors within
+// max_frame_gap of each other; an anchor is kept (true) unless a larger group
+// has a member within max_frame_gap of it: a pose found at a repeated part
+// elsewhere agrees with few of its neighbours, the true place with most.
+std::vector<bool> FindConsistentAnchors(const std::vector<AnchorPose>& anchors,
+                                        const AnchorConsistencyOptions& options);
 
 struct AnchorRegistrationOptions {
   // Verified database partners tried per anchor without listed references,
@@ -57,6 +86,10 @@ struct AnchorRegistrationOptions {
   bool refine_intrinsics = false;
   // Images whose features stay in memory.
   int feature_cache_size = 256;
+  // Anchors must agree with the anchors near them in time: see
+  // AnchorConsistencyOptions and FindConsistentAnchors.
+  bool reject_inconsistent = true;
+  AnchorConsistencyOptions consistency;
 
   bool Check() const;
 };
