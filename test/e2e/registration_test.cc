@@ -1,6 +1,7 @@
 // The whole chain on a rendered inspection: synthesize_inspection --preset
 // test, scripts/build_reference.sh (stock colmap: features, sequential and
-// retrieval matching, mapper, alignment to the millimetre truth), then our
+// retrieval matching, mapper, alignment to the millimetre truth; the dataset
+// test::TestPresetDataset shares between the end-to-end tests), then our
 // anchor_register on the labelled anchors and sequential_register on the
 // query pass. The frames must register (>= 95%) within 1 mm median of the
 // truth, the reference must come out bit-identical and the database
@@ -37,9 +38,6 @@ using test::CommandPath;
 using test::RunCommand;
 using test::ShellQuote;
 
-// The source tree (scripts/ lives there), from this file's path.
-fs::path SourceRoot() { return fs::path(__FILE__).parent_path().parent_path().parent_path(); }
-
 std::string Quote(const fs::path& path) { return ShellQuote(path.string()); }
 
 bool SameBits(double a, double b) { return std::memcmp(&a, &b, sizeof(double)) == 0; }
@@ -49,15 +47,14 @@ class RegistrationChain : public testing::Test {
   static void SetUpTestSuite() {
     dir_ = new test::TempDir("registration_e2e");
     log_ = new std::string;
-    const fs::path data = dir_->path() / "data";
-    if (!Run(StrCat(Quote(CommandPath("synthesize_inspection")), " --preset test --output_path ",
-                    Quote(data)))) {
+    data_ = new fs::path;
+    try {
+      *data_ = test::TestPresetDataset();
+    } catch (const Error& error) {
+      *log_ += error.what();
       return;
     }
-    if (!Run(StrCat("bash ", Quote(SourceRoot() / "scripts" / "build_reference.sh"), " ",
-                    Quote(data)))) {
-      return;
-    }
+    const fs::path data = *data_;
     // Anchors: the first query frames labelled as seeing the insert point.
     std::ofstream anchors(dir_->path() / "anchors.txt");
     size_t num_anchors = 0;
@@ -151,6 +148,7 @@ class RegistrationChain : public testing::Test {
   static void TearDownTestSuite() {
     delete dir_;
     delete log_;
+    delete data_;
   }
 
   static bool Run(const std::string& command) {
@@ -161,10 +159,11 @@ class RegistrationChain : public testing::Test {
 
   void SetUp() override { ASSERT_TRUE(chain_ok_) << "the chain failed:\n" << *log_; }
 
-  static fs::path Data() { return dir_->path() / "data"; }
+  static fs::path Data() { return *data_; }
 
   static test::TempDir* dir_;
   static std::string* log_;
+  static fs::path* data_;
   static bool chain_ok_;
   static bool truth_reference_ok_;
   static bool truth_chain_ok_;
@@ -175,6 +174,7 @@ class RegistrationChain : public testing::Test {
 
 test::TempDir* RegistrationChain::dir_ = nullptr;
 std::string* RegistrationChain::log_ = nullptr;
+fs::path* RegistrationChain::data_ = nullptr;
 bool RegistrationChain::chain_ok_ = false;
 bool RegistrationChain::truth_reference_ok_ = false;
 bool RegistrationChain::truth_chain_ok_ = false;

@@ -6,8 +6,11 @@
 #include <iterator>
 #include <random>
 
+#include <fcntl.h>
 #include <gtest/gtest.h>
+#include <sys/file.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
 #include "util/error.h"
 #include "util/file.h"
@@ -47,10 +50,62 @@ CommandResult RunColmap(const std::string& arguments) {
   return RunCommand("QT_QPA_PLATFORM=offscreen colmap " + arguments);
 }
 
-fs::path CommandPath(const std::string& name) {
+namespace {
+
+// The build tree (set by CTest), else the working directory.
+fs::path BinaryDir() {
   const char* binary_dir = std::getenv("ANCHORLOC_BINARY_DIR");
-  const fs::path root = binary_dir != nullptr ? fs::path(binary_dir) : fs::current_path();
-  return root / "commands" / name;
+  return binary_dir != nullptr ? fs::path(binary_dir) : fs::current_path();
+}
+
+}  // namespace
+
+fs::path CommandPath(const std::string& name) { return BinaryDir() / "commands" / name; }
+
+fs::path SourceRoot() { return fs::path(__FILE__).parent_path().parent_path().parent_path(); }
+
+namespace {
+
+// An exclusive flock on a file, released on destruction.
+class FileLock {
+ public:
+  explicit FileLock(const fs::path& path) : fd_(::open(path.c_str(), O_RDWR | O_CREAT, 0644)) {
+    if (fd_ < 0 || ::flock(fd_, LOCK_EX) != 0) {
+      ThrowError("cannot lock ", path.string());
+    }
+  }
+  ~FileLock() {
+    ::flock(fd_, LOCK_UN);
+    ::close(fd_);
+  }
+  FileLock(const FileLock&) = delete;
+  FileLock& operator=(const FileLock&) = delete;
+
+ private:
+  int fd_;
+};
+
+}  // namespace
+
+fs::path TestPresetDataset() {
+  const fs::path generator = CommandPath("synthesize_inspection");
+  const fs::path script = SourceRoot() / "scripts" / "build_reference.sh";
+  const uint64_t version = HashFile(generator) ^ (HashFile(script) * 1099511628211ull);
+  const fs::path fixtures = BinaryDir() / "test" / "fixtures";
+  fs::create_directories(fixtures);
+  const fs::path dataset = fixtures / StrCat("test_preset_", std::hex, version);
+  const FileLock lock(fixtures / "test_preset.lock");
+  if (fs::exists(dataset / "COMPLETE")) return dataset;
+  fs::remove_all(dataset);
+  const fs::path log = fixtures / "test_preset.log";
+  const CommandResult render = RunCommand(StrCat(
+      ShellQuote(generator.string()), " --preset test --output_path ", ShellQuote(dataset.string())));
+  if (render.exit_code != 0) ThrowError("synthesize_inspection failed:\n", render.output);
+  const CommandResult build = RunCommand(
+      StrCat("bash ", ShellQuote(script.string()), " ", ShellQuote(dataset.string())));
+  if (build.exit_code != 0) ThrowError("build_reference.sh failed:\n", build.output);
+  std::ofstream(dataset / "COMPLETE") << "built\n";
+  return dataset;
 }
 
 bool FilesIdentical(const fs::path& a, const fs::path& b) {

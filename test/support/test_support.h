@@ -46,6 +46,17 @@ bool FilesIdentical(const std::filesystem::path& a, const std::filesystem::path&
 // FNV-1a 64-bit hash of a file's bytes (to check inputs are left unchanged).
 uint64_t HashFile(const std::filesystem::path& path);
 
+// The source tree (scripts/ lives there).
+std::filesystem::path SourceRoot();
+
+// The --preset test inspection dataset with its reference:
+// synthesize_inspection --preset test, then scripts/build_reference.sh (stock
+// colmap). Built once per build tree and per version of the generator binary
+// and the script, then shared by the end-to-end tests, which must only read
+// it (they hash it to prove that). Concurrent callers wait on a file lock
+// for one build. Throws anchorloc::Error with the build log on failure.
+std::filesystem::path TestPresetDataset();
+
 // Quotes a path for /bin/sh.
 std::string ShellQuote(const std::string& text);
 

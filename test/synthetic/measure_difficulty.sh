@@ -3,14 +3,14 @@
 # only, after scripts/build_reference.sh (docs/benchmark.md, "Scene generator
 # and reference model"):
 #   1. single-image localization: colmap image_registrator of every query
-#      frame into DATA_DIR/reference, each frame on its own: on a copy of
-#      database.db without query-query matches, so no query frame borrows
-#      another's observations; no new points are triangulated;
-#   2. on-the-fly SfM: colmap mapper on the query frames alone;
+#      frame into DATA_DIR/reference (scripts/baseline_colmap.sh (b): PnP on
+#      the reference points only, no new points, so each frame on its own);
+#   2. on-the-fly SfM: colmap mapper on the query frames alone
+#      (scripts/baseline_colmap.sh (a));
 #   3. inspection_metrics: reference registration and error, consecutive
 #      query pairs with >= 50 verified matches, the share of query frames
 #      unregistered or more than 5 mm wrong in (1), the largest model of (2).
-# Writes DATA_DIR/difficulty/{registered,query_sparse,metrics.txt,timings.txt}.
+# Writes DATA_DIR/difficulty/{image_registrator,mapper_query_only,query_sparse,metrics.txt,timings.txt}.
 #
 # Usage: test/synthetic/measure_difficulty.sh DATA_DIR
 #          [--metrics BUILD/test/synthetic/inspection_metrics] [--num_threads N]
@@ -40,47 +40,16 @@ for required in reference database.db ground_truth; do
 done
 [[ -x "$metrics" ]] || { echo "measure_difficulty.sh: no inspection_metrics at $metrics (--metrics)" >&2; exit 1; }
 
-export QT_QPA_PLATFORM=offscreen
 out="$data_dir/difficulty"
 rm -rf "$out"
-mkdir -p "$out/registered" "$out/query_sparse"
-log="$out/colmap.log"
-timings="$out/timings.txt"
-: > "$timings"
-step() {
-  local name="$1"
-  shift
-  local times
-  if ! times=$( { TIMEFORMAT='%R %U %S'; time "$@" >> "$log" 2>&1; } 2>&1 ); then
-    echo "measure_difficulty.sh: step '$name' failed; end of $log:" >&2
-    tail -n 30 "$log" >&2
-    exit 1
-  fi
-  read -r wall user system <<< "$times"
-  printf '%s %.1f %.1f\n' "$name" "$wall" "$(echo "$user + $system" | bc)" >> "$timings"
-  echo "measure_difficulty.sh: $name done ($wall s)" >&2
-}
-
-# (1) Pair ids are image_id1 * 2147483647 + image_id2 (colmap 3.8).
-cp "$data_dir/database.db" "$out/single_image.db"
-sqlite3 "$out/single_image.db" "
-  CREATE TEMP TABLE query_ids AS SELECT image_id FROM images WHERE name LIKE 'query/%';
-  DELETE FROM matches WHERE pair_id / 2147483647 IN query_ids AND pair_id % 2147483647 IN query_ids;
-  DELETE FROM two_view_geometries
-    WHERE pair_id / 2147483647 IN query_ids AND pair_id % 2147483647 IN query_ids;"
-step image_registrator colmap image_registrator --database_path "$out/single_image.db" \
-  --input_path "$data_dir/reference" --output_path "$out/registered" \
-  --Mapper.num_threads "$num_threads" --Mapper.ba_refine_focal_length 0 \
-  --Mapper.ba_refine_extra_params 0
-rm -f "$out/single_image.db"
-
-# (2) The query alone, with its sequential matches.
-(cd "$data_dir/images" && ls query/*.png) > "$out/query_images.txt"
-step query_mapper colmap mapper --database_path "$data_dir/database.db" \
-  --image_path "$data_dir/images" --image_list_path "$out/query_images.txt" \
-  --output_path "$out/query_sparse" --Mapper.num_threads "$num_threads" \
-  --Mapper.ba_refine_focal_length 0 --Mapper.ba_refine_extra_params 0
+# (1) and (2): the stock-colmap baselines of the benchmark.
+"$root/scripts/baseline_colmap.sh" "$data_dir" "$out" --only a,b --keep_work 1 \
+  --num_threads "$num_threads" ||
+  echo "measure_difficulty.sh: a baseline built no model (counted as nothing registered)" >&2
+mkdir -p "$out/query_sparse"
+cp -r "$out/work/sparse_query/." "$out/query_sparse/" 2>/dev/null || true
+rm -rf "$out/work"
 
 # (3)
-"$metrics" --data_dir "$data_dir" --registered_path "$out/registered" \
+"$metrics" --data_dir "$data_dir" --registered_path "$out/image_registrator" \
   --query_models_path "$out/query_sparse" --check_matches "$check_matches" | tee "$out/metrics.txt"
