@@ -36,8 +36,9 @@ std::shared_ptr<const KeypointPositionList> FeatureCache::Keypoints(image_t imag
   return Get(&keypoints_, image_id, [&] {
     const FeatureKeypoints keypoints = database_->ReadKeypoints(image_id);
     if (keypoints.size() == 0) {
-      ThrowError(database_->path().string(), ": image ", image_id,
-                 " has no keypoints (run colmap feature_extractor on it)");
+      ThrowError(database_->path().string(), ": image ", image_id, " (",
+                 database_->ReadImage(image_id).name,
+                 ") has no keypoints (run colmap feature_extractor on it)");
     }
     return std::make_shared<const KeypointPositionList>(KeypointPositions(keypoints));
   });
@@ -50,8 +51,8 @@ std::shared_ptr<const FeatureDescriptors> FeatureCache::Descriptors(image_t imag
     const size_t num_keypoints = NumKeypoints(image_id);
     if (static_cast<size_t>(descriptors->rows()) != num_keypoints ||
         descriptors->cols() != kSiftDescriptorDim) {
-      ThrowError(database_->path().string(), ": image ", image_id, " has ",
-                 descriptors->rows(), " descriptors of ", descriptors->cols(),
+      ThrowError(database_->path().string(), ": image ", image_id, " (",
+                 database_->ReadImage(image_id).name, ") has ", descriptors->rows(), " descriptors of ", descriptors->cols(),
                  " bytes for ", num_keypoints, " keypoints (expected ", kSiftDescriptorDim,
                  " bytes each, one per keypoint)");
     }

@@ -563,7 +563,9 @@ TEST_F(BadInput, AnchorsWithZeroFeatures) {
       "UPDATE keypoints SET rows = 0, data = x'' WHERE image_id IN (SELECT image_id FROM "
       "images WHERE name LIKE 'query/%'); UPDATE descriptors SET rows = 0, data = x'' WHERE "
       "image_id IN (SELECT image_id FROM images WHERE name LIKE 'query/%');");
-  ExpectDatabaseRefused("has no keypoints (run colmap feature_extractor on it)", database);
+  ExpectDatabaseRefused(StrCat("image ", query_image_id_, " (query/000000.png) has no keypoints "
+                               "(run colmap feature_extractor on it)"),
+                        database);
 }
 
 TEST_F(BadInput, AnchorsWithZeroMatches) {
