@@ -360,7 +360,10 @@ const std::vector<std::string> kSharedOptions = {
 
 TEST(RegistrationCommands, HelpListsEveryOptionWithItsDefault) {
   std::vector<std::string> anchor = kSharedOptions;
-  for (const char* name : {"max_num_candidates", "bundle_adjust", "ba_max_num_iterations"}) {
+  for (const char* name :
+       {"max_num_candidates", "bundle_adjust", "ba_max_num_iterations", "reject_inconsistent",
+        "consistency_max_frame_gap", "consistency_max_rotation_deg",
+        "consistency_max_distance_depth_ratio"}) {
     anchor.push_back(name);
   }
   ExpectHelpLists("anchor_register",
