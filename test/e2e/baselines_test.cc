@@ -1,0 +1,298 @@
+// The baselines on real colmap output: synthesize_inspection --preset test,
+// scripts/build_reference.sh (stock colmap 3.8), then single_image_register
+// on the reference and scripts/baseline_colmap.sh. single_image_register
+// must register the query frames (a good share within a millimetre), write the
+// same outputs as sequential_register, add no point, leave the reference and
+// the database byte-identical, refuse an existing output without
+// --overwrite, and list every option with its default. baseline_colmap.sh
+// must leave three models readable by colmap, their timings, and the
+// dataset untouched. Set ANCHORLOC_TEST_DATASET to a built test-preset
+// dataset to skip rendering and build_reference.sh (it is copied).
+#include <algorithm>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <iostream>
+#include <set>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "geometry/rigid3.h"
+#include "scene/reconstruction_io.h"
+#include "support/test_support.h"
+#include "util/error.h"
+#include "util/file.h"
+#include "util/string.h"
+
+namespace anchorloc {
+namespace {
+namespace fs = std::filesystem;
+using test::CommandPath;
+using test::RunCommand;
+using test::ShellQuote;
+
+fs::path SourceRoot() { return fs::path(__FILE__).parent_path().parent_path().parent_path(); }
+
+std::string Quote(const fs::path& path) { return ShellQuote(path.string()); }
+
+// Hashes of every file of a folder (sorted by name), to show it unchanged.
+std::vector<std::pair<std::string, uint64_t>> HashFolder(const fs::path& folder) {
+  std::vector<std::pair<std::string, uint64_t>> hashes;
+  for (const auto& entry : fs::directory_iterator(folder)) {
+    if (entry.is_regular_file()) {
+      hashes.emplace_back(entry.path().filename().string(), test::HashFile(entry.path()));
+    }
+  }
+  std::sort(hashes.begin(), hashes.end());
+  return hashes;
+}
+
+class Baselines : public testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    dir_ = new test::TempDir("baselines_e2e");
+    log_ = new std::string;
+    const fs::path data = Data();
+    // ANCHORLOC_TEST_DATASET: a test-preset dataset with its reference built
+    // (e.g. benchmark.sh's), copied instead of rendered and built again.
+    const char* dataset = std::getenv("ANCHORLOC_TEST_DATASET");
+    if (dataset != nullptr && *dataset != '\0') {
+      fs::copy(dataset, data, fs::copy_options::recursive);
+    } else if (!Run(StrCat(Quote(CommandPath("synthesize_inspection")),
+                           " --preset test --output_path ", Quote(data))) ||
+               !Run(StrCat("bash ", Quote(SourceRoot() / "scripts" / "build_reference.sh"), " ",
+                           Quote(data)))) {
+      return;
+    }
+    std::vector<std::string> names;
+    for (const auto& entry : fs::directory_iterator(data / "images" / "query")) {
+      names.push_back("query/" + entry.path().filename().string());
+    }
+    std::sort(names.begin(), names.end());
+    std::ofstream frames(dir_->path() / "frames.txt");
+    for (const std::string& name : names) frames << name << '\n';
+    frames.close();
+    num_query_ = names.size();
+    database_hash_before_ = test::HashFile(data / "database.db");
+    reference_hashes_before_ = HashFolder(data / "reference");
+    single_ok_ = Run(SingleImageCommand(dir_->path() / "single"));
+    database_hash_after_single_ = test::HashFile(data / "database.db");
+    colmap_ok_ = Run(StrCat("bash ", Quote(SourceRoot() / "scripts" / "baseline_colmap.sh"), " ",
+                            Quote(data), " ", Quote(dir_->path() / "colmap")));
+    chain_ok_ = true;
+  }
+  static void TearDownTestSuite() {
+    delete dir_;
+    delete log_;
+  }
+
+  static std::string SingleImageCommand(const fs::path& output) {
+    return StrCat(Quote(CommandPath("single_image_register")), " --database_path ",
+                  Quote(Data() / "database.db"), " --input_path ", Quote(Data() / "reference"),
+                  " --image_list_path ", Quote(dir_->path() / "frames.txt"), " --output_path ",
+                  Quote(output));
+  }
+
+  static bool Run(const std::string& command) {
+    const test::CommandResult result = RunCommand(command);
+    *log_ += "$ " + command + "\n" + result.output + "\n";
+    return result.exit_code == 0;
+  }
+
+  void SetUp() override { ASSERT_TRUE(chain_ok_) << "the dataset could not be built:\n" << *log_; }
+
+  static fs::path Data() { return dir_->path() / "data"; }
+
+  static test::TempDir* dir_;
+  static std::string* log_;
+  static bool chain_ok_;
+  static bool single_ok_;
+  static bool colmap_ok_;
+  static size_t num_query_;
+  static uint64_t database_hash_before_;
+  static uint64_t database_hash_after_single_;
+  static std::vector<std::pair<std::string, uint64_t>> reference_hashes_before_;
+};
+
+test::TempDir* Baselines::dir_ = nullptr;
+std::string* Baselines::log_ = nullptr;
+bool Baselines::chain_ok_ = false;
+bool Baselines::single_ok_ = false;
+bool Baselines::colmap_ok_ = false;
+size_t Baselines::num_query_ = 0;
+uint64_t Baselines::database_hash_before_ = 0;
+uint64_t Baselines::database_hash_after_single_ = 1;
+std::vector<std::pair<std::string, uint64_t>> Baselines::reference_hashes_before_;
+
+// Sorted position errors (mm) of the query images of `model`.
+std::vector<double> QueryErrors(const Reconstruction& model, const Reconstruction& truth) {
+  std::vector<double> errors;
+  for (const image_t id : model.ImageIds()) {
+    const Image& image = model.GetImage(id);
+    if (!StringStartsWith(image.name, "query/")) continue;
+    const Image* true_image = truth.FindImageWithName(image.name);
+    if (true_image == nullptr) continue;
+    errors.push_back((ProjectionCenter(image.cam_from_world) -
+                      ProjectionCenter(true_image->cam_from_world)).norm());
+  }
+  std::sort(errors.begin(), errors.end());
+  return errors;
+}
+
+// Share of `num` frames whose error is within `bound` mm.
+double ShareWithin(const std::vector<double>& errors, double bound, size_t num) {
+  const size_t within = std::upper_bound(errors.begin(), errors.end(), bound) - errors.begin();
+  return num == 0 ? 0.0 : static_cast<double>(within) / static_cast<double>(num);
+}
+
+// Without a prior, frames of a swirler sector can land on a repeated copy
+// (seen on an earlier test dataset: 41% of the frames within 1 mm, the rest
+// one sector away); those that are right are within a millimetre.
+TEST_F(Baselines, SingleImageRegistersQueryFramesSomeWithinAMillimetre) {
+  ASSERT_TRUE(single_ok_) << *log_;
+  const Reconstruction truth = ReadReconstruction(Data() / "ground_truth");
+  const Reconstruction model = ReadReconstruction(dir_->path() / "single");
+  const std::vector<double> errors = QueryErrors(model, truth);
+  EXPECT_GE(errors.size() * 100, num_query_ * 80) << errors.size() << " of " << num_query_;
+  ASSERT_FALSE(errors.empty());
+  EXPECT_GE(ShareWithin(errors, 1.0, num_query_), 0.3);
+  std::cout << "single image: " << errors.size() << " of " << num_query_
+            << " frames registered, " << 100 * ShareWithin(errors, 1.0, num_query_)
+            << "% within 1 mm, median error " << errors[errors.size() / 2] << " mm\n";
+}
+
+TEST_F(Baselines, SingleImageWritesTheOutputsAndAddsNoPoint) {
+  ASSERT_TRUE(single_ok_) << *log_;
+  const fs::path out = dir_->path() / "single";
+  const Reconstruction reference = ReadReconstruction(Data() / "reference");
+  const Reconstruction model = ReadReconstruction(out);
+  EXPECT_EQ(model.NumPoints3D(), reference.NumPoints3D());
+  size_t num_query = 0;
+  for (const image_t id : model.ImageIds()) {
+    num_query += StringStartsWith(model.GetImage(id).name, "query/") ? 1 : 0;
+  }
+  EXPECT_EQ(model.NumImages(), reference.NumImages() + num_query);
+  size_t num_tum = 0;
+  for (const std::string& line : ReadLines(out / "trajectory.txt")) {
+    if (!line.empty() && line[0] != '#') ++num_tum;
+  }
+  EXPECT_EQ(num_tum, num_query);
+  const std::vector<std::string> log = ReadLines(out / "registration_log.csv");
+  ASSERT_EQ(log.size(), num_query_ + 1);
+  EXPECT_TRUE(StringStartsWith(log[0], "name,registered,how,"));
+  const test::CommandResult analyzer = test::RunColmap("model_analyzer --path " + Quote(out));
+  EXPECT_EQ(analyzer.exit_code, 0) << analyzer.output;
+  EXPECT_NE(analyzer.output.find(StrCat("Registered images: ", model.NumImages())),
+            std::string::npos)
+      << analyzer.output;
+  // No temporary folder is left beside the output.
+  for (const auto& entry : fs::directory_iterator(dir_->path())) {
+    EXPECT_EQ(entry.path().filename().string().find("single."), std::string::npos)
+        << entry.path();
+  }
+}
+
+TEST_F(Baselines, InputsStayUnchanged) {
+  EXPECT_EQ(database_hash_before_, database_hash_after_single_);
+  EXPECT_EQ(database_hash_before_, test::HashFile(Data() / "database.db"));
+  EXPECT_EQ(reference_hashes_before_, HashFolder(Data() / "reference"));
+}
+
+TEST_F(Baselines, SingleImageRefusesAnExistingOutputUnlessOverwrite) {
+  ASSERT_TRUE(single_ok_) << *log_;
+  const fs::path out = dir_->path() / "single_again";
+  ASSERT_TRUE(Run(SingleImageCommand(out))) << *log_;
+  // Runs are repeatable: the same trajectory to the byte.
+  EXPECT_TRUE(test::FilesIdentical(out / "trajectory.txt",
+                                   dir_->path() / "single" / "trajectory.txt"));
+  const uint64_t hash = test::HashFile(out / "images.bin");
+  const test::CommandResult refused = RunCommand(SingleImageCommand(out));
+  EXPECT_NE(refused.exit_code, 0) << refused.output;
+  EXPECT_EQ(test::HashFile(out / "images.bin"), hash);
+  const test::CommandResult replaced = RunCommand(SingleImageCommand(out) + " --overwrite 1");
+  EXPECT_EQ(replaced.exit_code, 0) << replaced.output;
+  EXPECT_EQ(test::HashFile(out / "images.bin"), hash);
+}
+
+TEST_F(Baselines, ColmapBaselinesLeaveThreeModelsAndTheirTimings) {
+  ASSERT_TRUE(colmap_ok_) << *log_;
+  const fs::path out = dir_->path() / "colmap";
+  const Reconstruction truth = ReadReconstruction(Data() / "ground_truth");
+  for (const char* name : {"mapper_query_only", "image_registrator", "mapper_fix_existing"}) {
+    const Reconstruction model = ReadReconstruction(out / name);
+    size_t num_query = 0;
+    for (const image_t id : model.ImageIds()) {
+      num_query += StringStartsWith(model.GetImage(id).name, "query/") ? 1 : 0;
+    }
+    EXPECT_GT(num_query, 0u) << name;
+    std::cout << name << ": " << num_query << " of " << num_query_ << " query frames\n";
+  }
+  // The two registrations into the reference are in its (millimetre) frame:
+  // many frames within 2 mm (none were before the fix_existing model was
+  // mapped back from colmap's normalization).
+  for (const char* name : {"image_registrator", "mapper_fix_existing"}) {
+    const std::vector<double> errors = QueryErrors(ReadReconstruction(out / name), truth);
+    ASSERT_FALSE(errors.empty()) << name;
+    EXPECT_GE(ShareWithin(errors, 2.0, num_query_), 0.3) << name;
+  }
+  std::set<std::string> steps;
+  for (const std::string& line : ReadLines(out / "timings.txt")) {
+    const std::vector<std::string> fields = SplitWhitespace(line);
+    ASSERT_EQ(fields.size(), 3u) << line;
+    EXPECT_GE(std::stod(fields[1]), 0.0) << line;
+    steps.insert(fields[0]);
+  }
+  EXPECT_EQ(steps, (std::set<std::string>{"mapper_query_only", "image_registrator",
+                                          "mapper_fix_existing",
+                                          "mapper_fix_existing_realign"}));
+  EXPECT_FALSE(fs::exists(out / "work"));
+}
+
+// "  --name ..." lines of -h and whether each shows a default.
+std::vector<std::pair<std::string, bool>> HelpOptions(const std::string& output) {
+  std::vector<std::pair<std::string, bool>> options;
+  std::istringstream stream(output);
+  std::string line;
+  while (std::getline(stream, line)) {
+    if (!StringStartsWith(line, "  --")) continue;
+    options.emplace_back(SplitWhitespace(line)[0].substr(2), line.find("(=") != std::string::npos);
+  }
+  return options;
+}
+
+TEST(SingleImageRegisterCommand, HelpListsEveryOptionWithItsDefault) {
+  const test::CommandResult result = RunCommand(Quote(CommandPath("single_image_register")) + " -h");
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  const std::set<std::string> without_default = {"database_path", "input_path", "output_path",
+                                                 "image_list_path", "retrieval_list_path"};
+  std::set<std::string> expected = {"database_path", "input_path", "output_path",
+                                    "image_list_path", "retrieval_list_path", "overwrite"};
+  for (const char* name :
+       {"num_retrieval_candidates", "max_correspondences_per_keypoint", "use_database_matches",
+        "compute_missing_matches", "min_num_matches", "guided_search_radius_px",
+        "max_epipolar_error_px", "guided_max_ratio", "guided_max_distance", "guided_cross_check",
+        "brute_force_max_ratio", "brute_force_max_distance", "brute_force_cross_check",
+        "max_error_px", "min_num_inliers", "min_inlier_ratio", "min_num_ransac_trials",
+        "max_num_ransac_trials", "random_seed", "refine_loss_scale_px",
+        "intrinsics_from_reference", "feature_cache_size"}) {
+    expected.insert(StrCat("SingleImageRegistration.", name));
+  }
+  std::set<std::string> listed;
+  for (const auto& [name, has_default] : HelpOptions(result.output)) {
+    listed.insert(name);
+    EXPECT_TRUE(has_default || without_default.count(name) > 0) << name;
+  }
+  EXPECT_EQ(listed, expected) << result.output;
+  const test::CommandResult bad = RunCommand(
+      Quote(CommandPath("single_image_register")) +
+      " --database_path x --input_path y --output_path z"
+      " --SingleImageRegistration.num_retrieval_candidates 0");
+  EXPECT_NE(bad.exit_code, 0);
+  EXPECT_NE(bad.output.find("SingleImageRegistration"), std::string::npos) << bad.output;
+}
+
+}  // namespace
+}  // namespace anchorloc
