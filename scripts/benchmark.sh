@@ -16,7 +16,7 @@
 #      --alignment none into OUTPUT/report (plots), the query-only mapper with
 #      --alignment sim3 into OUTPUT/report_sim3 (its own scale and frame).
 # Prints one table (the paper's columns, the threshold shares, and the wall
-# time of each method) and writes it with the timings to OUTPUT/benchmark.md.
+# and CPU time of each method) and writes it with the timings to OUTPUT/benchmark.md.
 # Wall time of ours: anchor prediction + anchor_register + sequential_register
 # (training is listed apart). Timings: OUTPUT/timings.txt ("step wall_s cpu_s").
 #
@@ -94,9 +94,12 @@ step() {
   read -r wall user system <<< "$times"
   printf '%s %.1f %.1f\n' "$name" "$wall" "$(echo "$user + $system" | bc)" >> "$timings"
 }
-# Sum of the wall times (s) of the named steps.
+# Sum of the wall (cpu_of: CPU) times (s) of the named steps.
 wall_of() {
   awk -v names=" $* " 'index(names, " " $1 " ") { s += $2 } END { printf "%.1f", s }' "$timings"
+}
+cpu_of() {
+  awk -v names=" $* " 'index(names, " " $1 " ") { s += $3 } END { printf "%.1f", s }' "$timings"
 }
 
 # 1. Dataset and reference.
@@ -165,29 +168,31 @@ fi
 {
   grep '^|' "$logs/evaluate.log"
   grep '^|' "$logs/evaluate_sim3.log" | tail -n +3
-} | awk -v t_ours="$(wall_of $ours_steps)" \
-        -v t_single="$(wall_of single_image_register)" \
-        -v t_reg="$(wall_of image_registrator)" \
-        -v t_fix="$(wall_of mapper_fix_existing mapper_fix_existing_realign)" \
-        -v t_query="$(wall_of mapper_query_only)" '
+} | awk -v t_ours="$(wall_of $ours_steps) $(cpu_of $ours_steps)" \
+        -v t_single="$(wall_of single_image_register) $(cpu_of single_image_register)" \
+        -v t_reg="$(wall_of image_registrator) $(cpu_of image_registrator)" \
+        -v t_fix="$(wall_of mapper_fix_existing mapper_fix_existing_realign) $(cpu_of mapper_fix_existing mapper_fix_existing_realign)" \
+        -v t_query="$(wall_of mapper_query_only) $(cpu_of mapper_query_only)" '
   function trim(s) { gsub(/^ +| +$/, "", s); return s }
   {
     n = split($0, f, "|")
     row = NR
     cols = 0
     for (i = 2; i < n; ++i) cell[row, ++cols] = trim(f[i])
-    if (row == 1) extra = "Wall time [s]"
-    else if (row == 2) extra = "-"
+    if (row == 1) extra = "Wall time [s] CPU time [s]"
+    else if (row == 2) extra = "- -"
     else {
       name = cell[row, 1]
-      extra = "n/a"
+      extra = "n/a n/a"
       if (name == "Ours") extra = t_ours
       else if (name == "Single image") extra = t_single
       else if (name ~ /image_registrator/) extra = t_reg
       else if (name ~ /fixed reference/) extra = t_fix
       else if (name ~ /query only/) extra = t_query
     }
-    cell[row, ++cols] = extra
+    # "wall cpu": two columns (the headers split after "[s]").
+    if (row == 1) { cell[row, ++cols] = "Wall time [s]"; cell[row, ++cols] = "CPU time [s]" }
+    else { split(extra, two, " "); cell[row, ++cols] = two[1]; cell[row, ++cols] = two[2] }
     ncols = cols
     nrows = row
   }
@@ -221,7 +226,7 @@ total=$(( $(date +%s) - start ))
   echo "$(grep -c . "$output/frames.txt") query frames; errors against the rendered truth, in mm."
   echo "Registered to the reference (no alignment): Ours, Single image and the colmap"
   echo "registrations; the query-only mapper has its own frame and scale (sim3 alignment)."
-  echo "Wall time: the method's own steps on this machine (ours: $ours_steps)."
+  echo "Wall and CPU (user + system) time: the method's own steps on this machine (ours: $ours_steps)."
   echo
   cat "$output/table.md"
   echo
