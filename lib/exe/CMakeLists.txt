@@ -1,1 +1,13 @@
-anchorloc_add_layer(exe DEPS anchorloc_sfm anchorloc_eval anchorloc_anchors anchorloc_synthetic Boost::program_options gflags)
+# The commands' Run functions. anchor_detect's is a target of its own, the
+# only one with libtorch (lib/anchors): the other commands never load it
+# (libtorch's CMake config links its libraries even where unused, ~0.7 s CPU
+# at every start).
+file(GLOB exe_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
+list(REMOVE_ITEM exe_sources ${CMAKE_CURRENT_SOURCE_DIR}/anchor_detect.cc)
+add_library(anchorloc_exe STATIC ${exe_sources})
+target_include_directories(anchorloc_exe PUBLIC ${PROJECT_SOURCE_DIR}/lib)
+target_link_libraries(anchorloc_exe PUBLIC anchorloc_sfm anchorloc_eval anchorloc_synthetic
+                                           Boost::program_options gflags)
+
+add_library(anchorloc_exe_anchor_detect STATIC anchor_detect.cc)
+target_link_libraries(anchorloc_exe_anchor_detect PUBLIC anchorloc_exe anchorloc_anchors)

@@ -1,1 +1,1 @@
-anchorloc_add_tests(anchors DEPS anchorloc_anchors anchorloc_exe)
+anchorloc_add_tests(anchors DEPS anchorloc_anchors anchorloc_exe_anchor_detect)

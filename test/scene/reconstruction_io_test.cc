@@ -44,10 +44,12 @@ Reconstruction MakeSyntheticReconstruction(uint32_t seed) {
     image.camera_id = cameras[i % cameras.size()].first;
     image.name = i == 2 ? "frames/name with space.png"
                         : "frames/img_" + std::to_string(image_ids[i]) + ".png";
-    image.cam_from_world.rotation =
-        Eigen::Quaterniond(normal(rng), normal(rng), normal(rng), normal(rng)).normalized();
-    image.cam_from_world.translation = 10.0 * Eigen::Vector3d(uniform(rng), uniform(rng),
-                                                              uniform(rng));
+    // Named draws: the order of a call's arguments is unspecified, and gcc
+    // and clang would draw different models from the same seed.
+    const double qw = normal(rng), qx = normal(rng), qy = normal(rng), qz = normal(rng);
+    image.cam_from_world.rotation = Eigen::Quaterniond(qw, qx, qy, qz).normalized();
+    const double tx = uniform(rng), ty = uniform(rng), tz = uniform(rng);
+    image.cam_from_world.translation = 10.0 * Eigen::Vector3d(tx, ty, tz);
     const size_t num_points2D = i == 3 ? 0 : 40 + 7 * i;
     image.points2D.resize(num_points2D);
     for (Point2D& point2D : image.points2D) {
@@ -345,7 +347,8 @@ TEST_F(CorruptedImagesBin, BadQuaternionsThrow) {
                   {"images.bin", "image 10", "not finite"});
   double qw = 0.0;
   std::memcpy(&qw, &original_[kQw], sizeof(double));
-  ExpectReadError([&] { ReadWith(Patched<double>(kQw, qw + 1e-5)); },
+  // +0.01 moves the norm by more than 5e-5 whatever qw is (1e-6 is allowed).
+  ExpectReadError([&] { ReadWith(Patched<double>(kQw, qw + 0.01)); },
                   {"images.bin", "image 10", "not a unit quaternion", "norm"});
   // Within the 1e-6 tolerance the file is accepted.
   ReadWith(Patched<double>(kQw, qw + 1e-8));
