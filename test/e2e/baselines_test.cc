@@ -1,13 +1,13 @@
 // The baselines on real colmap output: synthesize_inspection --preset test,
-// scripts/build_reference.sh (stock colmap 3.8), then single_image_register
+// scripts/build_reference.sh (stock colmap 3.8; the dataset
+// test::TestPresetDataset shares between the e2e tests), then single_image_register
 // on the reference and scripts/baseline_colmap.sh. single_image_register
 // must register the query frames (a good share within a millimetre), write the
 // same outputs as sequential_register, add no point, leave the reference and
 // the database byte-identical, refuse an existing output without
 // --overwrite, and list every option with its default. baseline_colmap.sh
 // must leave three models readable by colmap, their timings, and the
-// dataset untouched. Set ANCHORLOC_TEST_DATASET to a built test-preset
-// dataset to skip rendering and build_reference.sh (it is copied).
+// dataset untouched.
 #include <algorithm>
 #include <cstdlib>
 #include <filesystem>
@@ -34,8 +34,6 @@ using test::CommandPath;
 using test::RunCommand;
 using test::ShellQuote;
 
-fs::path SourceRoot() { return fs::path(__FILE__).parent_path().parent_path().parent_path(); }
-
 std::string Quote(const fs::path& path) { return ShellQuote(path.string()); }
 
 // Hashes of every file of a folder (sorted by name), to show it unchanged.
@@ -55,18 +53,14 @@ class Baselines : public testing::Test {
   static void SetUpTestSuite() {
     dir_ = new test::TempDir("baselines_e2e");
     log_ = new std::string;
-    const fs::path data = Data();
-    // ANCHORLOC_TEST_DATASET: a test-preset dataset with its reference built
-    // (e.g. benchmark.sh's), copied instead of rendered and built again.
-    const char* dataset = std::getenv("ANCHORLOC_TEST_DATASET");
-    if (dataset != nullptr && *dataset != '\0') {
-      fs::copy(dataset, data, fs::copy_options::recursive);
-    } else if (!Run(StrCat(Quote(CommandPath("synthesize_inspection")),
-                           " --preset test --output_path ", Quote(data))) ||
-               !Run(StrCat("bash ", Quote(SourceRoot() / "scripts" / "build_reference.sh"), " ",
-                           Quote(data)))) {
+    data_ = new fs::path;
+    try {
+      *data_ = test::TestPresetDataset();  // shared with the other e2e tests
+    } catch (const Error& error) {
+      *log_ += error.what();
       return;
     }
+    const fs::path data = *data_;
     std::vector<std::string> names;
     for (const auto& entry : fs::directory_iterator(data / "images" / "query")) {
       names.push_back("query/" + entry.path().filename().string());
@@ -80,13 +74,14 @@ class Baselines : public testing::Test {
     reference_hashes_before_ = HashFolder(data / "reference");
     single_ok_ = Run(SingleImageCommand(dir_->path() / "single"));
     database_hash_after_single_ = test::HashFile(data / "database.db");
-    colmap_ok_ = Run(StrCat("bash ", Quote(SourceRoot() / "scripts" / "baseline_colmap.sh"), " ",
+    colmap_ok_ = Run(StrCat("bash ", Quote(test::SourceRoot() / "scripts" / "baseline_colmap.sh"), " ",
                             Quote(data), " ", Quote(dir_->path() / "colmap")));
     chain_ok_ = true;
   }
   static void TearDownTestSuite() {
     delete dir_;
     delete log_;
+    delete data_;
   }
 
   static std::string SingleImageCommand(const fs::path& output) {
@@ -104,10 +99,11 @@ class Baselines : public testing::Test {
 
   void SetUp() override { ASSERT_TRUE(chain_ok_) << "the dataset could not be built:\n" << *log_; }
 
-  static fs::path Data() { return dir_->path() / "data"; }
+  static fs::path Data() { return *data_; }
 
   static test::TempDir* dir_;
   static std::string* log_;
+  static fs::path* data_;
   static bool chain_ok_;
   static bool single_ok_;
   static bool colmap_ok_;
@@ -119,6 +115,7 @@ class Baselines : public testing::Test {
 
 test::TempDir* Baselines::dir_ = nullptr;
 std::string* Baselines::log_ = nullptr;
+fs::path* Baselines::data_ = nullptr;
 bool Baselines::chain_ok_ = false;
 bool Baselines::single_ok_ = false;
 bool Baselines::colmap_ok_ = false;
