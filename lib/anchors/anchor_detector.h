@@ -45,8 +45,9 @@ struct AnchorDetectorOptions {
   double max_contrast = 0.2;
   // Augmentation: shift uniform in +-(fraction x side) pixels on each axis.
   double max_shift_fraction = 0.06;
-  // Augmentation: mirror left-right and top-bottom, each with probability 0.5
-  // Off: on the benchmark it made the query anchors worse (docs/anchor_detect.md).
+  // Augmentation: mirror left-right and top-bottom, each with probability 0.5.
+  // Off: a mirrored borescope view is not one the camera can take
+  // (docs/anchor_detect.md).
   bool random_flips = false;
   // Seeds the weights, the validation split, batches and augmentation.
   uint64_t random_seed = 1;

@@ -40,8 +40,15 @@ class AnchorNetworkImpl : public torch::nn::Module {
  public:
   AnchorNetworkImpl();
   torch::Tensor forward(const torch::Tensor& input);
+  // Scores of an N x 1 x H x W grey batch: equals forward() on the grey
+  // replicated to three channels up to float rounding (conv1 runs on the
+  // weights summed over its input channels, a third of its work). Scoring only.
+  torch::Tensor ForwardGrey(const torch::Tensor& grey);
 
  private:
+  // Everything after conv1: batch norm, pooling, layer1, layer2, head.
+  torch::Tensor ForwardAfterConv1(const torch::Tensor& conv1_output);
+
   torch::nn::Conv2d conv1_{nullptr};
   torch::nn::BatchNorm2d bn1_{nullptr};
   torch::nn::MaxPool2d max_pool_{nullptr};

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
+#include <future>
 #include <iostream>
 #include <unistd.h>
 #include <unordered_map>
@@ -35,8 +36,9 @@ constexpr const char* kUsage =
     "frame sees the insert point. train fits it on the frames listed in LABELS ('name 0|1');\n"
     "predict scores every frame of FRAMES and writes ANCHORS_DIR/scores.csv and\n"
     "ANCHORS_DIR/anchors.txt (the num_anchors best, the anchor_register input).";
-// Frames decoded and scored at a time by predict (bounds the memory).
-constexpr size_t kPredictChunk = 256;
+// Frames decoded and scored at a time by predict (bounds the memory; two
+// chunks are held while the next one is decoded).
+constexpr size_t kPredictChunk = 128;
 
 // A one-line progress bar on stderr, redrawn in place; silent unless stderr
 // is a terminal, so logs and pipes stay clean.
@@ -224,16 +226,25 @@ int RunPredict(int argc, char** argv) {
             << detector.input_height();
 
   const Timer timer;
+  // Decoding the next chunk overlaps with scoring the current one; load_seconds
+  // is the time scoring waited for decoded frames.
+  const auto load_chunk = [&](size_t begin) {
+    const std::vector<std::string> chunk(
+        names.begin() + begin, names.begin() + std::min(names.size(), begin + kPredictChunk));
+    return LoadNetworkInputs(image_path, chunk, detector.input_width(), detector.input_height(),
+                             options.num_threads);
+  };
   double load_seconds = 0.0;
   ProgressBar bar;
   std::vector<float> scores;
+  std::future<std::vector<GreyImage>> next = std::async(std::launch::async, load_chunk, 0);
   for (size_t begin = 0; begin < names.size(); begin += kPredictChunk) {
-    const std::vector<std::string> chunk(names.begin() + begin,
-                                         names.begin() + std::min(names.size(), begin + kPredictChunk));
     const Timer load_timer;
-    const std::vector<GreyImage> images = LoadNetworkInputs(
-        image_path, chunk, detector.input_width(), detector.input_height(), options.num_threads);
+    const std::vector<GreyImage> images = next.get();
     load_seconds += load_timer.ElapsedSeconds();
+    if (begin + kPredictChunk < names.size()) {
+      next = std::async(std::launch::async, load_chunk, begin + kPredictChunk);
+    }
     const std::vector<float> chunk_scores = detector.Score(images, options.num_threads);
     scores.insert(scores.end(), chunk_scores.begin(), chunk_scores.end());
     bar.Update("scoring", scores.size(), names.size(), "");
@@ -255,10 +266,9 @@ int RunPredict(int argc, char** argv) {
   for (const float score : scores) num_positive += score > 0.0f ? 1 : 0;
   char line[256];
   std::snprintf(line, sizeof(line),
-                "scored %zu frames in %.2f s (%.1f frames/s; decoding %.2f s, network %.2f s); "
+                "scored %zu frames in %.2f s (%.1f frames/s; waiting for decoding %.2f s); "
                 "%zu score > 0; kept %zu anchors, scores %.3f .. %.3f",
-                names.size(), seconds, names.size() / seconds, load_seconds,
-                seconds - load_seconds, num_positive, top.size(), scores[top.front()],
+                names.size(), seconds, names.size() / seconds, load_seconds, num_positive, top.size(), scores[top.front()],
                 scores[top.back()]);
   std::cout << line << std::endl;
 
