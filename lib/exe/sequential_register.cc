@@ -4,15 +4,14 @@
 #include <cstdio>
 #include <fstream>
 #include <memory>
-#include <unordered_set>
 
 #include <glog/logging.h>
 
-#include "eval/trajectory.h"
 #include "eval/trajectory_io.h"
 #include "exe/anchor_register.h"
 #include "exe/option_manager.h"
 #include "exe/progress_line.h"
+#include "exe/registration_outputs.h"
 #include "scene/reconstruction_io.h"
 #include "sfm/registration_checkpoint.h"
 #include "sfm/retrieval_candidates.h"
@@ -33,31 +32,6 @@ constexpr const char* kUsage =
     "Registers the frames (FRAMES in time order, else the database images outside the\n"
     "reference sorted by name) into AUGMENTED (anchor_register's output) and writes\n"
     "OUT/{cameras,images,points3D}.bin, trajectory.txt (TUM), registration_log.csv.";
-
-// Frames without --image_list_path: database images outside the input model
-// plus the anchors anchor_register listed in INPUT/anchors.txt, by name.
-std::vector<std::string> DefaultFrames(const Database& database, const Reconstruction& model,
-                                       const fs::path& input_path) {
-  std::unordered_set<std::string> in_model;
-  for (const image_t id : model.ImageIds()) in_model.insert(model.GetImage(id).name);
-  std::vector<std::string> frames;
-  for (const DatabaseImage& image : database.ReadAllImages()) {
-    if (in_model.count(image.name) == 0) frames.push_back(image.name);
-  }
-  const fs::path anchors = input_path / "anchors.txt";
-  if (!fs::exists(anchors)) {
-    ThrowError(anchors.string(), " is missing, so the anchors cannot be told from the reference; "
-               "give --image_list_path (the frames in time order, anchors included)");
-  }
-  for (const std::string& name : ReadImageList(anchors)) {
-    if (in_model.count(name) == 0) {
-      ThrowError(anchors.string(), ": anchor '", name, "' is not in the input model");
-    }
-    frames.push_back(name);
-  }
-  std::sort(frames.begin(), frames.end());
-  return frames;
-}
 
 void WriteMatchList(const Reconstruction& model,
                     const std::map<std::pair<image_t, image_t>, std::vector<FeatureMatch>>& matches,
@@ -222,9 +196,10 @@ int RunSequentialRegister(int argc, char** argv) {
     {
       const Database database = Database::Open(database_path);
       // Frames from the input model (a checkpoint's model holds frames too).
-      const std::vector<std::string> frames = image_list_path.empty()
-                                                  ? DefaultFrames(database, model, input_path)
-                                                  : ReadImageList(image_list_path);
+      const std::vector<std::string> frames =
+          image_list_path.empty()
+              ? DefaultFrameNames(database, model, input_path, /*require_anchor_list=*/true)
+              : ReadImageList(image_list_path);
       if (frames.empty()) {
         ThrowError(image_list_path.empty() ? std::string("no frames to register")
                                            : image_list_path + ": the image list is empty");
@@ -254,13 +229,7 @@ int RunSequentialRegister(int argc, char** argv) {
       hooks.resume = resume_state.get();
       summary = RegisterSequence(database, frames, o, &model, retrieval, hooks);
     }
-    WriteReconstructionBinary(model, output.path());
-    Trajectory trajectory;
-    for (const FrameRecord& frame : summary.frames) {
-      if (frame.registered) trajectory.Add(frame.name, model.GetImage(frame.image_id).cam_from_world);
-    }
-    WriteTumTrajectory(trajectory, output.path() / "trajectory.txt");
-    WriteRegistrationLog(summary.frames, output.path() / "registration_log.csv");
+    WriteRegistrationOutputs(model, summary.frames, output.path());
     if (write_computed_matches) {
       WriteMatchList(model, summary.computed_matches, output.path() / "matches.txt");
     }

@@ -1,15 +1,14 @@
 #include "exe/single_image_register.h"
 
 #include <algorithm>
-#include <unordered_set>
 
 #include <glog/logging.h>
 
-#include "eval/trajectory.h"
 #include "eval/trajectory_io.h"
 #include "exe/anchor_register.h"
 #include "exe/option_manager.h"
 #include "exe/progress_line.h"
+#include "exe/registration_outputs.h"
 #include "scene/reconstruction_io.h"
 #include "sfm/retrieval_candidates.h"
 #include "sfm/single_image_registration.h"
@@ -17,7 +16,6 @@
 #include "util/file.h"
 
 namespace anchorloc {
-namespace fs = std::filesystem;
 namespace {
 
 constexpr const char* kCommand = "single_image_register";
@@ -30,26 +28,6 @@ constexpr const char* kUsage =
     "output): retrieval, matching, P3P LO-RANSAC, refinement; no prior, no new points,\n"
     "no bundle adjustment (the guided_* options have no effect). Writes\n"
     "OUT/{cameras,images,points3D}.bin, trajectory.txt (TUM), registration_log.csv.";
-
-// Frames without --image_list_path: database images outside the model, plus
-// the anchors of INPUT/anchors.txt (anchor_register's output), by name.
-std::vector<std::string> DefaultFrames(const Database& database, const Reconstruction& model,
-                                       const fs::path& input_path) {
-  std::unordered_set<std::string> in_model;
-  for (const image_t id : model.ImageIds()) in_model.insert(model.GetImage(id).name);
-  std::vector<std::string> frames;
-  for (const DatabaseImage& image : database.ReadAllImages()) {
-    if (in_model.count(image.name) == 0) frames.push_back(image.name);
-  }
-  const fs::path anchors = input_path / "anchors.txt";
-  if (fs::exists(anchors)) {
-    for (const std::string& name : ReadImageList(anchors)) {
-      if (in_model.count(name) > 0) frames.push_back(name);
-    }
-  }
-  std::sort(frames.begin(), frames.end());
-  return frames;
-}
 
 }  // namespace
 
@@ -101,9 +79,10 @@ int RunSingleImageRegister(int argc, char** argv) {
     SingleImageRegistrationSummary summary;
     {
       const Database database = Database::Open(database_path);
-      const std::vector<std::string> frames = image_list_path.empty()
-                                                  ? DefaultFrames(database, model, input_path)
-                                                  : ReadImageList(image_list_path);
+      const std::vector<std::string> frames =
+          image_list_path.empty()
+              ? DefaultFrameNames(database, model, input_path, /*require_anchor_list=*/false)
+              : ReadImageList(image_list_path);
       if (frames.empty()) ThrowError("no frames to register");
       std::map<image_t, std::vector<image_t>> retrieval;
       if (!retrieval_list_path.empty()) {
@@ -118,15 +97,7 @@ int RunSingleImageRegister(int argc, char** argv) {
           database, frames, o, &model, retrieval,
           [&](const RegistrationProgress& p) { progress.Update(p); });
     }
-    WriteReconstructionBinary(model, output.path());
-    Trajectory trajectory;
-    for (const FrameRecord& frame : summary.frames) {
-      if (frame.registered) {
-        trajectory.Add(frame.name, model.GetImage(frame.image_id).cam_from_world);
-      }
-    }
-    WriteTumTrajectory(trajectory, output.path() / "trajectory.txt");
-    WriteRegistrationLog(summary.frames, output.path() / "registration_log.csv");
+    WriteRegistrationOutputs(model, summary.frames, output.path());
     output.Commit();
     const size_t num_frames = summary.frames.size();
     LOG(INFO) << summary.num_registered << " of " << num_frames << " frames registered ("
