@@ -76,7 +76,7 @@ std::vector<float> ScoreImages(AnchorDetector::Impl& impl, const std::vector<Gre
       indices.push_back(i);
     }
     const torch::Tensor output =
-        impl.network->ForwardGrey(MakeInputBatch(impl, images, indices, /*replicate=*/false));
+        impl.network->forward(MakeInputBatch(impl, images, indices));
     const torch::Tensor values = output.contiguous();
     const float* data = values.data_ptr<float>();
     scores.insert(scores.end(), data, data + values.numel());
