@@ -239,6 +239,7 @@ int RunSequentialRegister(int argc, char** argv) {
     }
     output.Commit();
     fs::remove_all(checkpoint_path);
+    RemoveStaleTempSiblings(checkpoint_path);  // a checkpoint write a kill cut short
     const size_t num_frames = summary.frames.size();
     LOG(INFO) << summary.num_registered << " of " << num_frames << " frames registered ("
               << 100.0 * summary.num_registered / std::max<size_t>(1, num_frames) << "%), "

@@ -54,11 +54,6 @@ std::vector<std::string> ReadLines(const fs::path& path) {
   return lines;
 }
 
-namespace {
-
-// Removes FINAL.tmp-<pid>-<hex> folders beside `final_path` whose process no
-// longer exists: what a killed run (SIGKILL, power loss) left behind. Folders
-// of live processes, and names not of that form, are left alone.
 void RemoveStaleTempSiblings(const fs::path& final_path) {
   const std::string prefix = final_path.filename().string() + ".tmp-";
   fs::path parent = final_path.parent_path();
@@ -78,8 +73,6 @@ void RemoveStaleTempSiblings(const fs::path& final_path) {
     fs::remove_all(entry.path(), remove_ec);
   }
 }
-
-}  // namespace
 
 AtomicOutputDir::AtomicOutputDir(const fs::path& final_path, bool overwrite)
     : final_path_(final_path), overwrite_(overwrite) {

@@ -19,6 +19,10 @@ std::string ReadFileContents(const std::filesystem::path& path);
 // Reads the lines of a text file (without line ends); throws if unreadable.
 std::vector<std::string> ReadLines(const std::filesystem::path& path);
 
+// Removes FINAL.tmp-<pid>-<hex> folders beside `final_path` whose process no
+// longer exists (left by a killed run); folders of live processes stay.
+void RemoveStaleTempSiblings(const std::filesystem::path& final_path);
+
 // A folder written under a temporary name beside its final path and renamed
 // into place by Commit(), so readers never see a half-written output.
 // Without Commit() the temporary folder is removed on destruction; temporary
