@@ -43,7 +43,7 @@ bool AnchorDetectorOptions::Check() const {
 void SetTorchThreads(int num_threads) { at::set_num_threads(EffectiveNumThreads(num_threads)); }
 
 torch::Tensor MakeInputBatch(const AnchorDetector::Impl& impl, const std::vector<GreyImage>& images,
-                             const std::vector<size_t>& indices, bool replicate) {
+                             const std::vector<size_t>& indices) {
   const int64_t count = indices.empty() ? static_cast<int64_t>(images.size())
                                         : static_cast<int64_t>(indices.size());
   const int64_t num_pixels = static_cast<int64_t>(impl.input_width) * impl.input_height;
@@ -57,7 +57,6 @@ torch::Tensor MakeInputBatch(const AnchorDetector::Impl& impl, const std::vector
     float* out = data + n * num_pixels;
     for (int64_t i = 0; i < num_pixels; ++i) out[i] = (image.pixels[i] - impl.mean) * scale;
   }
-  if (!replicate) return batch;
   // ResNet takes three channels; the grey frame is fed to all of them.
   // Channels-last (NHWC) is the layout oneDNN's convolutions run fastest on.
   return batch.expand({count, 3, impl.input_height, impl.input_width})

@@ -23,10 +23,9 @@ struct AnchorDetector::Impl {
 void SetTorchThreads(int num_threads);
 
 // Normalised network input N x 3 x H x W from images at the input size
-// (indices select the images; empty = all); N x 1 x H x W if !replicate
-// (for AnchorNetworkImpl::ForwardGrey).
+// (indices select the images; empty = all).
 torch::Tensor MakeInputBatch(const AnchorDetector::Impl& impl, const std::vector<GreyImage>& images,
-                             const std::vector<size_t>& indices, bool replicate = true);
+                             const std::vector<size_t>& indices);
 
 // Scores in eval mode without gradients (inference mode, grey input), in
 // batches of `batch_size`.

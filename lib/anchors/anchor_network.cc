@@ -67,17 +67,6 @@ torch::Tensor AnchorNetworkImpl::forward(const torch::Tensor& input) {
   return ForwardAfterConv1(conv1_->forward(input));
 }
 
-torch::Tensor AnchorNetworkImpl::ForwardGrey(const torch::Tensor& grey) {
-  // Three identical input channels: sum_c w_c * x = (sum_c w_c) * x.
-  const torch::Tensor weight = conv1_->weight.sum(1, /*keepdim=*/true);
-  const torch::Tensor x = torch::nn::functional::conv2d(
-      grey, weight, torch::nn::functional::Conv2dFuncOptions()
-                                 .stride(conv1_->options.stride())
-                                 .padding(conv1_->options.padding()));
-  // Keep the rest channels-last: the layout oneDNN's convolutions run fastest on.
-  return ForwardAfterConv1(x.contiguous(at::MemoryFormat::ChannelsLast));
-}
-
 torch::Tensor AnchorNetworkImpl::ForwardAfterConv1(const torch::Tensor& conv1_output) {
   torch::Tensor x = max_pool_->forward(torch::relu(bn1_->forward(conv1_output)));
   x = layer2_->forward(layer1_->forward(x));

@@ -40,11 +40,6 @@ class AnchorNetworkImpl : public torch::nn::Module {
  public:
   AnchorNetworkImpl();
   torch::Tensor forward(const torch::Tensor& input);
-  // Scores of an N x 1 x H x W grey batch: equals forward() on the grey
-  // replicated to three channels up to float rounding (conv1 runs on the
-  // weights summed over its input channels, a third of its work). Unused:
-  // oneDNN ran it slower than forward() (docs/anchor_detect.md, benchmark).
-  torch::Tensor ForwardGrey(const torch::Tensor& grey);
 
  private:
   // Everything after conv1: batch norm, pooling, layer1, layer2, head.
