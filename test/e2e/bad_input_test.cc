@@ -114,43 +114,8 @@ class BadInput : public testing::Test {
                            ".num_pauses 0");
     }
     if (!Run(synthesize)) return;
-    const std::string camera_params = CameraParams(data / "ground_truth" / "cameras.txt");
-    std::ofstream reference_list(Dir() / "reference_images.txt");
-    std::ofstream frames(Dir() / "frames.txt");
-    for (const char* pass : {"db1", "db2", "query"}) {
-      std::vector<std::string> names;
-      for (const auto& entry : fs::directory_iterator(data / "images" / pass)) {
-        names.push_back(StrCat(pass, "/", entry.path().filename().string()));
-      }
-      std::sort(names.begin(), names.end());
-      for (const std::string& name : names) {
-        (std::string(pass) == "query" ? frames : reference_list) << name << '\n';
-      }
-    }
-    reference_list.close();
-    frames.close();
-    const std::string database = Quote(data / "database.db");
-    const fs::path sparse = Dir() / "sparse";
-    fs::create_directories(sparse);
-    const std::string colmap = "QT_QPA_PLATFORM=offscreen colmap ";
-    if (!Run(StrCat(colmap, "feature_extractor --database_path ", database, " --image_path ",
-                    Quote(data / "images"), " --ImageReader.single_camera_per_folder 1",
-                    " --ImageReader.camera_model SIMPLE_RADIAL --ImageReader.camera_params ",
-                    camera_params, " --SiftExtraction.use_gpu 0 --SiftExtraction.num_threads 2",
-                    " --SiftExtraction.max_num_features 1024 --SiftExtraction.first_octave -1")) ||
-        !Run(StrCat(colmap, "sequential_matcher --database_path ", database,
-                    " --SiftMatching.use_gpu 0 --SiftMatching.num_threads 2",
-                    " --SiftMatching.max_num_trials 200 --SequentialMatching.overlap 5",
-                    " --SequentialMatching.quadratic_overlap 0",
-                    " --SequentialMatching.loop_detection 0")) ||
-        !Run(StrCat(colmap, "mapper --database_path ", database, " --image_path ",
-                    Quote(data / "images"), " --image_list_path ",
-                    Quote(Dir() / "reference_images.txt"), " --output_path ", Quote(sparse),
-                    " --Mapper.num_threads 2 --Mapper.ba_refine_focal_length 0",
-                    " --Mapper.ba_refine_extra_params 0"))) {
-      return;
-    }
-    fs::rename(sparse / "0", Dir() / "reference");
+    if (!test::BuildSmallColmapReference(data, Dir(), 1024, log_)) return;
+    fs::rename(Dir() / "sparse" / "0", Dir() / "reference");
     // Anchors: the labelled query frames that see the insert point (at most 3).
     std::ofstream anchors(Dir() / "anchors.txt");
     size_t num_anchors = 0;
@@ -161,13 +126,13 @@ class BadInput : public testing::Test {
       }
     }
     anchors.close();
-    if (!Run(StrCat(Quote(CommandPath("anchor_register")), " --database_path ", database,
-                    " --reference_path ", Quote(Dir() / "reference"), " --anchor_list_path ",
+    if (!Run(StrCat(Quote(CommandPath("anchor_register")), " --database_path ",
+                    Quote(DatabasePath()), " --reference_path ", Quote(Dir() / "reference"), " --anchor_list_path ",
                     Quote(Dir() / "anchors.txt"), " --output_path ", Quote(Dir() / "augmented")))) {
       return;
     }
     fs::create_directories(Dir() / "reference_txt");
-    if (!Run(StrCat(colmap, "model_converter --input_path ", Quote(Dir() / "reference"),
+    if (!Run(StrCat("QT_QPA_PLATFORM=offscreen colmap model_converter --input_path ", Quote(Dir() / "reference"),
                     " --output_path ", Quote(Dir() / "reference_txt"), " --output_type TXT"))) {
       return;
     }
@@ -200,16 +165,6 @@ class BadInput : public testing::Test {
     const test::CommandResult result = test::RunCommand(command);
     *log_ += "$ " + command + "\n" + result.output + "\n";
     return result.exit_code == 0;
-  }
-
-  // "f,cx,cy,k" of the first camera of a COLMAP cameras.txt.
-  static std::string CameraParams(const fs::path& cameras_txt) {
-    for (const std::string& line : ReadLines(cameras_txt)) {
-      if (line.empty() || line[0] == '#') continue;
-      const std::vector<std::string> fields = SplitWhitespace(line);
-      if (fields.size() >= 8) return StrCat(fields[4], ",", fields[5], ",", fields[6], ",", fields[7]);
-    }
-    return "";
   }
 
   static const fs::path& Dir() { return dir_->path(); }

@@ -106,50 +106,9 @@ class ResumeTest : public testing::Test {
                            ".num_pauses 0");
     }
     if (!Run(synthesize)) return;
-    std::string camera_params;
-    for (const std::string& line : ReadLines(data / "ground_truth" / "cameras.txt")) {
-      const std::vector<std::string> fields = SplitWhitespace(line);
-      if (!line.empty() && line[0] != '#' && fields.size() >= 8) {
-        camera_params = StrCat(fields[4], ",", fields[5], ",", fields[6], ",", fields[7]);
-        break;
-      }
-    }
-    std::ofstream reference_list(Dir() / "reference_images.txt");
-    std::ofstream frames(Dir() / "frames.txt");
-    for (const char* pass : {"db1", "db2", "query"}) {
-      std::vector<std::string> names;
-      for (const auto& entry : fs::directory_iterator(data / "images" / pass)) {
-        names.push_back(StrCat(pass, "/", entry.path().filename().string()));
-      }
-      std::sort(names.begin(), names.end());
-      for (const std::string& name : names) {
-        (std::string(pass) == "query" ? frames : reference_list) << name << '\n';
-      }
-      if (std::string(pass) == "query") num_frames_ = names.size();
-    }
-    reference_list.close();
-    frames.close();
-    const std::string database = Quote(Database());
+    if (!test::BuildSmallColmapReference(data, Dir(), 512, log_)) return;
+    num_frames_ = ReadLines(Dir() / "frames.txt").size();
     const fs::path sparse = Dir() / "sparse";
-    fs::create_directories(sparse);
-    const std::string colmap = "QT_QPA_PLATFORM=offscreen colmap ";
-    if (!Run(StrCat(colmap, "feature_extractor --database_path ", database, " --image_path ",
-                    Quote(data / "images"), " --ImageReader.single_camera_per_folder 1",
-                    " --ImageReader.camera_model SIMPLE_RADIAL --ImageReader.camera_params ",
-                    camera_params, " --SiftExtraction.use_gpu 0 --SiftExtraction.num_threads 2",
-                    " --SiftExtraction.max_num_features 512 --SiftExtraction.first_octave -1")) ||
-        !Run(StrCat(colmap, "sequential_matcher --database_path ", database,
-                    " --SiftMatching.use_gpu 0 --SiftMatching.num_threads 2",
-                    " --SiftMatching.max_num_trials 200 --SequentialMatching.overlap 5",
-                    " --SequentialMatching.quadratic_overlap 0",
-                    " --SequentialMatching.loop_detection 0")) ||
-        !Run(StrCat(colmap, "mapper --database_path ", database, " --image_path ",
-                    Quote(data / "images"), " --image_list_path ",
-                    Quote(Dir() / "reference_images.txt"), " --output_path ", Quote(sparse),
-                    " --Mapper.num_threads 2 --Mapper.ba_refine_focal_length 0",
-                    " --Mapper.ba_refine_extra_params 0"))) {
-      return;
-    }
     // Anchors: two labelled query frames that see the insert point.
     std::ofstream anchors(Dir() / "anchors.txt");
     size_t num_anchors = 0;
@@ -160,8 +119,9 @@ class ResumeTest : public testing::Test {
       }
     }
     anchors.close();
-    if (!Run(StrCat(Quote(CommandPath("anchor_register")), " --database_path ", database,
-                    " --reference_path ", Quote(sparse / "0"), " --anchor_list_path ",
+    if (!Run(StrCat(Quote(CommandPath("anchor_register")), " --database_path ",
+                    Quote(Database()), " --reference_path ", Quote(sparse / "0"),
+                    " --anchor_list_path ",
                     Quote(Dir() / "anchors.txt"), " --output_path ", Quote(Augmented())))) {
       return;
     }

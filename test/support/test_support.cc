@@ -1,10 +1,12 @@
 #include "support/test_support.h"
 
+#include <algorithm>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <iterator>
 #include <random>
+#include <vector>
 
 #include <fcntl.h>
 #include <gtest/gtest.h>
@@ -14,6 +16,7 @@
 
 #include "util/error.h"
 #include "util/file.h"
+#include "util/string.h"
 
 namespace anchorloc::test {
 namespace fs = std::filesystem;
@@ -98,14 +101,69 @@ fs::path TestPresetDataset() {
   if (fs::exists(dataset / "COMPLETE")) return dataset;
   fs::remove_all(dataset);
   const fs::path log = fixtures / "test_preset.log";
-  const CommandResult render = RunCommand(StrCat(
-      ShellQuote(generator.string()), " --preset test --output_path ", ShellQuote(dataset.string())));
+  const CommandResult render =
+      RunCommand(StrCat(ShellQuote(generator.string()), " --preset test --output_path ",
+                        ShellQuote(dataset.string())));
   if (render.exit_code != 0) ThrowError("synthesize_inspection failed:\n", render.output);
   const CommandResult build = RunCommand(
       StrCat("bash ", ShellQuote(script.string()), " ", ShellQuote(dataset.string())));
   if (build.exit_code != 0) ThrowError("build_reference.sh failed:\n", build.output);
   std::ofstream(dataset / "COMPLETE") << "built\n";
   return dataset;
+}
+
+bool BuildSmallColmapReference(const fs::path& data, const fs::path& dir, int max_num_features,
+                               std::string* log) {
+  const auto run = [log](const std::string& command) {
+    const CommandResult result = RunCommand(command);
+    *log += "$ " + command + "\n" + result.output + "\n";
+    return result.exit_code == 0;
+  };
+  // "f,cx,cy,k" of the first camera of the ground truth.
+  std::string camera_params;
+  for (const std::string& line : ReadLines(data / "ground_truth" / "cameras.txt")) {
+    if (line.empty() || line[0] == '#') continue;
+    const std::vector<std::string> fields = SplitWhitespace(line);
+    if (fields.size() >= 8) {
+      camera_params = StrCat(fields[4], ",", fields[5], ",", fields[6], ",", fields[7]);
+      break;
+    }
+  }
+  std::ofstream reference_list(dir / "reference_images.txt");
+  std::ofstream frames(dir / "frames.txt");
+  for (const char* pass : {"db1", "db2", "query"}) {
+    std::vector<std::string> names;
+    for (const auto& entry : fs::directory_iterator(data / "images" / pass)) {
+      names.push_back(StrCat(pass, "/", entry.path().filename().string()));
+    }
+    std::sort(names.begin(), names.end());
+    for (const std::string& name : names) {
+      (std::string(pass) == "query" ? frames : reference_list) << name << '\n';
+    }
+  }
+  reference_list.close();
+  frames.close();
+  const std::string database = ShellQuote((data / "database.db").string());
+  const std::string images = ShellQuote((data / "images").string());
+  const fs::path sparse = dir / "sparse";
+  fs::create_directories(sparse);
+  const std::string colmap = "QT_QPA_PLATFORM=offscreen colmap ";
+  return run(StrCat(colmap, "feature_extractor --database_path ", database, " --image_path ",
+                    images, " --ImageReader.single_camera_per_folder 1",
+                    " --ImageReader.camera_model SIMPLE_RADIAL --ImageReader.camera_params ",
+                    camera_params, " --SiftExtraction.use_gpu 0 --SiftExtraction.num_threads 2",
+                    " --SiftExtraction.max_num_features ", max_num_features,
+                    " --SiftExtraction.first_octave -1")) &&
+         run(StrCat(colmap, "sequential_matcher --database_path ", database,
+                    " --SiftMatching.use_gpu 0 --SiftMatching.num_threads 2",
+                    " --SiftMatching.max_num_trials 200 --SequentialMatching.overlap 5",
+                    " --SequentialMatching.quadratic_overlap 0",
+                    " --SequentialMatching.loop_detection 0")) &&
+         run(StrCat(colmap, "mapper --database_path ", database, " --image_path ", images,
+                    " --image_list_path ", ShellQuote((dir / "reference_images.txt").string()),
+                    " --output_path ", ShellQuote(sparse.string()),
+                    " --Mapper.num_threads 2 --Mapper.ba_refine_focal_length 0",
+                    " --Mapper.ba_refine_extra_params 0"));
 }
 
 bool FilesIdentical(const fs::path& a, const fs::path& b) {

@@ -57,6 +57,15 @@ std::filesystem::path SourceRoot();
 // for one build. Throws anchorloc::Error with the build log on failure.
 std::filesystem::path TestPresetDataset();
 
+// A small colmap reference of a rendered inspection DATA: writes
+// DIR/reference_images.txt (db1, db2) and DIR/frames.txt (query), by name,
+// then runs colmap feature_extractor (one camera per pass at the true
+// intrinsics, `max_num_features`), sequential_matcher (overlap 5) and mapper
+// on the reference frames into DIR/sparse. Commands and output go to *log;
+// false if one fails.
+bool BuildSmallColmapReference(const std::filesystem::path& data, const std::filesystem::path& dir,
+                               int max_num_features, std::string* log);
+
 // Quotes a path for /bin/sh.
 std::string ShellQuote(const std::string& text);
 
