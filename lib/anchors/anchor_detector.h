@@ -46,9 +46,10 @@ struct AnchorDetectorOptions {
   // Augmentation: shift uniform in +-(fraction x side) pixels on each axis.
   double max_shift_fraction = 0.06;
   // Augmentation: mirror left-right and top-bottom, each with probability 0.5.
-  // Off: a mirrored borescope view is not one the camera can take
-  // (docs/anchor_detect.md).
-  bool random_flips = false;
+  // A mirrored view is not one the borescope can take, but on the cross-pass
+  // validation (train on db1, rank db2; docs/anchor_detect.md) flips ranked
+  // 30/32 anchors right against 24/32 without them.
+  bool random_flips = true;
   // Seeds the weights, the validation split, batches and augmentation.
   uint64_t random_seed = 1;
   // CPU threads for libtorch and image loading (0 = every core).

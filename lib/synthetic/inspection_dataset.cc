@@ -64,6 +64,23 @@ void SetDefaultPasses(InspectionDatasetOptions* options) {
   query.jitter_deg = 0.5;
 }
 
+// The benchmark's query (--preset default) is the hard one the method exists
+// for. It looks up at the dome (pitch 52 deg), where the identical swirlers
+// fill the view and a single frame fits the wrong sector as well as its own,
+// and it stops three times to turn 120 deg aside while tilting down to near
+// the horizontal, and back: a pan wider than the 90 deg field of view that also
+// leaves the dome overhead, without parallax, so no point of the new view can
+// be triangulated from the query alone. The test preset keeps the milder
+// query of SetDefaultPasses: its 80-frame passes are for exercising the chain
+// in CI, not for making it fail.
+void SetHardQuery(InspectionPassOptions* query) {
+  query->pitch_deg = 52.0;
+  query->pause_duration_s = 3.0;
+  query->pause_look_deg = 120.0;
+  query->pause_pitch_deg = -50.0;
+  query->jitter_mm = 0.1;  // half the hand shake, so that a stop is nearly a pure rotation
+}
+
 void SetRenderDefaults(RenderOptions* render) {
   render->supersampling = 2;
   render->light_power = 1.0;
@@ -104,7 +121,10 @@ InspectionDatasetOptions InspectionPreset(const std::string& name) {
   InspectionDatasetOptions options;
   SetDefaultPasses(&options);
   SetRenderDefaults(&options.render);
-  if (name == "default") return options;
+  if (name == "default") {
+    SetHardQuery(&options.query);
+    return options;
+  }
   if (name == "test") {
     options.width = 320;
     options.height = 240;

@@ -36,6 +36,7 @@ void AddPass(const std::string& section, InspectionPassOptions* pass,
   add("num_pauses", &pass->num_pauses, "stops during which the probe only looks around");
   add("pause_duration_s", &pass->pause_duration_s, "length of each stop (s)");
   add("pause_look_deg", &pass->pause_look_deg, "yaw turn during each stop (deg)");
+  add("pause_pitch_deg", &pass->pause_pitch_deg, "pitch change during each stop (deg)");
   add("jitter_mm", &pass->jitter_mm, "hand jitter amplitude (mm)");
   add("jitter_deg", &pass->jitter_deg, "hand jitter amplitude (deg)");
   add("jitter_hz", &pass->jitter_hz, "hand jitter frequency (Hz)");

@@ -73,25 +73,30 @@ class PassPath {
   }
 
   Rigid3d CamFromWorld(double t) const {
-    double s = Progress(t);
-    if (options_.out_and_back != 0) s = 1.0 - std::abs(1.0 - 2.0 * s);
+    const double progress = Progress(t);
+    const double s = options_.out_and_back != 0 ? 1.0 - std::abs(1.0 - 2.0 * progress) : progress;
     const double angle = (options_.start_angle_deg + options_.sweep_deg * s) * kDegree;
     const Eigen::Vector3d radial(std::cos(angle), std::sin(angle), 0.0);
     const Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();
     const Eigen::Vector3d travel =
         (options_.sweep_deg >= 0.0 ? 1.0 : -1.0) * axis.cross(radial);  // ring tangent
-    const double radius = options_.radius_mm + options_.radius_wobble_mm * radius_noise_(t);
-    const double height = options_.height_mm + options_.height_wobble_mm * height_noise_(t);
+    // The offsets wander with the distance travelled, not with time: during
+    // a stop the probe turns but its tip stays where it is.
+    const double travel_s = progress * duration_s_;
+    const double radius = options_.radius_mm + options_.radius_wobble_mm * radius_noise_(travel_s);
+    const double height = options_.height_mm + options_.height_wobble_mm * height_noise_(travel_s);
     const Eigen::Vector3d jitter(jitter_[0](t), jitter_[1](t), jitter_[2](t));
     const Eigen::Vector3d eye =
         radius * radial + height * axis + options_.jitter_mm * jitter;
     double look = 0.0;
+    double tilt = 0.0;
     for (size_t k = 0; k < pause_times_.size(); ++k) {
-      // Inside a stop the probe turns to one side and back once.
+      // Inside a stop the probe turns to one side (and tilts) and back once.
       const double local = (t - pause_times_[k]) / options_.pause_duration_s + 0.5;
       if (local > 0.0 && local < 1.0) {
-        look += pause_sides_[k] * options_.pause_look_deg * std::sin(M_PI * local) *
-                std::sin(M_PI * local);
+        const double turn = std::sin(M_PI * local) * std::sin(M_PI * local);
+        look += pause_sides_[k] * options_.pause_look_deg * turn;
+        tilt += options_.pause_pitch_deg * turn;
       }
     }
     look += options_.initial_yaw_offset_deg *
@@ -99,7 +104,7 @@ class PassPath {
     const double yaw = (options_.yaw_deg + options_.yaw_wobble_deg * yaw_noise_(t) + look +
                         options_.jitter_deg * jitter_[3](t)) *
                        kDegree;
-    const double pitch = (options_.pitch_deg + options_.pitch_wobble_deg * pitch_noise_(t) +
+    const double pitch = (options_.pitch_deg + options_.pitch_wobble_deg * pitch_noise_(t) + tilt +
                           options_.jitter_deg * jitter_[4](t)) *
                          kDegree;
     const double roll =
@@ -174,6 +179,7 @@ double DistanceToSegment(const Eigen::Vector3d& point, const Eigen::Vector3d& a,
 bool InspectionPassOptions::Check() const {
   return num_frames >= 1 && frame_rate_hz > 0.0 && (out_and_back == 0 || out_and_back == 1) && radius_wobble_mm >= 0.0 &&
          height_wobble_mm >= 0.0 && wobble_cycles >= 0.0 && std::abs(pitch_deg) < 75.0 &&
+         std::abs(pitch_deg + pause_pitch_deg) < 75.0 &&
          speed_variation >= 0.0 && speed_variation < 1.0 && num_pauses >= 0 &&
          pause_duration_s > 0.0 && initial_turn_s > 0.0 && jitter_mm >= 0.0 && jitter_deg >= 0.0 && jitter_hz > 0.0 &&
          exposure_s >= 0.0 && exposure_samples >= 1 && exposure_samples <= 16 &&

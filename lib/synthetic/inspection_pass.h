@@ -44,11 +44,13 @@ struct InspectionPassOptions {
   double initial_turn_s = 3.0;
   // Speed: relative variation in [0, 1) about the mean; num_pauses stops,
   // each pause_duration_s long, during which the probe turns pause_look_deg
-  // to one side and back (looking around without moving).
+  // (yaw) to one side and tilts by pause_pitch_deg, and back (looking around
+  // without moving).
   double speed_variation = 0.15;
   int num_pauses = 0;
   double pause_duration_s = 2.0;
   double pause_look_deg = 40.0;
+  double pause_pitch_deg = 0.0;
   // Hand jitter: amplitudes (mm, deg) of smooth noise at about jitter_hz.
   double jitter_mm = 0.05;
   double jitter_deg = 0.1;

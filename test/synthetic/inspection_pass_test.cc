@@ -1,5 +1,6 @@
 #include "synthetic/inspection_pass.h"
 
+#include <algorithm>
 #include <cmath>
 
 #include <gtest/gtest.h>
@@ -76,6 +77,54 @@ TEST(InspectionPass, OutAndBackReturnsAndPausesStop) {
   // Two stops of 1 s at 30 Hz: about 60 frames that do not travel.
   EXPECT_GT(num_still, 40);
   EXPECT_LT(num_still, 90);
+}
+
+// Elevation of the optical axis above the ring plane (deg).
+double ViewPitchDeg(const Rigid3d& cam_from_world) {
+  const Eigen::Vector3d forward = cam_from_world.rotation.inverse() * Eigen::Vector3d::UnitZ();
+  return std::asin(forward.z()) / kDegree;
+}
+
+TEST(InspectionPass, StopTurnsAndTiltsWithoutMoving) {
+  InspectionPassOptions options;
+  options.num_frames = 301;  // 10 s at 30 Hz; the one stop is at 5 +- 1 s
+  options.sweep_deg = 60.0;
+  options.pitch_deg = 40.0;
+  options.pitch_wobble_deg = options.yaw_wobble_deg = options.roll_wobble_deg = 0.0;
+  options.jitter_mm = options.jitter_deg = 0.0;
+  options.num_pauses = 1;
+  options.pause_duration_s = 3.0;
+  options.pause_look_deg = 120.0;
+  options.pause_pitch_deg = -40.0;
+  const std::vector<SyntheticFrame> frames = MakeInspectionPass("query", options, CombustorOptions());
+  // The frame that looks lowest is the middle of the stop.
+  size_t lowest = 0;
+  for (size_t k = 0; k < frames.size(); ++k) {
+    if (ViewPitchDeg(frames[k].cam_from_world) < ViewPitchDeg(frames[lowest].cam_from_world)) {
+      lowest = k;
+    }
+  }
+  ASSERT_GT(lowest, 45u);
+  ASSERT_LT(lowest + 45, frames.size());
+  // Turn and tilt peak together at the middle (sampled at 30 Hz: within 0.1 deg).
+  EXPECT_NEAR(ViewPitchDeg(frames[lowest].cam_from_world), 0.0, 0.1);
+  const auto axis = [&](size_t k) {
+    return (frames[k].cam_from_world.rotation.inverse() * Eigen::Vector3d::UnitZ()).normalized();
+  };
+  const auto horizontal = [](Eigen::Vector3d v) { return Eigen::Vector3d(v.x(), v.y(), 0.0).normalized(); };
+  // 1.5 s before, the probe still looks up at 40 deg; the horizontal part of
+  // its view turned by 120 deg, less the ring angle travelled meanwhile (none).
+  const size_t before = lowest - 45;
+  EXPECT_NEAR(ViewPitchDeg(frames[before].cam_from_world), 40.0, 0.5);
+  const double turn_deg =
+      std::acos(std::clamp(horizontal(axis(before)).dot(horizontal(axis(lowest))), -1.0, 1.0)) / kDegree;
+  EXPECT_NEAR(turn_deg, 120.0, 1.0);
+  // The camera centre stays put during the stop (the speed ramps down to
+  // zero before it starts).
+  for (size_t k = lowest - 44; k <= lowest + 44; ++k) {
+    EXPECT_LT((ProjectionCenter(frames[k].cam_from_world) -
+               ProjectionCenter(frames[lowest].cam_from_world)).norm(), 1e-6);
+  }
 }
 
 TEST(InspectionPass, RefusesCamerasInsideWallsOrTube) {
