@@ -1,5 +1,6 @@
 #include "exe/option_manager.h"
 
+#include <cmath>
 #include <iostream>
 #include <sstream>
 
@@ -16,6 +17,18 @@ namespace {
 // The shortest decimal text that reads back as `value` (0.9999, not
 // 0.99990000000000001), so -h shows defaults as they were written.
 std::string ShortestText(double value) {
+  // Plain decimals where they are exact enough ("50", "0.004"), as a user
+  // would type them; exponents only for the very small or large.
+  const double magnitude = std::abs(value);
+  if (value == 0.0 || (magnitude >= 1e-4 && magnitude < 1e15)) {
+    for (int decimals = 0; decimals < 17; ++decimals) {
+      std::ostringstream text;
+      text << std::fixed;
+      text.precision(decimals);
+      text << value;
+      if (std::stod(text.str()) == value) return text.str();
+    }
+  }
   for (int precision = 1; precision < 17; ++precision) {
     std::ostringstream text;
     text.precision(precision);

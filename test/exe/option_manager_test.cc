@@ -66,6 +66,23 @@ TEST(OptionManager, HelpListsDefaults) {
   EXPECT_NE(help.find("(=0.9999)"), std::string::npos) << help;
 }
 
+TEST(OptionManager, HelpPrintsDecimalsWithoutExponents) {
+  double angle = -50.0, fraction = 0.004, tiny = 1e-9, third = 1.0 / 3.0;
+  OptionManager manager("example", "usage");
+  manager.AddDefault("Example.angle_deg", &angle, "deg");
+  manager.AddDefault("Example.fraction", &fraction, "share");
+  manager.AddDefault("Example.tolerance", &tiny, "tolerance");
+  manager.AddDefault("Example.third", &third, "a third");
+  const char* argv[] = {"example", "-h"};
+  testing::internal::CaptureStdout();
+  EXPECT_EQ(manager.Parse(2, argv), ParseStatus::kHelpPrinted);
+  const std::string help = testing::internal::GetCapturedStdout();
+  EXPECT_NE(help.find("(=-50)"), std::string::npos) << help;
+  EXPECT_NE(help.find("(=0.004)"), std::string::npos) << help;
+  EXPECT_NE(help.find("(=1e-09)"), std::string::npos) << help;
+  EXPECT_NE(help.find("(=0.3333333333333333)"), std::string::npos) << help;
+}
+
 TEST(RunGuarded, ErrorsBecomeNonZeroExit) {
   EXPECT_EQ(RunGuarded("t", [] { return 0; }), 0);
   EXPECT_NE(RunGuarded("t", []() -> int { ThrowError("images.bin: bad"); }), 0);
