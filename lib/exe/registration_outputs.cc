@@ -8,6 +8,7 @@
 #include "scene/reconstruction_io.h"
 #include "util/error.h"
 #include "util/file.h"
+#include "util/string.h"
 
 namespace anchorloc {
 
@@ -36,6 +37,24 @@ std::vector<std::string> DefaultFrameNames(const Database& database, const Recon
   }
   std::sort(frames.begin(), frames.end());
   return frames;
+}
+
+std::vector<std::string> ReadFrameList(const std::filesystem::path& list_path,
+                                       const Database& database) {
+  std::vector<std::string> names = ReadImageList(list_path);
+  if (names.empty()) ThrowError(list_path.string(), ": the image list is empty");
+  std::unordered_set<std::string> in_database;
+  for (const DatabaseImage& image : database.ReadAllImages()) in_database.insert(image.name);
+  for (const std::string& name : names) {
+    if (in_database.count(name) != 0) continue;
+    // ReadImageList drops blank and comment lines; find the line again.
+    const std::vector<std::string> lines = ReadLines(list_path);
+    size_t line = 0;
+    while (line < lines.size() && StringTrim(lines[line]) != name) ++line;
+    ThrowError(list_path.string(), ": line ", line + 1, ": frame '", name, "' is not an image of ",
+               database.path().string());
+  }
+  return names;
 }
 
 void WriteRegistrationOutputs(const Reconstruction& model, const std::vector<FrameRecord>& frames,

@@ -21,6 +21,11 @@ std::vector<std::string> DefaultFrameNames(const Database& database, const Recon
                                            const std::filesystem::path& input_path,
                                            bool require_anchor_list);
 
+// Reads --image_list_path and throws, naming the list, its line and the
+// database, at the first frame the database lacks.
+std::vector<std::string> ReadFrameList(const std::filesystem::path& list_path,
+                                       const Database& database);
+
 // Writes the model (COLMAP binary), trajectory.txt (TUM, registered frames in
 // frame order) and registration_log.csv into `folder`.
 void WriteRegistrationOutputs(const Reconstruction& model, const std::vector<FrameRecord>& frames,

@@ -199,11 +199,8 @@ int RunSequentialRegister(int argc, char** argv) {
       const std::vector<std::string> frames =
           image_list_path.empty()
               ? DefaultFrameNames(database, model, input_path, /*require_anchor_list=*/true)
-              : ReadImageList(image_list_path);
-      if (frames.empty()) {
-        ThrowError(image_list_path.empty() ? std::string("no frames to register")
-                                           : image_list_path + ": the image list is empty");
-      }
+              : ReadFrameList(image_list_path, database);
+      if (frames.empty()) ThrowError("no frames to register");
       std::unique_ptr<RegistrationState> resume_state;
       if (resume && fs::exists(checkpoint_path)) {
         resume_state =

@@ -82,7 +82,7 @@ int RunSingleImageRegister(int argc, char** argv) {
       const std::vector<std::string> frames =
           image_list_path.empty()
               ? DefaultFrameNames(database, model, input_path, /*require_anchor_list=*/false)
-              : ReadImageList(image_list_path);
+              : ReadFrameList(image_list_path, database);
       if (frames.empty()) ThrowError("no frames to register");
       std::map<image_t, std::vector<image_t>> retrieval;
       if (!retrieval_list_path.empty()) {

@@ -507,10 +507,13 @@ TEST_F(BadInput, AnchorTheDatabaseLacks) {
 
 TEST_F(BadInput, FrameTheDatabaseLacks) {
   const fs::path frames = case_dir_ / "frames.txt";
-  WriteText(frames, ReadFileContents(Dir() / "frames.txt") + "query/no_such_frame.png\n");
-  ExpectSequentialRegisterRefused(
-      "frame 'query/no_such_frame.png' is not an image of " + DatabasePath().string(),
-      DatabasePath(), Dir() / "augmented", frames);
+  const std::string listed = ReadFileContents(Dir() / "frames.txt");
+  WriteText(frames, listed + "query/no_such_frame.png\n");
+  const size_t line = std::count(listed.begin(), listed.end(), '\n') + 1;
+  ExpectSequentialRegisterRefused(frames.string() + ": line " + std::to_string(line) +
+                                      ": frame 'query/no_such_frame.png' is not an image of " +
+                                      DatabasePath().string(),
+                                  DatabasePath(), Dir() / "augmented", frames);
 }
 
 TEST_F(BadInput, AnchorsWithZeroFeatures) {
