@@ -161,11 +161,7 @@ class BadInput : public testing::Test {
     fs::create_directories(case_dir_);
   }
 
-  static bool Run(const std::string& command) {
-    const test::CommandResult result = test::RunCommand(command);
-    *log_ += "$ " + command + "\n" + result.output + "\n";
-    return result.exit_code == 0;
-  }
+  static bool Run(const std::string& command) { return test::RunLogged(command, log_); }
 
   static const fs::path& Dir() { return dir_->path(); }
   static fs::path Data() { return Dir() / "data"; }

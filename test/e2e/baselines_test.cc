@@ -91,11 +91,7 @@ class Baselines : public testing::Test {
                   Quote(output));
   }
 
-  static bool Run(const std::string& command) {
-    const test::CommandResult result = RunCommand(command);
-    *log_ += "$ " + command + "\n" + result.output + "\n";
-    return result.exit_code == 0;
-  }
+  static bool Run(const std::string& command) { return test::RunLogged(command, log_); }
 
   void SetUp() override { ASSERT_TRUE(chain_ok_) << "the dataset could not be built:\n" << *log_; }
 

@@ -151,11 +151,7 @@ class RegistrationChain : public testing::Test {
     delete data_;
   }
 
-  static bool Run(const std::string& command) {
-    const test::CommandResult result = RunCommand(command);
-    *log_ += "$ " + command + "\n" + result.output + "\n";
-    return result.exit_code == 0;
-  }
+  static bool Run(const std::string& command) { return test::RunLogged(command, log_); }
 
   void SetUp() override { ASSERT_TRUE(chain_ok_) << "the chain failed:\n" << *log_; }
 

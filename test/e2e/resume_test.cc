@@ -141,11 +141,7 @@ class ResumeTest : public testing::Test {
 
   void SetUp() override { ASSERT_TRUE(setup_ok_) << "building the inputs failed:\n" << *log_; }
 
-  static bool Run(const std::string& command) {
-    const test::CommandResult result = test::RunCommand(command);
-    *log_ += "$ " + command + "\n" + result.output + "\n";
-    return result.exit_code == 0;
-  }
+  static bool Run(const std::string& command) { return test::RunLogged(command, log_); }
 
   static std::string Join(const std::vector<std::string>& parts, const std::string& glue) {
     std::string joined;

@@ -49,6 +49,12 @@ CommandResult RunCommand(const std::string& command) {
   return result;
 }
 
+bool RunLogged(const std::string& command, std::string* log) {
+  const CommandResult result = RunCommand(command);
+  *log += "$ " + command + "\n" + result.output + "\n";
+  return result.exit_code == 0;
+}
+
 CommandResult RunColmap(const std::string& arguments) {
   return RunCommand("QT_QPA_PLATFORM=offscreen colmap " + arguments);
 }

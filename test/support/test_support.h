@@ -33,6 +33,10 @@ struct CommandResult {
 // Runs `command` through /bin/sh, capturing its output.
 CommandResult RunCommand(const std::string& command);
 
+// Runs `command` (RunCommand), appends "$ command", its output and a blank
+// line to `log`; true if it exited 0.
+bool RunLogged(const std::string& command, std::string* log);
+
 // Runs `colmap <arguments>` headless (QT_QPA_PLATFORM=offscreen); on failure
 // the returned output holds colmap's log.
 CommandResult RunColmap(const std::string& arguments);
