@@ -70,7 +70,9 @@ void SetDefaultPasses(InspectionDatasetOptions* options) {
 // and it stops three times to turn 120 deg aside while tilting down to near
 // the horizontal, and back: a pan wider than the 90 deg field of view that also
 // leaves the dome overhead, without parallax, so no point of the new view can
-// be triangulated from the query alone. The test preset keeps the milder
+// be triangulated from the query alone. At its first and last 3 s it tilts
+// down to look at the port (pitch 12 deg at either end), so that its anchors
+// see the insert point and not only the dome. The test preset keeps the milder
 // query of SetDefaultPasses: its 80-frame passes are for exercising the chain
 // in CI, not for making it fail.
 void SetHardQuery(InspectionPassOptions* query) {
@@ -78,6 +80,7 @@ void SetHardQuery(InspectionPassOptions* query) {
   query->pause_duration_s = 3.0;
   query->pause_look_deg = 120.0;
   query->pause_pitch_deg = -50.0;
+  query->port_pitch_offset_deg = -40.0;
   query->jitter_mm = 0.1;  // half the hand shake, so that a stop is nearly a pure rotation
 }
 

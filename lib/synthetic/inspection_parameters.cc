@@ -32,6 +32,8 @@ void AddPass(const std::string& section, InspectionPassOptions* pass,
   add("roll_wobble_deg", &pass->roll_wobble_deg, "slow roll amplitude (deg)");
   add("initial_yaw_offset_deg", &pass->initial_yaw_offset_deg, "yaw offset at the first frame (deg), fading out");
   add("initial_turn_s", &pass->initial_turn_s, "time over which the initial yaw offset fades (s)");
+  add("port_pitch_offset_deg", &pass->port_pitch_offset_deg,
+      "pitch offset at the first and last frame (deg), fading over initial_turn_s");
   add("speed_variation", &pass->speed_variation, "relative speed variation, in [0, 1)");
   add("num_pauses", &pass->num_pauses, "stops during which the probe only looks around");
   add("pause_duration_s", &pass->pause_duration_s, "length of each stop (s)");

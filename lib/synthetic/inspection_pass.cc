@@ -104,6 +104,9 @@ class PassPath {
     const double yaw = (options_.yaw_deg + options_.yaw_wobble_deg * yaw_noise_(t) + look +
                         options_.jitter_deg * jitter_[3](t)) *
                        kDegree;
+    tilt += options_.port_pitch_offset_deg *
+            (SmoothStep(1.0 - std::max(0.0, t) / options_.initial_turn_s) +
+             SmoothStep(1.0 - std::max(0.0, duration_s_ - t) / options_.initial_turn_s));
     const double pitch = (options_.pitch_deg + options_.pitch_wobble_deg * pitch_noise_(t) + tilt +
                           options_.jitter_deg * jitter_[4](t)) *
                          kDegree;
@@ -180,6 +183,7 @@ bool InspectionPassOptions::Check() const {
   return num_frames >= 1 && frame_rate_hz > 0.0 && (out_and_back == 0 || out_and_back == 1) && radius_wobble_mm >= 0.0 &&
          height_wobble_mm >= 0.0 && wobble_cycles >= 0.0 && std::abs(pitch_deg) < 75.0 &&
          std::abs(pitch_deg + pause_pitch_deg) < 75.0 &&
+         std::abs(pitch_deg + port_pitch_offset_deg) < 75.0 &&
          speed_variation >= 0.0 && speed_variation < 1.0 && num_pauses >= 0 &&
          pause_duration_s > 0.0 && initial_turn_s > 0.0 && jitter_mm >= 0.0 && jitter_deg >= 0.0 && jitter_hz > 0.0 &&
          exposure_s >= 0.0 && exposure_samples >= 1 && exposure_samples <= 16 &&

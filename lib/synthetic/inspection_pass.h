@@ -42,6 +42,10 @@ struct InspectionPassOptions {
   // initial_turn_s: the probe first looks at the port it came in by.
   double initial_yaw_offset_deg = 0.0;
   double initial_turn_s = 3.0;
+  // A pitch offset (deg) at the first and the last frame that fades out over
+  // initial_turn_s from each end: the probe looks down at the port as it
+  // enters and again before it leaves.
+  double port_pitch_offset_deg = 0.0;
   // Speed: relative variation in [0, 1) about the mean; num_pauses stops,
   // each pause_duration_s long, during which the probe turns pause_look_deg
   // (yaw) to one side and tilts by pause_pitch_deg, and back (looking around

@@ -127,6 +127,24 @@ TEST(InspectionPass, StopTurnsAndTiltsWithoutMoving) {
   }
 }
 
+TEST(InspectionPass, PortPitchOffsetTiltsBothEndsOnly) {
+  InspectionPassOptions options;
+  options.num_frames = 301;  // 10 s at 30 Hz
+  options.pitch_deg = 50.0;
+  options.pitch_wobble_deg = 0.0;
+  options.jitter_deg = 0.0;
+  options.initial_turn_s = 3.0;
+  options.port_pitch_offset_deg = -40.0;
+  const std::vector<SyntheticFrame> frames = MakeInspectionPass("query", options, CombustorOptions());
+  // Full offset at the first and the last frame, none from 3 s in to 3 s
+  // before the end (exact: the fade is a smoothstep that reaches 0).
+  EXPECT_NEAR(ViewPitchDeg(frames.front().cam_from_world), 10.0, 1e-6);
+  EXPECT_NEAR(ViewPitchDeg(frames.back().cam_from_world), 10.0, 1e-6);
+  for (size_t k = 90; k <= 210; ++k) {
+    EXPECT_NEAR(ViewPitchDeg(frames[k].cam_from_world), 50.0, 1e-6) << "frame " << k;
+  }
+}
+
 TEST(InspectionPass, RefusesCamerasInsideWallsOrTube) {
   InspectionPassOptions options;
   options.num_frames = 50;
