@@ -160,6 +160,12 @@ int RunSequentialRegister(int argc, char** argv) {
     m.AddDefault(s + "final_ba_max_iterations", &o.final_ba_max_iterations,
                  "iterations of the final adjustment");
     internal::AddBundleOptions("SequentialRegistration", &o.bundle, &extras, &m);
+    m.AddDefault(s + "anchors_yield_to_tracking", &o.anchors_yield_to_tracking,
+                 "an anchor far from the pose tracking finds for it gives way to tracking");
+    m.AddDefault(s + "anchor_yield_rotation_deg", &o.anchor_yield_rotation_deg,
+                 "... far: rotation beyond this, degrees");
+    m.AddDefault(s + "anchor_yield_distance_depth_ratio", &o.anchor_yield_distance_depth_ratio,
+                 "... or centre distance beyond this fraction of the median scene depth");
     m.AddDefault(s + "backward_pass", &o.backward_pass,
                  "register frames before the earliest anchor backwards");
     m.AddDefault(s + "retry_failed", &o.retry_failed, "retry each failed frame once");

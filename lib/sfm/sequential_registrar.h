@@ -54,6 +54,8 @@ class SequentialRegistrar {
   void MaybeCheckpoint();
   bool RegisterFrame(size_t index, Mode mode, RegistrationMethod method);
   void CheckAnchor(size_t index);
+  // Replaces an anchor's pose and links by the tracked attempt's.
+  void YieldAnchorToTracking(size_t index, Attempt* attempt);
   void RetryPending(size_t current, bool all);
   void Commit(size_t index, Attempt* attempt);
   void LocalBundleAdjustment();

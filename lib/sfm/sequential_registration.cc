@@ -24,7 +24,8 @@ bool SequentialRegistrationOptions::Check() const {
          local_ba_window >= 1 && local_ba_max_iterations >= 1 && final_ba_max_iterations >= 1 &&
          bundle.Check() && retry_delay >= 1 && max_consecutive_failures >= 1 &&
          relocalization_min_num_inliers >= 3 && feature_cache_size >= 1 &&
-         checkpoint_interval >= 0;
+         checkpoint_interval >= 0 && anchor_yield_rotation_deg > 0 &&
+         anchor_yield_distance_depth_ratio > 0;
 }
 
 const char* RegistrationMethodName(RegistrationMethod method) {
@@ -299,9 +300,22 @@ void SequentialRegistrar::CheckAnchor(size_t index) {
   if (attempt.success) {
     record.anchor_jump = CenterDistance(attempt.estimate.cam_from_world, anchor_pose);
     record.anchor_jump_deg = RotationDifferenceDeg(attempt.estimate.cam_from_world, anchor_pose);
-    LOG(INFO) << "anchor " << record.name << " reached by tracking: the tracked pose is "
-              << *record.anchor_jump << " (model units) and " << *record.anchor_jump_deg
-              << " deg from the anchor's; tracking continues from the anchor";
+    const double depth = MedianPointDepth(*model_, record.image_id);
+    const bool far = *record.anchor_jump_deg > options_.anchor_yield_rotation_deg ||
+                     (depth > 0.0 &&
+                      *record.anchor_jump > options_.anchor_yield_distance_depth_ratio * depth);
+    if (far && options_.anchors_yield_to_tracking) {
+      LOG(WARNING) << "anchor " << record.name << " reached by tracking: the tracked pose is "
+                   << *record.anchor_jump << " (model units) and " << *record.anchor_jump_deg
+                   << " deg from the anchor's, beyond the bounds; the anchor is taken for a "
+                      "repeated part and tracking's pose replaces it";
+      YieldAnchorToTracking(index, &attempt);
+      record.method = direction_ > 0 ? RegistrationMethod::kForward : RegistrationMethod::kBackward;
+    } else {
+      LOG(INFO) << "anchor " << record.name << " reached by tracking: the tracked pose is "
+                << *record.anchor_jump << " (model units) and " << *record.anchor_jump_deg
+                << " deg from the anchor's; tracking continues from the anchor";
+    }
   } else {
     LOG(INFO) << "anchor " << record.name << " reached, but tracking found no pose for it";
   }
@@ -311,6 +325,31 @@ void SequentialRegistrar::CheckAnchor(size_t index) {
   record.time_ms = timer.ElapsedMilliseconds();
   ++num_done_;
   ReportProgress();
+}
+
+void SequentialRegistrar::YieldAnchorToTracking(size_t index, Attempt* attempt) {
+  const image_t image_id = frames_[index].image.image_id;
+  Image& image = model_->GetImage(image_id);
+  // Unlink the anchor; points it leaves with fewer than two observations go
+  // (never a reference point: the reference's tracks have two or more).
+  std::vector<point3D_t> unlinked;
+  for (point2D_t idx = 0; idx < image.points2D.size(); ++idx) {
+    if (!image.points2D[idx].HasPoint3D()) continue;
+    unlinked.push_back(image.points2D[idx].point3D_id);
+    model_->DeleteObservation(image_id, idx);
+  }
+  for (const point3D_t point3D_id : unlinked) {
+    if (model_->ExistsPoint3D(point3D_id) && model_->GetPoint3D(point3D_id).track.size() < 2) {
+      model_->DeletePoint3D(point3D_id);
+    }
+  }
+  image.cam_from_world = attempt->estimate.cam_from_world;
+  std::vector<char> inliers = attempt->estimate.inlier_mask;
+  for (size_t i = 0; i < inliers.size(); ++i) {
+    if (inliers[i] && !model_->ExistsPoint3D(attempt->correspondences[i].point3D_id)) inliers[i] = 0;
+  }
+  LinkPoseInliers(model_, image_id, attempt->correspondences, inliers);
+  frames_[index].scene_depth = MedianPointDepth(*model_, image_id);
 }
 
 void SequentialRegistrar::RetryPending(size_t current, bool all) {

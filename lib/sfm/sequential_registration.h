@@ -78,6 +78,13 @@ struct SequentialRegistrationOptions {
   RegistrationBundleOptions bundle;
 
   // Beyond the paper.
+  // An anchor whose pose is farther from the pose tracking finds for it than
+  // these bounds (degrees; centre distance over the median depth of the
+  // frame's points) is taken for a repeated part and gives way to tracking:
+  // its observations are unlinked and the tracked pose's inliers linked.
+  bool anchors_yield_to_tracking = true;
+  double anchor_yield_rotation_deg = 10.0;
+  double anchor_yield_distance_depth_ratio = 0.5;
   bool backward_pass = true;      // frames before the earliest anchor
   bool retry_failed = true;       // retry a failed frame once
   int retry_delay = 5;            // ... after this many later frames

@@ -167,6 +167,40 @@ TEST_F(RingRegistration, SequentialRegistersForwardBackwardAndChecksDrift) {
   EXPECT_GT(summary.num_local_bundle_adjustments, 0u);
 }
 
+TEST_F(RingRegistration, AnchorAtARepeatedPartGivesWayToTracking) {
+  const Database database = Database::Open(*dir_ / "database.db");
+  Reconstruction model = WithAnchors(database, {10, 60});
+  // Anchor 60 misplaced by one repeated copy: the pose turned 18 deg about
+  // the ring axis (47 mm away), as anchor_register does when a repeated part
+  // outvotes the truth.
+  const Rigid3d turn(Eigen::Quaterniond(Eigen::AngleAxisd(18.0 * M_PI / 180.0,
+                                                          Eigen::Vector3d::UnitZ())),
+                     Eigen::Vector3d::Zero());
+  Image& anchor = model.GetImage(model.FindImageWithName(scene_->query_names[60])->image_id);
+  anchor.cam_from_world = anchor.cam_from_world * turn;
+  ASSERT_GT(CenterDistance(anchor.cam_from_world, scene_->truth.at(scene_->query_names[60])), 40.0);
+  const SequentialRegistrationSummary summary =
+      RegisterSequence(database, scene_->query_names, SequentialRegistrationOptions(), &model);
+  const FrameRecord& record = summary.frames[60];
+  ASSERT_TRUE(record.anchor_jump_deg.has_value());
+  EXPECT_NEAR(*record.anchor_jump_deg, 18.0, 0.5);  // the plant, less drift
+  EXPECT_EQ(record.method, RegistrationMethod::kForward);  // its pose is tracking's now
+  const Errors errors = PositionErrors(*scene_, model, scene_->query_names);
+  EXPECT_GE(errors.num_registered, scene_->query_names.size() * 95 / 100);
+  EXPECT_LT(errors.max, 1.0);  // mm: frame 60 and every frame after it at the truth
+  ExpectReferenceBitIdentical(scene_->reference, model);
+  model.CheckConsistency("registered model");
+
+  // Switched off, the misplaced anchor stays and takes the frames after it along.
+  Reconstruction kept = WithAnchors(database, {10, 60});
+  Image& kept_anchor = kept.GetImage(kept.FindImageWithName(scene_->query_names[60])->image_id);
+  kept_anchor.cam_from_world = kept_anchor.cam_from_world * turn;
+  SequentialRegistrationOptions options;
+  options.anchors_yield_to_tracking = false;
+  RegisterSequence(database, scene_->query_names, options, &kept);
+  EXPECT_GT(PositionErrors(*scene_, kept, {scene_->query_names[61]}).max, 10.0);
+}
+
 // Anchor 0 registered into a fresh copy of the scene's reference.
 Reconstruction AnchorFirstFrame(const test::RingScene& scene, const Database& database) {
   Reconstruction model = scene.reference;
