@@ -304,7 +304,9 @@ void SequentialRegistrar::CheckAnchor(size_t index) {
     const bool far = *record.anchor_jump_deg > options_.anchor_yield_rotation_deg ||
                      (depth > 0.0 &&
                       *record.anchor_jump > options_.anchor_yield_distance_depth_ratio * depth);
-    if (far && options_.anchors_yield_to_tracking) {
+    // After a relocalisation tracking may sit on a repeated part itself;
+    // then the anchor is the one to trust.
+    if (far && options_.anchors_yield_to_tracking && !RelocalizedSinceKeptAnchor(index)) {
       LOG(WARNING) << "anchor " << record.name << " reached by tracking: the tracked pose is "
                    << *record.anchor_jump << " (model units) and " << *record.anchor_jump_deg
                    << " deg from the anchor's, beyond the bounds; the anchor is taken for a "
@@ -325,6 +327,16 @@ void SequentialRegistrar::CheckAnchor(size_t index) {
   record.time_ms = timer.ElapsedMilliseconds();
   ++num_done_;
   ReportProgress();
+}
+
+bool SequentialRegistrar::RelocalizedSinceKeptAnchor(size_t index) const {
+  for (long k = static_cast<long>(index) - direction_;
+       k >= 0 && k < static_cast<long>(frames_.size()); k -= direction_) {
+    const FrameRecord& record = frames_[k].record;
+    if (frames_[k].anchor && record.method == RegistrationMethod::kAnchor) return false;
+    if (record.method == RegistrationMethod::kRelocalized) return true;
+  }
+  return false;
 }
 
 void SequentialRegistrar::YieldAnchorToTracking(size_t index, Attempt* attempt) {

@@ -82,6 +82,7 @@ struct SequentialRegistrationOptions {
   // these bounds (degrees; centre distance over the median depth of the
   // frame's points) is taken for a repeated part and gives way to tracking:
   // its observations are unlinked and the tracked pose's inliers linked.
+  // Not after a relocalisation since the last kept anchor: then the anchor stays.
   bool anchors_yield_to_tracking = true;
   double anchor_yield_rotation_deg = 10.0;
   double anchor_yield_distance_depth_ratio = 0.5;
