@@ -83,7 +83,9 @@ struct SequentialRegistrationOptions {
   // frame's points) is taken for a repeated part and gives way to tracking:
   // its observations are unlinked and the tracked pose's inliers linked.
   // Not after a relocalisation since the last kept anchor: then the anchor stays.
-  bool anchors_yield_to_tracking = true;
+  // Off by default: if the anchor tracking starts from is itself at a repeated
+  // part, right anchors would give way to it (seen in the e2e test preset).
+  bool anchors_yield_to_tracking = false;
   double anchor_yield_rotation_deg = 10.0;
   double anchor_yield_distance_depth_ratio = 0.5;
   bool backward_pass = true;      // frames before the earliest anchor

@@ -377,7 +377,9 @@ TEST(RegistrationCommands, HelpListsEveryOptionWithItsDefault) {
         "rotation_bound_cap_deg", "translation_bound_cap_depth_ratio",
         "prior_gate_radius_px", "max_num_computed_triangulation_pairs", "local_ba_interval",
         "local_ba_window", "local_ba_max_iterations", "final_ba", "final_ba_max_iterations",
-        "backward_pass", "retry_failed", "retry_delay", "relocalize",
+        "anchors_yield_to_tracking", "anchor_yield_rotation_deg",
+        "anchor_yield_distance_depth_ratio", "backward_pass", "retry_failed", "retry_delay",
+        "relocalize",
         "max_consecutive_failures", "relocalization_min_num_inliers", "checkpoint_interval"}) {
     sequential.push_back(name);
   }

@@ -179,8 +179,10 @@ TEST_F(RingRegistration, AnchorAtARepeatedPartGivesWayToTracking) {
   Image& anchor = model.GetImage(model.FindImageWithName(scene_->query_names[60])->image_id);
   anchor.cam_from_world = anchor.cam_from_world * turn;
   ASSERT_GT(CenterDistance(anchor.cam_from_world, scene_->truth.at(scene_->query_names[60])), 40.0);
+  SequentialRegistrationOptions yield;
+  yield.anchors_yield_to_tracking = true;
   const SequentialRegistrationSummary summary =
-      RegisterSequence(database, scene_->query_names, SequentialRegistrationOptions(), &model);
+      RegisterSequence(database, scene_->query_names, yield, &model);
   const FrameRecord& record = summary.frames[60];
   ASSERT_TRUE(record.anchor_jump_deg.has_value());
   EXPECT_NEAR(*record.anchor_jump_deg, 18.0, 0.5);  // the plant, less drift
