@@ -56,6 +56,8 @@ class SequentialRegistrar {
   void CheckAnchor(size_t index);
   // Replaces an anchor's pose and links by the tracked attempt's.
   void YieldAnchorToTracking(size_t index, Attempt* attempt);
+  // True if the tracked pose of an anchor's record is beyond the yield bounds.
+  bool AnchorFarFromTracking(const FrameRecord& record) const;
   // True if a frame was relocalised between `index` and the last anchor kept
   // before it in the pass's direction.
   bool RelocalizedSinceKeptAnchor(size_t index) const;

@@ -300,13 +300,10 @@ void SequentialRegistrar::CheckAnchor(size_t index) {
   if (attempt.success) {
     record.anchor_jump = CenterDistance(attempt.estimate.cam_from_world, anchor_pose);
     record.anchor_jump_deg = RotationDifferenceDeg(attempt.estimate.cam_from_world, anchor_pose);
-    const double depth = MedianPointDepth(*model_, record.image_id);
-    const bool far = *record.anchor_jump_deg > options_.anchor_yield_rotation_deg ||
-                     (depth > 0.0 &&
-                      *record.anchor_jump > options_.anchor_yield_distance_depth_ratio * depth);
     // After a relocalisation tracking may sit on a repeated part itself;
     // then the anchor is the one to trust.
-    if (far && options_.anchors_yield_to_tracking && !RelocalizedSinceKeptAnchor(index)) {
+    if (options_.anchors_yield_to_tracking && AnchorFarFromTracking(record) &&
+        !RelocalizedSinceKeptAnchor(index)) {
       LOG(WARNING) << "anchor " << record.name << " reached by tracking: the tracked pose is "
                    << *record.anchor_jump << " (model units) and " << *record.anchor_jump_deg
                    << " deg from the anchor's, beyond the bounds; the anchor is taken for a "
@@ -327,6 +324,12 @@ void SequentialRegistrar::CheckAnchor(size_t index) {
   record.time_ms = timer.ElapsedMilliseconds();
   ++num_done_;
   ReportProgress();
+}
+
+bool SequentialRegistrar::AnchorFarFromTracking(const FrameRecord& record) const {
+  if (*record.anchor_jump_deg > options_.anchor_yield_rotation_deg) return true;
+  const double depth = MedianPointDepth(*model_, record.image_id);
+  return depth > 0.0 && *record.anchor_jump > options_.anchor_yield_distance_depth_ratio * depth;
 }
 
 bool SequentialRegistrar::RelocalizedSinceKeptAnchor(size_t index) const {
