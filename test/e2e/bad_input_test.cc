@@ -139,7 +139,9 @@ class BadInput : public testing::Test {
     {
       const Database db = Database::Open(data / "database.db");
       for (const DatabaseImage& image : db.ReadAllImages()) {
-        if (StringStartsWith(image.name, "query/")) {
+        // By name: feature_extractor's ids follow the order its reader
+        // threads finish, which varies from run to run.
+        if (image.name == "query/000000.png") {
           query_image_id_ = image.image_id;
           break;
         }
@@ -147,6 +149,10 @@ class BadInput : public testing::Test {
     }
     const Reconstruction reference = ReadReconstruction(Dir() / "reference");
     reference_image_id_ = reference.ImageIds().front();
+    if (query_image_id_ == 0) {
+      *log_ += "the database has no image query/000000.png\n";
+      return;
+    }
     setup_ok_ = true;
   }
 
