@@ -161,7 +161,8 @@ int RunSequentialRegister(int argc, char** argv) {
                  "iterations of the final adjustment");
     internal::AddBundleOptions("SequentialRegistration", &o.bundle, &extras, &m);
     m.AddDefault(s + "anchors_yield_to_tracking", &o.anchors_yield_to_tracking,
-                 "an anchor far from the pose tracking finds for it gives way to tracking");
+                 "an anchor far from the pose tracking finds for it gives way to tracking, "
+                 "if tracking comes from an anchor that agreed with it");
     m.AddDefault(s + "anchor_yield_rotation_deg", &o.anchor_yield_rotation_deg,
                  "... far: rotation beyond this, degrees");
     m.AddDefault(s + "anchor_yield_distance_depth_ratio", &o.anchor_yield_distance_depth_ratio,

@@ -209,6 +209,15 @@ void Reconstruction::DeletePoint3D(const point3D_t point3D_id) {
   if (num_deleted_points3D_ > point3D_order_.size() / 2) CompactPoint3DOrder();
 }
 
+void Reconstruction::DeleteImage(const image_t image_id) {
+  Image& image = GetImage(image_id);
+  for (point2D_t idx = 0; idx < image.points2D.size(); ++idx) {
+    if (image.points2D[idx].HasPoint3D()) DeleteObservation(image_id, idx);
+  }
+  images_.erase(image_id);
+  image_order_.erase(std::find(image_order_.begin(), image_order_.end(), image_id));
+}
+
 void Reconstruction::CompactPoint3DOrder() {
   point3D_order_.erase(std::remove_if(point3D_order_.begin(), point3D_order_.end(),
                                       [this](const point3D_t id) {

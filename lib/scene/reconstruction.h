@@ -62,6 +62,9 @@ class Reconstruction {
   void DeleteObservation(image_t image_id, point2D_t point2D_idx);
   // Removes a point and unlinks every image point2D that referred to it.
   void DeletePoint3D(point3D_t point3D_id);
+  // Removes an image after deleting its observations from the points' tracks
+  // (the points stay, even with short tracks). Throws if it does not exist.
+  void DeleteImage(image_t image_id);
 
   // Names of the sources of each kind of record, used in CheckConsistency's
   // messages (e.g. the paths of cameras.bin, images.bin, points3D.bin).

@@ -13,7 +13,7 @@ namespace anchorloc {
 namespace fs = std::filesystem;
 namespace {
 
-constexpr const char* kHeader = "# anchorloc sequential registration state v1";
+constexpr const char* kHeader = "# anchorloc sequential registration state v2";
 
 template <typename T>
 void WriteList(std::ostream& stream, const char* key, const std::vector<T>& values) {
@@ -111,7 +111,8 @@ void WriteRegistrationState(const RegistrationState& state, const fs::path& path
            << r.prior_gated;
     WriteOptional(stream, r.anchor_jump);
     WriteOptional(stream, r.anchor_jump_deg);
-    stream << '\n';
+    stream << ' ' << static_cast<int>(r.anchor_check) << ' ' << frame.track_root << ' '
+           << frame.confirmed << '\n';
   }
   stream.close();
   if (!stream) ThrowError(path.string(), ": write failed");
@@ -139,15 +140,19 @@ RegistrationState ReadRegistrationState(const fs::path& path) {
     RegistrationState::Frame frame;
     FrameRecord& r = frame.record;
     int method = 0;
+    int anchor_check = 0;
     std::string jump, jump_deg;
     if (!(stream >> r.name >> r.image_id >> frame.anchor >> frame.registered >> frame.retried >>
           frame.scene_depth >> r.registered >> method >> r.num_spatial >> r.num_retrieval >>
           r.num_temporal >> r.num_correspondences >> r.num_inliers >> r.mean_reproj_error_px >>
-          r.time_ms >> r.prior_gated >> jump >> jump_deg) ||
-        method < 0 || method > static_cast<int>(RegistrationMethod::kRelocalized)) {
+          r.time_ms >> r.prior_gated >> jump >> jump_deg >> anchor_check >> frame.track_root >>
+          frame.confirmed) ||
+        method < 0 || method > static_cast<int>(RegistrationMethod::kRelocalized) ||
+        anchor_check < 0 || anchor_check > static_cast<int>(AnchorCheck::kDropped)) {
       reader.Fail(reader.line(), "malformed frame line");
     }
     r.method = static_cast<RegistrationMethod>(method);
+    r.anchor_check = static_cast<AnchorCheck>(anchor_check);
     try {
       r.anchor_jump = ParseOptional(jump);
       r.anchor_jump_deg = ParseOptional(jump_deg);
@@ -155,6 +160,11 @@ RegistrationState ReadRegistrationState(const fs::path& path) {
       reader.Fail(reader.line(), "malformed anchor jump");
     }
     state.frames.push_back(std::move(frame));
+  }
+  for (const RegistrationState::Frame& frame : state.frames) {
+    if (frame.track_root < -1 || frame.track_root >= static_cast<long>(num_frames)) {
+      reader.Fail(reader.line(), "a track root beyond the frames");
+    }
   }
   for (const size_t index : state.registration_order) {
     if (index >= num_frames) reader.Fail(reader.line(), "registration_order beyond the frames");

@@ -24,6 +24,8 @@ struct RegistrationState {
     bool registered = false;
     bool retried = false;
     double scene_depth = 0.0;
+    long track_root = -1;    // frame whose tracking placed it (-1: none)
+    bool confirmed = false;  // as a track root: an anchor agreed with it
     FrameRecord record;
   };
   std::vector<Frame> frames;  // in frame order

@@ -90,6 +90,26 @@ void AddRegisteredImage(const DatabaseImage& database_image,
   reconstruction->AddImage(std::move(image));
 }
 
+size_t UnlinkImage(Reconstruction* reconstruction, const image_t image_id,
+                   const std::function<bool(point3D_t)>& keep) {
+  Image& image = reconstruction->GetImage(image_id);
+  std::vector<point3D_t> unlinked;
+  for (point2D_t idx = 0; idx < image.points2D.size(); ++idx) {
+    if (!image.points2D[idx].HasPoint3D()) continue;
+    unlinked.push_back(image.points2D[idx].point3D_id);
+    reconstruction->DeleteObservation(image_id, idx);
+  }
+  size_t num_deleted = 0;
+  for (const point3D_t point3D_id : unlinked) {
+    if (!reconstruction->ExistsPoint3D(point3D_id) || keep(point3D_id)) continue;
+    if (reconstruction->GetPoint3D(point3D_id).track.size() < 2) {
+      reconstruction->DeletePoint3D(point3D_id);
+      ++num_deleted;
+    }
+  }
+  return num_deleted;
+}
+
 point3D_t MaxPoint3DId(const Reconstruction& reconstruction) {
   point3D_t max_id = 0;
   for (const point3D_t id : reconstruction.Point3DIds()) max_id = std::max(max_id, id);

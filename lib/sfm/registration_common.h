@@ -4,6 +4,7 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
 #include <string>
 #include <unordered_map>
 #include <vector>
@@ -40,6 +41,12 @@ bool AddCameraIfMissing(const Database& database, camera_t camera_id,
 void AddRegisteredImage(const DatabaseImage& database_image,
                         const KeypointPositionList& keypoints, const Rigid3d& cam_from_world,
                         Reconstruction* reconstruction);
+
+// Deletes every observation of an image (it stays, with no point2D linked)
+// and then the points left with fewer than two observations, except those
+// `keep` is true for. Returns the number of points deleted.
+size_t UnlinkImage(Reconstruction* reconstruction, image_t image_id,
+                   const std::function<bool(point3D_t)>& keep);
 
 // Largest point3D id of a model (0 if none): points created later get larger
 // ids, so `id <= this` tells the input points apart.

@@ -36,6 +36,11 @@ class SequentialRegistrar {
     bool registered = false;
     bool retried = false;
     double scene_depth = 0.0;  // median depth of its points when registered
+    // The anchor or relocalised frame whose tracking placed this frame
+    // (itself for those; -1 while unregistered), and, for a root, whether an
+    // anchor reached by that tracking agreed with it.
+    long track_root = -1;
+    bool confirmed = false;
     FrameRecord record;
   };
 
@@ -58,9 +63,15 @@ class SequentialRegistrar {
   void YieldAnchorToTracking(size_t index, Attempt* attempt);
   // True if the tracked pose of an anchor's record is beyond the yield bounds.
   bool AnchorFarFromTracking(const FrameRecord& record) const;
-  // True if a frame was relocalised between `index` and the last anchor kept
-  // before it in the pass's direction.
-  bool RelocalizedSinceKeptAnchor(size_t index) const;
+  // The track root of the registered frame a `mode` prior for `index` comes
+  // from (for retries the nearer side); `index` itself if there is none.
+  long PriorRoot(size_t index, Mode mode) const;
+  // Removes the frames tracked from `root` (an anchor among them stops being
+  // one) and registers them again, backwards from the anchor `kept`.
+  void RetrackFrom(size_t kept, long root);
+  // Takes a registered frame out of the model: its observations go, points
+  // left with fewer than two observations too, and it counts as unregistered.
+  void Deregister(size_t index);
   void RetryPending(size_t current, bool all);
   void Commit(size_t index, Attempt* attempt);
   void LocalBundleAdjustment();

@@ -40,12 +40,25 @@ const char* RegistrationMethodName(RegistrationMethod method) {
   return "unknown";
 }
 
+const char* AnchorCheckName(AnchorCheck check) {
+  switch (check) {
+    case AnchorCheck::kNotChecked: return "";
+    case AnchorCheck::kNoTrackedPose: return "no_tracked_pose";
+    case AnchorCheck::kAgreed: return "agreed";
+    case AnchorCheck::kKept: return "kept";
+    case AnchorCheck::kYielded: return "yielded";
+    case AnchorCheck::kDropped: return "dropped";
+  }
+  return "unknown";
+}
+
 void WriteRegistrationLog(const std::vector<FrameRecord>& frames,
                           const std::filesystem::path& path) {
   std::ofstream stream(path);
   if (!stream) ThrowError(path.string(), ": cannot open for writing");
   stream << "name,registered,how,spatial_candidates,retrieval_candidates,temporal_candidates,"
-            "matches_2d3d,inliers,mean_reproj_error_px,ms,prior_gated,anchor_jump,anchor_jump_deg\n";
+            "matches_2d3d,inliers,mean_reproj_error_px,ms,prior_gated,anchor_jump,anchor_jump_deg,"
+            "anchor_check\n";
   stream << std::setprecision(6);
   for (const FrameRecord& frame : frames) {
     stream << frame.name << ',' << (frame.registered ? 1 : 0) << ','
@@ -57,7 +70,7 @@ void WriteRegistrationLog(const std::vector<FrameRecord>& frames,
     if (frame.anchor_jump) stream << *frame.anchor_jump;
     stream << ',';
     if (frame.anchor_jump_deg) stream << *frame.anchor_jump_deg;
-    stream << '\n';
+    stream << ',' << AnchorCheckName(frame.anchor_check) << '\n';
   }
   stream.close();
   if (!stream) ThrowError(path.string(), ": write failed");
@@ -165,6 +178,7 @@ void SequentialRegistrar::StartFromAnchors() {
   for (size_t i = 0; i < frames_.size(); ++i) {
     if (!frames_[i].anchor) continue;
     earliest_anchor_ = std::min(earliest_anchor_, i);
+    frames_[i].track_root = static_cast<long>(i);
     registration_order_.push_back(i);
     ++num_registered_;
   }
@@ -196,13 +210,18 @@ void SequentialRegistrar::ResumeFrom(const RegistrationState& state) {
     frame.registered = saved.registered;
     frame.retried = saved.retried;
     frame.scene_depth = saved.scene_depth;
+    frame.track_root = saved.track_root;
+    frame.confirmed = saved.confirmed;
     frame.record = saved.record;
     if (frame.registered != model_->ExistsImage(frame.image.image_id)) {
       ThrowError("checkpoint: frame '", frame.record.name, "' is ",
                  frame.registered ? "registered" : "not registered",
                  " in the state but not so in the model");
     }
-    if (frame.anchor) earliest_anchor_ = std::min(earliest_anchor_, i);
+    // A dropped anchor still marks where the forward pass began.
+    if (frame.anchor || frame.record.anchor_check == AnchorCheck::kDropped) {
+      earliest_anchor_ = std::min(earliest_anchor_, i);
+    }
   }
   if (earliest_anchor_ == frames_.size()) ThrowError("checkpoint: no anchor among the frames");
   max_input_point3D_id_ = state.max_input_point3D_id;
@@ -230,8 +249,8 @@ void SequentialRegistrar::MaybeCheckpoint() {
   state.consecutive_failures = consecutive_failures_;
   state.max_input_point3D_id = max_input_point3D_id_;
   for (const Frame& frame : frames_) {
-    state.frames.push_back(
-        {frame.anchor, frame.registered, frame.retried, frame.scene_depth, frame.record});
+    state.frames.push_back({frame.anchor, frame.registered, frame.retried, frame.scene_depth,
+                            frame.track_root, frame.confirmed, frame.record});
   }
   state.registration_order = registration_order_;
   state.pending_retries = pending_retries_;
@@ -280,7 +299,9 @@ bool SequentialRegistrar::RegisterFrame(size_t index, Mode mode, RegistrationMet
   Attempt attempt = EstimatePose(index, mode);
   FrameRecord& record = frames_[index].record;
   if (attempt.success) {
+    const long root = mode == Mode::kRelocalize ? static_cast<long>(index) : PriorRoot(index, mode);
     Commit(index, &attempt);
+    frames_[index].track_root = root;
     record.registered = true;
     record.method = method;
   }
@@ -293,33 +314,50 @@ bool SequentialRegistrar::RegisterFrame(size_t index, Mode mode, RegistrationMet
 void SequentialRegistrar::CheckAnchor(size_t index) {
   Timer timer;
   Attempt attempt = EstimatePose(index, Mode::kAnchorCheck);
-  FrameRecord& record = frames_[index].record;
+  Frame& frame = frames_[index];
+  FrameRecord& record = frame.record;
   record.registered = true;
   record.method = RegistrationMethod::kAnchor;
-  const Rigid3d& anchor_pose = Pose(index);
+  frame.track_root = static_cast<long>(index);
+  bool triangulate = options_.triangulate;
   if (attempt.success) {
+    const long root = PriorRoot(index, Mode::kAnchorCheck);
+    const Rigid3d& anchor_pose = Pose(index);
     record.anchor_jump = CenterDistance(attempt.estimate.cam_from_world, anchor_pose);
     record.anchor_jump_deg = RotationDifferenceDeg(attempt.estimate.cam_from_world, anchor_pose);
-    // After a relocalisation tracking may sit on a repeated part itself;
-    // then the anchor is the one to trust.
-    if (options_.anchors_yield_to_tracking && AnchorFarFromTracking(record) &&
-        !RelocalizedSinceKeptAnchor(index)) {
-      LOG(WARNING) << "anchor " << record.name << " reached by tracking: the tracked pose is "
-                   << *record.anchor_jump << " (model units) and " << *record.anchor_jump_deg
-                   << " deg from the anchor's, beyond the bounds; the anchor is taken for a "
-                      "repeated part and tracking's pose replaces it";
+    const std::string jump = StrCat("anchor ", record.name, " reached by tracking from frame ",
+                                    root, ": the tracked pose is ", *record.anchor_jump,
+                                    " (model units) and ", *record.anchor_jump_deg,
+                                    " deg from the anchor's");
+    if (!AnchorFarFromTracking(record)) {
+      record.anchor_check = AnchorCheck::kAgreed;
+      frame.confirmed = true;
+      frames_[root].confirmed = true;
+      LOG(INFO) << jump << "; tracking continues from the anchor";
+    } else if (!options_.anchors_yield_to_tracking) {
+      record.anchor_check = AnchorCheck::kKept;
+      LOG(WARNING) << jump << ", beyond the bounds; tracking continues from the anchor";
+    } else if (frames_[root].confirmed) {
+      record.anchor_check = AnchorCheck::kYielded;
+      LOG(WARNING) << jump << ", beyond the bounds, and an anchor confirmed that tracking; "
+                      "the anchor is taken for a repeated part and tracking's pose replaces it";
       YieldAnchorToTracking(index, &attempt);
+      frame.track_root = root;
       record.method = direction_ > 0 ? RegistrationMethod::kForward : RegistrationMethod::kBackward;
     } else {
-      LOG(INFO) << "anchor " << record.name << " reached by tracking: the tracked pose is "
-                << *record.anchor_jump << " (model units) and " << *record.anchor_jump_deg
-                << " deg from the anchor's; tracking continues from the anchor";
+      record.anchor_check = AnchorCheck::kKept;
+      LOG(WARNING) << jump << ", beyond the bounds, and no anchor confirmed that tracking; "
+                      "the anchor is kept and the frames tracked from frame "
+                   << root << " are registered again from it";
+      RetrackFrom(index, root);
+      triangulate = false;  // the attempt's partners are gone; the new ones used it
     }
   } else {
+    record.anchor_check = AnchorCheck::kNoTrackedPose;
     LOG(INFO) << "anchor " << record.name << " reached, but tracking found no pose for it";
   }
   // The anchor's pose stays; its matches still link and triangulate points.
-  if (options_.triangulate) Triangulate(index, &attempt);
+  if (triangulate) Triangulate(index, &attempt);
   registration_order_.push_back(index);
   record.time_ms = timer.ElapsedMilliseconds();
   ++num_done_;
@@ -332,32 +370,80 @@ bool SequentialRegistrar::AnchorFarFromTracking(const FrameRecord& record) const
   return depth > 0.0 && *record.anchor_jump > options_.anchor_yield_distance_depth_ratio * depth;
 }
 
-bool SequentialRegistrar::RelocalizedSinceKeptAnchor(size_t index) const {
-  for (long k = static_cast<long>(index) - direction_;
-       k >= 0 && k < static_cast<long>(frames_.size()); k -= direction_) {
-    const FrameRecord& record = frames_[k].record;
-    if (frames_[k].anchor && record.method == RegistrationMethod::kAnchor) return false;
-    if (record.method == RegistrationMethod::kRelocalized) return true;
+long SequentialRegistrar::PriorRoot(size_t index, Mode mode) const {
+  const int gap = options_.max_temporal_gap;
+  std::optional<size_t> from;
+  if (mode == Mode::kRetry) {
+    const std::optional<size_t> before = NearestRegistered(index, -1, gap);
+    const std::optional<size_t> after = NearestRegistered(index, +1, gap);
+    from = before;
+    if (!before || (after && *after - index < index - *before)) from = after;
+  } else {
+    from = NearestRegistered(index, -direction_, gap);
   }
-  return false;
+  return from ? frames_[*from].track_root : static_cast<long>(index);
+}
+
+void SequentialRegistrar::RetrackFrom(size_t kept, long root) {
+  const bool root_is_anchor = frames_[root].anchor;
+  long farthest = static_cast<long>(kept);
+  size_t num_dropped = 0;
+  for (size_t k = 0; k < frames_.size(); ++k) {
+    if (k == kept || !frames_[k].registered || frames_[k].track_root != root) continue;
+    Deregister(k);
+    ++num_dropped;
+    const long position = static_cast<long>(k);
+    farthest = direction_ > 0 ? std::min(farthest, position) : std::max(farthest, position);
+  }
+  if (root_is_anchor) frames_[root].record.anchor_check = AnchorCheck::kDropped;
+  // Back from the kept anchor over them, as the backward pass does.
+  const int forward = direction_;
+  direction_ = -forward;
+  const RegistrationMethod method =
+      forward > 0 ? RegistrationMethod::kBackward : RegistrationMethod::kForward;
+  size_t num_registered = 0;
+  for (long k = static_cast<long>(kept) - forward; forward > 0 ? k >= farthest : k <= farthest;
+       k -= forward) {
+    const size_t index = static_cast<size_t>(k);
+    if (frames_[index].registered) continue;
+    if (RegisterFrame(index, Mode::kTrack, method)) {
+      ++num_registered;
+    } else if (options_.retry_failed &&
+               std::find(pending_retries_.begin(), pending_retries_.end(), index) ==
+                   pending_retries_.end()) {
+      pending_retries_.push_back(index);
+    }
+  }
+  direction_ = forward;
+  LOG(INFO) << num_dropped << " frames tracked from frame " << root
+            << (root_is_anchor ? " (an anchor, now dropped)" : "") << " removed; "
+            << num_registered << " registered again from anchor " << frames_[kept].record.name;
+}
+
+void SequentialRegistrar::Deregister(size_t index) {
+  Frame& frame = frames_[index];
+  UnlinkImage(model_, frame.image.image_id, [](point3D_t) { return false; });
+  model_->DeleteImage(frame.image.image_id);
+  frame.anchor = false;
+  frame.registered = false;
+  frame.retried = false;
+  frame.scene_depth = 0.0;
+  frame.track_root = -1;
+  frame.confirmed = false;
+  frame.record.registered = false;
+  frame.record.method = RegistrationMethod::kNone;
+  --num_registered_;
+  registration_order_.erase(
+      std::remove(registration_order_.begin(), registration_order_.end(), index),
+      registration_order_.end());
 }
 
 void SequentialRegistrar::YieldAnchorToTracking(size_t index, Attempt* attempt) {
   const image_t image_id = frames_[index].image.image_id;
+  // Points the anchor leaves with fewer than two observations go (never a
+  // reference point: the reference's tracks have two or more).
+  UnlinkImage(model_, image_id, [](point3D_t) { return false; });
   Image& image = model_->GetImage(image_id);
-  // Unlink the anchor; points it leaves with fewer than two observations go
-  // (never a reference point: the reference's tracks have two or more).
-  std::vector<point3D_t> unlinked;
-  for (point2D_t idx = 0; idx < image.points2D.size(); ++idx) {
-    if (!image.points2D[idx].HasPoint3D()) continue;
-    unlinked.push_back(image.points2D[idx].point3D_id);
-    model_->DeleteObservation(image_id, idx);
-  }
-  for (const point3D_t point3D_id : unlinked) {
-    if (model_->ExistsPoint3D(point3D_id) && model_->GetPoint3D(point3D_id).track.size() < 2) {
-      model_->DeletePoint3D(point3D_id);
-    }
-  }
   image.cam_from_world = attempt->estimate.cam_from_world;
   std::vector<char> inliers = attempt->estimate.inlier_mask;
   for (size_t i = 0; i < inliers.size(); ++i) {

@@ -80,12 +80,14 @@ struct SequentialRegistrationOptions {
   // Beyond the paper.
   // An anchor whose pose is farther from the pose tracking finds for it than
   // these bounds (degrees; centre distance over the median depth of the
-  // frame's points) is taken for a repeated part and gives way to tracking:
-  // its observations are unlinked and the tracked pose's inliers linked.
-  // Not after a relocalisation since the last kept anchor: then the anchor stays.
-  // Off by default: if the anchor tracking starts from is itself at a repeated
-  // part, right anchors would give way to it (seen in the e2e test preset).
-  bool anchors_yield_to_tracking = false;
+  // frame's points) disagrees with tracking. Tracking is confirmed if the
+  // anchor (or relocalised frame) it started from was met by an anchor that
+  // agreed. If so, the anchor is taken for a repeated part and gives way to
+  // tracking (its observations unlinked, the tracked pose's inliers linked).
+  // If not, the anchor is kept and the frames tracked from that start (it
+  // too, if an anchor) are removed and registered again backwards from it.
+  // Off: anchors are always kept, and nothing is registered again.
+  bool anchors_yield_to_tracking = true;
   double anchor_yield_rotation_deg = 10.0;
   double anchor_yield_distance_depth_ratio = 0.5;
   bool backward_pass = true;      // frames before the earliest anchor
@@ -116,6 +118,14 @@ struct SequentialRegistrationOptions {
 enum class RegistrationMethod { kNone, kAnchor, kForward, kBackward, kRetry, kRelocalized };
 const char* RegistrationMethodName(RegistrationMethod method);
 
+// What the pass found when it reached an anchor: not checked (other frames
+// and the earliest anchor), no tracked pose, the tracked pose within the
+// yield bounds, beyond them with the anchor kept, beyond them with the anchor
+// replaced by tracking; or the anchor was dropped, a later anchor having
+// contradicted the tracking from it before a second anchor confirmed it.
+enum class AnchorCheck { kNotChecked, kNoTrackedPose, kAgreed, kKept, kYielded, kDropped };
+const char* AnchorCheckName(AnchorCheck check);  // "" for kNotChecked
+
 // One row of registration_log.csv.
 struct FrameRecord {
   std::string name;
@@ -137,6 +147,7 @@ struct FrameRecord {
   // between the tracked pose and the anchor's own.
   std::optional<double> anchor_jump;
   std::optional<double> anchor_jump_deg;
+  AnchorCheck anchor_check = AnchorCheck::kNotChecked;
 };
 
 // Progress after each frame.

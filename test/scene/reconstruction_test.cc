@@ -126,6 +126,25 @@ TEST(Reconstruction, DeleteObservationUnlinksOneElement) {
   reconstruction.CheckConsistency("test");
 }
 
+TEST(Reconstruction, DeleteImageRemovesItsObservationsAndKeepsTheRest) {
+  Reconstruction reconstruction = MakeTwoImageReconstruction();
+  reconstruction.AddImage(MakeImage(5, 1, 5));
+  const point3D_t shared = reconstruction.AddPoint3D(Eigen::Vector3d::Zero(), {{7, 0}, {3, 1}});
+  const point3D_t two = reconstruction.AddPoint3D(Eigen::Vector3d::Zero(), {{3, 2}, {5, 0}});
+  reconstruction.DeleteImage(3);
+  EXPECT_FALSE(reconstruction.ExistsImage(3));
+  EXPECT_EQ(reconstruction.ImageIds(), (std::vector<image_t>{7, 5}));
+  // The points stay, with short tracks, and the other images keep their links.
+  EXPECT_EQ(reconstruction.GetPoint3D(shared).track, (std::vector<TrackElement>{{7, 0}}));
+  EXPECT_EQ(reconstruction.GetPoint3D(two).track, (std::vector<TrackElement>{{5, 0}}));
+  EXPECT_EQ(reconstruction.GetImage(7).points2D[0].point3D_id, shared);
+  EXPECT_EQ(reconstruction.NumObservations(), 2u);
+  EXPECT_THROW(reconstruction.DeleteImage(3), Error);
+  reconstruction.CheckConsistency("test");
+  reconstruction.AddImage(MakeImage(3, 1, 5));  // the id can be used again
+  EXPECT_EQ(reconstruction.ImageIds(), (std::vector<image_t>{7, 5, 3}));
+}
+
 TEST(Reconstruction, DeletePoint3DUnlinksAndKeepsOrder) {
   Reconstruction reconstruction = MakeTwoImageReconstruction();
   std::vector<point3D_t> ids;

@@ -14,6 +14,7 @@
 #include "sfm/motion_model.h"
 #include "sfm/pair_index.h"
 #include "sfm/reference_index.h"
+#include "sfm/registration_common.h"
 #include "sfm/retrieval_list.h"
 #include "sfm/sequential_registration.h"
 #include "sfm/ring_scene.h"
@@ -333,6 +334,36 @@ TEST(AnchorList, ReadsNamesWithLocationKnowledgeAndRejectsRepeats) {
   EXPECT_THROW(ReadAnchorList(dir / "empty.txt"), Error);
 }
 
+TEST(UnlinkImage, DeletesPointsLeftWithOneObservationUnlessKept) {
+  Reconstruction model;
+  Camera camera;
+  camera.camera_id = 1;
+  camera.model_id = CameraModelId::kSimplePinhole;
+  camera.width = 64;
+  camera.height = 48;
+  camera.params = {50.0, 32.0, 24.0};
+  model.AddCamera(camera);
+  for (const image_t image_id : {1, 2, 3}) {
+    Image image;
+    image.image_id = image_id;
+    image.camera_id = 1;
+    image.name = std::to_string(image_id) + ".png";
+    image.points2D.resize(3);
+    model.AddImage(image);
+  }
+  const point3D_t pair = model.AddPoint3D(Eigen::Vector3d::Zero(), {{1, 0}, {2, 0}});
+  const point3D_t kept = model.AddPoint3D(Eigen::Vector3d::Zero(), {{1, 1}, {3, 1}});
+  const point3D_t triple = model.AddPoint3D(Eigen::Vector3d::Zero(), {{1, 2}, {2, 2}, {3, 2}});
+  EXPECT_EQ(UnlinkImage(&model, 1, [kept](point3D_t id) { return id == kept; }), 1u);
+  EXPECT_TRUE(model.ExistsImage(1));
+  EXPECT_EQ(model.GetImage(1).NumPoints3D(), 0u);
+  EXPECT_FALSE(model.ExistsPoint3D(pair));
+  EXPECT_TRUE(model.ExistsPoint3D(kept));  // one observation, but kept
+  ASSERT_TRUE(model.ExistsPoint3D(triple));
+  EXPECT_EQ(model.GetPoint3D(triple).track.size(), 2u);
+  model.CheckConsistency("test");
+}
+
 TEST(RegistrationLog, OneRowPerFrameWithTheDocumentedColumns) {
   test::TempDir dir("registration_log");
   FrameRecord anchor;
@@ -341,6 +372,7 @@ TEST(RegistrationLog, OneRowPerFrameWithTheDocumentedColumns) {
   anchor.method = RegistrationMethod::kAnchor;
   anchor.anchor_jump = 0.25;
   anchor.anchor_jump_deg = 0.5;
+  anchor.anchor_check = AnchorCheck::kAgreed;
   FrameRecord failed;
   failed.name = "q/1.png";
   failed.num_spatial = 3;
@@ -350,9 +382,9 @@ TEST(RegistrationLog, OneRowPerFrameWithTheDocumentedColumns) {
   EXPECT_EQ(lines[0],
             "name,registered,how,spatial_candidates,retrieval_candidates,temporal_candidates,"
             "matches_2d3d,inliers,mean_reproj_error_px,ms,prior_gated,anchor_jump,"
-            "anchor_jump_deg");
-  EXPECT_EQ(lines[1], "q/0.png,1,anchor,0,0,0,0,0,0,0,0,0.25,0.5");
-  EXPECT_EQ(lines[2], "q/1.png,0,none,3,0,0,0,0,0,0,0,,");
+            "anchor_jump_deg,anchor_check");
+  EXPECT_EQ(lines[1], "q/0.png,1,anchor,0,0,0,0,0,0,0,0,0.25,0.5,agreed");
+  EXPECT_EQ(lines[2], "q/1.png,0,none,3,0,0,0,0,0,0,0,,,");
 }
 
 }  // namespace

@@ -161,31 +161,41 @@ TEST_F(RingRegistration, SequentialRegistersForwardBackwardAndChecksDrift) {
   }
   EXPECT_GE(num_backward, 9u);
   EXPECT_EQ(summary.frames[10].method, RegistrationMethod::kAnchor);
+  EXPECT_EQ(summary.frames[10].anchor_check, AnchorCheck::kNotChecked);  // the earliest
   ASSERT_TRUE(summary.frames[60].anchor_jump.has_value());
   EXPECT_LT(*summary.frames[60].anchor_jump, 0.5);  // mm of drift over 50 frames
+  EXPECT_EQ(summary.frames[60].anchor_check, AnchorCheck::kAgreed);
   EXPECT_GT(summary.num_new_points, 0u);
   EXPECT_GT(summary.num_local_bundle_adjustments, 0u);
 }
 
-TEST_F(RingRegistration, AnchorAtARepeatedPartGivesWayToTracking) {
-  const Database database = Database::Open(*dir_ / "database.db");
-  Reconstruction model = WithAnchors(database, {10, 60});
-  // Anchor 60 misplaced by one repeated copy: the pose turned 18 deg about
-  // the ring axis (47 mm away), as anchor_register does when a repeated part
-  // outvotes the truth.
+// The anchor's pose turned 18 deg about the ring axis (47 mm away): one
+// repeated copy off, as anchor_register does when a repeated part outvotes
+// the truth.
+void MisplaceAnchor(const std::string& name, Reconstruction* model) {
   const Rigid3d turn(Eigen::Quaterniond(Eigen::AngleAxisd(18.0 * M_PI / 180.0,
                                                           Eigen::Vector3d::UnitZ())),
                      Eigen::Vector3d::Zero());
-  Image& anchor = model.GetImage(model.FindImageWithName(scene_->query_names[60])->image_id);
+  Image& anchor = model->GetImage(model->FindImageWithName(name)->image_id);
   anchor.cam_from_world = anchor.cam_from_world * turn;
-  ASSERT_GT(CenterDistance(anchor.cam_from_world, scene_->truth.at(scene_->query_names[60])), 40.0);
-  SequentialRegistrationOptions yield;
-  yield.anchors_yield_to_tracking = true;
+}
+
+TEST_F(RingRegistration, AnchorAtARepeatedPartGivesWayToConfirmedTracking) {
+  const Database database = Database::Open(*dir_ / "database.db");
+  // Anchor 20 agrees with the tracking from anchor 10, so tracking that
+  // reaches the misplaced anchor 60 is confirmed.
+  Reconstruction model = WithAnchors(database, {10, 20, 60});
+  MisplaceAnchor(scene_->query_names[60], &model);
+  ASSERT_GT(CenterDistance(model.FindImageWithName(scene_->query_names[60])->cam_from_world,
+                           scene_->truth.at(scene_->query_names[60])),
+            40.0);
   const SequentialRegistrationSummary summary =
-      RegisterSequence(database, scene_->query_names, yield, &model);
+      RegisterSequence(database, scene_->query_names, SequentialRegistrationOptions(), &model);
+  EXPECT_EQ(summary.frames[20].anchor_check, AnchorCheck::kAgreed);
   const FrameRecord& record = summary.frames[60];
   ASSERT_TRUE(record.anchor_jump_deg.has_value());
   EXPECT_NEAR(*record.anchor_jump_deg, 18.0, 0.5);  // the plant, less drift
+  EXPECT_EQ(record.anchor_check, AnchorCheck::kYielded);
   EXPECT_EQ(record.method, RegistrationMethod::kForward);  // its pose is tracking's now
   const Errors errors = PositionErrors(*scene_, model, scene_->query_names);
   EXPECT_GE(errors.num_registered, scene_->query_names.size() * 95 / 100);
@@ -194,13 +204,45 @@ TEST_F(RingRegistration, AnchorAtARepeatedPartGivesWayToTracking) {
   model.CheckConsistency("registered model");
 
   // Switched off, the misplaced anchor stays and takes the frames after it along.
-  Reconstruction kept = WithAnchors(database, {10, 60});
-  Image& kept_anchor = kept.GetImage(kept.FindImageWithName(scene_->query_names[60])->image_id);
-  kept_anchor.cam_from_world = kept_anchor.cam_from_world * turn;
+  Reconstruction kept = WithAnchors(database, {10, 20, 60});
+  MisplaceAnchor(scene_->query_names[60], &kept);
+  SequentialRegistrationOptions options;
+  options.anchors_yield_to_tracking = false;
+  const SequentialRegistrationSummary off =
+      RegisterSequence(database, scene_->query_names, options, &kept);
+  EXPECT_EQ(off.frames[60].anchor_check, AnchorCheck::kKept);
+  EXPECT_GT(PositionErrors(*scene_, kept, {scene_->query_names[61]}).max, 10.0);
+}
+
+TEST_F(RingRegistration, MisplacedEarliestAnchorIsDroppedNotFollowed) {
+  const Database database = Database::Open(*dir_ / "database.db");
+  // Tracking from the misplaced anchor 10 is unconfirmed, so anchor 20,
+  // which disagrees with it, is kept; frames 10 to 19 are registered again
+  // backwards from 20 (10 as a plain frame), the backward pass goes on from
+  // there, and anchor 60 agrees with the tracking from 20.
+  Reconstruction model = WithAnchors(database, {10, 20, 60});
+  MisplaceAnchor(scene_->query_names[10], &model);
+  const SequentialRegistrationSummary summary =
+      RegisterSequence(database, scene_->query_names, SequentialRegistrationOptions(), &model);
+  EXPECT_EQ(summary.frames[10].anchor_check, AnchorCheck::kDropped);
+  EXPECT_EQ(summary.frames[10].method, RegistrationMethod::kBackward);
+  EXPECT_EQ(summary.frames[20].anchor_check, AnchorCheck::kKept);
+  EXPECT_EQ(summary.frames[20].method, RegistrationMethod::kAnchor);
+  EXPECT_EQ(summary.frames[60].anchor_check, AnchorCheck::kAgreed);
+  const Errors errors = PositionErrors(*scene_, model, scene_->query_names);
+  EXPECT_GE(errors.num_registered, scene_->query_names.size() * 95 / 100);
+  EXPECT_EQ(summary.num_registered, errors.num_registered);
+  EXPECT_LT(errors.max, 1.0);  // mm: every frame at the truth, frame 10 too
+  ExpectReferenceBitIdentical(scene_->reference, model);
+  model.CheckConsistency("registered model");
+
+  // Switched off, the misplaced anchor stays and takes frames 11 to 19 along.
+  Reconstruction kept = WithAnchors(database, {10, 20, 60});
+  MisplaceAnchor(scene_->query_names[10], &kept);
   SequentialRegistrationOptions options;
   options.anchors_yield_to_tracking = false;
   RegisterSequence(database, scene_->query_names, options, &kept);
-  EXPECT_GT(PositionErrors(*scene_, kept, {scene_->query_names[61]}).max, 10.0);
+  EXPECT_GT(PositionErrors(*scene_, kept, {scene_->query_names[11]}).max, 10.0);
 }
 
 // Anchor 0 registered into a fresh copy of the scene's reference.
@@ -317,42 +359,53 @@ TEST_F(RingRegistration, ResumedFromACheckpointEndsAsTheUninterruptedRun) {
   const Database database = Database::Open(*dir_ / "database.db");
   SequentialRegistrationOptions options;
   options.checkpoint_interval = 15;
-  Reconstruction uninterrupted = WithAnchors(database, {10, 60});
-  const Reconstruction anchored = uninterrupted;
-  int num_checkpoints = 0;
-  SequentialRegistrationHooks hooks;
-  hooks.checkpoint = [&](const Reconstruction& model, const RegistrationState& state) {
-    // The third checkpoint goes through the files, as an interrupted run's would.
-    if (++num_checkpoints == 3) WriteCheckpoint(model, state, *dir_ / "checkpoint");
-  };
-  const SequentialRegistrationSummary full =
-      RegisterSequence(database, scene_->query_names, options, &uninterrupted, {}, hooks);
-  ASSERT_GE(num_checkpoints, 4);
+  // Plain anchors; and a misplaced earliest one, dropped at frame 20 before
+  // the checkpoint (the third, about 45 frames in).
+  for (const bool misplaced : {false, true}) {
+    SCOPED_TRACE(misplaced ? "earliest anchor misplaced" : "anchors right");
+    Reconstruction uninterrupted = WithAnchors(database, {10, 20, 60});
+    if (misplaced) MisplaceAnchor(scene_->query_names[10], &uninterrupted);
+    int num_checkpoints = 0;
+    SequentialRegistrationHooks hooks;
+    hooks.checkpoint = [&](const Reconstruction& model, const RegistrationState& state) {
+      // The third checkpoint goes through the files, as an interrupted run's would.
+      if (++num_checkpoints == 3) WriteCheckpoint(model, state, *dir_ / "checkpoint");
+    };
+    const SequentialRegistrationSummary full =
+        RegisterSequence(database, scene_->query_names, options, &uninterrupted, {}, hooks);
+    ASSERT_GE(num_checkpoints, 4);
+    EXPECT_EQ(full.frames[10].anchor_check,
+              misplaced ? AnchorCheck::kDropped : AnchorCheck::kNotChecked);
 
-  Reconstruction resumed_model;
-  const RegistrationState state = ReadCheckpoint(*dir_ / "checkpoint", &resumed_model);
-  EXPECT_EQ(state.stage, RegistrationState::Stage::kForward);
-  EXPECT_GT(state.num_registered, 20u);
+    Reconstruction resumed_model;
+    const RegistrationState state = ReadCheckpoint(*dir_ / "checkpoint", &resumed_model);
+    EXPECT_EQ(state.stage, RegistrationState::Stage::kForward);
+    EXPECT_GT(state.num_registered, 20u);
+    SequentialRegistrationHooks resume;
+    resume.resume = &state;
+    const SequentialRegistrationSummary resumed =
+        RegisterSequence(database, scene_->query_names, options, &resumed_model, {}, resume);
+    EXPECT_EQ(resumed.num_registered, full.num_registered);
+    ASSERT_EQ(resumed.frames.size(), full.frames.size());
+    for (size_t i = 0; i < full.frames.size(); ++i) {
+      EXPECT_EQ(resumed.frames[i].registered, full.frames[i].registered) << i;
+      EXPECT_EQ(resumed.frames[i].method, full.frames[i].method) << i;
+      EXPECT_EQ(resumed.frames[i].anchor_check, full.frames[i].anchor_check) << i;
+      EXPECT_EQ(resumed.frames[i].num_inliers, full.frames[i].num_inliers) << i;
+      if (!full.frames[i].registered) continue;
+      // The same computation on the same numbers (the model round-trips
+      // exactly); only point ids of deleted points may differ.
+      EXPECT_LT(CenterDistance(resumed_model.GetImage(full.frames[i].image_id).cam_from_world,
+                               uninterrupted.GetImage(full.frames[i].image_id).cam_from_world),
+                1e-6)
+          << i;
+    }
+    ExpectReferenceBitIdentical(scene_->reference, resumed_model);
+  }
+  // A state for another frame list is refused.
+  const RegistrationState state = ReadRegistrationState(*dir_ / "checkpoint" / "state.txt");
   SequentialRegistrationHooks resume;
   resume.resume = &state;
-  const SequentialRegistrationSummary resumed =
-      RegisterSequence(database, scene_->query_names, options, &resumed_model, {}, resume);
-  EXPECT_EQ(resumed.num_registered, full.num_registered);
-  ASSERT_EQ(resumed.frames.size(), full.frames.size());
-  for (size_t i = 0; i < full.frames.size(); ++i) {
-    EXPECT_EQ(resumed.frames[i].registered, full.frames[i].registered) << i;
-    EXPECT_EQ(resumed.frames[i].method, full.frames[i].method) << i;
-    EXPECT_EQ(resumed.frames[i].num_inliers, full.frames[i].num_inliers) << i;
-    if (!full.frames[i].registered) continue;
-    // The same computation on the same numbers (the model round-trips
-    // exactly); only point ids of deleted points may differ.
-    EXPECT_LT(CenterDistance(resumed_model.GetImage(full.frames[i].image_id).cam_from_world,
-                             uninterrupted.GetImage(full.frames[i].image_id).cam_from_world),
-              1e-6)
-        << i;
-  }
-  ExpectReferenceBitIdentical(scene_->reference, resumed_model);
-  // A state for another frame list is refused.
   std::vector<std::string> fewer(scene_->query_names.begin(), scene_->query_names.end() - 1);
   Reconstruction other;
   ReadCheckpoint(*dir_ / "checkpoint", &other);
@@ -376,6 +429,7 @@ TEST(RegistrationState, RoundTripsThroughTextAndRejectsCorruption) {
   frame.record.image_id = 9;
   frame.record.method = RegistrationMethod::kAnchor;
   frame.record.anchor_jump = 2.0 / 3.0;
+  frame.record.anchor_check = AnchorCheck::kKept;
   state.frames = {frame};
   WriteRegistrationState(state, dir / "state.txt");
   const RegistrationState read = ReadRegistrationState(dir / "state.txt");
@@ -388,6 +442,7 @@ TEST(RegistrationState, RoundTripsThroughTextAndRejectsCorruption) {
   EXPECT_EQ(read.frames[0].scene_depth, 0.1);
   EXPECT_EQ(read.frames[0].record.anchor_jump, state.frames[0].record.anchor_jump);
   EXPECT_FALSE(read.frames[0].record.anchor_jump_deg.has_value());
+  EXPECT_EQ(read.frames[0].record.anchor_check, AnchorCheck::kKept);
   std::vector<std::string> lines = ReadLines(dir / "state.txt");
   lines[2] = "next_index seven";
   std::ofstream corrupt(dir / "corrupt.txt");
