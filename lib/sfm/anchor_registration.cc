@@ -84,13 +84,13 @@ std::vector<bool> FindConsistentAnchors(const std::vector<AnchorPose>& anchors,
       }
     }
   }
-  std::vector<size_t> group_size(n, 0);
-  for (size_t i = 0; i < n; ++i) ++group_size[find(i)];
+  std::vector<size_t> group_support(n, 0);
+  for (size_t i = 0; i < n; ++i) group_support[find(i)] += anchors[i].num_inliers;
   std::vector<bool> keep(n, true);
   for (size_t i = 0; i < n; ++i) {
     for (size_t j = 0; j < n && keep[order[i]]; ++j) {
       if (near(order[i], order[j]) &&
-          group_size[find(order[j])] > group_size[find(order[i])]) {
+          group_support[find(order[j])] > group_support[find(order[i])]) {
         keep[order[i]] = false;
       }
     }
@@ -252,6 +252,7 @@ AnchorRegistrationSummary RegisterAnchors(const Database& database,
       posed.pose.frame_index = frame_index_of(anchor.name);
       posed.pose.cam_from_world = estimate->cam_from_world;
       posed.pose.scene_depth = MedianInlierDepth(*model, *estimate, correspondences);
+      posed.pose.num_inliers = estimate->num_inliers;
       posed_anchors.push_back(std::move(posed));
     }
     result.time_ms = timer.ElapsedMilliseconds();

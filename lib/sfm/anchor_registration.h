@@ -53,12 +53,15 @@ struct AnchorPose {
   size_t frame_index = 0;  // position in time order
   Rigid3d cam_from_world;
   double scene_depth = 0.0;  // median depth of its inlier points (model units)
+  size_t num_inliers = 1;    // of its pose: the support the group sums
 };
 
 // Groups anchors into chains of pairwise consistent anchors within
-// max_frame_gap of each other; an anchor is kept (true) unless a larger group
-// has a member within max_frame_gap of it: a pose found at a repeated part
-// elsewhere agrees with few of its neighbours, the true place with most.
+// max_frame_gap of each other; an anchor is kept (true) unless a group with
+// more inliers in all has a member within max_frame_gap of it. A pose found
+// at a repeated part elsewhere agrees with few of its neighbours, and its
+// inliers are only the repeated structure's; the true place also matches the
+// unique part, so two weak wrong poses do not outvote a strong right one.
 std::vector<bool> FindConsistentAnchors(const std::vector<AnchorPose>& anchors,
                                         const AnchorConsistencyOptions& options);
 

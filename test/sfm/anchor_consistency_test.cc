@@ -25,6 +25,7 @@ AnchorPose RingAnchor(size_t frame_index, double angle_deg) {
   anchor.cam_from_world.rotation = Eigen::Quaterniond(world_from_cam.transpose());
   anchor.cam_from_world.translation = -(world_from_cam.transpose() * center);
   anchor.scene_depth = 30.0;
+  anchor.num_inliers = 100;
   return anchor;
 }
 
@@ -63,6 +64,22 @@ TEST(FindConsistentAnchors, OrderOfTheListDoesNotMatter) {
   for (size_t i = 0; i < anchors.size(); ++i) {
     EXPECT_EQ(keep[i], anchors[i].frame_index != 2) << "frame " << anchors[i].frame_index;
   }
+}
+
+TEST(FindConsistentAnchors, TwoWeakPosesAtACopyDoNotOutvoteAStrongTrueOne) {
+  // As on a test preset built in CI: query frames 0 and 1 placed one sector
+  // (18 deg) off with 95 and 75 inliers, frame 2 right with 228.
+  std::vector<AnchorPose> anchors = {RingAnchor(0, 18.0), RingAnchor(1, 18.6),
+                                     RingAnchor(2, 1.2)};
+  anchors[0].num_inliers = 95;
+  anchors[1].num_inliers = 75;
+  anchors[2].num_inliers = 228;
+  EXPECT_EQ(FindConsistentAnchors(anchors, AnchorConsistencyOptions()),
+            (std::vector<bool>{false, false, true}));
+  // With the support even, the two agreeing ones win.
+  anchors[2].num_inliers = 150;
+  EXPECT_EQ(FindConsistentAnchors(anchors, AnchorConsistencyOptions()),
+            (std::vector<bool>{true, true, false}));
 }
 
 TEST(FindConsistentAnchors, ChecksOptions) {
