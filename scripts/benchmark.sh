@@ -4,7 +4,9 @@
 #
 #   1. synthesize_inspection --preset P (unless --data_dir holds a dataset),
 #      scripts/build_reference.sh (unless DATA_DIR/reference exists);
-#   2. anchors: anchor_detect train (reference passes' labels) and predict on
+#   2. anchors: anchor_detect train on the labels of every Nth reference
+#      frame (--label_stride N: default 10, i.e. 10% of db1 and db2 as in the
+#      paper; 2 for the test preset, whose passes are 80 frames) and predict on
 #      the query frames (--anchors detected), or the generator's labels
 #      (--anchors labels, an oracle);
 #   3. ours: anchor_register, then sequential_register over the query frames;
@@ -22,7 +24,7 @@
 #
 # Usage: scripts/benchmark.sh [--preset test|default] [--data_dir DIR]
 #          [--output_path DIR] [--anchors detected|labels] [--build_dir DIR]
-#          [--num_threads N] [--num_anchors N]
+#          [--num_threads N] [--num_anchors N] [--label_stride N]
 # Defaults: --preset test, --data_dir OUTPUT/data, --output_path
 # ./benchmark_<preset> (replaced, except a --data_dir inside it), --anchors
 # detected, --build_dir build (built beforehand: scripts/build.sh), 2 threads,
@@ -40,6 +42,7 @@ anchors_from=detected
 build_dir="$root/build"
 num_threads=2
 num_anchors=""
+label_stride=""
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --preset) preset="$2"; shift 2 ;;
@@ -49,6 +52,7 @@ while [[ $# -gt 0 ]]; do
     --build_dir) build_dir="$2"; shift 2 ;;
     --num_threads) num_threads="$2"; shift 2 ;;
     --num_anchors) num_anchors="$2"; shift 2 ;;
+    --label_stride) label_stride="$2"; shift 2 ;;
     -h|--help) usage; exit 0 ;;
     *) echo "benchmark.sh: unknown argument $1 (see -h)" >&2; exit 2 ;;
   esac
@@ -56,6 +60,12 @@ done
 case "$preset" in test|default) ;; *) echo "benchmark.sh: --preset test|default" >&2; exit 2 ;; esac
 case "$anchors_from" in detected|labels) ;; *) echo "benchmark.sh: --anchors detected|labels" >&2; exit 2 ;; esac
 if [[ -z "$num_anchors" && "$preset" == test ]]; then num_anchors=8; fi
+if [[ -z "$label_stride" ]]; then
+  if [[ "$preset" == test ]]; then label_stride=2; else label_stride=10; fi
+fi
+if ! [[ "$label_stride" =~ ^[1-9][0-9]*$ ]]; then
+  echo "benchmark.sh: --label_stride must be a positive integer" >&2; exit 2
+fi
 bin="$build_dir/commands"
 for command in synthesize_inspection anchor_detect anchor_register sequential_register \
                single_image_register evaluate_trajectory; do
@@ -115,7 +125,16 @@ ls "$data_dir/images/query" | sed 's|^|query/|' > "$output/frames.txt"
 
 # 2. Anchors.
 if [[ "$anchors_from" == detected ]]; then
-  grep -E '^(db1|db2)/' "$data_dir/anchor_labels.txt" > "$output/reference_labels.txt"
+  # db1/db2 frames numbered 0, N, 2N, ... (the file stem is the frame index
+  # within its pass).
+  awk -v stride="$label_stride" '
+    /^#/ || NF < 2 { next }
+    $1 ~ /^db[12]\// {
+      stem = $1; sub(/^.*\//, "", stem); sub(/\.[^.]*$/, "", stem)
+      if (stem ~ /^[0-9]+$/ && (stem + 0) % stride == 0) print $1, $2
+    }' "$data_dir/anchor_labels.txt" > "$output/reference_labels.txt"
+  say "anchor labels: $(wc -l < "$output/reference_labels.txt") reference frames (every" \
+      "$label_stride), $(awk '$2 == 1' "$output/reference_labels.txt" | wc -l) see the insert point"
   step anchor_train "$bin/anchor_detect" train --image_path "$data_dir/images" \
     --annotation_path "$output/reference_labels.txt" --output_path "$output/anchor_model.pt"
   step anchor_predict "$bin/anchor_detect" predict --image_path "$data_dir/images" \
