@@ -13,6 +13,7 @@ namespace anchorloc {
 namespace fs = std::filesystem;
 namespace {
 
+constexpr const char* kHeaderPrefix = "# anchorloc sequential registration state ";
 constexpr const char* kHeader = "# anchorloc sequential registration state v2";
 
 template <typename T>
@@ -26,6 +27,12 @@ void WriteList(std::ostream& stream, const char* key, const std::vector<T>& valu
 class StateReader {
  public:
   explicit StateReader(const fs::path& path) : path_(path), lines_(ReadLines(path)) {
+    if (!lines_.empty() && lines_[0] != kHeader && StringStartsWith(lines_[0], kHeaderPrefix)) {
+      Fail(1, StrCat("a registration state of another version (",
+                     lines_[0].substr(std::string(kHeaderPrefix).size()), "; this build reads ",
+                     std::string(kHeader).substr(std::string(kHeaderPrefix).size()),
+                     "): run again without --resume"));
+    }
     if (lines_.empty() || lines_[0] != kHeader) Fail(1, "not a registration state (header)");
     line_ = 1;
   }

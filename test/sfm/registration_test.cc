@@ -454,6 +454,21 @@ TEST(RegistrationState, RoundTripsThroughTextAndRejectsCorruption) {
   } catch (const Error& error) {
     EXPECT_NE(std::string(error.what()).find("corrupt.txt:3"), std::string::npos) << error.what();
   }
+  // A state an older build wrote is refused by name, not parsed.
+  lines = ReadLines(dir / "state.txt");
+  lines[0] = "# anchorloc sequential registration state v1";
+  std::ofstream old(dir / "old.txt");
+  for (const std::string& line : lines) old << line << '\n';
+  old.close();
+  try {
+    ReadRegistrationState(dir / "old.txt");
+    FAIL() << "expected an error";
+  } catch (const Error& error) {
+    EXPECT_NE(std::string(error.what()).find("old.txt:1: a registration state of another version "
+                                             "(v1; this build reads v2): run again without --resume"),
+              std::string::npos)
+        << error.what();
+  }
 }
 
 TEST_F(RingRegistration, WindowedBundleAdjustmentKeepsTheReferenceBitIdentical) {
