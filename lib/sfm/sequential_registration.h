@@ -8,7 +8,9 @@
 // registered frames and a final one over all frames, the reference frozen.
 // Beyond the paper: a backward pass for frames before the earliest anchor,
 // one retry of failed frames once later frames added points, relocalisation
-// by retrieval alone after consecutive failures, later anchors as drift checks.
+// by retrieval alone after consecutive failures, later anchors as drift checks
+// (an anchor that contradicts confirmed tracking yields to it; one that
+// contradicts unconfirmed tracking has that tracking redone from it).
 #pragma once
 
 #include <functional>
