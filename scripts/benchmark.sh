@@ -125,14 +125,8 @@ ls "$data_dir/images/query" | sed 's|^|query/|' > "$output/frames.txt"
 
 # 2. Anchors.
 if [[ "$anchors_from" == detected ]]; then
-  # db1/db2 frames numbered 0, N, 2N, ... (the file stem is the frame index
-  # within its pass).
-  awk -v stride="$label_stride" '
-    /^#/ || NF < 2 { next }
-    $1 ~ /^db[12]\// {
-      stem = $1; sub(/^.*\//, "", stem); sub(/\.[^.]*$/, "", stem)
-      if (stem ~ /^[0-9]+$/ && (stem + 0) % stride == 0) print $1, $2
-    }' "$data_dir/anchor_labels.txt" > "$output/reference_labels.txt"
+  "$root/scripts/reference_labels.sh" "$data_dir/anchor_labels.txt" "$label_stride" \
+    > "$output/reference_labels.txt"
   say "anchor labels: $(wc -l < "$output/reference_labels.txt") reference frames (every" \
       "$label_stride), $(awk '$2 == 1' "$output/reference_labels.txt" | wc -l) see the insert point"
   step anchor_train "$bin/anchor_detect" train --image_path "$data_dir/images" \

@@ -65,14 +65,8 @@ summary="$out_dir/summary.txt"
 : > "$summary"
 say() { echo "$*" | tee -a "$summary"; }
 
-# Training labels: db1/db2 frames numbered 0, N, 2N, ... (the number is the
-# file stem, the frame index within its pass).
-awk -v stride="$stride" '
-  /^#/ || NF < 2 { next }
-  $1 ~ /^db[12]\// {
-    stem = $1; sub(/^.*\//, "", stem); sub(/\.[^.]*$/, "", stem)
-    if (stem ~ /^[0-9]+$/ && (stem + 0) % stride == 0) print $1, $2
-  }' "$labels" > "$out_dir/train_labels.txt"
+# Training labels: db1/db2 frames numbered 0, N, 2N, ...
+"$root/scripts/reference_labels.sh" "$labels" "$stride" > "$out_dir/train_labels.txt"
 # Query frames: every PNG of images/query, in name order (independent of the labels).
 (cd "$data_dir/images" && ls query | grep '\.png$' | LC_ALL=C sort | sed 's|^|query/|') \
   > "$out_dir/query_list.txt"
