@@ -5,6 +5,9 @@
 # N = 10 gives 10% of the reference, the paper's share of annotated frames.
 # Usage: scripts/reference_labels.sh LABELS N
 set -euo pipefail
+if [[ "${1:-}" == "-h" || "${1:-}" == "--help" ]]; then
+  sed -n '2,7p' "$0" | sed 's/^# \{0,1\}//'; exit 0
+fi
 if [[ $# -ne 2 ]] || ! [[ "$2" =~ ^[1-9][0-9]*$ ]]; then
   echo "usage: scripts/reference_labels.sh LABELS N (N a positive integer)" >&2; exit 2
 fi
