@@ -6,7 +6,7 @@
 # Usage: scripts/reference_labels.sh LABELS N
 set -euo pipefail
 if [[ "${1:-}" == "-h" || "${1:-}" == "--help" ]]; then
-  sed -n '2,7p' "$0" | sed 's/^# \{0,1\}//'; exit 0
+  sed -n '2,6p' "$0" | sed 's/^# \{0,1\}//'; exit 0
 fi
 if [[ $# -ne 2 ]] || ! [[ "$2" =~ ^[1-9][0-9]*$ ]]; then
   echo "usage: scripts/reference_labels.sh LABELS N (N a positive integer)" >&2; exit 2
