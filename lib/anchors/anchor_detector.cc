@@ -37,6 +37,8 @@ bool AnchorDetectorOptions::Check() const {
          averaging_learning_rate > 0.0 && margin > 0.0 && validation_fraction >= 0.0 &&
          validation_fraction < 1.0 && max_brightness >= 0.0 && max_contrast >= 0.0 &&
          max_contrast < 1.0 && max_shift_fraction >= 0.0 && max_shift_fraction < 0.5 &&
+         max_zoom >= 0.0 && max_zoom <= 3.0 && max_rotation_deg >= 0.0 &&
+         max_rotation_deg <= 180.0 &&
          num_threads >= 0 && num_anchors >= 1;
 }
 

@@ -50,6 +50,11 @@ struct AnchorDetectorOptions {
   // validation (train on db1, rank db2; docs/anchor_detect.md) flips ranked
   // 30/32 anchors right against 24/32 without them.
   bool random_flips = true;
+  // Augmentation: magnification uniform in [1, 1 + z] about the centre (0 =
+  // none), and rotation uniform in +-r degrees (0 = none): the query may see
+  // the insert point nearer or turned.
+  double max_zoom = 0.0;
+  double max_rotation_deg = 0.0;
   // Seeds the weights, the validation split, batches and augmentation.
   uint64_t random_seed = 1;
   // CPU threads for libtorch and image loading (0 = every core).

@@ -236,6 +236,9 @@ AnchorTrainingReport AnchorDetector::Train(const std::vector<GreyImage>& images,
   const int max_shift_y = static_cast<int>(options.max_shift_fraction * impl_->input_height);
   std::uniform_int_distribution<int> shift_x(-max_shift_x, max_shift_x);
   std::uniform_int_distribution<int> shift_y(-max_shift_y, max_shift_y);
+  std::uniform_real_distribution<float> zoom(1.0f, 1.0f + static_cast<float>(options.max_zoom));
+  std::uniform_real_distribution<float> rotation(-static_cast<float>(options.max_rotation_deg),
+                                                 static_cast<float>(options.max_rotation_deg));
 
   // Stochastic weight averaging (Izmailov et al., "Averaging Weights Leads to
   // Wider Optima and Better Generalization", UAI 2018): the last
@@ -283,6 +286,9 @@ AnchorTrainingReport AnchorDetector::Train(const std::vector<GreyImage>& images,
           augmentation.flip_x = (rng() & 1) != 0;
           augmentation.flip_y = (rng() & 1) != 0;
         }
+        // Drawn only when on, so the default draws stay as they were.
+        if (options.max_zoom > 0.0) augmentation.zoom = zoom(rng);
+        if (options.max_rotation_deg > 0.0) augmentation.rotation_deg = rotation(rng);
         batch_images.push_back(Augment(images[index], augmentation));
         labels.push_back(anchor ? 1.0f : -1.0f);
       }

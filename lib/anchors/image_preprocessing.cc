@@ -167,16 +167,47 @@ std::vector<GreyImage> LoadNetworkInputs(const std::filesystem::path& image_path
   return images;
 }
 
+namespace {
+
+// Bilinear sample at (x, y), coordinates clamped to the image (edges replicated).
+float SampleBilinear(const GreyImage& image, double x, double y) {
+  x = std::clamp(x, 0.0, static_cast<double>(image.width - 1));
+  y = std::clamp(y, 0.0, static_cast<double>(image.height - 1));
+  const int x0 = static_cast<int>(x), y0 = static_cast<int>(y);
+  const int x1 = std::min(x0 + 1, image.width - 1), y1 = std::min(y0 + 1, image.height - 1);
+  const double fx = x - x0, fy = y - y0;
+  return static_cast<float>((1 - fy) * ((1 - fx) * image.At(x0, y0) + fx * image.At(x1, y0)) +
+                            fy * ((1 - fx) * image.At(x0, y1) + fx * image.At(x1, y1)));
+}
+
+}  // namespace
+
 GreyImage Augment(const GreyImage& image, const Augmentation& augmentation) {
   GreyImage shifted(image.width, image.height);
   double sum = 0.0;
+  const bool warp = augmentation.zoom != 1.0f || augmentation.rotation_deg != 0.0f;
+  // Destination pixel -> source: undo the shift, then the rotation and zoom
+  // about the centre, then the mirroring.
+  const double cx = 0.5 * (image.width - 1), cy = 0.5 * (image.height - 1);
+  const double angle = -augmentation.rotation_deg * M_PI / 180.0;
+  const double cos_a = std::cos(angle) / augmentation.zoom;
+  const double sin_a = std::sin(angle) / augmentation.zoom;
   for (int r = 0; r < image.height; ++r) {
-    int source_row = std::clamp(r - augmentation.shift_y, 0, image.height - 1);
-    if (augmentation.flip_y) source_row = image.height - 1 - source_row;
     for (int c = 0; c < image.width; ++c) {
-      int source_column = std::clamp(c - augmentation.shift_x, 0, image.width - 1);
-      if (augmentation.flip_x) source_column = image.width - 1 - source_column;
-      shifted.At(c, r) = image.At(source_column, source_row);
+      if (warp) {
+        const double dx = c - augmentation.shift_x - cx, dy = r - augmentation.shift_y - cy;
+        double x = cx + cos_a * dx - sin_a * dy;
+        double y = cy + sin_a * dx + cos_a * dy;
+        if (augmentation.flip_x) x = image.width - 1 - x;
+        if (augmentation.flip_y) y = image.height - 1 - y;
+        shifted.At(c, r) = SampleBilinear(image, x, y);
+      } else {
+        int source_row = std::clamp(r - augmentation.shift_y, 0, image.height - 1);
+        if (augmentation.flip_y) source_row = image.height - 1 - source_row;
+        int source_column = std::clamp(c - augmentation.shift_x, 0, image.width - 1);
+        if (augmentation.flip_x) source_column = image.width - 1 - source_column;
+        shifted.At(c, r) = image.At(source_column, source_row);
+      }
       sum += shifted.At(c, r);
     }
   }

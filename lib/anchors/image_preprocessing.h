@@ -59,10 +59,13 @@ struct Augmentation {
   int shift_y = 0;          // content moves down by this many pixels
   bool flip_x = false;      // mirror left-right (before the shift)
   bool flip_y = false;      // mirror top-bottom (before the shift)
+  float zoom = 1.0f;          // magnification about the image centre (after mirroring)
+  float rotation_deg = 0.0f;  // content turns clockwise on screen by this (with the zoom)
 };
 
-// Applies an augmentation: mirroring, shift with edge pixels replicated, then contrast
-// about the image mean and brightness, clamped to [0, 1].
+// Applies an augmentation: mirroring, zoom and rotation about the centre
+// (bilinear; only if either differs from none), shift with edge pixels
+// replicated, then contrast about the image mean and brightness, clamped to [0, 1].
 GreyImage Augment(const GreyImage& image, const Augmentation& augmentation);
 
 // Number of threads to use for a `num_threads` option (0 = every core).

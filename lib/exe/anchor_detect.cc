@@ -113,6 +113,10 @@ int RunTrain(int argc, char** argv) {
                      "augmentation: shift up to +-this fraction of each side");
   manager.AddDefault("AnchorDetector.random_flips", &options.random_flips,
                      "augmentation: mirror left-right and top-bottom, each with probability 0.5");
+  manager.AddDefault("AnchorDetector.max_zoom", &options.max_zoom,
+                     "augmentation: magnification in [1, 1 + z] about the centre (0 = none)");
+  manager.AddDefault("AnchorDetector.max_rotation_deg", &options.max_rotation_deg,
+                     "augmentation: rotation up to +-this, degrees (0 = none)");
   manager.AddDefault("AnchorDetector.random_seed", &options.random_seed,
                      "seeds weights, split, batches and augmentation");
   AddCommonOptions(&manager, &options);

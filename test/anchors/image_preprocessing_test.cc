@@ -106,6 +106,38 @@ TEST(Augment, ShiftReplicatesEdgesThenContrastAndBrightness) {
   for (float v : Augment(flat, photometric).pixels) EXPECT_EQ(v, 1.0f);
 }
 
+TEST(Augment, ZoomAndRotationAboutTheCentre) {
+  // A 9 x 9 ramp, centre (4, 4): zoom 2 maps (4 + d) to (4 + d / 2).
+  const GreyImage image = Ramp(9, 9);
+  Augmentation zoom;
+  zoom.zoom = 2.0f;
+  const GreyImage zoomed = Augment(image, zoom);
+  EXPECT_NEAR(zoomed.At(4, 4), image.At(4, 4), 1e-6f);
+  EXPECT_NEAR(zoomed.At(8, 4), image.At(6, 4), 1e-6f);
+  EXPECT_NEAR(zoomed.At(5, 4), 0.5f * (image.At(4, 4) + image.At(5, 4)), 1e-6f);  // bilinear
+  // 90 degrees clockwise on screen (y down): the pixel right of the centre
+  // moves below it.
+  Augmentation turn;
+  turn.rotation_deg = 90.0f;
+  const GreyImage turned = Augment(image, turn);
+  EXPECT_NEAR(turned.At(4, 6), image.At(6, 4), 1e-5f);
+  EXPECT_NEAR(turned.At(2, 4), image.At(4, 6), 1e-5f);
+  // Zoom 1 and no rotation take the integer path: as the shift alone.
+  Augmentation none;
+  none.shift_x = 1;
+  Augmentation unit = none;
+  unit.zoom = 1.0f;
+  EXPECT_EQ(Augment(image, unit).pixels, Augment(image, none).pixels);
+  // Mirroring comes first: a mirrored zoom is the zoom of the mirror.
+  Augmentation mirrored_zoom = zoom;
+  mirrored_zoom.flip_x = true;
+  Augmentation mirror;
+  mirror.flip_x = true;
+  const GreyImage a = Augment(image, mirrored_zoom);
+  const GreyImage b = Augment(Augment(image, mirror), zoom);
+  for (size_t i = 0; i < a.pixels.size(); ++i) EXPECT_NEAR(a.pixels[i], b.pixels[i], 1e-5f);
+}
+
 TEST(LoadNetworkInputs, ReadsInParallelAndNamesAMissingFile) {
   test::TempDir dir("load");
   std::vector<std::string> names;
