@@ -170,8 +170,8 @@ int RunAnchorRegister(int argc, char** argv) {
     manager.AddDefault(s + ".feature_cache_size", &options.feature_cache_size,
                        "images whose features stay in memory");
     manager.AddDefault(s + ".reject_inconsistent", &options.reject_inconsistent,
-                       "reject anchors whose pose disagrees with the larger group of anchors "
-                       "near them in time (a repeated part elsewhere)");
+                       "reject anchors whose pose disagrees with a better supported group of "
+                       "anchors near them in time (a repeated part elsewhere)");
     manager.AddDefault(s + ".consistency_max_frame_gap", &options.consistency.max_frame_gap,
                        "anchors at most this many frames apart (name order) are compared");
     manager.AddDefault(s + ".consistency_max_rotation_deg", &options.consistency.max_rotation_deg,
@@ -179,6 +179,9 @@ int RunAnchorRegister(int argc, char** argv) {
     manager.AddDefault(s + ".consistency_max_distance_depth_ratio",
                        &options.consistency.max_distance_depth_ratio,
                        "consistent anchors: centres within this fraction of the scene depth");
+    manager.AddDefault(s + ".consistency_min_support_ratio",
+                       &options.consistency.min_support_ratio,
+                       "a group rejects an anchor only with this many times its group's inliers");
     manager.AddCheck(s, [&] { return options.Check(); });
     const ParseStatus status = manager.Parse(argc, argv);
     if (status == ParseStatus::kHelpPrinted) return EXIT_SUCCESS;

@@ -44,7 +44,8 @@ std::vector<AnchorSpec> ReadAnchorList(const std::filesystem::path& path) {
 }
 
 bool AnchorConsistencyOptions::Check() const {
-  return max_frame_gap >= 1 && max_rotation_deg > 0.0 && max_distance_depth_ratio > 0.0;
+  return max_frame_gap >= 1 && max_rotation_deg > 0.0 && max_distance_depth_ratio > 0.0 &&
+         min_support_ratio >= 1.0;
 }
 
 bool AnchorRegistrationOptions::Check() const {
@@ -90,7 +91,9 @@ std::vector<bool> FindConsistentAnchors(const std::vector<AnchorPose>& anchors,
   for (size_t i = 0; i < n; ++i) {
     for (size_t j = 0; j < n && keep[order[i]]; ++j) {
       if (near(order[i], order[j]) &&
-          group_support[find(order[j])] > group_support[find(order[i])]) {
+          static_cast<double>(group_support[find(order[j])]) >=
+              options.min_support_ratio * static_cast<double>(group_support[find(order[i])]) &&
+          find(order[j]) != find(order[i])) {
         keep[order[i]] = false;
       }
     }

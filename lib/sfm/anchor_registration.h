@@ -44,6 +44,10 @@ struct AnchorConsistencyOptions {
   // median scene depth of the two anchors.
   double max_rotation_deg = 10.0;
   double max_distance_depth_ratio = 0.5;
+  // A group rejects an anchor near it only with at least this many times the
+  // inliers of the anchor's own group: anchors that merely fall apart by the
+  // motion between them (each its own group, alike in support) both stay.
+  double min_support_ratio = 1.2;
 
   bool Check() const;
 };
@@ -58,7 +62,8 @@ struct AnchorPose {
 
 // Groups anchors into chains of pairwise consistent anchors within
 // max_frame_gap of each other; an anchor is kept (true) unless a group with
-// more inliers in all has a member within max_frame_gap of it. A pose found
+// min_support_ratio times its group's inliers in all has a member within
+// max_frame_gap of it. A pose found
 // at a repeated part elsewhere agrees with few of its neighbours, and its
 // inliers are only the repeated structure's; the true place also matches the
 // unique part, so two weak wrong poses do not outvote a strong right one.

@@ -359,7 +359,7 @@ TEST(RegistrationCommands, HelpListsEveryOptionWithItsDefault) {
   for (const char* name :
        {"max_num_candidates", "bundle_adjust", "ba_max_num_iterations", "reject_inconsistent",
         "consistency_max_frame_gap", "consistency_max_rotation_deg",
-        "consistency_max_distance_depth_ratio"}) {
+        "consistency_max_distance_depth_ratio", "consistency_min_support_ratio"}) {
     anchor.push_back(name);
   }
   ExpectHelpLists("anchor_register",

@@ -76,10 +76,28 @@ TEST(FindConsistentAnchors, TwoWeakPosesAtACopyDoNotOutvoteAStrongTrueOne) {
   anchors[2].num_inliers = 228;
   EXPECT_EQ(FindConsistentAnchors(anchors, AnchorConsistencyOptions()),
             (std::vector<bool>{false, false, true}));
-  // With the support even, the two agreeing ones win.
-  anchors[2].num_inliers = 150;
+  // With the lone one weaker (170 against 100), the two agreeing ones win;
+  // within the ratio (170 against 150) nothing is rejected.
+  anchors[2].num_inliers = 100;
   EXPECT_EQ(FindConsistentAnchors(anchors, AnchorConsistencyOptions()),
             (std::vector<bool>{true, true, false}));
+  anchors[2].num_inliers = 150;
+  EXPECT_EQ(FindConsistentAnchors(anchors, AnchorConsistencyOptions()),
+            (std::vector<bool>{true, true, true}));
+}
+
+TEST(FindConsistentAnchors, AnchorsApartByMotionAloneBothStay) {
+  // Frames 10 and 20 of a fast pass, 18 degrees apart by the motion itself:
+  // two groups of one with about the same support (241 and 240 inliers), so
+  // neither outweighs the other by min_support_ratio (1.2).
+  std::vector<AnchorPose> anchors = {RingAnchor(10, 0.0), RingAnchor(20, 18.0)};
+  anchors[0].num_inliers = 241;
+  anchors[1].num_inliers = 240;
+  EXPECT_EQ(FindConsistentAnchors(anchors, AnchorConsistencyOptions()),
+            (std::vector<bool>{true, true}));
+  anchors[0].num_inliers = 300;  // 1.25x: now the weaker one goes
+  EXPECT_EQ(FindConsistentAnchors(anchors, AnchorConsistencyOptions()),
+            (std::vector<bool>{true, false}));
 }
 
 TEST(FindConsistentAnchors, ChecksOptions) {
@@ -89,6 +107,9 @@ TEST(FindConsistentAnchors, ChecksOptions) {
   EXPECT_FALSE(options.Check());
   options = AnchorConsistencyOptions();
   options.max_rotation_deg = 0.0;
+  EXPECT_FALSE(options.Check());
+  options = AnchorConsistencyOptions();
+  options.min_support_ratio = 0.9;
   EXPECT_FALSE(options.Check());
 }
 
