@@ -14,12 +14,19 @@
 #include <Eigen/LU>
 
 #include "scene/camera_models.h"
+#include "scene/database_sqlite.h"
 #include "util/error.h"
 
 namespace anchorloc {
 namespace {
 
 namespace fs = std::filesystem;
+using internal::PairName;
+using internal::ReadFixedBlob;
+using internal::ReadMatchesBlob;
+using internal::ReadMatrixBlob;
+using internal::Statement;
+using internal::SwapMatchColumns;
 
 // COLMAP 3.8 writes this into PRAGMA user_version.
 constexpr int kColmapVersionNumber = 3800;
@@ -113,18 +120,6 @@ std::optional<Rigid3d> DatabaseImage::PriorCamFromWorld() const {
   return Rigid3d(QuaternionFromWxyz(*prior_qvec).normalized(), *prior_tvec);
 }
 
-namespace {
-
-// Swaps the two columns of `matches`. An empty matrix has no data pointer, and
-// taking its second column would offset a null pointer (undefined behaviour,
-// found by test/fuzz/database_blobs_fuzzer.cc): COLMAP stores rows=0 for
-// every pair that failed verification.
-void SwapMatchColumns(FeatureMatches* matches) {
-  if (matches->rows() > 0) matches->col(0).swap(matches->col(1));
-}
-
-}  // namespace
-
 TwoViewGeometry InvertTwoViewGeometry(const TwoViewGeometry& geometry) {
   TwoViewGeometry inverted = geometry;
   SwapMatchColumns(&inverted.inlier_matches);
@@ -142,167 +137,6 @@ TwoViewGeometry InvertTwoViewGeometry(const TwoViewGeometry& geometry) {
   }
   return inverted;
 }
-
-struct Database::Impl {
-  fs::path path;
-  Mode mode = Mode::kReadOnly;
-  sqlite3* db = nullptr;
-  bool has_prior_columns = false;
-  std::unordered_map<std::string, sqlite3_stmt*> statements;
-
-  ~Impl() {
-    for (auto& [sql, stmt] : statements) sqlite3_finalize(stmt);
-    if (db != nullptr) sqlite3_close_v2(db);
-  }
-
-  [[noreturn]] void ThrowSqlite(const std::string& context) const {
-    ThrowError(path.string(), ": ", context, ": ", sqlite3_errmsg(db));
-  }
-
-  void Exec(const char* sql, const std::string& context) {
-    char* message = nullptr;
-    if (sqlite3_exec(db, sql, nullptr, nullptr, &message) != SQLITE_OK) {
-      const std::string text = message != nullptr ? message : sqlite3_errmsg(db);
-      sqlite3_free(message);
-      ThrowError(path.string(), ": ", context, ": ", text);
-    }
-  }
-
-  void RequireWritable(const char* what) const {
-    if (mode != Mode::kReadWrite) {
-      ThrowError(path.string(), ": cannot ", what, ": database is opened read-only");
-    }
-  }
-};
-
-namespace {
-
-// A cached prepared statement; reset and unbound when this goes out of scope
-// so the next use starts clean even after an exception.
-class Statement {
- public:
-  Statement(Database::Impl& impl, const std::string& sql, std::string context)
-      : impl_(impl), context_(std::move(context)) {
-    auto it = impl_.statements.find(sql);
-    if (it == impl_.statements.end()) {
-      sqlite3_stmt* stmt = nullptr;
-      if (sqlite3_prepare_v2(impl_.db, sql.c_str(), -1, &stmt, nullptr) != SQLITE_OK) {
-        impl_.ThrowSqlite(context_);
-      }
-      it = impl_.statements.emplace(sql, stmt).first;
-    }
-    stmt_ = it->second;
-  }
-  ~Statement() {
-    sqlite3_reset(stmt_);
-    sqlite3_clear_bindings(stmt_);
-  }
-  Statement(const Statement&) = delete;
-  Statement& operator=(const Statement&) = delete;
-
-  const std::string& context() const { return context_; }
-  sqlite3_stmt* get() const { return stmt_; }
-
-  void BindInt64(int index, int64_t value) { Check(sqlite3_bind_int64(stmt_, index, value)); }
-  void BindDouble(int index, double value) { Check(sqlite3_bind_double(stmt_, index, value)); }
-  void BindNull(int index) { Check(sqlite3_bind_null(stmt_, index)); }
-  void BindText(int index, const std::string& text) {
-    Check(sqlite3_bind_text(stmt_, index, text.data(), static_cast<int>(text.size()),
-                            SQLITE_TRANSIENT));
-  }
-  // Binds NULL for an empty blob (as COLMAP does, binding a null pointer).
-  void BindBlob(int index, const void* data, size_t num_bytes) {
-    if (num_bytes == 0) return BindNull(index);
-    Check(sqlite3_bind_blob64(stmt_, index, data, num_bytes, SQLITE_TRANSIENT));
-  }
-
-  // Steps once; true if a row is available, false when done; throws on error.
-  bool Step() {
-    const int rc = sqlite3_step(stmt_);
-    if (rc == SQLITE_ROW) return true;
-    if (rc == SQLITE_DONE) return false;
-    impl_.ThrowSqlite(context_);
-  }
-
-  int64_t Int64(int column) const { return sqlite3_column_int64(stmt_, column); }
-  bool IsNull(int column) const { return sqlite3_column_type(stmt_, column) == SQLITE_NULL; }
-  size_t NumBytes(int column) const {
-    return static_cast<size_t>(sqlite3_column_bytes(stmt_, column));
-  }
-  // Must be called after NumBytes for the same column (SQLite's rule).
-  const void* Blob(int column) const { return sqlite3_column_blob(stmt_, column); }
-
-  [[noreturn]] void Fail(const std::string& problem) const {
-    ThrowError(impl_.path.string(), ": ", context_, ": ", problem);
-  }
-
- private:
-  void Check(int rc) {
-    if (rc != SQLITE_OK) impl_.ThrowSqlite(context_);
-  }
-
-  Database::Impl& impl_;
-  std::string context_;
-  sqlite3_stmt* stmt_ = nullptr;
-};
-
-// Reads a (rows, cols, data) triple starting at `column` into a row-major
-// buffer of Scalar, checking the blob holds exactly rows*cols*sizeof(Scalar).
-template <typename Scalar>
-std::vector<Scalar> ReadMatrixBlob(const Statement& stmt, int column, int64_t* rows,
-                                   int64_t* cols) {
-  *rows = stmt.Int64(column);
-  *cols = stmt.Int64(column + 1);
-  constexpr int64_t kMaxDim = int64_t{1} << 31;
-  if (*rows < 0 || *cols < 0 || *rows >= kMaxDim || *cols >= kMaxDim) {
-    stmt.Fail(StrCat("invalid blob shape rows=", *rows, " cols=", *cols));
-  }
-  const size_t expected = static_cast<size_t>(*rows) * static_cast<size_t>(*cols) * sizeof(Scalar);
-  const size_t num_bytes = stmt.NumBytes(column + 2);
-  if (num_bytes != expected) {
-    stmt.Fail(StrCat("blob has ", num_bytes, " bytes, expected rows*cols*", sizeof(Scalar),
-                     " = ", *rows, "*", *cols, "*", sizeof(Scalar), " = ", expected, " bytes"));
-  }
-  std::vector<Scalar> values(static_cast<size_t>(*rows * *cols));
-  if (num_bytes > 0) std::memcpy(values.data(), stmt.Blob(column + 2), num_bytes);
-  return values;
-}
-
-FeatureMatches ReadMatchesBlob(const Statement& stmt, int column) {
-  int64_t rows = 0;
-  int64_t cols = 0;
-  const std::vector<uint32_t> values = ReadMatrixBlob<uint32_t>(stmt, column, &rows, &cols);
-  if (rows > 0 && cols != 2) stmt.Fail(StrCat("matches have ", cols, " columns, expected 2"));
-  FeatureMatches matches(rows, 2);
-  if (rows > 0) std::memcpy(matches.data(), values.data(), values.size() * sizeof(uint32_t));
-  return matches;
-}
-
-// A fixed-size blob of doubles stored row-major; nullopt if NULL or empty.
-template <int kRows, int kCols>
-std::optional<Eigen::Matrix<double, kRows, kCols>> ReadFixedBlob(const Statement& stmt,
-                                                                 int column, const char* name) {
-  const size_t num_bytes = stmt.NumBytes(column);
-  if (num_bytes == 0) return std::nullopt;
-  constexpr size_t kExpected = kRows * kCols * sizeof(double);
-  if (num_bytes != kExpected) {
-    stmt.Fail(StrCat(name, " blob has ", num_bytes, " bytes, expected ", kExpected));
-  }
-  Eigen::Matrix<double, kRows, kCols, (kCols == 1 ? Eigen::ColMajor : Eigen::RowMajor)> matrix;
-  std::memcpy(matrix.data(), stmt.Blob(column), kExpected);
-  return Eigen::Matrix<double, kRows, kCols>(matrix);
-}
-
-template <int kRows, int kCols>
-void BindFixedBlob(Statement* stmt, int index,
-                   const std::optional<Eigen::Matrix<double, kRows, kCols>>& matrix) {
-  if (!matrix) return stmt->BindNull(index);
-  const Eigen::Matrix<double, kRows, kCols, (kCols == 1 ? Eigen::ColMajor : Eigen::RowMajor)>
-      row_major = *matrix;
-  stmt->BindBlob(index, row_major.data(), sizeof(double) * kRows * kCols);
-}
-
-}  // namespace
 
 Database Database::Open(const fs::path& path, Mode mode) { return Database(path, mode); }
 
@@ -405,11 +239,6 @@ size_t StoredRows(Database::Impl& impl, const char* sql, int64_t id, const std::
   Statement stmt(impl, sql, context);
   stmt.BindInt64(1, id);
   return stmt.Step() ? static_cast<size_t>(stmt.Int64(0)) : 0;
-}
-
-std::string PairName(image_t image_id1, image_t image_id2) {
-  return StrCat("pair ", ImagePairToPairId(image_id1, image_id2), " (images ",
-                std::min(image_id1, image_id2), ", ", std::max(image_id1, image_id2), ")");
 }
 
 }  // namespace
@@ -674,191 +503,6 @@ std::vector<ImagePairCount> Database::ReadVerifiedImagePairs() const {
 
 std::vector<ImagePairCount> Database::ReadMatchedImagePairs() const {
   return ReadPairCounts(*impl_, "matches");
-}
-
-camera_t Database::WriteCamera(const Camera& camera, bool use_camera_id) {
-  impl_->RequireWritable("write a camera");
-  const std::string record =
-      use_camera_id ? StrCat("cannot write camera ", camera.camera_id) : "cannot write camera";
-  const size_t num_params = CameraModelNumParams(camera.model_id);
-  if (camera.params.size() != num_params) {
-    ThrowError(impl_->path.string(), ": ", record, ": ", camera.params.size(), " params, ",
-               CameraModelName(camera.model_id), " needs ", num_params);
-  }
-  Statement stmt(*impl_,
-                 "INSERT INTO cameras(camera_id, model, width, height, params, "
-                 "prior_focal_length) VALUES(?, ?, ?, ?, ?, ?);",
-                 record);
-  if (use_camera_id) {
-    stmt.BindInt64(1, camera.camera_id);
-  } else {
-    stmt.BindNull(1);
-  }
-  stmt.BindInt64(2, static_cast<int>(camera.model_id));
-  stmt.BindInt64(3, static_cast<int64_t>(camera.width));
-  stmt.BindInt64(4, static_cast<int64_t>(camera.height));
-  stmt.BindBlob(5, camera.params.data(), camera.params.size() * sizeof(double));
-  stmt.BindInt64(6, camera.has_prior_focal_length ? 1 : 0);
-  stmt.Step();
-  return static_cast<camera_t>(sqlite3_last_insert_rowid(impl_->db));
-}
-
-image_t Database::WriteImage(const DatabaseImage& image, bool use_image_id) {
-  impl_->RequireWritable("write an image");
-  const std::string record = StrCat("cannot write image '", image.name, "'");
-  const bool has_prior = image.prior_qvec.has_value() || image.prior_tvec.has_value();
-  if (has_prior && !impl_->has_prior_columns) {
-    ThrowError(impl_->path.string(), ": ", record,
-               ": table images has no prior_q*/prior_t* columns (newer COLMAP schema)");
-  }
-  Statement stmt(*impl_,
-                 impl_->has_prior_columns
-                     ? "INSERT INTO images(image_id, name, camera_id, prior_qw, prior_qx, "
-                       "prior_qy, prior_qz, prior_tx, prior_ty, prior_tz) "
-                       "VALUES(?, ?, ?, ?, ?, ?, ?, ?, ?, ?);"
-                     : "INSERT INTO images(image_id, name, camera_id) VALUES(?, ?, ?);",
-                 record);
-  if (use_image_id) {
-    stmt.BindInt64(1, image.image_id);
-  } else {
-    stmt.BindNull(1);
-  }
-  stmt.BindText(2, image.name);
-  stmt.BindInt64(3, image.camera_id);
-  if (impl_->has_prior_columns) {
-    // Unset parts stay NULL, as COLMAP's NaN priors do.
-    for (int i = 0; i < 4; ++i) {
-      if (image.prior_qvec) stmt.BindDouble(4 + i, (*image.prior_qvec)(i));
-    }
-    for (int i = 0; i < 3; ++i) {
-      if (image.prior_tvec) stmt.BindDouble(8 + i, (*image.prior_tvec)(i));
-    }
-  }
-  stmt.Step();
-  return static_cast<image_t>(sqlite3_last_insert_rowid(impl_->db));
-}
-
-namespace {
-
-// Inserts one (id, rows, cols, data) row into keypoints/descriptors/matches.
-void InsertMatrixRow(Database::Impl& impl, const std::string& table, const char* id_column,
-                     int64_t id, int64_t rows, int64_t cols, const void* data,
-                     size_t num_bytes, const std::string& record) {
-  Statement stmt(impl,
-                 StrCat("INSERT INTO ", table, "(", id_column,
-                        ", rows, cols, data) VALUES(?, ?, ?, ?);"),
-                 record);
-  stmt.BindInt64(1, id);
-  stmt.BindInt64(2, rows);
-  stmt.BindInt64(3, cols);
-  stmt.BindBlob(4, data, num_bytes);
-  stmt.Step();
-}
-
-}  // namespace
-
-void Database::WriteKeypoints(image_t image_id, const FeatureKeypoints& keypoints) {
-  impl_->RequireWritable("write keypoints");
-  const std::string record = StrCat("cannot write keypoints of image ", image_id);
-  const int64_t rows = keypoints.xy.rows();
-  if (keypoints.HasAffineShape() && keypoints.affine.rows() != rows) {
-    ThrowError(impl_->path.string(), ": ", record, ": ", rows, " positions but ",
-               keypoints.affine.rows(), " affine shapes");
-  }
-  const int64_t cols = keypoints.HasAffineShape() ? 6 : 2;
-  std::vector<float> values(static_cast<size_t>(rows * cols));
-  for (int64_t i = 0; i < rows; ++i) {
-    float* row = values.data() + i * cols;
-    row[0] = keypoints.xy(i, 0);
-    row[1] = keypoints.xy(i, 1);
-    for (int j = 0; j < 4 && cols == 6; ++j) row[2 + j] = keypoints.affine(i, j);
-  }
-  InsertMatrixRow(*impl_, "keypoints", "image_id", image_id, rows, cols, values.data(),
-                  values.size() * sizeof(float), record);
-}
-
-void Database::WriteDescriptors(image_t image_id, const FeatureDescriptors& descriptors) {
-  impl_->RequireWritable("write descriptors");
-  InsertMatrixRow(*impl_, "descriptors", "image_id", image_id, descriptors.rows(),
-                  descriptors.cols(), descriptors.data(), descriptors.size(),
-                  StrCat("cannot write descriptors of image ", image_id));
-}
-
-void Database::WriteMatches(image_t image_id1, image_t image_id2,
-                            const FeatureMatches& matches) {
-  impl_->RequireWritable("write matches");
-  FeatureMatches stored = matches;
-  if (SwapImagePair(image_id1, image_id2)) SwapMatchColumns(&stored);
-  InsertMatrixRow(*impl_, "matches", "pair_id", ImagePairToPairId(image_id1, image_id2),
-                  stored.rows(), 2, stored.data(), stored.size() * sizeof(uint32_t),
-                  StrCat("cannot write matches of ", PairName(image_id1, image_id2)));
-}
-
-void Database::WriteTwoViewGeometry(image_t image_id1, image_t image_id2,
-                                    const TwoViewGeometry& geometry) {
-  impl_->RequireWritable("write a two-view geometry");
-  const TwoViewGeometry stored =
-      SwapImagePair(image_id1, image_id2) ? InvertTwoViewGeometry(geometry) : geometry;
-  Statement stmt(*impl_,
-                 "INSERT INTO two_view_geometries(pair_id, rows, cols, data, config, F, E, "
-                 "H, qvec, tvec) VALUES(?, ?, ?, ?, ?, ?, ?, ?, ?, ?);",
-                 StrCat("cannot write two_view_geometries of ", PairName(image_id1, image_id2)));
-  stmt.BindInt64(1, ImagePairToPairId(image_id1, image_id2));
-  stmt.BindInt64(2, stored.inlier_matches.rows());
-  stmt.BindInt64(3, 2);
-  stmt.BindBlob(4, stored.inlier_matches.data(), stored.inlier_matches.size() * sizeof(uint32_t));
-  stmt.BindInt64(5, static_cast<int>(stored.config));
-  BindFixedBlob<3, 3>(&stmt, 6, stored.F);
-  BindFixedBlob<3, 3>(&stmt, 7, stored.E);
-  BindFixedBlob<3, 3>(&stmt, 8, stored.H);
-  BindFixedBlob<4, 1>(&stmt, 9, stored.qvec);
-  BindFixedBlob<3, 1>(&stmt, 10, stored.tvec);
-  stmt.Step();
-}
-
-void Database::DeleteMatches(image_t image_id1, image_t image_id2) {
-  impl_->RequireWritable("delete matches");
-  Statement stmt(*impl_, "DELETE FROM matches WHERE pair_id=?;",
-                 StrCat("cannot delete matches of ", PairName(image_id1, image_id2)));
-  stmt.BindInt64(1, ImagePairToPairId(image_id1, image_id2));
-  stmt.Step();
-}
-
-void Database::DeleteTwoViewGeometry(image_t image_id1, image_t image_id2) {
-  impl_->RequireWritable("delete a two-view geometry");
-  Statement stmt(*impl_, "DELETE FROM two_view_geometries WHERE pair_id=?;",
-                 StrCat("cannot delete two_view_geometries of ", PairName(image_id1, image_id2)));
-  stmt.BindInt64(1, ImagePairToPairId(image_id1, image_id2));
-  stmt.Step();
-}
-
-void Database::BeginTransaction() { impl_->Exec("BEGIN;", "cannot begin transaction"); }
-void Database::EndTransaction() { impl_->Exec("COMMIT;", "cannot commit transaction"); }
-void Database::RollbackTransaction() {
-  impl_->Exec("ROLLBACK;", "cannot roll back transaction");
-}
-
-DatabaseTransaction::DatabaseTransaction(Database* database)
-    : database_(database), num_uncaught_exceptions_(std::uncaught_exceptions()) {
-  database_->BeginTransaction();
-}
-
-DatabaseTransaction::~DatabaseTransaction() noexcept(false) {
-  if (done_) return;
-  if (std::uncaught_exceptions() > num_uncaught_exceptions_) {
-    try {
-      database_->RollbackTransaction();
-    } catch (const Error&) {
-      // Already unwinding: the original exception is the one to report.
-    }
-    return;
-  }
-  Commit();
-}
-
-void DatabaseTransaction::Commit() {
-  done_ = true;
-  database_->EndTransaction();
 }
 
 }  // namespace anchorloc
