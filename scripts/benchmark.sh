@@ -9,7 +9,11 @@
 #      paper; 2 for the test preset, whose passes are 80 frames) and predict on
 #      the query frames (--anchors detected), or the generator's labels
 #      (--anchors labels, an oracle);
-#   3. ours: anchor_register, then sequential_register over the query frames;
+#   3. ours: anchor_register, then sequential_register over the query frames.
+#      The anchors' location knowledge (--place_images labels, the paper's
+#      setting): the annotated reference frames that see the insert point are
+#      the images anchor_register matches them with; --place_images none
+#      matches each anchor with its verified partners in the database instead;
 #   4. single_image_register on the reference (the paper's baseline);
 #   5. scripts/baseline_colmap.sh: colmap mapper on the query frames alone
 #      (on-the-fly SfM), image_registrator, mapper continued from the
@@ -25,6 +29,7 @@
 # Usage: scripts/benchmark.sh [--preset test|default] [--data_dir DIR]
 #          [--output_path DIR] [--anchors detected|labels] [--build_dir DIR]
 #          [--num_threads N] [--num_anchors N] [--label_stride N]
+#          [--place_images labels|none]
 # Defaults: --preset test, --data_dir OUTPUT/data, --output_path
 # ./benchmark_<preset> (replaced, except a --data_dir inside it), --anchors
 # detected, --build_dir build (built beforehand: scripts/build.sh), 2 threads,
@@ -43,6 +48,7 @@ build_dir="$root/build"
 num_threads=2
 num_anchors=""
 label_stride=""
+place_images=labels
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --preset) preset="$2"; shift 2 ;;
@@ -53,12 +59,14 @@ while [[ $# -gt 0 ]]; do
     --num_threads) num_threads="$2"; shift 2 ;;
     --num_anchors) num_anchors="$2"; shift 2 ;;
     --label_stride) label_stride="$2"; shift 2 ;;
+    --place_images) place_images="$2"; shift 2 ;;
     -h|--help) usage; exit 0 ;;
     *) echo "benchmark.sh: unknown argument $1 (see -h)" >&2; exit 2 ;;
   esac
 done
 case "$preset" in test|default) ;; *) echo "benchmark.sh: --preset test|default" >&2; exit 2 ;; esac
 case "$anchors_from" in detected|labels) ;; *) echo "benchmark.sh: --anchors detected|labels" >&2; exit 2 ;; esac
+case "$place_images" in labels|none) ;; *) echo "benchmark.sh: --place_images labels|none" >&2; exit 2 ;; esac
 if [[ -z "$num_anchors" && "$preset" == test ]]; then num_anchors=8; fi
 if [[ -z "$label_stride" ]]; then
   if [[ "$preset" == test ]]; then label_stride=2; else label_stride=10; fi
@@ -123,12 +131,18 @@ fi
 database="$data_dir/database.db"
 ls "$data_dir/images/query" | sed 's|^|query/|' > "$output/frames.txt"
 
-# 2. Anchors.
+# 2. Anchors. The annotated reference frames: the detector's training labels
+# and the anchors' location knowledge.
+"$root/scripts/reference_labels.sh" "$data_dir/anchor_labels.txt" "$label_stride" \
+  > "$output/reference_labels.txt"
+say "anchor labels: $(wc -l < "$output/reference_labels.txt") reference frames (every" \
+    "$label_stride), $(awk '$2 == 1' "$output/reference_labels.txt" | wc -l) see the insert point"
+place_option=()
+if [[ "$place_images" == labels ]]; then
+  awk '$2 == 1 {print $1}' "$output/reference_labels.txt" > "$output/place_images.txt"
+  place_option=(--place_image_list_path "$output/place_images.txt")
+fi
 if [[ "$anchors_from" == detected ]]; then
-  "$root/scripts/reference_labels.sh" "$data_dir/anchor_labels.txt" "$label_stride" \
-    > "$output/reference_labels.txt"
-  say "anchor labels: $(wc -l < "$output/reference_labels.txt") reference frames (every" \
-      "$label_stride), $(awk '$2 == 1' "$output/reference_labels.txt" | wc -l) see the insert point"
   step anchor_train "$bin/anchor_detect" train --image_path "$data_dir/images" \
     --annotation_path "$output/reference_labels.txt" --output_path "$output/anchor_model.pt"
   step anchor_predict "$bin/anchor_detect" predict --image_path "$data_dir/images" \
@@ -144,7 +158,8 @@ fi
 # 3. Ours.
 step anchor_register "$bin/anchor_register" --database_path "$database" \
   --reference_path "$data_dir/reference" --anchor_list_path "$anchor_list" \
-  --output_path "$output/augmented" --AnchorRegistration.num_threads "$num_threads"
+  --output_path "$output/augmented" --AnchorRegistration.num_threads "$num_threads" \
+  "${place_option[@]}"
 step sequential_register "$bin/sequential_register" --database_path "$database" \
   --input_path "$output/augmented" --image_list_path "$output/frames.txt" \
   --output_path "$output/ours" --SequentialRegistration.num_threads "$num_threads"
@@ -232,7 +247,7 @@ fi
 
 total=$(( $(date +%s) - start ))
 {
-  echo "# Benchmark: preset $preset, anchors $anchors_from"
+  echo "# Benchmark: preset $preset, anchors $anchors_from, place images $place_images"
   echo
   echo "Dataset: \`$data_dir\`; commit $(git -C "$root" rev-parse --short HEAD 2>/dev/null || echo unknown)$(git -C "$root" diff --quiet HEAD 2>/dev/null || echo ' (with local changes)'); $(date -u '+%Y-%m-%d %H:%M UTC'); $(nproc) cores."
   echo

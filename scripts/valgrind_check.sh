@@ -51,8 +51,10 @@ if [[ ! -f "$data/reference/images.bin" ]]; then
     tail -40 "$work/build_reference.log" >&2; exit 1; }
 fi
 
-# The first three labelled anchors of the query pass (as test/e2e/registration_test.cc).
+# The first three labelled anchors of the query pass, matched with the
+# reference frames labelled so (as test/e2e/registration_test.cc).
 awk '$1 ~ /^query\// && $2 == 1 {print $1}' "$data/anchor_labels.txt" | head -3 > "$work/anchors.txt"
+awk '$1 ~ /^db[12]\// && $2 == 1 {print $1}' "$data/anchor_labels.txt" > "$work/place_images.txt"
 ls "$data/images/query" | sed 's|^|query/|' > "$work/all_frames.txt"
 if [[ "$num_frames" -gt 0 ]]; then
   head -n "$num_frames" "$work/all_frames.txt" > "$work/frames.txt"
@@ -83,11 +85,13 @@ if [[ "$anchor_under_valgrind" == 1 ]]; then
   step "anchor_register under valgrind"
   "${valgrind_cmd[@]}" --log-file="$work/valgrind_anchor_register.log" \
     "$bin/anchor_register" --database_path "$data/database.db" --reference_path "$data/reference" \
-    --anchor_list_path "$work/anchors.txt" --output_path "$work/augmented"
+    --anchor_list_path "$work/anchors.txt" --place_image_list_path "$work/place_images.txt" \
+    --output_path "$work/augmented"
 else
   step "anchor_register"
   "$bin/anchor_register" --database_path "$data/database.db" --reference_path "$data/reference" \
-    --anchor_list_path "$work/anchors.txt" --output_path "$work/augmented" 2> "$work/anchor_register.log"
+    --anchor_list_path "$work/anchors.txt" --place_image_list_path "$work/place_images.txt" \
+    --output_path "$work/augmented" 2> "$work/anchor_register.log"
 fi
 
 step "sequential_register under valgrind ($(wc -l < "$work/frames.txt") frames)"

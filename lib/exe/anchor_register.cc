@@ -6,11 +6,13 @@
 
 #include <glog/logging.h>
 
+#include "eval/trajectory_io.h"
 #include "exe/option_manager.h"
 #include "scene/reconstruction_io.h"
 #include "sfm/anchor_registration.h"
 #include "util/error.h"
 #include "util/file.h"
+#include "util/string.h"
 #include "util/timer.h"
 
 namespace anchorloc {
@@ -107,9 +109,12 @@ namespace {
 constexpr const char* kCommand = "anchor_register";
 constexpr const char* kUsage =
     "anchor_register --database_path D --reference_path REF --anchor_list_path A\n"
-    "                --output_path OUT [--overwrite 1] [--AnchorRegistration.<option> ...]\n"
+    "                --output_path OUT [--place_image_list_path PLACE] [--overwrite 1]\n"
+    "                [--AnchorRegistration.<option> ...]\n"
     "Registers anchor frames (A: 'anchor_name [reference_name ...]' a line) to the reference\n"
-    "model REF and writes the augmented model (COLMAP binary) to OUT.";
+    "model REF and writes the augmented model (COLMAP binary) to OUT. The reference images\n"
+    "an anchor is matched with: those on its line, else PLACE (the reference images of the\n"
+    "anchors' known place), else its verified partners in D.";
 
 void WriteAnchorLog(const AnchorRegistrationSummary& summary, const std::filesystem::path& path) {
   std::ofstream stream(path);
@@ -135,6 +140,7 @@ int RunAnchorRegister(int argc, char** argv) {
     std::string reference_path;
     std::string anchor_list_path;
     std::string output_path;
+    std::string place_image_list_path;
     bool overwrite = false;
     AnchorRegistrationOptions options;
     internal::RegistrationCliExtras extras;
@@ -147,6 +153,10 @@ int RunAnchorRegister(int argc, char** argv) {
                         "anchor list: 'anchor_name [reference_name ...]' a line");
     manager.AddRequired("output_path", &output_path, "folder of the augmented model");
     manager.AddDefault("overwrite", &overwrite, "replace an existing --output_path");
+    manager.AddDefault("place_image_list_path", &place_image_list_path,
+                       "optional image list: reference images that see the anchors' known place "
+                       "(e.g. those annotated as seeing the insert point); matched with every "
+                       "anchor whose line lists none, instead of its database partners");
     manager.AddDefault(s + ".max_num_candidates", &options.max_num_candidates,
                        "anchors without listed images: verified partners tried, best first");
     manager.AddDefault(s + ".max_correspondences_per_keypoint",
@@ -191,9 +201,18 @@ int RunAnchorRegister(int argc, char** argv) {
     AtomicOutputDir output(output_path, overwrite);
     RequireFile(database_path, "--database_path");
     RequireDirectory(reference_path, "--reference_path");
-    const std::vector<AnchorSpec> anchors = ReadAnchorList(anchor_list_path);
+    std::vector<AnchorSpec> anchors = ReadAnchorList(anchor_list_path);
     const Database database = Database::Open(database_path);
     Reconstruction model = ReadReconstruction(reference_path);
+    if (!place_image_list_path.empty()) {
+      const std::vector<std::string> place_names = ReadImageList(place_image_list_path);
+      if (place_names.empty()) ThrowError(place_image_list_path, ": the image list is empty");
+      const std::vector<std::string> missing = ListPlaceImages(model, place_names, &anchors);
+      LOG(INFO) << "place images " << place_image_list_path << ": "
+                << place_names.size() - missing.size() << " of " << place_names.size()
+                << " in the reference"
+                << (missing.empty() ? "" : StrCat(" (skipped, first: ", missing[0], ")"));
+    }
     LOG(INFO) << "reference " << reference_path << ": " << model.NumImages() << " images, "
               << model.NumPoints3D() << " points; " << anchors.size() << " anchors";
     Timer timer;

@@ -34,6 +34,16 @@ struct AnchorSpec {
 // naming the file and line if an anchor appears twice or the list is empty.
 std::vector<AnchorSpec> ReadAnchorList(const std::filesystem::path& path);
 
+// Location knowledge given once for every anchor: the images of
+// `place_names` that `model` holds become the listed reference images of each
+// anchor that lists none (an annotator's frames of the insert point, say).
+// Returns the names the model lacks, skipped (the mapper need not register
+// every annotated frame). Throws if `place_names` is empty or none of them is
+// in the model.
+std::vector<std::string> ListPlaceImages(const Reconstruction& model,
+                                         const std::vector<std::string>& place_names,
+                                         std::vector<AnchorSpec>* anchors);
+
 // When two anchors close in time are consistent.
 struct AnchorConsistencyOptions {
   // Anchors at most this many frames apart (in the time order of the

@@ -22,6 +22,7 @@
 #include <gtest/gtest.h>
 
 #include "anchors/anchor_io.h"
+#include "e2e/labelled_anchors.h"
 #include "scene/database.h"
 #include "scene/reconstruction_io.h"
 #include "support/test_support.h"
@@ -116,19 +117,19 @@ class BadInput : public testing::Test {
     if (!Run(synthesize)) return;
     if (!test::BuildSmallColmapReference(data, Dir(), 1024, log_)) return;
     fs::rename(Dir() / "sparse" / "0", Dir() / "reference");
-    // Anchors: the labelled query frames that see the insert point (at most 3).
-    std::ofstream anchors(Dir() / "anchors.txt");
-    size_t num_anchors = 0;
-    for (const AnchorLabel& label : ReadAnchorLabels(data / "anchor_labels.txt")) {
-      if (label.is_anchor && StringStartsWith(label.name, "query/") && num_anchors < 3) {
-        anchors << label.name << '\n';
-        ++num_anchors;
-      }
+    // Anchors: the first 3 labelled query frames that see the insert point,
+    // matched with the reference frames labelled so.
+    try {
+      test::WriteLabelledAnchors(data / "anchor_labels.txt", 3, Dir());
+    } catch (const Error& error) {
+      *log_ += error.what();
+      return;
     }
-    anchors.close();
     if (!Run(StrCat(Quote(CommandPath("anchor_register")), " --database_path ",
                     Quote(DatabasePath()), " --reference_path ", Quote(Dir() / "reference"), " --anchor_list_path ",
-                    Quote(Dir() / "anchors.txt"), " --output_path ", Quote(Dir() / "augmented")))) {
+                    Quote(Dir() / "anchors.txt"), " --place_image_list_path ",
+                    Quote(Dir() / "place_images.txt"), " --output_path ",
+                    Quote(Dir() / "augmented")))) {
       return;
     }
     fs::create_directories(Dir() / "reference_txt");
@@ -537,6 +538,16 @@ TEST_F(BadInput, AnchorsWithZeroMatches) {
 }
 
 // ---- frame and anchor lists -----------------------------------------------
+
+TEST_F(BadInput, PlaceImagesOutsideTheReference) {
+  // Query frames are in the database but not in the reference model.
+  const fs::path place = case_dir_ / "place_images.txt";
+  WriteText(place, "query/000001.png\nquery/000002.png\n");
+  ExpectAnchorRegisterRefused("none of the 2 place images (first: 'query/000001.png') is an "
+                              "image of the reference model",
+                              DatabasePath(), Dir() / "reference", Dir() / "anchors.txt",
+                              " --place_image_list_path " + Quote(place));
+}
 
 TEST_F(BadInput, EmptyFrameList) {
   const fs::path frames = case_dir_ / "frames.txt";

@@ -23,6 +23,7 @@
 #include <gtest/gtest.h>
 
 #include "anchors/anchor_io.h"
+#include "e2e/labelled_anchors.h"
 #include "geometry/rigid3.h"
 #include "scene/database.h"
 #include "scene/reconstruction_io.h"
@@ -55,16 +56,14 @@ class RegistrationChain : public testing::Test {
       return;
     }
     const fs::path data = *data_;
-    // Anchors: the first query frames labelled as seeing the insert point.
-    std::ofstream anchors(dir_->path() / "anchors.txt");
-    size_t num_anchors = 0;
-    for (const AnchorLabel& label : ReadAnchorLabels(data / "anchor_labels.txt")) {
-      if (label.is_anchor && StringStartsWith(label.name, "query/") && num_anchors < 3) {
-        anchors << label.name << '\n';
-        ++num_anchors;
-      }
+    // Anchors: the first query frames labelled as seeing the insert point,
+    // matched with the reference frames labelled so.
+    try {
+      test::WriteLabelledAnchors(data / "anchor_labels.txt", 3, dir_->path());
+    } catch (const Error& error) {
+      *log_ += error.what();
+      return;
     }
-    anchors.close();
     std::ofstream frames(dir_->path() / "frames.txt");
     std::vector<std::string> names;
     for (const auto& entry : fs::directory_iterator(data / "images" / "query")) {
@@ -79,6 +78,7 @@ class RegistrationChain : public testing::Test {
     if (!Run(StrCat(Quote(CommandPath("anchor_register")), " --database_path ",
                     Quote(data / "database.db"), " --reference_path ", Quote(data / "reference"),
                     " --anchor_list_path ", Quote(dir_->path() / "anchors.txt"),
+                    " --place_image_list_path ", Quote(dir_->path() / "place_images.txt"),
                     " --output_path ", Quote(dir_->path() / "augmented")))) {
       return;
     }
@@ -97,7 +97,8 @@ class RegistrationChain : public testing::Test {
         Run(StrCat(Quote(CommandPath("anchor_register")), " --database_path ",
                    Quote(data / "database.db"), " --reference_path ",
                    Quote(dir_->path() / "truth_reference"), " --anchor_list_path ",
-                   Quote(dir_->path() / "anchors.txt"), " --output_path ",
+                   Quote(dir_->path() / "anchors.txt"), " --place_image_list_path ",
+                   Quote(dir_->path() / "place_images.txt"), " --output_path ",
                    Quote(dir_->path() / "truth_augmented"))) &&
         Run(StrCat(Quote(CommandPath("sequential_register")), " --database_path ",
                    Quote(data / "database.db"), " --input_path ",
@@ -363,10 +364,11 @@ TEST(RegistrationCommands, HelpListsEveryOptionWithItsDefault) {
     anchor.push_back(name);
   }
   ExpectHelpLists("anchor_register",
-                  {"database_path", "reference_path", "anchor_list_path", "output_path"},
+                  {"database_path", "reference_path", "anchor_list_path", "output_path",
+                   "place_image_list_path"},
                   WithSection("AnchorRegistration", anchor,
                               {"database_path", "reference_path", "anchor_list_path",
-                               "output_path", "overwrite"}));
+                               "output_path", "place_image_list_path", "overwrite"}));
   std::vector<std::string> sequential = kSharedOptions;
   for (const char* name :
        {"use_spatial_candidates", "num_spatial_neighbors", "spatial_max_angle_deg",

@@ -22,6 +22,7 @@
 #include <gtest/gtest.h>
 
 #include "anchors/anchor_io.h"
+#include "e2e/labelled_anchors.h"
 #include "geometry/rigid3.h"
 #include "scene/reconstruction_io.h"
 #include "sfm/registration_checkpoint.h"
@@ -109,20 +110,19 @@ class ResumeTest : public testing::Test {
     if (!test::BuildSmallColmapReference(data, Dir(), 512, log_)) return;
     num_frames_ = ReadLines(Dir() / "frames.txt").size();
     const fs::path sparse = Dir() / "sparse";
-    // Anchors: two labelled query frames that see the insert point.
-    std::ofstream anchors(Dir() / "anchors.txt");
-    size_t num_anchors = 0;
-    for (const AnchorLabel& label : ReadAnchorLabels(data / "anchor_labels.txt")) {
-      if (label.is_anchor && StringStartsWith(label.name, "query/") && num_anchors < 2) {
-        anchors << label.name << '\n';
-        ++num_anchors;
-      }
+    // Anchors: the first 2 labelled query frames that see the insert point,
+    // matched with the reference frames labelled so.
+    try {
+      test::WriteLabelledAnchors(data / "anchor_labels.txt", 2, Dir());
+    } catch (const Error& error) {
+      *log_ += error.what();
+      return;
     }
-    anchors.close();
     if (!Run(StrCat(Quote(CommandPath("anchor_register")), " --database_path ",
                     Quote(Database()), " --reference_path ", Quote(sparse / "0"),
-                    " --anchor_list_path ",
-                    Quote(Dir() / "anchors.txt"), " --output_path ", Quote(Augmented())))) {
+                    " --anchor_list_path ", Quote(Dir() / "anchors.txt"),
+                    " --place_image_list_path ", Quote(Dir() / "place_images.txt"),
+                    " --output_path ", Quote(Augmented())))) {
       return;
     }
     const auto start = std::chrono::steady_clock::now();

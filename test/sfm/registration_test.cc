@@ -134,6 +134,33 @@ TEST_F(RingRegistration, AnchorListErrorsNameTheImage) {
   EXPECT_THROW(RegisterAnchors(database, {bad_listed}, AnchorRegistrationOptions(), &model), Error);
 }
 
+// The place list fills the anchors that list no image, skips the names the
+// model lacks, and refuses a list of which the model holds none.
+TEST_F(RingRegistration, PlaceImagesAreMatchedWithAnchorsThatListNone) {
+  const Database database = Database::Open(*dir_ / "database.db");
+  const std::string anchor = scene_->query_names[10];
+  std::vector<std::string> place;
+  for (const image_t id : test::NearestReferenceImages(*scene_, scene_->truth.at(anchor), 3)) {
+    place.push_back(scene_->reference.GetImage(id).name);
+  }
+  place.push_back("db9/none.png");
+  const std::vector<std::string> own{scene_->reference.GetImage(1).name};
+  std::vector<AnchorSpec> anchors{{anchor, {}}, {scene_->query_names[60], own}};
+  const std::vector<std::string> missing = ListPlaceImages(scene_->reference, place, &anchors);
+  EXPECT_EQ(missing, std::vector<std::string>{"db9/none.png"});
+  EXPECT_EQ(anchors[0].reference_names, std::vector<std::string>(place.begin(), place.end() - 1));
+  EXPECT_EQ(anchors[1].reference_names, own);
+  EXPECT_THROW(ListPlaceImages(scene_->reference, {"db9/none.png"}, &anchors), Error);
+  EXPECT_THROW(ListPlaceImages(scene_->reference, {}, &anchors), Error);
+
+  Reconstruction model = scene_->reference;
+  const AnchorRegistrationSummary summary =
+      RegisterAnchors(database, {anchors[0]}, AnchorRegistrationOptions(), &model);
+  ASSERT_EQ(summary.num_registered, 1u);
+  EXPECT_EQ(summary.anchors[0].num_candidates, 3u);
+  EXPECT_LT(PositionErrors(*scene_, model, {anchor}).max, 0.1);  // mm, as above
+}
+
 TEST_F(RingRegistration, SequentialRegistersForwardBackwardAndChecksDrift) {
   const Database database = Database::Open(*dir_ / "database.db");
   Reconstruction model = WithAnchors(database, {10, 60});
