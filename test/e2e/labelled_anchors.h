@@ -32,6 +32,8 @@ inline void WriteLabelledAnchors(const std::filesystem::path& labels, size_t max
       ++num_place;
     }
   }
+  anchors.close();
+  place.close();
   if (num_anchors == 0 || num_place == 0 || !anchors || !place) {
     ThrowError(labels.string(), ": ", num_anchors, " query and ", num_place,
                " reference frames labelled as anchors; need both");

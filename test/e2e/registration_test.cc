@@ -2,8 +2,9 @@
 // test, scripts/build_reference.sh (stock colmap: features, sequential and
 // retrieval matching, mapper, alignment to the millimetre truth; the dataset
 // test::TestPresetDataset shares between the end-to-end tests), then our
-// anchor_register on the labelled anchors and sequential_register on the
-// query pass. The frames must register (>= 95%) within 1 mm median of the
+// anchor_register on the labelled anchors (matched with the reference frames
+// labelled as seeing the insert point) and sequential_register on the query
+// pass. The frames must register (>= 95%) within 1 mm median of the
 // truth, the reference must come out bit-identical and the database
 // untouched, and -h of both commands must list every option with a default.
 // The same commands also run on a reference that colmap's point_triangulator
