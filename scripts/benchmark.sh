@@ -8,7 +8,10 @@
 #      frame (--label_stride N: default 10, i.e. 10% of db1 and db2 as in the
 #      paper; 2 for the test preset, whose passes are 80 frames) and predict on
 #      the query frames (--anchors detected), or the generator's labels
-#      (--anchors labels, an oracle);
+#      (--anchors labels, an oracle). With --label_fill 1 (default) the frames
+#      between two annotated frames of a pass with the same label train with
+#      that label too (scripts/reference_labels.sh --fill 1, from the
+#      annotated labels alone);
 #   3. ours: anchor_register, then sequential_register over the query frames.
 #      The anchors' location knowledge (--place_images labels, the paper's
 #      setting): the annotated reference frames that see the insert point are
@@ -29,7 +32,7 @@
 # Usage: scripts/benchmark.sh [--preset test|default] [--data_dir DIR]
 #          [--output_path DIR] [--anchors detected|labels] [--build_dir DIR]
 #          [--num_threads N] [--num_anchors N] [--label_stride N]
-#          [--place_images labels|none]
+#          [--place_images labels|none] [--label_fill 0|1]
 # Defaults: --preset test, --data_dir OUTPUT/data, --output_path
 # ./benchmark_<preset> (replaced, except a --data_dir inside it), --anchors
 # detected, --build_dir build (built beforehand: scripts/build.sh), 2 threads,
@@ -49,6 +52,7 @@ num_threads=2
 num_anchors=""
 label_stride=""
 place_images=labels
+label_fill=1
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --preset) preset="$2"; shift 2 ;;
@@ -60,6 +64,7 @@ while [[ $# -gt 0 ]]; do
     --num_anchors) num_anchors="$2"; shift 2 ;;
     --label_stride) label_stride="$2"; shift 2 ;;
     --place_images) place_images="$2"; shift 2 ;;
+    --label_fill) label_fill="$2"; shift 2 ;;
     -h|--help) usage; exit 0 ;;
     *) echo "benchmark.sh: unknown argument $1 (see -h)" >&2; exit 2 ;;
   esac
@@ -67,6 +72,7 @@ done
 case "$preset" in test|default) ;; *) echo "benchmark.sh: --preset test|default" >&2; exit 2 ;; esac
 case "$anchors_from" in detected|labels) ;; *) echo "benchmark.sh: --anchors detected|labels" >&2; exit 2 ;; esac
 case "$place_images" in labels|none) ;; *) echo "benchmark.sh: --place_images labels|none" >&2; exit 2 ;; esac
+case "$label_fill" in 0|1) ;; *) echo "benchmark.sh: --label_fill 0|1" >&2; exit 2 ;; esac
 if [[ -z "$num_anchors" && "$preset" == test ]]; then num_anchors=8; fi
 if [[ -z "$label_stride" ]]; then
   if [[ "$preset" == test ]]; then label_stride=2; else label_stride=10; fi
@@ -143,8 +149,12 @@ if [[ "$place_images" == labels ]]; then
   place_option=(--place_image_list_path "$output/place_images.txt")
 fi
 if [[ "$anchors_from" == detected ]]; then
+  "$root/scripts/reference_labels.sh" "$data_dir/anchor_labels.txt" "$label_stride" \
+    --fill "$label_fill" > "$output/training_labels.txt"
+  say "training labels: $(wc -l < "$output/training_labels.txt") reference frames (fill" \
+      "$label_fill), $(awk '$2 == 1' "$output/training_labels.txt" | wc -l) see the insert point"
   step anchor_train "$bin/anchor_detect" train --image_path "$data_dir/images" \
-    --annotation_path "$output/reference_labels.txt" --output_path "$output/anchor_model.pt"
+    --annotation_path "$output/training_labels.txt" --output_path "$output/anchor_model.pt"
   step anchor_predict "$bin/anchor_detect" predict --image_path "$data_dir/images" \
     --model_path "$output/anchor_model.pt" --image_list_path "$output/frames.txt" \
     --output_path "$output/anchors" --annotation_path "$data_dir/anchor_labels.txt" \
@@ -247,7 +257,7 @@ fi
 
 total=$(( $(date +%s) - start ))
 {
-  echo "# Benchmark: preset $preset, anchors $anchors_from, place images $place_images"
+  echo "# Benchmark: preset $preset, anchors $anchors_from, place images $place_images, label fill $label_fill"
   echo
   echo "Dataset: \`$data_dir\`; commit $(git -C "$root" rev-parse --short HEAD 2>/dev/null || echo unknown)$(git -C "$root" diff --quiet HEAD 2>/dev/null || echo ' (with local changes)'); $(date -u '+%Y-%m-%d %H:%M UTC'); $(nproc) cores."
   echo

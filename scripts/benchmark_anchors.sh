@@ -4,7 +4,7 @@
 # score every query frame, keep 32 anchors, compare with the generator's labels.
 #
 # Usage: scripts/benchmark_anchors.sh DATA_DIR OUT_DIR [--build_dir DIR]
-#          [--stride N] [--num_anchors K] [--threads T] [-- TRAIN_OPTIONS...]
+#          [--stride N] [--fill 0|1] [--num_anchors K] [--threads T] [-- TRAIN_OPTIONS...]
 #   DATA_DIR  a synthesize_inspection output: images/{db1,db2,query}/, anchor_labels.txt
 #             (only read).
 #   OUT_DIR   created (must not exist or be empty): train_labels.txt, query_list.txt,
@@ -13,6 +13,9 @@
 #   --build_dir  folder holding commands/anchor_detect (default: <repo>/build).
 #   --stride     training labels: the db1 and db2 frames whose number is a multiple
 #                of N (default 10: 000000, 000010, ... = 10% of each reference pass).
+#   --fill       1 (default): the frames between two annotated frames of a pass with
+#                the same label train with that label too (scripts/reference_labels.sh
+#                --fill 1: from the annotated labels alone); 0: the annotated frames only.
 #   --num_anchors  anchors kept by predict (default 32, the paper's).
 #   --threads    --AnchorDetector.num_threads for train and predict (default 0 = all).
 #   TRAIN_OPTIONS are passed to `anchor_detect train` (e.g. --AnchorDetector.epochs 20).
@@ -28,6 +31,7 @@ set -euo pipefail
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build_dir="$root/build"
 stride=10
+fill=1
 num_anchors=32
 threads=0
 positional=()
@@ -36,10 +40,11 @@ while [[ $# -gt 0 ]]; do
   case "$1" in
     --build_dir) build_dir="$2"; shift 2 ;;
     --stride) stride="$2"; shift 2 ;;
+    --fill) fill="$2"; shift 2 ;;
     --num_anchors) num_anchors="$2"; shift 2 ;;
     --threads) threads="$2"; shift 2 ;;
     --) shift; train_options=("$@"); break ;;
-    -h|--help) sed -n '2,25p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,28p' "$0"; exit 0 ;;
     -*) echo "benchmark_anchors.sh: unknown option $1" >&2; exit 2 ;;
     *) positional+=("$1"); shift ;;
   esac
@@ -65,8 +70,10 @@ summary="$out_dir/summary.txt"
 : > "$summary"
 say() { echo "$*" | tee -a "$summary"; }
 
-# Training labels: db1/db2 frames numbered 0, N, 2N, ...
-"$root/scripts/reference_labels.sh" "$labels" "$stride" > "$out_dir/train_labels.txt"
+# Training labels: db1/db2 frames numbered 0, N, 2N, ... (and with --fill 1
+# the frames between two of them with the same label).
+"$root/scripts/reference_labels.sh" "$labels" "$stride" --fill "$fill" > "$out_dir/train_labels.txt"
+num_annotated=$("$root/scripts/reference_labels.sh" "$labels" "$stride" | wc -l)
 # Query frames: every PNG of images/query, in name order (independent of the labels).
 (cd "$data_dir/images" && ls query | grep '\.png$' | LC_ALL=C sort | sed 's|^|query/|') \
   > "$out_dir/query_list.txt"
@@ -97,7 +104,7 @@ timed() {
 }
 
 say "dataset $data_dir; commit $(git -C "$root" rev-parse --short HEAD)$(git -C "$root" diff --quiet HEAD -- lib/anchors lib/exe/anchor_detect.cc || echo ' (+ local changes in lib/anchors or lib/exe/anchor_detect.cc)'); $(nproc) cores"
-say "training labels: $num_train frames ($num_train_anchors see the insert point) of $num_reference reference frames (db1/db2 frames numbered 0 mod $stride)"
+say "training labels: $num_train frames ($num_train_anchors see the insert point) of $num_reference reference frames (db1/db2 frames numbered 0 mod $stride: $num_annotated annotated; fill $fill)"
 say "train options: --AnchorDetector.num_threads $threads ${train_options[*]:-}"
 
 timed "$out_dir/train.log" "$tool" train --image_path "$data_dir/images" \
