@@ -11,17 +11,17 @@ set -euo pipefail
 if [[ "${1:-}" == "-h" || "${1:-}" == "--help" ]]; then
   sed -n '2,9p' "$0" | sed 's/^# \{0,1\}//'; exit 0
 fi
+usage_error() {
+  echo "usage: scripts/reference_labels.sh LABELS N [--fill 0|1] (N a positive integer)" >&2
+  exit 2
+}
 fill=0
 if [[ $# -eq 4 && "$3" == "--fill" && "$4" =~ ^[01]$ ]]; then
   fill="$4"
 elif [[ $# -ne 2 ]]; then
-  echo "usage: scripts/reference_labels.sh LABELS N [--fill 0|1] (N a positive integer)" >&2
-  exit 2
+  usage_error
 fi
-if ! [[ "$2" =~ ^[1-9][0-9]*$ ]]; then
-  echo "usage: scripts/reference_labels.sh LABELS N [--fill 0|1] (N a positive integer)" >&2
-  exit 2
-fi
+[[ "$2" =~ ^[1-9][0-9]*$ ]] || usage_error
 [[ -r "$1" ]] || { echo "reference_labels.sh: cannot read $1" >&2; exit 1; }
 awk -v stride="$2" -v fill="$fill" '
   /^#/ || NF < 2 { next }

@@ -47,11 +47,9 @@ std::vector<std::string> ListPlaceImages(const Reconstruction& model,
                                          const std::vector<std::string>& place_names,
                                          std::vector<AnchorSpec>* anchors) {
   if (place_names.empty()) ThrowError("the list of place images is empty");
-  std::unordered_set<std::string> model_names;
-  for (const image_t image_id : model.ImageIds()) model_names.insert(model.GetImage(image_id).name);
   std::vector<std::string> present, missing;
   for (const std::string& name : place_names) {
-    (model_names.count(name) > 0 ? present : missing).push_back(name);
+    (model.FindImageWithName(name) != nullptr ? present : missing).push_back(name);
   }
   if (present.empty()) {
     ThrowError("none of the ", place_names.size(), " place images (first: '", place_names[0],
