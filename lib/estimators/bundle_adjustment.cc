@@ -360,10 +360,16 @@ BundleAdjustmentSummary BundleAdjuster::Solve(Reconstruction* reconstruction) {
        {&config_.VariablePoints(), &config_.ConstantPoints()}) {
     for (const point3D_t point3D_id : *explicit_points) {
       const Point3D& point3D = reconstruction->GetPoint3D(point3D_id);
+      int num_outside = 0;
       for (const TrackElement& element : point3D.track) {
         if (config_.HasImage(element.image_id)) {
           continue;
         }
+        if (options_.max_outside_observations_per_point >= 0 &&
+            num_outside >= options_.max_outside_observations_per_point) {
+          break;
+        }
+        ++num_outside;
         Image& image = reconstruction->GetImage(element.image_id);
         if (element.point2D_idx >= image.points2D.size()) {
           ThrowError("BundleAdjuster: point ", point3D_id, " refers to point2D ",

@@ -44,6 +44,11 @@ struct BundleAdjustmentOptions {
 
   // Maximum Levenberg-Marquardt iterations.
   int max_num_iterations = 100;
+  // Observations of an explicit point in images outside the config enter
+  // with constant poses: at most this many per point, the first in track
+  // order (< 0: all). Bounds a windowed adjustment's cost when its points have
+  // long tracks behind the window.
+  int max_outside_observations_per_point = -1;
 
   // Maximum conjugate-gradient iterations of ITERATIVE_SCHUR per step.
   int max_linear_solver_iterations = 200;
@@ -100,8 +105,9 @@ class BundleAdjustmentConfig {
   bool HasConstantIntrinsics(camera_t camera_id) const;
 
   // Explicit points. A variable point gets all its observations, those in
-  // images outside the config as constant-pose residuals; a constant point is
-  // never modified. Each call overrides the other's status for that point.
+  // images outside the config as constant-pose residuals (up to
+  // BundleAdjustmentOptions::max_outside_observations_per_point); a constant
+  // point is never modified. Each call overrides the other's status.
   void AddVariablePoint(point3D_t point3D_id);
   void SetConstantPoint(point3D_t point3D_id);
   bool HasVariablePoint(point3D_t point3D_id) const;

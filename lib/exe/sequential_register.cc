@@ -156,6 +156,9 @@ int RunSequentialRegister(int argc, char** argv) {
     m.AddDefault(s + "local_ba_window", &o.local_ba_window, "frames of the windowed adjustment");
     m.AddDefault(s + "local_ba_max_iterations", &o.local_ba_max_iterations,
                  "iterations of the windowed adjustment");
+    m.AddDefault(s + "local_ba_max_outside_observations", &o.local_ba_max_outside_observations,
+                 "windowed adjustment: a free point's observations outside the window, at "
+                 "most (-1 = all)");
     m.AddDefault(s + "final_ba", &o.final_ba, "final adjustment over all frames and new points");
     m.AddDefault(s + "final_ba_max_iterations", &o.final_ba_max_iterations,
                  "iterations of the final adjustment");

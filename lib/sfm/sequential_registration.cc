@@ -499,6 +499,7 @@ void SequentialRegistrar::LocalBundleAdjustment() {
   }
   RegistrationBundleOptions bundle = options_.bundle;
   bundle.solver.max_num_iterations = options_.local_ba_max_iterations;
+  bundle.solver.max_outside_observations_per_point = options_.local_ba_max_outside_observations;
   const point3D_t max_input = max_input_point3D_id_;
   const RegistrationBundleSummary result = AdjustRegisteredFrames(
       model_, window, [max_input](point3D_t id) { return id <= max_input; }, bundle);

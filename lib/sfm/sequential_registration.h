@@ -75,6 +75,9 @@ struct SequentialRegistrationOptions {
   int local_ba_interval = 10;
   int local_ba_window = 10;
   int local_ba_max_iterations = 10;
+  // Constant-pose observations a free point brings in from frames outside the
+  // window, at most (< 0: all); bounds the windowed adjustment's cost.
+  int local_ba_max_outside_observations = 3;
   bool final_ba = true;
   int final_ba_max_iterations = 50;
   RegistrationBundleOptions bundle;

@@ -416,6 +416,42 @@ TEST(BundleAdjustmentTest, ExplicitVariablePointsUseOutsideObservations) {
   }
 }
 
+TEST(BundleAdjustmentTest, OutsideObservationsPerPointAreCapped) {
+  // The queries with the new points explicit, as above: each new point has two
+  // observations outside the config (reference images 1 and 2). A cap of k
+  // keeps the first min(k, 2) of them in track order; the query poses stay
+  // fixed by the 100 constant reference points they all see.
+  std::mt19937 rng(36);
+  const Reconstruction truth = MakeTruth(&rng);
+  const Reconstruction start = Perturb(truth, &rng);
+  for (const int cap : {-1, 0, 1, 2, 3}) {
+    Reconstruction reconstruction = start;
+    BundleAdjustmentConfig config;
+    for (image_t image_id = kNumReferenceImages + 1;
+         image_id <= kNumReferenceImages + kNumQueryImages; ++image_id) {
+      config.AddImage(image_id);
+    }
+    for (point3D_t id = kNumReferencePoints + 1; id <= kNumReferencePoints + kNumNewPoints;
+         ++id) {
+      config.AddVariablePoint(id);
+    }
+    BundleAdjustmentOptions options;
+    options.max_outside_observations_per_point = cap;
+    const BundleAdjustmentSummary summary = BundleAdjust(options, config, &reconstruction);
+    ASSERT_TRUE(summary.IsUsable()) << cap;
+    const size_t num_outside = cap < 0 ? 2 : std::min(cap, 2);
+    EXPECT_EQ(summary.num_observations, 500u + kNumNewPoints * (5 + num_outside)) << cap;
+    // Fewer constraints on the points, the same gauge: the tolerance of the
+    // frozen-reference case (0.02 units) still holds.
+    EXPECT_LT(MaxQueryCenterError(reconstruction, truth), 0.02) << cap;
+    for (const image_t image_id : start.ImageIds()) {
+      if (!IsReferenceImage(image_id)) continue;
+      EXPECT_TRUE(PoseBitIdentical(reconstruction.GetImage(image_id).cam_from_world,
+                                   start.GetImage(image_id).cam_from_world));
+    }
+  }
+}
+
 TEST(BundleAdjustmentTest, NothingVariableIsNotSolved) {
   std::mt19937 rng(35);
   Reconstruction reconstruction = MakeTruth(&rng);
