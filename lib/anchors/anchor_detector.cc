@@ -1,11 +1,15 @@
 #include "anchors/anchor_detector.h"
 
+#include <algorithm>
 #include <cmath>
 #include <map>
+#include <numeric>
+#include <random>
 #include <system_error>
 #include <unistd.h>
 
 #include <ATen/Parallel.h>
+#include <torch/nn/modules/batchnorm.h>
 #include <torch/serialize/input-archive.h>
 #include <torch/serialize/output-archive.h>
 #include <torch/utils.h>
@@ -39,7 +43,8 @@ bool AnchorDetectorOptions::Check() const {
          max_contrast < 1.0 && max_shift_fraction >= 0.0 && max_shift_fraction < 0.5 &&
          max_zoom >= 0.0 && max_zoom <= 3.0 && max_rotation_deg >= 0.0 &&
          max_rotation_deg <= 180.0 &&
-         num_threads >= 0 && num_anchors >= 1;
+         num_threads >= 0 && num_anchors >= 1 && (adapt_batch_norm_frames == 0 ||
+          adapt_batch_norm_frames >= kMinBatchNormAdaptationFrames);
 }
 
 void SetTorchThreads(int num_threads) { at::set_num_threads(EffectiveNumThreads(num_threads)); }
@@ -83,6 +88,27 @@ std::vector<float> ScoreImages(AnchorDetector::Impl& impl, const std::vector<Gre
     scores.insert(scores.end(), data, data + values.numel());
   }
   return scores;
+}
+
+void ReestimateBatchNorm(AnchorDetector::Impl& impl, const std::vector<GreyImage>& images,
+                         const std::vector<std::vector<size_t>>& batches) {
+  torch::NoGradGuard no_grad;
+  std::vector<torch::nn::BatchNorm2dImpl*> norms;
+  for (const auto& module : impl.network->modules(/*include_self=*/false)) {
+    if (auto* norm = module->as<torch::nn::BatchNorm2d>()) norms.push_back(norm);
+  }
+  std::vector<c10::optional<double>> momenta;
+  for (auto* norm : norms) {
+    momenta.push_back(norm->options.momentum());
+    norm->options.momentum(c10::nullopt);  // cumulative average
+    norm->reset_running_stats();
+  }
+  impl.network->train();
+  for (const std::vector<size_t>& indices : batches) {
+    impl.network->forward(MakeInputBatch(impl, images, indices));
+  }
+  for (size_t i = 0; i < norms.size(); ++i) norms[i]->options.momentum(momenta[i]);
+  impl.network->eval();
 }
 
 AnchorDetector::AnchorDetector(int input_width, int input_height, uint64_t seed) {
@@ -212,6 +238,34 @@ std::vector<float> AnchorDetector::Score(const std::vector<GreyImage>& images,
     }
   }
   return ScoreImages(*impl_, *inputs, kScoreBatchSize);
+}
+
+void AnchorDetector::AdaptBatchNorm(const std::vector<GreyImage>& images, uint64_t seed,
+                                    int num_threads) {
+  if (images.size() < 2) {
+    ThrowError("AdaptBatchNorm: ", images.size(), " images; batch statistics need at least two");
+  }
+  for (size_t i = 0; i < images.size(); ++i) {
+    if (images[i].width != impl_->input_width || images[i].height != impl_->input_height) {
+      ThrowError("AdaptBatchNorm: image ", i, " is ", images[i].width, "x", images[i].height,
+                 ", the network input is ", impl_->input_width, "x", impl_->input_height);
+    }
+  }
+  SetTorchThreads(num_threads);
+  // Shuffled, so that a batch is not a run of near-identical video frames
+  // (whose spread would understate the statistics' variance).
+  std::vector<size_t> order(images.size());
+  std::iota(order.begin(), order.end(), size_t{0});
+  std::mt19937_64 rng(seed);
+  std::shuffle(order.begin(), order.end(), rng);
+  constexpr size_t kBatchSize = 32;
+  std::vector<std::vector<size_t>> batches;
+  for (size_t begin = 0; begin < order.size(); begin += kBatchSize) {
+    const size_t end = std::min(order.size(), begin + kBatchSize);
+    if (end - begin < 2) break;  // a one-frame batch has no spread
+    batches.emplace_back(order.begin() + begin, order.begin() + end);
+  }
+  ReestimateBatchNorm(*impl_, images, batches);
 }
 
 }  // namespace anchorloc

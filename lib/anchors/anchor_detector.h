@@ -17,6 +17,9 @@
 namespace anchorloc {
 
 // Training and scoring settings; CLI section "AnchorDetector".
+// Fewest frames batch-norm adaptation runs on (one batch).
+inline constexpr int kMinBatchNormAdaptationFrames = 32;
+
 struct AnchorDetectorOptions {
   // Longer side of the network input in pixels; the shorter side keeps the
   // frames' aspect ratio (128 -> 128 x 96 for 4:3 frames).
@@ -55,12 +58,22 @@ struct AnchorDetectorOptions {
   // the insert point nearer or turned.
   double max_zoom = 0.0;
   double max_rotation_deg = 0.0;
+  // With max_zoom: magnify the other (not anchor) frames about a uniformly
+  // drawn point whose window stays inside the frame, not about the centre. A
+  // part of a frame that misses the insert point misses it too, so these are
+  // sound negatives: close-ups of what the reference passes only see from afar.
+  bool zoom_others_anywhere = false;
   // Seeds the weights, the validation split, batches and augmentation.
   uint64_t random_seed = 1;
   // CPU threads for libtorch and image loading (0 = every core).
   int num_threads = 0;
   // predict: frames kept as anchors, the highest scores (paper: 32).
   int num_anchors = 32;
+  // predict: before scoring, re-estimate the batch-norm statistics on up to
+  // this many evenly spaced frames of the list (AdaptBatchNorm; 0 = off, keep
+  // the training frames' statistics; else at least
+  // kMinBatchNormAdaptationFrames). Shorter lists keep the training statistics.
+  int adapt_batch_norm_frames = 128;
   bool Check() const;
 };
 
@@ -130,6 +143,13 @@ class AnchorDetector {
   // Anchor score of each image (resized to the input size if it differs);
   // deterministic for a given thread count. Throws if an image is empty.
   std::vector<float> Score(const std::vector<GreyImage>& images, int num_threads = 0) const;
+
+  // Re-estimates every batch-norm layer's statistics from `images` (at the
+  // input size; shuffled with `seed` into batches of 32, cumulative average),
+  // leaving the weights as they are: adapts the network to the frames it will
+  // score (Li et al., "Revisiting Batch Normalization For Practical Domain
+  // Adaptation", 2016). Throws if there are fewer than two images.
+  void AdaptBatchNorm(const std::vector<GreyImage>& images, uint64_t seed, int num_threads = 0);
 
   int input_width() const;
   int input_height() const;

@@ -27,6 +27,12 @@ void SetTorchThreads(int num_threads);
 torch::Tensor MakeInputBatch(const AnchorDetector::Impl& impl, const std::vector<GreyImage>& images,
                              const std::vector<size_t>& indices);
 
+// Resets every batch-norm layer's running statistics and re-estimates them
+// as the cumulative average over forward passes of `batches` (indices into
+// images) in training mode, without gradients; leaves the network in eval mode.
+void ReestimateBatchNorm(AnchorDetector::Impl& impl, const std::vector<GreyImage>& images,
+                         const std::vector<std::vector<size_t>>& batches);
+
 // Scores in eval mode without gradients (inference mode, grey input), in
 // batches of `batch_size`.
 std::vector<float> ScoreImages(AnchorDetector::Impl& impl, const std::vector<GreyImage>& images,

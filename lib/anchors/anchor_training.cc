@@ -6,7 +6,6 @@
 #include <limits>
 #include <random>
 
-#include <torch/nn/modules/batchnorm.h>
 #include <torch/optim/adam.h>
 #include <torch/utils.h>
 
@@ -77,30 +76,17 @@ constexpr size_t kMaxRecalibrationFrames = 64;
 void RecalibrateBatchNorm(AnchorDetector::Impl& impl, const std::vector<GreyImage>& images,
                           const std::vector<size_t>& anchors, const std::vector<size_t>& others,
                           int batch_size) {
-  torch::NoGradGuard no_grad;
-  std::vector<torch::nn::BatchNorm2dImpl*> norms;
-  for (const auto& module : impl.network->modules(/*include_self=*/false)) {
-    if (auto* norm = module->as<torch::nn::BatchNorm2d>()) norms.push_back(norm);
-  }
-  std::vector<c10::optional<double>> momenta;
-  for (auto* norm : norms) {
-    momenta.push_back(norm->options.momentum());
-    norm->options.momentum(c10::nullopt);  // cumulative average
-    norm->reset_running_stats();
-  }
-  impl.network->train();
   const size_t per_class = std::min(kMaxRecalibrationFrames, std::max(anchors.size(), others.size()));
   const size_t half = std::max(1, batch_size / 2);
+  std::vector<std::vector<size_t>> batches;
   for (size_t begin = 0; begin < per_class; begin += half) {
-    std::vector<size_t> indices;
+    std::vector<size_t>& indices = batches.emplace_back();
     for (size_t k = begin; k < std::min(per_class, begin + half); ++k) {
       indices.push_back(anchors[k % anchors.size()]);
       indices.push_back(others[k % others.size()]);
     }
-    impl.network->forward(MakeInputBatch(impl, images, indices));
   }
-  for (size_t i = 0; i < norms.size(); ++i) norms[i]->options.momentum(momenta[i]);
-  impl.network->eval();
+  ReestimateBatchNorm(impl, images, batches);
 }
 
 // Folds the current parameters into their running mean.
@@ -288,6 +274,14 @@ AnchorTrainingReport AnchorDetector::Train(const std::vector<GreyImage>& images,
         }
         // Drawn only when on, so the default draws stay as they were.
         if (options.max_zoom > 0.0) augmentation.zoom = zoom(rng);
+        if (!anchor && options.zoom_others_anywhere && augmentation.zoom > 1.0f) {
+          // The shift that moves the magnified window's centre by up to the
+          // room it has, (zoom - 1) / 2 of a side, in destination pixels.
+          const float room = 0.5f * (augmentation.zoom - 1.0f);
+          std::uniform_real_distribution<float> offset(-room, room);
+          augmentation.shift_x += static_cast<int>(std::lround(offset(rng) * impl_->input_width));
+          augmentation.shift_y += static_cast<int>(std::lround(offset(rng) * impl_->input_height));
+        }
         if (options.max_rotation_deg > 0.0) augmentation.rotation_deg = rotation(rng);
         batch_images.push_back(Augment(images[index], augmentation));
         labels.push_back(anchor ? 1.0f : -1.0f);

@@ -117,6 +117,8 @@ int RunTrain(int argc, char** argv) {
                      "augmentation: magnification in [1, 1 + z] about the centre (0 = none)");
   manager.AddDefault("AnchorDetector.max_rotation_deg", &options.max_rotation_deg,
                      "augmentation: rotation up to +-this, degrees (0 = none)");
+  manager.AddDefault("AnchorDetector.zoom_others_anywhere", &options.zoom_others_anywhere,
+                     "augmentation: magnify frames that are not anchors about a random point");
   manager.AddDefault("AnchorDetector.random_seed", &options.random_seed,
                      "seeds weights, split, batches and augmentation");
   AddCommonOptions(&manager, &options);
@@ -213,6 +215,9 @@ int RunPredict(int argc, char** argv) {
                      "optional labels ('name 0|1'): report the precision of the anchors");
   manager.AddDefault("AnchorDetector.num_anchors", &options.num_anchors,
                      "frames kept as anchors, the highest scores");
+  manager.AddDefault("AnchorDetector.adapt_batch_norm_frames", &options.adapt_batch_norm_frames,
+                     "re-estimate batch-norm statistics on this many evenly spaced frames of the "
+                     "list before scoring (0 = off)");
   AddCommonOptions(&manager, &options);
   manager.AddCheck("AnchorDetector", [&] { return options.Check(); });
   const ParseStatus status = manager.Parse(argc, argv);
@@ -220,9 +225,24 @@ int RunPredict(int argc, char** argv) {
   if (status == ParseStatus::kError) return EXIT_FAILURE;
 
   RequireDirectory(image_path, "image folder");
-  const AnchorDetector detector = AnchorDetector::Load(model_path);
+  AnchorDetector detector = AnchorDetector::Load(model_path);
   const std::vector<std::string> names = ReadImageList(image_list_path);
   if (names.empty()) ThrowError(image_list_path, ": the image list is empty");
+  const size_t kMinAdaptationFrames = kMinBatchNormAdaptationFrames;
+  if (options.adapt_batch_norm_frames > 0 && names.size() < kMinAdaptationFrames) {
+    LOG(WARNING) << "only " << names.size() << " frames: the batch-norm statistics of training "
+                 << "are kept (adaptation needs " << kMinAdaptationFrames << ")";
+  } else if (options.adapt_batch_norm_frames > 0) {
+    const size_t count = std::min(names.size(), static_cast<size_t>(options.adapt_batch_norm_frames));
+    std::vector<std::string> sample;
+    for (size_t k = 0; k < count; ++k) sample.push_back(names[k * names.size() / count]);
+    const Timer adapt_timer;
+    detector.AdaptBatchNorm(LoadNetworkInputs(image_path, sample, detector.input_width(),
+                                              detector.input_height(), options.num_threads),
+                            options.random_seed, options.num_threads);
+    LOG(INFO) << "batch-norm statistics re-estimated on " << count << " frames in "
+              << adapt_timer.ElapsedSeconds() << " s";
+  }
   std::vector<AnchorLabel> labels;
   if (!annotation_path.empty()) labels = ReadAnchorLabels(annotation_path);
   AtomicOutputDir output(output_path, overwrite);

@@ -1,6 +1,7 @@
 #include "anchors/anchor_detector.h"
 
 #include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <memory>
 
@@ -119,6 +120,56 @@ TEST_F(TrainedDetector, ScoresAnyInputSizeAfterResampling) {
   std::vector<GreyImage> small;
   for (const GreyImage& image : large) small.push_back(ResizeArea(image, kWidth, kHeight));
   EXPECT_EQ(detector_->Score(large, 2), detector_->Score(small, 2));
+}
+
+TEST_F(TrainedDetector, AdaptedScoresIgnoreAContrastChange) {
+  // Scaling every frame's grey levels by 0.5 about the normalisation mean
+  // scales conv1's output by 0.5 exactly (no bias, zero padding). Statistics
+  // re-estimated on those frames undo the scale in the first batch norm, so
+  // the scores equal those of the unscaled frames adapted on themselves, up
+  // to batch norm's epsilon (1e-5 against a variance of order 1): tolerance
+  // 1e-3. Without adaptation the same change moves the scores (> 0.05): the
+  // invariance is the adaptation's doing.
+  test::TempDir dir("adapt");
+  detector_->Save(dir / "model.pt");
+  const std::vector<GreyImage> images = test::GreyImages(*held_out_);
+  const float mean = detector_->normalization_mean();
+  std::vector<GreyImage> scaled = images;
+  for (GreyImage& image : scaled) {
+    for (float& value : image.pixels) value = mean + 0.5f * (value - mean);
+  }
+  AnchorDetector adapted = AnchorDetector::Load(dir / "model.pt");
+  adapted.AdaptBatchNorm(images, /*seed=*/1, 2);
+  AnchorDetector adapted_scaled = AnchorDetector::Load(dir / "model.pt");
+  adapted_scaled.AdaptBatchNorm(scaled, /*seed=*/1, 2);
+  const std::vector<float> expected = adapted.Score(images, 2);
+  const std::vector<float> got = adapted_scaled.Score(scaled, 2);
+  const std::vector<float> plain = detector_->Score(images, 2);
+  const std::vector<float> plain_scaled = detector_->Score(scaled, 2);
+  ASSERT_EQ(got.size(), expected.size());
+  float max_plain_change = 0.0f;
+  for (size_t i = 0; i < got.size(); ++i) {
+    EXPECT_NEAR(got[i], expected[i], 1e-3) << i;
+    max_plain_change = std::max(max_plain_change, std::abs(plain_scaled[i] - plain[i]));
+  }
+  EXPECT_GT(max_plain_change, 0.05f);
+  // Adapted statistics still separate the held-out frames (as in
+  // SeparatesHeldOutInsertPointFrames, with the same 38 of 40).
+  int correct_sign = 0;
+  for (size_t i = 0; i < expected.size(); ++i) {
+    correct_sign += (expected[i] > 0.0f) == (*held_out_)[i].is_anchor ? 1 : 0;
+  }
+  EXPECT_GE(correct_sign, 38);
+}
+
+TEST_F(TrainedDetector, AdaptBatchNormRejectsBadInputs) {
+  test::TempDir dir("adapt_bad");
+  detector_->Save(dir / "model.pt");
+  AnchorDetector detector = AnchorDetector::Load(dir / "model.pt");
+  const std::vector<GreyImage> images = test::GreyImages(*held_out_);
+  EXPECT_THROW(detector.AdaptBatchNorm({images[0]}, 1), Error);
+  std::vector<GreyImage> mixed = {images[0], ResizeArea(images[1], kWidth / 2, kHeight / 2)};
+  EXPECT_THROW(detector.AdaptBatchNorm(mixed, 1), Error);
 }
 
 TEST(AnchorDetector, WithoutAveragingTheBestValidationEpochIsKept) {
