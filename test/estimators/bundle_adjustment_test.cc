@@ -371,6 +371,20 @@ TEST(BundleAdjustmentTest, PointsSeenOutsideTheConfigBecomeConstant) {
   EXPECT_LT(MaxQueryCenterError(reconstruction, truth), 0.02);
 }
 
+// The query images only, with the new points explicit and variable: their
+// observations in reference images 1 and 2 lie outside the config.
+BundleAdjustmentConfig QueriesWithExplicitNewPoints() {
+  BundleAdjustmentConfig config;
+  for (image_t image_id = kNumReferenceImages + 1;
+       image_id <= kNumReferenceImages + kNumQueryImages; ++image_id) {
+    config.AddImage(image_id);
+  }
+  for (point3D_t id = kNumReferencePoints + 1; id <= kNumReferencePoints + kNumNewPoints; ++id) {
+    config.AddVariablePoint(id);
+  }
+  return config;
+}
+
 TEST(BundleAdjustmentTest, ExplicitVariablePointsUseOutsideObservations) {
   // Queries only, plus the new points as explicit variable points: their
   // observations in reference images 1-2 (outside the config) enter with
@@ -386,16 +400,7 @@ TEST(BundleAdjustmentTest, ExplicitVariablePointsUseOutsideObservations) {
   ASSERT_TRUE(frozen_summary.IsUsable());
 
   Reconstruction explicit_points = start;
-  BundleAdjustmentConfig config;
-  for (image_t image_id = kNumReferenceImages + 1;
-       image_id <= kNumReferenceImages + kNumQueryImages; ++image_id) {
-    config.AddImage(image_id);
-  }
-  for (point3D_t id = kNumReferencePoints + 1; id <= kNumReferencePoints + kNumNewPoints;
-       ++id) {
-    config.AddVariablePoint(id);
-  }
-  BundleAdjuster adjuster(BundleAdjustmentOptions(), config);
+  BundleAdjuster adjuster(BundleAdjustmentOptions(), QueriesWithExplicitNewPoints());
   const BundleAdjustmentSummary summary = adjuster.Solve(&explicit_points);
   ASSERT_TRUE(summary.IsUsable());
   EXPECT_EQ(adjuster.problem()->NumParameterBlocks(), 212);
@@ -426,18 +431,10 @@ TEST(BundleAdjustmentTest, OutsideObservationsPerPointAreCapped) {
   const Reconstruction start = Perturb(truth, &rng);
   for (const int cap : {-1, 0, 1, 2, 3}) {
     Reconstruction reconstruction = start;
-    BundleAdjustmentConfig config;
-    for (image_t image_id = kNumReferenceImages + 1;
-         image_id <= kNumReferenceImages + kNumQueryImages; ++image_id) {
-      config.AddImage(image_id);
-    }
-    for (point3D_t id = kNumReferencePoints + 1; id <= kNumReferencePoints + kNumNewPoints;
-         ++id) {
-      config.AddVariablePoint(id);
-    }
     BundleAdjustmentOptions options;
     options.max_outside_observations_per_point = cap;
-    const BundleAdjustmentSummary summary = BundleAdjust(options, config, &reconstruction);
+    const BundleAdjustmentSummary summary =
+        BundleAdjust(options, QueriesWithExplicitNewPoints(), &reconstruction);
     ASSERT_TRUE(summary.IsUsable()) << cap;
     const size_t num_outside = cap < 0 ? 2 : std::min(cap, 2);
     EXPECT_EQ(summary.num_observations, 500u + kNumNewPoints * (5 + num_outside)) << cap;
