@@ -43,7 +43,8 @@ bool AnchorDetectorOptions::Check() const {
          max_contrast < 1.0 && max_shift_fraction >= 0.0 && max_shift_fraction < 0.5 &&
          max_zoom >= 0.0 && max_zoom <= 3.0 && max_rotation_deg >= 0.0 &&
          max_rotation_deg <= 180.0 &&
-         num_threads >= 0 && num_anchors >= 1 && (adapt_batch_norm_frames == 0 ||
+         num_threads >= 0 && num_anchors >= 1 &&
+         (adapt_batch_norm_frames == 0 ||
           adapt_batch_norm_frames >= kMinBatchNormAdaptationFrames);
 }
 

@@ -16,10 +16,10 @@
 
 namespace anchorloc {
 
-// Training and scoring settings; CLI section "AnchorDetector".
 // Fewest frames batch-norm adaptation runs on (one batch).
 inline constexpr int kMinBatchNormAdaptationFrames = 32;
 
+// Training and scoring settings; CLI section "AnchorDetector".
 struct AnchorDetectorOptions {
   // Longer side of the network input in pixels; the shorter side keeps the
   // frames' aspect ratio (128 -> 128 x 96 for 4:3 frames).
@@ -148,7 +148,8 @@ class AnchorDetector {
   // input size; shuffled with `seed` into batches of 32, cumulative average),
   // leaving the weights as they are: adapts the network to the frames it will
   // score (Li et al., "Revisiting Batch Normalization For Practical Domain
-  // Adaptation", 2016). Throws if there are fewer than two images.
+  // Adaptation", 2016). Throws if there are fewer than two images or one is
+  // not at the input size.
   void AdaptBatchNorm(const std::vector<GreyImage>& images, uint64_t seed, int num_threads = 0);
 
   int input_width() const;

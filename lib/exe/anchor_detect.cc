@@ -228,12 +228,13 @@ int RunPredict(int argc, char** argv) {
   AnchorDetector detector = AnchorDetector::Load(model_path);
   const std::vector<std::string> names = ReadImageList(image_list_path);
   if (names.empty()) ThrowError(image_list_path, ": the image list is empty");
-  const size_t kMinAdaptationFrames = kMinBatchNormAdaptationFrames;
+  constexpr size_t kMinAdaptationFrames = kMinBatchNormAdaptationFrames;
   if (options.adapt_batch_norm_frames > 0 && names.size() < kMinAdaptationFrames) {
     LOG(WARNING) << "only " << names.size() << " frames: the batch-norm statistics of training "
                  << "are kept (adaptation needs " << kMinAdaptationFrames << ")";
   } else if (options.adapt_batch_norm_frames > 0) {
-    const size_t count = std::min(names.size(), static_cast<size_t>(options.adapt_batch_norm_frames));
+    const size_t count =
+        std::min(names.size(), static_cast<size_t>(options.adapt_batch_norm_frames));
     std::vector<std::string> sample;
     for (size_t k = 0; k < count; ++k) sample.push_back(names[k * names.size() / count]);
     const Timer adapt_timer;
