@@ -91,6 +91,16 @@ std::vector<float> ScoreImages(AnchorDetector::Impl& impl, const std::vector<Gre
   return scores;
 }
 
+void RequireInputSize(const AnchorDetector::Impl& impl, const std::vector<GreyImage>& images,
+                      const char* what) {
+  for (size_t i = 0; i < images.size(); ++i) {
+    if (images[i].width != impl.input_width || images[i].height != impl.input_height) {
+      ThrowError(what, ": image ", i, " is ", images[i].width, "x", images[i].height,
+                 ", the network input is ", impl.input_width, "x", impl.input_height);
+    }
+  }
+}
+
 void ReestimateBatchNorm(AnchorDetector::Impl& impl, const std::vector<GreyImage>& images,
                          const std::vector<std::vector<size_t>>& batches) {
   torch::NoGradGuard no_grad;
@@ -246,12 +256,7 @@ void AnchorDetector::AdaptBatchNorm(const std::vector<GreyImage>& images, uint64
   if (images.size() < 2) {
     ThrowError("AdaptBatchNorm: ", images.size(), " images; batch statistics need at least two");
   }
-  for (size_t i = 0; i < images.size(); ++i) {
-    if (images[i].width != impl_->input_width || images[i].height != impl_->input_height) {
-      ThrowError("AdaptBatchNorm: image ", i, " is ", images[i].width, "x", images[i].height,
-                 ", the network input is ", impl_->input_width, "x", impl_->input_height);
-    }
-  }
+  RequireInputSize(*impl_, images, "AdaptBatchNorm");
   SetTorchThreads(num_threads);
   // Shuffled, so that a batch is not a run of near-identical video frames
   // (whose spread would understate the statistics' variance).

@@ -27,6 +27,11 @@ void SetTorchThreads(int num_threads);
 torch::Tensor MakeInputBatch(const AnchorDetector::Impl& impl, const std::vector<GreyImage>& images,
                              const std::vector<size_t>& indices);
 
+// Throws "<what>: image i is WxH, the network input is WxH" for the first
+// image not at the network's input size.
+void RequireInputSize(const AnchorDetector::Impl& impl, const std::vector<GreyImage>& images,
+                      const char* what);
+
 // Resets every batch-norm layer's running statistics and re-estimates them
 // as the cumulative average over forward passes of `batches` (indices into
 // images) in training mode, without gradients; leaves the network in eval mode.

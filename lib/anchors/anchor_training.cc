@@ -157,13 +157,7 @@ AnchorTrainingReport AnchorDetector::Train(const std::vector<GreyImage>& images,
     ThrowError("anchor detector training: ", images.size(), " images but ", is_anchor.size(),
                " labels");
   }
-  for (size_t i = 0; i < images.size(); ++i) {
-    if (images[i].width != impl_->input_width || images[i].height != impl_->input_height) {
-      ThrowError("anchor detector training: image ", i, " is ", images[i].width, "x",
-                 images[i].height, ", the network input is ", impl_->input_width, "x",
-                 impl_->input_height);
-    }
-  }
+  RequireInputSize(*impl_, images, "anchor detector training");
   const Timer timer;
   SetTorchThreads(options.num_threads);
   std::mt19937_64 rng(options.random_seed);
