@@ -42,7 +42,8 @@ bool AnchorDetectorOptions::Check() const {
          validation_fraction < 1.0 && max_brightness >= 0.0 && max_contrast >= 0.0 &&
          max_contrast < 1.0 && max_shift_fraction >= 0.0 && max_shift_fraction < 0.5 &&
          max_zoom >= 0.0 && max_zoom <= 3.0 && max_rotation_deg >= 0.0 &&
-         max_rotation_deg <= 180.0 &&
+         max_rotation_deg <= 180.0 && unlabelled_per_batch >= 0 && unlabelled_prior >= 0.0 &&
+         unlabelled_prior < 1.0 && temporal_support_radius >= 0 &&
          num_threads >= 0 && num_anchors >= 1 &&
          (adapt_batch_norm_frames == 0 ||
           adapt_batch_norm_frames >= kMinBatchNormAdaptationFrames);

@@ -63,6 +63,14 @@ struct AnchorDetectorOptions {
   // part of a frame that misses the insert point misses it too, so these are
   // sound negatives: close-ups of what the reference passes only see from afar.
   bool zoom_others_anywhere = false;
+  // With unlabelled frames (the video to localize; Train's `unlabelled`):
+  // this many join every batch (0 = none), scored with the non-negative
+  // positive-unlabelled risk of Kiryo et al., "Positive-Unlabeled Learning
+  // with Non-Negative Risk Estimator", NIPS 2017: they count as others, less
+  // unlabelled_prior times the batch's anchors counted as others, clamped at
+  // 0. unlabelled_prior is the share of anchors among them (a fraction).
+  int unlabelled_per_batch = 16;
+  double unlabelled_prior = 0.05;
   // Seeds the weights, the validation split, batches and augmentation.
   uint64_t random_seed = 1;
   // CPU threads for libtorch and image loading (0 = every core).
@@ -74,6 +82,11 @@ struct AnchorDetectorOptions {
   // the training frames' statistics; else at least
   // kMinBatchNormAdaptationFrames). Shorter lists keep the training statistics.
   int adapt_batch_norm_frames = 128;
+  // predict: a frame's anchor rank is its best score within this many frames
+  // before or after it in the list (the video, in time order; ties by its own
+  // score; 0 = its own score). A frame next to a clear view of the insert
+  // point sees it too, as the probe moves little from frame to frame.
+  int temporal_support_radius = 2;
   bool Check() const;
 };
 
@@ -136,6 +149,19 @@ class AnchorDetector {
   // disagree, the options are invalid or a class has no training frame.
   AnchorTrainingReport Train(const std::vector<GreyImage>& images,
                              const std::vector<bool>& is_anchor,
+                             const AnchorDetectorOptions& options,
+                             const AnchorBatchCallback& on_batch = {},
+                             const AnchorEpochCallback& on_epoch = {});
+
+  // The same, with frames without labels (at the input size; none = the
+  // above): options.unlabelled_per_batch of them join every batch under the
+  // positive-unlabelled risk (AnchorDetectorOptions). Training on the video
+  // to localize shows the network its views, which the labelled reference
+  // frames may lack. Throws as above, or if an unlabelled frame is not at the
+  // input size.
+  AnchorTrainingReport Train(const std::vector<GreyImage>& images,
+                             const std::vector<bool>& is_anchor,
+                             const std::vector<GreyImage>& unlabelled,
                              const AnchorDetectorOptions& options,
                              const AnchorBatchCallback& on_batch = {},
                              const AnchorEpochCallback& on_epoch = {});

@@ -94,11 +94,27 @@ void ReadAnchorScores(const fs::path& path, std::vector<std::string>* names,
   }
 }
 
-std::vector<size_t> TopScoringIndices(const std::vector<float>& scores, int num_anchors) {
+std::vector<float> TemporalSupport(const std::vector<float>& scores, int radius) {
+  if (radius < 0) ThrowError("TemporalSupport: radius ", radius, " < 0");
+  std::vector<float> support(scores.size());
+  const size_t r = static_cast<size_t>(radius);
+  for (size_t i = 0; i < scores.size(); ++i) {
+    const size_t begin = i > r ? i - r : 0;
+    const size_t end = std::min(scores.size(), i + r + 1);
+    support[i] = *std::max_element(scores.begin() + begin, scores.begin() + end);
+  }
+  return support;
+}
+
+std::vector<size_t> TopScoringIndices(const std::vector<float>& scores, int num_anchors,
+                                      int radius) {
+  const std::vector<float> support = TemporalSupport(scores, radius);
   std::vector<size_t> order(scores.size());
   std::iota(order.begin(), order.end(), size_t{0});
-  std::stable_sort(order.begin(), order.end(),
-                   [&](size_t a, size_t b) { return scores[a] > scores[b]; });
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) {
+    if (support[a] != support[b]) return support[a] > support[b];
+    return scores[a] > scores[b];
+  });
   order.resize(std::min(order.size(), static_cast<size_t>(std::max(num_anchors, 0))));
   return order;
 }

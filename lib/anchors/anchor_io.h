@@ -27,9 +27,16 @@ void WriteAnchorScores(const std::vector<std::string>& names, const std::vector<
 void ReadAnchorScores(const std::filesystem::path& path, std::vector<std::string>* names,
                       std::vector<float>* scores);
 
-// Indices of the `num_anchors` highest scores (all if fewer), best first;
-// equal scores keep their input order.
-std::vector<size_t> TopScoringIndices(const std::vector<float>& scores, int num_anchors);
+// Each score replaced by the largest within `radius` positions of it (a
+// running maximum over 2 radius + 1 positions, shorter at the ends; radius 0:
+// the scores). Throws if radius < 0.
+std::vector<float> TemporalSupport(const std::vector<float>& scores, int radius);
+
+// Indices of the `num_anchors` best frames (all if fewer), best first: by
+// TemporalSupport(scores, radius), then by their own score; equal frames keep
+// their input order. Radius 0 ranks by the scores alone.
+std::vector<size_t> TopScoringIndices(const std::vector<float>& scores, int num_anchors,
+                                      int radius = 0);
 
 // Writes the anchor list read by anchor_register: one image name a line.
 // Throws if a name is empty or contains whitespace, or on a write error.

@@ -4,6 +4,8 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <numeric>
+#include <optional>
 #include <random>
 
 #include <torch/optim/adam.h>
@@ -152,12 +154,22 @@ AnchorTrainingReport AnchorDetector::Train(const std::vector<GreyImage>& images,
                                            const AnchorDetectorOptions& options,
                                            const AnchorBatchCallback& on_batch,
                                            const AnchorEpochCallback& on_epoch) {
+  return Train(images, is_anchor, {}, options, on_batch, on_epoch);
+}
+
+AnchorTrainingReport AnchorDetector::Train(const std::vector<GreyImage>& images,
+                                           const std::vector<bool>& is_anchor,
+                                           const std::vector<GreyImage>& unlabelled,
+                                           const AnchorDetectorOptions& options,
+                                           const AnchorBatchCallback& on_batch,
+                                           const AnchorEpochCallback& on_epoch) {
   if (!options.Check()) ThrowError("anchor detector training: invalid AnchorDetector options");
   if (images.size() != is_anchor.size()) {
     ThrowError("anchor detector training: ", images.size(), " images but ", is_anchor.size(),
                " labels");
   }
   RequireInputSize(*impl_, images, "anchor detector training");
+  RequireInputSize(*impl_, unlabelled, "anchor detector training, unlabelled frames");
   const Timer timer;
   SetTorchThreads(options.num_threads);
   std::mt19937_64 rng(options.random_seed);
@@ -209,6 +221,13 @@ AnchorTrainingReport AnchorDetector::Train(const std::vector<GreyImage>& images,
   const int anchors_per_batch = options.batch_size / 2;
   CyclicSampler anchor_sampler(anchors, &rng);
   CyclicSampler other_sampler(others, &rng);
+  const int unlabelled_per_batch = unlabelled.empty() ? 0 : options.unlabelled_per_batch;
+  std::optional<CyclicSampler> unlabelled_sampler;  // drawn only when used
+  if (unlabelled_per_batch > 0) {
+    std::vector<size_t> indices(unlabelled.size());
+    std::iota(indices.begin(), indices.end(), size_t{0});
+    unlabelled_sampler.emplace(indices, &rng);
+  }
   std::uniform_real_distribution<float> brightness(-options.max_brightness, options.max_brightness);
   std::uniform_real_distribution<float> contrast(1.0 - options.max_contrast,
                                                  1.0 + options.max_contrast);
@@ -254,9 +273,13 @@ AnchorTrainingReport AnchorDetector::Train(const std::vector<GreyImage>& images,
     for (int batch = 0; batch < num_batches; ++batch) {
       std::vector<GreyImage> batch_images;
       std::vector<float> labels;
-      for (int k = 0; k < options.batch_size; ++k) {
+      // Labelled frames first (anchors, then others), then the unlabelled ones.
+      for (int k = 0; k < options.batch_size + unlabelled_per_batch; ++k) {
         const bool anchor = k < anchors_per_batch;
-        const size_t index = anchor ? anchor_sampler.Next() : other_sampler.Next();
+        const bool labelled = k < options.batch_size;
+        const size_t index = anchor     ? anchor_sampler.Next()
+                             : labelled ? other_sampler.Next()
+                                        : unlabelled_sampler->Next();
         Augmentation augmentation;
         augmentation.brightness = brightness(rng);
         augmentation.contrast = contrast(rng);
@@ -277,13 +300,25 @@ AnchorTrainingReport AnchorDetector::Train(const std::vector<GreyImage>& images,
           augmentation.shift_y += static_cast<int>(std::lround(offset(rng) * impl_->input_height));
         }
         if (options.max_rotation_deg > 0.0) augmentation.rotation_deg = rotation(rng);
-        batch_images.push_back(Augment(images[index], augmentation));
-        labels.push_back(anchor ? 1.0f : -1.0f);
+        batch_images.push_back(Augment(labelled ? images[index] : unlabelled[index], augmentation));
+        if (labelled) labels.push_back(anchor ? 1.0f : -1.0f);
       }
       const torch::Tensor input = MakeInputBatch(*impl_, batch_images, {});
       const torch::Tensor target = torch::tensor(labels);
       const torch::Tensor scores = impl_->network->forward(input);
-      const torch::Tensor loss = torch::relu(options.margin - target * scores).mean();
+      torch::Tensor loss =
+          torch::relu(options.margin - target * scores.slice(0, 0, options.batch_size)).mean();
+      if (unlabelled_per_batch > 0) {
+        // Non-negative PU risk: the unlabelled frames' loss as others, less
+        // the prior share of anchors among them (estimated by the batch's
+        // anchors scored as others), never below 0.
+        const torch::Tensor unlabelled_as_others =
+            torch::relu(options.margin + scores.slice(0, options.batch_size)).mean();
+        const torch::Tensor anchors_as_others =
+            torch::relu(options.margin + scores.slice(0, 0, anchors_per_batch)).mean();
+        loss = loss + torch::relu(unlabelled_as_others -
+                                  options.unlabelled_prior * anchors_as_others);
+      }
       optimizer.zero_grad();
       loss.backward();
       optimizer.step();

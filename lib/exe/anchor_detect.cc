@@ -8,6 +8,7 @@
 #include <iostream>
 #include <unistd.h>
 #include <unordered_map>
+#include <unordered_set>
 
 #include <glog/logging.h>
 
@@ -28,6 +29,7 @@ namespace {
 constexpr const char* kCommand = "anchor_detect";
 constexpr const char* kUsage =
     "anchor_detect train   --image_path IMAGES --annotation_path LABELS --output_path MODEL\n"
+    "                      [--unlabelled_image_list_path FRAMES]\n"
     "                      [--AnchorDetector.epochs 30] [--AnchorDetector.image_size 128] ...\n"
     "anchor_detect predict --image_path IMAGES --model_path MODEL --image_list_path FRAMES\n"
     "                      --output_path ANCHORS_DIR [--AnchorDetector.num_anchors 32]\n"
@@ -79,7 +81,7 @@ void AddCommonOptions(OptionManager* manager, AnchorDetectorOptions* options) {
 }
 
 int RunTrain(int argc, char** argv) {
-  std::string image_path, annotation_path, output_path;
+  std::string image_path, annotation_path, output_path, unlabelled_image_list_path;
   bool overwrite = false;
   AnchorDetectorOptions options;
   OptionManager manager("anchor_detect train", kUsage);
@@ -119,6 +121,13 @@ int RunTrain(int argc, char** argv) {
                      "augmentation: rotation up to +-this, degrees (0 = none)");
   manager.AddDefault("AnchorDetector.zoom_others_anywhere", &options.zoom_others_anywhere,
                      "augmentation: magnify frames that are not anchors about a random point");
+  manager.AddDefault("unlabelled_image_list_path", &unlabelled_image_list_path,
+                     "optional frames without labels, e.g. the video to localize, for "
+                     "positive-unlabelled training (one image name a line)");
+  manager.AddDefault("AnchorDetector.unlabelled_per_batch", &options.unlabelled_per_batch,
+                     "with --unlabelled_image_list_path: unlabelled frames in every batch");
+  manager.AddDefault("AnchorDetector.unlabelled_prior", &options.unlabelled_prior,
+                     "share of the unlabelled frames that see the insert point (fraction)");
   manager.AddDefault("AnchorDetector.random_seed", &options.random_seed,
                      "seeds weights, split, batches and augmentation");
   AddCommonOptions(&manager, &options);
@@ -160,6 +169,20 @@ int RunTrain(int argc, char** argv) {
                         [&](size_t done) { bar.Update("loading", done, names.size(), ""); });
   bar.Finish();
   LOG(INFO) << "loaded " << images.size() << " frames in " << timer.ElapsedSeconds() << " s";
+  std::vector<GreyImage> unlabelled;
+  if (!unlabelled_image_list_path.empty()) {
+    const std::vector<std::string> unlabelled_names = ReadImageList(unlabelled_image_list_path);
+    if (unlabelled_names.empty()) {
+      ThrowError(unlabelled_image_list_path, ": the unlabelled image list is empty");
+    }
+    unlabelled = LoadNetworkInputs(
+        image_path, unlabelled_names, width, height, options.num_threads,
+        [&](size_t done) { bar.Update("loading unlabelled", done, unlabelled_names.size(), ""); });
+    bar.Finish();
+    LOG(INFO) << "positive-unlabelled training with " << unlabelled.size() << " frames of "
+              << unlabelled_image_list_path << ", " << options.unlabelled_per_batch
+              << " a batch, prior " << options.unlabelled_prior;
+  }
 
   AnchorDetector detector(width, height, options.random_seed);
   const auto on_batch = [&](int epoch, int batch, int num_batches, double loss) {
@@ -182,7 +205,8 @@ int RunTrain(int argc, char** argv) {
     std::snprintf(what, sizeof(what), "epoch %2d/%d", epoch.epoch, options.epochs);
     std::cout << format_epoch(what, epoch) << std::endl;
   };
-  const AnchorTrainingReport report = detector.Train(images, is_anchor, options, on_batch, on_epoch);
+  const AnchorTrainingReport report =
+      detector.Train(images, is_anchor, unlabelled, options, on_batch, on_epoch);
   std::string kept = "kept epoch " + std::to_string(report.best_epoch);
   if (report.num_averaged_epochs > 0) {
     std::cout << format_epoch("averaged   ", report.averaged) << std::endl;
@@ -218,6 +242,9 @@ int RunPredict(int argc, char** argv) {
   manager.AddDefault("AnchorDetector.adapt_batch_norm_frames", &options.adapt_batch_norm_frames,
                      "re-estimate batch-norm statistics on this many evenly spaced frames of the "
                      "list before scoring (0 = off)");
+  manager.AddDefault("AnchorDetector.temporal_support_radius", &options.temporal_support_radius,
+                     "rank frames by their best score within this many frames in list (time) "
+                     "order, then by their own (0 = own score only)");
   AddCommonOptions(&manager, &options);
   manager.AddCheck("AnchorDetector", [&] { return options.Check(); });
   const ParseStatus status = manager.Parse(argc, argv);
@@ -277,7 +304,8 @@ int RunPredict(int argc, char** argv) {
   bar.Finish();
   const double seconds = timer.ElapsedSeconds();
 
-  const std::vector<size_t> top = TopScoringIndices(scores, options.num_anchors);
+  const std::vector<size_t> top =
+      TopScoringIndices(scores, options.num_anchors, options.temporal_support_radius);
   if (static_cast<int>(top.size()) < options.num_anchors) {
     LOG(WARNING) << "only " << top.size() << " frames to choose " << options.num_anchors
                  << " anchors from: all are anchors";
@@ -289,13 +317,24 @@ int RunPredict(int argc, char** argv) {
   output.Commit();
   size_t num_positive = 0;
   for (const float score : scores) num_positive += score > 0.0f ? 1 : 0;
+  const auto [lowest, highest] = std::minmax_element(
+      top.begin(), top.end(), [&](size_t a, size_t b) { return scores[a] < scores[b]; });
   char line[256];
   std::snprintf(line, sizeof(line),
                 "scored %zu frames in %.2f s (%.1f frames/s; waiting for decoding %.2f s); "
                 "%zu score > 0; kept %zu anchors, scores %.3f .. %.3f",
-                names.size(), seconds, names.size() / seconds, load_seconds, num_positive, top.size(), scores[top.front()],
-                scores[top.back()]);
+                names.size(), seconds, names.size() / seconds, load_seconds, num_positive,
+                top.size(), scores[*highest], scores[*lowest]);
   std::cout << line << std::endl;
+  if (options.temporal_support_radius > 0) {
+    const std::vector<size_t> by_score = TopScoringIndices(scores, options.num_anchors);
+    const std::unordered_set<size_t> kept(top.begin(), top.end());
+    size_t moved = 0;
+    for (const size_t index : by_score) moved += kept.count(index) == 0 ? 1 : 0;
+    std::cout << "temporal support (radius " << options.temporal_support_radius << " frames): "
+              << moved << " of the anchors are not among the " << by_score.size()
+              << " best scores" << std::endl;
+  }
 
   if (!labels.empty()) {
     std::unordered_map<std::string, bool> label_of;

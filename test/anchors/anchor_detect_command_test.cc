@@ -7,6 +7,7 @@
 
 #include <gtest/gtest.h>
 
+#include "anchors/anchor_detector.h"
 #include "anchors/anchor_io.h"
 #include "anchors/anchor_test_scene.h"
 #include "support/test_support.h"
@@ -57,17 +58,36 @@ TEST(AnchorDetectCommand, TrainThenPredictWritesScoresAndTopAnchors) {
   std::vector<float> scores;
   ReadAnchorScores(out / "scores.csv", &names, &scores);
   EXPECT_EQ(names, ReadLines(dir / "query.txt"));  // every frame, in list order
-  std::vector<std::string> expected_anchors;
-  for (const size_t index : TopScoringIndices(scores, 5)) expected_anchors.push_back(names[index]);
-  EXPECT_EQ(ReadLines(out / "anchors.txt"), expected_anchors);
+  // Ranked with the default temporal support (the list is the video).
+  const auto anchors_of = [&](int radius) {
+    std::vector<std::string> anchors;
+    for (const size_t index : TopScoringIndices(scores, 5, radius)) anchors.push_back(names[index]);
+    return anchors;
+  };
+  const int default_radius = AnchorDetectorOptions().temporal_support_radius;
+  ASSERT_GT(default_radius, 0);
+  EXPECT_EQ(ReadLines(out / "anchors.txt"), anchors_of(default_radius));
   // Only the two files, and no temporary folder beside the output (images,
   // three text files, the model and the anchors folder).
   EXPECT_EQ(std::distance(fs::directory_iterator(out), fs::directory_iterator()), 2);
   EXPECT_EQ(std::distance(fs::directory_iterator(dir.path()), fs::directory_iterator()), 6);
   EXPECT_NE(RunCommandLine(predict), 0);  // exists, no --overwrite
   std::vector<std::string> overwrite = predict;
-  overwrite.insert(overwrite.end(), {"--overwrite", "1"});
+  overwrite.insert(overwrite.end(),
+                   {"--overwrite", "1", "--AnchorDetector.temporal_support_radius", "0"});
   EXPECT_EQ(RunCommandLine(overwrite), 0);
+  EXPECT_EQ(ReadLines(out / "anchors.txt"), anchors_of(0));  // by the scores alone
+
+  // Positive-unlabelled training on the query frames; an empty list is refused.
+  std::vector<std::string> train_unlabelled = train;
+  train_unlabelled.insert(train_unlabelled.end(),
+                          {"--overwrite", "1", "--unlabelled_image_list_path",
+                           (dir / "query.txt").string(), "--AnchorDetector.unlabelled_per_batch", "4"});
+  EXPECT_EQ(RunCommandLine(train_unlabelled), 0);
+  std::ofstream(dir / "empty.txt").close();
+  train_unlabelled[train_unlabelled.size() - 3] = (dir / "empty.txt").string();
+  EXPECT_NE(RunCommandLine(train_unlabelled), 0);
+  EXPECT_TRUE(fs::is_regular_file(model));  // the model of the run before is kept
 }
 
 TEST(AnchorDetectCommand, BadInvocationsFailWithoutOutput) {

@@ -162,6 +162,79 @@ TEST_F(TrainedDetector, AdaptedScoresIgnoreAContrastChange) {
   EXPECT_GE(correct_sign, 38);
 }
 
+// Anchor frames with their grey levels inverted: bullseyes like the port's,
+// but no view of it. The labelled frames never show one, so a detector
+// trained on them alone has no reason to score them low.
+std::vector<GreyImage> InvertedAnchors(const std::vector<test::AnchorTestFrame>& frames) {
+  std::vector<GreyImage> inverted;
+  for (const test::AnchorTestFrame& frame : frames) {
+    if (!frame.is_anchor) continue;
+    GreyImage image = test::GreyImages({frame})[0];
+    for (float& value : image.pixels) value = 1.0f - value;
+    inverted.push_back(std::move(image));
+  }
+  return inverted;
+}
+
+float Mean(const std::vector<float>& values) {
+  float sum = 0.0f;
+  for (const float value : values) sum += value;
+  return values.empty() ? 0.0f : sum / values.size();
+}
+
+// Fraction of (anchor, other) pairs in which the anchor scores higher.
+double PairwiseOrder(const std::vector<float>& scores, const std::vector<bool>& is_anchor) {
+  int pairs = 0, ordered = 0;
+  for (size_t a = 0; a < scores.size(); ++a) {
+    for (size_t o = 0; o < scores.size(); ++o) {
+      if (!is_anchor[a] || is_anchor[o]) continue;
+      ++pairs;
+      ordered += scores[a] > scores[o] ? 1 : 0;
+    }
+  }
+  return pairs > 0 ? static_cast<double>(ordered) / pairs : 0.0;
+}
+
+TEST_F(TrainedDetector, UnlabelledFramesTeachTheirViews) {
+  // Positive-unlabelled training. The unlabelled "video": 48 new frames
+  // (24 anchors, 24 others) and their 24 anchors inverted, so the prior share
+  // of anchors is 24 / 72.
+  const auto video = test::RenderAnchorTestFrames(48, /*seed=*/3, kWidth, kHeight);
+  std::vector<GreyImage> unlabelled = test::GreyImages(video);
+  const std::vector<GreyImage> inverted = InvertedAnchors(video);
+  ASSERT_EQ(inverted.size(), 24u);
+  unlabelled.insert(unlabelled.end(), inverted.begin(), inverted.end());
+  const auto train = test::RenderAnchorTestFrames(48, /*seed=*/1, kWidth, kHeight);
+  AnchorDetectorOptions options = *options_;
+  options.unlabelled_per_batch = 8;
+  options.unlabelled_prior = 24.0 / 72.0;
+  AnchorDetector detector(kWidth, kHeight, options.random_seed);
+  const AnchorTrainingReport report =
+      detector.Train(test::GreyImages(train), test::Labels(train), unlabelled, options);
+  EXPECT_EQ(report.num_train_anchors, 18);
+  EXPECT_EQ(report.num_train_others, 18);
+
+  // Scored on 20 other inverted anchors (those of the held-out frames).
+  const std::vector<GreyImage> probes = InvertedAnchors(*held_out_);
+  ASSERT_EQ(probes.size(), 20u);
+  const std::vector<float> with_unlabelled = detector.Score(probes, 2);
+  const std::vector<float> without = detector_->Score(probes, 2);
+  // Without the unlabelled frames the probes pass for anchors on average
+  // (measured: mean 5.0); with them every probe is an other (measured: at
+  // most -13).
+  EXPECT_GT(Mean(without), 0.0f);
+  EXPECT_LT(*std::max_element(with_unlabelled.begin(), with_unlabelled.end()), 0.0f);
+  EXPECT_LT(Mean(with_unlabelled), Mean(without) - 5.0f);
+  // The held-out frames keep their order: an anchor outranks an other in at
+  // least 90% of the anchor-other pairs (measured: 97%).
+  EXPECT_GE(PairwiseOrder(detector.Score(test::GreyImages(*held_out_), 2), test::Labels(*held_out_)),
+            0.9);
+  // Unlabelled frames at another size are refused.
+  EXPECT_THROW(detector.Train(test::GreyImages(train), test::Labels(train),
+                              {GreyImage(kWidth / 2, kHeight / 2)}, options),
+               Error);
+}
+
 TEST_F(TrainedDetector, AdaptBatchNormRejectsBadInputs) {
   test::TempDir dir("adapt_bad");
   detector_->Save(dir / "model.pt");
@@ -224,6 +297,14 @@ TEST(AnchorDetector, TrainRejectsBadInputs) {
   EXPECT_THROW(detector.Train(images, {true, false, true, false}, options), Error);
   options.batch_size = 1;
   EXPECT_THROW(detector.Train(images, {true, false, true, false}, options), Error);
+  options = AnchorDetectorOptions();
+  options.unlabelled_prior = -0.1;
+  EXPECT_FALSE(options.Check());
+  options.unlabelled_prior = 1.0;
+  EXPECT_FALSE(options.Check());
+  options = AnchorDetectorOptions();
+  options.temporal_support_radius = -1;
+  EXPECT_FALSE(options.Check());
   EXPECT_THROW(AnchorDetector(8, 8, 1), Error);
 }
 

@@ -73,6 +73,28 @@ TEST(TopScoringIndices, BestFirstTiesInInputOrder) {
   EXPECT_TRUE(TopScoringIndices(scores, 0).empty());
 }
 
+TEST(TemporalSupport, RunningMaximumOverTheRadius) {
+  const std::vector<float> scores = {0.0f, 3.0f, -1.0f, -2.0f, -5.0f, 1.0f};
+  EXPECT_EQ(TemporalSupport(scores, 0), scores);
+  EXPECT_EQ(TemporalSupport(scores, 1),
+            (std::vector<float>{3.0f, 3.0f, 3.0f, -1.0f, 1.0f, 1.0f}));
+  EXPECT_EQ(TemporalSupport(scores, 2),
+            (std::vector<float>{3.0f, 3.0f, 3.0f, 3.0f, 1.0f, 1.0f}));
+  EXPECT_EQ(TemporalSupport(scores, 9), std::vector<float>(6, 3.0f));
+  EXPECT_TRUE(TemporalSupport({}, 2).empty());
+  EXPECT_THROW(TemporalSupport(scores, -1), Error);
+}
+
+TEST(TopScoringIndices, SupportFirstThenOwnScore) {
+  // A weak frame beside a strong one outranks a lone fair one: with radius 1
+  // frame 2 (support 5) comes before frame 4 (support 2), and within the
+  // plateau of support 5 the frames go by their own score (1, 0, 2).
+  const std::vector<float> scores = {1.0f, 5.0f, -3.0f, -4.0f, 2.0f};
+  EXPECT_EQ(TopScoringIndices(scores, 5, 1), (std::vector<size_t>{1, 0, 2, 4, 3}));
+  EXPECT_EQ(TopScoringIndices(scores, 5, 0), (std::vector<size_t>{1, 4, 0, 2, 3}));
+  EXPECT_EQ(TopScoringIndices(scores, 2, 1), (std::vector<size_t>{1, 0}));
+}
+
 TEST(AnchorList, OneNameALine) {
   test::TempDir dir("list");
   WriteAnchorList({"query/000010.png", "query/000002.png"}, dir / "anchors.txt");
