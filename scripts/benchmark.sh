@@ -11,7 +11,9 @@
 #      (--anchors labels, an oracle). With --label_fill 1 (default) the frames
 #      between two annotated frames of a pass with the same label train with
 #      that label too (scripts/reference_labels.sh --fill 1, from the
-#      annotated labels alone);
+#      annotated labels alone). With --unlabelled 1 (default) the query frames
+#      train as unlabelled frames (positive-unlabelled training; their labels
+#      are not read);
 #   3. ours: anchor_register, then sequential_register over the query frames.
 #      The anchors' location knowledge (--place_images labels, the paper's
 #      setting): the annotated reference frames that see the insert point are
@@ -32,7 +34,7 @@
 # Usage: scripts/benchmark.sh [--preset test|default] [--data_dir DIR]
 #          [--output_path DIR] [--anchors detected|labels] [--build_dir DIR]
 #          [--num_threads N] [--num_anchors N] [--label_stride N]
-#          [--place_images labels|none] [--label_fill 0|1]
+#          [--place_images labels|none] [--label_fill 0|1] [--unlabelled 0|1]
 # Defaults: --preset test, --data_dir OUTPUT/data, --output_path
 # ./benchmark_<preset> (replaced, except a --data_dir inside it), --anchors
 # detected, --build_dir build (built beforehand: scripts/build.sh), 2 threads,
@@ -53,6 +55,7 @@ num_anchors=""
 label_stride=""
 place_images=labels
 label_fill=1
+unlabelled=1
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --preset) preset="$2"; shift 2 ;;
@@ -65,6 +68,7 @@ while [[ $# -gt 0 ]]; do
     --label_stride) label_stride="$2"; shift 2 ;;
     --place_images) place_images="$2"; shift 2 ;;
     --label_fill) label_fill="$2"; shift 2 ;;
+    --unlabelled) unlabelled="$2"; shift 2 ;;
     -h|--help) usage; exit 0 ;;
     *) echo "benchmark.sh: unknown argument $1 (see -h)" >&2; exit 2 ;;
   esac
@@ -73,6 +77,7 @@ case "$preset" in test|default) ;; *) echo "benchmark.sh: --preset test|default"
 case "$anchors_from" in detected|labels) ;; *) echo "benchmark.sh: --anchors detected|labels" >&2; exit 2 ;; esac
 case "$place_images" in labels|none) ;; *) echo "benchmark.sh: --place_images labels|none" >&2; exit 2 ;; esac
 case "$label_fill" in 0|1) ;; *) echo "benchmark.sh: --label_fill 0|1" >&2; exit 2 ;; esac
+case "$unlabelled" in 0|1) ;; *) echo "benchmark.sh: --unlabelled 0|1" >&2; exit 2 ;; esac
 if [[ -z "$num_anchors" && "$preset" == test ]]; then num_anchors=8; fi
 if [[ -z "$label_stride" ]]; then
   if [[ "$preset" == test ]]; then label_stride=2; else label_stride=10; fi
@@ -153,8 +158,13 @@ if [[ "$anchors_from" == detected ]]; then
     --fill "$label_fill" > "$output/training_labels.txt"
   say "training labels: $(wc -l < "$output/training_labels.txt") reference frames (fill" \
       "$label_fill), $(awk '$2 == 1' "$output/training_labels.txt" | wc -l) see the insert point"
+  unlabelled_options=()
+  if [[ "$unlabelled" == 1 ]]; then
+    unlabelled_options=(--unlabelled_image_list_path "$output/frames.txt")
+  fi
   step anchor_train "$bin/anchor_detect" train --image_path "$data_dir/images" \
-    --annotation_path "$output/training_labels.txt" --output_path "$output/anchor_model.pt"
+    --annotation_path "$output/training_labels.txt" --output_path "$output/anchor_model.pt" \
+    "${unlabelled_options[@]}"
   step anchor_predict "$bin/anchor_detect" predict --image_path "$data_dir/images" \
     --model_path "$output/anchor_model.pt" --image_list_path "$output/frames.txt" \
     --output_path "$output/anchors" --annotation_path "$data_dir/anchor_labels.txt" \

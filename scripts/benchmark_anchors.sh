@@ -4,7 +4,8 @@
 # score every query frame, keep 32 anchors, compare with the generator's labels.
 #
 # Usage: scripts/benchmark_anchors.sh DATA_DIR OUT_DIR [--build_dir DIR]
-#          [--stride N] [--fill 0|1] [--num_anchors K] [--threads T] [-- TRAIN_OPTIONS...]
+#          [--stride N] [--fill 0|1] [--unlabelled 0|1] [--num_anchors K] [--threads T]
+#          [-- TRAIN_OPTIONS...]
 #   DATA_DIR  a synthesize_inspection output: images/{db1,db2,query}/, anchor_labels.txt
 #             (only read).
 #   OUT_DIR   created (must not exist or be empty): train_labels.txt, query_list.txt,
@@ -16,6 +17,9 @@
 #   --fill       1 (default): the frames between two annotated frames of a pass with
 #                the same label train with that label too (scripts/reference_labels.sh
 #                --fill 1: from the annotated labels alone); 0: the annotated frames only.
+#   --unlabelled 1 (default): train with the query frames as unlabelled frames
+#                (positive-unlabelled training, --unlabelled_image_list_path; their
+#                labels are not read); 0: the labelled reference frames only.
 #   --num_anchors  anchors kept by predict (default 32, the paper's).
 #   --threads    --AnchorDetector.num_threads for train and predict (default 0 = all).
 #   TRAIN_OPTIONS are passed to `anchor_detect train` (e.g. --AnchorDetector.epochs 20).
@@ -32,6 +36,7 @@ root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 build_dir="$root/build"
 stride=10
 fill=1
+unlabelled=1
 num_anchors=32
 threads=0
 positional=()
@@ -41,10 +46,11 @@ while [[ $# -gt 0 ]]; do
     --build_dir) build_dir="$2"; shift 2 ;;
     --stride) stride="$2"; shift 2 ;;
     --fill) fill="$2"; shift 2 ;;
+    --unlabelled) unlabelled="$2"; shift 2 ;;
     --num_anchors) num_anchors="$2"; shift 2 ;;
     --threads) threads="$2"; shift 2 ;;
     --) shift; train_options=("$@"); break ;;
-    -h|--help) sed -n '2,28p' "$0"; exit 0 ;;
+    -h|--help) sed -n '2,32p' "$0"; exit 0 ;;
     -*) echo "benchmark_anchors.sh: unknown option $1" >&2; exit 2 ;;
     *) positional+=("$1"); shift ;;
   esac
@@ -53,6 +59,7 @@ if [[ ${#positional[@]} -ne 2 ]]; then
   echo "usage: benchmark_anchors.sh DATA_DIR OUT_DIR [options] [-- TRAIN_OPTIONS...] (-h)" >&2
   exit 2
 fi
+case "$unlabelled" in 0|1) ;; *) echo "benchmark_anchors.sh: --unlabelled 0|1" >&2; exit 2 ;; esac
 data_dir="$(cd "${positional[0]}" && pwd)"
 out_dir="${positional[1]}"
 tool="$build_dir/commands/anchor_detect"
@@ -105,6 +112,9 @@ timed() {
 
 say "dataset $data_dir; commit $(git -C "$root" rev-parse --short HEAD)$(git -C "$root" diff --quiet HEAD -- lib/anchors lib/exe/anchor_detect.cc || echo ' (+ local changes in lib/anchors or lib/exe/anchor_detect.cc)'); $(nproc) cores"
 say "training labels: $num_train frames ($num_train_anchors see the insert point) of $num_reference reference frames (db1/db2 frames numbered 0 mod $stride: $num_annotated annotated; fill $fill)"
+if [[ "$unlabelled" == 1 ]]; then
+  train_options=(--unlabelled_image_list_path "$out_dir/query_list.txt" "${train_options[@]}")
+fi
 say "train options: --AnchorDetector.num_threads $threads ${train_options[*]:-}"
 
 timed "$out_dir/train.log" "$tool" train --image_path "$data_dir/images" \
