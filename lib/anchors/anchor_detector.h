@@ -24,8 +24,9 @@ struct AnchorDetectorOptions {
   // Longer side of the network input in pixels; the shorter side keeps the
   // frames' aspect ratio (128 -> 128 x 96 for 4:3 frames).
   int image_size = 128;
-  // Passes over the training frames.
-  int epochs = 30;
+  // Passes over the training frames (20: with 16 unlabelled frames a batch,
+  // training on the default preset stays under 10 minutes on two cores).
+  int epochs = 20;
   // Frames per training batch, half anchors and half others.
   int batch_size = 32;
   // Adam step size at the first epoch (cosine decay to 0 at the last, or to

@@ -30,7 +30,7 @@ constexpr const char* kCommand = "anchor_detect";
 constexpr const char* kUsage =
     "anchor_detect train   --image_path IMAGES --annotation_path LABELS --output_path MODEL\n"
     "                      [--unlabelled_image_list_path FRAMES]\n"
-    "                      [--AnchorDetector.epochs 30] [--AnchorDetector.image_size 128] ...\n"
+    "                      [--AnchorDetector.epochs 20] [--AnchorDetector.image_size 128] ...\n"
     "anchor_detect predict --image_path IMAGES --model_path MODEL --image_list_path FRAMES\n"
     "                      --output_path ANCHORS_DIR [--AnchorDetector.num_anchors 32]\n"
     "                      [--annotation_path LABELS]\n"
