@@ -94,7 +94,7 @@ struct AnchorDetectorOptions {
 // Figures of one training epoch.
 struct AnchorEpochReport {
   int epoch = 0;                      // 1-based
-  double train_loss = 0.0;            // mean hinge loss over the epoch's batches
+  double train_loss = 0.0;            // mean loss over the epoch's batches (hinge, + PU term)
   double validation_loss = 0.0;       // class-balanced hinge loss (NaN without validation)
   double validation_precision = 0.0;  // of frames scored > 0 (NaN if none or no validation)
   double validation_recall = 0.0;     // anchors scored > 0 / anchors
