@@ -173,7 +173,7 @@ AnchorRegistrationSummary RegisterAnchors(const Database& database,
                                           const AnchorRegistrationOptions& options,
                                           Reconstruction* model) {
   if (!options.Check()) ThrowError("invalid AnchorRegistration options");
-  CheckModelMatchesDatabase(*model, database, "reference model");
+  ConformModelToDatabase(database, "reference model", model);
   const std::unordered_map<std::string, DatabaseImage> by_name = DatabaseImagesByName(database);
   std::unordered_map<std::string, image_t> reference_by_name;
   for (const image_t image_id : model->ImageIds()) {

@@ -8,12 +8,13 @@
 
 namespace anchorloc {
 
-void CheckModelMatchesDatabase(const Reconstruction& model, const Database& database,
-                               const std::string& model_source) {
+void ConformModelToDatabase(const Database& database, const std::string& model_source,
+                            Reconstruction* model) {
   std::unordered_map<image_t, DatabaseImage> by_id;
   for (DatabaseImage& image : database.ReadAllImages()) by_id.emplace(image.image_id, image);
-  for (const image_t image_id : model.ImageIds()) {
-    const Image& image = model.GetImage(image_id);
+  size_t num_completed = 0;
+  for (const image_t image_id : model->ImageIds()) {
+    Image& image = model->GetImage(image_id);
     const auto it = by_id.find(image_id);
     if (it == by_id.end()) {
       ThrowError(model_source, ": image ", image_id, " (", image.name, ") is not in ",
@@ -25,11 +26,29 @@ void CheckModelMatchesDatabase(const Reconstruction& model, const Database& data
                  "'; was the model built from this database?");
     }
     const size_t num_keypoints = database.NumKeypoints(image_id);
+    if (image.points2D.empty() && num_keypoints > 0) {
+      // colmap point_triangulator writes an image without correspondences
+      // with no points2D: it observes nothing, so its keypoints join unlinked.
+      const FeatureKeypoints keypoints = database.ReadKeypoints(image_id);
+      image.points2D.resize(keypoints.size());
+      for (size_t i = 0; i < keypoints.size(); ++i) {
+        image.points2D[i].xy = keypoints.xy.row(static_cast<Eigen::Index>(i))
+                                   .transpose()
+                                   .cast<double>();
+      }
+      ++num_completed;
+      continue;
+    }
     if (num_keypoints != image.points2D.size()) {
       ThrowError(model_source, ": image ", image_id, " (", image.name, ") has ",
                  image.points2D.size(), " points2D but ", database.path().string(), " has ",
                  num_keypoints, " keypoints for it; was the model built from this database?");
     }
+  }
+  if (num_completed > 0) {
+    LOG(INFO) << model_source << ": " << num_completed
+              << " image(s) had no points2D (no observations, as colmap point_triangulator "
+                 "writes them); their database keypoints were added unlinked";
   }
 }
 

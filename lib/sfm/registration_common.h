@@ -18,9 +18,12 @@ namespace anchorloc {
 // Throws anchorloc::Error naming `model_source` and the image unless every
 // image of the model exists in the database under the same id and name and
 // has as many points2D as the database has keypoints (a model of another
-// database otherwise; COLMAP's mapper keeps database ids and keypoints).
-void CheckModelMatchesDatabase(const Reconstruction& model, const Database& database,
-                               const std::string& model_source);
+// database otherwise; COLMAP's mapper keeps database ids and keypoints). An
+// image with no points2D at all observes nothing (colmap point_triangulator
+// writes images without correspondences so): it gets its database keypoints,
+// unlinked.
+void ConformModelToDatabase(const Database& database, const std::string& model_source,
+                            Reconstruction* model);
 
 // Database images by name (one query).
 std::unordered_map<std::string, DatabaseImage> DatabaseImagesByName(const Database& database);

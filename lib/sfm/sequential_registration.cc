@@ -100,7 +100,7 @@ SequentialRegistrar::SequentialRegistrar(
       hooks_(hooks),
       features_(&database, static_cast<size_t>(std::max(1, options.feature_cache_size))) {
   if (!options_.Check()) ThrowError("invalid SequentialRegistration options");
-  CheckModelMatchesDatabase(*model_, database_, "input model");
+  ConformModelToDatabase(database_, "input model", model_);
   const std::unordered_map<std::string, DatabaseImage> by_name = DatabaseImagesByName(database_);
   for (const std::string& name : frame_names) {
     const auto it = by_name.find(name);

@@ -26,7 +26,7 @@ SingleImageRegistrationSummary RegisterImagesIndependently(
     const std::map<image_t, std::vector<image_t>>& retrieval,
     const std::function<void(const RegistrationProgress&)>& progress) {
   if (!options.Check()) ThrowError("invalid SingleImageRegistration options");
-  CheckModelMatchesDatabase(*model, database, "input model");
+  ConformModelToDatabase(database, "input model", model);
   const std::unordered_map<std::string, DatabaseImage> by_name = DatabaseImagesByName(database);
   std::vector<const DatabaseImage*> frames;
   std::unordered_set<image_t> frame_ids;

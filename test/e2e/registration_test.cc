@@ -10,7 +10,9 @@
 // The same commands also run on a reference that colmap's point_triangulator
 // builds from the true reference poses on the same database: that isolates
 // our registration from the mapper's accuracy (repeated parts can fold a
-// mapper model onto itself).
+// mapper model onto itself). One reference image of it has no matches, so
+// colmap writes it with no points2D, as it does for any image without
+// correspondences; the reference must still be accepted.
 #include <algorithm>
 #include <cstring>
 #include <filesystem>
@@ -111,7 +113,8 @@ class RegistrationChain : public testing::Test {
   // The reference images at their true poses (database ids and cameras, the
   // true intrinsics), triangulated by colmap point_triangulator, which keeps
   // poses and intrinsics fixed. It opens its database read-write, so it gets
-  // a copy; the ids are the same.
+  // a copy (the ids are the same), from which every match of the last
+  // reference image outside the place list is deleted.
   static void BuildTruthPoseReference() {
     const Reconstruction truth = ReadReconstruction(Data() / "ground_truth");
     const Camera& true_camera = truth.GetCamera(truth.CameraIds().front());
@@ -141,6 +144,22 @@ class RegistrationChain : public testing::Test {
     WriteReconstructionText(input, in);
     const fs::path database_copy = dir_->path() / "truth_reference_database.db";
     fs::copy_file(Data() / "database.db", database_copy);
+    const std::vector<std::string> place = ReadLines(dir_->path() / "place_images.txt");
+    for (const image_t image_id : input.ImageIds()) {
+      const std::string& name = input.GetImage(image_id).name;
+      if (std::find(place.begin(), place.end(), name) != place.end()) continue;
+      if (unmatched_image_id_ == kInvalidImageId || image_id > unmatched_image_id_) {
+        unmatched_image_id_ = image_id;
+      }
+    }
+    // COLMAP's pair_id: image_id1 * 2147483647 + image_id2, image_id1 < image_id2.
+    const std::string in_pair =
+        StrCat("(pair_id / 2147483647 = ", unmatched_image_id_, " OR pair_id % 2147483647 = ",
+               unmatched_image_id_, ")");
+    if (!Run(StrCat("sqlite3 ", Quote(database_copy), " 'DELETE FROM matches WHERE ", in_pair,
+                    "; DELETE FROM two_view_geometries WHERE ", in_pair, ";'"))) {
+      return;
+    }
     truth_reference_ok_ = Run(StrCat(
         "QT_QPA_PLATFORM=offscreen colmap point_triangulator --database_path ",
         Quote(database_copy), " --image_path ", Quote(Data() / "images"),
@@ -165,6 +184,7 @@ class RegistrationChain : public testing::Test {
   static bool chain_ok_;
   static bool truth_reference_ok_;
   static bool truth_chain_ok_;
+  static image_t unmatched_image_id_;
   static uint64_t database_hash_before_;
   static uint64_t database_hash_after_;
   static size_t num_query_;
@@ -176,6 +196,7 @@ fs::path* RegistrationChain::data_ = nullptr;
 bool RegistrationChain::chain_ok_ = false;
 bool RegistrationChain::truth_reference_ok_ = false;
 bool RegistrationChain::truth_chain_ok_ = false;
+image_t RegistrationChain::unmatched_image_id_ = kInvalidImageId;
 uint64_t RegistrationChain::database_hash_before_ = 0;
 uint64_t RegistrationChain::database_hash_after_ = 1;
 size_t RegistrationChain::num_query_ = 0;
@@ -250,8 +271,18 @@ TEST_F(RegistrationChain, FramesRegisterWithinAMillimetre) {
 
 TEST_F(RegistrationChain, OnATruthPoseReferenceFramesRegisterWithinAMillimetre) {
   ASSERT_TRUE(truth_chain_ok_) << *log_;
+  // colmap wrote the unmatched image without points2D; our output gives it
+  // its database keypoints, none linked to a point.
+  const Reconstruction reference = ReadReconstruction(dir_->path() / "truth_reference");
+  ASSERT_TRUE(reference.ExistsImage(unmatched_image_id_));
+  EXPECT_TRUE(reference.GetImage(unmatched_image_id_).points2D.empty());
   const Reconstruction truth = ReadReconstruction(Data() / "ground_truth");
   const Reconstruction registered = ReadReconstruction(dir_->path() / "truth_registered");
+  ASSERT_TRUE(registered.ExistsImage(unmatched_image_id_));
+  const Image& unmatched = registered.GetImage(unmatched_image_id_);
+  EXPECT_EQ(unmatched.points2D.size(),
+            Database::Open(Data() / "database.db").NumKeypoints(unmatched_image_id_));
+  EXPECT_EQ(unmatched.NumPoints3D(), 0u);
   const std::vector<double> errors = PositionErrors(registered, truth, "query/");
   EXPECT_GE(errors.size() * 100, num_query_ * 95) << errors.size() << " of " << num_query_;
   EXPECT_LT(Median(errors), 1.0);
