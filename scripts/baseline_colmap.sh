@@ -32,8 +32,10 @@
 # OUT_DIR/timings.txt ("name wall_s cpu_s" a line), OUT_DIR/colmap.log.
 #
 # Usage: scripts/baseline_colmap.sh DATA_DIR OUT_DIR [--num_threads N]
-#          [--only a,b,c] [--keep_work 1]
-# (default 2 threads, all three baselines; the database copy is removed.)
+#          [--only a,b,c] [--keep_work 1] [--query_image_list_path FILE]
+# (default 2 threads, all three baselines; the database copy is removed; the
+# query frames are DATA_DIR/images/query/*.png unless FILE lists them, one
+# name relative to DATA_DIR/images a line.)
 set -euo pipefail
 
 usage() { sed -n '2,/^set -euo/p' "$0" | sed '$d' | sed 's/^# \{0,1\}//'; }
@@ -45,15 +47,19 @@ shift 2
 num_threads=2
 only="a,b,c"
 keep_work=0
+query_list=""
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --num_threads) num_threads="$2"; shift 2 ;;
     --only) only="$2"; shift 2 ;;
     --keep_work) keep_work="$2"; shift 2 ;;
+    --query_image_list_path) query_list="$(cd "$(dirname "$2")" && pwd)/$(basename "$2")"; shift 2 ;;
     *) echo "baseline_colmap.sh: unknown option $1 (see -h)" >&2; exit 2 ;;
   esac
 done
-for required in database.db reference images/query; do
+query_required=images/query
+if [[ -n "$query_list" ]]; then query_required=""; fi
+for required in database.db reference $query_required; do
   if [[ ! -e "$data_dir/$required" ]]; then
     echo "baseline_colmap.sh: $data_dir/$required is missing (run scripts/build_reference.sh first)" >&2
     exit 1
@@ -106,7 +112,15 @@ num_registered() {
   "$colmap_bin" model_analyzer --path "$1" 2>&1 | sed -n 's/.*Registered images: *//p' | head -1
 }
 
-(cd "$data_dir/images" && ls query/*.png) > "$work/query_images.txt"
+if [[ -n "$query_list" ]]; then
+  if [[ ! -s "$query_list" ]]; then
+    echo "baseline_colmap.sh: $query_list is missing or empty" >&2
+    exit 1
+  fi
+  cp "$query_list" "$work/query_images.txt"
+else
+  (cd "$data_dir/images" && ls query/*.png) > "$work/query_images.txt"
+fi
 database="$work/database.db"
 cp "$data_dir/database.db" "$database"
 # Intrinsics at the calibration, as build_reference.sh's mapper keeps them.

@@ -1,0 +1,278 @@
+#!/usr/bin/env bash
+# Every method on real image sequences with independent ground truth, one
+# table a sequence (the paper's columns) and the registration speed.
+#
+# DATA_DIR holds one folder a sequence (scripts/prepare_real_data.sh writes
+# them from public datasets):
+#   SEQ/images/        the images; name order is time order
+#   SEQ/camera.txt     "MODEL WIDTH HEIGHT PARAMS..." (COLMAP camera syntax)
+#   SEQ/ground_truth.txt  "name tx ty tz qx qy qz qw" a line: camera centre (mm)
+#                      and world_from_cam quaternion (evaluate_trajectory's
+#                      TUM format)
+#   SEQ/benchmark.txt  optional "reference_step = K" (the split's default)
+# For each sequence, in OUTPUT/SEQ/:
+#   1. split: every K-th image (--reference_step, else SEQ/benchmark.txt,
+#      else 3; from the first) is the reference, the rest the query, in time
+#      order;
+#   2. colmap feature_extractor (one camera, the given intrinsics) and
+#      matches_importer on the pairs: reference x reference, query x reference
+#      (each query frame with every reference image: retrieval is not what is
+#      measured here) and query x query within --overlap frames of the query;
+#   3. the reference: colmap point_triangulator at the true reference poses
+#      (a copy of the database; the intrinsics stay as given);
+#   4. ours: anchor_register on the first query frame (matched with its
+#      verified partners), then sequential_register over the query;
+#      single_image_register; scripts/baseline_colmap.sh's image_registrator
+#      and mapper --Mapper.fix_existing_images 1;
+#   5. evaluate_trajectory --alignment none on the query frames; then ours
+#      again on every 2nd and 3rd query frame (the single-image methods are
+#      evaluated on the same frames).
+# Prints the tables and writes them to OUTPUT/benchmark_real.md. Frames/s of
+# ours is the query frames over sequential_register's wall time (registration
+# with the matches in the database; anchor_register apart).
+#
+# Usage: scripts/benchmark_real.sh DATA_DIR [--output_path DIR]
+#          [--sequences a,b,...] [--reference_step K] [--overlap N]
+#          [--max_num_features N] [--num_threads N] [--build_dir DIR]
+#          [--thresholds T1,T2,T3] [--ours_options "--SequentialRegistration.x v ..."]
+# Defaults: every sequence folder of DATA_DIR, --output_path
+# ./benchmark_real, --overlap 10, colmap's 8192
+# features, 2 threads, --build_dir build, error thresholds 10,100,1000 mm.
+# DATA_DIR is only read.
+set -euo pipefail
+
+root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+usage() { sed -n '2,/^set -euo/p' "$0" | sed '$d' | sed 's/^# \{0,1\}//'; }
+if [[ $# -lt 1 || "$1" == "-h" || "$1" == "--help" ]]; then usage; exit 0; fi
+if [[ ! -d "$1" ]]; then
+  echo "benchmark_real.sh: DATA_DIR '$1' is not a folder (see -h)" >&2
+  exit 1
+fi
+data_dir="$(cd "$1" && pwd)"
+shift
+output="$PWD/benchmark_real"
+sequences=""
+reference_step=""
+overlap=10
+max_num_features=8192
+num_threads=2
+build_dir="$root/build"
+ours_options=""
+thresholds=10,100,1000
+while [[ $# -gt 0 ]]; do
+  case "$1" in
+    --output_path) output="$2"; shift 2 ;;
+    --sequences) sequences="$2"; shift 2 ;;
+    --reference_step) reference_step="$2"; shift 2 ;;
+    --overlap) overlap="$2"; shift 2 ;;
+    --max_num_features) max_num_features="$2"; shift 2 ;;
+    --num_threads) num_threads="$2"; shift 2 ;;
+    --build_dir) build_dir="$2"; shift 2 ;;
+    --ours_options) ours_options="$2"; shift 2 ;;
+    --thresholds) thresholds="$2"; shift 2 ;;
+    *) echo "benchmark_real.sh: unknown option $1 (see -h)" >&2; exit 2 ;;
+  esac
+done
+bin="$build_dir/commands"
+for command in anchor_register sequential_register single_image_register evaluate_trajectory; do
+  if [[ ! -x "$bin/$command" ]]; then
+    echo "benchmark_real.sh: $bin/$command is missing (run scripts/build.sh first)" >&2
+    exit 1
+  fi
+done
+if [[ -z "$sequences" ]]; then
+  sequences=$(cd "$data_dir" && for d in */; do [[ -f "$d/ground_truth.txt" ]] && echo "${d%/}"; done | paste -sd, -)
+fi
+if [[ -z "$sequences" ]]; then
+  echo "benchmark_real.sh: no sequence folder (with ground_truth.txt) in $data_dir" >&2
+  exit 1
+fi
+export QT_QPA_PLATFORM=offscreen
+colmap_bin="${COLMAP:-colmap}"
+mkdir -p "$output"
+output="$(cd "$output" && pwd)"
+report="$output/benchmark_real.md"
+: > "$report"
+
+# Runs a named step of sequence work dir $work, appending "name wall_s cpu_s"
+# to $work/timings.txt and the output to $work/logs/name.log; on failure
+# prints the log's end and returns 1.
+step() {
+  local name="$1"
+  shift
+  local times
+  if ! times=$( { TIMEFORMAT='%R %U %S'; time "$@" > "$work/logs/$name.log" 2>&1; } 2>&1 ); then
+    echo "benchmark_real.sh: $sequence: step '$name' failed; end of $work/logs/$name.log:" >&2
+    tail -n 20 "$work/logs/$name.log" >&2
+    return 1
+  fi
+  read -r wall user system <<< "$times"
+  sed -i "/^$name /d" "$work/timings.txt"
+  printf '%s %.2f %.2f\n' "$name" "$wall" "$(echo "$user + $system" | bc)" >> "$work/timings.txt"
+}
+wall_of() { awk -v n="$1" '$1 == n { print $2 }' "$work/timings.txt"; }
+
+# COLMAP images.txt lines (cam_from_world) from ground_truth.txt ($1) for the
+# images of "image_id name" list $2, all with camera 1: R_cw = R_wc^T and
+# t = -R_cw C, with R_wc from the quaternion (qx qy qz qw).
+truth_images_txt() {
+  awk 'NR == FNR { if ($0 !~ /^#/ && NF >= 8) { c[$1] = $2 " " $3 " " $4; q[$1] = $5 " " $6 " " $7 " " $8 }; next }
+    {
+      id = $1; name = $2
+      if (!(name in c)) { printf "no ground truth for %s\n", name > "/dev/stderr"; exit 1 }
+      split(c[name], C, " "); split(q[name], Q, " ")
+      x = Q[1]; y = Q[2]; z = Q[3]; w = Q[4]
+      n = sqrt(x*x + y*y + z*z + w*w); x /= n; y /= n; z /= n; w /= n
+      # Rows of R_wc; R_cw is its transpose, so t_i = -sum_j R_wc[j][i] C_j.
+      r11 = 1 - 2*(y*y + z*z); r12 = 2*(x*y - w*z); r13 = 2*(x*z + w*y)
+      r21 = 2*(x*y + w*z); r22 = 1 - 2*(x*x + z*z); r23 = 2*(y*z - w*x)
+      r31 = 2*(x*z - w*y); r32 = 2*(y*z + w*x); r33 = 1 - 2*(x*x + y*y)
+      tx = -(r11*C[1] + r21*C[2] + r31*C[3])
+      ty = -(r12*C[1] + r22*C[2] + r32*C[3])
+      tz = -(r13*C[1] + r23*C[2] + r33*C[3])
+      printf "%d %.17g %.17g %.17g %.17g %.17g %.17g %.17g 1 %s\n\n", id, w, -x, -y, -z, tx, ty, tz, name
+    }' "$1" "$2"
+}
+
+# The evaluate_trajectory table rows ('|' lines) of log $1.
+table_of() { grep '^|' "$1"; }
+
+run_sequence() {
+  local seq_dir="$data_dir/$sequence"
+  for required in images camera.txt ground_truth.txt; do
+    if [[ ! -e "$seq_dir/$required" ]]; then
+      echo "benchmark_real.sh: $seq_dir/$required is missing" >&2
+      return 1
+    fi
+  done
+  work="$output/$sequence"
+  rm -rf "$work"
+  mkdir -p "$work/logs"
+  : > "$work/timings.txt"
+  ln -s "$seq_dir/images" "$work/images"
+  (cd "$seq_dir/images" && ls | sort) > "$work/all_images.txt"
+  local k="$reference_step"
+  if [[ -z "$k" ]]; then
+    k=$(sed -n 's/^reference_step *= *//p' "$seq_dir/benchmark.txt" 2>/dev/null | head -1)
+  fi
+  k="${k:-3}"
+  awk -v k="$k" '(NR - 1) % k == 0' "$work/all_images.txt" > "$work/reference_images.txt"
+  awk -v k="$k" '(NR - 1) % k != 0' "$work/all_images.txt" > "$work/query_images.txt"
+  local num_query
+  num_query=$(wc -l < "$work/query_images.txt")
+  read -r model width height params <<< "$(grep -v '^#' "$seq_dir/camera.txt" | head -1)"
+  params="$(echo "$params" | tr ' ' ',')"
+
+  # 2. Features and matches.
+  local database="$work/database.db"
+  step feature_extractor "$colmap_bin" feature_extractor --database_path "$database" \
+    --image_path "$work/images" --ImageReader.camera_model "$model" \
+    --ImageReader.single_camera 1 --ImageReader.camera_params "$params" \
+    --SiftExtraction.use_gpu 0 --SiftExtraction.num_threads "$num_threads" \
+    --SiftExtraction.max_num_features "$max_num_features" || return 1
+  awk -v overlap="$overlap" '
+    FILENAME == ARGV[1] { ref[++nr] = $1; next }
+    { query[++nq] = $1 }
+    END {
+      for (i = 1; i <= nr; ++i) for (j = i + 1; j <= nr; ++j) print ref[i], ref[j]
+      for (i = 1; i <= nq; ++i) {
+        for (j = 1; j <= nr; ++j) print query[i], ref[j]
+        for (j = i + 1; j <= nq && j <= i + overlap; ++j) print query[i], query[j]
+      }
+    }' "$work/reference_images.txt" "$work/query_images.txt" > "$work/pairs.txt"
+  step matches_importer "$colmap_bin" matches_importer --database_path "$database" \
+    --match_list_path "$work/pairs.txt" --match_type pairs --SiftMatching.use_gpu 0 \
+    --SiftMatching.num_threads "$num_threads" || return 1
+
+  # 3. The reference at the true poses.
+  mkdir -p "$work/truth_input" "$work/reference_work"
+  echo "1 $model $width $height ${params//,/ }" > "$work/truth_input/cameras.txt"
+  : > "$work/truth_input/points3D.txt"
+  sqlite3 "$database" "SELECT image_id, name FROM images;" | tr '|' ' ' \
+    | awk 'NR == FNR { keep[$1] = 1; next } ($2 in keep)' "$work/reference_images.txt" - \
+    > "$work/reference_ids.txt"
+  truth_images_txt "$seq_dir/ground_truth.txt" "$work/reference_ids.txt" \
+    > "$work/truth_input/images.txt" || return 1
+  cp "$database" "$work/reference_work/database.db"
+  mkdir -p "$work/reference"
+  step point_triangulator "$colmap_bin" point_triangulator \
+    --database_path "$work/reference_work/database.db" --image_path "$work/images" \
+    --input_path "$work/truth_input" --output_path "$work/reference" || return 1
+  rm -rf "$work/reference_work"
+
+  # 4. The methods.
+  head -1 "$work/query_images.txt" > "$work/anchors.txt"
+  step anchor_register "$bin/anchor_register" --database_path "$database" \
+    --reference_path "$work/reference" --anchor_list_path "$work/anchors.txt" \
+    --output_path "$work/augmented" --AnchorRegistration.num_threads "$num_threads" || return 1
+  # shellcheck disable=SC2086  # ours_options is a list of options
+  step sequential_register "$bin/sequential_register" --database_path "$database" \
+    --input_path "$work/augmented" --image_list_path "$work/query_images.txt" \
+    --output_path "$work/ours" --SequentialRegistration.num_threads "$num_threads" \
+    $ours_options || return 1
+  step single_image_register "$bin/single_image_register" --database_path "$database" \
+    --input_path "$work/reference" --image_list_path "$work/query_images.txt" \
+    --output_path "$work/single_image" || return 1
+  "$root/scripts/baseline_colmap.sh" "$work" "$work/colmap" --only b,c \
+    --num_threads "$num_threads" --query_image_list_path "$work/query_images.txt" \
+    > "$work/logs/baseline_colmap.log" 2>&1 || true
+  cat "$work/colmap/timings.txt" >> "$work/timings.txt"
+
+  # 5. Evaluation, all query frames and subsampled.
+  local evaluated=("--estimate_path" "$work/ours" "--label" "Ours"
+                   "--estimate_path" "$work/single_image" "--label" "single_image_register"
+                   "--estimate_path" "$work/colmap/image_registrator" "--label" "colmap image_registrator"
+                   "--estimate_path" "$work/colmap/mapper_fix_existing" "--label" "colmap mapper, fixed reference")
+  step evaluate "$bin/evaluate_trajectory" --ground_truth_path "$seq_dir/ground_truth.txt" \
+    --image_list_path "$work/query_images.txt" --alignment none --Evaluation.thresholds "$thresholds" "${evaluated[@]}" || return 1
+  local seconds fps
+  seconds=$(wall_of sequential_register)
+  fps=$(awk -v n="$num_query" -v s="$seconds" 'BEGIN { printf "%.1f", n / s }')
+  {
+    echo "## $sequence"
+    echo
+    echo "$(wc -l < "$work/reference_images.txt") reference images (every ${k}th, true poses, point_triangulator), $num_query query frames; features a frame (mean): $(sqlite3 "$database" "SELECT CAST(AVG(rows) AS INT) FROM keypoints;"); ours: sequential_register $seconds s, $fps frames/s; anchor_register $(wall_of anchor_register) s."
+    echo
+    table_of "$work/logs/evaluate.log"
+    echo
+  } >> "$report"
+  local stride
+  for stride in 2 3; do
+    awk -v k="$stride" '(NR - 1) % k == 0' "$work/query_images.txt" > "$work/query_every_$stride.txt"
+    # shellcheck disable=SC2086
+    step "sequential_register_every_$stride" "$bin/sequential_register" --database_path "$database" \
+      --input_path "$work/augmented" --image_list_path "$work/query_every_$stride.txt" \
+      --output_path "$work/ours_every_$stride" \
+      --SequentialRegistration.num_threads "$num_threads" $ours_options || return 1
+    step "evaluate_every_$stride" "$bin/evaluate_trajectory" \
+      --ground_truth_path "$seq_dir/ground_truth.txt" \
+      --image_list_path "$work/query_every_$stride.txt" --alignment none \
+      --Evaluation.thresholds "$thresholds" \
+      --estimate_path "$work/ours_every_$stride" --label "Ours, 1 frame in ${stride}" \
+      --estimate_path "$work/single_image" --label "single_image_register" \
+      --estimate_path "$work/colmap/image_registrator" --label "colmap image_registrator" || return 1
+    {
+      echo "One query frame in ${stride} ($(wc -l < "$work/query_every_$stride.txt") frames):"
+      echo
+      table_of "$work/logs/evaluate_every_$stride.log"
+      echo
+    } >> "$report"
+  done
+  # The registration log's "how" column: how each frame of ours was placed.
+  {
+    echo "Ours, how the frames were registered: $(awk -F, 'NR > 1 { ++n[$3] } END { for (k in n) printf "%s %d; ", (k == "" ? "none" : k), n[k] }' "$work/ours/registration_log.csv")"
+    echo
+  } >> "$report"
+}
+
+status=0
+IFS=',' read -r -a sequence_list <<< "$sequences"
+for sequence in "${sequence_list[@]}"; do
+  echo "benchmark_real.sh: $sequence ..." >&2
+  if ! run_sequence; then
+    echo "## $sequence: failed (see $output/$sequence/logs)" >> "$report"
+    status=1
+  fi
+done
+cat "$report"
+exit "$status"
