@@ -146,11 +146,15 @@ int RunSequentialRegister(int argc, char** argv) {
                  "motion check: the translation bound never exceeds this times the scene depth");
     m.AddDefault(s + "prior_gate_radius_px", &o.prior_gate_radius_px,
                  "implausible pose: retry with correspondences this close to the prediction, px");
+    m.AddDefault(s + "min_num_reference_inliers", &o.min_num_reference_inliers,
+                 "a pose with this many inliers among the input model's points is refined on "
+                 "them alone (0: on all inliers)");
     m.AddDefault(s + "triangulate", &o.triangulate, "triangulate new points with temporal frames");
     internal::AddTriangulationOptions("SequentialRegistration", &o.triangulation, &m);
     m.AddDefault(s + "max_num_computed_triangulation_pairs",
                  &o.max_num_computed_triangulation_pairs,
-                 "temporal frames without database matches matched epipolar-guided, per frame");
+                 "temporal frames without database matches matched epipolar-guided until a frame "
+                 "has this many temporal partners with matches (database pairs count first)");
     m.AddDefault(s + "local_ba_interval", &o.local_ba_interval,
                  "windowed bundle adjustment every this many registered frames (paper: 10)");
     m.AddDefault(s + "local_ba_window", &o.local_ba_window, "frames of the windowed adjustment");

@@ -12,6 +12,20 @@
 #include "util/error.h"
 
 namespace anchorloc {
+namespace {
+
+// The final refinement: Cauchy loss at refine_loss_scale, at most 50
+// iterations, stopping at a relative cost change of 1e-6 (Ceres' default, as
+// COLMAP's pose refinement leaves it: far below the pixel noise).
+AbsolutePoseRefinementOptions RefinementOptions(const FramePoseOptions& options) {
+  AbsolutePoseRefinementOptions refinement;
+  refinement.loss_function_scale = options.refine_loss_scale;
+  refinement.max_num_iterations = 50;
+  refinement.function_tolerance = 1e-6;
+  return refinement;
+}
+
+}  // namespace
 
 bool FramePoseOptions::Check() const {
   return max_error_px > 0 && min_num_inliers >= 3 && min_inlier_ratio > 0 &&
@@ -42,25 +56,57 @@ std::optional<FramePoseEstimate> EstimateFramePose(const Camera& camera,
 
   FramePoseEstimate estimate;
   estimate.cam_from_world = result->cam_from_world;
-  AbsolutePoseRefinementOptions refinement;
-  refinement.loss_function_scale = options.refine_loss_scale;
-  refinement.max_num_iterations = 50;
-  RefineAbsolutePose(refinement, result->inlier_mask, points2D, points3D, camera,
-                     &estimate.cam_from_world);
+  RefineAbsolutePose(RefinementOptions(options), result->inlier_mask, points2D, points3D,
+                     camera, &estimate.cam_from_world);
 
-  estimate.inlier_mask.assign(points2D.size(), 0);
+  CountInliers(camera, points2D, points3D, options.max_error_px, &estimate);
+  if (estimate.num_inliers < options.min_num_inliers) return std::nullopt;
+  return estimate;
+}
+
+void CountInliers(const Camera& camera, const std::vector<Eigen::Vector2d>& points2D,
+                  const std::vector<Eigen::Vector3d>& points3D, double max_error_px,
+                  FramePoseEstimate* estimate) {
+  estimate->inlier_mask.assign(points2D.size(), 0);
+  estimate->num_inliers = 0;
   double error_sum = 0.0;
   for (size_t i = 0; i < points2D.size(); ++i) {
     const double error =
-        CalculateReprojectionError(estimate.cam_from_world, camera, points2D[i], points3D[i]);
-    if (error > options.max_error_px) continue;
-    estimate.inlier_mask[i] = 1;
-    ++estimate.num_inliers;
+        CalculateReprojectionError(estimate->cam_from_world, camera, points2D[i], points3D[i]);
+    if (error > max_error_px) continue;
+    estimate->inlier_mask[i] = 1;
+    ++estimate->num_inliers;
     error_sum += error;
   }
-  if (estimate.num_inliers < options.min_num_inliers) return std::nullopt;
-  estimate.mean_reproj_error_px = error_sum / static_cast<double>(estimate.num_inliers);
-  return estimate;
+  estimate->mean_reproj_error_px =
+      estimate->num_inliers == 0 ? 0.0 : error_sum / static_cast<double>(estimate->num_inliers);
+}
+
+bool RefineOnTrustedInliers(const Camera& camera, const std::vector<Eigen::Vector2d>& points2D,
+                            const std::vector<Eigen::Vector3d>& points3D,
+                            const std::vector<char>& trusted, size_t min_num_trusted,
+                            const FramePoseOptions& options, FramePoseEstimate* estimate) {
+  if (points2D.size() != points3D.size() || trusted.size() != points2D.size() ||
+      estimate->inlier_mask.size() != points2D.size()) {
+    ThrowError("RefineOnTrustedInliers: ", points2D.size(), " points2D, ", points3D.size(),
+               " points3D, ", trusted.size(), " trust flags, ", estimate->inlier_mask.size(),
+               " inlier flags");
+  }
+  std::vector<char> mask(points2D.size(), 0);
+  size_t num_trusted = 0;
+  for (size_t i = 0; i < mask.size(); ++i) {
+    mask[i] = static_cast<char>(estimate->inlier_mask[i] && trusted[i]);
+    num_trusted += mask[i] ? 1 : 0;
+  }
+  if (num_trusted < std::max<size_t>(min_num_trusted, 3)) return false;
+  Rigid3d cam_from_world = estimate->cam_from_world;
+  if (!RefineAbsolutePose(RefinementOptions(options), mask, points2D, points3D, camera,
+                          &cam_from_world)) {
+    return false;
+  }
+  estimate->cam_from_world = cam_from_world;
+  CountInliers(camera, points2D, points3D, options.max_error_px, estimate);
+  return true;
 }
 
 std::vector<size_t> CorrespondencesNearPrior(const Camera& camera,

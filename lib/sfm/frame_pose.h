@@ -50,6 +50,24 @@ std::optional<FramePoseEstimate> EstimateFramePose(const Camera& camera,
                                                    const std::vector<Eigen::Vector3d>& points3D,
                                                    const FramePoseOptions& options);
 
+// Refines an accepted pose again on its inliers among the correspondences
+// `trusted` marks (1: a point of the frozen reference), if they number at
+// least min_num_trusted, and recounts the inliers over all correspondences.
+// Points triangulated from the video carry the errors of the poses they came
+// from; where the reference alone holds the frame, they must not pull it.
+// Returns false (estimate unchanged) below min_num_trusted or if the
+// refinement fails. Throws anchorloc::Error on differing sizes.
+bool RefineOnTrustedInliers(const Camera& camera, const std::vector<Eigen::Vector2d>& points2D,
+                            const std::vector<Eigen::Vector3d>& points3D,
+                            const std::vector<char>& trusted, size_t min_num_trusted,
+                            const FramePoseOptions& options, FramePoseEstimate* estimate);
+
+// Sets the inlier mask, count and mean error of `estimate` from its pose:
+// the correspondences reprojecting within max_error_px.
+void CountInliers(const Camera& camera, const std::vector<Eigen::Vector2d>& points2D,
+                  const std::vector<Eigen::Vector3d>& points3D, double max_error_px,
+                  FramePoseEstimate* estimate);
+
 // Indices of the correspondences whose 3D point projects (in front of the
 // camera) within radius_px of its keypoint under cam_from_world: the ones a
 // pose prior supports.

@@ -42,14 +42,20 @@ MotionCheckResult CheckMotion(const MotionPrior& prior, const Rigid3d& estimated
   const double steps = std::max(1.0, prior.num_steps);
   result.translation_change = CenterDistance(prior.predicted_cam_from_world, estimated);
   result.rotation_change_deg = RotationDifferenceDeg(prior.predicted_cam_from_world, estimated);
+  // The caps never fall below the speed factor times one step's motion.
+  const double translation_cap =
+      std::max(options.translation_bound_cap_depth_ratio * prior.scene_depth,
+               options.translation_speed_factor * prior.speed);
+  const double rotation_cap = std::max(options.rotation_bound_cap_deg,
+                                       options.rotation_speed_factor * prior.angular_speed_deg);
   result.translation_bound =
       std::min(options.max_translation_change_depth_ratio * prior.scene_depth +
                    options.translation_speed_factor * prior.speed * steps,
-               options.translation_bound_cap_depth_ratio * prior.scene_depth);
+               translation_cap);
   result.rotation_bound_deg =
       std::min(options.max_rotation_change_deg +
                    options.rotation_speed_factor * prior.angular_speed_deg * steps,
-               options.rotation_bound_cap_deg);
+               rotation_cap);
   result.plausible = result.translation_change <= result.translation_bound &&
                      result.rotation_change_deg <= result.rotation_bound_deg;
   return result;

@@ -52,7 +52,10 @@ struct MotionCheckOptions {
   double max_translation_change_depth_ratio = 0.25;
   double translation_speed_factor = 3.0;
   // Caps on the bounds however long the gap: a repeated part one period away
-  // (18 degrees round a ring of 20) must stay outside them.
+  // (18 degrees round a ring of 20) must stay outside them. A cap never falls
+  // below its speed factor times the recent motion of one step: sparsely
+  // sampled frames (every 10th of a video, a photo series) move further a
+  // step than any floor, and constant velocity predicts uneven steps badly.
   double rotation_bound_cap_deg = 12.0;
   double translation_bound_cap_depth_ratio = 0.6;
 

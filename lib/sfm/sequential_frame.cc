@@ -15,6 +15,16 @@
 namespace anchorloc::internal {
 
 
+bool SequentialRegistrar::IsReferencePoint(point3D_t point3D_id) const {
+  if (point3D_id > max_input_point3D_id_) return false;
+  int num_reference_views = 0;
+  for (const TrackElement& element : model_->GetPoint3D(point3D_id).track) {
+    num_reference_views += reference_ids_.count(element.image_id) > 0 ? 1 : 0;
+    if (num_reference_views >= 2) return true;
+  }
+  return false;
+}
+
 const Rigid3d& SequentialRegistrar::Pose(size_t index) const {
   return model_->GetImage(frames_[index].image.image_id).cam_from_world;
 }
@@ -168,7 +178,14 @@ SequentialRegistrar::Attempt SequentialRegistrar::EstimatePose(size_t index, Mod
     pose_options.min_num_inliers = static_cast<size_t>(options_.relocalization_min_num_inliers);
   }
   const auto plausible = [&](const std::optional<FramePoseEstimate>& pose) {
-    return pose && (!prior || CheckMotion(*prior, pose->cam_from_world, options_.motion).plausible);
+    if (!pose || !prior) return pose.has_value();
+    const MotionCheckResult check = CheckMotion(*prior, pose->cam_from_world, options_.motion);
+    VLOG_IF(1, !check.plausible)
+        << record.name << ": implausible pose (" << pose->num_inliers << " inliers): moved "
+        << check.translation_change << " of " << check.translation_bound << ", turned "
+        << check.rotation_change_deg << " of " << check.rotation_bound_deg << " deg from the "
+        << prior->num_steps << "-step prediction";
+    return check.plausible;
   };
   std::optional<FramePoseEstimate> estimate;
   if (prior) {
@@ -188,18 +205,7 @@ SequentialRegistrar::Attempt SequentialRegistrar::EstimatePose(size_t index, Mod
     if (plausible(estimate)) {
       record.prior_gated = true;
       // Inliers over all correspondences under the gated pose.
-      estimate->inlier_mask.assign(points2D.size(), 0);
-      estimate->num_inliers = 0;
-      double sum = 0.0;
-      for (size_t i = 0; i < points2D.size(); ++i) {
-        const double error = CalculateReprojectionError(estimate->cam_from_world, camera,
-                                                        points2D[i], points3D[i]);
-        if (error > pose_options.max_error_px) continue;
-        estimate->inlier_mask[i] = 1;
-        ++estimate->num_inliers;
-        sum += error;
-      }
-      estimate->mean_reproj_error_px = sum / std::max<size_t>(1, estimate->num_inliers);
+      CountInliers(camera, points2D, points3D, pose_options.max_error_px, &*estimate);
     } else {
       estimate.reset();
     }
@@ -211,6 +217,19 @@ SequentialRegistrar::Attempt SequentialRegistrar::EstimatePose(size_t index, Mod
     if (!plausible(estimate)) estimate.reset();
   }
   if (!estimate) return attempt;
+  if (options_.min_num_reference_inliers > 0) {
+    std::vector<char> trusted(attempt.correspondences.size());
+    for (size_t i = 0; i < trusted.size(); ++i) {
+      trusted[i] = static_cast<char>(IsReferencePoint(attempt.correspondences[i].point3D_id));
+    }
+    FramePoseEstimate held = *estimate;
+    if (RefineOnTrustedInliers(camera, points2D, points3D, trusted,
+                               static_cast<size_t>(options_.min_num_reference_inliers),
+                               pose_options, &held) &&
+        held.num_inliers >= pose_options.min_num_inliers && plausible(held)) {
+      estimate = std::move(held);
+    }
+  }
   record.num_inliers = estimate->num_inliers;
   record.mean_reproj_error_px = estimate->mean_reproj_error_px;
   attempt.estimate = std::move(*estimate);
@@ -223,7 +242,14 @@ void SequentialRegistrar::Triangulate(size_t index, Attempt* attempt) {
   const Image& frame = model_->GetImage(frame_id);
   const Camera& camera = model_->GetCamera(frame.camera_id);
   std::vector<TriangulationPartner> partners;
+  // Computed pairs only make up for temporal partners the database lacks.
   int num_computed = 0;
+  for (const CandidateMatches& candidate : attempt->matches) {
+    num_computed += candidate.kind == CandidateKind::kTemporal &&
+                            candidate.source == MatchSource::kDatabase
+                        ? 1
+                        : 0;
+  }
   for (CandidateMatches& candidate : attempt->matches) {
     if (candidate.kind != CandidateKind::kTemporal) continue;
     TriangulationPartner partner;

@@ -74,6 +74,13 @@ class SequentialRegistrar {
   void Deregister(size_t index);
   void RetryPending(size_t current, bool all);
   void Commit(size_t index, Attempt* attempt);
+  // True for a point of the input model seen by at least two reference
+  // images: the reference's own points, and anchor points that reference
+  // views fix (not those placed by one anchor view and one reference view).
+  bool IsReferencePoint(point3D_t point3D_id) const;
+  // True if the frame observes at least min_num_reference_inliers reference
+  // points: the reference holds its pose, which adjustments keep.
+  bool HeldByReference(image_t image_id) const;
   void LocalBundleAdjustment();
   void FinalBundleAdjustment();
   void ReportProgress();

@@ -19,7 +19,7 @@ bool SequentialRegistrationOptions::Check() const {
          num_retrieval_candidates >= 0 && num_temporal_neighbors >= 0 &&
          max_temporal_gap >= 1 && max_velocity_gap >= 1 &&
          max_correspondences_per_keypoint >= 1 && matching.Check() && pose.Check() &&
-         motion.Check() && prior_gate_radius_px > 0 && triangulation.Check() &&
+         motion.Check() && prior_gate_radius_px > 0 && min_num_reference_inliers >= 0 && triangulation.Check() &&
          max_num_computed_triangulation_pairs >= 0 && local_ba_interval >= 1 &&
          local_ba_window >= 1 && local_ba_max_iterations >= 1 && final_ba_max_iterations >= 1 &&
          bundle.Check() && retry_delay >= 1 && max_consecutive_failures >= 1 &&
@@ -488,15 +488,27 @@ void SequentialRegistrar::Commit(size_t index, Attempt* attempt) {
   if (++num_since_local_ba_ >= options_.local_ba_interval) LocalBundleAdjustment();
 }
 
+bool SequentialRegistrar::HeldByReference(image_t image_id) const {
+  if (options_.min_num_reference_inliers <= 0) return false;
+  size_t num_reference = 0;
+  for (const Point2D& point2D : model_->GetImage(image_id).points2D) {
+    num_reference += point2D.HasPoint3D() && IsReferencePoint(point2D.point3D_id) ? 1 : 0;
+  }
+  return num_reference >= static_cast<size_t>(options_.min_num_reference_inliers);
+}
+
 void SequentialRegistrar::LocalBundleAdjustment() {
   num_since_local_ba_ = 0;
   std::vector<image_t> window;
   std::unordered_set<size_t> seen;
   for (auto it = registration_order_.rbegin();
-       it != registration_order_.rend() && window.size() < static_cast<size_t>(options_.local_ba_window);
+       it != registration_order_.rend() && seen.size() < static_cast<size_t>(options_.local_ba_window);
        ++it) {
-    if (seen.insert(*it).second) window.push_back(frames_[*it].image.image_id);
+    if (!seen.insert(*it).second) continue;
+    const image_t image_id = frames_[*it].image.image_id;
+    if (!HeldByReference(image_id)) window.push_back(image_id);
   }
+  if (window.empty()) return;
   RegistrationBundleOptions bundle = options_.bundle;
   bundle.solver.max_num_iterations = options_.local_ba_max_iterations;
   bundle.solver.max_outside_observations_per_point = options_.local_ba_max_outside_observations;
@@ -511,8 +523,11 @@ void SequentialRegistrar::FinalBundleAdjustment() {
   Timer timer;
   std::vector<image_t> registered;
   for (const Frame& frame : frames_) {
-    if (frame.registered) registered.push_back(frame.image.image_id);
+    if (frame.registered && !HeldByReference(frame.image.image_id)) {
+      registered.push_back(frame.image.image_id);
+    }
   }
+  if (registered.empty()) return;
   RegistrationBundleOptions bundle = options_.bundle;
   bundle.solver.max_num_iterations = options_.final_ba_max_iterations;
   const point3D_t max_input = max_input_point3D_id_;

@@ -61,13 +61,21 @@ struct SequentialRegistrationOptions {
   // RANSAC first on the correspondences within this radius (pixels) of the
   // prediction; on all of them if that gives no plausible pose.
   double prior_gate_radius_px = 60.0;
+  // A pose with at least this many inliers among the reference's points
+  // (input points seen by two or more reference images) is refined on those
+  // alone, as a single image would be, and stays constant in the bundle
+  // adjustments; points triangulated from the video only count and link its
+  // inliers. 0: all inliers refine every pose and every frame is adjusted.
+  int min_num_reference_inliers = 50;
 
   // New points from matches with the temporal frames (angle >= 1.5 deg,
   // reprojection <= 4 px).
   bool triangulate = true;
   FrameTriangulationOptions triangulation;
   // Temporal frames without database matches get epipolar-guided matches for
-  // triangulation, at most this many per frame (GEMM cost).
+  // triangulation while the frame has fewer than this many temporal partners
+  // with matches (the database's count first): the GEMM over all descriptors
+  // is most of a frame's cost where the database holds the nearest pairs.
   int max_num_computed_triangulation_pairs = 3;
 
   // Windowed bundle adjustment every local_ba_interval registered frames

@@ -235,6 +235,32 @@ TEST(MotionModel, RejectsAPoseOneRingCopyAwayAndAcceptsTheTrueStep) {
   EXPECT_FALSE(wide.plausible);
 }
 
+TEST(MotionModel, SparseSamplingWidensTheCapsToTheMotionOfAStep) {
+  // Every 10th frame of the ring above: 15 degrees and 39 mm a step. The next
+  // step is twice as long as the last (an uneven subsampling), so the pose is
+  // 15 degrees and 39 mm from the constant-velocity prediction: beyond the
+  // fixed caps (12 degrees, 30 mm), within three steps' motion.
+  MotionPrior prior;
+  const Rigid3d previous = test::RingCameraPose(0.0, 150.0, 0.0);
+  const Rigid3d last = test::RingCameraPose(15.0, 150.0, 0.0);
+  prior.predicted_cam_from_world = ExtrapolatePose(previous, last, 1.0);
+  prior.speed = CenterDistance(previous, last);
+  prior.angular_speed_deg = RotationDifferenceDeg(previous, last);
+  prior.scene_depth = 50.0;
+  const MotionCheckOptions options;
+  const MotionCheckResult step = CheckMotion(prior, test::RingCameraPose(45.0, 150.0, 0.0), options);
+  EXPECT_GT(step.rotation_change_deg, options.rotation_bound_cap_deg);
+  EXPECT_GT(step.translation_change, options.translation_bound_cap_depth_ratio * 50.0);
+  EXPECT_TRUE(step.plausible) << step.translation_change << " " << step.rotation_change_deg;
+  EXPECT_DOUBLE_EQ(step.rotation_bound_deg, 3.0 * prior.angular_speed_deg);
+  // However long the gap, the bound stays at three steps' motion: a pose
+  // four steps' rotation off the prediction is refused.
+  prior.num_steps = 20;
+  const MotionCheckResult far = CheckMotion(prior, test::RingCameraPose(90.0, 150.0, 0.0), options);
+  EXPECT_DOUBLE_EQ(far.rotation_bound_deg, 3.0 * prior.angular_speed_deg);
+  EXPECT_FALSE(far.plausible);
+}
+
 TEST(FramePose, PriorGateRecoversTheTruePoseWhenAWrongCopyDominates) {
   // 60% of the correspondences see the copy 18 degrees round the ring (as
   // from retrieval of a repeated swirler), 40% the true place: RANSAC on all
@@ -281,6 +307,54 @@ TEST(FramePose, PriorGateRecoversTheTruePoseWhenAWrongCopyDominates) {
   EXPECT_LT(RotationDifferenceDeg(gated->cam_from_world, truth), 0.05);
   EXPECT_TRUE(CheckMotion(prior, gated->cam_from_world, MotionCheckOptions()).plausible);
   EXPECT_LT(gated->mean_reproj_error_px, 1.0);
+}
+
+TEST(FramePose, TrustedInliersAloneHoldThePoseWhereVideoPointsDrifted) {
+  // 100 reference points seen from the true pose and 600 points triangulated
+  // from a video whose poses drifted 0.5 mm sideways (2.5 px at 50 mm): all
+  // are inliers of either pose, so the refinement on all ends near the drift;
+  // the 100 reference inliers alone give back the truth.
+  std::mt19937 rng(7);
+  const Camera camera = Camera::Create(1, CameraModelId::kSimplePinhole, 250.0, 320, 240);
+  const Rigid3d truth = test::RingCameraPose(60.0, 150.0, 1.0, 2.0);
+  Rigid3d drifted = truth;
+  drifted.translation += Eigen::Vector3d(0.5, 0.0, 0.0);
+  std::uniform_real_distribution<double> u(5.0, 315.0), v(5.0, 235.0), depth(40.0, 60.0);
+  std::normal_distribution<double> noise(0.0, 0.3);
+  std::vector<Eigen::Vector2d> points2D;
+  std::vector<Eigen::Vector3d> points3D;
+  std::vector<char> trusted;
+  for (int i = 0; i < 700; ++i) {
+    const bool reference = i % 7 == 0;
+    const Rigid3d& pose = reference ? truth : drifted;
+    const Eigen::Vector2d pixel(u(rng), v(rng));
+    points3D.push_back(pose.Inverse() * (depth(rng) * camera.CamFromImg(pixel).homogeneous()));
+    points2D.push_back(pixel + Eigen::Vector2d(noise(rng), noise(rng)));
+    trusted.push_back(reference ? 1 : 0);
+  }
+  const FramePoseOptions options;
+  std::optional<FramePoseEstimate> estimate =
+      EstimateFramePose(camera, points2D, points3D, options);
+  ASSERT_TRUE(estimate.has_value());
+  EXPECT_GT(CenterDistance(estimate->cam_from_world, truth), 0.3);  // mm: pulled by the drift
+  const Rigid3d before = estimate->cam_from_world;
+
+  // More trusted inliers asked for than there are: nothing changes.
+  FramePoseEstimate unchanged = *estimate;
+  EXPECT_FALSE(
+      RefineOnTrustedInliers(camera, points2D, points3D, trusted, 101, options, &unchanged));
+  EXPECT_EQ(CenterDistance(unchanged.cam_from_world, before), 0.0);
+
+  ASSERT_TRUE(
+      RefineOnTrustedInliers(camera, points2D, points3D, trusted, 100, options, &*estimate));
+  EXPECT_LT(CenterDistance(estimate->cam_from_world, truth), 0.1);  // mm, a fifth of the drift
+  EXPECT_LT(RotationDifferenceDeg(estimate->cam_from_world, truth), 0.05);
+  // The inliers are recounted over all correspondences under the new pose.
+  EXPECT_GE(estimate->num_inliers, 650u);
+  EXPECT_EQ(estimate->inlier_mask.size(), points2D.size());
+  EXPECT_THROW(RefineOnTrustedInliers(camera, points2D, points3D, std::vector<char>(3, 1), 3,
+                                      options, &*estimate),
+               Error);
 }
 
 }  // namespace

@@ -193,7 +193,27 @@ TEST_F(RingRegistration, SequentialRegistersForwardBackwardAndChecksDrift) {
   EXPECT_LT(*summary.frames[60].anchor_jump, 0.5);  // mm of drift over 50 frames
   EXPECT_EQ(summary.frames[60].anchor_check, AnchorCheck::kAgreed);
   EXPECT_GT(summary.num_new_points, 0u);
-  EXPECT_GT(summary.num_local_bundle_adjustments, 0u);
+  // Every frame sees at least 50 reference points of the ring: the
+  // reference holds each pose, so no windowed adjustment has a pose to free.
+  EXPECT_EQ(summary.num_local_bundle_adjustments, 0u);
+}
+
+// With min_num_reference_inliers 0 every frame is adjusted as the paper
+// does (every 10 frames, the last 10): the schedule runs, and the frames end
+// within the same bounds as when the reference holds them.
+TEST_F(RingRegistration, WithoutReferenceHoldWindowedAdjustmentsRun) {
+  const Database database = Database::Open(*dir_ / "database.db");
+  Reconstruction model = WithAnchors(database, {10, 60});
+  SequentialRegistrationOptions options;
+  options.min_num_reference_inliers = 0;
+  const SequentialRegistrationSummary summary =
+      RegisterSequence(database, scene_->query_names, options, &model);
+  const Errors errors = PositionErrors(*scene_, model, scene_->query_names);
+  EXPECT_GE(errors.num_registered, scene_->query_names.size() * 95 / 100);
+  EXPECT_LT(errors.median, 0.2);  // mm
+  EXPECT_LT(errors.max, 1.0);     // mm
+  EXPECT_GE(summary.num_local_bundle_adjustments, errors.num_registered / 10 - 1);
+  ExpectReferenceBitIdentical(scene_->reference, model);
 }
 
 // The anchor's pose turned 18 deg about the ring axis (47 mm away): one
