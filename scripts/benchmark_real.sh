@@ -231,7 +231,7 @@ run_sequence() {
   {
     echo "## $sequence"
     echo
-    echo "$(wc -l < "$work/reference_images.txt") reference images (every ${k}th, true poses, point_triangulator), $num_query query frames; features a frame (mean): $(sqlite3 "$database" "SELECT CAST(AVG(rows) AS INT) FROM keypoints;"); ours: sequential_register $seconds s, $fps frames/s; anchor_register $(wall_of anchor_register) s."
+    echo "$(wc -l < "$work/reference_images.txt") reference images (1 in ${k}, true poses, point_triangulator), $num_query query frames; features a frame (mean): $(sqlite3 "$database" "SELECT CAST(AVG(rows) AS INT) FROM keypoints;"); ours: sequential_register $seconds s, $fps frames/s; anchor_register $(wall_of anchor_register) s."
     echo
     table_of "$work/logs/evaluate.log"
     echo

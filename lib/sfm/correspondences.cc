@@ -6,21 +6,24 @@
 
 namespace anchorloc {
 
-void CorrespondenceCollector::Add(point2D_t point2D_idx, point3D_t point3D_id) {
+void CorrespondenceCollector::Add(point2D_t point2D_idx, point3D_t point3D_id,
+                                  bool from_reference_image) {
   std::vector<Candidate>& candidates = votes_[point2D_idx];
   ++num_votes_;
   for (Candidate& candidate : candidates) {
     if (candidate.point3D_id == point3D_id) {
       ++candidate.num_votes;
+      candidate.from_reference_image = candidate.from_reference_image || from_reference_image;
       return;
     }
   }
-  candidates.push_back({point3D_id, 1});
+  candidates.push_back({point3D_id, 1, from_reference_image});
 }
 
 size_t CorrespondenceCollector::AddMatches(const Reconstruction& reconstruction,
                                            image_t candidate_image_id,
-                                           const std::vector<FeatureMatch>& frame_to_candidate) {
+                                           const std::vector<FeatureMatch>& frame_to_candidate,
+                                           bool from_reference_image) {
   const Image& candidate = reconstruction.GetImage(candidate_image_id);
   size_t num_added = 0;
   for (const FeatureMatch& match : frame_to_candidate) {
@@ -31,7 +34,7 @@ size_t CorrespondenceCollector::AddMatches(const Reconstruction& reconstruction,
     }
     const Point2D& point2D = candidate.points2D[match.point2D_idx2];
     if (!point2D.HasPoint3D()) continue;
-    Add(match.point2D_idx1, point2D.point3D_id);
+    Add(match.point2D_idx1, point2D.point3D_id, from_reference_image);
     ++num_added;
   }
   return num_added;
@@ -48,7 +51,8 @@ std::vector<Correspondence2D3D> CorrespondenceCollector::Resolve(
       return a.num_votes > b.num_votes;
     });
     for (size_t i = 0; i < sorted.size() && i < max_per_keypoint; ++i) {
-      correspondences.push_back({point2D_idx, sorted[i].point3D_id, sorted[i].num_votes});
+      correspondences.push_back({point2D_idx, sorted[i].point3D_id, sorted[i].num_votes,
+                                 sorted[i].from_reference_image});
     }
   }
   std::stable_sort(correspondences.begin(), correspondences.end(),

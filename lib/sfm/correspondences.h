@@ -19,19 +19,24 @@ struct Correspondence2D3D {
   point2D_t point2D_idx = kInvalidPoint2DIdx;
   point3D_t point3D_id = kInvalidPoint3DId;
   size_t num_votes = 0;  // matches that proposed it
+  // A match with an image that observes the point proposed it (not only a
+  // match with a frame whose keypoint was linked to the point).
+  bool from_reference_image = false;
 };
 
 // Accumulates votes (keypoint, 3D point) and resolves them per keypoint.
 class CorrespondenceCollector {
  public:
-  // One vote for keypoint point2D_idx of the frame seeing point3D_id.
-  void Add(point2D_t point2D_idx, point3D_t point3D_id);
+  // One vote for keypoint point2D_idx of the frame seeing point3D_id, cast
+  // by a match with a reference image or not.
+  void Add(point2D_t point2D_idx, point3D_t point3D_id, bool from_reference_image = true);
 
   // Adds a vote for every match (frame keypoint, candidate keypoint) whose
   // candidate keypoint has a 3D point in `reconstruction`; returns how many.
   // Throws anchorloc::Error if a candidate keypoint index is out of range.
   size_t AddMatches(const Reconstruction& reconstruction, image_t candidate_image_id,
-                    const std::vector<FeatureMatch>& frame_to_candidate);
+                    const std::vector<FeatureMatch>& frame_to_candidate,
+                    bool from_reference_image = true);
 
   // Votes received so far (before resolving).
   size_t NumVotes() const { return num_votes_; }
@@ -45,6 +50,7 @@ class CorrespondenceCollector {
   struct Candidate {
     point3D_t point3D_id;
     size_t num_votes;
+    bool from_reference_image;
   };
   std::unordered_map<point2D_t, std::vector<Candidate>> votes_;
   size_t num_votes_ = 0;

@@ -92,21 +92,28 @@ bool RefineOnTrustedInliers(const Camera& camera, const std::vector<Eigen::Vecto
                " points3D, ", trusted.size(), " trust flags, ", estimate->inlier_mask.size(),
                " inlier flags");
   }
+  // Two rounds: the trusted inliers under the first refined pose (the pose
+  // came from another inlier set, e.g. RANSAC on the prior-gated subset) are
+  // refined on once more.
+  bool refined = false;
   std::vector<char> mask(points2D.size(), 0);
-  size_t num_trusted = 0;
-  for (size_t i = 0; i < mask.size(); ++i) {
-    mask[i] = static_cast<char>(estimate->inlier_mask[i] && trusted[i]);
-    num_trusted += mask[i] ? 1 : 0;
+  for (int round = 0; round < 2; ++round) {
+    size_t num_trusted = 0;
+    for (size_t i = 0; i < mask.size(); ++i) {
+      mask[i] = static_cast<char>(estimate->inlier_mask[i] && trusted[i]);
+      num_trusted += mask[i] ? 1 : 0;
+    }
+    if (num_trusted < std::max<size_t>(min_num_trusted, 3)) break;
+    Rigid3d cam_from_world = estimate->cam_from_world;
+    if (!RefineAbsolutePose(RefinementOptions(options), mask, points2D, points3D, camera,
+                            &cam_from_world)) {
+      break;
+    }
+    estimate->cam_from_world = cam_from_world;
+    CountInliers(camera, points2D, points3D, options.max_error_px, estimate);
+    refined = true;
   }
-  if (num_trusted < std::max<size_t>(min_num_trusted, 3)) return false;
-  Rigid3d cam_from_world = estimate->cam_from_world;
-  if (!RefineAbsolutePose(RefinementOptions(options), mask, points2D, points3D, camera,
-                          &cam_from_world)) {
-    return false;
-  }
-  estimate->cam_from_world = cam_from_world;
-  CountInliers(camera, points2D, points3D, options.max_error_px, estimate);
-  return true;
+  return refined;
 }
 
 std::vector<size_t> CorrespondencesNearPrior(const Camera& camera,

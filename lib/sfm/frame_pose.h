@@ -52,11 +52,12 @@ std::optional<FramePoseEstimate> EstimateFramePose(const Camera& camera,
 
 // Refines an accepted pose again on its inliers among the correspondences
 // `trusted` marks (1: a point of the frozen reference), if they number at
-// least min_num_trusted, and recounts the inliers over all correspondences.
+// least min_num_trusted, and recounts the inliers over all correspondences;
+// a second round refines on the trusted inliers of the refined pose.
 // Points triangulated from the video carry the errors of the poses they came
 // from; where the reference alone holds the frame, they must not pull it.
-// Returns false (estimate unchanged) below min_num_trusted or if the
-// refinement fails. Throws anchorloc::Error on differing sizes.
+// Returns false (estimate unchanged) if the first round finds fewer than
+// min_num_trusted trusted inliers or its refinement fails. Throws anchorloc::Error on differing sizes.
 bool RefineOnTrustedInliers(const Camera& camera, const std::vector<Eigen::Vector2d>& points2D,
                             const std::vector<Eigen::Vector3d>& points3D,
                             const std::vector<char>& trusted, size_t min_num_trusted,

@@ -158,7 +158,8 @@ SequentialRegistrar::Attempt SequentialRegistrar::EstimatePose(size_t index, Mod
       case CandidateKind::kTemporal: ++record.num_temporal; break;
       case CandidateKind::kListed: break;
     }
-    collector.AddMatches(*model_, candidate.image_id, candidate.matches);
+    collector.AddMatches(*model_, candidate.image_id, candidate.matches,
+                         candidate.kind != CandidateKind::kTemporal);
   }
   attempt.correspondences = collector.Resolve(
       static_cast<size_t>(options_.max_correspondences_per_keypoint));
@@ -220,7 +221,8 @@ SequentialRegistrar::Attempt SequentialRegistrar::EstimatePose(size_t index, Mod
   if (options_.min_num_reference_inliers > 0) {
     std::vector<char> trusted(attempt.correspondences.size());
     for (size_t i = 0; i < trusted.size(); ++i) {
-      trusted[i] = static_cast<char>(IsReferencePoint(attempt.correspondences[i].point3D_id));
+      const Correspondence2D3D& c = attempt.correspondences[i];
+      trusted[i] = static_cast<char>(c.from_reference_image && IsReferencePoint(c.point3D_id));
     }
     FramePoseEstimate held = *estimate;
     if (RefineOnTrustedInliers(camera, points2D, points3D, trusted,
