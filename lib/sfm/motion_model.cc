@@ -36,6 +36,23 @@ bool MotionCheckOptions::Check() const {
          translation_bound_cap_depth_ratio >= max_translation_change_depth_ratio;
 }
 
+MotionStep MedianStep(const std::vector<Rigid3d>& poses_in_order) {
+  MotionStep step;
+  if (poses_in_order.size() < 2) return step;
+  std::vector<double> distances, rotations;
+  for (size_t i = 1; i < poses_in_order.size(); ++i) {
+    distances.push_back(CenterDistance(poses_in_order[i - 1], poses_in_order[i]));
+    rotations.push_back(RotationDifferenceDeg(poses_in_order[i - 1], poses_in_order[i]));
+  }
+  const auto median = [](std::vector<double>* values) {
+    std::nth_element(values->begin(), values->begin() + values->size() / 2, values->end());
+    return (*values)[values->size() / 2];
+  };
+  step.distance = median(&distances);
+  step.rotation_deg = median(&rotations);
+  return step;
+}
+
 MotionCheckResult CheckMotion(const MotionPrior& prior, const Rigid3d& estimated,
                               const MotionCheckOptions& options) {
   MotionCheckResult result;

@@ -6,6 +6,7 @@
 #pragma once
 
 #include <optional>
+#include <vector>
 
 #include "geometry/rigid3.h"
 
@@ -26,6 +27,14 @@ Rigid3d ExtrapolatePose(const Rigid3d& previous, const Rigid3d& last, double fra
 // The pose a fraction t in [0, 1] of the way from `a` to `b` (linear centre,
 // slerp rotation).
 Rigid3d InterpolatePose(const Rigid3d& a, const Rigid3d& b, double t);
+
+// Median motion of one step between consecutive poses of a sequence: centre
+// distance (model units) and rotation (degrees); zeros for fewer than two.
+struct MotionStep {
+  double distance = 0.0;
+  double rotation_deg = 0.0;
+};
+MotionStep MedianStep(const std::vector<Rigid3d>& poses_in_order);
 
 // The prior of one frame.
 struct MotionPrior {

@@ -16,13 +16,7 @@ namespace anchorloc::internal {
 
 
 bool SequentialRegistrar::IsReferencePoint(point3D_t point3D_id) const {
-  if (point3D_id > max_input_point3D_id_) return false;
-  int num_reference_views = 0;
-  for (const TrackElement& element : model_->GetPoint3D(point3D_id).track) {
-    num_reference_views += reference_ids_.count(element.image_id) > 0 ? 1 : 0;
-    if (num_reference_views >= 2) return true;
-  }
-  return false;
+  return point3D_id <= max_reference_point3D_id_;
 }
 
 const Rigid3d& SequentialRegistrar::Pose(size_t index) const {
@@ -54,6 +48,12 @@ MotionPrior SequentialRegistrar::PriorFromSide(size_t index, size_t last) const 
         ExtrapolatePose(Pose(*previous), Pose(last), prior.num_steps / gap);
     prior.speed = CenterDistance(Pose(*previous), Pose(last)) / gap;
     prior.angular_speed_deg = RotationDifferenceDeg(Pose(*previous), Pose(last)) / gap;
+  } else {
+    // The first frames of a track (after an anchor or a relocalised frame):
+    // the reference's step stands in for the unknown speed, with no
+    // extrapolation.
+    prior.speed = reference_step_.distance;
+    prior.angular_speed_deg = reference_step_.rotation_deg;
   }
   return prior;
 }

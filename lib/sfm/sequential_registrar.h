@@ -74,9 +74,8 @@ class SequentialRegistrar {
   void Deregister(size_t index);
   void RetryPending(size_t current, bool all);
   void Commit(size_t index, Attempt* attempt);
-  // True for a point of the input model seen by at least two reference
-  // images: the reference's own points, and anchor points that reference
-  // views fix (not those placed by one anchor view and one reference view).
+  // True for a point of the reference (not one anchor_register or this run
+  // triangulated): ids up to max_reference_point3D_id_.
   bool IsReferencePoint(point3D_t point3D_id) const;
   // True if the frame observes at least min_num_reference_inliers reference
   // points: the reference holds its pose, which adjustments keep.
@@ -108,6 +107,10 @@ class SequentialRegistrar {
   std::unordered_set<image_t> reference_ids_;
   std::vector<image_t> reference_list_;
   point3D_t max_input_point3D_id_ = 0;
+  point3D_t max_reference_point3D_id_ = 0;
+  // Median step between reference images in name order: the speed of a prior
+  // whose velocity is unknown.
+  MotionStep reference_step_;
   VerifiedPairIndex pairs_;
   FeatureCache features_;
   std::unique_ptr<ReferenceCameraIndex> reference_index_;

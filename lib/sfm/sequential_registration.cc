@@ -130,13 +130,43 @@ SequentialRegistrar::SequentialRegistrar(
   reference_ids_.insert(reference.begin(), reference.end());
   reference_list_ = reference;
   reference_index_ = std::make_unique<ReferenceCameraIndex>(*model_, reference);
+  {
+    // The reference passes were filmed like the query: their median step (in
+    // name order) is the scale of one step's motion.
+    std::vector<std::pair<std::string, Rigid3d>> named;
+    for (const image_t image_id : reference) {
+      const Image& image = model_->GetImage(image_id);
+      named.emplace_back(image.name, image.cam_from_world);
+    }
+    std::sort(named.begin(), named.end(),
+              [](const auto& a, const auto& b) { return a.first < b.first; });
+    std::vector<Rigid3d> poses;
+    for (const auto& [name, pose] : named) poses.push_back(pose);
+    reference_step_ = MedianStep(poses);
+  }
   max_input_point3D_id_ = MaxPoint3DId(*model_);
+  // Points get ids above every existing one, so those anchor_register added
+  // lie above the reference's; each has an anchor in its track. The largest
+  // id of a point no frame observes is thus at most the reference's largest,
+  // and above it only points an anchor placed.
+  for (const point3D_t point3D_id : model_->Point3DIds()) {
+    bool seen_by_frame = false;
+    for (const TrackElement& element : model_->GetPoint3D(point3D_id).track) {
+      if (frame_of_image_.count(element.image_id) > 0) {
+        seen_by_frame = true;
+        break;
+      }
+    }
+    if (!seen_by_frame) max_reference_point3D_id_ = std::max(max_reference_point3D_id_, point3D_id);
+  }
   pairs_ = VerifiedPairIndex(database_.ReadVerifiedImagePairs());
   matcher_ = std::make_unique<CandidateMatcher>(&database_, &features_, &pairs_,
                                                 options_.matching);
   LOG(INFO) << frames_.size() << " frames, " << reference.size() << " reference images, "
             << model_->NumPoints3D() << " points, " << pairs_.NumPairs()
-            << " verified pairs in the database";
+            << " verified pairs in the database; the reference's median step is "
+            << reference_step_.distance << " (model units) and " << reference_step_.rotation_deg
+            << " deg";
 }
 
 SequentialRegistrationSummary SequentialRegistrar::Run() {

@@ -62,8 +62,7 @@ struct SequentialRegistrationOptions {
   // prediction; on all of them if that gives no plausible pose.
   double prior_gate_radius_px = 60.0;
   // A pose with at least this many inliers among the reference's points
-  // (input points seen by two or more reference images) is refined on those
-  // alone, as a single image would be, and stays constant in the bundle
+  // (not those anchor_register triangulated) is refined on those alone, as a single image would be, and stays constant in the bundle
   // adjustments; points triangulated from the video only count and link its
   // inliers. 0: all inliers refine every pose and every frame is adjusted.
   int min_num_reference_inliers = 50;
