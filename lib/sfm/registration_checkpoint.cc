@@ -14,7 +14,7 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr const char* kHeaderPrefix = "# anchorloc sequential registration state ";
-constexpr const char* kHeader = "# anchorloc sequential registration state v2";
+constexpr const char* kHeader = "# anchorloc sequential registration state v3";
 
 template <typename T>
 void WriteList(std::ostream& stream, const char* key, const std::vector<T>& values) {
@@ -97,6 +97,7 @@ void WriteRegistrationState(const RegistrationState& state, const fs::path& path
          << "next_index " << state.next_index << '\n'
          << "consecutive_failures " << state.consecutive_failures << '\n'
          << "max_input_point3D_id " << state.max_input_point3D_id << '\n'
+         << "max_reference_point3D_id " << state.max_reference_point3D_id << '\n'
          << "num_since_local_ba " << state.num_since_local_ba << '\n'
          << "num_done " << state.num_done << '\n'
          << "num_registered " << state.num_registered << '\n'
@@ -134,6 +135,7 @@ RegistrationState ReadRegistrationState(const fs::path& path) {
   state.next_index = reader.Value<long>("next_index");
   state.consecutive_failures = reader.Value<int>("consecutive_failures");
   state.max_input_point3D_id = reader.Value<point3D_t>("max_input_point3D_id");
+  state.max_reference_point3D_id = reader.Value<point3D_t>("max_reference_point3D_id");
   state.num_since_local_ba = reader.Value<int>("num_since_local_ba");
   state.num_done = reader.Value<size_t>("num_done");
   state.num_registered = reader.Value<size_t>("num_registered");

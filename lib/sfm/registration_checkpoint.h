@@ -18,6 +18,8 @@ struct RegistrationState {
   int consecutive_failures = 0;
   // Points with larger ids were created by this run (the rest are frozen).
   point3D_t max_input_point3D_id = 0;
+  // Points up to this id are the reference's own (trusted by the pose hold).
+  point3D_t max_reference_point3D_id = 0;
 
   struct Frame {
     bool anchor = false;

@@ -255,6 +255,7 @@ void SequentialRegistrar::ResumeFrom(const RegistrationState& state) {
   }
   if (earliest_anchor_ == frames_.size()) ThrowError("checkpoint: no anchor among the frames");
   max_input_point3D_id_ = state.max_input_point3D_id;
+  max_reference_point3D_id_ = state.max_reference_point3D_id;
   registration_order_ = state.registration_order;
   pending_retries_ = state.pending_retries;
   num_since_local_ba_ = state.num_since_local_ba;
@@ -278,6 +279,7 @@ void SequentialRegistrar::MaybeCheckpoint() {
   state.next_index = next_index_;
   state.consecutive_failures = consecutive_failures_;
   state.max_input_point3D_id = max_input_point3D_id_;
+  state.max_reference_point3D_id = max_reference_point3D_id_;
   for (const Frame& frame : frames_) {
     state.frames.push_back({frame.anchor, frame.registered, frame.retried, frame.scene_depth,
                             frame.track_root, frame.confirmed, frame.record});

@@ -465,6 +465,7 @@ TEST(RegistrationState, RoundTripsThroughTextAndRejectsCorruption) {
   state.stage = RegistrationState::Stage::kBackward;
   state.next_index = 7;
   state.max_input_point3D_id = 12345;
+  state.max_reference_point3D_id = 12000;
   state.elapsed_s = 1.0 / 3.0;
   state.registration_order = {0};
   state.pending_retries = {0};
@@ -483,6 +484,7 @@ TEST(RegistrationState, RoundTripsThroughTextAndRejectsCorruption) {
   EXPECT_EQ(read.stage, state.stage);
   EXPECT_EQ(read.next_index, 7);
   EXPECT_EQ(read.max_input_point3D_id, 12345u);
+  EXPECT_EQ(read.max_reference_point3D_id, 12000u);
   EXPECT_EQ(read.elapsed_s, state.elapsed_s);  // 17 digits: exact
   EXPECT_EQ(read.registration_order, state.registration_order);
   ASSERT_EQ(read.frames.size(), 1u);
@@ -512,7 +514,7 @@ TEST(RegistrationState, RoundTripsThroughTextAndRejectsCorruption) {
     FAIL() << "expected an error";
   } catch (const Error& error) {
     EXPECT_NE(std::string(error.what()).find("old.txt:1: a registration state of another version "
-                                             "(v1; this build reads v2): run again without --resume"),
+                                             "(v1; this build reads v3): run again without --resume"),
               std::string::npos)
         << error.what();
   }
