@@ -35,10 +35,14 @@
 #          [--sequences a,b,...] [--reference_step K] [--overlap N]
 #          [--max_num_features N] [--num_threads N] [--build_dir DIR]
 #          [--thresholds T1,T2,T3] [--ours_options "--SequentialRegistration.x v ..."]
+#          [--reuse 1]
 # Defaults: every sequence folder of DATA_DIR, --output_path
 # ./benchmark_real, --overlap 10, colmap's 8192
 # features, 2 threads, --build_dir build, error thresholds 10,100,1000 mm.
-# DATA_DIR is only read.
+# DATA_DIR is only read. With --reuse 1 a sequence whose steps 1-3 completed
+# in OUTPUT (marked OUTPUT/SEQ/prepared) keeps its database and reference, and
+# its baselines if they completed (OUTPUT/SEQ/baselines_done); ours and the
+# evaluation run again.
 set -euo pipefail
 
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -59,6 +63,7 @@ num_threads=2
 build_dir="$root/build"
 ours_options=""
 thresholds=10,100,1000
+reuse=0
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --output_path) output="$2"; shift 2 ;;
@@ -70,6 +75,7 @@ while [[ $# -gt 0 ]]; do
     --build_dir) build_dir="$2"; shift 2 ;;
     --ours_options) ours_options="$2"; shift 2 ;;
     --thresholds) thresholds="$2"; shift 2 ;;
+    --reuse) reuse="$2"; shift 2 ;;
     *) echo "benchmark_real.sh: unknown option $1 (see -h)" >&2; exit 2 ;;
   esac
 done
@@ -146,10 +152,16 @@ run_sequence() {
     fi
   done
   work="$output/$sequence"
-  rm -rf "$work"
-  mkdir -p "$work/logs"
-  : > "$work/timings.txt"
-  ln -s "$seq_dir/images" "$work/images"
+  local reusing=0
+  if [[ "$reuse" == 1 && -f "$work/prepared" ]]; then
+    reusing=1
+    echo "benchmark_real.sh: $sequence: reusing the features, matches and reference in $work" >&2
+  else
+    rm -rf "$work"
+    mkdir -p "$work/logs"
+    : > "$work/timings.txt"
+    ln -s "$seq_dir/images" "$work/images"
+  fi
   (cd "$seq_dir/images" && ls | sort) > "$work/all_images.txt"
   local k="$reference_step"
   if [[ -z "$k" ]]; then
@@ -163,45 +175,49 @@ run_sequence() {
   read -r model width height params <<< "$(grep -v '^#' "$seq_dir/camera.txt" | head -1)"
   params="$(echo "$params" | tr ' ' ',')"
 
-  # 2. Features and matches.
   local database="$work/database.db"
-  step feature_extractor "$colmap_bin" feature_extractor --database_path "$database" \
-    --image_path "$work/images" --ImageReader.camera_model "$model" \
-    --ImageReader.single_camera 1 --ImageReader.camera_params "$params" \
-    --SiftExtraction.use_gpu 0 --SiftExtraction.num_threads "$num_threads" \
-    --SiftExtraction.max_num_features "$max_num_features" || return 1
-  awk -v overlap="$overlap" '
-    FILENAME == ARGV[1] { ref[++nr] = $1; next }
-    { query[++nq] = $1 }
-    END {
-      for (i = 1; i <= nr; ++i) for (j = i + 1; j <= nr; ++j) print ref[i], ref[j]
-      for (i = 1; i <= nq; ++i) {
-        for (j = 1; j <= nr; ++j) print query[i], ref[j]
-        for (j = i + 1; j <= nq && j <= i + overlap; ++j) print query[i], query[j]
-      }
-    }' "$work/reference_images.txt" "$work/query_images.txt" > "$work/pairs.txt"
-  step matches_importer "$colmap_bin" matches_importer --database_path "$database" \
-    --match_list_path "$work/pairs.txt" --match_type pairs --SiftMatching.use_gpu 0 \
-    --SiftMatching.num_threads "$num_threads" || return 1
+  if [[ "$reusing" == 0 ]]; then
+    # 2. Features and matches.
+    step feature_extractor "$colmap_bin" feature_extractor --database_path "$database" \
+      --image_path "$work/images" --ImageReader.camera_model "$model" \
+      --ImageReader.single_camera 1 --ImageReader.camera_params "$params" \
+      --SiftExtraction.use_gpu 0 --SiftExtraction.num_threads "$num_threads" \
+      --SiftExtraction.max_num_features "$max_num_features" || return 1
+    awk -v overlap="$overlap" '
+      FILENAME == ARGV[1] { ref[++nr] = $1; next }
+      { query[++nq] = $1 }
+      END {
+        for (i = 1; i <= nr; ++i) for (j = i + 1; j <= nr; ++j) print ref[i], ref[j]
+        for (i = 1; i <= nq; ++i) {
+          for (j = 1; j <= nr; ++j) print query[i], ref[j]
+          for (j = i + 1; j <= nq && j <= i + overlap; ++j) print query[i], query[j]
+        }
+      }' "$work/reference_images.txt" "$work/query_images.txt" > "$work/pairs.txt"
+    step matches_importer "$colmap_bin" matches_importer --database_path "$database" \
+      --match_list_path "$work/pairs.txt" --match_type pairs --SiftMatching.use_gpu 0 \
+      --SiftMatching.num_threads "$num_threads" || return 1
 
-  # 3. The reference at the true poses.
-  mkdir -p "$work/truth_input" "$work/reference_work"
-  echo "1 $model $width $height ${params//,/ }" > "$work/truth_input/cameras.txt"
-  : > "$work/truth_input/points3D.txt"
-  sqlite3 "$database" "SELECT image_id, name FROM images;" | tr '|' ' ' \
-    | awk 'NR == FNR { keep[$1] = 1; next } ($2 in keep)' "$work/reference_images.txt" - \
-    > "$work/reference_ids.txt"
-  truth_images_txt "$seq_dir/ground_truth.txt" "$work/reference_ids.txt" \
-    > "$work/truth_input/images.txt" || return 1
-  cp "$database" "$work/reference_work/database.db"
-  mkdir -p "$work/reference"
-  step point_triangulator "$colmap_bin" point_triangulator \
-    --database_path "$work/reference_work/database.db" --image_path "$work/images" \
-    --input_path "$work/truth_input" --output_path "$work/reference" || return 1
-  rm -rf "$work/reference_work"
+    # 3. The reference at the true poses.
+    mkdir -p "$work/truth_input" "$work/reference_work"
+    echo "1 $model $width $height ${params//,/ }" > "$work/truth_input/cameras.txt"
+    : > "$work/truth_input/points3D.txt"
+    sqlite3 "$database" "SELECT image_id, name FROM images;" | tr '|' ' ' \
+      | awk 'NR == FNR { keep[$1] = 1; next } ($2 in keep)' "$work/reference_images.txt" - \
+      > "$work/reference_ids.txt"
+    truth_images_txt "$seq_dir/ground_truth.txt" "$work/reference_ids.txt" \
+      > "$work/truth_input/images.txt" || return 1
+    cp "$database" "$work/reference_work/database.db"
+    mkdir -p "$work/reference"
+    step point_triangulator "$colmap_bin" point_triangulator \
+      --database_path "$work/reference_work/database.db" --image_path "$work/images" \
+      --input_path "$work/truth_input" --output_path "$work/reference" || return 1
+    rm -rf "$work/reference_work"
+    touch "$work/prepared"
+  fi
 
   # 4. The methods.
   head -1 "$work/query_images.txt" > "$work/anchors.txt"
+  rm -rf "$work/augmented" "$work/ours" "$work"/ours_every_*
   step anchor_register "$bin/anchor_register" --database_path "$database" \
     --reference_path "$work/reference" --anchor_list_path "$work/anchors.txt" \
     --output_path "$work/augmented" --AnchorRegistration.num_threads "$num_threads" || return 1
@@ -210,13 +226,17 @@ run_sequence() {
     --input_path "$work/augmented" --image_list_path "$work/query_images.txt" \
     --output_path "$work/ours" --SequentialRegistration.num_threads "$num_threads" \
     $ours_options || return 1
-  step single_image_register "$bin/single_image_register" --database_path "$database" \
-    --input_path "$work/reference" --image_list_path "$work/query_images.txt" \
-    --output_path "$work/single_image" || return 1
-  "$root/scripts/baseline_colmap.sh" "$work" "$work/colmap" --only b,c \
-    --num_threads "$num_threads" --query_image_list_path "$work/query_images.txt" \
-    > "$work/logs/baseline_colmap.log" 2>&1 || true
-  cat "$work/colmap/timings.txt" >> "$work/timings.txt"
+  if [[ "$reusing" == 0 || ! -f "$work/baselines_done" ]]; then
+    rm -rf "$work/single_image" "$work/colmap"
+    step single_image_register "$bin/single_image_register" --database_path "$database" \
+      --input_path "$work/reference" --image_list_path "$work/query_images.txt" \
+      --output_path "$work/single_image" || return 1
+    "$root/scripts/baseline_colmap.sh" "$work" "$work/colmap" --only b,c \
+      --num_threads "$num_threads" --query_image_list_path "$work/query_images.txt" \
+      > "$work/logs/baseline_colmap.log" 2>&1 || true
+    cat "$work/colmap/timings.txt" >> "$work/timings.txt"
+    touch "$work/baselines_done"
+  fi
 
   # 5. Evaluation, all query frames and subsampled.
   local evaluated=("--estimate_path" "$work/ours" "--label" "Ours"
@@ -228,10 +248,12 @@ run_sequence() {
   local seconds fps
   seconds=$(wall_of sequential_register)
   fps=$(awk -v n="$num_query" -v s="$seconds" 'BEGIN { printf "%.1f", n / s }')
+  local single_fps
+  single_fps=$(awk -v n="$num_query" -v s="$(wall_of single_image_register)" 'BEGIN { printf "%.1f", n / s }')
   {
     echo "## $sequence"
     echo
-    echo "$(wc -l < "$work/reference_images.txt") reference images (1 in ${k}, true poses, point_triangulator), $num_query query frames; features a frame (mean): $(sqlite3 "$database" "SELECT CAST(AVG(rows) AS INT) FROM keypoints;"); ours: sequential_register $seconds s, $fps frames/s; anchor_register $(wall_of anchor_register) s."
+    echo "$(wc -l < "$work/reference_images.txt") reference images (1 in ${k}, true poses, point_triangulator), $num_query query frames; features a frame (mean): $(sqlite3 "$database" "SELECT CAST(AVG(rows) AS INT) FROM keypoints;"); ours: sequential_register $seconds s, $fps frames/s (single_image_register $single_fps frames/s); anchor_register $(wall_of anchor_register) s."
     echo
     table_of "$work/logs/evaluate.log"
     echo
