@@ -235,6 +235,18 @@ TEST(MotionModel, RejectsAPoseOneRingCopyAwayAndAcceptsTheTrueStep) {
   EXPECT_FALSE(wide.plausible);
 }
 
+TEST(MotionModel, MedianStepOfASequenceIgnoresOneJump) {
+  // Steps of 3 degrees round the ring, one jump of 60 (a second pass).
+  std::vector<Rigid3d> poses;
+  for (const double angle : {0.0, 3.0, 6.0, 9.0, 69.0, 72.0}) {
+    poses.push_back(test::RingCameraPose(angle, 150.0, 0.0));
+  }
+  const MotionStep step = MedianStep(poses);
+  EXPECT_NEAR(step.rotation_deg, 3.0, 1e-9);
+  EXPECT_NEAR(step.distance, CenterDistance(poses[0], poses[1]), 1e-9);
+  EXPECT_EQ(MedianStep({poses[0]}).distance, 0.0);
+}
+
 TEST(MotionModel, SparseSamplingWidensTheCapsToTheMotionOfAStep) {
   // Every 10th frame of the ring above: 15 degrees and 39 mm a step. The next
   // step is twice as long as the last (an uneven subsampling), so the pose is
