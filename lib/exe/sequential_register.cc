@@ -140,10 +140,12 @@ int RunSequentialRegister(int argc, char** argv) {
     m.AddDefault(s + "translation_speed_factor", &o.motion.translation_speed_factor,
                  "motion check: plus this times the recent speed times the gap");
     m.AddDefault(s + "rotation_bound_cap_deg", &o.motion.rotation_bound_cap_deg,
-                 "motion check: the rotation bound never exceeds this, degrees");
+                 "motion check: the rotation bound never exceeds this (or the speed factor "
+                 "times one step's recent rotation, if larger), degrees");
     m.AddDefault(s + "translation_bound_cap_depth_ratio",
                  &o.motion.translation_bound_cap_depth_ratio,
-                 "motion check: the translation bound never exceeds this times the scene depth");
+                 "motion check: the translation bound never exceeds this times the scene depth "
+                 "(or the speed factor times one step's recent motion, if larger)");
     m.AddDefault(s + "prior_gate_radius_px", &o.prior_gate_radius_px,
                  "implausible pose: retry with correspondences this close to the prediction, px");
     m.AddDefault(s + "min_num_reference_inliers", &o.min_num_reference_inliers,
