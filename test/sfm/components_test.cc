@@ -201,17 +201,24 @@ TEST(MotionModel, ConstantVelocityExtrapolationAndInterpolation) {
   EXPECT_LT(CenterDistance(middle, b), 0.06);
 }
 
-TEST(MotionModel, RejectsAPoseOneRingCopyAwayAndAcceptsTheTrueStep) {
-  // A camera moving 1.5 degrees a frame along the ring (3.9 mm); the wall is
-  // 50 mm away. The true next pose passes; the same view one copy (18
-  // degrees) further round the ring fails on rotation and translation.
+// The constant-velocity prior one step on from ring poses at two angles
+// (degrees, 150 mm radius), the wall 50 mm away.
+MotionPrior RingPrior(double previous_deg, double last_deg) {
+  const Rigid3d previous = test::RingCameraPose(previous_deg, 150.0, 0.0);
+  const Rigid3d last = test::RingCameraPose(last_deg, 150.0, 0.0);
   MotionPrior prior;
-  const Rigid3d previous = test::RingCameraPose(40.0, 150.0, 0.0);
-  const Rigid3d last = test::RingCameraPose(41.5, 150.0, 0.0);
   prior.predicted_cam_from_world = ExtrapolatePose(previous, last, 1.0);
   prior.speed = CenterDistance(previous, last);
   prior.angular_speed_deg = RotationDifferenceDeg(previous, last);
   prior.scene_depth = 50.0;
+  return prior;
+}
+
+TEST(MotionModel, RejectsAPoseOneRingCopyAwayAndAcceptsTheTrueStep) {
+  // A camera moving 1.5 degrees a frame along the ring (3.9 mm); the wall is
+  // 50 mm away. The true next pose passes; the same view one copy (18
+  // degrees) further round the ring fails on rotation and translation.
+  MotionPrior prior = RingPrior(40.0, 41.5);
   const MotionCheckOptions options;
   const Rigid3d truth = test::RingCameraPose(43.2, 150.0, 0.4, 1.0);
   const MotionCheckResult ok = CheckMotion(prior, truth, options);
@@ -252,13 +259,7 @@ TEST(MotionModel, SparseSamplingWidensTheCapsToTheMotionOfAStep) {
   // step is twice as long as the last (an uneven subsampling), so the pose is
   // 15 degrees and 39 mm from the constant-velocity prediction: beyond the
   // fixed caps (12 degrees, 30 mm), within three steps' motion.
-  MotionPrior prior;
-  const Rigid3d previous = test::RingCameraPose(0.0, 150.0, 0.0);
-  const Rigid3d last = test::RingCameraPose(15.0, 150.0, 0.0);
-  prior.predicted_cam_from_world = ExtrapolatePose(previous, last, 1.0);
-  prior.speed = CenterDistance(previous, last);
-  prior.angular_speed_deg = RotationDifferenceDeg(previous, last);
-  prior.scene_depth = 50.0;
+  MotionPrior prior = RingPrior(0.0, 15.0);
   const MotionCheckOptions options;
   const MotionCheckResult step = CheckMotion(prior, test::RingCameraPose(45.0, 150.0, 0.0), options);
   EXPECT_GT(step.rotation_change_deg, options.rotation_bound_cap_deg);
