@@ -117,6 +117,7 @@ step() {
   printf '%s %.2f %.2f\n' "$name" "$wall" "$(echo "$user + $system" | bc)" >> "$work/timings.txt"
 }
 wall_of() { awk -v n="$1" '$1 == n { print $2 }' "$work/timings.txt"; }
+cpu_of() { awk -v n="$1" '$1 == n { print $3 }' "$work/timings.txt"; }
 
 # COLMAP images.txt lines (cam_from_world) from ground_truth.txt ($1) for the
 # images of "image_id name" list $2, all with camera 1: R_cw = R_wc^T and
@@ -253,7 +254,7 @@ run_sequence() {
   {
     echo "## $sequence"
     echo
-    echo "$(wc -l < "$work/reference_images.txt") reference images (1 in ${k}, true poses, point_triangulator), $num_query query frames; features a frame (mean): $(sqlite3 "$database" "SELECT CAST(AVG(rows) AS INT) FROM keypoints;"); ours: sequential_register $seconds s, $fps frames/s (single_image_register $single_fps frames/s); anchor_register $(wall_of anchor_register) s."
+    echo "$(wc -l < "$work/reference_images.txt") reference images (1 in ${k}, true poses, point_triangulator), $num_query query frames; features a frame (mean): $(sqlite3 "$database" "SELECT CAST(AVG(rows) AS INT) FROM keypoints;"); ours: sequential_register $seconds s wall ($(cpu_of sequential_register) s CPU), $fps frames/s (single_image_register $single_fps frames/s); anchor_register $(wall_of anchor_register) s."
     echo
     table_of "$work/logs/evaluate.log"
     echo
