@@ -148,6 +148,9 @@ int RunSequentialRegister(int argc, char** argv) {
                  "(or the speed factor times one step's recent motion, if larger)");
     m.AddDefault(s + "prior_gate_radius_px", &o.prior_gate_radius_px,
                  "implausible pose: retry with correspondences this close to the prediction, px");
+    m.AddDefault(s + "min_gated_inlier_share", &o.min_gated_inlier_share,
+                 "a prior-gated pose with inliers for under half of the correspondences needs "
+                 "this share of the inliers of the best pose over all of them");
     m.AddDefault(s + "min_num_reference_inliers", &o.min_num_reference_inliers,
                  "a pose with this many inliers among the input model's points is refined on "
                  "them alone (0: on all inliers)");

@@ -207,6 +207,24 @@ SequentialRegistrar::Attempt SequentialRegistrar::EstimatePose(size_t index, Mod
       record.prior_gated = true;
       // Inliers over all correspondences under the gated pose.
       CountInliers(camera, points2D, points3D, pose_options.max_error_px, &*estimate);
+      // A gated pose that explains under half of the correspondences may be
+      // one that wrong matches near a wrong prediction agree on (the camera
+      // jumped, or a stretch is blind): it stands only if no pose over all
+      // of them has many times its inliers. A wrong copy of a repeated part
+      // rarely has; a jump in a photo series has 70 times (Herz-Jesus-P25).
+      if (estimate->num_inliers * 2 < points2D.size()) {
+        const std::optional<FramePoseEstimate> overall =
+            EstimateFramePose(camera, points2D, points3D, pose_options);
+        if (overall && static_cast<double>(estimate->num_inliers) <
+                           options_.min_gated_inlier_share *
+                               static_cast<double>(overall->num_inliers)) {
+          VLOG(1) << record.name << ": the prior-gated pose has " << estimate->num_inliers
+                  << " inliers, a pose over all correspondences " << overall->num_inliers;
+          estimate.reset();
+          if (plausible(overall)) estimate = overall;
+          if (!estimate) return attempt;
+        }
+      }
     } else {
       estimate.reset();
     }

@@ -19,7 +19,8 @@ bool SequentialRegistrationOptions::Check() const {
          num_retrieval_candidates >= 0 && num_temporal_neighbors >= 0 &&
          max_temporal_gap >= 1 && max_velocity_gap >= 1 &&
          max_correspondences_per_keypoint >= 1 && matching.Check() && pose.Check() &&
-         motion.Check() && prior_gate_radius_px > 0 && min_num_reference_inliers >= 0 && triangulation.Check() &&
+         motion.Check() && prior_gate_radius_px > 0 && min_gated_inlier_share >= 0 &&
+         min_gated_inlier_share <= 1 && min_num_reference_inliers >= 0 && triangulation.Check() &&
          max_num_computed_triangulation_pairs >= 0 && local_ba_interval >= 1 &&
          local_ba_window >= 1 && local_ba_max_iterations >= 1 && final_ba_max_iterations >= 1 &&
          bundle.Check() && retry_delay >= 1 && max_consecutive_failures >= 1 &&

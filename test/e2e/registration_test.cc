@@ -409,7 +409,7 @@ TEST(RegistrationCommands, HelpListsEveryOptionWithItsDefault) {
         "max_velocity_gap", "max_rotation_change_deg", "rotation_speed_factor",
         "max_translation_change_depth_ratio", "translation_speed_factor",
         "rotation_bound_cap_deg", "translation_bound_cap_depth_ratio",
-        "prior_gate_radius_px", "min_num_reference_inliers",
+        "prior_gate_radius_px", "min_gated_inlier_share", "min_num_reference_inliers",
         "max_num_computed_triangulation_pairs", "local_ba_interval",
         "local_ba_window", "local_ba_max_iterations", "local_ba_max_outside_observations",
         "final_ba", "final_ba_max_iterations",
