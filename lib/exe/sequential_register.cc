@@ -152,8 +152,8 @@ int RunSequentialRegister(int argc, char** argv) {
                  "a prior-gated pose with inliers for under half of the correspondences needs "
                  "this share of the inliers of the best pose over all of them");
     m.AddDefault(s + "min_num_reference_inliers", &o.min_num_reference_inliers,
-                 "a pose with this many inliers among the input model's points is refined on "
-                 "them alone (0: on all inliers)");
+                 "a pose with this many inliers among the reference's points is refined on "
+                 "them alone and kept constant in the adjustments (0: off)");
     m.AddDefault(s + "triangulate", &o.triangulate, "triangulate new points with temporal frames");
     internal::AddTriangulationOptions("SequentialRegistration", &o.triangulation, &m);
     m.AddDefault(s + "max_num_computed_triangulation_pairs",

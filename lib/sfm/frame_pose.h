@@ -57,7 +57,8 @@ std::optional<FramePoseEstimate> EstimateFramePose(const Camera& camera,
 // Points triangulated from the video carry the errors of the poses they came
 // from; where the reference alone holds the frame, they must not pull it.
 // Returns false (estimate unchanged) if the first round finds fewer than
-// min_num_trusted trusted inliers or its refinement fails. Throws anchorloc::Error on differing sizes.
+// min_num_trusted trusted inliers or its refinement fails. Throws
+// anchorloc::Error on differing sizes.
 bool RefineOnTrustedInliers(const Camera& camera, const std::vector<Eigen::Vector2d>& points2D,
                             const std::vector<Eigen::Vector3d>& points3D,
                             const std::vector<char>& trusted, size_t min_num_trusted,
