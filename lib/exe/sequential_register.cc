@@ -149,8 +149,8 @@ int RunSequentialRegister(int argc, char** argv) {
     m.AddDefault(s + "prior_gate_radius_px", &o.prior_gate_radius_px,
                  "implausible pose: retry with correspondences this close to the prediction, px");
     m.AddDefault(s + "min_gated_inlier_share", &o.min_gated_inlier_share,
-                 "a prior-gated pose with inliers for under half of the correspondences needs "
-                 "this share of the inliers of the best pose over all of them");
+                 "a prior-gated pose with inliers for under half of the keypoints with "
+                 "correspondences needs this share of the inliers of the best pose over all");
     m.AddDefault(s + "min_num_reference_inliers", &o.min_num_reference_inliers,
                  "a pose with this many inliers among the reference's points is refined on "
                  "them alone and kept constant in the adjustments (0: off)");

@@ -207,12 +207,20 @@ SequentialRegistrar::Attempt SequentialRegistrar::EstimatePose(size_t index, Mod
       record.prior_gated = true;
       // Inliers over all correspondences under the gated pose.
       CountInliers(camera, points2D, points3D, pose_options.max_error_px, &*estimate);
-      // A gated pose that explains under half of the correspondences may be
-      // one that wrong matches near a wrong prediction agree on (the camera
-      // jumped, or a stretch is blind): it stands only if no pose over all
-      // of them has many times its inliers. A wrong copy of a repeated part
-      // rarely has; a jump in a photo series has 70 times (Herz-Jesus-P25).
-      if (estimate->num_inliers * 2 < points2D.size()) {
+      // A gated pose that explains under half of the keypoints with
+      // correspondences may be one that wrong matches near a wrong prediction
+      // agree on (the camera jumped, or a stretch is blind): it stands only if
+      // no pose over all of them has many times its inliers. A wrong copy of
+      // a repeated part rarely has; a jump in a photo series has 70 times
+      // (Herz-Jesus-P25).
+      size_t num_keypoints = 0;
+      for (size_t i = 0; i < attempt.correspondences.size(); ++i) {
+        num_keypoints += i == 0 || attempt.correspondences[i].point2D_idx !=
+                                       attempt.correspondences[i - 1].point2D_idx
+                             ? 1
+                             : 0;
+      }
+      if (estimate->num_inliers * 2 < num_keypoints) {
         const std::optional<FramePoseEstimate> overall =
             EstimateFramePose(camera, points2D, points3D, pose_options);
         if (overall && static_cast<double>(estimate->num_inliers) <

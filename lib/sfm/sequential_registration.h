@@ -61,9 +61,9 @@ struct SequentialRegistrationOptions {
   // RANSAC first on the correspondences within this radius (pixels) of the
   // prediction; on all of them if that gives no plausible pose.
   double prior_gate_radius_px = 60.0;
-  // A prior-gated pose with inliers for under half of the correspondences is
-  // kept only if it has at least this share of the inliers of the best pose
-  // over all of them (that pose replaces it if plausible; else the frame
+  // A prior-gated pose with inliers for under half of the keypoints with
+  // correspondences is kept only if it has at least this share of the
+  // inliers of the best pose over all correspondences (that pose replaces it if plausible; else the frame
   // fails this attempt).
   double min_gated_inlier_share = 0.25;
   // A pose with at least this many inliers among the reference's points
