@@ -146,20 +146,6 @@ SequentialRegistrar::SequentialRegistrar(
     reference_step_ = MedianStep(poses);
   }
   max_input_point3D_id_ = MaxPoint3DId(*model_);
-  // Points get ids above every existing one, so those anchor_register added
-  // lie above the reference's; each has an anchor in its track. The largest
-  // id of a point no frame observes is thus at most the reference's largest,
-  // and above it only points an anchor placed.
-  for (const point3D_t point3D_id : model_->Point3DIds()) {
-    bool seen_by_frame = false;
-    for (const TrackElement& element : model_->GetPoint3D(point3D_id).track) {
-      if (frame_of_image_.count(element.image_id) > 0) {
-        seen_by_frame = true;
-        break;
-      }
-    }
-    if (!seen_by_frame) max_reference_point3D_id_ = std::max(max_reference_point3D_id_, point3D_id);
-  }
   pairs_ = VerifiedPairIndex(database_.ReadVerifiedImagePairs());
   matcher_ = std::make_unique<CandidateMatcher>(&database_, &features_, &pairs_,
                                                 options_.matching);
@@ -205,6 +191,22 @@ SequentialRegistrationSummary SequentialRegistrar::Run() {
 }
 
 void SequentialRegistrar::StartFromAnchors() {
+  // The reference's largest point id. Points get ids above every existing
+  // one, so those anchor_register added lie above the reference's; each has
+  // an anchor in its track. The largest id of a point no frame observes is
+  // thus at most the reference's largest, and above it only points an anchor
+  // placed. (A resumed run reads it from its checkpoint: by then frames
+  // observe reference points.)
+  for (const point3D_t point3D_id : model_->Point3DIds()) {
+    bool seen_by_frame = false;
+    for (const TrackElement& element : model_->GetPoint3D(point3D_id).track) {
+      if (frame_of_image_.count(element.image_id) > 0) {
+        seen_by_frame = true;
+        break;
+      }
+    }
+    if (!seen_by_frame) max_reference_point3D_id_ = std::max(max_reference_point3D_id_, point3D_id);
+  }
   earliest_anchor_ = frames_.size();
   for (size_t i = 0; i < frames_.size(); ++i) {
     if (!frames_[i].anchor) continue;
