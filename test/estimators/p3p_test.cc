@@ -175,9 +175,14 @@ TEST(P3P, DegenerateInputGivesNoSolution) {
 
 // A corrupted bearing (rotated by 3 degrees) leaves no pose that fits a
 // fourth point: each returned pose misses it by far more than noise would.
+// The solver still answers (at most 4 poses; none where the corrupted
+// distances admit no triangle), and mostly with one near the true pose: the
+// corruption moves the solution, it does not remove it.
 TEST(P3P, CorruptedInputGivesLargeResidual) {
   std::mt19937_64 rng(11);
   std::vector<Rigid3d> solutions;
+  int num_answered = 0;   // trials with at least one pose
+  int num_near_truth = 0;  // of those, with a pose within 10 degrees of the truth
   for (int trial = 0; trial < 100; ++trial) {
     P3PProblem problem = RandomWellPosedProblem(&rng);
     const Eigen::Vector3d fourth_in_cam(0.5, -0.3, 4.0);
@@ -187,14 +192,27 @@ TEST(P3P, CorruptedInputGivesLargeResidual) {
         problem.bearings[0].cross(Eigen::Vector3d::UnitX()).normalized();
     problem.bearings[0] =
         Eigen::AngleAxisd(3.0 * M_PI / 180.0, axis) * problem.bearings[0];
-    P3P(problem.bearings, problem.points3D, &solutions);
+    const int num_solutions = P3P(problem.bearings, problem.points3D, &solutions);
+    ASSERT_EQ(num_solutions, static_cast<int>(solutions.size())) << "trial " << trial;
+    EXPECT_LE(num_solutions, 4) << "trial " << trial;
+    double nearest_deg = 180.0;
     for (const Rigid3d& solution : solutions) {
       const Eigen::Vector3d seen = (solution * fourth_world).normalized();
       EXPECT_GT(std::acos(std::min(1.0, seen.dot(fourth_in_cam.normalized()))),
                 1e-4)
           << "trial " << trial;
+      nearest_deg = std::min(
+          nearest_deg, solution.rotation.angularDistance(problem.cam_from_world.rotation) *
+                           180.0 / M_PI);
     }
+    num_answered += num_solutions > 0 ? 1 : 0;
+    num_near_truth += nearest_deg < 10.0 ? 1 : 0;
   }
+  // Seed 11 gives 93 answered trials, 72 with a pose within 10 degrees (a
+  // random rotation is that close with probability 5e-4); an empty answer or
+  // poses unrelated to the input fail these bounds.
+  EXPECT_GE(num_answered, 85);
+  EXPECT_GE(num_near_truth, 60);
 }
 
 }  // namespace
