@@ -62,8 +62,10 @@ TEST_F(TrainedDetector, ReportCountsTheStratifiedSplit) {
   // Default: the weights of the last round(0.34 x 5) = 2 epochs are averaged.
   EXPECT_EQ(report_->best_epoch, 0);
   EXPECT_EQ(report_->num_averaged_epochs, 2);
-  EXPECT_GE(report_->averaged.validation_precision_at_k, 0.0);
-  EXPECT_LE(report_->averaged.validation_precision_at_k, 1.0);
+  // The averaged weights rank the 6 validation anchors first, as they do
+  // the 20 held-out ones (seed 1 gives 1.0 in every epoch; one miss allowed).
+  EXPECT_GE(report_->averaged.validation_precision_at_k, 5.0 / 6.0 - 1e-9);
+  EXPECT_GE(report_->averaged.validation_recall, 5.0 / 6.0 - 1e-9);
   EXPECT_TRUE(std::isfinite(report_->averaged.validation_loss));
   for (const AnchorEpochReport& epoch : report_->epochs) {
     EXPECT_TRUE(std::isfinite(epoch.train_loss));
@@ -253,22 +255,28 @@ TEST(AnchorDetector, WithoutAveragingTheBestValidationEpochIsKept) {
   options.average_fraction = 0.0;
   options.validation_fraction = 0.25;
   AnchorDetector detector(kWidth, kHeight, options.random_seed);
-  const AnchorTrainingReport report =
-      detector.Train(test::GreyImages(frames), test::Labels(frames), options);
+  const std::vector<GreyImage> images = test::GreyImages(frames);
+  // The scores of every epoch's weights, taken as training goes (Score runs
+  // the network in eval mode without gradients; each epoch sets train mode).
+  std::vector<std::vector<float>> epoch_scores;
+  const AnchorTrainingReport report = detector.Train(
+      images, test::Labels(frames), options, {},
+      [&](const AnchorEpochReport&) { epoch_scores.push_back(detector.Score(images, 1)); });
   EXPECT_EQ(report.num_averaged_epochs, 0);
   ASSERT_EQ(report.epochs.size(), 3u);
-  // The kept epoch: highest precision@k, ties broken by the lowest loss.
-  int expected = 0;
-  for (int e = 1; e < 3; ++e) {
-    const AnchorEpochReport& a = report.epochs[e];
-    const AnchorEpochReport& b = report.epochs[expected];
-    if (a.validation_precision_at_k > b.validation_precision_at_k ||
-        (a.validation_precision_at_k == b.validation_precision_at_k &&
-         a.validation_loss < b.validation_loss)) {
-      expected = e;
-    }
+  ASSERT_EQ(epoch_scores.size(), 3u);
+  // Seed 4 keeps epoch 1 (precision@k 0.5 in all three, the lowest loss
+  // first); the test means something only if that is not the last epoch.
+  ASSERT_GE(report.best_epoch, 1);
+  ASSERT_LT(report.best_epoch, 3);
+  for (const AnchorEpochReport& epoch : report.epochs) {
+    EXPECT_LE(epoch.validation_precision_at_k,
+              report.epochs[report.best_epoch - 1].validation_precision_at_k);
   }
-  EXPECT_EQ(report.best_epoch, expected + 1);
+  // The detector holds that epoch's weights, bit for bit, not the last's.
+  const std::vector<float> final_scores = detector.Score(images, 1);
+  EXPECT_EQ(final_scores, epoch_scores[report.best_epoch - 1]);
+  EXPECT_NE(final_scores, epoch_scores.back());
 }
 
 TEST(AnchorDetector, LoadRejectsOtherFilesNamingThem) {
@@ -295,6 +303,8 @@ TEST(AnchorDetector, TrainRejectsBadInputs) {
   // Wrong input size.
   images[0] = GreyImage(kWidth + 1, kHeight);
   EXPECT_THROW(detector.Train(images, {true, false, true, false}, options), Error);
+  // A batch of one (batch norm needs two), on inputs that are otherwise fine.
+  images[0] = GreyImage(kWidth, kHeight);
   options.batch_size = 1;
   EXPECT_THROW(detector.Train(images, {true, false, true, false}, options), Error);
   options = AnchorDetectorOptions();
