@@ -4,6 +4,7 @@
 
 #include <fstream>
 #include <iomanip>
+#include <map>
 
 #include <gtest/gtest.h>
 
@@ -77,6 +78,17 @@ TEST(AnchorDetectCommand, TrainThenPredictWritesScoresAndTopAnchors) {
                    {"--overwrite", "1", "--AnchorDetector.temporal_support_radius", "0"});
   EXPECT_EQ(RunCommandLine(overwrite), 0);
   EXPECT_EQ(ReadLines(out / "anchors.txt"), anchors_of(0));  // by the scores alone
+  // The anchors listed are frames that see the insert point: 6 of the 12
+  // query frames do, and the seeds give 5 of 5 (one miss allowed). (Temporal
+  // support is not judged here: these frames are independent renders, not a
+  // video, so a neighbour's score says nothing of a frame.)
+  std::map<std::string, bool> is_anchor;
+  for (const AnchorLabel& label : ReadAnchorLabels(dir / "query_labels.txt")) {
+    is_anchor[label.name] = label.is_anchor;
+  }
+  int num_true = 0;
+  for (const std::string& name : ReadLines(out / "anchors.txt")) num_true += is_anchor.at(name);
+  EXPECT_GE(num_true, 4);
 
   // Positive-unlabelled training on the query frames; an empty list is refused.
   std::vector<std::string> train_unlabelled = train;
