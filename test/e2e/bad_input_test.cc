@@ -363,7 +363,9 @@ TEST_F(BadInput, TrailingBytesInPoints3DBin) {
   const fs::path reference = CopyOf(Dir() / "reference", "reference");
   WriteText(reference / "points3D.bin",
             ReadFileContents(reference / "points3D.bin") + std::string(5, '\0'));
-  ExpectReferenceRefused((reference / "points3D.bin").string(), reference);
+  ExpectReferenceRefused(
+      (reference / "points3D.bin").string() + ": 5 unexpected bytes after the last record",
+      reference);
 }
 
 TEST_F(BadInput, UnsupportedCameraModelId) {
@@ -412,7 +414,9 @@ TEST_F(BadInput, ImageNamesMissingPoint3D) {
   const fs::path reference = case_dir_ / "reference";
   fs::create_directories(reference);
   WriteReconstructionBinary(model, reference);
-  ExpectReferenceRefused("987654321", reference);
+  ExpectReferenceRefused("refers to point3D 987654321, which does not exist in " +
+                             (reference / "points3D.bin").string(),
+                         reference);
 }
 
 // ---- text model files -----------------------------------------------------
@@ -420,7 +424,9 @@ TEST_F(BadInput, ImageNamesMissingPoint3D) {
 TEST_F(BadInput, GarbageCamerasTxt) {
   const fs::path reference = CopyOf(Dir() / "reference_txt", "reference");
   WriteText(reference / "cameras.txt", "# cameras\n1 SIMPLE_RADIAL 320 240 abc 160 120 0\n");
-  ExpectReferenceRefused((reference / "cameras.txt").string() + ":2", reference);
+  ExpectReferenceRefused(
+      (reference / "cameras.txt").string() + ":2: camera 1: PARAMS 'abc' is not a number",
+      reference);
 }
 
 TEST_F(BadInput, TruncatedImagesTxt) {
@@ -429,7 +435,13 @@ TEST_F(BadInput, TruncatedImagesTxt) {
   // Cut in the middle of the last image's points2D line.
   text.resize(text.rfind('\n', text.size() - 2) + 20);
   WriteText(reference / "images.txt", text);
-  ExpectReferenceRefused((reference / "images.txt").string(), reference);
+  // The cut line is the file's last; the line before it is its image's header.
+  const std::vector<std::string> lines = ReadLines(reference / "images.txt");
+  ASSERT_GE(lines.size(), 2u);
+  const std::string image_id = lines[lines.size() - 2].substr(0, lines[lines.size() - 2].find(' '));
+  ExpectReferenceRefused(StrCat((reference / "images.txt").string(), ":", lines.size(), ": image ",
+                                image_id, " points2D: expected triples X Y POINT3D_ID, got 1 fields"),
+                         reference);
 }
 
 TEST_F(BadInput, CorruptedPoints3DTxt) {
@@ -440,7 +452,9 @@ TEST_F(BadInput, CorruptedPoints3DTxt) {
     text += (i == 5 ? "5 1.0 nonsense 2.0 10 20 30 0.5 1 2\n" : lines[i] + "\n");
   }
   WriteText(reference / "points3D.txt", text);
-  ExpectReferenceRefused((reference / "points3D.txt").string() + ":6", reference);
+  ExpectReferenceRefused(
+      (reference / "points3D.txt").string() + ":6: point3D 5: Y 'nonsense' is not a number",
+      reference);
 }
 
 // ---- databases ------------------------------------------------------------
@@ -448,7 +462,7 @@ TEST_F(BadInput, CorruptedPoints3DTxt) {
 TEST_F(BadInput, DatabaseIsNotSqlite) {
   const fs::path database = case_dir_ / "database.db";
   WriteText(database, "this is a text file, not a database\n" + std::string(1000, 'x'));
-  ExpectDatabaseRefused(database.string(), database);
+  ExpectDatabaseRefused(database.string() + ": not an SQLite database", database);
 }
 
 TEST_F(BadInput, DatabaseLacksTable) {
@@ -479,9 +493,11 @@ TEST_F(BadInput, DescriptorBlobOfWrongSize) {
 }
 
 TEST_F(BadInput, ReferenceImageTheDatabaseLacks) {
+  const fs::path database =
+      DatabaseWith(StrCat("DELETE FROM images WHERE image_id = ", reference_image_id_, ";"));
   ExpectDatabaseRefused(
-      "is not in",
-      DatabaseWith(StrCat("DELETE FROM images WHERE image_id = ", reference_image_id_, ";")));
+      StrCat(") is not in ", database.string(), "; was the model built from this database?"),
+      database);
 }
 
 TEST_F(BadInput, ReferenceImageRenamedInTheDatabase) {
@@ -493,11 +509,16 @@ TEST_F(BadInput, ReferenceImageRenamedInTheDatabase) {
 }
 
 TEST_F(BadInput, KeypointCountsDisagree) {
-  ExpectDatabaseRefused(
-      "keypoints",
+  const size_t num_points2D = ReadReconstruction(Dir() / "reference")
+                                  .GetImage(reference_image_id_)
+                                  .points2D.size();
+  const fs::path database =
       DatabaseWith(StrCat("UPDATE keypoints SET rows = rows - 1, data = substr(data, 1, "
                           "length(data) - cols * 4) WHERE image_id = ",
-                          reference_image_id_, ";")));
+                          reference_image_id_, ";"));
+  ExpectDatabaseRefused(StrCat("has ", num_points2D, " points2D but ", database.string(), " has ",
+                               num_points2D - 1, " keypoints for it"),
+                        database);
 }
 
 TEST_F(BadInput, AnchorTheDatabaseLacks) {
@@ -532,7 +553,7 @@ TEST_F(BadInput, AnchorsWithZeroFeatures) {
 TEST_F(BadInput, AnchorsWithZeroMatches) {
   // No verified pairs and no computing of the missing ones.
   const fs::path database = DatabaseWith("DELETE FROM two_view_geometries; DELETE FROM matches;");
-  ExpectAnchorRegisterRefused("anchors could be registered", database, Dir() / "reference",
+  ExpectAnchorRegisterRefused("none of the 3 anchors could be registered", database, Dir() / "reference",
                               Dir() / "anchors.txt",
                               " --AnchorRegistration.compute_missing_matches 0");
 }
@@ -592,7 +613,9 @@ TEST_F(BadInput, EvaluateMissingGroundTruth) {
   ExpectRefused("evaluate_trajectory",
                 StrCat("--ground_truth_path ", Quote(truth), " --estimate_path ",
                        Quote(Dir() / "augmented"), " --output_path ", Quote(out)),
-                truth.string(), out, {Dir() / "augmented"});
+                "trajectory " + truth.string() +
+                    " does not exist (expected a COLMAP model folder or a TUM file)",
+                out, {Dir() / "augmented"});
 }
 
 TEST_F(BadInput, EvaluateGarbageTumEstimate) {
@@ -641,7 +664,8 @@ TEST_F(BadInput, SynthesizeGarbageSceneFile) {
   WriteText(scene, "preset = test\nCamera.width = wide\n");
   ExpectRefused("synthesize_inspection",
                 StrCat("--scene_path ", Quote(scene), " --output_path ", Quote(out)),
-                scene.string(), out, {scene});
+                scene.string() + " line 2: 'wide' is not a valid value for Camera.width", out,
+                {scene});
 }
 
 TEST_F(BadInput, AnchorDetectCorruptModel) {
@@ -652,7 +676,8 @@ TEST_F(BadInput, AnchorDetectCorruptModel) {
                 StrCat("predict --image_path ", Quote(Data() / "images"), " --model_path ",
                        Quote(model), " --image_list_path ", Quote(Dir() / "frames.txt"),
                        " --output_path ", Quote(out)),
-                "anchor model " + model.string(), out, {model, Dir() / "frames.txt"});
+                "anchor model " + model.string() + ": cannot read", out,
+                {model, Dir() / "frames.txt"});
 }
 
 TEST_F(BadInput, AnchorDetectMissingAnnotations) {
@@ -661,7 +686,7 @@ TEST_F(BadInput, AnchorDetectMissingAnnotations) {
   ExpectRefused("anchor_detect",
                 StrCat("train --image_path ", Quote(Data() / "images"), " --annotation_path ",
                        Quote(labels), " --output_path ", Quote(out)),
-                labels.string(), out, {});
+                "anchor labels " + labels.string() + " does not exist", out, {});
 }
 
 }  // namespace

@@ -84,10 +84,11 @@ class Baselines : public testing::Test {
     delete data_;
   }
 
-  static std::string SingleImageCommand(const fs::path& output) {
+  static std::string SingleImageCommand(const fs::path& output,
+                                        const std::string& list = "frames.txt") {
     return StrCat(Quote(CommandPath("single_image_register")), " --database_path ",
                   Quote(Data() / "database.db"), " --input_path ", Quote(Data() / "reference"),
-                  " --image_list_path ", Quote(dir_->path() / "frames.txt"), " --output_path ",
+                  " --image_list_path ", Quote(dir_->path() / list), " --output_path ",
                   Quote(output));
   }
 
@@ -205,9 +206,27 @@ TEST_F(Baselines, SingleImageRefusesAnExistingOutputUnlessOverwrite) {
   const test::CommandResult refused = RunCommand(SingleImageCommand(out));
   EXPECT_NE(refused.exit_code, 0) << refused.output;
   EXPECT_EQ(test::HashFile(out / "images.bin"), hash);
-  const test::CommandResult replaced = RunCommand(SingleImageCommand(out) + " --overwrite 1");
+  // --overwrite with another input (the first 10 frames): the output is the
+  // new run's, not the old one left in place.
+  const std::vector<std::string> frames = ReadLines(dir_->path() / "frames.txt");
+  ASSERT_GT(frames.size(), 10u);
+  {
+    std::ofstream first(dir_->path() / "first_frames.txt");
+    for (size_t i = 0; i < 10; ++i) first << frames[i] << '\n';
+  }
+  const test::CommandResult replaced =
+      RunCommand(SingleImageCommand(out, "first_frames.txt") + " --overwrite 1");
   EXPECT_EQ(replaced.exit_code, 0) << replaced.output;
-  EXPECT_EQ(test::HashFile(out / "images.bin"), hash);
+  EXPECT_NE(test::HashFile(out / "images.bin"), hash);
+  size_t num_query = 0;
+  const Reconstruction model = ReadReconstruction(out);
+  for (const image_t id : model.ImageIds()) {
+    const std::string& name = model.GetImage(id).name;
+    if (!StringStartsWith(name, "query/")) continue;
+    ++num_query;
+    EXPECT_NE(std::find(frames.begin(), frames.begin() + 10, name), frames.begin() + 10) << name;
+  }
+  EXPECT_GT(num_query, 0u);
 }
 
 TEST_F(Baselines, ColmapBaselinesLeaveThreeModelsAndTheirTimings) {

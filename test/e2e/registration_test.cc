@@ -4,8 +4,8 @@
 // test::TestPresetDataset shares between the end-to-end tests), then our
 // anchor_register on the labelled anchors (matched with the reference frames
 // labelled as seeing the insert point) and sequential_register on the query
-// pass. The frames must register (>= 95%) within 1 mm median of the
-// truth, the reference must come out bit-identical and the database
+// pass. The frames must register (>= 95%) within 0.3 mm median of the
+// truth and none 5 mm off, the reference must come out bit-identical and the database
 // untouched, and -h of both commands must list every option with a default.
 // The same commands also run on a reference that colmap's point_triangulator
 // builds from the true reference poses on the same database: that isolates
@@ -254,22 +254,25 @@ TEST_F(RegistrationChain, SynthesizeRefusesAnExistingOutput) {
   EXPECT_EQ(test::HashFile(Data() / "scene.txt"), scene_hash);
 }
 
-TEST_F(RegistrationChain, FramesRegisterWithinAMillimetre) {
+TEST_F(RegistrationChain, FramesRegisterNearTheTruth) {
   const Reconstruction truth = ReadReconstruction(Data() / "ground_truth");
   const Reconstruction registered = ReadReconstruction(dir_->path() / "registered");
   const std::vector<double> errors = PositionErrors(registered, truth, "query/");
   // The reference's own accuracy bounds ours; report it with a failure.
   const std::vector<double> reference_errors =
       PositionErrors(ReadReconstruction(Data() / "reference"), truth, "db");
+  // Seen: 80 of 80, median 0.09 mm, worst 0.21 mm; the reference's own
+  // median is about 0.3 mm, which bounds ours. No frame may be 5 mm off.
   EXPECT_GE(errors.size() * 100, num_query_ * 95) << errors.size() << " of " << num_query_;
-  EXPECT_LT(Median(errors), 1.0) << "median error (mm); the reference's own median error is "
+  EXPECT_LT(Median(errors), 0.3) << "median error (mm); the reference's own median error is "
                                  << Median(reference_errors) << " mm";
+  EXPECT_LT(errors.empty() ? 0.0 : errors.back(), 5.0) << "worst error (mm)";
   std::cout << errors.size() << " of " << num_query_ << " frames registered, median error "
             << Median(errors) << " mm, worst " << (errors.empty() ? -1.0 : errors.back())
             << " mm (reference: median " << Median(reference_errors) << " mm)\n";
 }
 
-TEST_F(RegistrationChain, OnATruthPoseReferenceFramesRegisterWithinAMillimetre) {
+TEST_F(RegistrationChain, OnATruthPoseReferenceFramesRegisterNearTheTruth) {
   ASSERT_TRUE(truth_chain_ok_) << *log_;
   // colmap wrote the unmatched image without points2D; our output gives it
   // its database keypoints, none linked to a point.
@@ -284,11 +287,79 @@ TEST_F(RegistrationChain, OnATruthPoseReferenceFramesRegisterWithinAMillimetre) 
             Database::Open(Data() / "database.db").NumKeypoints(unmatched_image_id_));
   EXPECT_EQ(unmatched.NumPoints3D(), 0u);
   const std::vector<double> errors = PositionErrors(registered, truth, "query/");
+  // Seen: 80 of 80, median 0.05 mm, worst 0.18 mm.
   EXPECT_GE(errors.size() * 100, num_query_ * 95) << errors.size() << " of " << num_query_;
-  EXPECT_LT(Median(errors), 1.0);
+  EXPECT_LT(Median(errors), 0.15) << "median error (mm)";
+  EXPECT_LT(errors.empty() ? 0.0 : errors.back(), 5.0) << "worst error (mm)";
   std::cout << "truth-pose reference: " << errors.size() << " of " << num_query_
             << " frames registered, median error " << Median(errors) << " mm, worst "
             << (errors.empty() ? -1.0 : errors.back()) << " mm\n";
+}
+
+// The paper's whole chain, with the anchors found by the detector instead of
+// read from labels: anchor_detect trains on the labels of every 2nd reference
+// frame (filled between equal labels, as scripts/benchmark.sh does for the
+// test preset) with the query frames as unlabelled frames, for 6 epochs (the
+// default's 20 give the same 8 anchors here at three times the cost), then
+// predicts 8 anchors; the annotated frames that see the insert point are the
+// place images. Seen: 8 of 8 anchors right, 80 of 80 frames, median 0.10 mm.
+TEST_F(RegistrationChain, DetectedAnchorsStartTheChain) {
+  const fs::path dir = dir_->path() / "detected";
+  fs::create_directories(dir);
+  const fs::path script = test::SourceRoot() / "scripts" / "reference_labels.sh";
+  ASSERT_TRUE(Run(StrCat("bash ", Quote(script), " ", Quote(Data() / "anchor_labels.txt"),
+                         " 2 --fill 1 > ", Quote(dir / "training_labels.txt"))))
+      << *log_;
+  {
+    std::ofstream place(dir / "place_images.txt");
+    for (const AnchorLabel& label : ReadAnchorLabels(dir / "training_labels.txt")) {
+      if (label.is_anchor) place << label.name << '\n';
+    }
+  }
+  const std::string images = Quote(Data() / "images");
+  ASSERT_TRUE(Run(StrCat(Quote(CommandPath("anchor_detect")), " train --image_path ", images,
+                         " --annotation_path ", Quote(dir / "training_labels.txt"),
+                         " --unlabelled_image_list_path ", Quote(dir_->path() / "frames.txt"),
+                         " --output_path ", Quote(dir / "model.pt"),
+                         " --AnchorDetector.epochs 6")))
+      << *log_;
+  ASSERT_TRUE(Run(StrCat(Quote(CommandPath("anchor_detect")), " predict --image_path ", images,
+                         " --model_path ", Quote(dir / "model.pt"), " --image_list_path ",
+                         Quote(dir_->path() / "frames.txt"), " --output_path ",
+                         Quote(dir / "anchors"), " --AnchorDetector.num_anchors 8")))
+      << *log_;
+  // The detected anchors see the insert point (one miss allowed).
+  std::set<std::string> labelled;
+  for (const AnchorLabel& label : ReadAnchorLabels(Data() / "anchor_labels.txt")) {
+    if (label.is_anchor) labelled.insert(label.name);
+  }
+  const std::vector<std::string> anchors = ReadLines(dir / "anchors" / "anchors.txt");
+  ASSERT_EQ(anchors.size(), 8u);
+  size_t num_right = 0;
+  for (const std::string& name : anchors) num_right += labelled.count(name);
+  EXPECT_GE(num_right, 7u);
+
+  ASSERT_TRUE(Run(StrCat(Quote(CommandPath("anchor_register")), " --database_path ",
+                         Quote(Data() / "database.db"), " --reference_path ",
+                         Quote(Data() / "reference"), " --anchor_list_path ",
+                         Quote(dir / "anchors" / "anchors.txt"), " --place_image_list_path ",
+                         Quote(dir / "place_images.txt"), " --output_path ",
+                         Quote(dir / "augmented"))))
+      << *log_;
+  ASSERT_TRUE(Run(StrCat(Quote(CommandPath("sequential_register")), " --database_path ",
+                         Quote(Data() / "database.db"), " --input_path ", Quote(dir / "augmented"),
+                         " --image_list_path ", Quote(dir_->path() / "frames.txt"),
+                         " --output_path ", Quote(dir / "registered"))))
+      << *log_;
+  const std::vector<double> errors =
+      PositionErrors(ReadReconstruction(dir / "registered"),
+                     ReadReconstruction(Data() / "ground_truth"), "query/");
+  EXPECT_GE(errors.size() * 100, num_query_ * 95) << errors.size() << " of " << num_query_;
+  EXPECT_LT(Median(errors), 0.3) << "median error (mm)";
+  EXPECT_LT(errors.empty() ? 0.0 : errors.back(), 5.0) << "worst error (mm)";
+  std::cout << "detected anchors: " << num_right << " of 8 right; " << errors.size() << " of "
+            << num_query_ << " frames registered, median error " << Median(errors)
+            << " mm, worst " << (errors.empty() ? -1.0 : errors.back()) << " mm\n";
 }
 
 TEST_F(RegistrationChain, ReferenceBitIdenticalAndDatabaseUnchanged) {
