@@ -262,7 +262,7 @@ TEST_F(RegistrationChain, FramesRegisterNearTheTruth) {
   const std::vector<double> reference_errors =
       PositionErrors(ReadReconstruction(Data() / "reference"), truth, "db");
   // Seen: 80 of 80, median 0.09 mm, worst 0.21 mm; the reference's own
-  // median is about 0.3 mm, which bounds ours. No frame may be 5 mm off.
+  // median is about 0.1 mm. No frame may be 5 mm off.
   EXPECT_GE(errors.size() * 100, num_query_ * 95) << errors.size() << " of " << num_query_;
   EXPECT_LT(Median(errors), 0.3) << "median error (mm); the reference's own median error is "
                                  << Median(reference_errors) << " mm";
