@@ -4,7 +4,8 @@
 # colmap 3.8 wrote, each behind the selector byte its harness reads). Prints
 # the executions per second and the total executions of every harness; fails
 # if any harness finds a crash, leak, timeout or out-of-memory (the input is
-# kept as BUILD_DIR/fuzz/<harness>/crash-* etc.).
+# kept as BUILD_DIR/fuzz/<harness>/crash-* etc.). Every test/fuzz/*_fuzzer.cc
+# is run; one that was not built is an error.
 # Usage: scripts/fuzz.sh SECONDS [BUILD_DIR]
 #   BUILD_DIR defaults to build-fuzz/. An existing build folder is reused
 #   (it must be a clang one); a new one is configured with clang++-14 and
@@ -55,7 +56,19 @@ seed anchor_lists 003 "$corpus/lists/pairs.txt"
 mkdir -p "$work/database_blobs/corpus"
 cp "$corpus"/database_blobs/* "$work/database_blobs/corpus/"
 
-harnesses=(model_binary model_text database_blobs tum_trajectory anchor_lists)
+# Every harness built (test/fuzz/<name>_fuzzer.cc becomes fuzz_<name>); a
+# harness source without its executable is an error, not a harness skipped.
+harnesses=()
+for source in "$root"/test/fuzz/*_fuzzer.cc; do
+  name="$(basename "$source" _fuzzer.cc)"
+  if [[ ! -x "$build_dir/test/fuzz/fuzz_$name" ]]; then
+    echo "scripts/fuzz.sh: $source has no executable $build_dir/test/fuzz/fuzz_$name" \
+         "(add it to test/fuzz/CMakeLists.txt with anchorloc_add_fuzzer)" >&2
+    exit 1
+  fi
+  harnesses+=("$name")
+  mkdir -p "$work/$name/corpus"  # a harness without seeds starts from nothing
+done
 
 run() {
   local name="$1" dir="$work/$1"
