@@ -2,7 +2,6 @@
 // ring_scene.h): accuracy against the truth, the reference left bit-identical,
 // the repeated copies of the ring never winning, and the extra passes.
 #include <algorithm>
-#include <cstring>
 #include <fstream>
 #include <iostream>
 
@@ -12,6 +11,7 @@
 #include "sfm/motion_model.h"
 #include "sfm/registration_bundle.h"
 #include "sfm/registration_checkpoint.h"
+#include "sfm/ring_registration_checks.h"
 #include "sfm/ring_scene.h"
 #include "sfm/sequential_registration.h"
 #include "support/test_support.h"
@@ -21,55 +21,9 @@
 namespace anchorloc {
 namespace {
 
-bool SameBits(double a, double b) { return std::memcmp(&a, &b, sizeof(double)) == 0; }
-
-// Every reference pose, camera and point of `before` is bit-identical in `after`.
-void ExpectReferenceBitIdentical(const Reconstruction& before, const Reconstruction& after) {
-  for (const camera_t id : before.CameraIds()) {
-    const Camera& a = before.GetCamera(id);
-    const Camera& b = after.GetCamera(id);
-    ASSERT_EQ(a.params.size(), b.params.size());
-    for (size_t i = 0; i < a.params.size(); ++i) EXPECT_TRUE(SameBits(a.params[i], b.params[i]));
-  }
-  size_t num_differing = 0;
-  for (const image_t id : before.ImageIds()) {
-    const Rigid3d& a = before.GetImage(id).cam_from_world;
-    const Rigid3d& b = after.GetImage(id).cam_from_world;
-    for (int k = 0; k < 4; ++k) num_differing += SameBits(a.rotation.coeffs()[k], b.rotation.coeffs()[k]) ? 0 : 1;
-    for (int k = 0; k < 3; ++k) num_differing += SameBits(a.translation[k], b.translation[k]) ? 0 : 1;
-  }
-  for (const point3D_t id : before.Point3DIds()) {
-    ASSERT_TRUE(after.ExistsPoint3D(id)) << "reference point " << id << " was deleted";
-    const Point3D& a = before.GetPoint3D(id);
-    const Point3D& b = after.GetPoint3D(id);
-    for (int k = 0; k < 3; ++k) num_differing += SameBits(a.xyz[k], b.xyz[k]) ? 0 : 1;
-    num_differing += a.color == b.color && SameBits(a.error, b.error) ? 0 : 1;
-  }
-  EXPECT_EQ(num_differing, 0u);
-}
-
-struct Errors {
-  size_t num_registered = 0;
-  double median = 0.0;
-  double max = 0.0;
-};
-
-Errors PositionErrors(const test::RingScene& scene, const Reconstruction& model,
-                      const std::vector<std::string>& names) {
-  std::vector<double> errors;
-  for (const std::string& name : names) {
-    const Image* image = model.FindImageWithName(name);
-    if (image == nullptr) continue;
-    errors.push_back(CenterDistance(image->cam_from_world, scene.truth.at(name)));
-  }
-  Errors result;
-  result.num_registered = errors.size();
-  if (errors.empty()) return result;
-  std::sort(errors.begin(), errors.end());
-  result.median = errors[errors.size() / 2];
-  result.max = errors.back();
-  return result;
-}
+using test::Errors;
+using test::ExpectReferenceBitIdentical;
+using test::PositionErrors;
 
 class RingRegistration : public ::testing::Test {
  protected:
@@ -410,44 +364,16 @@ TEST_F(RingRegistration, ResumedFromACheckpointEndsAsTheUninterruptedRun) {
   // the checkpoint (the third, about 45 frames in).
   for (const bool misplaced : {false, true}) {
     SCOPED_TRACE(misplaced ? "earliest anchor misplaced" : "anchors right");
-    Reconstruction uninterrupted = WithAnchors(database, {10, 20, 60});
-    if (misplaced) MisplaceAnchor(scene_->query_names[10], &uninterrupted);
-    int num_checkpoints = 0;
-    SequentialRegistrationHooks hooks;
-    hooks.checkpoint = [&](const Reconstruction& model, const RegistrationState& state) {
-      // The third checkpoint goes through the files, as an interrupted run's would.
-      if (++num_checkpoints == 3) WriteCheckpoint(model, state, *dir_ / "checkpoint");
-    };
-    const SequentialRegistrationSummary full =
-        RegisterSequence(database, scene_->query_names, options, &uninterrupted, {}, hooks);
-    ASSERT_GE(num_checkpoints, 4);
+    Reconstruction anchored = WithAnchors(database, {10, 20, 60});
+    if (misplaced) MisplaceAnchor(scene_->query_names[10], &anchored);
+    // The third checkpoint is the one resumed from.
+    const SequentialRegistrationSummary full = test::ExpectResumeEndsAsUninterrupted(
+        database, *scene_, scene_->query_names, options, &anchored, 3, *dir_ / "checkpoint");
     EXPECT_EQ(full.frames[10].anchor_check,
               misplaced ? AnchorCheck::kDropped : AnchorCheck::kNotChecked);
-
-    Reconstruction resumed_model;
-    const RegistrationState state = ReadCheckpoint(*dir_ / "checkpoint", &resumed_model);
+    const RegistrationState state = ReadRegistrationState(*dir_ / "checkpoint" / "state.txt");
     EXPECT_EQ(state.stage, RegistrationState::Stage::kForward);
     EXPECT_GT(state.num_registered, 20u);
-    SequentialRegistrationHooks resume;
-    resume.resume = &state;
-    const SequentialRegistrationSummary resumed =
-        RegisterSequence(database, scene_->query_names, options, &resumed_model, {}, resume);
-    EXPECT_EQ(resumed.num_registered, full.num_registered);
-    ASSERT_EQ(resumed.frames.size(), full.frames.size());
-    for (size_t i = 0; i < full.frames.size(); ++i) {
-      EXPECT_EQ(resumed.frames[i].registered, full.frames[i].registered) << i;
-      EXPECT_EQ(resumed.frames[i].method, full.frames[i].method) << i;
-      EXPECT_EQ(resumed.frames[i].anchor_check, full.frames[i].anchor_check) << i;
-      EXPECT_EQ(resumed.frames[i].num_inliers, full.frames[i].num_inliers) << i;
-      if (!full.frames[i].registered) continue;
-      // The same computation on the same numbers (the model round-trips
-      // exactly); only point ids of deleted points may differ.
-      EXPECT_LT(CenterDistance(resumed_model.GetImage(full.frames[i].image_id).cam_from_world,
-                               uninterrupted.GetImage(full.frames[i].image_id).cam_from_world),
-                1e-6)
-          << i;
-    }
-    ExpectReferenceBitIdentical(scene_->reference, resumed_model);
   }
   // A state for another frame list is refused.
   const RegistrationState state = ReadRegistrationState(*dir_ / "checkpoint" / "state.txt");
