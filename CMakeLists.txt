@@ -45,8 +45,34 @@ find_package(Threads REQUIRED)
 
 include(cmake/AnchorlocLayer.cmake)
 
+include(GNUInstallDirs)
 add_subdirectory(lib)
 add_subdirectory(commands)
+
+# Installed: the commands (bin/), the scripts a user runs on their own data
+# without this source tree (share/anchorloc/scripts/; they need only colmap),
+# and the documentation. `cmake --install build --prefix P`, or the Debian
+# package: `cpack -G DEB --config build/CPackConfig.cmake`.
+install(PROGRAMS scripts/build_reference.sh scripts/reference_labels.sh
+                 scripts/baseline_colmap.sh scripts/prepare_real_data.sh
+        DESTINATION ${CMAKE_INSTALL_DATADIR}/anchorloc/scripts)
+install(DIRECTORY docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR})
+install(FILES README.md LICENSE DESTINATION ${CMAKE_INSTALL_DOCDIR})
+
+set(CPACK_PACKAGE_NAME anchorloc)
+set(CPACK_PACKAGE_VENDOR "anchorloc developers")
+set(CPACK_PACKAGE_CONTACT "anchorloc developers <anchorloc@localhost>")
+set(CPACK_PACKAGE_DESCRIPTION_SUMMARY
+    "Video-based camera localization against a COLMAP model (anchor views, recursive registration)")
+set(CPACK_PACKAGING_INSTALL_PREFIX /usr)
+set(CPACK_DEBIAN_FILE_NAME DEB-DEFAULT)
+set(CPACK_DEBIAN_PACKAGE_SECTION science)
+# The shared libraries the commands link (Ceres, glog, libtorch, ...) become
+# dependencies on their Debian packages through dpkg-shlibdeps; colmap and
+# sqlite3 are the programs the scripts run.
+set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
+set(CPACK_DEBIAN_PACKAGE_DEPENDS "colmap, sqlite3")
+include(CPack)
 
 if(ANCHORLOC_BUILD_TESTS)
   find_package(GTest REQUIRED)
