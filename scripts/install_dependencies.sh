@@ -4,7 +4,7 @@
 set -euo pipefail
 
 packages=(
-  build-essential cmake ninja-build pkg-config git
+  build-essential cmake ninja-build pkg-config git file  # file: cpack -G DEB
   colmap sqlite3
   libceres-dev libeigen3-dev libboost-program-options-dev libsqlite3-dev
   libgoogle-glog-dev libgflags-dev libgtest-dev libpng-dev
