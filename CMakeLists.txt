@@ -3,7 +3,9 @@ project(anchorloc VERSION 0.1.0 LANGUAGES C CXX)
 
 # Localizes every frame of an inspection video against a COLMAP 3.8 model.
 # Layers (each one CMake target, linking only to layers below it):
-#   util -> geometry -> scene -> synthetic/features -> estimators -> sfm -> eval -> exe
+#   util -> geometry -> scene -> features -> estimators -> sfm -> eval -> exe
+#   util -> image (bitmaps, PNG) -> anchors (the CNN; libtorch) -> exe
+#   scene + image -> synthetic (the renderer) -> exe
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)

@@ -6,6 +6,7 @@ target_link_libraries(anchorloc_test_support PUBLIC anchorloc_util GTest::gtest)
 
 add_subdirectory(util)
 add_subdirectory(geometry)
+add_subdirectory(image)
 add_subdirectory(scene)
 add_subdirectory(synthetic)
 add_subdirectory(anchors)

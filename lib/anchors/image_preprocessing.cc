@@ -8,7 +8,7 @@
 #include <mutex>
 #include <thread>
 
-#include "synthetic/png_io.h"
+#include "image/png_io.h"
 #include "util/error.h"
 
 namespace anchorloc {

@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "synthetic/bitmap.h"
+#include "image/bitmap.h"
 
 namespace anchorloc {
 

@@ -1,1 +1,1 @@
-anchorloc_add_layer(estimators DEPS anchorloc_features Ceres::ceres)
+anchorloc_add_layer(estimators DEPS anchorloc_scene Ceres::ceres)

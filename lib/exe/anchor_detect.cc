@@ -17,7 +17,7 @@
 #include "anchors/image_preprocessing.h"
 #include "eval/trajectory_io.h"
 #include "exe/option_manager.h"
-#include "synthetic/png_io.h"
+#include "image/png_io.h"
 #include "util/error.h"
 #include "util/file.h"
 #include "util/timer.h"

@@ -1,1 +1,1 @@
-anchorloc_add_layer(sfm DEPS anchorloc_estimators)
+anchorloc_add_layer(sfm DEPS anchorloc_estimators anchorloc_features)

@@ -1,1 +1,1 @@
-anchorloc_add_layer(synthetic DEPS anchorloc_scene PNG::PNG)
+anchorloc_add_layer(synthetic DEPS anchorloc_scene anchorloc_image)

@@ -7,7 +7,7 @@
 
 #include "scene/reconstruction_io.h"
 #include "synthetic/inspection_parameters.h"
-#include "synthetic/png_io.h"
+#include "image/png_io.h"
 #include "synthetic/random.h"
 #include "util/error.h"
 #include "util/timer.h"

@@ -9,7 +9,7 @@
 
 #include "geometry/rigid3.h"
 #include "scene/camera.h"
-#include "synthetic/bitmap.h"
+#include "image/bitmap.h"
 #include "synthetic/synthetic_scene.h"
 
 namespace anchorloc {

@@ -15,7 +15,7 @@
 #include <vector>
 
 #include "anchors/image_preprocessing.h"
-#include "synthetic/png_io.h"
+#include "image/png_io.h"
 #include "synthetic/test_scene.h"
 #include "synthetic/trajectory.h"
 

@@ -5,7 +5,7 @@
 #include <gtest/gtest.h>
 
 #include "support/test_support.h"
-#include "synthetic/png_io.h"
+#include "image/png_io.h"
 #include "util/error.h"
 
 namespace anchorloc {

@@ -7,7 +7,7 @@
 
 #include <Eigen/Core>
 
-#include "synthetic/bitmap.h"
+#include "image/bitmap.h"
 
 namespace anchorloc::test {
 

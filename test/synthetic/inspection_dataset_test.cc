@@ -9,7 +9,7 @@
 #include "support/test_support.h"
 #include "synthetic/dark_centroid.h"
 #include "synthetic/inspection_parameters.h"
-#include "synthetic/png_io.h"
+#include "image/png_io.h"
 #include "util/error.h"
 #include "util/file.h"
 

@@ -8,7 +8,7 @@
 #include "scene/reconstruction_io.h"
 #include "support/test_support.h"
 #include "synthetic/dark_centroid.h"
-#include "synthetic/png_io.h"
+#include "image/png_io.h"
 #include "util/error.h"
 
 namespace anchorloc {

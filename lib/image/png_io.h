@@ -3,7 +3,7 @@
 
 #include <filesystem>
 
-#include "synthetic/bitmap.h"
+#include "image/bitmap.h"
 
 namespace anchorloc {
 

@@ -1,4 +1,4 @@
-#include "synthetic/png_io.h"
+#include "image/png_io.h"
 
 #include <fstream>
 

@@ -1,0 +1,1 @@
+anchorloc_add_layer(image DEPS anchorloc_util PNG::PNG)

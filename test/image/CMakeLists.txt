@@ -1,0 +1,1 @@
+anchorloc_add_tests(image DEPS anchorloc_image)
