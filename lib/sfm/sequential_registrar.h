@@ -12,6 +12,7 @@
 #include "sfm/feature_cache.h"
 #include "sfm/pair_index.h"
 #include "sfm/reference_index.h"
+#include "sfm/registration_checkpoint.h"
 #include "sfm/sequential_registration.h"
 #include "util/timer.h"
 
@@ -118,7 +119,7 @@ class SequentialRegistrar {
 
   int direction_ = 1;  // of the current pass
   size_t earliest_anchor_ = 0;
-  int stage_ = 0;            // RegistrationState::Stage
+  RegistrationState::Stage stage_ = RegistrationState::Stage::kForward;
   long next_index_ = 0;      // next frame of the current pass
   int consecutive_failures_ = 0;
   int num_since_checkpoint_ = 0;

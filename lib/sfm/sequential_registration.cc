@@ -164,21 +164,21 @@ SequentialRegistrationSummary SequentialRegistrar::Run() {
   } else {
     StartFromAnchors();
   }
-  if (stage_ == static_cast<int>(Stage::kForward)) {
+  if (stage_ == Stage::kForward) {
     direction_ = 1;
     RunPass(+1);
-    stage_ = static_cast<int>(Stage::kBackward);
+    stage_ = Stage::kBackward;
     next_index_ = static_cast<long>(earliest_anchor_) - 1;
     consecutive_failures_ = 0;
   }
-  if (stage_ == static_cast<int>(Stage::kBackward)) {
+  if (stage_ == Stage::kBackward) {
     direction_ = -1;
     if (options_.backward_pass) RunPass(-1);
-    stage_ = static_cast<int>(Stage::kRetries);
+    stage_ = Stage::kRetries;
   }
-  if (stage_ == static_cast<int>(Stage::kRetries)) {
+  if (stage_ == Stage::kRetries) {
     if (options_.retry_failed) RetryPending(0, /*all=*/true);
-    stage_ = static_cast<int>(Stage::kDone);
+    stage_ = Stage::kDone;
   }
   summary_.registration_time_s = elapsed_before_s_ + timer_.ElapsedSeconds();
   if (options_.final_ba) FinalBundleAdjustment();
@@ -220,7 +220,7 @@ void SequentialRegistrar::StartFromAnchors() {
                "(anchor_register)");
   }
   num_done_ = 1;  // the earliest anchor; later ones count when the pass reaches them
-  stage_ = static_cast<int>(RegistrationState::Stage::kForward);
+  stage_ = RegistrationState::Stage::kForward;
   next_index_ = static_cast<long>(earliest_anchor_) + 1;
   LOG(INFO) << registration_order_.size() << " anchors; the earliest is frame "
             << earliest_anchor_ << " (" << frames_[earliest_anchor_].record.name << ")";
@@ -266,11 +266,11 @@ void SequentialRegistrar::ResumeFrom(const RegistrationState& state) {
   num_registered_ = state.num_registered;
   summary_.num_local_bundle_adjustments = state.num_local_bundle_adjustments;
   elapsed_before_s_ = state.elapsed_s;
-  stage_ = static_cast<int>(state.stage);
+  stage_ = state.stage;
   next_index_ = state.next_index;
   consecutive_failures_ = state.consecutive_failures;
-  LOG(INFO) << "resuming at stage " << stage_ << ", frame " << next_index_ << ": "
-            << num_registered_ << " of " << frames_.size() << " frames registered";
+  LOG(INFO) << "resuming at stage " << static_cast<int>(stage_) << ", frame " << next_index_
+            << ": " << num_registered_ << " of " << frames_.size() << " frames registered";
 }
 
 void SequentialRegistrar::MaybeCheckpoint() {
@@ -278,7 +278,7 @@ void SequentialRegistrar::MaybeCheckpoint() {
   if (++num_since_checkpoint_ < options_.checkpoint_interval) return;
   num_since_checkpoint_ = 0;
   RegistrationState state;
-  state.stage = static_cast<RegistrationState::Stage>(stage_);
+  state.stage = stage_;
   state.next_index = next_index_;
   state.consecutive_failures = consecutive_failures_;
   state.max_input_point3D_id = max_input_point3D_id_;

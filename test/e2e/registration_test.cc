@@ -14,7 +14,6 @@
 // colmap writes it with no points2D, as it does for any image without
 // correspondences; the reference must still be accepted.
 #include <algorithm>
-#include <cstring>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -30,6 +29,7 @@
 #include "geometry/rigid3.h"
 #include "scene/database.h"
 #include "scene/reconstruction_io.h"
+#include "support/reconstruction_checks.h"
 #include "support/test_support.h"
 #include "util/error.h"
 #include "util/file.h"
@@ -43,8 +43,6 @@ using test::RunCommand;
 using test::ShellQuote;
 
 std::string Quote(const fs::path& path) { return ShellQuote(path.string()); }
-
-bool SameBits(double a, double b) { return std::memcmp(&a, &b, sizeof(double)) == 0; }
 
 class RegistrationChain : public testing::Test {
  protected:
@@ -365,31 +363,7 @@ TEST_F(RegistrationChain, DetectedAnchorsStartTheChain) {
 TEST_F(RegistrationChain, ReferenceBitIdenticalAndDatabaseUnchanged) {
   EXPECT_EQ(database_hash_before_, database_hash_after_);
   const Reconstruction reference = ReadReconstruction(Data() / "reference");
-  const Reconstruction registered = ReadReconstruction(dir_->path() / "registered");
-  size_t num_differing = 0;
-  for (const camera_t id : reference.CameraIds()) {
-    const std::vector<double>& a = reference.GetCamera(id).params;
-    const std::vector<double>& b = registered.GetCamera(id).params;
-    ASSERT_EQ(a.size(), b.size());
-    for (size_t i = 0; i < a.size(); ++i) num_differing += SameBits(a[i], b[i]) ? 0 : 1;
-  }
-  for (const image_t id : reference.ImageIds()) {
-    ASSERT_TRUE(registered.ExistsImage(id));
-    const Rigid3d& a = reference.GetImage(id).cam_from_world;
-    const Rigid3d& b = registered.GetImage(id).cam_from_world;
-    for (int k = 0; k < 4; ++k) {
-      num_differing += SameBits(a.rotation.coeffs()[k], b.rotation.coeffs()[k]) ? 0 : 1;
-    }
-    for (int k = 0; k < 3; ++k) num_differing += SameBits(a.translation[k], b.translation[k]) ? 0 : 1;
-  }
-  for (const point3D_t id : reference.Point3DIds()) {
-    ASSERT_TRUE(registered.ExistsPoint3D(id)) << "reference point " << id << " was removed";
-    const Point3D& a = reference.GetPoint3D(id);
-    const Point3D& b = registered.GetPoint3D(id);
-    for (int k = 0; k < 3; ++k) num_differing += SameBits(a.xyz[k], b.xyz[k]) ? 0 : 1;
-    num_differing += (a.color == b.color && SameBits(a.error, b.error)) ? 0 : 1;
-  }
-  EXPECT_EQ(num_differing, 0u);
+  test::ExpectReferenceBitIdentical(reference, ReadReconstruction(dir_->path() / "registered"));
 }
 
 TEST_F(RegistrationChain, OutputsAreCompleteAndOpenInColmap) {

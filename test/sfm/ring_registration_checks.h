@@ -1,10 +1,9 @@
-// Checks the ring-scene registration tests share: the reference left
-// bit-identical, position errors against the truth, and a run resumed from a
-// checkpoint ending as the uninterrupted one.
+// Checks the ring-scene registration tests share: position errors against
+// the truth, and a run resumed from a checkpoint ending as the uninterrupted
+// one (with the reference bit-identical, support/reconstruction_checks.h).
 #pragma once
 
 #include <algorithm>
-#include <cstring>
 #include <filesystem>
 #include <string>
 #include <vector>
@@ -15,38 +14,9 @@
 #include "sfm/registration_checkpoint.h"
 #include "sfm/ring_scene.h"
 #include "sfm/sequential_registration.h"
+#include "support/reconstruction_checks.h"
 
 namespace anchorloc::test {
-
-inline bool SameBits(double a, double b) { return std::memcmp(&a, &b, sizeof(double)) == 0; }
-
-// Every reference pose, camera and point of `before` is bit-identical in `after`.
-inline void ExpectReferenceBitIdentical(const Reconstruction& before,
-                                        const Reconstruction& after) {
-  for (const camera_t id : before.CameraIds()) {
-    const Camera& a = before.GetCamera(id);
-    const Camera& b = after.GetCamera(id);
-    ASSERT_EQ(a.params.size(), b.params.size());
-    for (size_t i = 0; i < a.params.size(); ++i) EXPECT_TRUE(SameBits(a.params[i], b.params[i]));
-  }
-  size_t num_differing = 0;
-  for (const image_t id : before.ImageIds()) {
-    const Rigid3d& a = before.GetImage(id).cam_from_world;
-    const Rigid3d& b = after.GetImage(id).cam_from_world;
-    for (int k = 0; k < 4; ++k) {
-      num_differing += SameBits(a.rotation.coeffs()[k], b.rotation.coeffs()[k]) ? 0 : 1;
-    }
-    for (int k = 0; k < 3; ++k) num_differing += SameBits(a.translation[k], b.translation[k]) ? 0 : 1;
-  }
-  for (const point3D_t id : before.Point3DIds()) {
-    ASSERT_TRUE(after.ExistsPoint3D(id)) << "reference point " << id << " was deleted";
-    const Point3D& a = before.GetPoint3D(id);
-    const Point3D& b = after.GetPoint3D(id);
-    for (int k = 0; k < 3; ++k) num_differing += SameBits(a.xyz[k], b.xyz[k]) ? 0 : 1;
-    num_differing += a.color == b.color && SameBits(a.error, b.error) ? 0 : 1;
-  }
-  EXPECT_EQ(num_differing, 0u);
-}
 
 struct Errors {
   size_t num_registered = 0;

@@ -3,7 +3,6 @@
 // each other, the reference unchanged and no point added, retrieval lists,
 // brute-force matching where the database has no pair, and bad inputs.
 #include <algorithm>
-#include <cstring>
 #include <iostream>
 #include <limits>
 
@@ -11,13 +10,14 @@
 
 #include "sfm/ring_scene.h"
 #include "sfm/single_image_registration.h"
+#include "support/reconstruction_checks.h"
 #include "support/test_support.h"
 #include "util/error.h"
 
 namespace anchorloc {
 namespace {
 
-bool SameBits(double a, double b) { return std::memcmp(&a, &b, sizeof(double)) == 0; }
+using test::SameBits;
 
 // Doubles of `pose` that differ in bits from `other`.
 size_t NumDifferingBits(const Rigid3d& pose, const Rigid3d& other) {

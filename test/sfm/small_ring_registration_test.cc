@@ -55,7 +55,9 @@ TEST(SmallRingRegistration, RegistersAndResumesAsTheUninterruptedRun) {
     EXPECT_EQ(full.num_registered, errors.num_registered);
     EXPECT_LT(errors.median, 0.2);  // mm
     EXPECT_LT(errors.max, 1.0);     // mm
-    if (min_num_reference_inliers == 0) EXPECT_GE(full.num_local_bundle_adjustments, 2u);
+    if (min_num_reference_inliers == 0) {
+      EXPECT_GE(full.num_local_bundle_adjustments, 2u);  // windowed adjustments ran
+    }
     test::ExpectReferenceBitIdentical(scene.reference, model);
     model.CheckConsistency("small ring");
   }
