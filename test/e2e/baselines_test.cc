@@ -61,15 +61,7 @@ class Baselines : public testing::Test {
       return;
     }
     const fs::path data = *data_;
-    std::vector<std::string> names;
-    for (const auto& entry : fs::directory_iterator(data / "images" / "query")) {
-      names.push_back("query/" + entry.path().filename().string());
-    }
-    std::sort(names.begin(), names.end());
-    std::ofstream frames(dir_->path() / "frames.txt");
-    for (const std::string& name : names) frames << name << '\n';
-    frames.close();
-    num_query_ = names.size();
+    num_query_ = test::WriteQueryFrameList(data, dir_->path() / "frames.txt");
     database_hash_before_ = test::HashFile(data / "database.db");
     reference_hashes_before_ = HashFolder(data / "reference");
     single_ok_ = Run(SingleImageCommand(dir_->path() / "single"));

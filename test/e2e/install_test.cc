@@ -71,16 +71,7 @@ TEST(Install, PrefixHoldsCommandsScriptsAndDocsThatRun) {
                                        "reference_labels.sh"),
                         " ", Quote(data / "anchor_labels.txt"), " 1"))
           .output;
-  std::ofstream frames(dir / "frames.txt");
-  size_t num_frames = 0;
-  for (const AnchorLabel& label : ReadAnchorLabels(data / "anchor_labels.txt")) {
-    if (StringStartsWith(label.name, "query/")) {
-      frames << label.name << '\n';
-      ++num_frames;
-    }
-  }
-  frames.close();
-  ASSERT_EQ(num_frames, 80u);
+  ASSERT_EQ(test::WriteQueryFrameList(data, dir / "frames.txt"), 80u);
   EXPECT_NE(labels.find("db1/000000.png"), std::string::npos) << labels;
   const fs::path bin = prefix / "bin";
   std::string log;

@@ -65,15 +65,7 @@ class RegistrationChain : public testing::Test {
       *log_ += error.what();
       return;
     }
-    std::ofstream frames(dir_->path() / "frames.txt");
-    std::vector<std::string> names;
-    for (const auto& entry : fs::directory_iterator(data / "images" / "query")) {
-      names.push_back("query/" + entry.path().filename().string());
-    }
-    std::sort(names.begin(), names.end());
-    for (const std::string& name : names) frames << name << '\n';
-    frames.close();
-    num_query_ = names.size();
+    num_query_ = test::WriteQueryFrameList(data, dir_->path() / "frames.txt");
     database_hash_before_ = test::HashFile(data / "database.db");
     BuildTruthPoseReference();
     if (!Run(StrCat(Quote(CommandPath("anchor_register")), " --database_path ",

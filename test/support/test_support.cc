@@ -118,6 +118,19 @@ fs::path TestPresetDataset() {
   return dataset;
 }
 
+size_t WriteQueryFrameList(const fs::path& data, const fs::path& list_path) {
+  std::vector<std::string> names;
+  for (const auto& entry : fs::directory_iterator(data / "images" / "query")) {
+    names.push_back("query/" + entry.path().filename().string());
+  }
+  std::sort(names.begin(), names.end());
+  std::ofstream list(list_path);
+  for (const std::string& name : names) list << name << '\n';
+  list.close();
+  if (!list) ThrowError("cannot write ", list_path.string());
+  return names.size();
+}
+
 bool BuildSmallColmapReference(const fs::path& data, const fs::path& dir, int max_num_features,
                                std::string* log) {
   const auto run = [log](const std::string& command) {

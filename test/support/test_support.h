@@ -61,6 +61,11 @@ std::filesystem::path SourceRoot();
 // for one build. Throws anchorloc::Error with the build log on failure.
 std::filesystem::path TestPresetDataset();
 
+// Writes LIST_PATH: the query frames of a rendered dataset DATA
+// (images/query/*, as "query/NAME"), sorted by name, one a line. Returns
+// their number; throws anchorloc::Error if the file cannot be written.
+size_t WriteQueryFrameList(const std::filesystem::path& data, const std::filesystem::path& list_path);
+
 // A small colmap reference of a rendered inspection DATA: writes
 // DIR/reference_images.txt (db1, db2) and DIR/frames.txt (query), by name,
 // then runs colmap feature_extractor (one camera per pass at the true
