@@ -432,15 +432,16 @@ TEST_F(BadInput, GarbageCamerasTxt) {
 TEST_F(BadInput, TruncatedImagesTxt) {
   const fs::path reference = CopyOf(Dir() / "reference_txt", "reference");
   std::string text = ReadFileContents(reference / "images.txt");
-  // Cut in the middle of the last image's points2D line.
-  text.resize(text.rfind('\n', text.size() - 2) + 20);
+  // Cut the last image's points2D line after its first point's X and Y.
+  const size_t last_line = text.rfind('\n', text.size() - 2) + 1;
+  text.resize(text.find(' ', text.find(' ', last_line) + 1));
   WriteText(reference / "images.txt", text);
   // The cut line is the file's last; the line before it is its image's header.
   const std::vector<std::string> lines = ReadLines(reference / "images.txt");
   ASSERT_GE(lines.size(), 2u);
   const std::string image_id = lines[lines.size() - 2].substr(0, lines[lines.size() - 2].find(' '));
   ExpectReferenceRefused(StrCat((reference / "images.txt").string(), ":", lines.size(), ": image ",
-                                image_id, " points2D: expected triples X Y POINT3D_ID, got 1 fields"),
+                                image_id, " points2D: expected triples X Y POINT3D_ID, got 2 fields"),
                          reference);
 }
 
