@@ -75,19 +75,16 @@ TEST(Install, PrefixHoldsCommandsScriptsAndDocsThatRun) {
   EXPECT_NE(labels.find("db1/000000.png"), std::string::npos) << labels;
   const fs::path bin = prefix / "bin";
   std::string log;
-  ASSERT_TRUE(test::RunLogged(
-      StrCat(Quote(bin / "anchor_register"), " --database_path ", Quote(data / "database.db"),
-             " --reference_path ", Quote(data / "reference"), " --anchor_list_path ",
-             Quote(dir / "anchors.txt"), " --place_image_list_path ",
-             Quote(dir / "place_images.txt"), " --output_path ", Quote(dir / "augmented")),
-      &log))
-      << log;
-  ASSERT_TRUE(test::RunLogged(
-      StrCat(Quote(bin / "sequential_register"), " --database_path ", Quote(data / "database.db"),
-             " --input_path ", Quote(dir / "augmented"), " --image_list_path ",
-             Quote(dir / "frames.txt"), " --output_path ", Quote(dir / "registered")),
-      &log))
-      << log;
+  test::RegistrationChainPaths paths;
+  paths.bin = bin;
+  paths.database = data / "database.db";
+  paths.reference = data / "reference";
+  paths.anchor_list = dir / "anchors.txt";
+  paths.place_image_list = dir / "place_images.txt";
+  paths.image_list = dir / "frames.txt";
+  paths.augmented = dir / "augmented";
+  paths.registered = dir / "registered";
+  ASSERT_TRUE(test::RunLogged(test::RegistrationChainCommand(paths), &log)) << log;
   ASSERT_TRUE(test::RunLogged(
       StrCat(Quote(bin / "evaluate_trajectory"), " --ground_truth_path ",
              Quote(data / "ground_truth"), " --estimate_path ", Quote(dir / "registered"),

@@ -68,36 +68,29 @@ class RegistrationChain : public testing::Test {
     num_query_ = test::WriteQueryFrameList(data, dir_->path() / "frames.txt");
     database_hash_before_ = test::HashFile(data / "database.db");
     BuildTruthPoseReference();
-    if (!Run(StrCat(Quote(CommandPath("anchor_register")), " --database_path ",
-                    Quote(data / "database.db"), " --reference_path ", Quote(data / "reference"),
-                    " --anchor_list_path ", Quote(dir_->path() / "anchors.txt"),
-                    " --place_image_list_path ", Quote(dir_->path() / "place_images.txt"),
-                    " --output_path ", Quote(dir_->path() / "augmented")))) {
-      return;
-    }
-    if (!Run(StrCat(Quote(CommandPath("sequential_register")), " --database_path ",
-                    Quote(data / "database.db"), " --input_path ",
-                    Quote(dir_->path() / "augmented"), " --image_list_path ",
-                    Quote(dir_->path() / "frames.txt"), " --output_path ",
-                    Quote(dir_->path() / "registered")))) {
-      return;
-    }
+    if (!Run(test::RegistrationChainCommand(ChainPaths(data / "reference", "")))) return;
     database_hash_after_ = test::HashFile(data / "database.db");
     chain_ok_ = true;
     // Our commands on the truth-pose reference.
-    truth_chain_ok_ =
-        truth_reference_ok_ &&
-        Run(StrCat(Quote(CommandPath("anchor_register")), " --database_path ",
-                   Quote(data / "database.db"), " --reference_path ",
-                   Quote(dir_->path() / "truth_reference"), " --anchor_list_path ",
-                   Quote(dir_->path() / "anchors.txt"), " --place_image_list_path ",
-                   Quote(dir_->path() / "place_images.txt"), " --output_path ",
-                   Quote(dir_->path() / "truth_augmented"))) &&
-        Run(StrCat(Quote(CommandPath("sequential_register")), " --database_path ",
-                   Quote(data / "database.db"), " --input_path ",
-                   Quote(dir_->path() / "truth_augmented"), " --image_list_path ",
-                   Quote(dir_->path() / "frames.txt"), " --output_path ",
-                   Quote(dir_->path() / "truth_registered")));
+    truth_chain_ok_ = truth_reference_ok_ &&
+                      Run(test::RegistrationChainCommand(
+                          ChainPaths(dir_->path() / "truth_reference", "truth_")));
+  }
+
+  // The chain on the labelled anchors with REFERENCE, into PREFIX + augmented
+  // and PREFIX + registered of the suite's folder.
+  static test::RegistrationChainPaths ChainPaths(const fs::path& reference,
+                                                 const std::string& prefix) {
+    test::RegistrationChainPaths paths;
+    paths.bin = CommandPath("sequential_register").parent_path();
+    paths.database = Data() / "database.db";
+    paths.reference = reference;
+    paths.anchor_list = dir_->path() / "anchors.txt";
+    paths.place_image_list = dir_->path() / "place_images.txt";
+    paths.image_list = dir_->path() / "frames.txt";
+    paths.augmented = dir_->path() / (prefix + "augmented");
+    paths.registered = dir_->path() / (prefix + "registered");
+    return paths;
   }
 
   // The reference images at their true poses (database ids and cameras, the
@@ -329,18 +322,10 @@ TEST_F(RegistrationChain, DetectedAnchorsStartTheChain) {
   for (const std::string& name : anchors) num_right += labelled.count(name);
   EXPECT_GE(num_right, 7u);
 
-  ASSERT_TRUE(Run(StrCat(Quote(CommandPath("anchor_register")), " --database_path ",
-                         Quote(Data() / "database.db"), " --reference_path ",
-                         Quote(Data() / "reference"), " --anchor_list_path ",
-                         Quote(dir / "anchors" / "anchors.txt"), " --place_image_list_path ",
-                         Quote(dir / "place_images.txt"), " --output_path ",
-                         Quote(dir / "augmented"))))
-      << *log_;
-  ASSERT_TRUE(Run(StrCat(Quote(CommandPath("sequential_register")), " --database_path ",
-                         Quote(Data() / "database.db"), " --input_path ", Quote(dir / "augmented"),
-                         " --image_list_path ", Quote(dir_->path() / "frames.txt"),
-                         " --output_path ", Quote(dir / "registered"))))
-      << *log_;
+  test::RegistrationChainPaths paths = ChainPaths(Data() / "reference", "detected/");
+  paths.anchor_list = dir / "anchors" / "anchors.txt";
+  paths.place_image_list = dir / "place_images.txt";
+  ASSERT_TRUE(Run(test::RegistrationChainCommand(paths))) << *log_;
   const std::vector<double> errors =
       PositionErrors(ReadReconstruction(dir / "registered"),
                      ReadReconstruction(Data() / "ground_truth"), "query/");

@@ -131,6 +131,18 @@ size_t WriteQueryFrameList(const fs::path& data, const fs::path& list_path) {
   return names.size();
 }
 
+std::string RegistrationChainCommand(const RegistrationChainPaths& paths) {
+  const auto quote = [](const fs::path& path) { return ShellQuote(path.string()); };
+  return StrCat(quote(paths.bin / "anchor_register"), " --database_path ", quote(paths.database),
+                " --reference_path ", quote(paths.reference), " --anchor_list_path ",
+                quote(paths.anchor_list), " --place_image_list_path ",
+                quote(paths.place_image_list), " --output_path ", quote(paths.augmented), " && ",
+                quote(paths.bin / "sequential_register"), " --database_path ",
+                quote(paths.database), " --input_path ", quote(paths.augmented),
+                " --image_list_path ", quote(paths.image_list), " --output_path ",
+                quote(paths.registered));
+}
+
 bool BuildSmallColmapReference(const fs::path& data, const fs::path& dir, int max_num_features,
                                std::string* log) {
   const auto run = [log](const std::string& command) {

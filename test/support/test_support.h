@@ -75,6 +75,22 @@ size_t WriteQueryFrameList(const std::filesystem::path& data, const std::filesys
 bool BuildSmallColmapReference(const std::filesystem::path& data, const std::filesystem::path& dir,
                                int max_num_features, std::string* log);
 
+// Inputs and outputs of our registration chain on a dataset.
+struct RegistrationChainPaths {
+  std::filesystem::path bin;              // folder of the commands
+  std::filesystem::path database;
+  std::filesystem::path reference;
+  std::filesystem::path anchor_list;
+  std::filesystem::path place_image_list;
+  std::filesystem::path image_list;       // the frames to register
+  std::filesystem::path augmented;        // anchor_register's output
+  std::filesystem::path registered;       // sequential_register's output
+};
+
+// One shell command: BIN/anchor_register, then (if it succeeds)
+// BIN/sequential_register on its output.
+std::string RegistrationChainCommand(const RegistrationChainPaths& paths);
+
 // Quotes a path for /bin/sh.
 std::string ShellQuote(const std::string& text);
 
