@@ -40,6 +40,16 @@ size_t CorrespondenceCollector::AddMatches(const Reconstruction& reconstruction,
   return num_added;
 }
 
+size_t CountKeypoints(const std::vector<Correspondence2D3D>& correspondences) {
+  size_t num_keypoints = 0;
+  for (size_t i = 0; i < correspondences.size(); ++i) {
+    if (i == 0 || correspondences[i].point2D_idx != correspondences[i - 1].point2D_idx) {
+      ++num_keypoints;
+    }
+  }
+  return num_keypoints;
+}
+
 std::vector<Correspondence2D3D> CorrespondenceCollector::Resolve(
     size_t max_per_keypoint) const {
   std::vector<Correspondence2D3D> correspondences;

@@ -24,6 +24,10 @@ struct Correspondence2D3D {
   bool from_reference_image = false;
 };
 
+// Number of distinct keypoints among correspondences sorted by keypoint
+// index (as CorrespondenceCollector::Resolve returns them).
+size_t CountKeypoints(const std::vector<Correspondence2D3D>& correspondences);
+
 // Accumulates votes (keypoint, 3D point) and resolves them per keypoint.
 class CorrespondenceCollector {
  public:

@@ -213,14 +213,7 @@ SequentialRegistrar::Attempt SequentialRegistrar::EstimatePose(size_t index, Mod
       // no pose over all of them has many times its inliers. A wrong copy of
       // a repeated part rarely has; a jump in a photo series has 70 times
       // (Herz-Jesus-P25).
-      size_t num_keypoints = 0;
-      for (size_t i = 0; i < attempt.correspondences.size(); ++i) {
-        num_keypoints += i == 0 || attempt.correspondences[i].point2D_idx !=
-                                       attempt.correspondences[i - 1].point2D_idx
-                             ? 1
-                             : 0;
-      }
-      if (estimate->num_inliers * 2 < num_keypoints) {
+      if (estimate->num_inliers * 2 < CountKeypoints(attempt.correspondences)) {
         const std::optional<FramePoseEstimate> overall =
             EstimateFramePose(camera, points2D, points3D, pose_options);
         if (overall && static_cast<double>(estimate->num_inliers) <

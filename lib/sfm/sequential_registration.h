@@ -63,8 +63,8 @@ struct SequentialRegistrationOptions {
   double prior_gate_radius_px = 60.0;
   // A prior-gated pose with inliers for under half of the keypoints with
   // correspondences is kept only if it has at least this share of the
-  // inliers of the best pose over all correspondences (that pose replaces it if plausible; else the frame
-  // fails this attempt).
+  // inliers of the best pose over all correspondences (that pose replaces it
+  // if plausible; else the frame fails this attempt).
   double min_gated_inlier_share = 0.25;
   // A pose with at least this many inliers among the reference's points
   // (not those anchor_register triangulated) is refined on those alone, as a single image would be, and stays constant in the bundle
