@@ -10,6 +10,7 @@ packages=(
   libgoogle-glog-dev libgflags-dev libgtest-dev libpng-dev
   libnanoflann-dev libcairo2-dev libtorch-dev
   clang-14 libclang-rt-14-dev  # sanitizer and libFuzzer builds (.ci/run, scripts/fuzz.sh)
+  clang-format-14  # scripts/format.sh (checked by .ci/run)
 )
 
 missing=()

@@ -1,12 +1,12 @@
 #include "anchors/anchor_detector.h"
 
+#include <unistd.h>
 #include <algorithm>
 #include <cmath>
 #include <map>
 #include <numeric>
 #include <random>
 #include <system_error>
-#include <unistd.h>
 
 #include <ATen/Parallel.h>
 #include <torch/nn/modules/batchnorm.h>
@@ -28,7 +28,8 @@ constexpr int kScoreBatchSize = 64;
 
 std::map<std::string, std::vector<int64_t>> TensorShapes(torch::nn::Module& module) {
   std::map<std::string, std::vector<int64_t>> shapes;
-  for (const auto& item : module.named_parameters()) shapes[item.key()] = item.value().sizes().vec();
+  for (const auto& item : module.named_parameters())
+    shapes[item.key()] = item.value().sizes().vec();
   for (const auto& item : module.named_buffers()) shapes[item.key()] = item.value().sizes().vec();
   return shapes;
 }
@@ -43,18 +44,17 @@ bool AnchorDetectorOptions::Check() const {
          max_contrast < 1.0 && max_shift_fraction >= 0.0 && max_shift_fraction < 0.5 &&
          max_zoom >= 0.0 && max_zoom <= 3.0 && max_rotation_deg >= 0.0 &&
          max_rotation_deg <= 180.0 && unlabelled_per_batch >= 0 && unlabelled_prior >= 0.0 &&
-         unlabelled_prior < 1.0 && temporal_support_radius >= 0 &&
-         num_threads >= 0 && num_anchors >= 1 &&
-         (adapt_batch_norm_frames == 0 ||
-          adapt_batch_norm_frames >= kMinBatchNormAdaptationFrames);
+         unlabelled_prior < 1.0 && temporal_support_radius >= 0 && num_threads >= 0 &&
+         num_anchors >= 1 &&
+         (adapt_batch_norm_frames == 0 || adapt_batch_norm_frames >= kMinBatchNormAdaptationFrames);
 }
 
 void SetTorchThreads(int num_threads) { at::set_num_threads(EffectiveNumThreads(num_threads)); }
 
 torch::Tensor MakeInputBatch(const AnchorDetector::Impl& impl, const std::vector<GreyImage>& images,
                              const std::vector<size_t>& indices) {
-  const int64_t count = indices.empty() ? static_cast<int64_t>(images.size())
-                                        : static_cast<int64_t>(indices.size());
+  const int64_t count =
+      indices.empty() ? static_cast<int64_t>(images.size()) : static_cast<int64_t>(indices.size());
   const int64_t num_pixels = static_cast<int64_t>(impl.input_width) * impl.input_height;
   torch::Tensor batch = torch::empty({count, 1, impl.input_height, impl.input_width});
   float* data = batch.data_ptr<float>();
@@ -83,8 +83,7 @@ std::vector<float> ScoreImages(AnchorDetector::Impl& impl, const std::vector<Gre
     for (size_t i = begin; i < std::min(images.size(), begin + batch_size); ++i) {
       indices.push_back(i);
     }
-    const torch::Tensor output =
-        impl.network->forward(MakeInputBatch(impl, images, indices));
+    const torch::Tensor output = impl.network->forward(MakeInputBatch(impl, images, indices));
     const torch::Tensor values = output.contiguous();
     const float* data = values.data_ptr<float>();
     scores.insert(scores.end(), data, data + values.numel());
@@ -161,8 +160,8 @@ int64_t AnchorDetector::NumParameters() const {
 void AnchorDetector::Save(const fs::path& path) const {
   torch::serialize::OutputArchive archive;
   archive.write(kFormatKey, c10::IValue(std::string(kFormatName)));
-  archive.write("input_size", torch::tensor({int64_t{impl_->input_width},
-                                             int64_t{impl_->input_height}}));
+  archive.write("input_size",
+                torch::tensor({int64_t{impl_->input_width}, int64_t{impl_->input_height}}));
   archive.write("normalization", torch::tensor({impl_->mean, impl_->stddev}));
   torch::serialize::OutputArchive network_archive;
   impl_->network->save(network_archive);
@@ -197,8 +196,8 @@ AnchorDetector AnchorDetector::Load(const fs::path& path) {
     c10::IValue format;
     if (!archive.try_read(kFormatKey, format) || !format.isString() ||
         format.toStringRef() != kFormatName) {
-      ThrowError("anchor model ", path.string(), ": not an anchor_detect model (no '",
-                 kFormatName, "' tag)");
+      ThrowError("anchor model ", path.string(), ": not an anchor_detect model (no '", kFormatName,
+                 "' tag)");
     }
     torch::Tensor input_size;
     torch::Tensor normalization;

@@ -37,9 +37,9 @@ BasicBlockImpl::BasicBlockImpl(int64_t in_channels, int64_t out_channels, int64_
   conv2_ = register_module("conv2", Conv(out_channels, out_channels, 3, 1));
   bn2_ = register_module("bn2", torch::nn::BatchNorm2d(out_channels));
   if (stride != 1 || in_channels != out_channels) {
-    downsample_ = register_module(
-        "downsample", torch::nn::Sequential(Conv(in_channels, out_channels, 1, stride),
-                                            torch::nn::BatchNorm2d(out_channels)));
+    downsample_ = register_module("downsample",
+                                  torch::nn::Sequential(Conv(in_channels, out_channels, 1, stride),
+                                                        torch::nn::BatchNorm2d(out_channels)));
   }
 }
 
@@ -55,10 +55,10 @@ AnchorNetworkImpl::AnchorNetworkImpl() {
   bn1_ = register_module("bn1", torch::nn::BatchNorm2d(64));
   max_pool_ = register_module(
       "max_pool", torch::nn::MaxPool2d(torch::nn::MaxPool2dOptions(3).stride(2).padding(1)));
-  layer1_ = register_module("layer1", torch::nn::Sequential(BasicBlock(64, 64, 1),
-                                                            BasicBlock(64, 64, 1)));
-  layer2_ = register_module("layer2", torch::nn::Sequential(BasicBlock(64, 128, 2),
-                                                            BasicBlock(128, 128, 1)));
+  layer1_ = register_module("layer1",
+                            torch::nn::Sequential(BasicBlock(64, 64, 1), BasicBlock(64, 64, 1)));
+  layer2_ = register_module("layer2",
+                            torch::nn::Sequential(BasicBlock(64, 128, 2), BasicBlock(128, 128, 1)));
   fc_ = register_module("fc", torch::nn::Linear(128, 1));
   InitializeWeights(*this);
 }

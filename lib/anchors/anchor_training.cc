@@ -78,7 +78,8 @@ constexpr size_t kMaxRecalibrationFrames = 64;
 void RecalibrateBatchNorm(AnchorDetector::Impl& impl, const std::vector<GreyImage>& images,
                           const std::vector<size_t>& anchors, const std::vector<size_t>& others,
                           int batch_size) {
-  const size_t per_class = std::min(kMaxRecalibrationFrames, std::max(anchors.size(), others.size()));
+  const size_t per_class =
+      std::min(kMaxRecalibrationFrames, std::max(anchors.size(), others.size()));
   const size_t half = std::max(1, batch_size / 2);
   std::vector<std::vector<size_t>> batches;
   for (size_t begin = 0; begin < per_class; begin += half) {
@@ -98,7 +99,8 @@ void AccumulateAverage(torch::nn::Module& module, std::vector<torch::Tensor>* av
   const std::vector<torch::Tensor> parameters = module.parameters();
   ++*count;
   if (average->empty()) {
-    for (const torch::Tensor& parameter : parameters) average->push_back(parameter.detach().clone());
+    for (const torch::Tensor& parameter : parameters)
+      average->push_back(parameter.detach().clone());
     return;
   }
   for (size_t i = 0; i < parameters.size(); ++i) {
@@ -176,11 +178,13 @@ AnchorTrainingReport AnchorDetector::Train(const std::vector<GreyImage>& images,
 
   std::vector<size_t> anchors, others;
   for (size_t i = 0; i < images.size(); ++i) (is_anchor[i] ? anchors : others).push_back(i);
-  const std::vector<size_t> validation_anchors = SplitOff(options.validation_fraction, &rng, &anchors);
-  const std::vector<size_t> validation_others = SplitOff(options.validation_fraction, &rng, &others);
+  const std::vector<size_t> validation_anchors =
+      SplitOff(options.validation_fraction, &rng, &anchors);
+  const std::vector<size_t> validation_others =
+      SplitOff(options.validation_fraction, &rng, &others);
   if (anchors.empty() || others.empty()) {
-    ThrowError("anchor detector training needs labelled frames of both kinds; got ",
-               anchors.size(), " anchor and ", others.size(), " other training frames");
+    ThrowError("anchor detector training needs labelled frames of both kinds; got ", anchors.size(),
+               " anchor and ", others.size(), " other training frames");
   }
   AnchorTrainingReport report;
   report.num_train_anchors = static_cast<int>(anchors.size());
@@ -200,8 +204,8 @@ AnchorTrainingReport AnchorDetector::Train(const std::vector<GreyImage>& images,
     }
   }
   impl_->mean = static_cast<float>(sum / count);
-  impl_->stddev = static_cast<float>(
-      std::max(1e-3, std::sqrt(std::max(0.0, sum_squares / count - (sum / count) * (sum / count)))));
+  impl_->stddev = static_cast<float>(std::max(
+      1e-3, std::sqrt(std::max(0.0, sum_squares / count - (sum / count) * (sum / count)))));
 
   std::vector<GreyImage> validation_images;
   std::vector<bool> validation_labels;
@@ -246,8 +250,8 @@ AnchorTrainingReport AnchorDetector::Train(const std::vector<GreyImage>& images,
   // learning_rate along a cosine (to averaging_learning_rate, or to 0).
   const int num_averaged =
       options.average_fraction > 0.0
-          ? std::clamp(static_cast<int>(std::lround(options.average_fraction * options.epochs)),
-                       1, options.epochs)
+          ? std::clamp(static_cast<int>(std::lround(options.average_fraction * options.epochs)), 1,
+                       options.epochs)
           : 0;
   const int first_averaged = options.epochs - num_averaged + 1;
   const double final_rate = num_averaged > 0 ? options.averaging_learning_rate : 0.0;
@@ -316,8 +320,8 @@ AnchorTrainingReport AnchorDetector::Train(const std::vector<GreyImage>& images,
             torch::relu(options.margin + scores.slice(0, options.batch_size)).mean();
         const torch::Tensor anchors_as_others =
             torch::relu(options.margin + scores.slice(0, 0, anchors_per_batch)).mean();
-        loss = loss + torch::relu(unlabelled_as_others -
-                                  options.unlabelled_prior * anchors_as_others);
+        loss =
+            loss + torch::relu(unlabelled_as_others - options.unlabelled_prior * anchors_as_others);
       }
       optimizer.zero_grad();
       loss.backward();
@@ -348,8 +352,10 @@ AnchorTrainingReport AnchorDetector::Train(const std::vector<GreyImage>& images,
       best_precision = precision;
       best_loss = loss;
       report.best_epoch = epoch;
-      if (epoch < options.epochs) best_state = CloneState(network);
-      else best_state.clear();  // the current weights are the best
+      if (epoch < options.epochs)
+        best_state = CloneState(network);
+      else
+        best_state.clear();  // the current weights are the best
     }
     if (on_epoch) on_epoch(epoch_report);
   }

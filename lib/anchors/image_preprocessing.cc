@@ -211,7 +211,8 @@ GreyImage Augment(const GreyImage& image, const Augmentation& augmentation) {
       sum += shifted.At(c, r);
     }
   }
-  const float mean = shifted.pixels.empty() ? 0.0f : static_cast<float>(sum / shifted.pixels.size());
+  const float mean =
+      shifted.pixels.empty() ? 0.0f : static_cast<float>(sum / shifted.pixels.size());
   for (float& value : shifted.pixels) {
     value = std::clamp(mean + augmentation.contrast * (value - mean) + augmentation.brightness,
                        0.0f, 1.0f);

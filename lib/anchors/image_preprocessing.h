@@ -23,9 +23,7 @@ struct GreyImage {
   GreyImage(int width, int height)
       : width(width), height(height), pixels(static_cast<size_t>(width) * height, 0.0f) {}
   float& At(int column, int row) { return pixels[static_cast<size_t>(row) * width + column]; }
-  float At(int column, int row) const {
-    return pixels[static_cast<size_t>(row) * width + column];
-  }
+  float At(int column, int row) const { return pixels[static_cast<size_t>(row) * width + column]; }
 };
 
 // Grey levels / 255 of an 8-bit bitmap; RGB is weighted 0.299, 0.587, 0.114.
@@ -53,12 +51,12 @@ std::vector<GreyImage> LoadNetworkInputs(const std::filesystem::path& image_path
 
 // One random photometric and geometric change of a training image.
 struct Augmentation {
-  float brightness = 0.0f;  // added to every grey level
-  float contrast = 1.0f;    // scales deviations from the image mean
-  int shift_x = 0;          // content moves right by this many pixels
-  int shift_y = 0;          // content moves down by this many pixels
-  bool flip_x = false;      // mirror left-right (before the shift)
-  bool flip_y = false;      // mirror top-bottom (before the shift)
+  float brightness = 0.0f;    // added to every grey level
+  float contrast = 1.0f;      // scales deviations from the image mean
+  int shift_x = 0;            // content moves right by this many pixels
+  int shift_y = 0;            // content moves down by this many pixels
+  bool flip_x = false;        // mirror left-right (before the shift)
+  bool flip_y = false;        // mirror top-bottom (before the shift)
   float zoom = 1.0f;          // magnification about the image centre (after mirroring)
   float rotation_deg = 0.0f;  // content turns clockwise on screen by this (with the zoom)
 };

@@ -21,8 +21,8 @@ constexpr double kBehindCameraCost = 1.0;
 // Sum of squared normalized reprojection errors, points behind the camera
 // counting kBehindCameraCost.
 double ReprojectionCost(const std::vector<Eigen::Vector2d>& points2D,
-                        const std::vector<Eigen::Vector3d>& points3D,
-                        const Eigen::Matrix3d& R, const Eigen::Vector3d& t) {
+                        const std::vector<Eigen::Vector3d>& points3D, const Eigen::Matrix3d& R,
+                        const Eigen::Vector3d& t) {
   double cost = 0.0;
   for (size_t i = 0; i < points2D.size(); ++i) {
     const Eigen::Vector3d p = R * points3D[i] + t;
@@ -39,9 +39,7 @@ double ReprojectionCost(const std::vector<Eigen::Vector2d>& points2D,
 Eigen::Quaterniond QuaternionExp(const Eigen::Vector3d& omega) {
   const double angle = omega.norm();
   if (angle < 1e-12) {
-    return Eigen::Quaterniond(1.0, 0.5 * omega.x(), 0.5 * omega.y(),
-                              0.5 * omega.z())
-        .normalized();
+    return Eigen::Quaterniond(1.0, 0.5 * omega.x(), 0.5 * omega.y(), 0.5 * omega.z()).normalized();
   }
   return Eigen::Quaterniond(Eigen::AngleAxisd(angle, omega / angle));
 }
@@ -75,16 +73,14 @@ void AbsolutePoseEstimator::Estimate(const std::vector<X_t>& points2D,
   CHECK_EQ(points2D.size(), 3u);
   CHECK_EQ(points3D.size(), 3u);
   const std::array<Eigen::Vector3d, 3> bearings = {
-      points2D[0].homogeneous(), points2D[1].homogeneous(),
-      points2D[2].homogeneous()};
-  const std::array<Eigen::Vector3d, 3> points = {points3D[0], points3D[1],
-                                                 points3D[2]};
+      points2D[0].homogeneous(), points2D[1].homogeneous(), points2D[2].homogeneous()};
+  const std::array<Eigen::Vector3d, 3> points = {points3D[0], points3D[1], points3D[2]};
   P3P(bearings, points, cam_from_world);
 }
 
-void AbsolutePoseRefinementEstimator::Estimate(
-    const std::vector<X_t>& points2D, const std::vector<Y_t>& points3D,
-    std::vector<M_t>* cam_from_world) {
+void AbsolutePoseRefinementEstimator::Estimate(const std::vector<X_t>& points2D,
+                                               const std::vector<Y_t>& points3D,
+                                               std::vector<M_t>* cam_from_world) {
   cam_from_world->clear();
   const size_t num_points = points2D.size();
   CHECK_EQ(num_points, points3D.size());
@@ -120,8 +116,7 @@ void AbsolutePoseRefinementEstimator::Estimate(
     rows.block<1, 4>(1, 8) = -x.y() * X.transpose();
     AtA.noalias() += rows.transpose() * rows;
   }
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 12, 12>> solver(
-      AtA);
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 12, 12>> solver(AtA);
   if (solver.info() != Eigen::Success) return;
   const Eigen::Matrix<double, 12, 1> p = solver.eigenvectors().col(0);
   Eigen::Matrix<double, 3, 4> P_normalized;
@@ -139,8 +134,8 @@ void AbsolutePoseRefinementEstimator::Estimate(
   if (P.leftCols<3>().determinant() < 0.0) P = -P;
 
   // Nearest rotation to the left 3x3 block (up to its scale).
-  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(
-      P.leftCols<3>(), Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(P.leftCols<3>(),
+                                              Eigen::ComputeFullU | Eigen::ComputeFullV);
   const double scale = svd.singularValues().mean();
   if (!(scale > 0.0)) return;
   const Eigen::Matrix3d R = svd.matrixU() * svd.matrixV().transpose();
@@ -198,14 +193,12 @@ bool AbsolutePoseRefinementEstimator::Refine(const std::vector<X_t>& points2D,
       }
       const Eigen::Quaterniond delta = QuaternionExp(step.head<3>());
       const Eigen::Quaterniond new_rotation = (delta * rotation).normalized();
-      const Eigen::Vector3d new_translation =
-          delta * translation + step.tail<3>();
+      const Eigen::Vector3d new_translation = delta * translation + step.tail<3>();
       const Eigen::Matrix3d new_R = new_rotation.toRotationMatrix();
-      const double new_cost =
-          ReprojectionCost(points2D, points3D, new_R, new_translation);
+      const double new_cost = ReprojectionCost(points2D, points3D, new_R, new_translation);
       if (new_cost < cost) {
-        const bool converged = cost - new_cost <= 1e-14 * cost ||
-                               step.norm() <= 1e-12 * (1.0 + translation.norm());
+        const bool converged =
+            cost - new_cost <= 1e-14 * cost || step.norm() <= 1e-12 * (1.0 + translation.norm());
         rotation = new_rotation;
         translation = new_translation;
         R = new_R;
@@ -229,27 +222,24 @@ bool AbsolutePoseEstimationOptions::Check() const {
 
 std::optional<AbsolutePoseResult> EstimateAbsolutePose(
     const AbsolutePoseEstimationOptions& options, const Camera& camera,
-    const std::vector<Eigen::Vector2d>& points2D,
-    const std::vector<Eigen::Vector3d>& points3D) {
+    const std::vector<Eigen::Vector2d>& points2D, const std::vector<Eigen::Vector3d>& points3D) {
   if (points2D.size() != points3D.size()) {
-    ThrowError("EstimateAbsolutePose: ", points2D.size(), " points2D but ",
-               points3D.size(), " points3D");
+    ThrowError("EstimateAbsolutePose: ", points2D.size(), " points2D but ", points3D.size(),
+               " points3D");
   }
   if (!options.Check()) {
-    ThrowError("EstimateAbsolutePose: invalid AbsolutePoseEstimationOptions "
-               "(max_error=",
-               options.ransac_options.max_error,
-               " px, min_num_inliers=", options.min_num_inliers, ")");
+    ThrowError(
+        "EstimateAbsolutePose: invalid AbsolutePoseEstimationOptions "
+        "(max_error=",
+        options.ransac_options.max_error, " px, min_num_inliers=", options.min_num_inliers, ")");
   }
   std::vector<Eigen::Vector2d> points2D_normalized(points2D.size());
   for (size_t i = 0; i < points2D.size(); ++i) {
     points2D_normalized[i] = camera.CamFromImg(points2D[i]);
   }
   RANSACOptions ransac_options = options.ransac_options;
-  ransac_options.max_error =
-      camera.CamFromImgThreshold(options.ransac_options.max_error);
-  LORANSAC<AbsolutePoseEstimator, AbsolutePoseRefinementEstimator> ransac(
-      ransac_options);
+  ransac_options.max_error = camera.CamFromImgThreshold(options.ransac_options.max_error);
+  LORANSAC<AbsolutePoseEstimator, AbsolutePoseRefinementEstimator> ransac(ransac_options);
   auto report = ransac.Estimate(points2D_normalized, points3D);
   if (!report.success || report.support.num_inliers < options.min_num_inliers) {
     return std::nullopt;

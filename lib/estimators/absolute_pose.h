@@ -30,17 +30,13 @@ struct AbsolutePoseEstimator {
   using Y_t = Eigen::Vector3d;  // World point.
   using M_t = Rigid3d;          // cam_from_world.
 
-  static void Estimate(const std::vector<X_t>& points2D,
-                       const std::vector<Y_t>& points3D,
+  static void Estimate(const std::vector<X_t>& points2D, const std::vector<Y_t>& points3D,
                        std::vector<M_t>* cam_from_world);
 
   // Squared normalized-plane reprojection errors.
-  static void Residuals(const std::vector<X_t>& points2D,
-                        const std::vector<Y_t>& points3D,
-                        const M_t& cam_from_world,
-                        std::vector<double>* residuals) {
-    ComputeSquaredNormalizedReprojectionErrors(points2D, points3D,
-                                               cam_from_world, residuals);
+  static void Residuals(const std::vector<X_t>& points2D, const std::vector<Y_t>& points3D,
+                        const M_t& cam_from_world, std::vector<double>* residuals) {
+    ComputeSquaredNormalizedReprojectionErrors(points2D, points3D, cam_from_world, residuals);
   }
 };
 
@@ -54,21 +50,17 @@ struct AbsolutePoseRefinementEstimator {
   using Y_t = Eigen::Vector3d;
   using M_t = Rigid3d;
 
-  static void Estimate(const std::vector<X_t>& points2D,
-                       const std::vector<Y_t>& points3D,
+  static void Estimate(const std::vector<X_t>& points2D, const std::vector<Y_t>& points3D,
                        std::vector<M_t>* cam_from_world);
 
   // Returns false (leaving *cam_from_world) for fewer than 3 pairs or a
   // degenerate system; otherwise true with a pose no worse than the input.
-  static bool Refine(const std::vector<X_t>& points2D,
-                     const std::vector<Y_t>& points3D, M_t* cam_from_world);
+  static bool Refine(const std::vector<X_t>& points2D, const std::vector<Y_t>& points3D,
+                     M_t* cam_from_world);
 
-  static void Residuals(const std::vector<X_t>& points2D,
-                        const std::vector<Y_t>& points3D,
-                        const M_t& cam_from_world,
-                        std::vector<double>* residuals) {
-    ComputeSquaredNormalizedReprojectionErrors(points2D, points3D,
-                                               cam_from_world, residuals);
+  static void Residuals(const std::vector<X_t>& points2D, const std::vector<Y_t>& points3D,
+                        const M_t& cam_from_world, std::vector<double>* residuals) {
+    ComputeSquaredNormalizedReprojectionErrors(points2D, points3D, cam_from_world, residuals);
   }
 };
 
@@ -107,7 +99,6 @@ struct AbsolutePoseResult {
 //         options.min_num_inliers inliers.
 std::optional<AbsolutePoseResult> EstimateAbsolutePose(
     const AbsolutePoseEstimationOptions& options, const Camera& camera,
-    const std::vector<Eigen::Vector2d>& points2D,
-    const std::vector<Eigen::Vector3d>& points3D);
+    const std::vector<Eigen::Vector2d>& points2D, const std::vector<Eigen::Vector3d>& points3D);
 
 }  // namespace anchorloc

@@ -15,20 +15,16 @@
 namespace anchorloc {
 namespace {
 
-std::unique_ptr<ceres::LossFunction> CreateLossFunction(
-    const BundleAdjustmentOptions& options) {
+std::unique_ptr<ceres::LossFunction> CreateLossFunction(const BundleAdjustmentOptions& options) {
   using Type = BundleAdjustmentOptions::LossFunctionType;
   switch (options.loss_function_type) {
     case Type::kTrivial:
       // Ceres treats a null loss as the squared loss, without the per-residual
       // virtual call.
       return nullptr;
-    case Type::kSoftL1:
-      return std::make_unique<ceres::SoftLOneLoss>(options.loss_function_scale);
-    case Type::kCauchy:
-      return std::make_unique<ceres::CauchyLoss>(options.loss_function_scale);
-    case Type::kHuber:
-      return std::make_unique<ceres::HuberLoss>(options.loss_function_scale);
+    case Type::kSoftL1: return std::make_unique<ceres::SoftLOneLoss>(options.loss_function_scale);
+    case Type::kCauchy: return std::make_unique<ceres::CauchyLoss>(options.loss_function_scale);
+    case Type::kHuber: return std::make_unique<ceres::HuberLoss>(options.loss_function_scale);
   }
   LOG(FATAL) << "unknown loss function type";
   return nullptr;
@@ -36,8 +32,7 @@ std::unique_ptr<ceres::LossFunction> CreateLossFunction(
 
 // Indices of the camera parameters that options keep fixed for a variable
 // camera, sorted and unique.
-std::vector<int> FixedParamIndices(const Camera& camera,
-                                   const BundleAdjustmentOptions& options) {
+std::vector<int> FixedParamIndices(const Camera& camera, const BundleAdjustmentOptions& options) {
   std::vector<int> fixed;
   auto append = [&fixed](const std::vector<size_t>& indices) {
     for (const size_t index : indices) fixed.push_back(static_cast<int>(index));
@@ -56,9 +51,8 @@ void ValidateCamera(const Camera& camera) {
     ThrowUnsupportedCameraModel(model_id);
   }
   if (!camera.HasValidParams()) {
-    ThrowError("BundleAdjuster: camera ", camera.camera_id, " (",
-               CameraModelName(camera.model_id), ") has ",
-               camera.params.size(), " parameters; the model needs ",
+    ThrowError("BundleAdjuster: camera ", camera.camera_id, " (", CameraModelName(camera.model_id),
+               ") has ", camera.params.size(), " parameters; the model needs ",
                CameraModelNumParams(camera.model_id));
   }
 }
@@ -70,8 +64,7 @@ double RmsReprojectionError(ceres::Problem* problem) {
   evaluate_options.num_threads = 1;
   std::vector<double> residuals;
   double cost = 0.0;
-  if (!problem->Evaluate(evaluate_options, &cost, &residuals, nullptr,
-                         nullptr) ||
+  if (!problem->Evaluate(evaluate_options, &cost, &residuals, nullptr, nullptr) ||
       residuals.empty()) {
     return std::numeric_limits<double>::quiet_NaN();
   }
@@ -80,18 +73,14 @@ double RmsReprojectionError(ceres::Problem* problem) {
   return std::sqrt(sum / (residuals.size() / 2));
 }
 
-BundleAdjustmentSummary::Termination ConvertTermination(
-    ceres::TerminationType type) {
+BundleAdjustmentSummary::Termination ConvertTermination(ceres::TerminationType type) {
   using Termination = BundleAdjustmentSummary::Termination;
   switch (type) {
     case ceres::CONVERGENCE:
-    case ceres::USER_SUCCESS:
-      return Termination::kConvergence;
-    case ceres::NO_CONVERGENCE:
-      return Termination::kNoConvergence;
+    case ceres::USER_SUCCESS: return Termination::kConvergence;
+    case ceres::NO_CONVERGENCE: return Termination::kNoConvergence;
     case ceres::FAILURE:
-    case ceres::USER_FAILURE:
-      return Termination::kFailure;
+    case ceres::USER_FAILURE: return Termination::kFailure;
   }
   return Termination::kFailure;
 }
@@ -99,14 +88,10 @@ BundleAdjustmentSummary::Termination ConvertTermination(
 const char* TerminationName(BundleAdjustmentSummary::Termination termination) {
   using Termination = BundleAdjustmentSummary::Termination;
   switch (termination) {
-    case Termination::kNotSolved:
-      return "not solved";
-    case Termination::kConvergence:
-      return "convergence";
-    case Termination::kNoConvergence:
-      return "no convergence";
-    case Termination::kFailure:
-      return "failure";
+    case Termination::kNotSolved: return "not solved";
+    case Termination::kConvergence: return "convergence";
+    case Termination::kNoConvergence: return "no convergence";
+    case Termination::kFailure: return "failure";
   }
   return "unknown";
 }
@@ -115,19 +100,16 @@ const char* TerminationName(BundleAdjustmentSummary::Termination termination) {
 
 bool BundleAdjustmentOptions::Check() const {
   return loss_function_scale > 0.0 && max_num_images_dense_schur >= 0 &&
-         max_num_images_sparse_schur >= max_num_images_dense_schur &&
-         max_num_iterations >= 1 && max_linear_solver_iterations >= 1 &&
-         function_tolerance >= 0.0 && gradient_tolerance >= 0.0 &&
-         parameter_tolerance >= 0.0 &&
+         max_num_images_sparse_schur >= max_num_images_dense_schur && max_num_iterations >= 1 &&
+         max_linear_solver_iterations >= 1 && function_tolerance >= 0.0 &&
+         gradient_tolerance >= 0.0 && parameter_tolerance >= 0.0 &&
          min_num_residuals_for_multi_threading >= 0;
 }
 
 // ---------------------------------------------------------------------------
 // BundleAdjustmentConfig
 
-void BundleAdjustmentConfig::AddImage(image_t image_id) {
-  image_ids_.insert(image_id);
-}
+void BundleAdjustmentConfig::AddImage(image_t image_id) { image_ids_.insert(image_id); }
 
 bool BundleAdjustmentConfig::HasImage(image_t image_id) const {
   return image_ids_.count(image_id) > 0;
@@ -140,16 +122,16 @@ void BundleAdjustmentConfig::RemoveImage(image_t image_id) {
 
 void BundleAdjustmentConfig::SetConstantCamPose(image_t image_id) {
   if (!HasImage(image_id)) {
-    ThrowError("BundleAdjustmentConfig: SetConstantCamPose(", image_id,
-               ") before AddImage(", image_id, ")");
+    ThrowError("BundleAdjustmentConfig: SetConstantCamPose(", image_id, ") before AddImage(",
+               image_id, ")");
   }
   constant_poses_.insert(image_id);
 }
 
 void BundleAdjustmentConfig::SetVariableCamPose(image_t image_id) {
   if (!HasImage(image_id)) {
-    ThrowError("BundleAdjustmentConfig: SetVariableCamPose(", image_id,
-               ") before AddImage(", image_id, ")");
+    ThrowError("BundleAdjustmentConfig: SetVariableCamPose(", image_id, ") before AddImage(",
+               image_id, ")");
   }
   constant_poses_.erase(image_id);
 }
@@ -197,23 +179,19 @@ void BundleAdjustmentConfig::RemovePoint(point3D_t point3D_id) {
 // BundleAdjustmentSummary
 
 bool BundleAdjustmentSummary::IsUsable() const {
-  return (termination == Termination::kConvergence ||
-          termination == Termination::kNoConvergence) &&
+  return (termination == Termination::kConvergence || termination == Termination::kNoConvergence) &&
          num_residuals > 0 && std::isfinite(final_cost);
 }
 
 std::string BundleAdjustmentSummary::BriefReport() const {
-  return StrCat("bundle adjustment: ", TerminationName(termination), " after ",
-                num_iterations, " iterations (", solve_time_s, " s); ",
-                num_observations, " observations, ", num_parameter_blocks,
-                " parameter blocks (", num_constant_parameter_blocks,
-                " constant); variable poses/points/cameras ",
-                num_variable_poses, "/", num_variable_points, "/",
-                num_variable_cameras, ", constant points/cameras ",
-                num_constant_points, "/", num_constant_cameras,
-                "; RMS error ", initial_rms_error_px, " -> ",
-                final_rms_error_px, " px; cost ", initial_cost, " -> ",
-                final_cost, "; ", message);
+  return StrCat("bundle adjustment: ", TerminationName(termination), " after ", num_iterations,
+                " iterations (", solve_time_s, " s); ", num_observations, " observations, ",
+                num_parameter_blocks, " parameter blocks (", num_constant_parameter_blocks,
+                " constant); variable poses/points/cameras ", num_variable_poses, "/",
+                num_variable_points, "/", num_variable_cameras, ", constant points/cameras ",
+                num_constant_points, "/", num_constant_cameras, "; RMS error ",
+                initial_rms_error_px, " -> ", final_rms_error_px, " px; cost ", initial_cost,
+                " -> ", final_cost, "; ", message);
 }
 
 // ---------------------------------------------------------------------------
@@ -224,19 +202,15 @@ BundleAdjuster::BundleAdjuster(const BundleAdjustmentOptions& options,
     : options_(options), config_(config) {
   if (!options_.Check()) {
     ThrowError("BundleAdjustmentOptions: invalid values (loss_function_scale=",
-               options_.loss_function_scale,
-               ", max_num_iterations=", options_.max_num_iterations,
-               ", max_num_images_dense_schur=",
-               options_.max_num_images_dense_schur,
-               ", max_num_images_sparse_schur=",
-               options_.max_num_images_sparse_schur, ")");
+               options_.loss_function_scale, ", max_num_iterations=", options_.max_num_iterations,
+               ", max_num_images_dense_schur=", options_.max_num_images_dense_schur,
+               ", max_num_images_sparse_schur=", options_.max_num_images_sparse_schur, ")");
   }
 }
 
 BundleAdjuster::~BundleAdjuster() = default;
 
-bool BundleAdjuster::IsPointConstant(point3D_t point3D_id,
-                                     const Reconstruction& reconstruction) {
+bool BundleAdjuster::IsPointConstant(point3D_t point3D_id, const Reconstruction& reconstruction) {
   const auto cached = point_is_constant_.find(point3D_id);
   if (cached != point_is_constant_.end()) {
     return cached->second;
@@ -247,8 +221,7 @@ bool BundleAdjuster::IsPointConstant(point3D_t point3D_id,
   } else if (!config_.HasVariablePoint(point3D_id)) {
     // A point also seen by images outside the problem must stay where those
     // images see it, or the adjustment would silently break them.
-    for (const TrackElement& element :
-         reconstruction.GetPoint3D(point3D_id).track) {
+    for (const TrackElement& element : reconstruction.GetPoint3D(point3D_id).track) {
       if (!config_.HasImage(element.image_id)) {
         constant = true;
         break;
@@ -264,8 +237,7 @@ bool BundleAdjuster::IsIntrinsicsConstant(const Camera& camera) const {
          FixedParamIndices(camera, options_).size() == camera.params.size();
 }
 
-void BundleAdjuster::AddObservation(Image* image, bool constant_pose,
-                                    const Point2D& point2D,
+void BundleAdjuster::AddObservation(Image* image, bool constant_pose, const Point2D& point2D,
                                     Reconstruction* reconstruction) {
   const point3D_t point3D_id = point2D.point3D_id;
   const bool constant_point = IsPointConstant(point3D_id, *reconstruction);
@@ -278,28 +250,24 @@ void BundleAdjuster::AddObservation(Image* image, bool constant_pose,
   Point3D& point3D = reconstruction->GetPoint3D(point3D_id);
 
   if (constant_pose) {
-    problem_->AddResidualBlock(
-        CreateReprojectionErrorConstantPoseCostFunction(
-            camera.model_id, image->cam_from_world, point2D.xy),
-        loss_function_.get(), point3D.xyz.data(), camera.params.data());
+    problem_->AddResidualBlock(CreateReprojectionErrorConstantPoseCostFunction(
+                                   camera.model_id, image->cam_from_world, point2D.xy),
+                               loss_function_.get(), point3D.xyz.data(), camera.params.data());
   } else {
-    problem_->AddResidualBlock(
-        CreateReprojectionErrorCostFunction(camera.model_id, point2D.xy),
-        loss_function_.get(), image->cam_from_world.rotation.coeffs().data(),
-        image->cam_from_world.translation.data(), point3D.xyz.data(),
-        camera.params.data());
+    problem_->AddResidualBlock(CreateReprojectionErrorCostFunction(camera.model_id, point2D.xy),
+                               loss_function_.get(), image->cam_from_world.rotation.coeffs().data(),
+                               image->cam_from_world.translation.data(), point3D.xyz.data(),
+                               camera.params.data());
     variable_poses_in_problem_.insert(image->image_id);
   }
   ++num_observations_;
   cameras_in_problem_.insert(camera.camera_id);
-  (constant_point ? constant_points_in_problem_ : variable_points_in_problem_)
-      .insert(point3D_id);
+  (constant_point ? constant_points_in_problem_ : variable_points_in_problem_).insert(point3D_id);
 }
 
 void BundleAdjuster::ParameterizeProblem(Reconstruction* reconstruction) {
   for (const point3D_t point3D_id : constant_points_in_problem_) {
-    problem_->SetParameterBlockConstant(
-        reconstruction->GetPoint3D(point3D_id).xyz.data());
+    problem_->SetParameterBlockConstant(reconstruction->GetPoint3D(point3D_id).xyz.data());
   }
   for (const image_t image_id : variable_poses_in_problem_) {
     // Eigen stores coeffs() as (x, y, z, w); ceres::QuaternionManifold would
@@ -318,8 +286,7 @@ void BundleAdjuster::ParameterizeProblem(Reconstruction* reconstruction) {
     if (!fixed.empty()) {
       problem_->SetManifold(
           camera.params.data(),
-          new ceres::SubsetManifold(static_cast<int>(camera.params.size()),
-                                    fixed));
+          new ceres::SubsetManifold(static_cast<int>(camera.params.size()), fixed));
     }
   }
 }
@@ -356,8 +323,7 @@ BundleAdjustmentSummary BundleAdjuster::Solve(Reconstruction* reconstruction) {
   }
   // Observations of explicit points in images outside the config enter with
   // their poses fixed.
-  for (const auto* explicit_points :
-       {&config_.VariablePoints(), &config_.ConstantPoints()}) {
+  for (const auto* explicit_points : {&config_.VariablePoints(), &config_.ConstantPoints()}) {
     for (const point3D_t point3D_id : *explicit_points) {
       const Point3D& point3D = reconstruction->GetPoint3D(point3D_id);
       int num_outside = 0;
@@ -373,11 +339,11 @@ BundleAdjustmentSummary BundleAdjuster::Solve(Reconstruction* reconstruction) {
         Image& image = reconstruction->GetImage(element.image_id);
         if (element.point2D_idx >= image.points2D.size()) {
           ThrowError("BundleAdjuster: point ", point3D_id, " refers to point2D ",
-                     element.point2D_idx, " of image ", element.image_id,
-                     ", which has ", image.points2D.size());
+                     element.point2D_idx, " of image ", element.image_id, ", which has ",
+                     image.points2D.size());
         }
-        AddObservation(&image, /*constant_pose=*/true,
-                       image.points2D[element.point2D_idx], reconstruction);
+        AddObservation(&image, /*constant_pose=*/true, image.points2D[element.point2D_idx],
+                       reconstruction);
       }
     }
   }
@@ -386,8 +352,7 @@ BundleAdjustmentSummary BundleAdjuster::Solve(Reconstruction* reconstruction) {
   BundleAdjustmentSummary summary;
   summary.num_observations = num_observations_;
   summary.num_residuals = static_cast<size_t>(problem_->NumResiduals());
-  summary.num_parameter_blocks =
-      static_cast<size_t>(problem_->NumParameterBlocks());
+  summary.num_parameter_blocks = static_cast<size_t>(problem_->NumParameterBlocks());
   std::vector<double*> blocks;
   problem_->GetParameterBlocks(&blocks);
   for (double* block : blocks) {
@@ -412,8 +377,7 @@ BundleAdjustmentSummary BundleAdjuster::Solve(Reconstruction* reconstruction) {
 
   ceres::Solver::Options solver_options;
   solver_options.max_num_iterations = options_.max_num_iterations;
-  solver_options.max_linear_solver_iterations =
-      options_.max_linear_solver_iterations;
+  solver_options.max_linear_solver_iterations = options_.max_linear_solver_iterations;
   solver_options.function_tolerance = options_.function_tolerance;
   solver_options.gradient_tolerance = options_.gradient_tolerance;
   solver_options.parameter_tolerance = options_.parameter_tolerance;
@@ -422,14 +386,12 @@ BundleAdjustmentSummary BundleAdjuster::Solve(Reconstruction* reconstruction) {
 
   using Solver = BundleAdjustmentOptions::LinearSolverType;
   Solver solver = options_.linear_solver_type;
-  const bool has_sparse =
-      solver_options.sparse_linear_algebra_library_type != ceres::NO_SPARSE;
+  const bool has_sparse = solver_options.sparse_linear_algebra_library_type != ceres::NO_SPARSE;
   if (solver == Solver::kAuto) {
     const size_t num_poses = summary.num_variable_poses;
     if (num_poses <= static_cast<size_t>(options_.max_num_images_dense_schur)) {
       solver = Solver::kDenseSchur;
-    } else if (num_poses <=
-                   static_cast<size_t>(options_.max_num_images_sparse_schur) &&
+    } else if (num_poses <= static_cast<size_t>(options_.max_num_images_sparse_schur) &&
                has_sparse) {
       solver = Solver::kSparseSchur;
     } else {
@@ -438,12 +400,8 @@ BundleAdjustmentSummary BundleAdjuster::Solve(Reconstruction* reconstruction) {
   }
   switch (solver) {
     case Solver::kAuto:
-    case Solver::kDenseSchur:
-      solver_options.linear_solver_type = ceres::DENSE_SCHUR;
-      break;
-    case Solver::kSparseSchur:
-      solver_options.linear_solver_type = ceres::SPARSE_SCHUR;
-      break;
+    case Solver::kDenseSchur: solver_options.linear_solver_type = ceres::DENSE_SCHUR; break;
+    case Solver::kSparseSchur: solver_options.linear_solver_type = ceres::SPARSE_SCHUR; break;
     case Solver::kIterativeSchur:
       solver_options.linear_solver_type = ceres::ITERATIVE_SCHUR;
       solver_options.preconditioner_type = ceres::SCHUR_JACOBI;
@@ -478,8 +436,7 @@ BundleAdjustmentSummary BundleAdjuster::Solve(Reconstruction* reconstruction) {
   summary.initial_cost = ceres_summary.initial_cost;
   summary.final_cost = ceres_summary.final_cost;
   // Ceres lists the initial evaluation as iteration 0.
-  summary.num_iterations =
-      std::max(0, static_cast<int>(ceres_summary.iterations.size()) - 1);
+  summary.num_iterations = std::max(0, static_cast<int>(ceres_summary.iterations.size()) - 1);
   summary.solve_time_s = ceres_summary.total_time_in_seconds;
   if (options_.print_summary) {
     LOG(INFO) << summary.BriefReport();

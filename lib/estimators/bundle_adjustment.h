@@ -116,9 +116,7 @@ class BundleAdjustmentConfig {
 
   const std::set<image_t>& Images() const { return image_ids_; }
   const std::set<image_t>& ConstantCamPoses() const { return constant_poses_; }
-  const std::set<camera_t>& VariableIntrinsics() const {
-    return variable_intrinsics_;
-  }
+  const std::set<camera_t>& VariableIntrinsics() const { return variable_intrinsics_; }
   const std::set<point3D_t>& VariablePoints() const { return variable_points_; }
   const std::set<point3D_t>& ConstantPoints() const { return constant_points_; }
 
@@ -145,8 +143,8 @@ struct BundleAdjustmentSummary {
   double initial_rms_error_px = 0.0;
   double final_rms_error_px = 0.0;
 
-  size_t num_observations = 0;  // residual blocks
-  size_t num_residuals = 0;     // scalar residuals (2 per observation)
+  size_t num_observations = 0;               // residual blocks
+  size_t num_residuals = 0;                  // scalar residuals (2 per observation)
   size_t num_parameter_blocks = 0;           // constant blocks included
   size_t num_constant_parameter_blocks = 0;  // points and intrinsics
   size_t num_variable_poses = 0;             // two blocks each
@@ -169,8 +167,7 @@ struct BundleAdjustmentSummary {
 class BundleAdjuster {
  public:
   // Throws anchorloc::Error if options.Check() fails.
-  BundleAdjuster(const BundleAdjustmentOptions& options,
-                 const BundleAdjustmentConfig& config);
+  BundleAdjuster(const BundleAdjustmentOptions& options, const BundleAdjustmentConfig& config);
   ~BundleAdjuster();
 
   // Sets up and solves, writing refined poses (re-normalized), points and

@@ -23,8 +23,8 @@ namespace anchorloc {
 template <typename CameraModel, typename T>
 void ProjectWithModel(const T* camera_params, const Eigen::Matrix<T, 3, 1>& point_in_cam,
                       T* residuals) {
-  CameraModel::ImgFromCam(camera_params, point_in_cam[0], point_in_cam[1],
-                          point_in_cam[2], &residuals[0], &residuals[1]);
+  CameraModel::ImgFromCam(camera_params, point_in_cam[0], point_in_cam[1], point_in_cam[2],
+                          &residuals[0], &residuals[1]);
 }
 
 // Residual of one observation with a variable pose, point and intrinsics.
@@ -38,20 +38,16 @@ class ReprojectionErrorCostFunctor {
 
   // A new cost function; the caller (usually a ceres::Problem) owns it.
   static ceres::CostFunction* Create(const Eigen::Vector2d& point2D) {
-    return new ceres::AutoDiffCostFunction<ReprojectionErrorCostFunctor, 2, 4,
-                                           3, 3, CameraModel::kNumParams>(
+    return new ceres::AutoDiffCostFunction<ReprojectionErrorCostFunctor, 2, 4, 3, 3,
+                                           CameraModel::kNumParams>(
         new ReprojectionErrorCostFunctor(point2D));
   }
 
   template <typename T>
-  bool operator()(const T* const cam_from_world_rotation,
-                  const T* const cam_from_world_translation,
-                  const T* const point3D, const T* const camera_params,
-                  T* residuals) const {
-    const Eigen::Map<const Eigen::Quaternion<T>> rotation(
-        cam_from_world_rotation);
-    const Eigen::Map<const Eigen::Matrix<T, 3, 1>> translation(
-        cam_from_world_translation);
+  bool operator()(const T* const cam_from_world_rotation, const T* const cam_from_world_translation,
+                  const T* const point3D, const T* const camera_params, T* residuals) const {
+    const Eigen::Map<const Eigen::Quaternion<T>> rotation(cam_from_world_rotation);
+    const Eigen::Map<const Eigen::Matrix<T, 3, 1>> translation(cam_from_world_translation);
     const Eigen::Map<const Eigen::Matrix<T, 3, 1>> point(point3D);
     // Eigen's quaternion-vector product assumes a unit quaternion, which the
     // manifold maintains.
@@ -83,15 +79,13 @@ class ReprojectionErrorConstantPoseCostFunctor {
   // A new cost function; the caller (usually a ceres::Problem) owns it.
   static ceres::CostFunction* Create(const Rigid3d& cam_from_world,
                                      const Eigen::Vector2d& point2D) {
-    return new ceres::AutoDiffCostFunction<
-        ReprojectionErrorConstantPoseCostFunctor, 2, 3,
-        CameraModel::kNumParams>(
+    return new ceres::AutoDiffCostFunction<ReprojectionErrorConstantPoseCostFunctor, 2, 3,
+                                           CameraModel::kNumParams>(
         new ReprojectionErrorConstantPoseCostFunctor(cam_from_world, point2D));
   }
 
   template <typename T>
-  bool operator()(const T* const point3D, const T* const camera_params,
-                  T* residuals) const {
+  bool operator()(const T* const point3D, const T* const camera_params, T* residuals) const {
     const Eigen::Map<const Eigen::Matrix<T, 3, 1>> point(point3D);
     const Eigen::Matrix<T, 3, 1> point_in_cam =
         rotation_.cast<T>() * point + translation_.cast<T>();
@@ -110,8 +104,8 @@ class ReprojectionErrorConstantPoseCostFunctor {
 
 // ReprojectionErrorCostFunctor for a runtime model id; throws
 // anchorloc::Error for unsupported models.
-inline ceres::CostFunction* CreateReprojectionErrorCostFunction(
-    CameraModelId model_id, const Eigen::Vector2d& point2D) {
+inline ceres::CostFunction* CreateReprojectionErrorCostFunction(CameraModelId model_id,
+                                                                const Eigen::Vector2d& point2D) {
   return VisitCameraModel(model_id, [&](auto model) -> ceres::CostFunction* {
     using CameraModel = decltype(model);
     return ReprojectionErrorCostFunctor<CameraModel>::Create(point2D);
@@ -121,12 +115,10 @@ inline ceres::CostFunction* CreateReprojectionErrorCostFunction(
 // ReprojectionErrorConstantPoseCostFunctor for a runtime model id; throws
 // anchorloc::Error for unsupported models.
 inline ceres::CostFunction* CreateReprojectionErrorConstantPoseCostFunction(
-    CameraModelId model_id, const Rigid3d& cam_from_world,
-    const Eigen::Vector2d& point2D) {
+    CameraModelId model_id, const Rigid3d& cam_from_world, const Eigen::Vector2d& point2D) {
   return VisitCameraModel(model_id, [&](auto model) -> ceres::CostFunction* {
     using CameraModel = decltype(model);
-    return ReprojectionErrorConstantPoseCostFunctor<CameraModel>::Create(
-        cam_from_world, point2D);
+    return ReprojectionErrorConstantPoseCostFunctor<CameraModel>::Create(cam_from_world, point2D);
   });
 }
 

@@ -24,35 +24,30 @@ namespace {
 template <typename CameraModel>
 class PoseReprojectionCostFunctor {
  public:
-  PoseReprojectionCostFunctor(const Eigen::Vector2d& point2D,
-                              const Eigen::Vector3d& point3D,
+  PoseReprojectionCostFunctor(const Eigen::Vector2d& point2D, const Eigen::Vector3d& point3D,
                               const std::vector<double>& camera_params)
       : point2D_(point2D), point3D_(point3D) {
     CHECK_EQ(camera_params.size(), CameraModel::kNumParams);
-    std::copy(camera_params.begin(), camera_params.end(),
-              camera_params_.begin());
+    std::copy(camera_params.begin(), camera_params.end(), camera_params_.begin());
   }
 
-  static ceres::CostFunction* Create(const Eigen::Vector2d& point2D,
-                                     const Eigen::Vector3d& point3D,
+  static ceres::CostFunction* Create(const Eigen::Vector2d& point2D, const Eigen::Vector3d& point3D,
                                      const std::vector<double>& camera_params) {
     return new ceres::AutoDiffCostFunction<PoseReprojectionCostFunctor, 2, 4, 3>(
         new PoseReprojectionCostFunctor(point2D, point3D, camera_params));
   }
 
   template <typename T>
-  bool operator()(const T* const rotation_coeffs, const T* const translation,
-                  T* residuals) const {
+  bool operator()(const T* const rotation_coeffs, const T* const translation, T* residuals) const {
     const Eigen::Map<const Eigen::Quaternion<T>> rotation(rotation_coeffs);
     const Eigen::Map<const Eigen::Matrix<T, 3, 1>> t(translation);
-    const Eigen::Matrix<T, 3, 1> point_in_cam =
-        rotation * point3D_.cast<T>() + t;
+    const Eigen::Matrix<T, 3, 1> point_in_cam = rotation * point3D_.cast<T>() + t;
     std::array<T, CameraModel::kNumParams> params;
     for (size_t i = 0; i < CameraModel::kNumParams; ++i) {
       params[i] = T(camera_params_[i]);
     }
-    CameraModel::ImgFromCam(params.data(), point_in_cam[0], point_in_cam[1],
-                            point_in_cam[2], &residuals[0], &residuals[1]);
+    CameraModel::ImgFromCam(params.data(), point_in_cam[0], point_in_cam[1], point_in_cam[2],
+                            &residuals[0], &residuals[1]);
     residuals[0] -= T(point2D_.x());
     residuals[1] -= T(point2D_.y());
     return true;
@@ -64,16 +59,12 @@ class PoseReprojectionCostFunctor {
   std::array<double, CameraModel::kNumParams> camera_params_;
 };
 
-ceres::LossFunction* CreateLossFunction(
-    const AbsolutePoseRefinementOptions& options) {
+ceres::LossFunction* CreateLossFunction(const AbsolutePoseRefinementOptions& options) {
   using Type = AbsolutePoseRefinementOptions::LossFunctionType;
   switch (options.loss_function_type) {
-    case Type::kTrivial:
-      return nullptr;
-    case Type::kHuber:
-      return new ceres::HuberLoss(options.loss_function_scale);
-    case Type::kCauchy:
-      return new ceres::CauchyLoss(options.loss_function_scale);
+    case Type::kTrivial: return nullptr;
+    case Type::kHuber: return new ceres::HuberLoss(options.loss_function_scale);
+    case Type::kCauchy: return new ceres::CauchyLoss(options.loss_function_scale);
   }
   return nullptr;
 }
@@ -83,34 +74,30 @@ ceres::LossFunction* CreateLossFunction(
 bool AbsolutePoseRefinementOptions::Check() const {
   using Type = LossFunctionType;
   const bool known_loss = loss_function_type == Type::kTrivial ||
-                          loss_function_type == Type::kHuber ||
-                          loss_function_type == Type::kCauchy;
-  return known_loss && loss_function_scale > 0.0 &&
-         std::isfinite(loss_function_scale) && max_num_iterations >= 1 &&
-         function_tolerance >= 0.0;
+                          loss_function_type == Type::kHuber || loss_function_type == Type::kCauchy;
+  return known_loss && loss_function_scale > 0.0 && std::isfinite(loss_function_scale) &&
+         max_num_iterations >= 1 && function_tolerance >= 0.0;
 }
 
 bool RefineAbsolutePose(const AbsolutePoseRefinementOptions& options,
                         const std::vector<char>& inlier_mask,
                         const std::vector<Eigen::Vector2d>& points2D,
-                        const std::vector<Eigen::Vector3d>& points3D,
-                        const Camera& camera, Rigid3d* cam_from_world) {
-  if (points2D.size() != points3D.size() ||
-      inlier_mask.size() != points2D.size()) {
-    ThrowError("RefineAbsolutePose: ", points2D.size(), " points2D, ",
-               points3D.size(), " points3D and ", inlier_mask.size(),
-               " inlier mask entries differ");
+                        const std::vector<Eigen::Vector3d>& points3D, const Camera& camera,
+                        Rigid3d* cam_from_world) {
+  if (points2D.size() != points3D.size() || inlier_mask.size() != points2D.size()) {
+    ThrowError("RefineAbsolutePose: ", points2D.size(), " points2D, ", points3D.size(),
+               " points3D and ", inlier_mask.size(), " inlier mask entries differ");
   }
   if (!options.Check()) {
-    ThrowError("RefineAbsolutePose: invalid AbsolutePoseRefinementOptions "
-               "(loss_function_scale=",
-               options.loss_function_scale,
-               ", max_num_iterations=", options.max_num_iterations, ")");
+    ThrowError(
+        "RefineAbsolutePose: invalid AbsolutePoseRefinementOptions "
+        "(loss_function_scale=",
+        options.loss_function_scale, ", max_num_iterations=", options.max_num_iterations, ")");
   }
   if (!camera.HasValidParams()) {
     ThrowError("RefineAbsolutePose: camera ", camera.camera_id, " has model ",
-               static_cast<int>(camera.model_id), " with ",
-               camera.params.size(), " parameters, which cannot project");
+               static_cast<int>(camera.model_id), " with ", camera.params.size(),
+               " parameters, which cannot project");
   }
 
   Eigen::Quaterniond rotation = cam_from_world->rotation.normalized();
@@ -128,13 +115,11 @@ bool RefineAbsolutePose(const AbsolutePoseRefinementOptions& options,
     for (size_t i = 0; i < points2D.size(); ++i) {
       if (!inlier_mask[i]) continue;
       problem.AddResidualBlock(
-          PoseReprojectionCostFunctor<CameraModel>::Create(
-              points2D[i], points3D[i], camera.params),
+          PoseReprojectionCostFunctor<CameraModel>::Create(points2D[i], points3D[i], camera.params),
           loss_function, rotation.coeffs().data(), translation.data());
     }
   });
-  problem.SetManifold(rotation.coeffs().data(),
-                      new ceres::EigenQuaternionManifold);
+  problem.SetManifold(rotation.coeffs().data(), new ceres::EigenQuaternionManifold);
 
   ceres::Solver::Options solver_options;
   solver_options.linear_solver_type = ceres::DENSE_QR;
@@ -146,8 +131,7 @@ bool RefineAbsolutePose(const AbsolutePoseRefinementOptions& options,
   ceres::Solver::Summary summary;
   ceres::Solve(solver_options, &problem, &summary);
   if (options.print_summary) LOG(INFO) << summary.BriefReport();
-  if (!summary.IsSolutionUsable() || !rotation.coeffs().allFinite() ||
-      !translation.allFinite()) {
+  if (!summary.IsSolutionUsable() || !rotation.coeffs().allFinite() || !translation.allFinite()) {
     return false;
   }
   cam_from_world->rotation = rotation.normalized();

@@ -43,7 +43,7 @@ struct AbsolutePoseRefinementOptions {
 bool RefineAbsolutePose(const AbsolutePoseRefinementOptions& options,
                         const std::vector<char>& inlier_mask,
                         const std::vector<Eigen::Vector2d>& points2D,
-                        const std::vector<Eigen::Vector3d>& points3D,
-                        const Camera& camera, Rigid3d* cam_from_world);
+                        const std::vector<Eigen::Vector3d>& points3D, const Camera& camera,
+                        Rigid3d* cam_from_world);
 
 }  // namespace anchorloc

@@ -56,8 +56,8 @@ class RandomSampler {
 
   // Writes the X and Y values of one random subset.
   template <typename X_t, typename Y_t>
-  void SampleXY(const std::vector<X_t>& X, const std::vector<Y_t>& Y,
-                std::vector<X_t>* X_rand, std::vector<Y_t>* Y_rand) {
+  void SampleXY(const std::vector<X_t>& X, const std::vector<Y_t>& Y, std::vector<X_t>* X_rand,
+                std::vector<Y_t>* Y_rand) {
     Sample(&indices_);
     X_rand->resize(num_samples_per_draw_);
     Y_rand->resize(num_samples_per_draw_);
@@ -71,8 +71,7 @@ class RandomSampler {
   // Uniform integer in [0, range) by Lemire's multiply-and-reject method
   // ("Fast random integer generation in an interval", ACM TOMACS 2019).
   size_t UniformIndex(uint64_t range) {
-    unsigned __int128 product =
-        static_cast<unsigned __int128>(rng_()) * range;
+    unsigned __int128 product = static_cast<unsigned __int128>(rng_()) * range;
     uint64_t low = static_cast<uint64_t>(product);
     if (low < range) {
       const uint64_t threshold = (0 - range) % range;

@@ -78,9 +78,8 @@ struct RANSACOptions {
 // sample of `num_samples_per_model` was drawn from the inliers alone, given
 // num_inliers out of num_total pairs, times `multiplier`. Saturates at the
 // largest size_t.
-size_t ComputeRansacNumTrials(size_t num_inliers, size_t num_total,
-                              size_t num_samples_per_model, double confidence,
-                              double multiplier);
+size_t ComputeRansacNumTrials(size_t num_inliers, size_t num_total, size_t num_samples_per_model,
+                              double confidence, double multiplier);
 
 // Scores a model by its inlier count, ties broken by the smaller sum of
 // squared inlier residuals.
@@ -90,8 +89,7 @@ struct InlierSupportMeasurer {
     double residual_sum = std::numeric_limits<double>::max();
   };
   // Counts residuals <= max_residual (both squared) and sums them.
-  static Support Evaluate(const std::vector<double>& residuals,
-                          double max_residual);
+  static Support Evaluate(const std::vector<double>& residuals, double max_residual);
   // True if support1 is strictly better than support2.
   static bool IsLeftBetter(const Support& support1, const Support& support2);
 };
@@ -104,8 +102,7 @@ struct MEstimatorSupportMeasurer {
     double score = std::numeric_limits<double>::max();
   };
   // Counts the inliers and sums min(residual, max_residual).
-  static Support Evaluate(const std::vector<double>& residuals,
-                          double max_residual);
+  static Support Evaluate(const std::vector<double>& residuals, double max_residual);
   // True if support1 has the strictly smaller score.
   static bool IsLeftBetter(const Support& support1, const Support& support2);
 };
@@ -118,10 +115,10 @@ struct NoLocalEstimator {};
 template <typename L, typename = void>
 struct HasRefine : std::false_type {};
 template <typename L>
-struct HasRefine<L, std::void_t<decltype(std::declval<L&>().Refine(
-                        std::declval<const std::vector<typename L::X_t>&>(),
-                        std::declval<const std::vector<typename L::Y_t>&>(),
-                        std::declval<typename L::M_t*>()))>>
+struct HasRefine<
+    L, std::void_t<decltype(std::declval<L&>().Refine(
+           std::declval<const std::vector<typename L::X_t>&>(),
+           std::declval<const std::vector<typename L::Y_t>&>(), std::declval<typename L::M_t*>()))>>
     : std::true_type {};
 
 }  // namespace internal
@@ -130,8 +127,7 @@ struct HasRefine<L, std::void_t<decltype(std::declval<L&>().Refine(
 // sample yields a new best model, the local estimator is fitted to that
 // model's inliers, repeatedly while the inlier set grows.
 template <typename Estimator, typename SupportMeasurer = InlierSupportMeasurer,
-          typename Sampler = RandomSampler,
-          typename LocalEstimator = internal::NoLocalEstimator>
+          typename Sampler = RandomSampler, typename LocalEstimator = internal::NoLocalEstimator>
 class RANSAC {
  public:
   using X_t = typename Estimator::X_t;
@@ -163,8 +159,7 @@ class RANSAC {
   Sampler sampler;
 
  private:
-  static constexpr bool kHasLocal =
-      !std::is_same_v<LocalEstimator, internal::NoLocalEstimator>;
+  static constexpr bool kHasLocal = !std::is_same_v<LocalEstimator, internal::NoLocalEstimator>;
   // Bound on the repeated local optimisations per new best model.
   static constexpr int kMaxNumLocalIterations = 10;
 
@@ -175,10 +170,9 @@ class RANSAC {
   }
 
   // Improves *best_model from the inliers of *best_residuals.
-  void LocalOptimize(const std::vector<X_t>& X, const std::vector<Y_t>& Y,
-                     double max_residual,
-                     typename SupportMeasurer::Support* best_support,
-                     M_t* best_model, std::vector<double>* best_residuals);
+  void LocalOptimize(const std::vector<X_t>& X, const std::vector<Y_t>& Y, double max_residual,
+                     typename SupportMeasurer::Support* best_support, M_t* best_model,
+                     std::vector<double>* best_residuals);
 
   RANSACOptions options_;
   size_t max_num_trials_ = 0;
@@ -190,8 +184,7 @@ class RANSAC {
 
 // LO-RANSAC with the local estimator first, as COLMAP spells it.
 template <typename Estimator, typename LocalEstimator,
-          typename SupportMeasurer = InlierSupportMeasurer,
-          typename Sampler = RandomSampler>
+          typename SupportMeasurer = InlierSupportMeasurer, typename Sampler = RandomSampler>
 using LORANSAC = RANSAC<Estimator, SupportMeasurer, Sampler, LocalEstimator>;
 
 }  // namespace anchorloc

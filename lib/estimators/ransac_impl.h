@@ -7,32 +7,29 @@ namespace anchorloc {
 
 template <typename E, typename S, typename Sa, typename L>
 RANSAC<E, S, Sa, L>::RANSAC(const RANSACOptions& options)
-    : sampler(static_cast<size_t>(E::kMinNumSamples),
-              Seed(options.random_seed)),
+    : sampler(static_cast<size_t>(E::kMinNumSamples), Seed(options.random_seed)),
       options_(options) {
   if (!options.Check()) {
     ThrowError("RANSACOptions: invalid values (max_error=", options.max_error,
-               ", min_inlier_ratio=", options.min_inlier_ratio,
-               ", confidence=", options.confidence,
+               ", min_inlier_ratio=", options.min_inlier_ratio, ", confidence=", options.confidence,
                ", dyn_num_trials_multiplier=", options.dyn_num_trials_multiplier,
                ", min_num_trials=", options.min_num_trials,
-               ", max_num_trials=", options.max_num_trials,
-               ", random_seed=", options.random_seed, ")");
+               ", max_num_trials=", options.max_num_trials, ", random_seed=", options.random_seed,
+               ")");
   }
   // The worst assumed inlier ratio bounds the trials, as in COLMAP; the
   // minimum number of trials still wins over that bound.
   constexpr size_t kNumTotal = 100000;
   const size_t bound = ComputeRansacNumTrials(
-      static_cast<size_t>(options.min_inlier_ratio * kNumTotal), kNumTotal,
-      E::kMinNumSamples, options.confidence, options.dyn_num_trials_multiplier);
-  max_num_trials_ = std::min(
-      options.max_num_trials,
-      std::max({options.min_num_trials, bound, size_t{1}}));
+      static_cast<size_t>(options.min_inlier_ratio * kNumTotal), kNumTotal, E::kMinNumSamples,
+      options.confidence, options.dyn_num_trials_multiplier);
+  max_num_trials_ =
+      std::min(options.max_num_trials, std::max({options.min_num_trials, bound, size_t{1}}));
 }
 
 template <typename E, typename S, typename Sa, typename L>
-typename RANSAC<E, S, Sa, L>::Report RANSAC<E, S, Sa, L>::Estimate(
-    const std::vector<X_t>& X, const std::vector<Y_t>& Y) {
+typename RANSAC<E, S, Sa, L>::Report RANSAC<E, S, Sa, L>::Estimate(const std::vector<X_t>& X,
+                                                                   const std::vector<Y_t>& Y) {
   CHECK_EQ(X.size(), Y.size());
   const size_t num_total = X.size();
   Report report;
@@ -49,8 +46,7 @@ typename RANSAC<E, S, Sa, L>::Report RANSAC<E, S, Sa, L>::Estimate(
   std::vector<M_t> sample_models;
 
   sampler.Initialize(num_total);
-  const size_t max_num_trials =
-      std::min(max_num_trials_, sampler.MaxNumSamples());
+  const size_t max_num_trials = std::min(max_num_trials_, sampler.MaxNumSamples());
   size_t dyn_max_num_trials = max_num_trials;
 
   size_t trial = 0;
@@ -70,23 +66,20 @@ typename RANSAC<E, S, Sa, L>::Report RANSAC<E, S, Sa, L>::Estimate(
       std::swap(residuals, best_residuals);
       if constexpr (kHasLocal) {
         if (best_support.num_inliers > static_cast<size_t>(E::kMinNumSamples) &&
-            best_support.num_inliers >=
-                static_cast<size_t>(L::kMinNumSamples)) {
-          LocalOptimize(X, Y, max_residual, &best_support, &best_model,
-                        &best_residuals);
+            best_support.num_inliers >= static_cast<size_t>(L::kMinNumSamples)) {
+          LocalOptimize(X, Y, max_residual, &best_support, &best_model, &best_residuals);
           ++report.num_local_optimizations;
         }
       }
-      dyn_max_num_trials = ComputeRansacNumTrials(
-          best_support.num_inliers, num_total, E::kMinNumSamples,
-          options_.confidence, options_.dyn_num_trials_multiplier);
+      dyn_max_num_trials =
+          ComputeRansacNumTrials(best_support.num_inliers, num_total, E::kMinNumSamples,
+                                 options_.confidence, options_.dyn_num_trials_multiplier);
     }
   }
 
   report.num_trials = trial;
   report.support = best_support;
-  if (!has_model ||
-      best_support.num_inliers < static_cast<size_t>(E::kMinNumSamples)) {
+  if (!has_model || best_support.num_inliers < static_cast<size_t>(E::kMinNumSamples)) {
     return report;
   }
   report.success = true;
@@ -98,10 +91,9 @@ typename RANSAC<E, S, Sa, L>::Report RANSAC<E, S, Sa, L>::Estimate(
 }
 
 template <typename E, typename S, typename Sa, typename L>
-void RANSAC<E, S, Sa, L>::LocalOptimize(
-    const std::vector<X_t>& X, const std::vector<Y_t>& Y, double max_residual,
-    typename S::Support* best_support, M_t* best_model,
-    std::vector<double>* best_residuals) {
+void RANSAC<E, S, Sa, L>::LocalOptimize(const std::vector<X_t>& X, const std::vector<Y_t>& Y,
+                                        double max_residual, typename S::Support* best_support,
+                                        M_t* best_model, std::vector<double>* best_residuals) {
   if constexpr (kHasLocal) {
     for (int iteration = 0; iteration < kMaxNumLocalIterations; ++iteration) {
       X_inlier_.clear();
@@ -128,8 +120,7 @@ void RANSAC<E, S, Sa, L>::LocalOptimize(
       for (const M_t& local_model : local_models_) {
         local_estimator.Residuals(X, Y, local_model, &local_residuals_);
         CHECK_EQ(local_residuals_.size(), X.size());
-        const auto support =
-            support_measurer.Evaluate(local_residuals_, max_residual);
+        const auto support = support_measurer.Evaluate(local_residuals_, max_residual);
         if (support_measurer.IsLeftBetter(support, *best_support)) {
           *best_support = support;
           *best_model = local_model;

@@ -13,15 +13,13 @@ constexpr double kDegenerateRatio = 1e-10;
 
 void CheckSizes(const char* function, size_t num_src, size_t num_dst) {
   if (num_src != num_dst) {
-    ThrowError(function, ": ", num_src, " source points but ", num_dst,
-               " destination points");
+    ThrowError(function, ": ", num_src, " source points but ", num_dst, " destination points");
   }
 }
 
 // Umeyama's solution; scale fixed to 1 when !estimate_scale.
 std::optional<Sim3d> Umeyama(const std::vector<Eigen::Vector3d>& src,
-                             const std::vector<Eigen::Vector3d>& dst,
-                             bool estimate_scale) {
+                             const std::vector<Eigen::Vector3d>& dst, bool estimate_scale) {
   const size_t num_points = src.size();
   if (num_points < 3) return std::nullopt;
   Eigen::Vector3d mean_src = Eigen::Vector3d::Zero();
@@ -45,8 +43,8 @@ std::optional<Sim3d> Umeyama(const std::vector<Eigen::Vector3d>& src,
   variance_src /= num_points;
   if (!(variance_src > 0.0)) return std::nullopt;
 
-  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(
-      covariance, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  const Eigen::JacobiSVD<Eigen::Matrix3d> svd(covariance,
+                                              Eigen::ComputeFullU | Eigen::ComputeFullV);
   const Eigen::Vector3d singular_values = svd.singularValues();
   if (!(singular_values[1] > kDegenerateRatio * singular_values[0])) {
     return std::nullopt;
@@ -56,11 +54,9 @@ std::optional<Sim3d> Umeyama(const std::vector<Eigen::Vector3d>& src,
   if (svd.matrixU().determinant() * svd.matrixV().determinant() < 0.0) {
     S[2] = -1.0;
   }
-  const Eigen::Matrix3d R =
-      svd.matrixU() * S.asDiagonal() * svd.matrixV().transpose();
+  const Eigen::Matrix3d R = svd.matrixU() * S.asDiagonal() * svd.matrixV().transpose();
   // c = tr(D S) / sigma_x^2.
-  const double scale =
-      estimate_scale ? singular_values.dot(S) / variance_src : 1.0;
+  const double scale = estimate_scale ? singular_values.dot(S) / variance_src : 1.0;
   if (!(scale > 0.0)) return std::nullopt;
   const Eigen::Quaterniond rotation = Eigen::Quaterniond(R).normalized();
   return Sim3d(scale, rotation, mean_dst - scale * (rotation * mean_src));
@@ -68,8 +64,7 @@ std::optional<Sim3d> Umeyama(const std::vector<Eigen::Vector3d>& src,
 
 template <typename Transform>
 void SquaredDistances(const std::vector<Eigen::Vector3d>& src,
-                      const std::vector<Eigen::Vector3d>& dst,
-                      const Transform& dst_from_src,
+                      const std::vector<Eigen::Vector3d>& dst, const Transform& dst_from_src,
                       std::vector<double>* residuals) {
   residuals->resize(src.size());
   const Eigen::Matrix<double, 3, 4> matrix = dst_from_src.ToMatrix();
@@ -80,13 +75,11 @@ void SquaredDistances(const std::vector<Eigen::Vector3d>& src,
 
 template <typename Estimator>
 std::optional<RobustTransformResult<typename Estimator::M_t>> RunRobust(
-    const char* function, const RANSACOptions& options,
-    const std::vector<Eigen::Vector3d>& src,
+    const char* function, const RANSACOptions& options, const std::vector<Eigen::Vector3d>& src,
     const std::vector<Eigen::Vector3d>& dst) {
   CheckSizes(function, src.size(), dst.size());
   if (!options.Check()) {
-    ThrowError(function, ": invalid RANSACOptions (max_error=",
-               options.max_error, ")");
+    ThrowError(function, ": invalid RANSACOptions (max_error=", options.max_error, ")");
   }
   LORANSAC<Estimator, Estimator> ransac(options);
   auto report = ransac.Estimate(src, dst);
@@ -101,16 +94,14 @@ std::optional<RobustTransformResult<typename Estimator::M_t>> RunRobust(
 
 }  // namespace
 
-std::optional<Sim3d> EstimateSimilarityTransform(
-    const std::vector<Eigen::Vector3d>& src,
-    const std::vector<Eigen::Vector3d>& dst) {
+std::optional<Sim3d> EstimateSimilarityTransform(const std::vector<Eigen::Vector3d>& src,
+                                                 const std::vector<Eigen::Vector3d>& dst) {
   CheckSizes("EstimateSimilarityTransform", src.size(), dst.size());
   return Umeyama(src, dst, /*estimate_scale=*/true);
 }
 
-std::optional<Rigid3d> EstimateRigidTransform(
-    const std::vector<Eigen::Vector3d>& src,
-    const std::vector<Eigen::Vector3d>& dst) {
+std::optional<Rigid3d> EstimateRigidTransform(const std::vector<Eigen::Vector3d>& src,
+                                              const std::vector<Eigen::Vector3d>& dst) {
   CheckSizes("EstimateRigidTransform", src.size(), dst.size());
   const std::optional<Sim3d> sim = Umeyama(src, dst, /*estimate_scale=*/false);
   if (!sim) return std::nullopt;
@@ -118,21 +109,18 @@ std::optional<Rigid3d> EstimateRigidTransform(
 }
 
 void SimilarityTransformEstimator::Estimate(const std::vector<X_t>& src,
-                                            const std::vector<Y_t>& dst,
-                                            std::vector<M_t>* models) {
+                                            const std::vector<Y_t>& dst, std::vector<M_t>* models) {
   models->clear();
   if (const auto sim = Umeyama(src, dst, true)) models->push_back(*sim);
 }
 
 void SimilarityTransformEstimator::Residuals(const std::vector<X_t>& src,
-                                             const std::vector<Y_t>& dst,
-                                             const M_t& dst_from_src,
+                                             const std::vector<Y_t>& dst, const M_t& dst_from_src,
                                              std::vector<double>* residuals) {
   SquaredDistances(src, dst, dst_from_src, residuals);
 }
 
-void RigidTransformEstimator::Estimate(const std::vector<X_t>& src,
-                                       const std::vector<Y_t>& dst,
+void RigidTransformEstimator::Estimate(const std::vector<X_t>& src, const std::vector<Y_t>& dst,
                                        std::vector<M_t>* models) {
   models->clear();
   if (const auto sim = Umeyama(src, dst, false)) {
@@ -140,25 +128,22 @@ void RigidTransformEstimator::Estimate(const std::vector<X_t>& src,
   }
 }
 
-void RigidTransformEstimator::Residuals(const std::vector<X_t>& src,
-                                        const std::vector<Y_t>& dst,
-                                        const M_t& dst_from_src,
-                                        std::vector<double>* residuals) {
+void RigidTransformEstimator::Residuals(const std::vector<X_t>& src, const std::vector<Y_t>& dst,
+                                        const M_t& dst_from_src, std::vector<double>* residuals) {
   SquaredDistances(src, dst, dst_from_src, residuals);
 }
 
 std::optional<RobustTransformResult<Sim3d>> EstimateSimilarityTransformRobust(
     const RANSACOptions& options, const std::vector<Eigen::Vector3d>& src,
     const std::vector<Eigen::Vector3d>& dst) {
-  return RunRobust<SimilarityTransformEstimator>(
-      "EstimateSimilarityTransformRobust", options, src, dst);
+  return RunRobust<SimilarityTransformEstimator>("EstimateSimilarityTransformRobust", options, src,
+                                                 dst);
 }
 
 std::optional<RobustTransformResult<Rigid3d>> EstimateRigidTransformRobust(
     const RANSACOptions& options, const std::vector<Eigen::Vector3d>& src,
     const std::vector<Eigen::Vector3d>& dst) {
-  return RunRobust<RigidTransformEstimator>("EstimateRigidTransformRobust",
-                                            options, src, dst);
+  return RunRobust<RigidTransformEstimator>("EstimateRigidTransformRobust", options, src, dst);
 }
 
 }  // namespace anchorloc

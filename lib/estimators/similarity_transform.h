@@ -19,14 +19,12 @@ namespace anchorloc {
 // the best orthogonal fit is a reflection. Throws anchorloc::Error if the
 // sizes differ; nullopt for fewer than 3 pairs or a degenerate configuration
 // (all src points coincident or collinear, so the rotation is not unique).
-std::optional<Sim3d> EstimateSimilarityTransform(
-    const std::vector<Eigen::Vector3d>& src,
-    const std::vector<Eigen::Vector3d>& dst);
+std::optional<Sim3d> EstimateSimilarityTransform(const std::vector<Eigen::Vector3d>& src,
+                                                 const std::vector<Eigen::Vector3d>& dst);
 
 // As EstimateSimilarityTransform with the scale fixed to 1.
-std::optional<Rigid3d> EstimateRigidTransform(
-    const std::vector<Eigen::Vector3d>& src,
-    const std::vector<Eigen::Vector3d>& dst);
+std::optional<Rigid3d> EstimateRigidTransform(const std::vector<Eigen::Vector3d>& src,
+                                              const std::vector<Eigen::Vector3d>& dst);
 
 // RANSAC estimator (concept in estimators/ransac.h): Umeyama on 3 or more
 // pairs; residual = squared distance |dst - M * src|. Non-minimal too, so it
@@ -36,11 +34,10 @@ struct SimilarityTransformEstimator {
   using X_t = Eigen::Vector3d;  // src point.
   using Y_t = Eigen::Vector3d;  // dst point.
   using M_t = Sim3d;            // dst_from_src.
-  static void Estimate(const std::vector<X_t>& src,
-                       const std::vector<Y_t>& dst, std::vector<M_t>* models);
-  static void Residuals(const std::vector<X_t>& src,
-                        const std::vector<Y_t>& dst, const M_t& dst_from_src,
-                        std::vector<double>* residuals);
+  static void Estimate(const std::vector<X_t>& src, const std::vector<Y_t>& dst,
+                       std::vector<M_t>* models);
+  static void Residuals(const std::vector<X_t>& src, const std::vector<Y_t>& dst,
+                        const M_t& dst_from_src, std::vector<double>* residuals);
 };
 
 // The rigid (scale 1) counterpart of SimilarityTransformEstimator.
@@ -49,11 +46,10 @@ struct RigidTransformEstimator {
   using X_t = Eigen::Vector3d;
   using Y_t = Eigen::Vector3d;
   using M_t = Rigid3d;
-  static void Estimate(const std::vector<X_t>& src,
-                       const std::vector<Y_t>& dst, std::vector<M_t>* models);
-  static void Residuals(const std::vector<X_t>& src,
-                        const std::vector<Y_t>& dst, const M_t& dst_from_src,
-                        std::vector<double>* residuals);
+  static void Estimate(const std::vector<X_t>& src, const std::vector<Y_t>& dst,
+                       std::vector<M_t>* models);
+  static void Residuals(const std::vector<X_t>& src, const std::vector<Y_t>& dst,
+                        const M_t& dst_from_src, std::vector<double>* residuals);
 };
 
 // Result of a robust fit: the transform and which pairs support it.

@@ -11,8 +11,7 @@ namespace anchorloc {
 namespace {
 
 bool ElementLess(const TrackElement& a, const TrackElement& b) {
-  return a.image_id != b.image_id ? a.image_id < b.image_id
-                                  : a.point2D_idx < b.point2D_idx;
+  return a.image_id != b.image_id ? a.image_id < b.image_id : a.point2D_idx < b.point2D_idx;
 }
 
 // Removes every observation whose image occurs more than once in a track
@@ -23,8 +22,7 @@ void RemoveRepeatedImages(std::vector<TrackElement>* track) {
   size_t begin = 0;
   while (begin < track->size()) {
     size_t end = begin + 1;
-    while (end < track->size() &&
-           (*track)[end].image_id == (*track)[begin].image_id) {
+    while (end < track->size() && (*track)[end].image_id == (*track)[begin].image_id) {
       ++end;
     }
     if (end - begin == 1) {
@@ -87,8 +85,7 @@ size_t TrackBuilder::NodeIndex(image_t image_id, point2D_t point2D_idx) {
   return it->second;
 }
 
-void TrackBuilder::AddCorrespondence(image_t image_id1, point2D_t point2D_idx1,
-                                     image_t image_id2,
+void TrackBuilder::AddCorrespondence(image_t image_id1, point2D_t point2D_idx1, image_t image_id2,
                                      point2D_t point2D_idx2) {
   const size_t node1 = NodeIndex(image_id1, point2D_idx1);
   const size_t node2 = NodeIndex(image_id2, point2D_idx2);
@@ -98,8 +95,7 @@ void TrackBuilder::AddCorrespondence(image_t image_id1, point2D_t point2D_idx1,
 void TrackBuilder::AddMatches(image_t image_id1, image_t image_id2,
                               const PairwiseMatches& matches) {
   if (image_id1 == image_id2) {
-    ThrowError("TrackBuilder::AddMatches: image ", image_id1,
-               " matched with itself");
+    ThrowError("TrackBuilder::AddMatches: image ", image_id1, " matched with itself");
   }
   for (Eigen::Index row = 0; row < matches.rows(); ++row) {
     AddCorrespondence(image_id1, matches(row, 0), image_id2, matches(row, 1));
@@ -112,15 +108,13 @@ void TrackBuilder::AddTrack(const std::vector<TrackElement>& track) {
   }
   const size_t first = NodeIndex(track[0].image_id, track[0].point2D_idx);
   for (size_t i = 1; i < track.size(); ++i) {
-    union_find_.Union(first,
-                      NodeIndex(track[i].image_id, track[i].point2D_idx));
+    union_find_.Union(first, NodeIndex(track[i].image_id, track[i].point2D_idx));
   }
 }
 
 bool TrackBuilder::Connected(const TrackElement& a, const TrackElement& b) {
   const auto key = [](const TrackElement& element) {
-    return (static_cast<uint64_t>(element.image_id) << 32) |
-           element.point2D_idx;
+    return (static_cast<uint64_t>(element.image_id) << 32) | element.point2D_idx;
   };
   const auto it_a = node_indices_.find(key(a));
   const auto it_b = node_indices_.find(key(b));
@@ -130,8 +124,8 @@ bool TrackBuilder::Connected(const TrackElement& a, const TrackElement& b) {
   return union_find_.Find(it_a->second) == union_find_.Find(it_b->second);
 }
 
-std::vector<std::vector<TrackElement>> TrackBuilder::Build(
-    const TrackBuilderOptions& options, TrackBuilderSummary* summary) {
+std::vector<std::vector<TrackElement>> TrackBuilder::Build(const TrackBuilderOptions& options,
+                                                           TrackBuilderSummary* summary) {
   if (!options.Check()) {
     ThrowError("TrackBuilderOptions: min_track_length must be >= 2, not ",
                options.min_track_length);
@@ -141,8 +135,7 @@ std::vector<std::vector<TrackElement>> TrackBuilder::Build(
   std::vector<std::vector<TrackElement>> components;
   for (size_t node = 0; node < elements_.size(); ++node) {
     const size_t root = union_find_.Find(node);
-    const auto [it, inserted] =
-        component_of_root.emplace(root, components.size());
+    const auto [it, inserted] = component_of_root.emplace(root, components.size());
     if (inserted) {
       components.emplace_back();
     }
@@ -179,8 +172,7 @@ std::vector<std::vector<TrackElement>> TrackBuilder::Build(
     tracks.push_back(std::move(track));
   }
   std::sort(tracks.begin(), tracks.end(),
-            [](const std::vector<TrackElement>& a,
-               const std::vector<TrackElement>& b) {
+            [](const std::vector<TrackElement>& a, const std::vector<TrackElement>& b) {
               return ElementLess(a.front(), b.front());
             });
   counts.num_tracks = tracks.size();

@@ -40,8 +40,7 @@ class UnionFind {
 
 // Keypoint index pairs (point2D_idx1, point2D_idx2) of one image pair; the
 // same type as scene/database.h's FeatureMatches.
-using PairwiseMatches =
-    Eigen::Matrix<point2D_t, Eigen::Dynamic, 2, Eigen::RowMajor>;
+using PairwiseMatches = Eigen::Matrix<point2D_t, Eigen::Dynamic, 2, Eigen::RowMajor>;
 
 // How TrackBuilder::Build turns components into tracks.
 struct TrackBuilderOptions {
@@ -74,14 +73,13 @@ class TrackBuilder {
  public:
   // Links keypoint idx1 of image_id1 with keypoint idx2 of image_id2. A
   // self-match (same image and keypoint) only registers the node.
-  void AddCorrespondence(image_t image_id1, point2D_t point2D_idx1,
-                         image_t image_id2, point2D_t point2D_idx2);
+  void AddCorrespondence(image_t image_id1, point2D_t point2D_idx1, image_t image_id2,
+                         point2D_t point2D_idx2);
 
   // Adds every row of `matches` between the two images; throws
   // anchorloc::Error if image_id1 == image_id2 (matches within one image
   // cannot belong to one track).
-  void AddMatches(image_t image_id1, image_t image_id2,
-                  const PairwiseMatches& matches);
+  void AddMatches(image_t image_id1, image_t image_id2, const PairwiseMatches& matches);
 
   // Links all elements of an existing track (e.g. a 3D point's), so matches
   // touching any of them merge into it.
@@ -98,9 +96,8 @@ class TrackBuilder {
   // @param options validity rules; throws anchorloc::Error if !Check().
   // @param summary optional counts of what was kept and dropped.
   // @return the tracks that pass the rules.
-  std::vector<std::vector<TrackElement>> Build(
-      const TrackBuilderOptions& options,
-      TrackBuilderSummary* summary = nullptr);
+  std::vector<std::vector<TrackElement>> Build(const TrackBuilderOptions& options,
+                                               TrackBuilderSummary* summary = nullptr);
 
  private:
   size_t NodeIndex(image_t image_id, point2D_t point2D_idx);

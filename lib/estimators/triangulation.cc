@@ -32,8 +32,7 @@ std::optional<Eigen::Vector3d> Dehomogenize(const Eigen::Vector4d& point) {
 // front of every camera so that the refinement never crosses a camera plane.
 double RefinementCost(const std::vector<Matrix3x4d>& cams_from_world,
                       const std::vector<Eigen::Vector2d>& points_normalized,
-                      const std::vector<double>& weights,
-                      const Eigen::Vector3d& point3D) {
+                      const std::vector<double>& weights, const Eigen::Vector3d& point3D) {
   double cost = 0.0;
   for (size_t i = 0; i < cams_from_world.size(); ++i) {
     const Eigen::Vector3d point_in_cam =
@@ -42,29 +41,24 @@ double RefinementCost(const std::vector<Matrix3x4d>& cams_from_world,
       return std::numeric_limits<double>::infinity();
     }
     const double weight = weights.empty() ? 1.0 : weights[i];
-    cost += weight * weight *
-            (points_normalized[i] - point_in_cam.hnormalized()).squaredNorm();
+    cost += weight * weight * (points_normalized[i] - point_in_cam.hnormalized()).squaredNorm();
   }
   return cost;
 }
 
 }  // namespace
 
-std::optional<Eigen::Vector3d> TriangulateTwoViewDLT(
-    const Matrix3x4d& cam1_from_world, const Matrix3x4d& cam2_from_world,
-    const Eigen::Vector2d& point1_normalized,
-    const Eigen::Vector2d& point2_normalized) {
+std::optional<Eigen::Vector3d> TriangulateTwoViewDLT(const Matrix3x4d& cam1_from_world,
+                                                     const Matrix3x4d& cam2_from_world,
+                                                     const Eigen::Vector2d& point1_normalized,
+                                                     const Eigen::Vector2d& point2_normalized) {
   // Each view gives two linear constraints x * P.row(2) - P.row(0) = 0 and
   // y * P.row(2) - P.row(1) = 0 on the homogeneous point (H&Z eq. 12.2).
   Eigen::Matrix4d design;
-  design.row(0) = point1_normalized.x() * cam1_from_world.row(2) -
-                  cam1_from_world.row(0);
-  design.row(1) = point1_normalized.y() * cam1_from_world.row(2) -
-                  cam1_from_world.row(1);
-  design.row(2) = point2_normalized.x() * cam2_from_world.row(2) -
-                  cam2_from_world.row(0);
-  design.row(3) = point2_normalized.y() * cam2_from_world.row(2) -
-                  cam2_from_world.row(1);
+  design.row(0) = point1_normalized.x() * cam1_from_world.row(2) - cam1_from_world.row(0);
+  design.row(1) = point1_normalized.y() * cam1_from_world.row(2) - cam1_from_world.row(1);
+  design.row(2) = point2_normalized.x() * cam2_from_world.row(2) - cam2_from_world.row(0);
+  design.row(3) = point2_normalized.y() * cam2_from_world.row(2) - cam2_from_world.row(1);
   if (!design.allFinite()) {
     return std::nullopt;
   }
@@ -75,8 +69,7 @@ std::optional<Eigen::Vector3d> TriangulateTwoViewDLT(
 std::optional<Eigen::Vector3d> TriangulateMultiViewDLT(
     const std::vector<Matrix3x4d>& cams_from_world,
     const std::vector<Eigen::Vector2d>& points_normalized) {
-  if (cams_from_world.size() != points_normalized.size() ||
-      cams_from_world.size() < 2) {
+  if (cams_from_world.size() != points_normalized.size() || cams_from_world.size() < 2) {
     return std::nullopt;
   }
   // (I - x x^T) P X is the component of the projected point orthogonal to the
@@ -99,21 +92,18 @@ std::optional<Eigen::Vector3d> TriangulateMultiViewDLT(
   return Dehomogenize(eigen_solver.eigenvectors().col(0));
 }
 
-Eigen::Vector3d RefineTriangulatedPoint(
-    const std::vector<Matrix3x4d>& cams_from_world,
-    const std::vector<Eigen::Vector2d>& points_normalized,
-    const std::vector<double>& weights, const Eigen::Vector3d& point3D,
-    int max_iterations) {
+Eigen::Vector3d RefineTriangulatedPoint(const std::vector<Matrix3x4d>& cams_from_world,
+                                        const std::vector<Eigen::Vector2d>& points_normalized,
+                                        const std::vector<double>& weights,
+                                        const Eigen::Vector3d& point3D, int max_iterations) {
   if (cams_from_world.size() != points_normalized.size() ||
       (!weights.empty() && weights.size() != cams_from_world.size())) {
-    ThrowError("RefineTriangulatedPoint: ", cams_from_world.size(),
-               " poses, ", points_normalized.size(), " points and ",
-               weights.size(), " weights do not match");
+    ThrowError("RefineTriangulatedPoint: ", cams_from_world.size(), " poses, ",
+               points_normalized.size(), " points and ", weights.size(), " weights do not match");
   }
 
   Eigen::Vector3d point = point3D;
-  double cost =
-      RefinementCost(cams_from_world, points_normalized, weights, point);
+  double cost = RefinementCost(cams_from_world, points_normalized, weights, point);
   if (!std::isfinite(cost)) {
     return point3D;
   }
@@ -129,10 +119,8 @@ Eigen::Vector3d RefineTriangulatedPoint(
           0.0, inv_z, -p.y() * inv_z * inv_z;
       const double weight = weights.empty() ? 1.0 : weights[i];
       // Residual r = w (pi(p) - x); its Jacobian is w * dpi/dp * R.
-      const Eigen::Matrix<double, 2, 3> jacobian =
-          weight * projection_jacobian * rotation;
-      const Eigen::Vector2d residual =
-          weight * (p.hnormalized() - points_normalized[i]);
+      const Eigen::Matrix<double, 2, 3> jacobian = weight * projection_jacobian * rotation;
+      const Eigen::Vector2d residual = weight * (p.hnormalized() - points_normalized[i]);
       hessian += jacobian.transpose() * jacobian;
       gradient += jacobian.transpose() * residual;
     }
@@ -172,15 +160,13 @@ double CalculateTriangulationAngle(const Eigen::Vector3d& proj_center1,
   return std::min(angle, kPi - angle);
 }
 
-bool HasPositiveDepth(const Matrix3x4d& cam_from_world,
-                      const Eigen::Vector3d& point3D) {
-  return cam_from_world.row(2).head<3>().dot(point3D) + cam_from_world(2, 3) >
-         0.0;
+bool HasPositiveDepth(const Matrix3x4d& cam_from_world, const Eigen::Vector3d& point3D) {
+  return cam_from_world.row(2).head<3>().dot(point3D) + cam_from_world(2, 3) > 0.0;
 }
 
 bool TriangulationOptions::Check() const {
-  return min_tri_angle_deg >= 0.0 && min_tri_angle_deg < 90.0 &&
-         max_reproj_error_px > 0.0 && max_refinement_iterations >= 0;
+  return min_tri_angle_deg >= 0.0 && min_tri_angle_deg < 90.0 && max_reproj_error_px > 0.0 &&
+         max_refinement_iterations >= 0;
 }
 
 double MaxTriangulationAngle(const std::vector<Rigid3d>& cams_from_world,
@@ -193,17 +179,14 @@ double MaxTriangulationAngle(const std::vector<Rigid3d>& cams_from_world,
   double max_angle = 0.0;
   for (size_t i = 0; i < centers.size(); ++i) {
     for (size_t j = i + 1; j < centers.size(); ++j) {
-      max_angle = std::max(
-          max_angle, CalculateTriangulationAngle(centers[i], centers[j], point3D));
+      max_angle = std::max(max_angle, CalculateTriangulationAngle(centers[i], centers[j], point3D));
     }
   }
   return max_angle;
 }
 
-double CalculateReprojectionError(const Rigid3d& cam_from_world,
-                                  const Camera& camera,
-                                  const Eigen::Vector2d& point2D,
-                                  const Eigen::Vector3d& point3D) {
+double CalculateReprojectionError(const Rigid3d& cam_from_world, const Camera& camera,
+                                  const Eigen::Vector2d& point2D, const Eigen::Vector3d& point3D) {
   const Eigen::Vector3d point_in_cam = cam_from_world * point3D;
   if (!(point_in_cam.z() > 0.0)) {
     return std::numeric_limits<double>::infinity();
@@ -216,9 +199,8 @@ std::optional<Eigen::Vector3d> TriangulatePoint(
     const TriangulationOptions& options) {
   if (!options.Check()) {
     ThrowError("TriangulationOptions: invalid values (min_tri_angle_deg=",
-               options.min_tri_angle_deg, ", max_reproj_error_px=",
-               options.max_reproj_error_px, ", max_refinement_iterations=",
-               options.max_refinement_iterations, ")");
+               options.min_tri_angle_deg, ", max_reproj_error_px=", options.max_reproj_error_px,
+               ", max_refinement_iterations=", options.max_refinement_iterations, ")");
   }
   if (observations.size() < 2) {
     return std::nullopt;
@@ -239,8 +221,7 @@ std::optional<Eigen::Vector3d> TriangulatePoint(
     }
     cams_from_world.push_back(observation.cam_from_world.ToMatrix());
     poses.push_back(observation.cam_from_world);
-    points_normalized.push_back(
-        observation.camera->CamFromImg(observation.point2D));
+    points_normalized.push_back(observation.camera->CamFromImg(observation.point2D));
     weights.push_back(observation.camera->MeanFocalLength());
   }
 
@@ -255,8 +236,7 @@ std::optional<Eigen::Vector3d> TriangulatePoint(
     }
   }
   if (options.refine) {
-    *point3D = RefineTriangulatedPoint(cams_from_world, points_normalized,
-                                       weights, *point3D,
+    *point3D = RefineTriangulatedPoint(cams_from_world, points_normalized, weights, *point3D,
                                        options.max_refinement_iterations);
   }
 
@@ -268,19 +248,17 @@ std::optional<Eigen::Vector3d> TriangulatePoint(
     if (!HasPositiveDepth(cams_from_world[i], *point3D)) {
       return std::nullopt;
     }
-    if (CalculateReprojectionError(poses[i], *observations[i].camera,
-                                   observations[i].point2D, *point3D) >
-        options.max_reproj_error_px) {
+    if (CalculateReprojectionError(poses[i], *observations[i].camera, observations[i].point2D,
+                                   *point3D) > options.max_reproj_error_px) {
       return std::nullopt;
     }
   }
   return point3D;
 }
 
-std::optional<Eigen::Vector3d> TriangulateTrack(
-    const Reconstruction& reconstruction,
-    const std::vector<TrackElement>& track,
-    const TriangulationOptions& options) {
+std::optional<Eigen::Vector3d> TriangulateTrack(const Reconstruction& reconstruction,
+                                                const std::vector<TrackElement>& track,
+                                                const TriangulationOptions& options) {
   std::vector<TriangulationObservation> observations;
   observations.reserve(track.size());
   for (const TrackElement& element : track) {

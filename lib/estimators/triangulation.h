@@ -26,10 +26,10 @@ using Matrix3x4d = Eigen::Matrix<double, 3, 4>;
 // Two-view DLT from normalized image points (x/z, y/z) seen by two
 // cam_from_world matrices; nullopt if the solution is at infinity (the
 // homogeneous coordinate vanishes) or the inputs are not finite.
-std::optional<Eigen::Vector3d> TriangulateTwoViewDLT(
-    const Matrix3x4d& cam1_from_world, const Matrix3x4d& cam2_from_world,
-    const Eigen::Vector2d& point1_normalized,
-    const Eigen::Vector2d& point2_normalized);
+std::optional<Eigen::Vector3d> TriangulateTwoViewDLT(const Matrix3x4d& cam1_from_world,
+                                                     const Matrix3x4d& cam2_from_world,
+                                                     const Eigen::Vector2d& point1_normalized,
+                                                     const Eigen::Vector2d& point2_normalized);
 
 // Multi-view DLT (>= 2 views) minimizing the sum of squared distances of the
 // homogeneous point from the back-projected rays; nullopt as above or if the
@@ -47,11 +47,10 @@ std::optional<Eigen::Vector3d> TriangulateMultiViewDLT(
 // anchorloc::Error if the vector sizes disagree.
 // @param weights one positive weight per view (empty = all 1).
 // @return the refined point.
-Eigen::Vector3d RefineTriangulatedPoint(
-    const std::vector<Matrix3x4d>& cams_from_world,
-    const std::vector<Eigen::Vector2d>& points_normalized,
-    const std::vector<double>& weights, const Eigen::Vector3d& point3D,
-    int max_iterations);
+Eigen::Vector3d RefineTriangulatedPoint(const std::vector<Matrix3x4d>& cams_from_world,
+                                        const std::vector<Eigen::Vector2d>& points_normalized,
+                                        const std::vector<double>& weights,
+                                        const Eigen::Vector3d& point3D, int max_iterations);
 
 // Angle in radians between the rays from two projection centers to a point,
 // folded into [0, pi/2] (near-parallel and near-opposite rays are both
@@ -62,8 +61,7 @@ double CalculateTriangulationAngle(const Eigen::Vector3d& proj_center1,
 
 // True if the point lies strictly in front of the camera (z > 0 in camera
 // coordinates).
-bool HasPositiveDepth(const Matrix3x4d& cam_from_world,
-                      const Eigen::Vector3d& point3D);
+bool HasPositiveDepth(const Matrix3x4d& cam_from_world, const Eigen::Vector3d& point3D);
 
 // How TriangulatePoint initializes, refines and accepts a point.
 struct TriangulationOptions {
@@ -101,16 +99,14 @@ struct TriangulationObservation {
 // there are fewer than two observations. Throws anchorloc::Error if
 // options.Check() fails or an observation has no camera.
 std::optional<Eigen::Vector3d> TriangulatePoint(
-    const std::vector<TriangulationObservation>& observations,
-    const TriangulationOptions& options);
+    const std::vector<TriangulationObservation>& observations, const TriangulationOptions& options);
 
 // TriangulatePoint on the observations of a track in `reconstruction` (its
 // images' poses, cameras and keypoints). Throws anchorloc::Error if an image
 // is missing or a keypoint index is out of range.
-std::optional<Eigen::Vector3d> TriangulateTrack(
-    const Reconstruction& reconstruction,
-    const std::vector<TrackElement>& track,
-    const TriangulationOptions& options);
+std::optional<Eigen::Vector3d> TriangulateTrack(const Reconstruction& reconstruction,
+                                                const std::vector<TrackElement>& track,
+                                                const TriangulationOptions& options);
 
 // Largest pairwise triangulation angle in radians over all pairs of poses.
 double MaxTriangulationAngle(const std::vector<Rigid3d>& cams_from_world,
@@ -118,9 +114,7 @@ double MaxTriangulationAngle(const std::vector<Rigid3d>& cams_from_world,
 
 // Pixel reprojection error of a point in one view (infinite if the point is
 // not in front of the camera).
-double CalculateReprojectionError(const Rigid3d& cam_from_world,
-                                  const Camera& camera,
-                                  const Eigen::Vector2d& point2D,
-                                  const Eigen::Vector3d& point3D);
+double CalculateReprojectionError(const Rigid3d& cam_from_world, const Camera& camera,
+                                  const Eigen::Vector2d& point2D, const Eigen::Vector3d& point3D);
 
 }  // namespace anchorloc

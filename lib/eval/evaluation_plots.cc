@@ -3,8 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
-#include <Eigen/Eigenvalues>
 #include <glog/logging.h>
+#include <Eigen/Eigenvalues>
 
 #include "eval/evaluation_report.h"
 #include "eval/plot.h"
@@ -82,8 +82,8 @@ bool PlotOptions::Check() const {
          panel_size_px >= 100 && panel_size_px <= 4000;
 }
 
-TopView ComputeTopView(const std::vector<Eigen::Vector3d>& truth_centers,
-                       const std::string& mode, double mm_per_unit) {
+TopView ComputeTopView(const std::vector<Eigen::Vector3d>& truth_centers, const std::string& mode,
+                       double mm_per_unit) {
   TopView view;
   view.mm_per_unit = mm_per_unit;
   if (mode == "xy" || mode == "xz" || mode == "yz") {
@@ -173,7 +173,8 @@ void WriteTrajectoryPlot(const Trajectory& truth,
 
     canvas.ClipRect(panel.left, panel.top, panel.width, panel.height);
     std::vector<Eigen::Vector2d> truth_pixels;
-    for (const Eigen::Vector2d& p : truth_points) truth_pixels.push_back(panel.ToPixel(p.x(), p.y()));
+    for (const Eigen::Vector2d& p : truth_points)
+      truth_pixels.push_back(panel.ToPixel(p.x(), p.y()));
     canvas.SetColor(kTruthColor);
     canvas.SetLineWidth(1.5);
     canvas.Polyline(truth_pixels);
@@ -209,9 +210,8 @@ void WriteTrajectoryPlot(const Trajectory& truth,
     canvas.ResetClip();
     canvas.SetColor(kTextColor);
     if (num_outside > 0) {
-      canvas.Text(StrCat(FormatCount(num_outside), " outside the view (arrows)"),
-                  panel.left + 6, panel.top + panel.height - 6, 11, TextAlign::kStart,
-                  TextAlign::kEnd);
+      canvas.Text(StrCat(FormatCount(num_outside), " outside the view (arrows)"), panel.left + 6,
+                  panel.top + panel.height - 6, 11, TextAlign::kStart, TextAlign::kEnd);
     }
   }
   const double bar_top = kMarginTop;
@@ -229,8 +229,7 @@ void WriteTrajectoryPlot(const Trajectory& truth,
 }
 
 void WriteErrorByFramePlot(const std::vector<EstimateEvaluation>& evaluations,
-                           const EvaluationOptions& options,
-                           const std::filesystem::path& path) {
+                           const EvaluationOptions& options, const std::filesystem::path& path) {
   CHECK(!evaluations.empty());
   const size_t num_frames = evaluations.front().frames.size();
   constexpr double kPanelWidth = 820;
@@ -278,8 +277,8 @@ void WriteErrorByFramePlot(const std::vector<EstimateEvaluation>& evaluations,
     canvas.SetColor(SeriesColor(e));
     for (const FrameEvaluation& frame : evaluations[e].frames) {
       if (std::isnan(frame.position_error_mm)) continue;
-      const Eigen::Vector2d pixel = panel.ToPixel(
-          static_cast<double>(frame.frame_index), ClampToAxis(frame.position_error_mm, panel.y));
+      const Eigen::Vector2d pixel = panel.ToPixel(static_cast<double>(frame.frame_index),
+                                                  ClampToAxis(frame.position_error_mm, panel.y));
       canvas.FillCircle(pixel.x(), pixel.y(), radius);
     }
   }
@@ -314,8 +313,8 @@ void WriteErrorByFramePlot(const std::vector<EstimateEvaluation>& evaluations,
       canvas.Line(px, row_top + 2, px, row_top + kStripRow - 2);
     }
     canvas.SetColor(kTextColor);
-    canvas.Text(evaluations[e].label, strip.left - 8, row_top + kStripRow / 2, 11,
-                TextAlign::kEnd, TextAlign::kCenter);
+    canvas.Text(evaluations[e].label, strip.left - 8, row_top + kStripRow / 2, 11, TextAlign::kEnd,
+                TextAlign::kCenter);
   }
   canvas.SetLineWidth(1.0);
   canvas.SetColor(kTextColor);
@@ -326,8 +325,7 @@ void WriteErrorByFramePlot(const std::vector<EstimateEvaluation>& evaluations,
 }
 
 void WriteCumulativeErrorPlot(const std::vector<EstimateEvaluation>& evaluations,
-                              const EvaluationOptions& options,
-                              const std::filesystem::path& path) {
+                              const EvaluationOptions& options, const std::filesystem::path& path) {
   CHECK(!evaluations.empty());
   constexpr double kPanelWidth = 620;
   constexpr double kPanelHeight = 400;
@@ -346,8 +344,8 @@ void WriteCumulativeErrorPlot(const std::vector<EstimateEvaluation>& evaluations
   panel.height = kPanelHeight;
   panel.x = ErrorAxis(evaluations, options);
   panel.y = {0, 100, false};
-  DrawPanelAxes(canvas, panel, ErrorAxisLabel(evaluations, panel.x),
-                "frames within error [%]", "Cumulative position error");
+  DrawPanelAxes(canvas, panel, ErrorAxisLabel(evaluations, panel.x), "frames within error [%]",
+                "Cumulative position error");
 
   canvas.SetLineWidth(1.0);
   canvas.SetDash(6, 4);

@@ -41,8 +41,8 @@ struct TopView {
 // The top view for `mode` (PlotOptions::top_view) fitted to the truth centres.
 // "pca" is centred on their centroid; the signs of its axes are fixed so
 // that the result does not depend on the point order.
-TopView ComputeTopView(const std::vector<Eigen::Vector3d>& truth_centers,
-                       const std::string& mode, double mm_per_unit);
+TopView ComputeTopView(const std::vector<Eigen::Vector3d>& truth_centers, const std::string& mode,
+                       double mm_per_unit);
 
 // Writes the top-view plot: one panel per estimate, the truth in grey, each
 // measured camera coloured by position error on a 0 .. largest-threshold bar
@@ -56,13 +56,11 @@ void WriteTrajectoryPlot(const Trajectory& truth,
 // Writes position error (log mm) against frame index, one colour per estimate,
 // thresholds dashed, and a strip marking the frames each estimate lacks.
 void WriteErrorByFramePlot(const std::vector<EstimateEvaluation>& evaluations,
-                           const EvaluationOptions& options,
-                           const std::filesystem::path& path);
+                           const EvaluationOptions& options, const std::filesystem::path& path);
 
 // Writes the share of frames with truth whose error is at most x, against x
 // (log mm), one curve per estimate.
 void WriteCumulativeErrorPlot(const std::vector<EstimateEvaluation>& evaluations,
-                              const EvaluationOptions& options,
-                              const std::filesystem::path& path);
+                              const EvaluationOptions& options, const std::filesystem::path& path);
 
 }  // namespace anchorloc

@@ -29,18 +29,10 @@ std::string JsonString(const std::string& text) {
   std::string quoted = "\"";
   for (const unsigned char c : text) {
     switch (c) {
-      case '"':
-        quoted += "\\\"";
-        break;
-      case '\\':
-        quoted += "\\\\";
-        break;
-      case '\n':
-        quoted += "\\n";
-        break;
-      case '\t':
-        quoted += "\\t";
-        break;
+      case '"': quoted += "\\\""; break;
+      case '\\': quoted += "\\\\"; break;
+      case '\n': quoted += "\\n"; break;
+      case '\t': quoted += "\\t"; break;
       default:
         if (c < 0x20) {
           char buffer[8];
@@ -115,8 +107,8 @@ std::string FormatValue(double value, int decimals) {
 std::string FormatResultsTable(const std::vector<EstimateEvaluation>& evaluations,
                                const EvaluationOptions& options) {
   const std::string largest = ThresholdText(options.thresholds_mm.back());
-  std::vector<std::string> header = {"Method", "#Cameras", "Mean error [mm]",
-                                     "Median error [mm]", "Median rot. error [deg]"};
+  std::vector<std::string> header = {"Method", "#Cameras", "Mean error [mm]", "Median error [mm]",
+                                     "Median rot. error [deg]"};
   for (const double threshold : options.thresholds_mm) {
     header.push_back("<= " + ThresholdText(threshold) + " mm");
   }
@@ -125,16 +117,14 @@ std::string FormatResultsTable(const std::vector<EstimateEvaluation>& evaluation
   std::vector<std::vector<std::string>> rows;
   for (const EstimateEvaluation& evaluation : evaluations) {
     const EstimateSummary& summary = evaluation.summary;
-    std::vector<std::string> row = {
-        EscapeMarkdownCell(evaluation.label),
-        FormatCount(summary.num_registered) + " (" +
-            Percent(summary.num_registered, summary.num_frames) + ")",
-        FormatValue(summary.mean_position_error_mm, 2),
-        FormatValue(summary.median_position_error_mm, 2),
-        FormatValue(summary.median_rotation_error_deg, 2)};
+    std::vector<std::string> row = {EscapeMarkdownCell(evaluation.label),
+                                    FormatCount(summary.num_registered) + " (" +
+                                        Percent(summary.num_registered, summary.num_frames) + ")",
+                                    FormatValue(summary.mean_position_error_mm, 2),
+                                    FormatValue(summary.median_position_error_mm, 2),
+                                    FormatValue(summary.median_rotation_error_deg, 2)};
     for (const size_t count : summary.num_within_threshold) {
-      row.push_back(evaluation.alignment.success ? Percent(count, summary.num_with_truth)
-                                                 : "n/a");
+      row.push_back(evaluation.alignment.success ? Percent(count, summary.num_with_truth) : "n/a");
     }
     row.push_back(evaluation.alignment.success ? FormatCount(summary.num_wrong) : "n/a");
     rows.push_back(std::move(row));
@@ -150,8 +140,7 @@ std::string FormatResultsTable(const std::vector<EstimateEvaluation>& evaluation
   auto write_row = [&](const std::vector<std::string>& cells) {
     table << '|';
     for (size_t c = 0; c < cells.size(); ++c) {
-      table << ' ' << (c == 0 ? std::left : std::right) << std::setw(widths[c]) << cells[c]
-            << " |";
+      table << ' ' << (c == 0 ? std::left : std::right) << std::setw(widths[c]) << cells[c] << " |";
     }
     table << '\n';
   };
@@ -175,11 +164,9 @@ void WriteMetricsJson(const std::vector<EstimateEvaluation>& evaluations,
   json << "  \"image_list_path\": " << JsonString(inputs.image_list_path) << ",\n";
   json << "  \"reference_path\": " << JsonString(inputs.reference_path) << ",\n";
   json << "  \"num_truth_frames\": " << inputs.num_truth_frames << ",\n";
-  json << "  \"num_excluded_reference_frames\": " << inputs.num_excluded_reference_frames
-       << ",\n";
+  json << "  \"num_excluded_reference_frames\": " << inputs.num_excluded_reference_frames << ",\n";
   json << "  \"alignment\": " << JsonString(AlignmentTypeName(options.alignment)) << ",\n";
-  json << "  \"alignment_max_error_mm\": " << JsonNumber(options.alignment_max_error_mm)
-       << ",\n";
+  json << "  \"alignment_max_error_mm\": " << JsonNumber(options.alignment_max_error_mm) << ",\n";
   json << "  \"mm_per_unit\": " << JsonNumber(options.mm_per_unit) << ",\n";
   json << "  \"thresholds_mm\": [";
   for (size_t t = 0; t < options.thresholds_mm.size(); ++t) {
@@ -194,8 +181,7 @@ void WriteMetricsJson(const std::vector<EstimateEvaluation>& evaluations,
     json << (e > 0 ? "," : "") << "\n    {\n";
     json << "      \"label\": " << JsonString(evaluation.label) << ",\n";
     json << "      \"path\": "
-         << JsonString(e < inputs.estimate_paths.size() ? inputs.estimate_paths[e] : "")
-         << ",\n";
+         << JsonString(e < inputs.estimate_paths.size() ? inputs.estimate_paths[e] : "") << ",\n";
     json << "      \"alignment\": {\"type\": " << JsonString(AlignmentTypeName(alignment.type))
          << ", \"success\": " << (alignment.success ? "true" : "false")
          << ", \"num_common_frames\": " << alignment.num_common_frames
@@ -204,34 +190,29 @@ void WriteMetricsJson(const std::vector<EstimateEvaluation>& evaluations,
          << JsonNumber(sim3.rotation.w()) << ", " << JsonNumber(sim3.rotation.x()) << ", "
          << JsonNumber(sim3.rotation.y()) << ", " << JsonNumber(sim3.rotation.z())
          << "], \"translation\": [" << JsonNumber(sim3.translation.x()) << ", "
-         << JsonNumber(sim3.translation.y()) << ", " << JsonNumber(sim3.translation.z())
-         << "]},\n";
+         << JsonNumber(sim3.translation.y()) << ", " << JsonNumber(sim3.translation.z()) << "]},\n";
     json << "      \"num_frames\": " << summary.num_frames << ",\n";
     json << "      \"num_with_truth\": " << summary.num_with_truth << ",\n";
     json << "      \"num_registered\": " << summary.num_registered << ",\n";
     json << "      \"registered_percent\": "
-         << JsonNumber(summary.num_frames == 0
-                           ? NAN
-                           : 100.0 * summary.num_registered / summary.num_frames)
+         << JsonNumber(
+                summary.num_frames == 0 ? NAN : 100.0 * summary.num_registered / summary.num_frames)
          << ",\n";
     json << "      \"num_measured\": " << summary.num_measured << ",\n";
     json << "      \"mean_position_error_mm\": " << JsonNumber(summary.mean_position_error_mm)
          << ",\n";
-    json << "      \"median_position_error_mm\": "
-         << JsonNumber(summary.median_position_error_mm) << ",\n";
+    json << "      \"median_position_error_mm\": " << JsonNumber(summary.median_position_error_mm)
+         << ",\n";
     json << "      \"mean_rotation_error_deg\": " << JsonNumber(summary.mean_rotation_error_deg)
          << ",\n";
-    json << "      \"median_rotation_error_deg\": "
-         << JsonNumber(summary.median_rotation_error_deg) << ",\n";
+    json << "      \"median_rotation_error_deg\": " << JsonNumber(summary.median_rotation_error_deg)
+         << ",\n";
     json << "      \"within_thresholds\": [";
     for (size_t t = 0; t < summary.num_within_threshold.size(); ++t) {
       const size_t count = summary.num_within_threshold[t];
-      json << (t > 0 ? ", " : "") << "{\"threshold_mm\": "
-           << JsonNumber(options.thresholds_mm[t]) << ", \"count\": " << count
-           << ", \"percent\": "
-           << JsonNumber(summary.num_with_truth == 0
-                             ? NAN
-                             : 100.0 * count / summary.num_with_truth)
+      json << (t > 0 ? ", " : "") << "{\"threshold_mm\": " << JsonNumber(options.thresholds_mm[t])
+           << ", \"count\": " << count << ", \"percent\": "
+           << JsonNumber(summary.num_with_truth == 0 ? NAN : 100.0 * count / summary.num_with_truth)
            << "}";
     }
     json << "],\n";
@@ -248,11 +229,10 @@ void WriteErrorsCsv(const std::vector<EstimateEvaluation>& evaluations,
          "position_error_mm,rotation_error_deg\n";
   for (const EstimateEvaluation& evaluation : evaluations) {
     for (const FrameEvaluation& frame : evaluation.frames) {
-      csv << CsvField(evaluation.label) << ',' << frame.frame_index << ','
-          << CsvField(frame.name) << ',' << int(frame.has_truth) << ','
-          << int(frame.registered) << ',' << int(frame.alignment_inlier) << ','
-          << CsvNumber(frame.position_error_mm) << ',' << CsvNumber(frame.rotation_error_deg)
-          << '\n';
+      csv << CsvField(evaluation.label) << ',' << frame.frame_index << ',' << CsvField(frame.name)
+          << ',' << int(frame.has_truth) << ',' << int(frame.registered) << ','
+          << int(frame.alignment_inlier) << ',' << CsvNumber(frame.position_error_mm) << ','
+          << CsvNumber(frame.rotation_error_deg) << '\n';
     }
   }
   WriteFile(path, csv.str());
@@ -296,11 +276,10 @@ void WriteReportMarkdown(const std::vector<EstimateEvaluation>& evaluations,
      << "| --- | --- | --- | ---: | ---: | ---: |\n";
   for (const EstimateEvaluation& evaluation : evaluations) {
     const AlignmentResult& alignment = evaluation.alignment;
-    md << "| " << EscapeMarkdownCell(evaluation.label) << " | "
-       << AlignmentTypeName(alignment.type) << " | " << (alignment.success ? "yes" : "no")
-       << " | " << FormatCount(alignment.num_common_frames) << " | "
-       << FormatCount(alignment.num_inliers) << " | "
-       << FormatValue(alignment.truth_from_estimate_world.scale, 6) << " |\n";
+    md << "| " << EscapeMarkdownCell(evaluation.label) << " | " << AlignmentTypeName(alignment.type)
+       << " | " << (alignment.success ? "yes" : "no") << " | "
+       << FormatCount(alignment.num_common_frames) << " | " << FormatCount(alignment.num_inliers)
+       << " | " << FormatValue(alignment.truth_from_estimate_world.scale, 6) << " |\n";
   }
   md << "\n## Plots\n\n";
   for (const std::string& file : plot_files) md << "![" << file << "](" << file << ")\n\n";

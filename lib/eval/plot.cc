@@ -27,8 +27,8 @@ Canvas::Canvas(int width_px, int height_px)
     : impl_(std::make_unique<Impl>()), width_px_(width_px), height_px_(height_px) {
   impl_->surface = cairo_image_surface_create(CAIRO_FORMAT_RGB24, width_px, height_px);
   if (cairo_surface_status(impl_->surface) != CAIRO_STATUS_SUCCESS) {
-    ThrowError("cannot create a ", width_px, "x", height_px, " image: ",
-               cairo_status_to_string(cairo_surface_status(impl_->surface)));
+    ThrowError("cannot create a ", width_px, "x", height_px,
+               " image: ", cairo_status_to_string(cairo_surface_status(impl_->surface)));
   }
   impl_->cr = cairo_create(impl_->surface);
   cairo_set_source_rgb(impl_->cr, 1, 1, 1);
@@ -95,8 +95,7 @@ void Canvas::StrokeRect(double x, double y, double width, double height) {
   cairo_stroke(impl_->cr);
 }
 
-void Canvas::FillArrowHead(double x, double y, const Eigen::Vector2d& direction,
-                           double size_px) {
+void Canvas::FillArrowHead(double x, double y, const Eigen::Vector2d& direction, double size_px) {
   const Eigen::Vector2d forward = direction.normalized();
   const Eigen::Vector2d side(-forward.y(), forward.x());
   const Eigen::Vector2d tip = Eigen::Vector2d(x, y) + forward * size_px;
@@ -118,8 +117,8 @@ void Canvas::ClipRect(double x, double y, double width, double height) {
 
 void Canvas::ResetClip() { cairo_reset_clip(impl_->cr); }
 
-void Canvas::Text(const std::string& text, double x, double y, double size_px,
-                  TextAlign horizontal, TextAlign vertical_align, bool vertical, bool bold) {
+void Canvas::Text(const std::string& text, double x, double y, double size_px, TextAlign horizontal,
+                  TextAlign vertical_align, bool vertical, bool bold) {
   cairo_t* cr = impl_->cr;
   cairo_select_font_face(cr, kFontFamily, CAIRO_FONT_SLANT_NORMAL,
                          bold ? CAIRO_FONT_WEIGHT_BOLD : CAIRO_FONT_WEIGHT_NORMAL);
@@ -157,8 +156,7 @@ double Canvas::TextWidth(const std::string& text, double size_px, bool bold) {
 
 void Canvas::WritePng(const std::filesystem::path& path) {
   cairo_surface_flush(impl_->surface);
-  const cairo_status_t status =
-      cairo_surface_write_to_png(impl_->surface, path.string().c_str());
+  const cairo_status_t status = cairo_surface_write_to_png(impl_->surface, path.string().c_str());
   if (status != CAIRO_STATUS_SUCCESS) {
     ThrowError(path.string(), ": cannot write PNG: ", cairo_status_to_string(status));
   }
@@ -210,19 +208,18 @@ Eigen::Vector2d PlotPanel::ToPixel(double x_value, double y_value) const {
 }
 
 bool PlotPanel::Contains(const Eigen::Vector2d& pixel) const {
-  return pixel.x() >= left - 1e-6 && pixel.x() <= left + width + 1e-6 &&
-         pixel.y() >= top - 1e-6 && pixel.y() <= top + height + 1e-6;
+  return pixel.x() >= left - 1e-6 && pixel.x() <= left + width + 1e-6 && pixel.y() >= top - 1e-6 &&
+         pixel.y() <= top + height + 1e-6;
 }
 
 void DrawPanelAxes(Canvas& canvas, const PlotPanel& panel, const std::string& x_label,
-                   const std::string& y_label, const std::string& title,
-                   const AxesStyle& style) {
+                   const std::string& y_label, const std::string& title, const AxesStyle& style) {
   const double right = panel.left + panel.width;
   const double bottom = panel.top + panel.height;
   const std::vector<double> x_ticks = AxisTicks(panel.x, std::max(2, int(panel.width / 70)));
-  const std::vector<double> y_ticks =
-      style.y_ticks ? AxisTicks(panel.y, std::max(2, int(panel.height / 45)))
-                    : std::vector<double>();
+  const std::vector<double> y_ticks = style.y_ticks
+                                          ? AxisTicks(panel.y, std::max(2, int(panel.height / 45)))
+                                          : std::vector<double>();
   canvas.SetLineWidth(1.0);
   canvas.SetColor({0.90, 0.90, 0.90});
   for (const double tick : x_ticks) {
@@ -254,8 +251,8 @@ void DrawPanelAxes(Canvas& canvas, const PlotPanel& panel, const std::string& x_
     canvas.Text(x_label, panel.left + panel.width / 2, bottom + 28, kLabelFontPx,
                 TextAlign::kCenter, TextAlign::kStart);
   }
-  canvas.Text(y_label, panel.left - 14 - widest_y_label, panel.top + panel.height / 2,
-              kLabelFontPx, TextAlign::kCenter, TextAlign::kEnd, /*vertical=*/true);
+  canvas.Text(y_label, panel.left - 14 - widest_y_label, panel.top + panel.height / 2, kLabelFontPx,
+              TextAlign::kCenter, TextAlign::kEnd, /*vertical=*/true);
   if (!title.empty()) {
     canvas.Text(title, panel.left + panel.width / 2, panel.top - 10, kTitleFontPx,
                 TextAlign::kCenter, TextAlign::kEnd, false, /*bold=*/true);
@@ -264,9 +261,9 @@ void DrawPanelAxes(Canvas& canvas, const PlotPanel& panel, const std::string& x_
 
 Color ColorMap(double t) {
   // Viridis sampled at nine evenly spaced points, interpolated linearly.
-  static const double kViridis[9][3] = {
-      {68, 1, 84},    {71, 45, 123},  {59, 82, 139},  {44, 114, 142}, {33, 145, 140},
-      {40, 174, 128}, {94, 201, 98},  {173, 220, 48}, {253, 231, 37}};
+  static const double kViridis[9][3] = {{68, 1, 84},    {71, 45, 123},  {59, 82, 139},
+                                        {44, 114, 142}, {33, 145, 140}, {40, 174, 128},
+                                        {94, 201, 98},  {173, 220, 48}, {253, 231, 37}};
   t = std::clamp(std::isnan(t) ? 0.0 : t, 0.0, 1.0);
   const double position = t * 8;
   const int lower = std::min(7, static_cast<int>(position));
@@ -302,8 +299,8 @@ void DrawColorBar(Canvas& canvas, double left, double top, double width, double 
   canvas.SetLineWidth(1.0);
   canvas.StrokeRect(left, bar_top, width, bar_height);
   canvas.StrokeRect(left, top, width, box);
-  canvas.Text("> " + FormatTickLabel(max_value) + " mm (wrong)", left + width + 6, top + box / 2, kTickFontPx,
-              TextAlign::kStart, TextAlign::kCenter);
+  canvas.Text("> " + FormatTickLabel(max_value) + " mm (wrong)", left + width + 6, top + box / 2,
+              kTickFontPx, TextAlign::kStart, TextAlign::kCenter);
   const AxisScale scale{0, max_value, false};
   double widest = 0;
   for (const double tick : AxisTicks(scale, std::max(2, int(bar_height / 40)))) {

@@ -24,8 +24,7 @@ Trajectory TrajectoryFromReconstruction(const Reconstruction& reconstruction,
   Trajectory trajectory;
   for (const image_t image_id : reconstruction.ImageIds()) {
     const Image& image = reconstruction.GetImage(image_id);
-    trajectory.Add(image.name, image.cam_from_world,
-                   StrCat(source, ": image ", image_id));
+    trajectory.Add(image.name, image.cam_from_world, StrCat(source, ": image ", image_id));
   }
   return trajectory;
 }

@@ -25,8 +25,7 @@ double Median(std::vector<double> values) {
 
 double Mean(const std::vector<double>& values) {
   if (values.empty()) return std::numeric_limits<double>::quiet_NaN();
-  return std::accumulate(values.begin(), values.end(), 0.0) /
-         static_cast<double>(values.size());
+  return std::accumulate(values.begin(), values.end(), 0.0) / static_cast<double>(values.size());
 }
 
 bool IsDigit(char c) { return std::isdigit(static_cast<unsigned char>(c)) != 0; }
@@ -42,12 +41,9 @@ AlignmentType ParseAlignmentType(const std::string& text) {
 
 std::string AlignmentTypeName(AlignmentType type) {
   switch (type) {
-    case AlignmentType::kNone:
-      return "none";
-    case AlignmentType::kSe3:
-      return "se3";
-    case AlignmentType::kSim3:
-      return "sim3";
+    case AlignmentType::kNone: return "none";
+    case AlignmentType::kSe3: return "se3";
+    case AlignmentType::kSim3: return "sim3";
   }
   return "unknown";
 }
@@ -95,9 +91,9 @@ bool NaturalNameLess(const std::string& a, const std::string& b) {
   return a < b;  // equal up to leading zeros: fall back to plain text order
 }
 
-std::vector<std::string> SelectEvaluationFrames(
-    const Trajectory& truth, const std::vector<std::string>& image_list,
-    const std::unordered_set<std::string>& excluded) {
+std::vector<std::string> SelectEvaluationFrames(const Trajectory& truth,
+                                                const std::vector<std::string>& image_list,
+                                                const std::unordered_set<std::string>& excluded) {
   std::vector<std::string> frames;
   if (!image_list.empty()) {
     std::unordered_set<std::string> seen;
@@ -119,8 +115,7 @@ std::vector<std::string> SelectEvaluationFrames(
 double RotationErrorDeg(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b) {
   const Eigen::Quaterniond relative = a.conjugate() * b;
   // atan2 of the vector and scalar parts is accurate for tiny and large angles.
-  const double angle_rad =
-      2.0 * std::atan2(relative.vec().norm(), std::abs(relative.w()));
+  const double angle_rad = 2.0 * std::atan2(relative.vec().norm(), std::abs(relative.w()));
   return angle_rad * 180.0 / M_PI;
 }
 
@@ -154,8 +149,7 @@ EstimateSummary SummarizeFrames(const std::vector<FrameEvaluation>& frames,
 
 EstimateEvaluation EvaluateEstimate(const Trajectory& truth, const Trajectory& estimate,
                                     const std::vector<std::string>& frames,
-                                    const EvaluationOptions& options,
-                                    const std::string& label) {
+                                    const EvaluationOptions& options, const std::string& label) {
   CHECK(options.Check());
   EstimateEvaluation evaluation;
   evaluation.label = label;
@@ -181,12 +175,10 @@ EstimateEvaluation EvaluateEstimate(const Trajectory& truth, const Trajectory& e
   }
 
   std::vector<char> inlier_mask;
-  evaluation.alignment =
-      AlignCameraCenters(estimate_centers, truth_centers, options, &inlier_mask);
+  evaluation.alignment = AlignCameraCenters(estimate_centers, truth_centers, options, &inlier_mask);
   if (!evaluation.alignment.success) {
-    LOG(WARNING) << label << ": " << AlignmentTypeName(options.alignment)
-                 << " alignment failed on " << common.size()
-                 << " common frames; no errors measured";
+    LOG(WARNING) << label << ": " << AlignmentTypeName(options.alignment) << " alignment failed on "
+                 << common.size() << " common frames; no errors measured";
   }
   for (size_t k = 0; k < common.size(); ++k) {
     evaluation.frames[common[k]].alignment_inlier =

@@ -63,9 +63,9 @@ struct EvaluationOptions {
 // The result for one evaluated frame of one estimate.
 struct FrameEvaluation {
   std::string name;
-  size_t frame_index = 0;      // position in the evaluated frame list
-  bool has_truth = false;      // the truth holds this frame
-  bool registered = false;     // the estimate holds this frame
+  size_t frame_index = 0;         // position in the evaluated frame list
+  bool has_truth = false;         // the truth holds this frame
+  bool registered = false;        // the estimate holds this frame
   bool alignment_inlier = false;  // used by the final se3/sim3 fit
   // Set when registered, with truth and the alignment succeeded; else NaN.
   double position_error_mm = std::numeric_limits<double>::quiet_NaN();
@@ -115,9 +115,9 @@ bool NaturalNameLess(const std::string& a, const std::string& b);
 // The frames to evaluate: `image_list` in its order if non-empty, else every
 // truth frame in natural name order; in both cases without the names in
 // `excluded` (the reference model's images). Throws on duplicate list names.
-std::vector<std::string> SelectEvaluationFrames(
-    const Trajectory& truth, const std::vector<std::string>& image_list,
-    const std::unordered_set<std::string>& excluded);
+std::vector<std::string> SelectEvaluationFrames(const Trajectory& truth,
+                                                const std::vector<std::string>& image_list,
+                                                const std::unordered_set<std::string>& excluded);
 
 // Angle in degrees of R_a^T R_b for two cam_from_world rotations.
 double RotationErrorDeg(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b);
@@ -127,8 +127,7 @@ double RotationErrorDeg(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b
 // @return per-frame errors, the alignment used and the summary.
 EstimateEvaluation EvaluateEstimate(const Trajectory& truth, const Trajectory& estimate,
                                     const std::vector<std::string>& frames,
-                                    const EvaluationOptions& options,
-                                    const std::string& label);
+                                    const EvaluationOptions& options, const std::string& label);
 
 // Recomputes the summary of already measured frames.
 EstimateSummary SummarizeFrames(const std::vector<FrameEvaluation>& frames,

@@ -18,8 +18,7 @@ namespace {
 constexpr int kNumTumFields = 8;
 
 // Parses a whole field as a finite double; throws naming the location otherwise.
-double ParseFiniteDouble(const std::string& field, const std::string& location,
-                         const char* what) {
+double ParseFiniteDouble(const std::string& field, const std::string& location, const char* what) {
   size_t consumed = 0;
   double value = 0;
   try {
@@ -70,8 +69,7 @@ Trajectory ReadTumTrajectory(const fs::path& path) {
     const double norm = world_from_cam.norm();
     if (norm < 1e-12) ThrowError(location, ": quaternion has zero norm");
     world_from_cam.coeffs() /= norm;
-    const Rigid3d cam_from_world =
-        Rigid3d(world_from_cam, world_center).Inverse();
+    const Rigid3d cam_from_world = Rigid3d(world_from_cam, world_center).Inverse();
     trajectory.Add(fields[0], cam_from_world, location);
   }
   return trajectory;
@@ -91,8 +89,8 @@ void WriteTumTrajectory(const Trajectory& trajectory, const fs::path& path) {
     const Rigid3d world_from_cam = trajectory.Find(name)->Inverse();
     const Eigen::Vector3d& center = world_from_cam.translation;
     const Eigen::Quaterniond& q = world_from_cam.rotation;
-    file << name << ' ' << center.x() << ' ' << center.y() << ' ' << center.z() << ' '
-         << q.x() << ' ' << q.y() << ' ' << q.z() << ' ' << q.w() << '\n';
+    file << name << ' ' << center.x() << ' ' << center.y() << ' ' << center.z() << ' ' << q.x()
+         << ' ' << q.y() << ' ' << q.z() << ' ' << q.w() << '\n';
   }
   file.flush();
   if (!file) ThrowError(path.string(), ": write error");

@@ -1,12 +1,12 @@
 #include "exe/anchor_detect.h"
 
+#include <unistd.h>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <future>
 #include <iostream>
-#include <unistd.h>
 #include <unordered_map>
 #include <unordered_set>
 
@@ -53,8 +53,8 @@ class ProgressBar {
     constexpr int kWidth = 30;
     const int filled = static_cast<int>(kWidth * done / total);
     std::fprintf(stderr, "\r%s [%s%s] %zu/%zu %s\033[K", prefix.c_str(),
-                 std::string(filled, '#').c_str(), std::string(kWidth - filled, '.').c_str(),
-                 done, total, suffix.c_str());
+                 std::string(filled, '#').c_str(), std::string(kWidth - filled, '.').c_str(), done,
+                 total, suffix.c_str());
     std::fflush(stderr);
     drawn_ = true;
   }
@@ -143,8 +143,7 @@ int RunTrain(int argc, char** argv) {
   }
   const fs::path parent = fs::path(output_path).parent_path();
   if (!parent.empty() && !fs::is_directory(parent, ec)) {
-    ThrowError("output path ", output_path, ": parent folder ", parent.string(),
-               " does not exist");
+    ThrowError("output path ", output_path, ": parent folder ", parent.string(), " does not exist");
   }
   const std::vector<AnchorLabel> labels = ReadAnchorLabels(annotation_path);
   std::vector<std::string> names;
@@ -331,8 +330,8 @@ int RunPredict(int argc, char** argv) {
     const std::unordered_set<size_t> kept(top.begin(), top.end());
     size_t moved = 0;
     for (const size_t index : by_score) moved += kept.count(index) == 0 ? 1 : 0;
-    std::cout << "temporal support (radius " << options.temporal_support_radius << " frames): "
-              << moved << " of the anchors are not among the " << by_score.size()
+    std::cout << "temporal support (radius " << options.temporal_support_radius
+              << " frames): " << moved << " of the anchors are not among the " << by_score.size()
               << " best scores" << std::endl;
   }
 
@@ -363,8 +362,9 @@ int RunAnchorDetect(int argc, char** argv) {
     if (mode == "train") return RunTrain(argc - 1, argv + 1);
     if (mode == "predict") return RunPredict(argc - 1, argv + 1);
     if (mode == "-h" || mode == "--help") {
-      std::cout << kUsage << "\nRun 'anchor_detect train -h' or 'anchor_detect predict -h' for "
-                             "every option.\n";
+      std::cout << kUsage
+                << "\nRun 'anchor_detect train -h' or 'anchor_detect predict -h' for "
+                   "every option.\n";
       return EXIT_SUCCESS;
     }
     ThrowError(mode.empty() ? "no mode given" : "unknown mode '" + mode + "'",

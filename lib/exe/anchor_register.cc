@@ -56,8 +56,7 @@ void AddPoseOptions(const std::string& section, FramePoseOptions* options,
                       "worst inlier ratio RANSAC plans its trials for, (0, 1]");
   manager->AddDefault(s + "min_num_ransac_trials", &options->min_num_trials,
                       "fewest RANSAC trials");
-  manager->AddDefault(s + "max_num_ransac_trials", &options->max_num_trials,
-                      "most RANSAC trials");
+  manager->AddDefault(s + "max_num_ransac_trials", &options->max_num_trials, "most RANSAC trials");
   extras->random_seed = static_cast<int>(options->random_seed);
   manager->AddDefault(s + "random_seed", &extras->random_seed,
                       "RANSAC sampler seed (>= 0 repeatable, -1 random)");
@@ -189,8 +188,7 @@ int RunAnchorRegister(int argc, char** argv) {
     manager.AddDefault(s + ".consistency_max_distance_depth_ratio",
                        &options.consistency.max_distance_depth_ratio,
                        "consistent anchors: centres within this fraction of the scene depth");
-    manager.AddDefault(s + ".consistency_min_support_ratio",
-                       &options.consistency.min_support_ratio,
+    manager.AddDefault(s + ".consistency_min_support_ratio", &options.consistency.min_support_ratio,
                        "a group rejects an anchor only with this many times its group's inliers");
     manager.AddCheck(s, [&] { return options.Check(); });
     const ParseStatus status = manager.Parse(argc, argv);
@@ -231,8 +229,8 @@ int RunAnchorRegister(int argc, char** argv) {
     if (!names) ThrowError((output.path() / "anchors.txt").string(), ": write failed");
     output.Commit();
     LOG(INFO) << summary.num_registered << " of " << anchors.size() << " anchors registered, "
-              << summary.num_new_points << " new points, " << timer.ElapsedSeconds()
-              << " s; wrote " << output.final_path().string();
+              << summary.num_new_points << " new points, " << timer.ElapsedSeconds() << " s; wrote "
+              << output.final_path().string();
     return EXIT_SUCCESS;
   });
 }

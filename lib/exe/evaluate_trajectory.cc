@@ -138,9 +138,10 @@ int RunEvaluateTrajectory(int argc, char** argv) {
     options.alignment = ParseAlignmentType(alignment);
     options.thresholds_mm = ParseThresholds(thresholds);
     if (!options.Check()) {
-      ThrowError("invalid Evaluation options: thresholds must be positive and ascending, "
-                 "mm_per_unit and alignment_max_error_mm positive, alignment_min_num_frames "
-                 ">= 3, alignment_confidence in (0, 1)");
+      ThrowError(
+          "invalid Evaluation options: thresholds must be positive and ascending, "
+          "mm_per_unit and alignment_max_error_mm positive, alignment_min_num_frames "
+          ">= 3, alignment_confidence in (0, 1)");
     }
     const std::vector<std::string> labels = MakeLabels(estimate_paths, labels_given);
 
@@ -192,8 +193,8 @@ int RunEvaluateTrajectory(int argc, char** argv) {
                                 alignment_result.num_inliers, " inliers, scale ",
                                 alignment_result.truth_from_estimate_world.scale);
       }
-      LOG(INFO) << labels[e] << " (" << estimate_paths[e] << "): "
-                << evaluation.summary.num_registered << " of " << frames.size()
+      LOG(INFO) << labels[e] << " (" << estimate_paths[e]
+                << "): " << evaluation.summary.num_registered << " of " << frames.size()
                 << " frames registered; " << alignment_text;
     }
 

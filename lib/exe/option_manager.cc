@@ -4,8 +4,8 @@
 #include <iostream>
 #include <sstream>
 
-#include <boost/program_options.hpp>
 #include <glog/logging.h>
+#include <boost/program_options.hpp>
 
 #include "util/error.h"
 
@@ -65,10 +65,8 @@ void OptionManager::AddRequired(const std::string& name, std::string* value,
                                    help.c_str());
 }
 
-void OptionManager::AddRequired(const std::string& name, int* value,
-                                const std::string& help) {
-  impl_->description.add_options()(name.c_str(), po::value<int>(value)->required(),
-                                   help.c_str());
+void OptionManager::AddRequired(const std::string& name, int* value, const std::string& help) {
+  impl_->description.add_options()(name.c_str(), po::value<int>(value)->required(), help.c_str());
 }
 
 void OptionManager::AddDefault(const std::string& name, std::string* value,
@@ -77,31 +75,27 @@ void OptionManager::AddDefault(const std::string& name, std::string* value,
       name.c_str(), po::value<std::string>(value)->default_value(*value), help.c_str());
 }
 
-void OptionManager::AddDefault(const std::string& name, int* value,
-                               const std::string& help) {
+void OptionManager::AddDefault(const std::string& name, int* value, const std::string& help) {
   impl_->description.add_options()(name.c_str(), po::value<int>(value)->default_value(*value),
                                    help.c_str());
 }
 
-void OptionManager::AddDefault(const std::string& name, double* value,
-                               const std::string& help) {
+void OptionManager::AddDefault(const std::string& name, double* value, const std::string& help) {
   impl_->description.add_options()(
       name.c_str(), po::value<double>(value)->default_value(*value, ShortestText(*value)),
       help.c_str());
 }
 
-void OptionManager::AddDefault(const std::string& name, bool* value,
-                               const std::string& help) {
+void OptionManager::AddDefault(const std::string& name, bool* value, const std::string& help) {
   // COLMAP's convention: booleans take a value, `--flag 1` or `--flag 0`.
   impl_->description.add_options()(
       name.c_str(), po::value<bool>(value)->default_value(*value, *value ? "1" : "0"),
       help.c_str());
 }
 
-void OptionManager::AddDefault(const std::string& name, uint64_t* value,
-                               const std::string& help) {
-  impl_->description.add_options()(
-      name.c_str(), po::value<uint64_t>(value)->default_value(*value), help.c_str());
+void OptionManager::AddDefault(const std::string& name, uint64_t* value, const std::string& help) {
+  impl_->description.add_options()(name.c_str(), po::value<uint64_t>(value)->default_value(*value),
+                                   help.c_str());
 }
 
 void OptionManager::AddRepeated(const std::string& name, std::vector<std::string>* values,
@@ -129,8 +123,7 @@ ParseStatus OptionManager::Parse(int argc, const char* const* argv) {
   }
   for (const auto& [what, check] : impl_->checks) {
     if (!check()) {
-      std::cerr << impl_->command_name << ": invalid " << what << " options (see -h)"
-                << std::endl;
+      std::cerr << impl_->command_name << ": invalid " << what << " options (see -h)" << std::endl;
       return ParseStatus::kError;
     }
   }

@@ -24,7 +24,8 @@ std::vector<std::string> DefaultFrameNames(const Database& database, const Recon
   const std::filesystem::path anchors = input_path / "anchors.txt";
   if (!std::filesystem::exists(anchors)) {
     if (require_anchor_list) {
-      ThrowError(anchors.string(), " is missing, so the anchors cannot be told from the "
+      ThrowError(anchors.string(),
+                 " is missing, so the anchors cannot be told from the "
                  "reference; give --image_list_path (the frames in time order, anchors included)");
     }
   } else {

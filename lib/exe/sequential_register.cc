@@ -222,8 +222,7 @@ int RunSequentialRegister(int argc, char** argv) {
       if (frames.empty()) ThrowError("no frames to register");
       std::unique_ptr<RegistrationState> resume_state;
       if (resume && fs::exists(checkpoint_path)) {
-        resume_state =
-            std::make_unique<RegistrationState>(ReadCheckpoint(checkpoint_path, &model));
+        resume_state = std::make_unique<RegistrationState>(ReadCheckpoint(checkpoint_path, &model));
         LOG(INFO) << "resuming from " << checkpoint_path.string();
       } else if (resume) {
         LOG(INFO) << "no " << checkpoint_path.string() << ": starting from the anchors";

@@ -93,18 +93,18 @@ int RunSingleImageRegister(int argc, char** argv) {
       LOG(INFO) << "input " << input_path << ": " << model.NumImages() << " images, "
                 << model.NumPoints3D() << " points; " << frames.size() << " frames";
       ProgressLine progress(kCommand);
-      summary = RegisterImagesIndependently(
-          database, frames, o, &model, retrieval,
-          [&](const RegistrationProgress& p) { progress.Update(p); });
+      summary =
+          RegisterImagesIndependently(database, frames, o, &model, retrieval,
+                                      [&](const RegistrationProgress& p) { progress.Update(p); });
     }
     WriteRegistrationOutputs(model, summary.frames, output.path());
     output.Commit();
     const size_t num_frames = summary.frames.size();
     LOG(INFO) << summary.num_registered << " of " << num_frames << " frames registered ("
-              << 100.0 * summary.num_registered / std::max<size_t>(1, num_frames)
-              << "%) in " << summary.registration_time_s << " s ("
-              << num_frames / std::max(1e-9, summary.registration_time_s)
-              << " frames/s); wrote " << output.final_path().string();
+              << 100.0 * summary.num_registered / std::max<size_t>(1, num_frames) << "%) in "
+              << summary.registration_time_s << " s ("
+              << num_frames / std::max(1e-9, summary.registration_time_s) << " frames/s); wrote "
+              << output.final_path().string();
     return EXIT_SUCCESS;
   });
 }

@@ -69,7 +69,8 @@ int RunSynthesizeInspection(int argc, char** argv) {
     manager.AddDefault("overwrite", &overwrite, "replace an existing --output_path");
     manager.AddDefault("num_frames", &num_frames,
                        "frames in every pass (0: each pass's own Db1/Db2/Query.num_frames)");
-    manager.AddDefault("num_threads", &num_threads, "render threads (0: all cores); no effect on the output");
+    manager.AddDefault("num_threads", &num_threads,
+                       "render threads (0: all cores); no effect on the output");
     for (const InspectionParameter& parameter : InspectionParameters(&options)) {
       std::visit([&](auto* value) { manager.AddDefault(parameter.name, value, parameter.help); },
                  parameter.value);
@@ -83,8 +84,9 @@ int RunSynthesizeInspection(int argc, char** argv) {
     }
     options.render.num_threads = num_threads;
     if (!options.Check()) {
-      ThrowError("invalid scene options (a value out of range, or image corners beyond the "
-                 "fold of the radial distortion: make Camera.radial_distortion less negative)");
+      ThrowError(
+          "invalid scene options (a value out of range, or image corners beyond the "
+          "fold of the radial distortion: make Camera.radial_distortion less negative)");
     }
 
     AtomicOutputDir output(output_path, overwrite);
@@ -93,9 +95,9 @@ int RunSynthesizeInspection(int argc, char** argv) {
     output.Commit();
     size_t num_anchors = 0;
     for (const auto& label : dataset.anchor_labels) num_anchors += label.second ? 1 : 0;
-    LOG(INFO) << "wrote " << dataset.ground_truth.NumImages() << " frames ("
-              << num_anchors << " see the insert point) to " << output.final_path().string()
-              << " in " << timer.ElapsedSeconds() << " s";
+    LOG(INFO) << "wrote " << dataset.ground_truth.NumImages() << " frames (" << num_anchors
+              << " see the insert point) to " << output.final_path().string() << " in "
+              << timer.ElapsedSeconds() << " s";
     return EXIT_SUCCESS;
   });
 }

@@ -39,8 +39,8 @@ void CheckDescriptors(const FeatureDescriptors& descriptors, size_t num_expected
                       const char* what) {
   if (descriptors.cols() != kSiftDescriptorDim ||
       static_cast<size_t>(descriptors.rows()) != num_expected) {
-    ThrowError("guided matching: ", what, " are ", descriptors.rows(), " x ",
-               descriptors.cols(), ", expected ", num_expected, " x ", kSiftDescriptorDim);
+    ThrowError("guided matching: ", what, " are ", descriptors.rows(), " x ", descriptors.cols(),
+               ", expected ", num_expected, " x ", kSiftDescriptorDim);
   }
 }
 
@@ -56,15 +56,16 @@ Eigen::Matrix3d PinholeCalibration(const Camera& camera) {
 }  // namespace
 
 bool GuidedMatchingOptions::Check() const {
-  return search_radius > 0.0 && max_epipolar_error > 0.0 && max_ratio > 0.0 &&
-         max_ratio <= 1.0 && max_distance > 0.0;
+  return search_radius > 0.0 && max_epipolar_error > 0.0 && max_ratio > 0.0 && max_ratio <= 1.0 &&
+         max_distance > 0.0;
 }
 
-std::vector<Point3DMatch> MatchProjectedPoints(
-    const Camera& camera, const Rigid3d& cam_from_world,
-    const std::vector<Eigen::Vector3d>& points3D,
-    const FeatureDescriptors& point_descriptors, const KeypointGrid& keypoints,
-    const FeatureDescriptors& descriptors, const GuidedMatchingOptions& options) {
+std::vector<Point3DMatch> MatchProjectedPoints(const Camera& camera, const Rigid3d& cam_from_world,
+                                               const std::vector<Eigen::Vector3d>& points3D,
+                                               const FeatureDescriptors& point_descriptors,
+                                               const KeypointGrid& keypoints,
+                                               const FeatureDescriptors& descriptors,
+                                               const GuidedMatchingOptions& options) {
   CheckOptions(options);
   CheckDescriptors(point_descriptors, points3D.size(), "point descriptors");
   CheckDescriptors(descriptors, keypoints.NumPoints(), "keypoint descriptors");
@@ -77,8 +78,7 @@ std::vector<Point3DMatch> MatchProjectedPoints(
   // whose projection lies within the radius of it (visited in increasing
   // point index, as a sequential scan would).
   std::vector<int> point_matches(points3D.size(), -1);
-  std::vector<Candidates> keypoint_candidates(
-      options.cross_check ? keypoints.NumPoints() : 0);
+  std::vector<Candidates> keypoint_candidates(options.cross_check ? keypoints.NumPoints() : 0);
   const double width = static_cast<double>(camera.width);
   const double height = static_cast<double>(camera.height);
   std::vector<point2D_t> nearby;
@@ -128,12 +128,12 @@ std::vector<Point3DMatch> MatchProjectedPoints(
   return matches;
 }
 
-std::vector<Point3DMatch> MatchProjectedPoints(
-    const Camera& camera, const Rigid3d& cam_from_world,
-    const std::vector<Eigen::Vector3d>& points3D,
-    const FeatureDescriptors& point_descriptors,
-    const std::vector<Eigen::Vector2d>& keypoints,
-    const FeatureDescriptors& descriptors, const GuidedMatchingOptions& options) {
+std::vector<Point3DMatch> MatchProjectedPoints(const Camera& camera, const Rigid3d& cam_from_world,
+                                               const std::vector<Eigen::Vector3d>& points3D,
+                                               const FeatureDescriptors& point_descriptors,
+                                               const std::vector<Eigen::Vector2d>& keypoints,
+                                               const FeatureDescriptors& descriptors,
+                                               const GuidedMatchingOptions& options) {
   CheckOptions(options);
   const KeypointGrid grid(keypoints, options.search_radius);
   return MatchProjectedPoints(camera, cam_from_world, points3D, point_descriptors, grid,
@@ -147,13 +147,13 @@ EpipolarConstraint::EpipolarConstraint(const Camera& camera1, const Rigid3d& cam
       calibration1_(PinholeCalibration(camera1)),
       calibration2_(PinholeCalibration(camera2)) {
   const Rigid3d cam2_from_cam1 = cam2_from_world * cam1_from_world.Inverse();
-  const double scale = std::max({1.0, cam1_from_world.translation.norm(),
-                                 cam2_from_world.translation.norm()});
+  const double scale =
+      std::max({1.0, cam1_from_world.translation.norm(), cam2_from_world.translation.norm()});
   // Sampson errors do not depend on the scale of F, so only an exactly (to
   // rounding) zero baseline lacks an epipolar geometry.
   has_baseline_ = cam2_from_cam1.translation.norm() > 1e-12 * scale;
-  homography_ = calibration2_ * cam2_from_cam1.rotation.toRotationMatrix() *
-                calibration1_.inverse();
+  homography_ =
+      calibration2_ * cam2_from_cam1.rotation.toRotationMatrix() * calibration1_.inverse();
   fundamental_ = has_baseline_
                      ? FundamentalFromEssential(EssentialMatrixFromRelativePose(cam2_from_cam1),
                                                 calibration1_, calibration2_)
@@ -180,12 +180,13 @@ double EpipolarConstraint::SquaredError(const Eigen::Vector2d& undistorted1,
   return (transferred.hnormalized() - undistorted2).squaredNorm();
 }
 
-std::vector<FeatureMatch> MatchEpipolarGuided(
-    const Camera& camera1, const Rigid3d& cam1_from_world,
-    const std::vector<Eigen::Vector2d>& keypoints1, const FeatureDescriptors& descriptors1,
-    const Camera& camera2, const Rigid3d& cam2_from_world,
-    const std::vector<Eigen::Vector2d>& keypoints2, const FeatureDescriptors& descriptors2,
-    const GuidedMatchingOptions& options) {
+std::vector<FeatureMatch> MatchEpipolarGuided(const Camera& camera1, const Rigid3d& cam1_from_world,
+                                              const std::vector<Eigen::Vector2d>& keypoints1,
+                                              const FeatureDescriptors& descriptors1,
+                                              const Camera& camera2, const Rigid3d& cam2_from_world,
+                                              const std::vector<Eigen::Vector2d>& keypoints2,
+                                              const FeatureDescriptors& descriptors2,
+                                              const GuidedMatchingOptions& options) {
   CheckOptions(options);
   CheckDescriptors(descriptors1, keypoints1.size(), "descriptors of frame 1");
   CheckDescriptors(descriptors2, keypoints2.size(), "descriptors of frame 2");
@@ -229,8 +230,7 @@ std::vector<FeatureMatch> MatchEpipolarGuided(
           }
         }
       } else {
-        const Eigen::Vector3d transferred =
-            constraint.RotationHomography() * x1.homogeneous();
+        const Eigen::Vector3d transferred = constraint.RotationHomography() * x1.homogeneous();
         const bool in_front = transferred.z() > 0.0;
         const Eigen::Vector2d x1_in_2 = transferred.hnormalized();
         for (Eigen::Index c = 0; c < tile.cols(); ++c) {

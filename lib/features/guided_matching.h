@@ -57,28 +57,29 @@ struct Point3DMatch {
 // @param keypoints, descriptors  the frame's keypoints (pixels) and descriptors.
 // @return matches in increasing point_idx. Throws anchorloc::Error on
 //   invalid options or mismatched sizes.
-std::vector<Point3DMatch> MatchProjectedPoints(
-    const Camera& camera, const Rigid3d& cam_from_world,
-    const std::vector<Eigen::Vector3d>& points3D,
-    const FeatureDescriptors& point_descriptors, const KeypointGrid& keypoints,
-    const FeatureDescriptors& descriptors, const GuidedMatchingOptions& options);
+std::vector<Point3DMatch> MatchProjectedPoints(const Camera& camera, const Rigid3d& cam_from_world,
+                                               const std::vector<Eigen::Vector3d>& points3D,
+                                               const FeatureDescriptors& point_descriptors,
+                                               const KeypointGrid& keypoints,
+                                               const FeatureDescriptors& descriptors,
+                                               const GuidedMatchingOptions& options);
 
 // MatchProjectedPoints with the keypoint grid built here (cell size =
 // search_radius) from the frame's keypoints (pixels).
-std::vector<Point3DMatch> MatchProjectedPoints(
-    const Camera& camera, const Rigid3d& cam_from_world,
-    const std::vector<Eigen::Vector3d>& points3D,
-    const FeatureDescriptors& point_descriptors,
-    const std::vector<Eigen::Vector2d>& keypoints,
-    const FeatureDescriptors& descriptors, const GuidedMatchingOptions& options);
+std::vector<Point3DMatch> MatchProjectedPoints(const Camera& camera, const Rigid3d& cam_from_world,
+                                               const std::vector<Eigen::Vector3d>& points3D,
+                                               const FeatureDescriptors& point_descriptors,
+                                               const std::vector<Eigen::Vector2d>& keypoints,
+                                               const FeatureDescriptors& descriptors,
+                                               const GuidedMatchingOptions& options);
 
 // The epipolar geometry of two posed frames in undistorted pixels (keypoints
 // mapped through CamFromImg and then each camera's pinhole focal lengths and
 // principal point), where distortion-free cameras keep their pixels.
 class EpipolarConstraint {
  public:
-  EpipolarConstraint(const Camera& camera1, const Rigid3d& cam1_from_world,
-                     const Camera& camera2, const Rigid3d& cam2_from_world);
+  EpipolarConstraint(const Camera& camera1, const Rigid3d& cam1_from_world, const Camera& camera2,
+                     const Rigid3d& cam2_from_world);
 
   // Undistorted pixel of a keypoint of frame 1 or 2.
   Eigen::Vector2d Undistort1(const Eigen::Vector2d& pixel) const;
@@ -110,12 +111,13 @@ class EpipolarConstraint {
 // pairs within max_epipolar_error of the epipolar constraint (ratio test and
 // cross check among allowed pairs, as COLMAP's guided matcher). Blocked GEMM.
 // @return matches in increasing point2D_idx1; throws on invalid options.
-std::vector<FeatureMatch> MatchEpipolarGuided(
-    const Camera& camera1, const Rigid3d& cam1_from_world,
-    const std::vector<Eigen::Vector2d>& keypoints1, const FeatureDescriptors& descriptors1,
-    const Camera& camera2, const Rigid3d& cam2_from_world,
-    const std::vector<Eigen::Vector2d>& keypoints2, const FeatureDescriptors& descriptors2,
-    const GuidedMatchingOptions& options);
+std::vector<FeatureMatch> MatchEpipolarGuided(const Camera& camera1, const Rigid3d& cam1_from_world,
+                                              const std::vector<Eigen::Vector2d>& keypoints1,
+                                              const FeatureDescriptors& descriptors1,
+                                              const Camera& camera2, const Rigid3d& cam2_from_world,
+                                              const std::vector<Eigen::Vector2d>& keypoints2,
+                                              const FeatureDescriptors& descriptors2,
+                                              const GuidedMatchingOptions& options);
 
 // Two-view check: the matches whose error under EpipolarConstraint is at most
 // max_error pixels, in their input order. Throws on out-of-range indices.

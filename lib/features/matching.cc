@@ -71,8 +71,7 @@ std::vector<int> OneWayMatches(const TopTwo* states, size_t num_states, float ma
   return matches;
 }
 
-int NumThreads(const FeatureMatchingOptions& options, Eigen::Index rows1,
-               Eigen::Index rows2) {
+int NumThreads(const FeatureMatchingOptions& options, Eigen::Index rows1, Eigen::Index rows2) {
   int num_threads = options.num_threads;
   if (num_threads <= 0) {
     num_threads = std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
@@ -96,8 +95,7 @@ float DescriptorDistanceFromDot(float dot) {
   return std::acos(std::min(kDotNormalization * dot, 1.0f));
 }
 
-bool PassesMatchTests(float best_dot, float second_dot, float max_ratio,
-                      float max_distance) {
+bool PassesMatchTests(float best_dot, float second_dot, float max_ratio, float max_distance) {
   const float best_distance = DescriptorDistanceFromDot(best_dot);
   if (best_distance > max_distance) {
     return false;
@@ -115,25 +113,25 @@ int DescriptorDot(const uint8_t* descriptor1, const uint8_t* descriptor2) {
 }
 
 std::vector<FeatureMatch> MatchDescriptors(const FeatureDescriptors& descriptors1,
-                                const FeatureDescriptors& descriptors2,
-                                const FeatureMatchingOptions& options) {
+                                           const FeatureDescriptors& descriptors2,
+                                           const FeatureMatchingOptions& options) {
   return MatchDescriptorsFiltered(descriptors1, descriptors2, options, TileFilter());
 }
 
 std::vector<FeatureMatch> MatchDescriptorsFiltered(const FeatureDescriptors& descriptors1,
-                                        const FeatureDescriptors& descriptors2,
-                                        const FeatureMatchingOptions& options,
-                                        const TileFilter& filter) {
+                                                   const FeatureDescriptors& descriptors2,
+                                                   const FeatureMatchingOptions& options,
+                                                   const TileFilter& filter) {
   if (!options.Check()) {
-    ThrowError("FeatureMatchingOptions: invalid max_ratio ", options.max_ratio,
-               " or max_distance ", options.max_distance);
+    ThrowError("FeatureMatchingOptions: invalid max_ratio ", options.max_ratio, " or max_distance ",
+               options.max_distance);
   }
   const Eigen::Index rows1 = descriptors1.rows();
   const Eigen::Index rows2 = descriptors2.rows();
   for (const FeatureDescriptors* descriptors : {&descriptors1, &descriptors2}) {
     if (descriptors->cols() != kSiftDescriptorDim) {
-      ThrowError("MatchDescriptors: descriptors have ", descriptors->cols(),
-                 " columns, expected ", kSiftDescriptorDim);
+      ThrowError("MatchDescriptors: descriptors have ", descriptors->cols(), " columns, expected ",
+                 kSiftDescriptorDim);
     }
   }
   std::vector<FeatureMatch> matches;
@@ -152,11 +150,10 @@ std::vector<FeatureMatch> MatchDescriptorsFiltered(const FeatureDescriptors& des
   std::vector<std::thread> threads;
   for (int t = 0; t < num_threads; ++t) {
     const Eigen::Index row_begin = std::min(rows1, num_row_tiles * t / num_threads * kTileRows);
-    const Eigen::Index row_end =
-        std::min(rows1, num_row_tiles * (t + 1) / num_threads * kTileRows);
+    const Eigen::Index row_end = std::min(rows1, num_row_tiles * (t + 1) / num_threads * kTileRows);
     auto work = [&, t, row_begin, row_end]() {
-      ScanRows(descriptors1, descriptors2_float, row_begin, row_end, filter,
-               row_states.data(), &column_states[t]);
+      ScanRows(descriptors1, descriptors2_float, row_begin, row_end, filter, row_states.data(),
+               &column_states[t]);
     };
     if (t + 1 == num_threads) {
       work();

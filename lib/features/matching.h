@@ -35,8 +35,7 @@ float DescriptorDistanceFromDot(float dot);
 
 // True if the best neighbour (dot product best_dot > 0) passes the distance
 // threshold and the ratio test against the second best (second_dot; 0 if none).
-bool PassesMatchTests(float best_dot, float second_dot, float max_ratio,
-                      float max_distance);
+bool PassesMatchTests(float best_dot, float second_dot, float max_ratio, float max_distance);
 
 // Integer dot product of two 128-byte descriptors.
 int DescriptorDot(const uint8_t* descriptor1, const uint8_t* descriptor2);
@@ -50,8 +49,8 @@ using SimilarityTile =
 // Sets to 0 the similarities of pairs a geometric constraint rules out (a
 // pair with similarity 0 is never a neighbour). Called concurrently from the
 // worker threads, so it must only read shared state.
-using TileFilter = std::function<void(Eigen::Index row_begin,
-                                      Eigen::Index col_begin, SimilarityTile tile)>;
+using TileFilter =
+    std::function<void(Eigen::Index row_begin, Eigen::Index col_begin, SimilarityTile tile)>;
 
 // Matches every descriptor of image 1 to its nearest neighbour in image 2
 // (largest dot product) and keeps it if it passes the tests in `options`:

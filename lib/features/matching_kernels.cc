@@ -44,9 +44,8 @@ void ComputeSimilarityTile(const float* rows1, std::ptrdiff_t num_rows1, const f
   result.noalias() = matrix1 * matrix2.transpose();
 }
 
-void ScanSimilarityTile(const float* tile, int num_rows, int num_cols, int row_begin,
-                        int col_begin, TopTwo* row_states, float* col_best,
-                        float* col_second, int* col_index) {
+void ScanSimilarityTile(const float* tile, int num_rows, int num_cols, int row_begin, int col_begin,
+                        TopTwo* row_states, float* col_best, float* col_second, int* col_index) {
   // Rows: kLanes interleaved accumulators per row, merged at the end. The
   // lanes' order does not change best or second, and the index matters only
   // when best is unique (a tie fails the ratio test), where it is the same.

@@ -39,9 +39,8 @@ void ComputeSimilarityTile(const float* rows1, std::ptrdiff_t num_rows1, const f
 // row_begin..., columns col_begin...) into row_states[row_begin + r] and the
 // column states col_best/col_second/col_index[col_begin + c], all indexed
 // globally, as if scanned in increasing index order.
-void ScanSimilarityTile(const float* tile, int num_rows, int num_cols, int row_begin,
-                        int col_begin, TopTwo* row_states, float* col_best,
-                        float* col_second, int* col_index);
+void ScanSimilarityTile(const float* tile, int num_rows, int num_cols, int row_begin, int col_begin,
+                        TopTwo* row_states, float* col_best, float* col_second, int* col_index);
 
 // The instruction set the kernels were compiled for: "AVX512", "AVX2" or
 // "default".

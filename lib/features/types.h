@@ -24,8 +24,7 @@ struct FeatureMatch {
   point2D_t point2D_idx1 = kInvalidPoint2DIdx;
   point2D_t point2D_idx2 = kInvalidPoint2DIdx;
   bool operator==(const FeatureMatch& other) const {
-    return point2D_idx1 == other.point2D_idx1 &&
-           point2D_idx2 == other.point2D_idx2;
+    return point2D_idx1 == other.point2D_idx1 && point2D_idx2 == other.point2D_idx2;
   }
   bool operator!=(const FeatureMatch& other) const { return !(*this == other); }
 };

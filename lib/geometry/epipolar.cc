@@ -19,8 +19,7 @@ Eigen::Matrix3d EssentialMatrixFromRelativePose(const Rigid3d& cam2_from_cam1) {
 
 Eigen::Matrix3d EssentialMatrixFromPoses(const Rigid3d& cam1_from_world,
                                          const Rigid3d& cam2_from_world) {
-  return EssentialMatrixFromRelativePose(cam2_from_world *
-                                         cam1_from_world.Inverse());
+  return EssentialMatrixFromRelativePose(cam2_from_world * cam1_from_world.Inverse());
 }
 
 Eigen::Matrix3d FundamentalFromEssential(const Eigen::Matrix3d& essential,
@@ -29,8 +28,7 @@ Eigen::Matrix3d FundamentalFromEssential(const Eigen::Matrix3d& essential,
   return calibration2.transpose().inverse() * essential * calibration1.inverse();
 }
 
-double SampsonSquaredError(const Eigen::Matrix3d& fundamental,
-                           const Eigen::Vector2d& point1,
+double SampsonSquaredError(const Eigen::Matrix3d& fundamental, const Eigen::Vector2d& point1,
                            const Eigen::Vector2d& point2) {
   const Eigen::Vector3d line2 = fundamental * point1.homogeneous();
   const Eigen::Vector3d line1 = fundamental.transpose() * point2.homogeneous();

@@ -31,8 +31,7 @@ Eigen::Matrix3d FundamentalFromEssential(const Eigen::Matrix3d& essential,
 // Squared Sampson error (x2^T F x1)^2 / (|(F x1)_12|^2 + |(F^T x2)_12|^2),
 // the first-order approximation of the squared geometric error (H&Z eq. 11.9),
 // in squared units of the point coordinates (0 for F = 0).
-double SampsonSquaredError(const Eigen::Matrix3d& fundamental,
-                           const Eigen::Vector2d& point1,
+double SampsonSquaredError(const Eigen::Matrix3d& fundamental, const Eigen::Vector2d& point1,
                            const Eigen::Vector2d& point2);
 
 }  // namespace anchorloc

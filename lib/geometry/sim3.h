@@ -17,8 +17,7 @@ struct Sim3d {
   Eigen::Vector3d translation = Eigen::Vector3d::Zero();
 
   Sim3d() = default;
-  Sim3d(double scale, const Eigen::Quaterniond& rotation,
-        const Eigen::Vector3d& translation)
+  Sim3d(double scale, const Eigen::Quaterniond& rotation, const Eigen::Vector3d& translation)
       : scale(scale), rotation(rotation), translation(translation) {}
 
   // The similarity with unit scale equal to a rigid transform.
@@ -44,7 +43,6 @@ Sim3d operator*(const Sim3d& c_from_b, const Sim3d& b_from_a);
 // new cam_from_world such that cam_from_new_world * (new_from_old_world * X)
 // equals scale * (cam_from_old_world * X) (camera centre moves with the world,
 // orientation is kept, camera coordinates scale by new_from_old_world.scale).
-Rigid3d TransformCamFromWorld(const Sim3d& new_from_old_world,
-                              const Rigid3d& cam_from_old_world);
+Rigid3d TransformCamFromWorld(const Sim3d& new_from_old_world, const Rigid3d& cam_from_old_world);
 
 }  // namespace anchorloc

@@ -13,27 +13,24 @@ namespace {
 
 // Projection with the wrong number of parameters would read out of bounds.
 void CheckParamsForProjection(const Camera& camera) {
-  const CameraModelId model_id = CameraModelFromId(
-      static_cast<int>(camera.model_id));
+  const CameraModelId model_id = CameraModelFromId(static_cast<int>(camera.model_id));
   const size_t expected = CameraModelNumParams(model_id);
   if (camera.params.size() != expected) {
-    ThrowError("Camera ", camera.camera_id, " (", CameraModelName(model_id),
-               ") has ", camera.params.size(), " parameters, expected ",
-               expected);
+    ThrowError("Camera ", camera.camera_id, " (", CameraModelName(model_id), ") has ",
+               camera.params.size(), " parameters, expected ", expected);
   }
 }
 
 }  // namespace
 
-Camera Camera::Create(camera_t camera_id, CameraModelId model_id,
-                      double focal_length, uint64_t width, uint64_t height) {
+Camera Camera::Create(camera_t camera_id, CameraModelId model_id, double focal_length,
+                      uint64_t width, uint64_t height) {
   Camera camera;
   camera.camera_id = camera_id;
   camera.model_id = CameraModelFromId(static_cast<int>(model_id));
   camera.width = width;
   camera.height = height;
-  camera.params =
-      CameraModelInitializeParams(model_id, focal_length, width, height);
+  camera.params = CameraModelInitializeParams(model_id, focal_length, width, height);
   return camera;
 }
 
@@ -41,9 +38,8 @@ Eigen::Vector2d Camera::ImgFromCam(const Eigen::Vector3d& point_in_cam) const {
   CheckParamsForProjection(*this);
   Eigen::Vector2d pixel;
   VisitCameraModel(model_id, [&](auto model) {
-    decltype(model)::ImgFromCam(params.data(), point_in_cam.x(),
-                                point_in_cam.y(), point_in_cam.z(), &pixel.x(),
-                                &pixel.y());
+    decltype(model)::ImgFromCam(params.data(), point_in_cam.x(), point_in_cam.y(), point_in_cam.z(),
+                                &pixel.x(), &pixel.y());
   });
   return pixel;
 }
@@ -52,8 +48,8 @@ Eigen::Vector2d Camera::CamFromImg(const Eigen::Vector2d& pixel) const {
   CheckParamsForProjection(*this);
   Eigen::Vector2d normalized;
   VisitCameraModel(model_id, [&](auto model) {
-    decltype(model)::CamFromImg(params.data(), pixel.x(), pixel.y(),
-                                &normalized.x(), &normalized.y());
+    decltype(model)::CamFromImg(params.data(), pixel.x(), pixel.y(), &normalized.x(),
+                                &normalized.y());
   });
   return normalized;
 }
@@ -62,9 +58,7 @@ Eigen::Vector3d Camera::CamRayFromImg(const Eigen::Vector2d& pixel) const {
   return CamFromImg(pixel).homogeneous().normalized();
 }
 
-double Camera::CamFromImgThreshold(double pixels) const {
-  return pixels / MeanFocalLength();
-}
+double Camera::CamFromImgThreshold(double pixels) const { return pixels / MeanFocalLength(); }
 
 double Camera::MeanFocalLength() const {
   const std::vector<size_t>& idxs = FocalLengthIdxs();
@@ -75,17 +69,11 @@ double Camera::MeanFocalLength() const {
 
 double Camera::FocalLengthX() const { return params.at(FocalLengthIdxs()[0]); }
 
-double Camera::FocalLengthY() const {
-  return params.at(FocalLengthIdxs().back());
-}
+double Camera::FocalLengthY() const { return params.at(FocalLengthIdxs().back()); }
 
-double Camera::PrincipalPointX() const {
-  return params.at(PrincipalPointIdxs()[0]);
-}
+double Camera::PrincipalPointX() const { return params.at(PrincipalPointIdxs()[0]); }
 
-double Camera::PrincipalPointY() const {
-  return params.at(PrincipalPointIdxs()[1]);
-}
+double Camera::PrincipalPointY() const { return params.at(PrincipalPointIdxs()[1]); }
 
 const std::vector<size_t>& Camera::FocalLengthIdxs() const {
   return CameraModelFocalLengthIdxs(model_id);
@@ -101,12 +89,10 @@ const std::vector<size_t>& Camera::ExtraParamsIdxs() const {
 
 bool Camera::HasValidParams() const {
   const int id = static_cast<int>(model_id);
-  return IsSupportedCameraModel(id) &&
-         params.size() == CameraModelNumParams(model_id);
+  return IsSupportedCameraModel(id) && params.size() == CameraModelNumParams(model_id);
 }
 
-bool Camera::HasBogusParams(double min_focal_length_ratio,
-                            double max_focal_length_ratio,
+bool Camera::HasBogusParams(double min_focal_length_ratio, double max_focal_length_ratio,
                             double max_extra_param) const {
   const double cx = PrincipalPointX();
   const double cy = PrincipalPointY();

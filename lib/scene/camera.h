@@ -23,8 +23,8 @@ struct Camera {
 
   // A camera with COLMAP's default parameters for the model: the focal
   // length in pixels, the principal point at the image center, no distortion.
-  static Camera Create(camera_t camera_id, CameraModelId model_id,
-                       double focal_length, uint64_t width, uint64_t height);
+  static Camera Create(camera_t camera_id, CameraModelId model_id, double focal_length,
+                       uint64_t width, uint64_t height);
 
   // Pixel of a point in camera coordinates (z > 0 assumed). Throws
   // anchorloc::Error if the model is unsupported or params has the wrong size.
@@ -64,8 +64,7 @@ struct Camera {
   // outside the image, a focal length / max(width, height) is outside
   // [min_focal_length_ratio, max_focal_length_ratio], or a distortion
   // parameter exceeds max_extra_param in magnitude.
-  bool HasBogusParams(double min_focal_length_ratio,
-                      double max_focal_length_ratio,
+  bool HasBogusParams(double min_focal_length_ratio, double max_focal_length_ratio,
                       double max_extra_param) const;
 };
 

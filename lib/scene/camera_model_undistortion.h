@@ -27,8 +27,7 @@ void IterativeUndistortion(const T* extra_params, T* u, T* v) {
   const T v0 = *v;
   T x = u0;
   T y = v0;
-  for (size_t iteration = 0; iteration < kUndistortionMaxIterations;
-       ++iteration) {
+  for (size_t iteration = 0; iteration < kUndistortionMaxIterations; ++iteration) {
     T step_x = abs(T(kUndistortionRelStep) * x);
     if (step_x < T(kUndistortionMinStep)) step_x = T(kUndistortionMinStep);
     T step_y = abs(T(kUndistortionRelStep) * y);
@@ -53,8 +52,7 @@ void IterativeUndistortion(const T* extra_params, T* u, T* v) {
     const T delta_y = (j00 * residual_y - j10 * residual_x) / det;
     x -= delta_x;
     y -= delta_y;
-    if (delta_x * delta_x + delta_y * delta_y <
-        T(kUndistortionMaxSquaredStep)) {
+    if (delta_x * delta_x + delta_y * delta_y < T(kUndistortionMaxSquaredStep)) {
       break;
     }
   }

@@ -46,8 +46,7 @@ const std::array<ModelInfo, kNumKnownModels>& ModelInfos() {
       InfoFromModel<OpenCVCameraModel>(),
       InfoFromModel<OpenCVFisheyeCameraModel>(),
       InfoFromModel<FullOpenCVCameraModel>(),
-      ModelInfo{7, "FOV", 5, "fx, fy, cx, cy, omega", {0, 1}, {2, 3}, {4},
-                false},
+      ModelInfo{7, "FOV", 5, "fx, fy, cx, cy, omega", {0, 1}, {2, 3}, {4}, false},
       InfoFromModel<SimpleRadialFisheyeCameraModel>(),
       InfoFromModel<RadialFisheyeCameraModel>(),
       ModelInfo{10,
@@ -65,8 +64,7 @@ const std::array<ModelInfo, kNumKnownModels>& ModelInfos() {
 const ModelInfo& KnownInfo(CameraModelId model_id) {
   const int id = static_cast<int>(model_id);
   if (!IsKnownCameraModel(id)) {
-    ThrowError("Camera model id ", id,
-               " is unknown (COLMAP 3.8 defines ids 0-10)");
+    ThrowError("Camera model id ", id, " is unknown (COLMAP 3.8 defines ids 0-10)");
   }
   const ModelInfo& info = ModelInfos()[id];
   return info;
@@ -74,9 +72,7 @@ const ModelInfo& KnownInfo(CameraModelId model_id) {
 
 }  // namespace
 
-bool IsKnownCameraModel(int model_id) {
-  return model_id >= 0 && model_id < kNumKnownModels;
-}
+bool IsKnownCameraModel(int model_id) { return model_id >= 0 && model_id < kNumKnownModels; }
 
 bool IsSupportedCameraModel(int model_id) {
   return IsKnownCameraModel(model_id) && ModelInfos()[model_id].supported;
@@ -84,8 +80,7 @@ bool IsSupportedCameraModel(int model_id) {
 
 void ThrowUnsupportedCameraModel(int model_id) {
   if (IsKnownCameraModel(model_id)) {
-    ThrowError("Camera model id ", model_id, " (",
-               ModelInfos()[model_id].name,
+    ThrowError("Camera model id ", model_id, " (", ModelInfos()[model_id].name,
                ") is not supported; supported models: SIMPLE_PINHOLE, "
                "PINHOLE, SIMPLE_RADIAL, RADIAL, OPENCV, OPENCV_FISHEYE, "
                "FULL_OPENCV, SIMPLE_RADIAL_FISHEYE, RADIAL_FISHEYE");
@@ -101,9 +96,7 @@ CameraModelId CameraModelFromId(int model_id) {
   return static_cast<CameraModelId>(model_id);
 }
 
-std::string CameraModelName(CameraModelId model_id) {
-  return KnownInfo(model_id).name;
-}
+std::string CameraModelName(CameraModelId model_id) { return KnownInfo(model_id).name; }
 
 CameraModelId CameraModelFromName(const std::string& name) {
   for (const ModelInfo& info : ModelInfos()) {
@@ -112,9 +105,7 @@ CameraModelId CameraModelFromName(const std::string& name) {
   ThrowError("Camera model name \"", name, "\" is unknown");
 }
 
-size_t CameraModelNumParams(CameraModelId model_id) {
-  return KnownInfo(model_id).num_params;
-}
+size_t CameraModelNumParams(CameraModelId model_id) { return KnownInfo(model_id).num_params; }
 
 std::string CameraModelParamsInfo(CameraModelId model_id) {
   return KnownInfo(model_id).params_info;
@@ -124,8 +115,7 @@ const std::vector<size_t>& CameraModelFocalLengthIdxs(CameraModelId model_id) {
   return KnownInfo(model_id).focal_length_idxs;
 }
 
-const std::vector<size_t>& CameraModelPrincipalPointIdxs(
-    CameraModelId model_id) {
+const std::vector<size_t>& CameraModelPrincipalPointIdxs(CameraModelId model_id) {
   return KnownInfo(model_id).principal_point_idxs;
 }
 
@@ -133,8 +123,7 @@ const std::vector<size_t>& CameraModelExtraParamsIdxs(CameraModelId model_id) {
   return KnownInfo(model_id).extra_params_idxs;
 }
 
-std::vector<double> CameraModelInitializeParams(CameraModelId model_id,
-                                                double focal_length,
+std::vector<double> CameraModelInitializeParams(CameraModelId model_id, double focal_length,
                                                 size_t width, size_t height) {
   const ModelInfo& info = KnownInfo(model_id);
   std::vector<double> params(info.num_params, 0.0);

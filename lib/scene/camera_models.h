@@ -58,16 +58,14 @@ std::string CameraModelParamsInfo(CameraModelId model_id);
 const std::vector<size_t>& CameraModelFocalLengthIdxs(CameraModelId model_id);
 
 // Parameter indices of the principal point (cx, cy).
-const std::vector<size_t>& CameraModelPrincipalPointIdxs(
-    CameraModelId model_id);
+const std::vector<size_t>& CameraModelPrincipalPointIdxs(CameraModelId model_id);
 
 // Parameter indices of the distortion parameters (empty for pinholes).
 const std::vector<size_t>& CameraModelExtraParamsIdxs(CameraModelId model_id);
 
 // COLMAP's default parameters: the given focal length, the principal point at
 // (width / 2, height / 2) pixels and zero distortion.
-std::vector<double> CameraModelInitializeParams(CameraModelId model_id,
-                                                double focal_length,
+std::vector<double> CameraModelInitializeParams(CameraModelId model_id, double focal_length,
                                                 size_t width, size_t height);
 
 }  // namespace anchorloc

@@ -53,8 +53,7 @@ struct OpenCVFisheyeCameraModel {
 
   template <typename T>
   static void ImgFromCam(const T* params, T u, T v, T w, T* x, T* y) {
-    DistortAndScaleTwoFocal<OpenCVFisheyeCameraModel>(params, u / w, v / w, x,
-                                                      y);
+    DistortAndScaleTwoFocal<OpenCVFisheyeCameraModel>(params, u / w, v / w, x, y);
   }
   template <typename T>
   static void CamFromImg(const T* params, T x, T y, T* u, T* v) {
@@ -70,8 +69,7 @@ struct OpenCVFisheyeCameraModel {
 
 // SIMPLE_RADIAL_FISHEYE (id 8): f, cx, cy, k; theta_d = theta (1 + k theta^2).
 struct SimpleRadialFisheyeCameraModel {
-  static constexpr CameraModelId kModelId =
-      CameraModelId::kSimpleRadialFisheye;
+  static constexpr CameraModelId kModelId = CameraModelId::kSimpleRadialFisheye;
   static constexpr size_t kNumParams = 4;
   static constexpr const char* kName = "SIMPLE_RADIAL_FISHEYE";
   static constexpr const char* kParamsInfo = "f, cx, cy, k";
@@ -81,8 +79,7 @@ struct SimpleRadialFisheyeCameraModel {
 
   template <typename T>
   static void ImgFromCam(const T* params, T u, T v, T w, T* x, T* y) {
-    DistortAndScaleOneFocal<SimpleRadialFisheyeCameraModel>(params, u / w,
-                                                            v / w, x, y);
+    DistortAndScaleOneFocal<SimpleRadialFisheyeCameraModel>(params, u / w, v / w, x, y);
   }
   template <typename T>
   static void CamFromImg(const T* params, T x, T y, T* u, T* v) {
@@ -109,8 +106,7 @@ struct RadialFisheyeCameraModel {
 
   template <typename T>
   static void ImgFromCam(const T* params, T u, T v, T w, T* x, T* y) {
-    DistortAndScaleOneFocal<RadialFisheyeCameraModel>(params, u / w, v / w, x,
-                                                      y);
+    DistortAndScaleOneFocal<RadialFisheyeCameraModel>(params, u / w, v / w, x, y);
   }
   template <typename T>
   static void CamFromImg(const T* params, T x, T y, T* u, T* v) {

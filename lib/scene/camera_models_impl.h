@@ -21,26 +21,17 @@ namespace anchorloc {
 template <typename F>
 decltype(auto) VisitCameraModel(CameraModelId model_id, F&& f) {
   switch (model_id) {
-    case CameraModelId::kSimplePinhole:
-      return std::forward<F>(f)(SimplePinholeCameraModel{});
-    case CameraModelId::kPinhole:
-      return std::forward<F>(f)(PinholeCameraModel{});
-    case CameraModelId::kSimpleRadial:
-      return std::forward<F>(f)(SimpleRadialCameraModel{});
-    case CameraModelId::kRadial:
-      return std::forward<F>(f)(RadialCameraModel{});
-    case CameraModelId::kOpenCV:
-      return std::forward<F>(f)(OpenCVCameraModel{});
-    case CameraModelId::kOpenCVFisheye:
-      return std::forward<F>(f)(OpenCVFisheyeCameraModel{});
-    case CameraModelId::kFullOpenCV:
-      return std::forward<F>(f)(FullOpenCVCameraModel{});
+    case CameraModelId::kSimplePinhole: return std::forward<F>(f)(SimplePinholeCameraModel{});
+    case CameraModelId::kPinhole: return std::forward<F>(f)(PinholeCameraModel{});
+    case CameraModelId::kSimpleRadial: return std::forward<F>(f)(SimpleRadialCameraModel{});
+    case CameraModelId::kRadial: return std::forward<F>(f)(RadialCameraModel{});
+    case CameraModelId::kOpenCV: return std::forward<F>(f)(OpenCVCameraModel{});
+    case CameraModelId::kOpenCVFisheye: return std::forward<F>(f)(OpenCVFisheyeCameraModel{});
+    case CameraModelId::kFullOpenCV: return std::forward<F>(f)(FullOpenCVCameraModel{});
     case CameraModelId::kSimpleRadialFisheye:
       return std::forward<F>(f)(SimpleRadialFisheyeCameraModel{});
-    case CameraModelId::kRadialFisheye:
-      return std::forward<F>(f)(RadialFisheyeCameraModel{});
-    default:
-      break;
+    case CameraModelId::kRadialFisheye: return std::forward<F>(f)(RadialFisheyeCameraModel{});
+    default: break;
   }
   ThrowUnsupportedCameraModel(static_cast<int>(model_id));
 }

@@ -96,8 +96,7 @@ struct SimpleRadialCameraModel {
 
   template <typename T>
   static void ImgFromCam(const T* params, T u, T v, T w, T* x, T* y) {
-    DistortAndScaleOneFocal<SimpleRadialCameraModel>(params, u / w, v / w, x,
-                                                     y);
+    DistortAndScaleOneFocal<SimpleRadialCameraModel>(params, u / w, v / w, x, y);
   }
   template <typename T>
   static void CamFromImg(const T* params, T x, T y, T* u, T* v) {
@@ -180,12 +179,10 @@ struct FullOpenCVCameraModel {
   static constexpr CameraModelId kModelId = CameraModelId::kFullOpenCV;
   static constexpr size_t kNumParams = 12;
   static constexpr const char* kName = "FULL_OPENCV";
-  static constexpr const char* kParamsInfo =
-      "fx, fy, cx, cy, k1, k2, p1, p2, k3, k4, k5, k6";
+  static constexpr const char* kParamsInfo = "fx, fy, cx, cy, k1, k2, p1, p2, k3, k4, k5, k6";
   static constexpr std::array<size_t, 2> kFocalLengthIdxs = {0, 1};
   static constexpr std::array<size_t, 2> kPrincipalPointIdxs = {2, 3};
-  static constexpr std::array<size_t, 8> kExtraParamsIdxs = {4, 5,  6,  7,
-                                                             8, 9, 10, 11};
+  static constexpr std::array<size_t, 8> kExtraParamsIdxs = {4, 5, 6, 7, 8, 9, 10, 11};
 
   template <typename T>
   static void ImgFromCam(const T* params, T u, T v, T w, T* x, T* y) {
@@ -205,8 +202,7 @@ struct FullOpenCVCameraModel {
     const T r2 = uu + vv;
     const T r4 = r2 * r2;
     const T r6 = r4 * r2;
-    const T radial = (T(1) + k1 * r2 + k2 * r4 + k3 * r6) /
-                     (T(1) + k4 * r2 + k5 * r4 + k6 * r6);
+    const T radial = (T(1) + k1 * r2 + k2 * r4 + k3 * r6) / (T(1) + k4 * r2 + k5 * r4 + k6 * r6);
     *du = u * radial + T(2) * p1 * uv + p2 * (r2 + T(2) * uu) - u;
     *dv = v * radial + T(2) * p2 * uv + p1 * (r2 + T(2) * vv) - v;
   }

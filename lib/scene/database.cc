@@ -131,8 +131,8 @@ TwoViewGeometry InvertTwoViewGeometry(const TwoViewGeometry& geometry) {
   if (geometry.qvec && geometry.tvec && geometry.qvec->norm() > 0.0) {
     const Eigen::Quaterniond cam2_from_cam1 = QuaternionFromWxyz(*geometry.qvec).normalized();
     const Eigen::Quaterniond cam1_from_cam2 = cam2_from_cam1.conjugate();
-    inverted.qvec = Eigen::Vector4d(cam1_from_cam2.w(), cam1_from_cam2.x(),
-                                    cam1_from_cam2.y(), cam1_from_cam2.z());
+    inverted.qvec = Eigen::Vector4d(cam1_from_cam2.w(), cam1_from_cam2.x(), cam1_from_cam2.y(),
+                                    cam1_from_cam2.z());
     inverted.tvec = -(cam1_from_cam2 * *geometry.tvec);
   }
   return inverted;
@@ -154,8 +154,7 @@ Database::Database(const fs::path& path, Mode mode) : impl_(std::make_unique<Imp
     // crashed: then read through it with normal locking.
     const bool live = fs::exists(file + "-wal", ec) || fs::exists(file + "-journal", ec);
     const std::string uri = FileUri(path) + (live ? "?mode=ro" : "?mode=ro&immutable=1");
-    rc = sqlite3_open_v2(uri.c_str(), &impl_->db, SQLITE_OPEN_READONLY | SQLITE_OPEN_URI,
-                         nullptr);
+    rc = sqlite3_open_v2(uri.c_str(), &impl_->db, SQLITE_OPEN_READONLY | SQLITE_OPEN_URI, nullptr);
   } else {
     rc = sqlite3_open_v2(file.c_str(), &impl_->db, SQLITE_OPEN_READWRITE | SQLITE_OPEN_CREATE,
                          nullptr);
@@ -253,8 +252,7 @@ bool Database::ExistsKeypoints(image_t image_id) const {
   return ExistsRow(*impl_, "SELECT 1 FROM keypoints WHERE image_id=?;", image_id, "keypoints");
 }
 bool Database::ExistsDescriptors(image_t image_id) const {
-  return ExistsRow(*impl_, "SELECT 1 FROM descriptors WHERE image_id=?;", image_id,
-                   "descriptors");
+  return ExistsRow(*impl_, "SELECT 1 FROM descriptors WHERE image_id=?;", image_id, "descriptors");
 }
 bool Database::ExistsMatches(image_t image_id1, image_t image_id2) const {
   return ExistsRow(*impl_, "SELECT 1 FROM matches WHERE pair_id=?;",
@@ -268,9 +266,7 @@ bool Database::ExistsTwoViewGeometry(image_t image_id1, image_t image_id2) const
 size_t Database::NumCameras() const { return CountRows(*impl_, "cameras"); }
 size_t Database::NumImages() const { return CountRows(*impl_, "images"); }
 size_t Database::NumMatchedImagePairs() const { return CountRows(*impl_, "matches"); }
-size_t Database::NumVerifiedImagePairs() const {
-  return CountRows(*impl_, "two_view_geometries");
-}
+size_t Database::NumVerifiedImagePairs() const { return CountRows(*impl_, "two_view_geometries"); }
 
 size_t Database::NumKeypoints(image_t image_id) const {
   return StoredRows(*impl_, "SELECT rows FROM keypoints WHERE image_id=?;", image_id,
@@ -389,30 +385,30 @@ std::vector<Camera> Database::ReadAllCameras() const {
 }
 
 DatabaseImage Database::ReadImage(image_t image_id) const {
-  Statement stmt(*impl_,
-                 StrCat("SELECT ", ImageColumns(impl_->has_prior_columns),
-                        " FROM images WHERE image_id=?;"),
-                 "images");
+  Statement stmt(
+      *impl_,
+      StrCat("SELECT ", ImageColumns(impl_->has_prior_columns), " FROM images WHERE image_id=?;"),
+      "images");
   stmt.BindInt64(1, image_id);
   if (!stmt.Step()) stmt.Fail(StrCat("image ", image_id, " does not exist"));
   return ReadImageRow(stmt, impl_->has_prior_columns);
 }
 
 std::optional<DatabaseImage> Database::ReadImageWithName(const std::string& name) const {
-  Statement stmt(*impl_,
-                 StrCat("SELECT ", ImageColumns(impl_->has_prior_columns),
-                        " FROM images WHERE name=?;"),
-                 "images");
+  Statement stmt(
+      *impl_,
+      StrCat("SELECT ", ImageColumns(impl_->has_prior_columns), " FROM images WHERE name=?;"),
+      "images");
   stmt.BindText(1, name);
   if (!stmt.Step()) return std::nullopt;
   return ReadImageRow(stmt, impl_->has_prior_columns);
 }
 
 std::vector<DatabaseImage> Database::ReadAllImages() const {
-  Statement stmt(*impl_,
-                 StrCat("SELECT ", ImageColumns(impl_->has_prior_columns),
-                        " FROM images ORDER BY image_id;"),
-                 "images");
+  Statement stmt(
+      *impl_,
+      StrCat("SELECT ", ImageColumns(impl_->has_prior_columns), " FROM images ORDER BY image_id;"),
+      "images");
   std::vector<DatabaseImage> images;
   while (stmt.Step()) images.push_back(ReadImageRow(stmt, impl_->has_prior_columns));
   return images;

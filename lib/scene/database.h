@@ -38,9 +38,7 @@ inline std::pair<image_t, image_t> PairIdToImagePair(image_pair_t pair_id) {
 
 // True if the database stores the pair (image_id1, image_id2) the other way
 // round, i.e. as (image_id2, image_id1), so match columns must be swapped.
-inline bool SwapImagePair(image_t image_id1, image_t image_id2) {
-  return image_id1 > image_id2;
-}
+inline bool SwapImagePair(image_t image_id1, image_t image_id2) { return image_id1 > image_id2; }
 
 // One row of the `images` table. The prior pose is cam_from_world as stored in
 // prior_qw..prior_tz; a part is nullopt if any of its columns is NULL (or the
@@ -174,8 +172,7 @@ class Database {
   // Stores the matches for (min id, max id), swapping columns if needed.
   void WriteMatches(image_t image_id1, image_t image_id2, const FeatureMatches& matches);
   // Stores the geometry for (min id, max id), inverting it if needed.
-  void WriteTwoViewGeometry(image_t image_id1, image_t image_id2,
-                            const TwoViewGeometry& geometry);
+  void WriteTwoViewGeometry(image_t image_id1, image_t image_id2, const TwoViewGeometry& geometry);
 
   // Removes the entries of one pair if present (read-write only).
   void DeleteMatches(image_t image_id1, image_t image_id2);

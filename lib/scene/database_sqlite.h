@@ -138,8 +138,8 @@ std::vector<Scalar> ReadMatrixBlob(const Statement& stmt, int column, int64_t* r
   const size_t expected = static_cast<size_t>(*rows) * static_cast<size_t>(*cols) * sizeof(Scalar);
   const size_t num_bytes = stmt.NumBytes(column + 2);
   if (num_bytes != expected) {
-    stmt.Fail(StrCat("blob has ", num_bytes, " bytes, expected rows*cols*", sizeof(Scalar),
-                     " = ", *rows, "*", *cols, "*", sizeof(Scalar), " = ", expected, " bytes"));
+    stmt.Fail(StrCat("blob has ", num_bytes, " bytes, expected rows*cols*", sizeof(Scalar), " = ",
+                     *rows, "*", *cols, "*", sizeof(Scalar), " = ", expected, " bytes"));
   }
   std::vector<Scalar> values(static_cast<size_t>(*rows * *cols));
   if (num_bytes > 0) std::memcpy(values.data(), stmt.Blob(column + 2), num_bytes);
@@ -158,8 +158,8 @@ inline FeatureMatches ReadMatchesBlob(const Statement& stmt, int column) {
 
 // A fixed-size blob of doubles stored row-major; nullopt if NULL or empty.
 template <int kRows, int kCols>
-std::optional<Eigen::Matrix<double, kRows, kCols>> ReadFixedBlob(const Statement& stmt,
-                                                                 int column, const char* name) {
+std::optional<Eigen::Matrix<double, kRows, kCols>> ReadFixedBlob(const Statement& stmt, int column,
+                                                                 const char* name) {
   const size_t num_bytes = stmt.NumBytes(column);
   if (num_bytes == 0) return std::nullopt;
   constexpr size_t kExpected = kRows * kCols * sizeof(double);

@@ -80,12 +80,12 @@ namespace {
 
 // Inserts one (id, rows, cols, data) row into keypoints/descriptors/matches.
 void InsertMatrixRow(Database::Impl& impl, const std::string& table, const char* id_column,
-                     int64_t id, int64_t rows, int64_t cols, const void* data,
-                     size_t num_bytes, const std::string& record) {
-  Statement stmt(impl,
-                 StrCat("INSERT INTO ", table, "(", id_column,
-                        ", rows, cols, data) VALUES(?, ?, ?, ?);"),
-                 record);
+                     int64_t id, int64_t rows, int64_t cols, const void* data, size_t num_bytes,
+                     const std::string& record) {
+  Statement stmt(
+      impl,
+      StrCat("INSERT INTO ", table, "(", id_column, ", rows, cols, data) VALUES(?, ?, ?, ?);"),
+      record);
   stmt.BindInt64(1, id);
   stmt.BindInt64(2, rows);
   stmt.BindInt64(3, cols);
@@ -122,8 +122,7 @@ void Database::WriteDescriptors(image_t image_id, const FeatureDescriptors& desc
                   StrCat("cannot write descriptors of image ", image_id));
 }
 
-void Database::WriteMatches(image_t image_id1, image_t image_id2,
-                            const FeatureMatches& matches) {
+void Database::WriteMatches(image_t image_id1, image_t image_id2, const FeatureMatches& matches) {
   impl_->RequireWritable("write matches");
   FeatureMatches stored = matches;
   if (SwapImagePair(image_id1, image_id2)) SwapMatchColumns(&stored);
@@ -172,9 +171,7 @@ void Database::DeleteTwoViewGeometry(image_t image_id1, image_t image_id2) {
 
 void Database::BeginTransaction() { impl_->Exec("BEGIN;", "cannot begin transaction"); }
 void Database::EndTransaction() { impl_->Exec("COMMIT;", "cannot commit transaction"); }
-void Database::RollbackTransaction() {
-  impl_->Exec("ROLLBACK;", "cannot roll back transaction");
-}
+void Database::RollbackTransaction() { impl_->Exec("ROLLBACK;", "cannot roll back transaction"); }
 
 DatabaseTransaction::DatabaseTransaction(Database* database)
     : database_(database), num_uncaught_exceptions_(std::uncaught_exceptions()) {

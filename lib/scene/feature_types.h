@@ -23,8 +23,7 @@ struct FeatureKeypoints {
 };
 
 // Descriptors of one image, one row per keypoint (128 columns for SIFT).
-using FeatureDescriptors =
-    Eigen::Matrix<uint8_t, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+using FeatureDescriptors = Eigen::Matrix<uint8_t, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
 
 // Matches between two images: row = (point2D_idx in image 1, in image 2).
 using FeatureMatches = Eigen::Matrix<uint32_t, Eigen::Dynamic, 2, Eigen::RowMajor>;

@@ -103,8 +103,7 @@ void Reconstruction::AddImage(Image image) {
   if (image_id == kInvalidImageId) ThrowError("cannot add an image with the invalid id");
   if (ExistsImage(image_id)) ThrowError("image ", image_id, " already exists");
   if (!ExistsCamera(image.camera_id)) {
-    ThrowError("image ", image_id, " refers to camera ", image.camera_id,
-               ", which does not exist");
+    ThrowError("image ", image_id, " refers to camera ", image.camera_id, ", which does not exist");
   }
   images_.emplace(image_id, std::move(image));
   image_order_.push_back(image_id);
@@ -122,8 +121,7 @@ void Reconstruction::AddPoint3DWithId(const point3D_t point3D_id, Point3D point3
   max_point3D_id_ = std::max(max_point3D_id_, point3D_id);
 }
 
-point3D_t Reconstruction::AddPoint3D(const Eigen::Vector3d& xyz,
-                                     std::vector<TrackElement> track,
+point3D_t Reconstruction::AddPoint3D(const Eigen::Vector3d& xyz, std::vector<TrackElement> track,
                                      const Eigen::Matrix<uint8_t, 3, 1>& color) {
   if (max_point3D_id_ + 1 == kInvalidPoint3DId) ThrowError("point3D ids exhausted");
   const point3D_t point3D_id = max_point3D_id_ + 1;
@@ -132,14 +130,13 @@ point3D_t Reconstruction::AddPoint3D(const Eigen::Vector3d& xyz,
   for (const TrackElement& element : track) {
     const Image& image = GetImage(element.image_id);
     if (element.point2D_idx >= image.points2D.size()) {
-      ThrowError("new point3D: image ", element.image_id, " has no point2D ",
-                 element.point2D_idx, " (it has ", image.points2D.size(), ")");
+      ThrowError("new point3D: image ", element.image_id, " has no point2D ", element.point2D_idx,
+                 " (it has ", image.points2D.size(), ")");
     }
     const Point2D& point2D = image.points2D[element.point2D_idx];
     if (point2D.HasPoint3D()) {
-      ThrowError("new point3D: image ", element.image_id, " point2D ",
-                 element.point2D_idx, " already belongs to point3D ",
-                 point2D.point3D_id);
+      ThrowError("new point3D: image ", element.image_id, " point2D ", element.point2D_idx,
+                 " already belongs to point3D ", point2D.point3D_id);
     }
     if (!seen.insert(element).second) {
       ThrowError("new point3D: track lists image ", element.image_id, " point2D ",
@@ -159,8 +156,7 @@ point3D_t Reconstruction::AddPoint3D(const Eigen::Vector3d& xyz,
   return point3D_id;
 }
 
-void Reconstruction::AddObservation(const point3D_t point3D_id,
-                                    const TrackElement& element) {
+void Reconstruction::AddObservation(const point3D_t point3D_id, const TrackElement& element) {
   Point3D& point3D = GetPoint3D(point3D_id);
   Image& image = GetImage(element.image_id);
   if (element.point2D_idx >= image.points2D.size()) {
@@ -219,11 +215,10 @@ void Reconstruction::DeleteImage(const image_t image_id) {
 }
 
 void Reconstruction::CompactPoint3DOrder() {
-  point3D_order_.erase(std::remove_if(point3D_order_.begin(), point3D_order_.end(),
-                                      [this](const point3D_t id) {
-                                        return points3D_.count(id) == 0;
-                                      }),
-                       point3D_order_.end());
+  point3D_order_.erase(
+      std::remove_if(point3D_order_.begin(), point3D_order_.end(),
+                     [this](const point3D_t id) { return points3D_.count(id) == 0; }),
+      point3D_order_.end());
   num_deleted_points3D_ = 0;
 }
 
@@ -236,16 +231,15 @@ void Reconstruction::CheckConsistency(const SourceNames& sources) const {
   for (const image_t image_id : image_order_) {
     const Image& image = images_.at(image_id);
     if (!ExistsCamera(image.camera_id)) {
-      ThrowError(sources.images, ": image ", image_id, " refers to camera ",
-                 image.camera_id, ", which does not exist in ", sources.cameras);
+      ThrowError(sources.images, ": image ", image_id, " refers to camera ", image.camera_id,
+                 ", which does not exist in ", sources.cameras);
     }
     for (size_t idx = 0; idx < image.points2D.size(); ++idx) {
       const point3D_t point3D_id = image.points2D[idx].point3D_id;
       if (point3D_id == kInvalidPoint3DId) continue;
       if (!ExistsPoint3D(point3D_id)) {
-        ThrowError(sources.images, ": image ", image_id, " point2D ", idx,
-                   " refers to point3D ", point3D_id, ", which does not exist in ",
-                   sources.points3D);
+        ThrowError(sources.images, ": image ", image_id, " point2D ", idx, " refers to point3D ",
+                   point3D_id, ", which does not exist in ", sources.points3D);
       }
       ++num_links;
     }
@@ -262,15 +256,14 @@ void Reconstruction::CheckConsistency(const SourceNames& sources) const {
       const std::vector<Point2D>& points2D = image_it->second.points2D;
       if (element.point2D_idx >= points2D.size()) {
         ThrowError(sources.points3D, ": point3D ", point3D_id, " track refers to image ",
-                   element.image_id, " point2D ", element.point2D_idx,
-                   ", but that image has only ", points2D.size(), " points2D in ",
-                   sources.images);
+                   element.image_id, " point2D ", element.point2D_idx, ", but that image has only ",
+                   points2D.size(), " points2D in ", sources.images);
       }
       const point3D_t linked_id = points2D[element.point2D_idx].point3D_id;
       if (linked_id != point3D_id) {
         ThrowError(sources.points3D, ": point3D ", point3D_id, " track refers to image ",
-                   element.image_id, " point2D ", element.point2D_idx, ", which ",
-                   sources.images, " links to ",
+                   element.image_id, " point2D ", element.point2D_idx, ", which ", sources.images,
+                   " links to ",
                    linked_id == kInvalidPoint3DId ? std::string("no point3D")
                                                   : StrCat("point3D ", linked_id));
       }
@@ -298,9 +291,9 @@ void Reconstruction::CheckConsistency(const SourceNames& sources) const {
     const std::vector<Point2D>& points2D = images_.at(image_id).points2D;
     for (point2D_t idx = 0; idx < points2D.size(); ++idx) {
       if (points2D[idx].HasPoint3D() && tracked.count({image_id, idx}) == 0) {
-        ThrowError(sources.images, ": image ", image_id, " point2D ", idx,
-                   " refers to point3D ", points2D[idx].point3D_id,
-                   ", whose track in ", sources.points3D, " does not list it");
+        ThrowError(sources.images, ": image ", image_id, " point2D ", idx, " refers to point3D ",
+                   points2D[idx].point3D_id, ", whose track in ", sources.points3D,
+                   " does not list it");
       }
     }
   }

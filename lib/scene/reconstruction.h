@@ -50,9 +50,9 @@ class Reconstruction {
   void AddPoint3DWithId(point3D_t point3D_id, Point3D point3D);
   // Adds a point with a fresh id (max id + 1) and links its track's points2D
   // to it; returns the id.
-  point3D_t AddPoint3D(const Eigen::Vector3d& xyz, std::vector<TrackElement> track,
-                       const Eigen::Matrix<uint8_t, 3, 1>& color =
-                           Eigen::Matrix<uint8_t, 3, 1>::Zero());
+  point3D_t AddPoint3D(
+      const Eigen::Vector3d& xyz, std::vector<TrackElement> track,
+      const Eigen::Matrix<uint8_t, 3, 1>& color = Eigen::Matrix<uint8_t, 3, 1>::Zero());
 
   // Adds an observation to a point's track and links the image's point2D.
   void AddObservation(point3D_t point3D_id, const TrackElement& element);

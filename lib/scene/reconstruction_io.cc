@@ -62,11 +62,10 @@ Reconstruction ReadReconstruction(const fs::path& folder) {
     if (used.count(name) == 0) ignored.insert(name);
   }
   for (const std::string& name : ignored) {
-    LOG(WARNING) << folder.string() << ": ignoring " << name
-                 << " (not part of a COLMAP 3.8 " << extension << " model)";
+    LOG(WARNING) << folder.string() << ": ignoring " << name << " (not part of a COLMAP 3.8 "
+                 << extension << " model)";
   }
-  return extension == ".bin" ? ReadReconstructionBinary(folder)
-                             : ReadReconstructionText(folder);
+  return extension == ".bin" ? ReadReconstructionBinary(folder) : ReadReconstructionText(folder);
 }
 
 namespace internal {
@@ -75,8 +74,7 @@ std::string CameraProblem(const Camera& camera) {
   const size_t expected = CameraModelNumParams(camera.model_id);
   if (camera.params.size() != expected) {
     return StrCat(CameraModelName(camera.model_id), " takes ", expected, " parameters (",
-                  CameraModelParamsInfo(camera.model_id), "), got ",
-                  camera.params.size());
+                  CameraModelParamsInfo(camera.model_id), "), got ", camera.params.size());
   }
   for (size_t i = 0; i < camera.params.size(); ++i) {
     if (!std::isfinite(camera.params[i])) {
@@ -94,8 +92,8 @@ std::string QuaternionProblem(const Eigen::Quaterniond& rotation) {
   const double norm = qvec.norm();
   if (!(std::abs(norm - 1.0) <= kMaxQuaternionNormError)) {
     return StrCat("quaternion (qw qx qy qz) = (", qvec.transpose(),
-                  ") is not a unit quaternion: its norm is ", norm,
-                  ", off by more than ", kMaxQuaternionNormError);
+                  ") is not a unit quaternion: its norm is ", norm, ", off by more than ",
+                  kMaxQuaternionNormError);
   }
   return "";
 }

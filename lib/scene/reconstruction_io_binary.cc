@@ -85,8 +85,8 @@ void ReadImages(BinaryReader* reader, const std::string& cameras_name,
     }
     image.camera_id = reader->Read<camera_t>("camera_id");
     if (!reconstruction->ExistsCamera(image.camera_id)) {
-      reader->Fail(StrCat("refers to camera ", image.camera_id, ", which ", cameras_name,
-                         " lacks"));
+      reader->Fail(
+          StrCat("refers to camera ", image.camera_id, ", which ", cameras_name, " lacks"));
     }
     image.name = reader->ReadNulTerminatedString("name");
     const uint64_t num_points2D = reader->Read<uint64_t>("number of points2D");
@@ -155,8 +155,7 @@ Reconstruction ReadReconstructionBinary(const fs::path& folder) {
   return internal::ReadReconstructionBinary(&cameras, &images, &points3D);
 }
 
-void WriteReconstructionBinary(const Reconstruction& reconstruction,
-                               const fs::path& folder) {
+void WriteReconstructionBinary(const Reconstruction& reconstruction, const fs::path& folder) {
   RequireDirectory(folder, "output folder");
 
   BinaryWriter cameras;

@@ -76,8 +76,8 @@ void ReadCameras(const fs::path& path, Reconstruction* reconstruction) {
     LineContext context(path, i);
     const std::vector<std::string> fields = SplitWhitespace(lines[i]);
     if (fields.size() < 5) {
-      context.Fail(StrCat("expected CAMERA_ID MODEL WIDTH HEIGHT PARAMS[], got ",
-                          fields.size(), " fields"));
+      context.Fail(
+          StrCat("expected CAMERA_ID MODEL WIDTH HEIGHT PARAMS[], got ", fields.size(), " fields"));
     }
     Camera camera;
     camera.camera_id = context.ParseInteger<camera_t>(fields[0], "CAMERA_ID");
@@ -101,8 +101,7 @@ void ReadCameras(const fs::path& path, Reconstruction* reconstruction) {
 
 // Splits an image line into its 9 leading fields and the name (the rest of
 // the line, so names may hold spaces).
-bool SplitImageLine(const std::string& line, std::vector<std::string>* fields,
-                    std::string* name) {
+bool SplitImageLine(const std::string& line, std::vector<std::string>* fields, std::string* name) {
   fields->clear();
   size_t i = 0;
   const auto is_space = [](char c) { return std::isspace(static_cast<unsigned char>(c)); };
@@ -136,14 +135,13 @@ void ReadImages(const fs::path& path, const fs::path& cameras_path,
         context.ParseDouble(fields[3], "QY"), context.ParseDouble(fields[4], "QZ"));
     const std::string problem = internal::QuaternionProblem(image.cam_from_world.rotation);
     if (!problem.empty()) context.Fail(problem);
-    image.cam_from_world.translation =
-        Eigen::Vector3d(context.ParseFiniteDouble(fields[5], "TX"),
-                        context.ParseFiniteDouble(fields[6], "TY"),
-                        context.ParseFiniteDouble(fields[7], "TZ"));
+    image.cam_from_world.translation = Eigen::Vector3d(context.ParseFiniteDouble(fields[5], "TX"),
+                                                       context.ParseFiniteDouble(fields[6], "TY"),
+                                                       context.ParseFiniteDouble(fields[7], "TZ"));
     image.camera_id = context.ParseInteger<camera_t>(fields[8], "CAMERA_ID");
     if (!reconstruction->ExistsCamera(image.camera_id)) {
-      context.Fail(StrCat("refers to camera ", image.camera_id, ", which ",
-                          cameras_path.string(), " lacks"));
+      context.Fail(StrCat("refers to camera ", image.camera_id, ", which ", cameras_path.string(),
+                          " lacks"));
     }
 
     ++i;
@@ -155,8 +153,8 @@ void ReadImages(const fs::path& path, const fs::path& cameras_path,
     }
     const std::vector<std::string> point_fields = SplitWhitespace(lines[i]);
     if (point_fields.size() % 3 != 0) {
-      points_context.Fail(StrCat("expected triples X Y POINT3D_ID, got ",
-                                 point_fields.size(), " fields"));
+      points_context.Fail(
+          StrCat("expected triples X Y POINT3D_ID, got ", point_fields.size(), " fields"));
     }
     image.points2D.resize(point_fields.size() / 3);
     for (size_t k = 0; k < image.points2D.size(); ++k) {
@@ -164,9 +162,8 @@ void ReadImages(const fs::path& path, const fs::path& cameras_path,
       point2D.xy = Eigen::Vector2d(points_context.ParseDouble(point_fields[3 * k], "X"),
                                    points_context.ParseDouble(point_fields[3 * k + 1], "Y"));
       const std::string& id = point_fields[3 * k + 2];
-      point2D.point3D_id = id == "-1" ? kInvalidPoint3DId
-                                      : points_context.ParseInteger<point3D_t>(
-                                            id, "POINT3D_ID");
+      point2D.point3D_id =
+          id == "-1" ? kInvalidPoint3DId : points_context.ParseInteger<point3D_t>(id, "POINT3D_ID");
     }
     reconstruction->AddImage(std::move(image));
   }
@@ -179,9 +176,10 @@ void ReadPoints3D(const fs::path& path, Reconstruction* reconstruction) {
     LineContext context(path, i);
     const std::vector<std::string> fields = SplitWhitespace(lines[i]);
     if (fields.size() < 8 || fields.size() % 2 != 0) {
-      context.Fail(StrCat("expected POINT3D_ID X Y Z R G B ERROR and pairs IMAGE_ID "
-                          "POINT2D_IDX, got ",
-                          fields.size(), " fields"));
+      context.Fail(
+          StrCat("expected POINT3D_ID X Y Z R G B ERROR and pairs IMAGE_ID "
+                 "POINT2D_IDX, got ",
+                 fields.size(), " fields"));
     }
     const point3D_t point3D_id = context.ParseInteger<point3D_t>(fields[0], "POINT3D_ID");
     context.SetRecord(StrCat("point3D ", point3D_id));
@@ -258,8 +256,8 @@ void WriteReconstructionText(const Reconstruction& reconstruction, const fs::pat
   for (const camera_t camera_id : reconstruction.CameraIds()) {
     const Camera& camera = reconstruction.GetCamera(camera_id);
     std::ostringstream line = MakeStream();
-    line << camera_id << " " << CameraModelName(camera.model_id) << " " << camera.width
-         << " " << camera.height << " ";
+    line << camera_id << " " << CameraModelName(camera.model_id) << " " << camera.width << " "
+         << camera.height << " ";
     for (const double param : camera.params) line << param << " ";
     cameras << DropLast(line.str()) << "\n";
   }
@@ -279,9 +277,9 @@ void WriteReconstructionText(const Reconstruction& reconstruction, const fs::pat
     const Image& image = reconstruction.GetImage(image_id);
     const Eigen::Vector4d qvec = internal::QvecForWriting(image.cam_from_world.rotation);
     const Eigen::Vector3d& t = image.cam_from_world.translation;
-    images << image_id << " " << qvec[0] << " " << qvec[1] << " " << qvec[2] << " "
-           << qvec[3] << " " << t[0] << " " << t[1] << " " << t[2] << " "
-           << image.camera_id << " " << image.name << "\n";
+    images << image_id << " " << qvec[0] << " " << qvec[1] << " " << qvec[2] << " " << qvec[3]
+           << " " << t[0] << " " << t[1] << " " << t[2] << " " << image.camera_id << " "
+           << image.name << "\n";
     std::ostringstream line = MakeStream();
     for (const Point2D& point2D : image.points2D) {
       line << point2D.xy.x() << " " << point2D.xy.y() << " ";
@@ -307,10 +305,9 @@ void WriteReconstructionText(const Reconstruction& reconstruction, const fs::pat
   for (const point3D_t point3D_id : reconstruction.Point3DIds()) {
     const Point3D& point3D = reconstruction.GetPoint3D(point3D_id);
     // The fixed fields keep their trailing space even when the track is empty.
-    points << point3D_id << " " << point3D.xyz[0] << " " << point3D.xyz[1] << " "
-           << point3D.xyz[2] << " " << static_cast<int>(point3D.color[0]) << " "
-           << static_cast<int>(point3D.color[1]) << " "
-           << static_cast<int>(point3D.color[2]) << " " << point3D.error << " ";
+    points << point3D_id << " " << point3D.xyz[0] << " " << point3D.xyz[1] << " " << point3D.xyz[2]
+           << " " << static_cast<int>(point3D.color[0]) << " " << static_cast<int>(point3D.color[1])
+           << " " << static_cast<int>(point3D.color[2]) << " " << point3D.error << " ";
     std::ostringstream line = MakeStream();
     for (const TrackElement& element : point3D.track) {
       line << element.image_id << " " << element.point2D_idx << " ";

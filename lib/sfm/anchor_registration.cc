@@ -31,8 +31,8 @@ std::vector<AnchorSpec> ReadAnchorList(const std::filesystem::path& path) {
     if (fields.empty()) continue;
     const auto [it, inserted] = line_of.emplace(fields[0], i + 1);
     if (!inserted) {
-      ThrowError(path.string(), ":", i + 1, ": anchor '", fields[0],
-                 "' is already listed on line ", it->second);
+      ThrowError(path.string(), ":", i + 1, ": anchor '", fields[0], "' is already listed on line ",
+                 it->second);
     }
     AnchorSpec spec;
     spec.name = fields[0];
@@ -160,10 +160,10 @@ std::vector<FeatureMatch> EpipolarInliers(const Reconstruction& model, FeatureCa
                                           double max_error_px) {
   const Image& image1 = model.GetImage(image_id1);
   const Image& image2 = model.GetImage(image_id2);
-  return FilterMatchesByEpipolarError(
-      model.GetCamera(image1.camera_id), image1.cam_from_world, *features->Keypoints(image_id1),
-      model.GetCamera(image2.camera_id), image2.cam_from_world, *features->Keypoints(image_id2),
-      matches, max_error_px);
+  return FilterMatchesByEpipolarError(model.GetCamera(image1.camera_id), image1.cam_from_world,
+                                      *features->Keypoints(image_id1),
+                                      model.GetCamera(image2.camera_id), image2.cam_from_world,
+                                      *features->Keypoints(image_id2), matches, max_error_px);
 }
 
 }  // namespace
@@ -246,8 +246,8 @@ AnchorRegistrationSummary RegisterAnchors(const Database& database,
     for (const CandidateMatches& candidate : matches) {
       collector.AddMatches(*model, candidate.image_id, candidate.matches);
     }
-    const std::vector<Correspondence2D3D> correspondences = collector.Resolve(
-        static_cast<size_t>(options.max_correspondences_per_keypoint));
+    const std::vector<Correspondence2D3D> correspondences =
+        collector.Resolve(static_cast<size_t>(options.max_correspondences_per_keypoint));
     result.num_correspondences = correspondences.size();
     const std::shared_ptr<const KeypointPositionList> keypoints =
         features.Keypoints(anchor.image_id);
@@ -268,8 +268,8 @@ AnchorRegistrationSummary RegisterAnchors(const Database& database,
     } else {
       result.num_inliers = estimate->num_inliers;
       result.mean_reproj_error_px = estimate->mean_reproj_error_px;
-      PosedAnchor posed{summary.anchors.size(), anchor, keypoints, *estimate,
-                        correspondences, std::move(matches), AnchorPose()};
+      PosedAnchor posed{summary.anchors.size(), anchor,      keypoints, *estimate, correspondences,
+                        std::move(matches),     AnchorPose()};
       posed.pose.frame_index = frame_index_of(anchor.name);
       posed.pose.cam_from_world = estimate->cam_from_world;
       posed.pose.scene_depth = MedianInlierDepth(*model, *estimate, correspondences);
@@ -278,10 +278,10 @@ AnchorRegistrationSummary RegisterAnchors(const Database& database,
     }
     result.time_ms = timer.ElapsedMilliseconds();
     LOG(INFO) << "anchor " << spec.name << ": "
-              << (estimate ? StrCat("pose with ", result.num_inliers, " inliers of ",
-                                    result.num_correspondences, ", ",
-                                    result.mean_reproj_error_px, " px")
-                           : StrCat("NOT registered: ", result.failure))
+              << (estimate
+                      ? StrCat("pose with ", result.num_inliers, " inliers of ",
+                               result.num_correspondences, ", ", result.mean_reproj_error_px, " px")
+                      : StrCat("NOT registered: ", result.failure))
               << " (" << result.num_matched_candidates << "/" << result.num_candidates
               << " candidates matched)";
     summary.anchors.push_back(std::move(result));
@@ -303,8 +303,7 @@ AnchorRegistrationSummary RegisterAnchors(const Database& database,
       continue;
     }
     AddRegisteredImage(posed.image, *posed.keypoints, posed.estimate.cam_from_world, model);
-    LinkPoseInliers(model, posed.image.image_id, posed.correspondences,
-                    posed.estimate.inlier_mask);
+    LinkPoseInliers(model, posed.image.image_id, posed.correspondences, posed.estimate.inlier_mask);
     result.registered = true;
     registered.push_back({posed.image.image_id, std::move(posed.matches)});
     ++summary.num_registered;
@@ -322,11 +321,11 @@ AnchorRegistrationSummary RegisterAnchors(const Database& database,
         TriangulationPartner partner;
         partner.image_id = candidate.image_id;
         partner.may_link_existing = false;  // reference tracks stay as they were
-        partner.matches = candidate.source == MatchSource::kDatabase
-                              ? candidate.matches
-                              : EpipolarInliers(*model, &features, anchor.image_id,
-                                                candidate.image_id, candidate.matches,
-                                                options.matching.guided.max_epipolar_error);
+        partner.matches =
+            candidate.source == MatchSource::kDatabase
+                ? candidate.matches
+                : EpipolarInliers(*model, &features, anchor.image_id, candidate.image_id,
+                                  candidate.matches, options.matching.guided.max_epipolar_error);
         partners.push_back(std::move(partner));
       }
       for (const image_t other : registered_ids) {
@@ -350,8 +349,8 @@ AnchorRegistrationSummary RegisterAnchors(const Database& database,
         }
       }
     }
-    summary.bundle = AdjustRegisteredFrames(model, registered_ids, is_frozen_point,
-                                            options.bundle, variable_cameras);
+    summary.bundle = AdjustRegisteredFrames(model, registered_ids, is_frozen_point, options.bundle,
+                                            variable_cameras);
     LOG(INFO) << "anchor bundle adjustment: " << summary.bundle.solve.BriefReport() << "; "
               << summary.bundle.num_filtered_observations << " observations filtered";
   }

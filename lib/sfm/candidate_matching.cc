@@ -5,9 +5,7 @@
 
 namespace anchorloc {
 
-bool CandidateMatchingOptions::Check() const {
-  return guided.Check() && brute_force.Check();
-}
+bool CandidateMatchingOptions::Check() const { return guided.Check() && brute_force.Check(); }
 
 CandidateMatcher::CandidateMatcher(const Database* database, FeatureCache* features,
                                    const VerifiedPairIndex* pairs,
@@ -24,9 +22,10 @@ std::optional<std::vector<FeatureMatch>> CandidateMatcher::DatabaseMatches(image
   return FromMatchMatrix(database_->ReadTwoViewGeometry(image_id1, image_id2).inlier_matches);
 }
 
-std::vector<CandidateMatches> CandidateMatcher::Match(
-    const Reconstruction& reconstruction, image_t frame_id, const Camera& frame_camera,
-    const std::vector<FrameCandidate>& candidates, const Rigid3d* prior) {
+std::vector<CandidateMatches> CandidateMatcher::Match(const Reconstruction& reconstruction,
+                                                      image_t frame_id, const Camera& frame_camera,
+                                                      const std::vector<FrameCandidate>& candidates,
+                                                      const Rigid3d* prior) {
   std::vector<CandidateMatches> all;
   // The frame's descriptors and grid, built on the first computed pair.
   std::shared_ptr<const KeypointPositionList> keypoints;
@@ -56,13 +55,13 @@ std::vector<CandidateMatches> CandidateMatcher::Match(
       if (guided) {
         FrameFeatures frame{&frame_camera, keypoints.get(), grid.get(), descriptors.get()};
         result.source = MatchSource::kGuided;
-        result.matches = MatchObservedPointsGuided(reconstruction, candidate.image_id,
-                                                   *candidate_descriptors, frame, *prior,
-                                                   options_.guided);
+        result.matches =
+            MatchObservedPointsGuided(reconstruction, candidate.image_id, *candidate_descriptors,
+                                      frame, *prior, options_.guided);
       } else {
         result.source = MatchSource::kBruteForce;
-        result.matches = MatchBruteForce(*descriptors, *candidate_descriptors,
-                                         options_.brute_force);
+        result.matches =
+            MatchBruteForce(*descriptors, *candidate_descriptors, options_.brute_force);
       }
       if (result.matches.size() < options_.min_num_matches) result.matches.clear();
     }

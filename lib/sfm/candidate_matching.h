@@ -65,8 +65,8 @@ struct CandidateMatchingOptions {
 class CandidateMatcher {
  public:
   // Nothing is owned; all must outlive the matcher.
-  CandidateMatcher(const Database* database, FeatureCache* features,
-                   const VerifiedPairIndex* pairs, const CandidateMatchingOptions& options);
+  CandidateMatcher(const Database* database, FeatureCache* features, const VerifiedPairIndex* pairs,
+                   const CandidateMatchingOptions& options);
 
   // The matches of `frame_id` (whose camera is `frame_camera`) with each
   // candidate (all images of `reconstruction`), in candidate order; pairs

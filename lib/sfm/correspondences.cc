@@ -50,8 +50,7 @@ size_t CountKeypoints(const std::vector<Correspondence2D3D>& correspondences) {
   return num_keypoints;
 }
 
-std::vector<Correspondence2D3D> CorrespondenceCollector::Resolve(
-    size_t max_per_keypoint) const {
+std::vector<Correspondence2D3D> CorrespondenceCollector::Resolve(size_t max_per_keypoint) const {
   std::vector<Correspondence2D3D> correspondences;
   correspondences.reserve(votes_.size());
   std::vector<Candidate> sorted;
@@ -61,8 +60,8 @@ std::vector<Correspondence2D3D> CorrespondenceCollector::Resolve(
       return a.num_votes > b.num_votes;
     });
     for (size_t i = 0; i < sorted.size() && i < max_per_keypoint; ++i) {
-      correspondences.push_back({point2D_idx, sorted[i].point3D_id, sorted[i].num_votes,
-                                 sorted[i].from_reference_image});
+      correspondences.push_back(
+          {point2D_idx, sorted[i].point3D_id, sorted[i].num_votes, sorted[i].from_reference_image});
     }
   }
   std::stable_sort(correspondences.begin(), correspondences.end(),

@@ -14,8 +14,7 @@ FeatureCache::FeatureCache(const Database* database, size_t capacity)
 }
 
 template <typename T, typename Loader>
-std::shared_ptr<const T> FeatureCache::Get(Lru<T>* lru, image_t image_id,
-                                           const Loader& load) {
+std::shared_ptr<const T> FeatureCache::Get(Lru<T>* lru, image_t image_id, const Loader& load) {
   const auto it = lru->entries.find(image_id);
   if (it != lru->entries.end()) {
     lru->order.splice(lru->order.begin(), lru->order, it->second.position);
@@ -52,9 +51,9 @@ std::shared_ptr<const FeatureDescriptors> FeatureCache::Descriptors(image_t imag
     if (static_cast<size_t>(descriptors->rows()) != num_keypoints ||
         descriptors->cols() != kSiftDescriptorDim) {
       ThrowError(database_->path().string(), ": image ", image_id, " (",
-                 database_->ReadImage(image_id).name, ") has ", descriptors->rows(), " descriptors of ", descriptors->cols(),
-                 " bytes for ", num_keypoints, " keypoints (expected ", kSiftDescriptorDim,
-                 " bytes each, one per keypoint)");
+                 database_->ReadImage(image_id).name, ") has ", descriptors->rows(),
+                 " descriptors of ", descriptors->cols(), " bytes for ", num_keypoints,
+                 " keypoints (expected ", kSiftDescriptorDim, " bytes each, one per keypoint)");
     }
     return descriptors;
   });

@@ -35,8 +35,8 @@ std::vector<FeatureMatch> MatchObservedPointsGuided(const Reconstruction& recons
     point_descriptors.row(static_cast<Eigen::Index>(i)) = candidate_descriptors.row(observing[i]);
   }
   const std::vector<Point3DMatch> point_matches =
-      MatchProjectedPoints(*frame.camera, cam_from_world, points3D, point_descriptors,
-                           *frame.grid, *frame.descriptors, options);
+      MatchProjectedPoints(*frame.camera, cam_from_world, points3D, point_descriptors, *frame.grid,
+                           *frame.descriptors, options);
   matches.reserve(point_matches.size());
   for (const Point3DMatch& match : point_matches) {
     matches.push_back({match.point2D_idx, observing[match.point_idx]});

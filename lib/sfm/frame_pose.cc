@@ -56,8 +56,8 @@ std::optional<FramePoseEstimate> EstimateFramePose(const Camera& camera,
 
   FramePoseEstimate estimate;
   estimate.cam_from_world = result->cam_from_world;
-  RefineAbsolutePose(RefinementOptions(options), result->inlier_mask, points2D, points3D,
-                     camera, &estimate.cam_from_world);
+  RefineAbsolutePose(RefinementOptions(options), result->inlier_mask, points2D, points3D, camera,
+                     &estimate.cam_from_world);
 
   CountInliers(camera, points2D, points3D, options.max_error_px, &estimate);
   if (estimate.num_inliers < options.min_num_inliers) return std::nullopt;
@@ -116,15 +116,13 @@ bool RefineOnTrustedInliers(const Camera& camera, const std::vector<Eigen::Vecto
   return refined;
 }
 
-std::vector<size_t> CorrespondencesNearPrior(const Camera& camera,
-                                             const Rigid3d& cam_from_world,
+std::vector<size_t> CorrespondencesNearPrior(const Camera& camera, const Rigid3d& cam_from_world,
                                              const std::vector<Eigen::Vector2d>& points2D,
                                              const std::vector<Eigen::Vector3d>& points3D,
                                              double radius_px) {
   std::vector<size_t> indices;
   for (size_t i = 0; i < points2D.size(); ++i) {
-    if (CalculateReprojectionError(cam_from_world, camera, points2D[i], points3D[i]) <=
-        radius_px) {
+    if (CalculateReprojectionError(cam_from_world, camera, points2D[i], points3D[i]) <= radius_px) {
       indices.push_back(i);
     }
   }

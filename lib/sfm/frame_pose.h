@@ -37,7 +37,7 @@ struct FramePoseOptions {
 // An accepted pose.
 struct FramePoseEstimate {
   Rigid3d cam_from_world;
-  std::vector<char> inlier_mask;   // per correspondence, under the refined pose
+  std::vector<char> inlier_mask;  // per correspondence, under the refined pose
   size_t num_inliers = 0;
   double mean_reproj_error_px = 0;  // over the inliers
 };
@@ -73,8 +73,7 @@ void CountInliers(const Camera& camera, const std::vector<Eigen::Vector2d>& poin
 // Indices of the correspondences whose 3D point projects (in front of the
 // camera) within radius_px of its keypoint under cam_from_world: the ones a
 // pose prior supports.
-std::vector<size_t> CorrespondencesNearPrior(const Camera& camera,
-                                             const Rigid3d& cam_from_world,
+std::vector<size_t> CorrespondencesNearPrior(const Camera& camera, const Rigid3d& cam_from_world,
                                              const std::vector<Eigen::Vector2d>& points2D,
                                              const std::vector<Eigen::Vector3d>& points3D,
                                              double radius_px);

@@ -15,10 +15,10 @@ void CheckMatchRange(const Image& frame, const Image& partner,
   for (const FeatureMatch& match : matches) {
     if (match.point2D_idx1 >= frame.points2D.size() ||
         match.point2D_idx2 >= partner.points2D.size()) {
-      ThrowError("matches of images ", frame.image_id, " (", frame.name, ") and ",
-                 partner.image_id, " (", partner.name, ") refer to keypoints ",
-                 match.point2D_idx1, "/", match.point2D_idx2, " beyond their ",
-                 frame.points2D.size(), "/", partner.points2D.size(), " points2D");
+      ThrowError("matches of images ", frame.image_id, " (", frame.name, ") and ", partner.image_id,
+                 " (", partner.name, ") refer to keypoints ", match.point2D_idx1, "/",
+                 match.point2D_idx2, " beyond their ", frame.points2D.size(), "/",
+                 partner.points2D.size(), " points2D");
     }
   }
 }
@@ -26,8 +26,7 @@ void CheckMatchRange(const Image& frame, const Image& partner,
 double ObservationError(const Reconstruction& reconstruction, image_t image_id,
                         point2D_t point2D_idx, const Eigen::Vector3d& xyz) {
   const Image& image = reconstruction.GetImage(image_id);
-  return CalculateReprojectionError(image.cam_from_world,
-                                    reconstruction.GetCamera(image.camera_id),
+  return CalculateReprojectionError(image.cam_from_world, reconstruction.GetCamera(image.camera_id),
                                     image.points2D[point2D_idx].xy, xyz);
 }
 
@@ -90,8 +89,7 @@ FrameTriangulationSummary TriangulateFrame(Reconstruction* reconstruction, image
   // A point takes at most one keypoint of the frame: the best one.
   std::vector<std::pair<point2D_t, Link>> ordered(frame_links.begin(), frame_links.end());
   std::sort(ordered.begin(), ordered.end(), [](const auto& a, const auto& b) {
-    return a.second.error != b.second.error ? a.second.error < b.second.error
-                                            : a.first < b.first;
+    return a.second.error != b.second.error ? a.second.error < b.second.error : a.first < b.first;
   });
   for (const auto& [point2D_idx, link] : ordered) {
     if (TrackHasImage(reconstruction->GetPoint3D(link.point3D_id), frame_id)) continue;
@@ -110,8 +108,8 @@ FrameTriangulationSummary TriangulateFrame(Reconstruction* reconstruction, image
         if (other.points2D[match.point2D_idx2].HasPoint3D()) continue;
         const Point3D& point3D = reconstruction->GetPoint3D(point3D_id);
         if (TrackHasImage(point3D, partner.image_id)) continue;
-        if (ObservationError(*reconstruction, partner.image_id, match.point2D_idx2,
-                             point3D.xyz) > options.max_link_error_px) {
+        if (ObservationError(*reconstruction, partner.image_id, match.point2D_idx2, point3D.xyz) >
+            options.max_link_error_px) {
           continue;
         }
         reconstruction->AddObservation(point3D_id, {partner.image_id, match.point2D_idx2});
@@ -129,8 +127,7 @@ FrameTriangulationSummary TriangulateFrame(Reconstruction* reconstruction, image
           other.points2D[match.point2D_idx2].HasPoint3D()) {
         continue;
       }
-      builder.AddCorrespondence(frame_id, match.point2D_idx1, partner.image_id,
-                                match.point2D_idx2);
+      builder.AddCorrespondence(frame_id, match.point2D_idx1, partner.image_id, match.point2D_idx2);
     }
   }
   TrackBuilderOptions track_options;

@@ -14,11 +14,10 @@ VerifiedPairIndex::VerifiedPairIndex(const std::vector<ImagePairCount>& pairs) {
     partners_[image_id2].push_back({image_id1, pair.count});
   }
   for (auto& [image_id, partners] : partners_) {
-    std::sort(partners.begin(), partners.end(),
-              [](const PairPartner& a, const PairPartner& b) {
-                return a.num_inliers != b.num_inliers ? a.num_inliers > b.num_inliers
-                                                      : a.image_id < b.image_id;
-              });
+    std::sort(partners.begin(), partners.end(), [](const PairPartner& a, const PairPartner& b) {
+      return a.num_inliers != b.num_inliers ? a.num_inliers > b.num_inliers
+                                            : a.image_id < b.image_id;
+    });
   }
 }
 

@@ -19,8 +19,9 @@ struct CenterCloud {
   }
 };
 
-using KdTree = nanoflann::KDTreeSingleIndexAdaptor<
-    nanoflann::L2_Simple_Adaptor<double, CenterCloud>, CenterCloud, 3, size_t>;
+using KdTree =
+    nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, CenterCloud>,
+                                        CenterCloud, 3, size_t>;
 
 }  // namespace
 
@@ -44,8 +45,8 @@ ReferenceCameraIndex::ReferenceCameraIndex(const Reconstruction& reconstruction,
     axes_.push_back(ViewingDirection(cam_from_world));
   }
   tree_->cloud.centers = &centers_;
-  tree_->tree = std::make_unique<KdTree>(3, tree_->cloud,
-                                         nanoflann::KDTreeSingleIndexAdaptorParams(10));
+  tree_->tree =
+      std::make_unique<KdTree>(3, tree_->cloud, nanoflann::KDTreeSingleIndexAdaptorParams(10));
 }
 
 ReferenceCameraIndex::~ReferenceCameraIndex() = default;
@@ -56,8 +57,7 @@ std::vector<SpatialNeighbor> ReferenceCameraIndex::Nearest(const Rigid3d& cam_fr
                                                            size_t num_searched) const {
   std::vector<SpatialNeighbor> neighbors;
   if (image_ids_.empty() || num_neighbors == 0) return neighbors;
-  const size_t num_query =
-      std::min(image_ids_.size(), std::max(num_neighbors, num_searched));
+  const size_t num_query = std::min(image_ids_.size(), std::max(num_neighbors, num_searched));
   const Eigen::Vector3d center = ProjectionCenter(cam_from_world);
   const Eigen::Vector3d axis = ViewingDirection(cam_from_world);
   std::vector<size_t> indices(num_query);

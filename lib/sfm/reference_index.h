@@ -25,8 +25,7 @@ struct SpatialNeighbor {
 class ReferenceCameraIndex {
  public:
   // Indexes the given images of `reconstruction` (their poses are copied).
-  ReferenceCameraIndex(const Reconstruction& reconstruction,
-                       const std::vector<image_t>& image_ids);
+  ReferenceCameraIndex(const Reconstruction& reconstruction, const std::vector<image_t>& image_ids);
   ~ReferenceCameraIndex();
   ReferenceCameraIndex(const ReferenceCameraIndex&) = delete;
   ReferenceCameraIndex& operator=(const ReferenceCameraIndex&) = delete;

@@ -11,8 +11,8 @@ namespace anchorloc {
 
 RegistrationBundleSummary AdjustRegisteredFrames(
     Reconstruction* reconstruction, const std::vector<image_t>& image_ids,
-    const std::function<bool(point3D_t)>& is_frozen_point,
-    const RegistrationBundleOptions& options, const std::vector<camera_t>& variable_cameras) {
+    const std::function<bool(point3D_t)>& is_frozen_point, const RegistrationBundleOptions& options,
+    const std::vector<camera_t>& variable_cameras) {
   if (!options.Check()) ThrowError("invalid RegistrationBundleOptions");
   RegistrationBundleSummary summary;
   BundleAdjustmentConfig config;
@@ -38,14 +38,15 @@ RegistrationBundleSummary AdjustRegisteredFrames(
     Point3D& point3D = reconstruction->GetPoint3D(point3D_id);
     point3D.error = MeanReprojectionError(*reconstruction, point3D);
   }
-  std::tie(summary.num_filtered_observations, summary.num_deleted_points) = FilterObservations(
-      reconstruction, image_ids, is_frozen_point, options.max_reproj_error_px);
+  std::tie(summary.num_filtered_observations, summary.num_deleted_points) =
+      FilterObservations(reconstruction, image_ids, is_frozen_point, options.max_reproj_error_px);
   return summary;
 }
 
-std::pair<size_t, size_t> FilterObservations(
-    Reconstruction* reconstruction, const std::vector<image_t>& image_ids,
-    const std::function<bool(point3D_t)>& is_frozen_point, double max_error_px) {
+std::pair<size_t, size_t> FilterObservations(Reconstruction* reconstruction,
+                                             const std::vector<image_t>& image_ids,
+                                             const std::function<bool(point3D_t)>& is_frozen_point,
+                                             double max_error_px) {
   size_t num_filtered = 0;
   std::unordered_set<point3D_t> touched;
   for (const image_t image_id : image_ids) {

@@ -50,15 +50,15 @@ struct RegistrationBundleSummary {
 // reference image uses.
 RegistrationBundleSummary AdjustRegisteredFrames(
     Reconstruction* reconstruction, const std::vector<image_t>& image_ids,
-    const std::function<bool(point3D_t)>& is_frozen_point,
-    const RegistrationBundleOptions& options,
+    const std::function<bool(point3D_t)>& is_frozen_point, const RegistrationBundleOptions& options,
     const std::vector<camera_t>& variable_cameras = {});
 
 // Unlinks observations in `image_ids` whose reprojection error exceeds
 // max_error_px and deletes non-frozen points left with fewer than two
 // observations. Returns (unlinked observations, deleted points).
-std::pair<size_t, size_t> FilterObservations(
-    Reconstruction* reconstruction, const std::vector<image_t>& image_ids,
-    const std::function<bool(point3D_t)>& is_frozen_point, double max_error_px);
+std::pair<size_t, size_t> FilterObservations(Reconstruction* reconstruction,
+                                             const std::vector<image_t>& image_ids,
+                                             const std::function<bool(point3D_t)>& is_frozen_point,
+                                             double max_error_px);
 
 }  // namespace anchorloc

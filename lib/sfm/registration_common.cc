@@ -32,9 +32,8 @@ void ConformModelToDatabase(const Database& database, const std::string& model_s
       const FeatureKeypoints keypoints = database.ReadKeypoints(image_id);
       image.points2D.resize(keypoints.size());
       for (size_t i = 0; i < keypoints.size(); ++i) {
-        image.points2D[i].xy = keypoints.xy.row(static_cast<Eigen::Index>(i))
-                                   .transpose()
-                                   .cast<double>();
+        image.points2D[i].xy =
+            keypoints.xy.row(static_cast<Eigen::Index>(i)).transpose().cast<double>();
       }
       ++num_completed;
       continue;
@@ -96,9 +95,8 @@ bool AddCameraIfMissing(const Database& database, camera_t camera_id,
   return from_reference;
 }
 
-void AddRegisteredImage(const DatabaseImage& database_image,
-                        const KeypointPositionList& keypoints, const Rigid3d& cam_from_world,
-                        Reconstruction* reconstruction) {
+void AddRegisteredImage(const DatabaseImage& database_image, const KeypointPositionList& keypoints,
+                        const Rigid3d& cam_from_world, Reconstruction* reconstruction) {
   Image image;
   image.image_id = database_image.image_id;
   image.name = database_image.name;

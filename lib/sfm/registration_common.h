@@ -41,9 +41,8 @@ bool AddCameraIfMissing(const Database& database, camera_t camera_id,
 
 // Adds a registered image: database id, name and camera, the pose, and one
 // point2D (without a 3D point) per keypoint.
-void AddRegisteredImage(const DatabaseImage& database_image,
-                        const KeypointPositionList& keypoints, const Rigid3d& cam_from_world,
-                        Reconstruction* reconstruction);
+void AddRegisteredImage(const DatabaseImage& database_image, const KeypointPositionList& keypoints,
+                        const Rigid3d& cam_from_world, Reconstruction* reconstruction);
 
 // Deletes every observation of an image (it stays, with no point2D linked)
 // and then the points left with fewer than two observations, except those

@@ -13,7 +13,8 @@ std::map<std::string, std::vector<std::string>> ReadRetrievalList(
   // colmap's output also holds progress lines; a pair list must be clean.
   bool retriever_output = false;
   for (const std::string& line : lines) {
-    retriever_output = retriever_output || StringStartsWith(StringTrim(line), "Querying for image ");
+    retriever_output =
+        retriever_output || StringStartsWith(StringTrim(line), "Querying for image ");
   }
   std::string query;  // of the current vocab_tree_retriever block
   for (size_t i = 0; i < lines.size(); ++i) {
@@ -43,8 +44,10 @@ std::map<std::string, std::vector<std::string>> ReadRetrievalList(
     }
     const std::vector<std::string> fields = SplitWhitespace(line);
     if (fields.size() != 2) {
-      ThrowError(path.string(), ":", i + 1, ": expected 'query_name reference_name' (or colmap "
-                 "vocab_tree_retriever output), got '", line, "'");
+      ThrowError(path.string(), ":", i + 1,
+                 ": expected 'query_name reference_name' (or colmap "
+                 "vocab_tree_retriever output), got '",
+                 line, "'");
     }
     lists[fields[0]].push_back(fields[1]);
   }

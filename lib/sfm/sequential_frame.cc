@@ -14,7 +14,6 @@
 
 namespace anchorloc::internal {
 
-
 bool SequentialRegistrar::IsReferencePoint(point3D_t point3D_id) const {
   return point3D_id <= max_reference_point3D_id_;
 }
@@ -40,8 +39,7 @@ MotionPrior SequentialRegistrar::PriorFromSide(size_t index, size_t last) const 
   prior.scene_depth = frames_[last].scene_depth;
   // The registered frame before `last`, seen from `index`, gives the velocity.
   const int away = last < index ? -1 : 1;
-  const std::optional<size_t> previous =
-      NearestRegistered(last, away, options_.max_velocity_gap);
+  const std::optional<size_t> previous = NearestRegistered(last, away, options_.max_velocity_gap);
   if (previous) {
     const double gap = std::abs(static_cast<double>(last) - static_cast<double>(*previous));
     prior.predicted_cam_from_world =
@@ -61,8 +59,7 @@ MotionPrior SequentialRegistrar::PriorFromSide(size_t index, size_t last) const 
 std::optional<MotionPrior> SequentialRegistrar::MakePrior(size_t index, Mode mode) const {
   const int gap = options_.max_temporal_gap;
   switch (mode) {
-    case Mode::kRelocalize:
-      return std::nullopt;
+    case Mode::kRelocalize: return std::nullopt;
     case Mode::kTrack:
     case Mode::kAnchorCheck: {
       const std::optional<size_t> last = NearestRegistered(index, -direction_, gap);
@@ -108,9 +105,9 @@ std::vector<FrameCandidate> SequentialRegistrar::SelectCandidates(size_t index,
     }
   }
   if (options_.use_retrieval_candidates || mode == Mode::kRelocalize) {
-    for (const image_t other : RetrievalCandidates(
-             frames_[index].image.image_id, pairs_, retrieval_, reference_ids_,
-             static_cast<size_t>(options_.num_retrieval_candidates))) {
+    for (const image_t other :
+         RetrievalCandidates(frames_[index].image.image_id, pairs_, retrieval_, reference_ids_,
+                             static_cast<size_t>(options_.num_retrieval_candidates))) {
       add(other, CandidateKind::kRetrieval);
     }
   }
@@ -147,9 +144,8 @@ SequentialRegistrar::Attempt SequentialRegistrar::EstimatePose(size_t index, Mod
   AddCameraIfMissing(database_, frame.image.camera_id, model_,
                      options_.intrinsics_from_reference ? &reference_list_ : nullptr);
   const Camera& camera = model_->GetCamera(frame.image.camera_id);
-  attempt.matches =
-      matcher_->Match(*model_, frame.image.image_id, camera, candidates,
-                      prior ? &prior->predicted_cam_from_world : nullptr);
+  attempt.matches = matcher_->Match(*model_, frame.image.image_id, camera, candidates,
+                                    prior ? &prior->predicted_cam_from_world : nullptr);
   CorrespondenceCollector collector;
   for (const CandidateMatches& candidate : attempt.matches) {
     switch (candidate.kind) {
@@ -161,8 +157,8 @@ SequentialRegistrar::Attempt SequentialRegistrar::EstimatePose(size_t index, Mod
     collector.AddMatches(*model_, candidate.image_id, candidate.matches,
                          candidate.kind != CandidateKind::kTemporal);
   }
-  attempt.correspondences = collector.Resolve(
-      static_cast<size_t>(options_.max_correspondences_per_keypoint));
+  attempt.correspondences =
+      collector.Resolve(static_cast<size_t>(options_.max_correspondences_per_keypoint));
   record.num_correspondences = attempt.correspondences.size();
   const std::shared_ptr<const KeypointPositionList> keypoints =
       features_.Keypoints(frame.image.image_id);
@@ -181,11 +177,11 @@ SequentialRegistrar::Attempt SequentialRegistrar::EstimatePose(size_t index, Mod
   const auto plausible = [&](const std::optional<FramePoseEstimate>& pose) {
     if (!pose || !prior) return pose.has_value();
     const MotionCheckResult check = CheckMotion(*prior, pose->cam_from_world, options_.motion);
-    VLOG_IF(1, !check.plausible)
-        << record.name << ": implausible pose (" << pose->num_inliers << " inliers): moved "
-        << check.translation_change << " of " << check.translation_bound << ", turned "
-        << check.rotation_change_deg << " of " << check.rotation_bound_deg << " deg from the "
-        << prior->num_steps << "-step prediction";
+    VLOG_IF(1, !check.plausible) << record.name << ": implausible pose (" << pose->num_inliers
+                                 << " inliers): moved " << check.translation_change << " of "
+                                 << check.translation_bound << ", turned "
+                                 << check.rotation_change_deg << " of " << check.rotation_bound_deg
+                                 << " deg from the " << prior->num_steps << "-step prediction";
     return check.plausible;
   };
   std::optional<FramePoseEstimate> estimate;
@@ -193,9 +189,8 @@ SequentialRegistrar::Attempt SequentialRegistrar::EstimatePose(size_t index, Mod
     // The correspondences the prediction supports first: with repeated parts
     // round the ring, those of a wrong copy lie far from it; and RANSAC on a
     // mostly-inlier set stops after few trials.
-    const std::vector<size_t> near =
-        CorrespondencesNearPrior(camera, prior->predicted_cam_from_world, points2D, points3D,
-                                 options_.prior_gate_radius_px);
+    const std::vector<size_t> near = CorrespondencesNearPrior(
+        camera, prior->predicted_cam_from_world, points2D, points3D, options_.prior_gate_radius_px);
     std::vector<Eigen::Vector2d> near2D;
     std::vector<Eigen::Vector3d> near3D;
     for (const size_t i : near) {
@@ -216,9 +211,9 @@ SequentialRegistrar::Attempt SequentialRegistrar::EstimatePose(size_t index, Mod
       if (estimate->num_inliers * 2 < CountKeypoints(attempt.correspondences)) {
         const std::optional<FramePoseEstimate> overall =
             EstimateFramePose(camera, points2D, points3D, pose_options);
-        if (overall && static_cast<double>(estimate->num_inliers) <
-                           options_.min_gated_inlier_share *
-                               static_cast<double>(overall->num_inliers)) {
+        if (overall &&
+            static_cast<double>(estimate->num_inliers) <
+                options_.min_gated_inlier_share * static_cast<double>(overall->num_inliers)) {
           VLOG(1) << record.name << ": the prior-gated pose has " << estimate->num_inliers
                   << " inliers, a pose over all correspondences " << overall->num_inliers;
           estimate.reset();
@@ -266,10 +261,10 @@ void SequentialRegistrar::Triangulate(size_t index, Attempt* attempt) {
   // Computed pairs only make up for temporal partners the database lacks.
   int num_computed = 0;
   for (const CandidateMatches& candidate : attempt->matches) {
-    num_computed += candidate.kind == CandidateKind::kTemporal &&
-                            candidate.source == MatchSource::kDatabase
-                        ? 1
-                        : 0;
+    num_computed +=
+        candidate.kind == CandidateKind::kTemporal && candidate.source == MatchSource::kDatabase
+            ? 1
+            : 0;
   }
   for (CandidateMatches& candidate : attempt->matches) {
     if (candidate.kind != CandidateKind::kTemporal) continue;
@@ -282,11 +277,11 @@ void SequentialRegistrar::Triangulate(size_t index, Attempt* attempt) {
       // Guided 2D-3D matches cover only keypoints with points; new points
       // need all keypoints, matched along the epipolar lines of the poses.
       const Image& other = model_->GetImage(candidate.image_id);
-      partner.matches = MatchEpipolarGuided(
-          camera, frame.cam_from_world, *features_.Keypoints(frame_id),
-          *features_.Descriptors(frame_id), model_->GetCamera(other.camera_id),
-          other.cam_from_world, *features_.Keypoints(other.image_id),
-          *features_.Descriptors(other.image_id), options_.matching.guided);
+      partner.matches =
+          MatchEpipolarGuided(camera, frame.cam_from_world, *features_.Keypoints(frame_id),
+                              *features_.Descriptors(frame_id), model_->GetCamera(other.camera_id),
+                              other.cam_from_world, *features_.Keypoints(other.image_id),
+                              *features_.Descriptors(other.image_id), options_.matching.guided);
       candidate.matches = partner.matches;
       ++num_computed;
     }

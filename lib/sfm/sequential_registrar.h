@@ -33,7 +33,7 @@ class SequentialRegistrar {
 
   struct Frame {
     DatabaseImage image;
-    bool anchor = false;      // registered in the input model
+    bool anchor = false;  // registered in the input model
     bool registered = false;
     bool retried = false;
     double scene_depth = 0.0;  // median depth of its points when registered
@@ -120,7 +120,7 @@ class SequentialRegistrar {
   int direction_ = 1;  // of the current pass
   size_t earliest_anchor_ = 0;
   RegistrationState::Stage stage_ = RegistrationState::Stage::kForward;
-  long next_index_ = 0;      // next frame of the current pass
+  long next_index_ = 0;  // next frame of the current pass
   int consecutive_failures_ = 0;
   int num_since_checkpoint_ = 0;
   double elapsed_before_s_ = 0.0;  // of the run a resume continues

@@ -14,10 +14,9 @@
 namespace anchorloc {
 
 bool SequentialRegistrationOptions::Check() const {
-  return num_spatial_neighbors >= 0 && spatial_max_angle_deg > 0 &&
-         spatial_max_angle_deg <= 180 && spatial_num_searched >= 0 &&
-         num_retrieval_candidates >= 0 && num_temporal_neighbors >= 0 &&
-         max_temporal_gap >= 1 && max_velocity_gap >= 1 &&
+  return num_spatial_neighbors >= 0 && spatial_max_angle_deg > 0 && spatial_max_angle_deg <= 180 &&
+         spatial_num_searched >= 0 && num_retrieval_candidates >= 0 &&
+         num_temporal_neighbors >= 0 && max_temporal_gap >= 1 && max_velocity_gap >= 1 &&
          max_correspondences_per_keypoint >= 1 && matching.Check() && pose.Check() &&
          motion.Check() && prior_gate_radius_px > 0 && min_gated_inlier_share >= 0 &&
          min_gated_inlier_share <= 1 && min_num_reference_inliers >= 0 && triangulation.Check() &&
@@ -64,10 +63,9 @@ void WriteRegistrationLog(const std::vector<FrameRecord>& frames,
   for (const FrameRecord& frame : frames) {
     stream << frame.name << ',' << (frame.registered ? 1 : 0) << ','
            << RegistrationMethodName(frame.method) << ',' << frame.num_spatial << ','
-           << frame.num_retrieval << ',' << frame.num_temporal << ','
-           << frame.num_correspondences << ',' << frame.num_inliers << ','
-           << frame.mean_reproj_error_px << ',' << frame.time_ms << ','
-           << (frame.prior_gated ? 1 : 0) << ',';
+           << frame.num_retrieval << ',' << frame.num_temporal << ',' << frame.num_correspondences
+           << ',' << frame.num_inliers << ',' << frame.mean_reproj_error_px << ',' << frame.time_ms
+           << ',' << (frame.prior_gated ? 1 : 0) << ',';
     if (frame.anchor_jump) stream << *frame.anchor_jump;
     stream << ',';
     if (frame.anchor_jump_deg) stream << *frame.anchor_jump_deg;
@@ -82,18 +80,18 @@ SequentialRegistrationSummary RegisterSequence(
     const SequentialRegistrationOptions& options, Reconstruction* model,
     const std::map<image_t, std::vector<image_t>>& retrieval,
     const SequentialRegistrationHooks& hooks) {
-  internal::SequentialRegistrar registrar(database, frame_names, options, model, retrieval,
-                                          hooks);
+  internal::SequentialRegistrar registrar(database, frame_names, options, model, retrieval, hooks);
   return registrar.Run();
 }
 
 namespace internal {
 
-SequentialRegistrar::SequentialRegistrar(
-    const Database& database, const std::vector<std::string>& frame_names,
-    const SequentialRegistrationOptions& options, Reconstruction* model,
-    const std::map<image_t, std::vector<image_t>>& retrieval,
-    const SequentialRegistrationHooks& hooks)
+SequentialRegistrar::SequentialRegistrar(const Database& database,
+                                         const std::vector<std::string>& frame_names,
+                                         const SequentialRegistrationOptions& options,
+                                         Reconstruction* model,
+                                         const std::map<image_t, std::vector<image_t>>& retrieval,
+                                         const SequentialRegistrationHooks& hooks)
     : database_(database),
       options_(options),
       model_(model),
@@ -147,8 +145,7 @@ SequentialRegistrar::SequentialRegistrar(
   }
   max_input_point3D_id_ = MaxPoint3DId(*model_);
   pairs_ = VerifiedPairIndex(database_.ReadVerifiedImagePairs());
-  matcher_ = std::make_unique<CandidateMatcher>(&database_, &features_, &pairs_,
-                                                options_.matching);
+  matcher_ = std::make_unique<CandidateMatcher>(&database_, &features_, &pairs_, options_.matching);
   LOG(INFO) << frames_.size() << " frames, " << reference.size() << " reference images, "
             << model_->NumPoints3D() << " points, " << pairs_.NumPairs()
             << " verified pairs in the database; the reference's median step is "
@@ -216,14 +213,15 @@ void SequentialRegistrar::StartFromAnchors() {
     ++num_registered_;
   }
   if (earliest_anchor_ == frames_.size()) {
-    ThrowError("no frame of the list is registered in the input model: register anchors first "
-               "(anchor_register)");
+    ThrowError(
+        "no frame of the list is registered in the input model: register anchors first "
+        "(anchor_register)");
   }
   num_done_ = 1;  // the earliest anchor; later ones count when the pass reaches them
   stage_ = RegistrationState::Stage::kForward;
   next_index_ = static_cast<long>(earliest_anchor_) + 1;
-  LOG(INFO) << registration_order_.size() << " anchors; the earliest is frame "
-            << earliest_anchor_ << " (" << frames_[earliest_anchor_].record.name << ")";
+  LOG(INFO) << registration_order_.size() << " anchors; the earliest is frame " << earliest_anchor_
+            << " (" << frames_[earliest_anchor_].record.name << ")";
 }
 
 void SequentialRegistrar::ResumeFrom(const RegistrationState& state) {
@@ -269,8 +267,8 @@ void SequentialRegistrar::ResumeFrom(const RegistrationState& state) {
   stage_ = state.stage;
   next_index_ = state.next_index;
   consecutive_failures_ = state.consecutive_failures;
-  LOG(INFO) << "resuming at stage " << static_cast<int>(stage_) << ", frame " << next_index_
-            << ": " << num_registered_ << " of " << frames_.size() << " frames registered";
+  LOG(INFO) << "resuming at stage " << static_cast<int>(stage_) << ", frame " << next_index_ << ": "
+            << num_registered_ << " of " << frames_.size() << " frames registered";
 }
 
 void SequentialRegistrar::MaybeCheckpoint() {
@@ -360,10 +358,10 @@ void SequentialRegistrar::CheckAnchor(size_t index) {
     const Rigid3d& anchor_pose = Pose(index);
     record.anchor_jump = CenterDistance(attempt.estimate.cam_from_world, anchor_pose);
     record.anchor_jump_deg = RotationDifferenceDeg(attempt.estimate.cam_from_world, anchor_pose);
-    const std::string jump = StrCat("anchor ", record.name, " reached by tracking from frame ",
-                                    root, ": the tracked pose is ", *record.anchor_jump,
-                                    " (model units) and ", *record.anchor_jump_deg,
-                                    " deg from the anchor's");
+    const std::string jump =
+        StrCat("anchor ", record.name, " reached by tracking from frame ", root,
+               ": the tracked pose is ", *record.anchor_jump, " (model units) and ",
+               *record.anchor_jump_deg, " deg from the anchor's");
     if (!AnchorFarFromTracking(record)) {
       record.anchor_check = AnchorCheck::kAgreed;
       frame.confirmed = true;
@@ -374,14 +372,16 @@ void SequentialRegistrar::CheckAnchor(size_t index) {
       LOG(WARNING) << jump << ", beyond the bounds; tracking continues from the anchor";
     } else if (frames_[root].confirmed) {
       record.anchor_check = AnchorCheck::kYielded;
-      LOG(WARNING) << jump << ", beyond the bounds, and an anchor confirmed that tracking; "
+      LOG(WARNING) << jump
+                   << ", beyond the bounds, and an anchor confirmed that tracking; "
                       "the anchor is taken for a repeated part and tracking's pose replaces it";
       YieldAnchorToTracking(index, &attempt);
       frame.track_root = root;
       record.method = direction_ > 0 ? RegistrationMethod::kForward : RegistrationMethod::kBackward;
     } else {
       record.anchor_check = AnchorCheck::kKept;
-      LOG(WARNING) << jump << ", beyond the bounds, and no anchor confirmed that tracking; "
+      LOG(WARNING) << jump
+                   << ", beyond the bounds, and no anchor confirmed that tracking; "
                       "the anchor is kept and the frames tracked from frame "
                    << root << " are registered again from it";
       RetrackFrom(index, root);
@@ -443,16 +443,15 @@ void SequentialRegistrar::RetrackFrom(size_t kept, long root) {
     if (frames_[index].registered) continue;
     if (RegisterFrame(index, Mode::kTrack, method)) {
       ++num_registered;
-    } else if (options_.retry_failed &&
-               std::find(pending_retries_.begin(), pending_retries_.end(), index) ==
-                   pending_retries_.end()) {
+    } else if (options_.retry_failed && std::find(pending_retries_.begin(), pending_retries_.end(),
+                                                  index) == pending_retries_.end()) {
       pending_retries_.push_back(index);
     }
   }
   direction_ = forward;
   LOG(INFO) << num_dropped << " frames tracked from frame " << root
-            << (root_is_anchor ? " (an anchor, now dropped)" : "") << " removed; "
-            << num_registered << " registered again from anchor " << frames_[kept].record.name;
+            << (root_is_anchor ? " (an anchor, now dropped)" : "") << " removed; " << num_registered
+            << " registered again from anchor " << frames_[kept].record.name;
 }
 
 void SequentialRegistrar::Deregister(size_t index) {
@@ -482,7 +481,8 @@ void SequentialRegistrar::YieldAnchorToTracking(size_t index, Attempt* attempt) 
   image.cam_from_world = attempt->estimate.cam_from_world;
   std::vector<char> inliers = attempt->estimate.inlier_mask;
   for (size_t i = 0; i < inliers.size(); ++i) {
-    if (inliers[i] && !model_->ExistsPoint3D(attempt->correspondences[i].point3D_id)) inliers[i] = 0;
+    if (inliers[i] && !model_->ExistsPoint3D(attempt->correspondences[i].point3D_id))
+      inliers[i] = 0;
   }
   LinkPoseInliers(model_, image_id, attempt->correspondences, inliers);
   frames_[index].scene_depth = MedianPointDepth(*model_, image_id);
@@ -537,7 +537,8 @@ void SequentialRegistrar::LocalBundleAdjustment() {
   std::vector<image_t> window;
   std::unordered_set<size_t> seen;
   for (auto it = registration_order_.rbegin();
-       it != registration_order_.rend() && seen.size() < static_cast<size_t>(options_.local_ba_window);
+       it != registration_order_.rend() &&
+       seen.size() < static_cast<size_t>(options_.local_ba_window);
        ++it) {
     if (!seen.insert(*it).second) continue;
     const image_t image_id = frames_[*it].image.image_id;

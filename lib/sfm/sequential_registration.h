@@ -67,9 +67,9 @@ struct SequentialRegistrationOptions {
   // if plausible; else the frame fails this attempt).
   double min_gated_inlier_share = 0.25;
   // A pose with at least this many inliers among the reference's points
-  // (not those anchor_register triangulated) is refined on those alone, as a single image would be, and stays constant in the bundle
-  // adjustments; points triangulated from the video only count and link its
-  // inliers. 0: all inliers refine every pose and every frame is adjusted.
+  // (not those anchor_register triangulated) is refined on those alone, as a single image would be,
+  // and stays constant in the bundle adjustments; points triangulated from the video only count and
+  // link its inliers. 0: all inliers refine every pose and every frame is adjusted.
   int min_num_reference_inliers = 50;
 
   // New points from matches with the temporal frames (angle >= 1.5 deg,
@@ -107,10 +107,10 @@ struct SequentialRegistrationOptions {
   bool anchors_yield_to_tracking = true;
   double anchor_yield_rotation_deg = 10.0;
   double anchor_yield_distance_depth_ratio = 0.5;
-  bool backward_pass = true;      // frames before the earliest anchor
-  bool retry_failed = true;       // retry a failed frame once
-  int retry_delay = 5;            // ... after this many later frames
-  bool relocalize = true;         // retrieval alone after failures
+  bool backward_pass = true;  // frames before the earliest anchor
+  bool retry_failed = true;   // retry a failed frame once
+  int retry_delay = 5;        // ... after this many later frames
+  bool relocalize = true;     // retrieval alone after failures
   int max_consecutive_failures = 5;
   int relocalization_min_num_inliers = 60;
 

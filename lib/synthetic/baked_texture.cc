@@ -32,17 +32,16 @@ double FastAtan2(double y, double x) {
 
 bool BakeGrid::Check() const {
   const bool u_ok = mapping == Mapping::kPolar || u_max_mm > u_min_mm;
-  const bool v_ok = mapping == Mapping::kPolar ? v_max_mm > v_min_mm && v_min_mm >= 0.0
-                                               : v_max_mm > v_min_mm;
+  const bool v_ok =
+      mapping == Mapping::kPolar ? v_max_mm > v_min_mm && v_min_mm >= 0.0 : v_max_mm > v_min_mm;
   return u_ok && v_ok && texel_mm > 0.0;
 }
 
 BakedTexture::BakedTexture(const Texture& source, const BakeGrid& grid, int num_threads)
     : grid_(grid) {
   if (!grid.Check()) ThrowError("BakeGrid: invalid grid");
-  const double u_extent = grid.mapping == BakeGrid::Mapping::kPolar
-                              ? 2.0 * M_PI * grid.v_max_mm
-                              : grid.u_max_mm - grid.u_min_mm;
+  const double u_extent = grid.mapping == BakeGrid::Mapping::kPolar ? 2.0 * M_PI * grid.v_max_mm
+                                                                    : grid.u_max_mm - grid.u_min_mm;
   const double v_extent = grid.v_max_mm - grid.v_min_mm;
   const double count_u = std::max(1.0, std::round(u_extent / grid.texel_mm));
   const double count_v = std::max(1.0, std::round(v_extent / grid.texel_mm));
@@ -62,7 +61,8 @@ BakedTexture::BakedTexture(const Texture& source, const BakeGrid& grid, int num_
   num_tiles_u_ = (num_u_ + kTileSize - 1) / kTileSize;
   const int num_tiles_v = (num_v_ + kTileSize - 1) / kTileSize;
   texels_.resize(static_cast<size_t>(num_tiles_u_) * num_tiles_v * kTileSize * kTileSize);
-  if (num_threads <= 0) num_threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
+  if (num_threads <= 0)
+    num_threads = static_cast<int>(std::max(1u, std::thread::hardware_concurrency()));
   std::atomic<int> next_row{0};
   auto worker = [&]() {
     for (int j = next_row++; j < num_v_; j = next_row++) {

@@ -34,7 +34,7 @@ TexturePtr MetalTexture(const CombustorOptions& options, uint64_t seed, double u
   coarse.u_period_mm = u_period_mm;
   coarse.seed = HashCombine(seed, 2);
   TexturePtr metal = std::make_shared<ProductTexture>(std::make_shared<FbmNoiseTexture>(fine),
-                                                     std::make_shared<FbmNoiseTexture>(coarse));
+                                                      std::make_shared<FbmNoiseTexture>(coarse));
   if (options.deposit_density_per_cm2 <= 0.0 || options.deposit_contrast <= 0.0) return metal;
   // One candidate spot per 4 mm cell; the probability sets the density.
   RandomSpotsOptions deposits;
@@ -78,8 +78,8 @@ TexturePtr PortPlateTexture(const CombustorOptions& options, const Eigen::Vector
   spots.min_albedo = 0.1;
   spots.max_albedo = 0.9;
   spots.seed = HashCombine(options.seed, 61);
-  const TexturePtr speckled = std::make_shared<RandomSpotsTexture>(
-      std::make_shared<FbmNoiseTexture>(noise), spots);
+  const TexturePtr speckled =
+      std::make_shared<RandomSpotsTexture>(std::make_shared<FbmNoiseTexture>(noise), spots);
   std::vector<DiscDecal> decals = {
       {center, 16.0, 0.3},   // plate edge groove
       {center, 15.3, 0.72},  // plate
@@ -88,8 +88,8 @@ TexturePtr PortPlateTexture(const CombustorOptions& options, const Eigen::Vector
       {center, 5.0, 0.04},   // the opening
   };
   for (const double angle_deg : {17.0, 88.0, 151.0, 236.0, 301.0}) {
-    const Eigen::Vector2d bolt =
-        center + 12.3 * Eigen::Vector2d(std::cos(angle_deg * kDegree), std::sin(angle_deg * kDegree));
+    const Eigen::Vector2d bolt = center + 12.3 * Eigen::Vector2d(std::cos(angle_deg * kDegree),
+                                                                 std::sin(angle_deg * kDegree));
     decals.push_back({bolt, 1.7, 0.9});
     decals.push_back({bolt, 0.7, 0.1});
   }
@@ -114,9 +114,9 @@ TexturePtr LinerTexture(const CombustorOptions& options, double radius_mm, uint6
   seams.opacity = 0.7;
   seams.edge_width_mm = 0.3;
   texture = std::make_shared<StripesTexture>(texture, seams);
-  const int holes_per_sector = std::max(
-      1, static_cast<int>(std::lround(circumference / options.num_swirlers /
-                                      options.cooling_hole_pitch_mm)));
+  const int holes_per_sector =
+      std::max(1, static_cast<int>(std::lround(circumference / options.num_swirlers /
+                                               options.cooling_hole_pitch_mm)));
   const double sector_origin = radius_mm * (-M_PI);  // any fixed u; sectors repeat from it
   for (double panel = 0.0; panel + 10.0 <= options.height_mm; panel += kPanelHeightMm) {
     HoleGridOptions holes;
@@ -163,11 +163,12 @@ SwirlerDomeOptions MakeDomeOptions(const CombustorOptions& options) {
   dome.first_swirler_angle_deg = 180.0 / options.num_swirlers;
   // Shrink the swirler to fit its sector (and the annulus) with a 1 mm margin.
   const double room = std::min(dome.swirler_circle_radius_mm * M_PI / options.num_swirlers,
-                               0.5 * (options.outer_radius_mm - options.inner_radius_mm)) - 1.0;
+                               0.5 * (options.outer_radius_mm - options.inner_radius_mm)) -
+                      1.0;
   const double scale = std::min(1.0, room / (dome.cooling_ring_radius_mm + dome.hole_radius_mm));
   for (double* radius : {&dome.orifice_radius_mm, &dome.tip_radius_mm, &dome.vane_inner_radius_mm,
-                         &dome.cup_radius_mm, &dome.cup_rim_radius_mm,
-                         &dome.cooling_ring_radius_mm, &dome.hole_radius_mm}) {
+                         &dome.cup_radius_mm, &dome.cup_rim_radius_mm, &dome.cooling_ring_radius_mm,
+                         &dome.hole_radius_mm}) {
     *radius *= scale;
   }
   dome.hole_radius_mm = std::max(dome.hole_radius_mm, 0.3);
@@ -207,9 +208,8 @@ bool CombustorOptions::Check() const {
          num_swirlers >= 1 && num_swirlers <= 360 && cooling_hole_pitch_mm > 0.0 &&
          cooling_hole_radius_mm > 0.0 && 2.0 * cooling_hole_radius_mm < cooling_hole_pitch_mm &&
          dilution_hole_radius_mm > 0.0 && metal_albedo >= 0.0 && metal_albedo <= 1.0 &&
-         texture_contrast >= 0.0 && texture_cell_mm > 0.0 &&
-         deposit_density_per_cm2 >= 0.0 && deposit_density_per_cm2 <= 6.25 &&
-         deposit_contrast >= 0.0 && soot_strength >= 0.0 &&
+         texture_contrast >= 0.0 && texture_cell_mm > 0.0 && deposit_density_per_cm2 >= 0.0 &&
+         deposit_density_per_cm2 <= 6.25 && deposit_contrast >= 0.0 && soot_strength >= 0.0 &&
          soot_strength <= 1.0 && streak_strength >= 0.0 && streak_strength <= 1.0 &&
          port_height_mm - kPortPlateRadiusMm >= 0.0 &&
          port_height_mm + kPortPlateRadiusMm <= height_mm && probe_length_mm > 0.0 &&
@@ -234,8 +234,7 @@ CombustorScene MakeCombustorScene(const CombustorOptions& options) {
       BakeCylinder(*LinerTexture(options, ro, HashCombine(options.seed, 10), true), ro, options)));
   combustor.inner_liner = scene.AddSurface(std::make_shared<CylinderSurface>(
       axis_frame, ri, 0.0, height, CylinderSide::kOutside,
-      BakeCylinder(*LinerTexture(options, ri, HashCombine(options.seed, 11), false), ri,
-                   options)));
+      BakeCylinder(*LinerTexture(options, ri, HashCombine(options.seed, 11), false), ri, options)));
 
   const SwirlerDomeOptions dome_options = MakeDomeOptions(options);
   const auto dome_texture = std::make_shared<SwirlerDomeTexture>(
@@ -277,9 +276,9 @@ CombustorScene MakeCombustorScene(const CombustorOptions& options) {
     const TexturePtr sheath =
         std::make_shared<StripesTexture>(std::make_shared<FbmNoiseTexture>(sheath_noise), braid);
     const SurfaceFrame tube_frame = SurfaceFrame::FromNormal(combustor.insert_point, -radial, z);
-    combustor.probe_tube = scene.AddSurface(std::make_shared<CylinderSurface>(
-        tube_frame, options.probe_radius_mm, -2.0, options.probe_length_mm,
-        CylinderSide::kOutside, sheath));
+    combustor.probe_tube = scene.AddSurface(
+        std::make_shared<CylinderSurface>(tube_frame, options.probe_radius_mm, -2.0,
+                                          options.probe_length_mm, CylinderSide::kOutside, sheath));
     const std::vector<DiscDecal> tip_decals = {{{0.0, 0.0}, 0.75 * options.probe_radius_mm, 0.8},
                                                {{0.0, 0.0}, 0.45 * options.probe_radius_mm, 0.05}};
     const SurfaceFrame tip_frame = SurfaceFrame::FromNormal(
@@ -321,8 +320,7 @@ bool PointVisibleFrom(const SyntheticScene& scene, const Eigen::Vector3d& eye,
   ray.origin = eye;
   ray.direction = offset / distance;
   const std::optional<SurfaceHit> hit = scene.Intersect(ray);
-  return hit && hit->surface_index == surface_index &&
-         (hit->point - point).norm() <= tolerance_mm;
+  return hit && hit->surface_index == surface_index && (hit->point - point).norm() <= tolerance_mm;
 }
 
 }  // namespace anchorloc

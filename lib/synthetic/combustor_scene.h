@@ -92,7 +92,6 @@ CombustorScene MakeCombustorScene(const CombustorOptions& options);
 // True if `point` lies on surface `surface_index` and nothing hides it from
 // `eye` (the first hit along the ray is within tolerance_mm of the point).
 bool PointVisibleFrom(const SyntheticScene& scene, const Eigen::Vector3d& eye,
-                      const Eigen::Vector3d& point, int surface_index,
-                      double tolerance_mm = 0.05);
+                      const Eigen::Vector3d& point, int surface_index, double tolerance_mm = 0.05);
 
 }  // namespace anchorloc

@@ -32,7 +32,9 @@ FbmNoiseOptions SootNoiseOptions(const SootOptions& options) {
 }
 
 // Coverage of a disc of `radius` (mm) at distance `distance` from its centre.
-double Disc(double distance, double radius) { return EdgeCoverage(distance - radius, kEdgeWidthMm); }
+double Disc(double distance, double radius) {
+  return EdgeCoverage(distance - radius, kEdgeWidthMm);
+}
 
 }  // namespace
 
@@ -57,8 +59,7 @@ PatchTexture::PatchTexture(TexturePtr base, TexturePtr patch, const Eigen::Vecto
 }
 
 double PatchTexture::Albedo(const Eigen::Vector2d& uv_mm) const {
-  const double coverage =
-      EdgeCoverage((uv_mm - center_mm_).norm() - radius_mm_, edge_width_mm_);
+  const double coverage = EdgeCoverage((uv_mm - center_mm_).norm() - radius_mm_, edge_width_mm_);
   if (coverage <= 0.0) return base_->Albedo(uv_mm);
   if (coverage >= 1.0) return patch_->Albedo(uv_mm);
   return Mix(base_->Albedo(uv_mm), patch_->Albedo(uv_mm), coverage);
@@ -69,8 +70,8 @@ bool SootOptions::Check() const {
          streak_strength <= 1.0 && streak_width_deg > 0.0 && num_swirlers >= 1;
 }
 
-SootTexture::SootTexture(const SootOptions& options, RingCoordinates coordinates,
-                         double radius_mm, double height_mm)
+SootTexture::SootTexture(const SootOptions& options, RingCoordinates coordinates, double radius_mm,
+                         double height_mm)
     : options_(options),
       coordinates_(coordinates),
       radius_mm_(radius_mm),
@@ -87,9 +88,9 @@ double SootTexture::Factor(double angle_rad, double height_mm) const {
   angle_deg -= 360.0 * std::floor(angle_deg / 360.0);
   const double soot = 0.5 + 0.5 * std::clamp(noise_.Noise({angle_deg, height_mm}), -1.0, 1.0);
   const double wedge_deg = 360.0 / options_.num_swirlers;
-  const double streak_origin = options_.swirler_angle_deg +
-                               options_.streak_slant_deg_per_mm *
-                                   std::max(0.0, options_.dome_height_mm - height_mm);
+  const double streak_origin =
+      options_.swirler_angle_deg +
+      options_.streak_slant_deg_per_mm * std::max(0.0, options_.dome_height_mm - height_mm);
   const double delta = FoldAngle(angle_deg, streak_origin, wedge_deg) / options_.streak_width_deg;
   const double streak = std::exp(-delta * delta);
   return (1.0 - options_.strength * soot) * (1.0 - options_.streak_strength * streak);
@@ -135,8 +136,7 @@ double SwirlerDomeTexture::Albedo(const Eigen::Vector2d& uv_mm) const {
   for (size_t row = 0; row < o.hole_row_radii_mm.size(); ++row) {
     const double row_radius = o.hole_row_radii_mm[row];
     if (std::abs(radius - row_radius) > o.hole_radius_mm + kEdgeWidthMm) continue;
-    const double per_wedge = std::max(
-        1.0, std::round(row_radius * wedge / o.hole_row_pitch_mm));
+    const double per_wedge = std::max(1.0, std::round(row_radius * wedge / o.hole_row_pitch_mm));
     const double pitch = wedge / per_wedge;
     const double stagger = (row % 2 == 1) ? 0.5 * pitch : 0.0;
     const double local = FoldAngle(angle, first + stagger, pitch);
@@ -154,20 +154,20 @@ double SwirlerDomeTexture::Albedo(const Eigen::Vector2d& uv_mm) const {
   if (o.num_cooling_ring_holes > 0) {
     const double hole_pitch = 2.0 * M_PI / o.num_cooling_ring_holes;
     const double hole_angle = hole_pitch * std::round(theta / hole_pitch);
-    const Eigen::Vector2d hole = o.cooling_ring_radius_mm *
-                                 Eigen::Vector2d(std::cos(hole_angle), std::sin(hole_angle));
+    const Eigen::Vector2d hole =
+        o.cooling_ring_radius_mm * Eigen::Vector2d(std::cos(hole_angle), std::sin(hole_angle));
     albedo = Mix(albedo, 0.05, Disc((p - hole).norm(), o.hole_radius_mm));
   }
   if (d > o.cup_rim_radius_mm + kEdgeWidthMm) return albedo;
-  albedo = Mix(albedo, 0.78, Disc(d, o.cup_rim_radius_mm));  // cup rim
+  albedo = Mix(albedo, 0.78, Disc(d, o.cup_rim_radius_mm));    // cup rim
   albedo = Mix(albedo, 0.18, Disc(d, o.cup_radius_mm + 0.4));  // a dark seam inside the rim
   // Vanes: num_vanes bright blades twisted with the radius, dark slots between.
-  const double phase = (theta + o.vane_twist_rad_per_mm * (d - o.vane_inner_radius_mm)) *
-                       o.num_vanes / (2.0 * M_PI);
+  const double phase =
+      (theta + o.vane_twist_rad_per_mm * (d - o.vane_inner_radius_mm)) * o.num_vanes / (2.0 * M_PI);
   const double fraction = phase - std::floor(phase);  // in [0, 1): blade below 0.5
-  const double blade_distance =
-      (fraction < 0.5 ? -std::min(fraction, 0.5 - fraction) : std::min(fraction - 0.5, 1.0 - fraction)) *
-      2.0 * M_PI * std::max(d, 1e-3) / o.num_vanes;
+  const double blade_distance = (fraction < 0.5 ? -std::min(fraction, 0.5 - fraction)
+                                                : std::min(fraction - 0.5, 1.0 - fraction)) *
+                                2.0 * M_PI * std::max(d, 1e-3) / o.num_vanes;
   const double vane = Mix(0.08, 0.7, EdgeCoverage(blade_distance, kEdgeWidthMm));
   albedo = Mix(albedo, vane, Disc(d, o.cup_radius_mm));
   albedo = Mix(albedo, 0.12, Disc(d, o.vane_inner_radius_mm));  // gap around the nozzle

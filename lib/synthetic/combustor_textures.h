@@ -48,10 +48,10 @@ enum class RingCoordinates {
 // slowly around the ring (fBm over the ring angle, periodic), plus darker
 // streaks downstream of each of `num_swirlers` nozzles, slanted by the swirl.
 struct SootOptions {
-  double strength = 0.25;         // largest albedo loss of the slow soot field
-  double cell_size_deg = 40.0;    // ring angle of the coarsest soot cell
-  double streak_strength = 0.12;  // albedo loss at a streak's centre line
-  double streak_width_deg = 3.0;  // Gaussian half-width of a streak (ring angle)
+  double strength = 0.25;                 // largest albedo loss of the slow soot field
+  double cell_size_deg = 40.0;            // ring angle of the coarsest soot cell
+  double streak_strength = 0.12;          // albedo loss at a streak's centre line
+  double streak_width_deg = 3.0;          // Gaussian half-width of a streak (ring angle)
   double streak_slant_deg_per_mm = 0.15;  // streak angle shift per mm below the dome
   int num_swirlers = 20;
   double swirler_angle_deg = 0.0;  // ring angle of the first swirler

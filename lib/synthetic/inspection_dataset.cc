@@ -5,9 +5,9 @@
 
 #include <glog/logging.h>
 
+#include "image/png_io.h"
 #include "scene/reconstruction_io.h"
 #include "synthetic/inspection_parameters.h"
-#include "image/png_io.h"
 #include "synthetic/random.h"
 #include "util/error.h"
 #include "util/timer.h"
@@ -155,9 +155,9 @@ const std::vector<std::string>& InspectionPassNames() {
 }
 
 Camera MakeBorescopeCamera(const InspectionDatasetOptions& options, camera_t camera_id) {
-  Camera camera = Camera::Create(camera_id, CameraModelId::kSimpleRadial,
-                                 options.focal_length_ratio * options.width, options.width,
-                                 options.height);
+  Camera camera =
+      Camera::Create(camera_id, CameraModelId::kSimpleRadial,
+                     options.focal_length_ratio * options.width, options.width, options.height);
   camera.params[3] = options.radial_distortion;
   return camera;
 }
@@ -235,8 +235,7 @@ InspectionDataset WriteInspectionDataset(const InspectionDatasetOptions& options
   if (error) ThrowError((output_dir / "ground_truth").string(), ": ", error.message());
   for (size_t p = 0; p < names.size(); ++p) {
     timer.Restart();
-    const Renderer renderer(dataset.combustor.scene, dataset.cameras[p],
-                            dataset.render_options[p]);
+    const Renderer renderer(dataset.combustor.scene, dataset.cameras[p], dataset.render_options[p]);
     const std::vector<SyntheticFrame>& frames = dataset.passes[p];
     for (size_t k = 0; k < frames.size(); ++k) {
       const SyntheticFrame& frame = frames[k];

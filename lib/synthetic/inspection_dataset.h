@@ -52,9 +52,9 @@ const std::vector<std::string>& InspectionPassNames();
 // The scene, cameras and frames of a dataset, before rendering.
 struct InspectionDataset {
   CombustorScene combustor;
-  std::vector<Camera> cameras;                     // camera_id 1, 2, 3: db1, db2, query
+  std::vector<Camera> cameras;                      // camera_id 1, 2, 3: db1, db2, query
   std::vector<std::vector<SyntheticFrame>> passes;  // frames of db1, db2, query
-  std::vector<RenderOptions> render_options;       // per pass (noise seeds differ)
+  std::vector<RenderOptions> render_options;        // per pass (noise seeds differ)
   // The ground truth: the three cameras, every frame as an image (ids from
   // 1 in pass and frame order, names "<pass>/<frame>.png"), no points.
   Reconstruction ground_truth;

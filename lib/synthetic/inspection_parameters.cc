@@ -17,7 +17,8 @@ void AddPass(const std::string& section, InspectionPassOptions* pass,
   };
   add("num_frames", &pass->num_frames, "frames in the pass");
   add("frame_rate_hz", &pass->frame_rate_hz, "frames per second (Hz)");
-  add("start_angle_deg", &pass->start_angle_deg, "ring angle of the first frame (deg; port at Combustor.port_angle_deg)");
+  add("start_angle_deg", &pass->start_angle_deg,
+      "ring angle of the first frame (deg; port at Combustor.port_angle_deg)");
   add("sweep_deg", &pass->sweep_deg, "ring angle travelled (deg; sign = direction)");
   add("out_and_back", &pass->out_and_back, "1: out by sweep_deg and back to the start");
   add("radius_mm", &pass->radius_mm, "mean camera distance from the engine axis (mm)");
@@ -25,12 +26,14 @@ void AddPass(const std::string& section, InspectionPassOptions* pass,
   add("radius_wobble_mm", &pass->radius_wobble_mm, "slow radial drift amplitude (mm)");
   add("height_wobble_mm", &pass->height_wobble_mm, "slow height drift amplitude (mm)");
   add("wobble_cycles", &pass->wobble_cycles, "slow drift cycles over the pass");
-  add("yaw_deg", &pass->yaw_deg, "view direction from the direction of travel towards the outer liner (deg)");
+  add("yaw_deg", &pass->yaw_deg,
+      "view direction from the direction of travel towards the outer liner (deg)");
   add("pitch_deg", &pass->pitch_deg, "view direction towards the dome (deg)");
   add("yaw_wobble_deg", &pass->yaw_wobble_deg, "slow yaw look-around amplitude (deg)");
   add("pitch_wobble_deg", &pass->pitch_wobble_deg, "slow pitch look-around amplitude (deg)");
   add("roll_wobble_deg", &pass->roll_wobble_deg, "slow roll amplitude (deg)");
-  add("initial_yaw_offset_deg", &pass->initial_yaw_offset_deg, "yaw offset at the first frame (deg), fading out");
+  add("initial_yaw_offset_deg", &pass->initial_yaw_offset_deg,
+      "yaw offset at the first frame (deg), fading out");
   add("initial_turn_s", &pass->initial_turn_s, "time over which the initial yaw offset fades (s)");
   add("port_pitch_offset_deg", &pass->port_pitch_offset_deg,
       "pitch offset at the first and last frame (deg), fading over initial_turn_s");
@@ -43,8 +46,10 @@ void AddPass(const std::string& section, InspectionPassOptions* pass,
   add("jitter_deg", &pass->jitter_deg, "hand jitter amplitude (deg)");
   add("jitter_hz", &pass->jitter_hz, "hand jitter frequency (Hz)");
   add("exposure_s", &pass->exposure_s, "shutter time (s), for motion blur");
-  add("exposure_samples", &pass->exposure_samples, "poses sampled over the shutter time (1 = sharp)");
-  add("wall_margin_mm", &pass->wall_margin_mm, "least camera distance to walls and the probe tube (mm)");
+  add("exposure_samples", &pass->exposure_samples,
+      "poses sampled over the shutter time (1 = sharp)");
+  add("wall_margin_mm", &pass->wall_margin_mm,
+      "least camera distance to walls and the probe tube (mm)");
 }
 
 std::string FormatValue(const std::variant<int*, double*, uint64_t*>& value) {
@@ -89,7 +94,8 @@ std::vector<InspectionParameter> InspectionParameters(InspectionDatasetOptions* 
   add("seed", &options->seed, "seeds the scene, the passes and the sensor noise");
   add("Camera.width", &options->width, "image width (px)");
   add("Camera.height", &options->height, "image height (px)");
-  add("Camera.focal_length_ratio", &options->focal_length_ratio, "focal length / width (0.5: 90 deg)");
+  add("Camera.focal_length_ratio", &options->focal_length_ratio,
+      "focal length / width (0.5: 90 deg)");
   add("Camera.radial_distortion", &options->radial_distortion, "SIMPLE_RADIAL k (< 0: barrel)");
   add("Camera.anchor_max_distance_mm", &options->anchor_max_distance_mm,
       "a frame sees the insert point only within this distance (mm)");
@@ -106,14 +112,18 @@ std::vector<InspectionParameter> InspectionParameters(InspectionDatasetOptions* 
   add("Combustor.inner_radius_mm", &c.inner_radius_mm, "inner liner radius (mm)");
   add("Combustor.outer_radius_mm", &c.outer_radius_mm, "outer liner radius (mm)");
   add("Combustor.height_mm", &c.height_mm, "exit plane to dome (mm)");
-  add("Combustor.num_swirlers", &c.num_swirlers, "identical swirlers on the dome (repetition count)");
-  add("Combustor.cooling_hole_pitch_mm", &c.cooling_hole_pitch_mm, "effusion hole pitch along a row (mm)");
+  add("Combustor.num_swirlers", &c.num_swirlers,
+      "identical swirlers on the dome (repetition count)");
+  add("Combustor.cooling_hole_pitch_mm", &c.cooling_hole_pitch_mm,
+      "effusion hole pitch along a row (mm)");
   add("Combustor.cooling_hole_radius_mm", &c.cooling_hole_radius_mm, "effusion hole radius (mm)");
   add("Combustor.dilution_hole_radius_mm", &c.dilution_hole_radius_mm, "dilution hole radius (mm)");
-  add("Combustor.dilution_hole_height_mm", &c.dilution_hole_height_mm, "dilution hole row height (mm)");
+  add("Combustor.dilution_hole_height_mm", &c.dilution_hole_height_mm,
+      "dilution hole row height (mm)");
   add("Combustor.metal_albedo", &c.metal_albedo, "mean metal albedo, in [0, 1]");
   add("Combustor.texture_contrast", &c.texture_contrast, "fine metal noise amplitude (albedo)");
-  add("Combustor.texture_cell_mm", &c.texture_cell_mm, "coarsest cell of the fine metal noise (mm)");
+  add("Combustor.texture_cell_mm", &c.texture_cell_mm,
+      "coarsest cell of the fine metal noise (mm)");
   add("Combustor.deposit_density_per_cm2", &c.deposit_density_per_cm2,
       "small deposits and pits per cm^2 of wall (0: none; at most 6.25)");
   add("Combustor.deposit_contrast", &c.deposit_contrast, "deposit albedo range about the metal's");
@@ -175,11 +185,12 @@ InspectionDatasetOptions ReadSceneFile(const std::filesystem::path& path, std::s
       if (parameter.name != name) continue;
       found = true;
       if (!ParseValue(value, parameter.value)) {
-        ThrowError(path.string(), " line ", line_number, ": '", value, "' is not a valid value for ",
-                   name);
+        ThrowError(path.string(), " line ", line_number, ": '", value,
+                   "' is not a valid value for ", name);
       }
     }
-    if (!found) ThrowError(path.string(), " line ", line_number, ": unknown parameter '", name, "'");
+    if (!found)
+      ThrowError(path.string(), " line ", line_number, ": unknown parameter '", name, "'");
   }
   if (preset) *preset = preset_name;
   return options;

@@ -86,8 +86,7 @@ class PassPath {
     const double radius = options_.radius_mm + options_.radius_wobble_mm * radius_noise_(travel_s);
     const double height = options_.height_mm + options_.height_wobble_mm * height_noise_(travel_s);
     const Eigen::Vector3d jitter(jitter_[0](t), jitter_[1](t), jitter_[2](t));
-    const Eigen::Vector3d eye =
-        radius * radial + height * axis + options_.jitter_mm * jitter;
+    const Eigen::Vector3d eye = radius * radial + height * axis + options_.jitter_mm * jitter;
     double look = 0.0;
     double tilt = 0.0;
     for (size_t k = 0; k < pause_times_.size(); ++k) {
@@ -111,8 +110,7 @@ class PassPath {
                           options_.jitter_deg * jitter_[4](t)) *
                          kDegree;
     const double roll =
-        (options_.roll_wobble_deg * roll_noise_(t) + options_.jitter_deg * jitter_[5](t)) *
-        kDegree;
+        (options_.roll_wobble_deg * roll_noise_(t) + options_.jitter_deg * jitter_[5](t)) * kDegree;
     const Eigen::Vector3d direction =
         std::cos(pitch) * (std::cos(yaw) * travel + std::sin(yaw) * radial) +
         std::sin(pitch) * axis;
@@ -143,8 +141,9 @@ class PassPath {
     step_s_ = duration_s_ / num_steps;
     progress_.assign(num_steps + 1, 0.0);
     for (int k = 1; k <= num_steps; ++k) {
-      progress_[k] = progress_[k - 1] + 0.5 * step_s_ *
-                                            (RelativeSpeed((k - 1) * step_s_) + RelativeSpeed(k * step_s_));
+      progress_[k] =
+          progress_[k - 1] +
+          0.5 * step_s_ * (RelativeSpeed((k - 1) * step_s_) + RelativeSpeed(k * step_s_));
     }
     const double total = progress_.back();
     for (double& value : progress_) value /= total;
@@ -180,12 +179,12 @@ double DistanceToSegment(const Eigen::Vector3d& point, const Eigen::Vector3d& a,
 }  // namespace
 
 bool InspectionPassOptions::Check() const {
-  return num_frames >= 1 && frame_rate_hz > 0.0 && (out_and_back == 0 || out_and_back == 1) && radius_wobble_mm >= 0.0 &&
-         height_wobble_mm >= 0.0 && wobble_cycles >= 0.0 && std::abs(pitch_deg) < 75.0 &&
-         std::abs(pitch_deg + pause_pitch_deg) < 75.0 &&
-         std::abs(pitch_deg + port_pitch_offset_deg) < 75.0 &&
-         speed_variation >= 0.0 && speed_variation < 1.0 && num_pauses >= 0 &&
-         pause_duration_s > 0.0 && initial_turn_s > 0.0 && jitter_mm >= 0.0 && jitter_deg >= 0.0 && jitter_hz > 0.0 &&
+  return num_frames >= 1 && frame_rate_hz > 0.0 && (out_and_back == 0 || out_and_back == 1) &&
+         radius_wobble_mm >= 0.0 && height_wobble_mm >= 0.0 && wobble_cycles >= 0.0 &&
+         std::abs(pitch_deg) < 75.0 && std::abs(pitch_deg + pause_pitch_deg) < 75.0 &&
+         std::abs(pitch_deg + port_pitch_offset_deg) < 75.0 && speed_variation >= 0.0 &&
+         speed_variation < 1.0 && num_pauses >= 0 && pause_duration_s > 0.0 &&
+         initial_turn_s > 0.0 && jitter_mm >= 0.0 && jitter_deg >= 0.0 && jitter_hz > 0.0 &&
          exposure_s >= 0.0 && exposure_samples >= 1 && exposure_samples <= 16 &&
          wall_margin_mm >= 0.0;
 }
@@ -229,14 +228,14 @@ std::vector<SyntheticFrame> MakeInspectionPass(const std::string& name,
     for (const Rigid3d& pose : poses) {
       const Eigen::Vector3d eye = ProjectionCenter(pose);
       const double radius = std::hypot(eye.x(), eye.y());
-      const double clearance = std::min(
-          {radius - combustor.inner_radius_mm, combustor.outer_radius_mm - radius, eye.z(),
-           combustor.height_mm - eye.z(),
-           DistanceToSegment(eye, tube_base, tube_end) - combustor.probe_radius_mm});
+      const double clearance =
+          std::min({radius - combustor.inner_radius_mm, combustor.outer_radius_mm - radius, eye.z(),
+                    combustor.height_mm - eye.z(),
+                    DistanceToSegment(eye, tube_base, tube_end) - combustor.probe_radius_mm});
       if (clearance < options.wall_margin_mm) {
-        ThrowError("pass ", name, " frame ", k, ": the camera at (", eye.transpose(),
-                   ") mm is ", clearance, " mm from a wall or the probe tube (margin ",
-                   options.wall_margin_mm, " mm); change its radius, height or wobble");
+        ThrowError("pass ", name, " frame ", k, ": the camera at (", eye.transpose(), ") mm is ",
+                   clearance, " mm from a wall or the probe tube (margin ", options.wall_margin_mm,
+                   " mm); change its radius, height or wobble");
       }
     }
     frames.push_back(std::move(frame));

@@ -93,8 +93,7 @@ void Renderer::RenderRows(const std::vector<Rigid3d>& world_from_cams, uint64_t 
                           int row_begin, int row_end, Bitmap* bitmap) const {
   const int n = options_.supersampling;
   const int samples_per_pixel = n * n;
-  const std::vector<int> schedule =
-      ExposureSchedule(n, static_cast<int>(world_from_cams.size()));
+  const std::vector<int> schedule = ExposureSchedule(n, static_cast<int>(world_from_cams.size()));
   const double inverse_count =
       1.0 / (schedule.empty() ? samples_per_pixel * world_from_cams.size() : samples_per_pixel);
   const double inverse_gamma = 1.0 / options_.gamma;

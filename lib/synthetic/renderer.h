@@ -8,8 +8,8 @@
 #include <Eigen/Core>
 
 #include "geometry/rigid3.h"
-#include "scene/camera.h"
 #include "image/bitmap.h"
+#include "scene/camera.h"
 #include "synthetic/synthetic_scene.h"
 
 namespace anchorloc {

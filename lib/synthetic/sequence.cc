@@ -1,7 +1,7 @@
 #include "synthetic/sequence.h"
 
-#include "scene/reconstruction_io.h"
 #include "image/png_io.h"
+#include "scene/reconstruction_io.h"
 #include "util/error.h"
 
 namespace anchorloc {

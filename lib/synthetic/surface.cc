@@ -167,7 +167,8 @@ CylinderSurface::CylinderSurface(const SurfaceFrame& frame, double radius_mm, do
     ThrowError("CylinderSurface: need radius > 0 and z_min < z_max");
   }
   world_axes_ = frame_.u_axis == Eigen::Vector3d::UnitX() &&
-                frame_.v_axis == Eigen::Vector3d::UnitY() && frame_.normal == Eigen::Vector3d::UnitZ();
+                frame_.v_axis == Eigen::Vector3d::UnitY() &&
+                frame_.normal == Eigen::Vector3d::UnitZ();
 }
 
 Eigen::Vector3d CylinderSurface::ToLocal(const Eigen::Vector3d& vector) const {
@@ -203,12 +204,9 @@ bool CylinderSurface::IntersectDistance(const Ray& ray, double t_min, double t_m
   auto smaller = [&]() { return b >= 0.0 ? q / a : (q != 0.0 ? c / q : 0.0); };
   auto larger = [&]() { return b >= 0.0 ? (q != 0.0 ? c / q : 0.0) : q / a; };
   switch (side_) {
-    case CylinderSide::kInside:
-      return accept(larger());
-    case CylinderSide::kOutside:
-      return accept(smaller());
-    case CylinderSide::kBoth:
-      return accept(smaller()) || accept(larger());
+    case CylinderSide::kInside: return accept(larger());
+    case CylinderSide::kOutside: return accept(smaller());
+    case CylinderSide::kBoth: return accept(smaller()) || accept(larger());
   }
   return false;
 }

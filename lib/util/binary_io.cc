@@ -22,16 +22,16 @@ void BinaryReader::Fail(std::string_view problem) const {
 
 void BinaryReader::Require(const size_t num_bytes, std::string_view field) {
   if (remaining() < num_bytes) {
-    Fail(StrCat("file truncated: ", field, " needs ", num_bytes, " bytes but ",
-                remaining(), " remain of ", data_.size()));
+    Fail(StrCat("file truncated: ", field, " needs ", num_bytes, " bytes but ", remaining(),
+                " remain of ", data_.size()));
   }
 }
 
 std::string BinaryReader::ReadNulTerminatedString(std::string_view field) {
   const size_t end = data_.find('\0', offset_);
   if (end == std::string::npos) {
-    Fail(StrCat("file truncated: ", field, " has no terminating NUL in the ",
-                remaining(), " remaining bytes"));
+    Fail(StrCat("file truncated: ", field, " has no terminating NUL in the ", remaining(),
+                " remaining bytes"));
   }
   std::string text = data_.substr(offset_, end - offset_);
   offset_ = end + 1;
@@ -41,8 +41,8 @@ std::string BinaryReader::ReadNulTerminatedString(std::string_view field) {
 void BinaryReader::CheckCount(const uint64_t count, const uint64_t bytes_per_item,
                               std::string_view what) {
   if (bytes_per_item > 0 && count > remaining() / bytes_per_item) {
-    Fail(StrCat(what, " is ", count, ", but ", count, " x ", bytes_per_item,
-                " bytes exceed the ", remaining(), " remaining bytes"));
+    Fail(StrCat(what, " is ", count, ", but ", count, " x ", bytes_per_item, " bytes exceed the ",
+                remaining(), " remaining bytes"));
   }
 }
 

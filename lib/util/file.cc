@@ -79,14 +79,13 @@ AtomicOutputDir::AtomicOutputDir(const fs::path& final_path, bool overwrite)
   std::error_code ec;
   if (final_path_.empty()) ThrowError("output path is empty");
   if (fs::exists(final_path_, ec) && !overwrite_) {
-    ThrowError("output path ", final_path_.string(),
-               " exists; remove it or pass --overwrite 1");
+    ThrowError("output path ", final_path_.string(), " exists; remove it or pass --overwrite 1");
   }
   fs::path parent = final_path_.parent_path();
   if (parent.empty()) parent = ".";
   if (!fs::is_directory(parent, ec)) {
-    ThrowError("output path ", final_path_.string(), ": parent folder ",
-               parent.string(), " does not exist");
+    ThrowError("output path ", final_path_.string(), ": parent folder ", parent.string(),
+               " does not exist");
   }
   RemoveStaleTempSiblings(final_path_);
   std::random_device device;
@@ -95,9 +94,8 @@ AtomicOutputDir::AtomicOutputDir(const fs::path& final_path, bool overwrite)
   temp_path_ = final_path_;
   temp_path_ += suffix.str();
   if (!fs::create_directory(temp_path_, ec)) {
-    ThrowError("output path ", final_path_.string(),
-               ": cannot create temporary folder ", temp_path_.string(), ": ",
-               ec.message());
+    ThrowError("output path ", final_path_.string(), ": cannot create temporary folder ",
+               temp_path_.string(), ": ", ec.message());
   }
 }
 
@@ -112,14 +110,13 @@ void AtomicOutputDir::Commit() {
   std::error_code ec;
   if (fs::exists(final_path_, ec)) {
     if (!overwrite_) {
-      ThrowError("output path ", final_path_.string(),
-                 " appeared while writing; not replaced");
+      ThrowError("output path ", final_path_.string(), " appeared while writing; not replaced");
     }
     // Swap old and new in one step, so that a kill at any moment leaves one
     // of them at the final path (the old one, now at the temporary name, is
     // removed here or, after a kill, by the next run as a dead process's).
-    if (::renameat2(AT_FDCWD, temp_path_.c_str(), AT_FDCWD, final_path_.c_str(),
-                    RENAME_EXCHANGE) == 0) {
+    if (::renameat2(AT_FDCWD, temp_path_.c_str(), AT_FDCWD, final_path_.c_str(), RENAME_EXCHANGE) ==
+        0) {
       committed_ = true;
       fs::remove_all(temp_path_, ec);
       return;
@@ -133,8 +130,8 @@ void AtomicOutputDir::Commit() {
   }
   fs::rename(temp_path_, final_path_, ec);
   if (ec) {
-    ThrowError("output path ", final_path_.string(), ": cannot rename ",
-               temp_path_.string(), " into place: ", ec.message());
+    ThrowError("output path ", final_path_.string(), ": cannot rename ", temp_path_.string(),
+               " into place: ", ec.message());
   }
   committed_ = true;
 }

@@ -4,8 +4,7 @@
 
 namespace anchorloc {
 
-std::vector<std::string> StringSplit(std::string_view text,
-                                     std::string_view delimiters) {
+std::vector<std::string> StringSplit(std::string_view text, std::string_view delimiters) {
   std::vector<std::string> fields;
   size_t begin = 0;
   while (true) {
@@ -52,8 +51,7 @@ bool StringStartsWith(std::string_view text, std::string_view prefix) {
 }
 
 bool StringEndsWith(std::string_view text, std::string_view suffix) {
-  return text.size() >= suffix.size() &&
-         text.substr(text.size() - suffix.size()) == suffix;
+  return text.size() >= suffix.size() && text.substr(text.size() - suffix.size()) == suffix;
 }
 
 }  // namespace anchorloc

@@ -8,8 +8,7 @@
 namespace anchorloc {
 
 // Splits on any of the delimiter characters; empty fields are kept.
-std::vector<std::string> StringSplit(std::string_view text,
-                                     std::string_view delimiters);
+std::vector<std::string> StringSplit(std::string_view text, std::string_view delimiters);
 
 // Splits on runs of whitespace; no empty fields.
 std::vector<std::string> SplitWhitespace(std::string_view text);

@@ -11,8 +11,7 @@ class Timer {
   Timer() : start_(std::chrono::steady_clock::now()) {}
   void Restart() { start_ = std::chrono::steady_clock::now(); }
   double ElapsedSeconds() const {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_)
-        .count();
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - start_).count();
   }
   double ElapsedMilliseconds() const { return 1e3 * ElapsedSeconds(); }
 

@@ -14,8 +14,7 @@ using point3D_t = uint64_t;
 
 constexpr camera_t kInvalidCameraId = std::numeric_limits<camera_t>::max();
 constexpr image_t kInvalidImageId = std::numeric_limits<image_t>::max();
-constexpr image_pair_t kInvalidImagePairId =
-    std::numeric_limits<image_pair_t>::max();
+constexpr image_pair_t kInvalidImagePairId = std::numeric_limits<image_pair_t>::max();
 constexpr point2D_t kInvalidPoint2DIdx = std::numeric_limits<point2D_t>::max();
 constexpr point3D_t kInvalidPoint3DId = std::numeric_limits<point3D_t>::max();
 

@@ -36,24 +36,43 @@ TEST(AnchorDetectCommand, TrainThenPredictWritesScoresAndTopAnchors) {
                                 &query_labels);
   }
   std::ofstream list(dir / "query.txt");
-  for (int i = 0; i < 12; ++i) list << "query/frame_" << std::setw(4) << std::setfill('0') << i << ".png\n";
+  for (int i = 0; i < 12; ++i)
+    list << "query/frame_" << std::setw(4) << std::setfill('0') << i << ".png\n";
   list.close();
 
   const std::string model = (dir / "model.pt").string();
-  const std::vector<std::string> train = {
-      "train", "--image_path", images.string(), "--annotation_path", (dir / "labels.txt").string(),
-      "--output_path", model, "--AnchorDetector.epochs", "2", "--AnchorDetector.image_size", "64",
-      "--AnchorDetector.batch_size", "8"};
+  const std::vector<std::string> train = {"train",
+                                          "--image_path",
+                                          images.string(),
+                                          "--annotation_path",
+                                          (dir / "labels.txt").string(),
+                                          "--output_path",
+                                          model,
+                                          "--AnchorDetector.epochs",
+                                          "2",
+                                          "--AnchorDetector.image_size",
+                                          "64",
+                                          "--AnchorDetector.batch_size",
+                                          "8"};
   ASSERT_EQ(RunCommandLine(train), 0);
   ASSERT_TRUE(fs::is_regular_file(model));
   // The model exists: a second run without --overwrite is refused before training.
   EXPECT_NE(RunCommandLine(train), 0);
 
   const fs::path out = dir / "anchors";
-  const std::vector<std::string> predict = {
-      "predict", "--image_path", images.string(), "--model_path", model, "--image_list_path",
-      (dir / "query.txt").string(), "--output_path", out.string(),
-      "--AnchorDetector.num_anchors", "5", "--annotation_path", (dir / "query_labels.txt").string()};
+  const std::vector<std::string> predict = {"predict",
+                                            "--image_path",
+                                            images.string(),
+                                            "--model_path",
+                                            model,
+                                            "--image_list_path",
+                                            (dir / "query.txt").string(),
+                                            "--output_path",
+                                            out.string(),
+                                            "--AnchorDetector.num_anchors",
+                                            "5",
+                                            "--annotation_path",
+                                            (dir / "query_labels.txt").string()};
   ASSERT_EQ(RunCommandLine(predict), 0);
   std::vector<std::string> names;
   std::vector<float> scores;
@@ -92,9 +111,10 @@ TEST(AnchorDetectCommand, TrainThenPredictWritesScoresAndTopAnchors) {
 
   // Positive-unlabelled training on the query frames; an empty list is refused.
   std::vector<std::string> train_unlabelled = train;
-  train_unlabelled.insert(train_unlabelled.end(),
-                          {"--overwrite", "1", "--unlabelled_image_list_path",
-                           (dir / "query.txt").string(), "--AnchorDetector.unlabelled_per_batch", "4"});
+  train_unlabelled.insert(
+      train_unlabelled.end(),
+      {"--overwrite", "1", "--unlabelled_image_list_path", (dir / "query.txt").string(),
+       "--AnchorDetector.unlabelled_per_batch", "4"});
   EXPECT_EQ(RunCommandLine(train_unlabelled), 0);
   std::ofstream(dir / "empty.txt").close();
   train_unlabelled[train_unlabelled.size() - 3] = (dir / "empty.txt").string();
@@ -113,16 +133,18 @@ TEST(AnchorDetectCommand, BadInvocationsFailWithoutOutput) {
   EXPECT_NE(RunCommandLine({"train", "--image_path", dir.path().string()}), 0);
   std::ofstream(dir / "labels.txt") << "a.png 1\n";
   EXPECT_NE(RunCommandLine({"train", "--image_path", dir.path().string(), "--annotation_path",
-                 (dir / "labels.txt").string(), "--output_path", (dir / "m.pt").string(),
-                 "--AnchorDetector.epochs", "0"}),
+                            (dir / "labels.txt").string(), "--output_path", (dir / "m.pt").string(),
+                            "--AnchorDetector.epochs", "0"}),
             0);
-  EXPECT_NE(RunCommandLine({"train", "--image_path", dir.path().string(), "--annotation_path",
-                 (dir / "labels.txt").string(), "--output_path", (dir / "m.pt").string()}),
-            0);  // a.png does not exist
-  EXPECT_NE(RunCommandLine({"predict", "--image_path", dir.path().string(), "--model_path",
-                 (dir / "labels.txt").string(), "--image_list_path", (dir / "labels.txt").string(),
-                 "--output_path", (dir / "out").string()}),
-            0);  // not a model
+  EXPECT_NE(
+      RunCommandLine({"train", "--image_path", dir.path().string(), "--annotation_path",
+                      (dir / "labels.txt").string(), "--output_path", (dir / "m.pt").string()}),
+      0);  // a.png does not exist
+  EXPECT_NE(
+      RunCommandLine({"predict", "--image_path", dir.path().string(), "--model_path",
+                      (dir / "labels.txt").string(), "--image_list_path",
+                      (dir / "labels.txt").string(), "--output_path", (dir / "out").string()}),
+      0);  // not a model
   EXPECT_FALSE(fs::exists(dir / "m.pt"));
   EXPECT_FALSE(fs::exists(dir / "out"));
 }

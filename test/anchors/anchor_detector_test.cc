@@ -229,8 +229,9 @@ TEST_F(TrainedDetector, UnlabelledFramesTeachTheirViews) {
   EXPECT_LT(Mean(with_unlabelled), Mean(without) - 5.0f);
   // The held-out frames keep their order: an anchor outranks an other in at
   // least 90% of the anchor-other pairs (measured: 97%).
-  EXPECT_GE(PairwiseOrder(detector.Score(test::GreyImages(*held_out_), 2), test::Labels(*held_out_)),
-            0.9);
+  EXPECT_GE(
+      PairwiseOrder(detector.Score(test::GreyImages(*held_out_), 2), test::Labels(*held_out_)),
+      0.9);
   // Unlabelled frames at another size are refused.
   EXPECT_THROW(detector.Train(test::GreyImages(train), test::Labels(train),
                               {GreyImage(kWidth / 2, kHeight / 2)}, options),

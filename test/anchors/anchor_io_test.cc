@@ -76,10 +76,8 @@ TEST(TopScoringIndices, BestFirstTiesInInputOrder) {
 TEST(TemporalSupport, RunningMaximumOverTheRadius) {
   const std::vector<float> scores = {0.0f, 3.0f, -1.0f, -2.0f, -5.0f, 1.0f};
   EXPECT_EQ(TemporalSupport(scores, 0), scores);
-  EXPECT_EQ(TemporalSupport(scores, 1),
-            (std::vector<float>{3.0f, 3.0f, 3.0f, -1.0f, 1.0f, 1.0f}));
-  EXPECT_EQ(TemporalSupport(scores, 2),
-            (std::vector<float>{3.0f, 3.0f, 3.0f, 3.0f, 1.0f, 1.0f}));
+  EXPECT_EQ(TemporalSupport(scores, 1), (std::vector<float>{3.0f, 3.0f, 3.0f, -1.0f, 1.0f, 1.0f}));
+  EXPECT_EQ(TemporalSupport(scores, 2), (std::vector<float>{3.0f, 3.0f, 3.0f, 3.0f, 1.0f, 1.0f}));
   EXPECT_EQ(TemporalSupport(scores, 9), std::vector<float>(6, 3.0f));
   EXPECT_TRUE(TemporalSupport({}, 2).empty());
   EXPECT_THROW(TemporalSupport(scores, -1), Error);

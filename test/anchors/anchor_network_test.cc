@@ -32,8 +32,8 @@ TEST(AnchorNetwork, ParameterCountsAreTruncatedResNet18ByHand) {
   }
   // conv3_x (layer2): the first block halves the resolution (3x3 64 -> 128
   // at stride 2, 1x1 projection shortcut), the second is 128 -> 128.
-  expected["layer2.0.conv1.weight"] = Conv(3, 64, 128);  // 73728
-  expected["layer2.0.conv2.weight"] = Conv(3, 128, 128);  // 147456
+  expected["layer2.0.conv1.weight"] = Conv(3, 64, 128);         // 73728
+  expected["layer2.0.conv2.weight"] = Conv(3, 128, 128);        // 147456
   expected["layer2.0.downsample.0.weight"] = Conv(1, 64, 128);  // 8192
   expected["layer2.0.downsample.1.weight"] = expected["layer2.0.downsample.1.bias"] = 128;
   expected["layer2.1.conv1.weight"] = expected["layer2.1.conv2.weight"] = Conv(3, 128, 128);
@@ -56,7 +56,8 @@ TEST(AnchorNetwork, ParameterCountsAreTruncatedResNet18ByHand) {
 }
 
 TEST(AnchorNetwork, OneScorePerImageAtAnyInputSize) {
-  for (const auto& [width, height] : std::vector<std::pair<int, int>>{{128, 96}, {64, 48}, {50, 37}}) {
+  for (const auto& [width, height] :
+       std::vector<std::pair<int, int>>{{128, 96}, {64, 48}, {50, 37}}) {
     const AnchorDetector detector(width, height, 1);
     std::vector<GreyImage> images(3, GreyImage(width, height));
     for (size_t i = 0; i < images.size(); ++i) {

@@ -40,7 +40,8 @@ inline std::vector<AnchorTestFrame> RenderAnchorTestFrames(int num_frames, uint6
   const Eigen::Vector3d port_center(-299.0, -40.0, 150.0);
   std::vector<DiscDecal> rings;
   const double kRadii[] = {60.0, 48.0, 36.0, 24.0, 12.0};
-  for (int k = 0; k < 5; ++k) rings.push_back({Eigen::Vector2d::Zero(), kRadii[k], k % 2 ? 0.03 : 0.97});
+  for (int k = 0; k < 5; ++k)
+    rings.push_back({Eigen::Vector2d::Zero(), kRadii[k], k % 2 ? 0.03 : 0.97});
   const int port_index = test.scene.AddSurface(std::make_shared<RectangleSurface>(
       SurfaceFrame::FromNormal(port_center, Eigen::Vector3d::UnitX(), Eigen::Vector3d::UnitY()),
       70.0, 70.0,

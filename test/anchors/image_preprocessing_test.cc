@@ -4,8 +4,8 @@
 
 #include <gtest/gtest.h>
 
-#include "support/test_support.h"
 #include "image/png_io.h"
+#include "support/test_support.h"
 #include "util/error.h"
 
 namespace anchorloc {
@@ -14,7 +14,8 @@ namespace {
 GreyImage Ramp(int width, int height) {
   GreyImage image(width, height);
   for (int r = 0; r < height; ++r) {
-    for (int c = 0; c < width; ++c) image.At(c, r) = static_cast<float>((3 * c + 5 * r) % 11) / 10.0f;
+    for (int c = 0; c < width; ++c)
+      image.At(c, r) = static_cast<float>((3 * c + 5 * r) % 11) / 10.0f;
   }
   return image;
 }
@@ -90,8 +91,8 @@ TEST(Augment, ShiftReplicatesEdgesThenContrastAndBrightness) {
   const GreyImage mirrored = Augment(image, mirror);
   for (int r = 0; r < 4; ++r) {
     for (int c = 0; c < 5; ++c) {
-      EXPECT_NEAR(mirrored.At(c, r),
-                  image.At(4 - std::max(c - 2, 0), 3 - std::min(r + 1, 3)), 1e-6f);
+      EXPECT_NEAR(mirrored.At(c, r), image.At(4 - std::max(c - 2, 0), 3 - std::min(r + 1, 3)),
+                  1e-6f);
     }
   }
   GreyImage flat(2, 1);
@@ -143,7 +144,8 @@ TEST(LoadNetworkInputs, ReadsInParallelAndNamesAMissingFile) {
   std::vector<std::string> names;
   for (int i = 0; i < 7; ++i) {
     Bitmap bitmap(40, 30, 1);
-    for (size_t p = 0; p < bitmap.data.size(); ++p) bitmap.data[p] = static_cast<uint8_t>(p * (i + 1));
+    for (size_t p = 0; p < bitmap.data.size(); ++p)
+      bitmap.data[p] = static_cast<uint8_t>(p * (i + 1));
     names.push_back("f" + std::to_string(i) + ".png");
     WritePng(bitmap, dir / names.back());
   }

@@ -49,8 +49,7 @@ struct Outcome {
 // Runs `command_line` (exec'd by /bin/sh, so a signal reaches the wait
 // status), stdout discarded, stderr captured.
 Outcome RunQuiet(const std::string& command_line, const fs::path& stderr_path) {
-  const std::string shell =
-      StrCat("exec ", command_line, " >/dev/null 2>", Quote(stderr_path));
+  const std::string shell = StrCat("exec ", command_line, " >/dev/null 2>", Quote(stderr_path));
   const int status = std::system(shell.c_str());
   Outcome outcome;
   if (WIFSIGNALED(status)) {
@@ -126,15 +125,16 @@ class BadInput : public testing::Test {
       return;
     }
     if (!Run(StrCat(Quote(CommandPath("anchor_register")), " --database_path ",
-                    Quote(DatabasePath()), " --reference_path ", Quote(Dir() / "reference"), " --anchor_list_path ",
-                    Quote(Dir() / "anchors.txt"), " --place_image_list_path ",
-                    Quote(Dir() / "place_images.txt"), " --output_path ",
-                    Quote(Dir() / "augmented")))) {
+                    Quote(DatabasePath()), " --reference_path ", Quote(Dir() / "reference"),
+                    " --anchor_list_path ", Quote(Dir() / "anchors.txt"),
+                    " --place_image_list_path ", Quote(Dir() / "place_images.txt"),
+                    " --output_path ", Quote(Dir() / "augmented")))) {
       return;
     }
     fs::create_directories(Dir() / "reference_txt");
-    if (!Run(StrCat("QT_QPA_PLATFORM=offscreen colmap model_converter --input_path ", Quote(Dir() / "reference"),
-                    " --output_path ", Quote(Dir() / "reference_txt"), " --output_type TXT"))) {
+    if (!Run(StrCat("QT_QPA_PLATFORM=offscreen colmap model_converter --input_path ",
+                    Quote(Dir() / "reference"), " --output_path ", Quote(Dir() / "reference_txt"),
+                    " --output_type TXT"))) {
       return;
     }
     {
@@ -227,7 +227,8 @@ class BadInput : public testing::Test {
     EXPECT_GT(outcome.exit_code, 0);
     EXPECT_LT(outcome.exit_code, 128);
     EXPECT_NE(outcome.stderr_text.find(expected), std::string::npos)
-        << "expected '" << expected << "' on stderr:\n" << outcome.stderr_text;
+        << "expected '" << expected << "' on stderr:\n"
+        << outcome.stderr_text;
     EXPECT_EQ(fs::exists(out), out_existed) << out;
     EXPECT_TRUE(TempSiblings(out).empty()) << TempSiblings(out).front();
     for (size_t i = 0; i < inputs.size(); ++i) {
@@ -242,8 +243,8 @@ class BadInput : public testing::Test {
     const std::string root = Dir().string() + "/";
     for (size_t at; (at = line.find(root)) != std::string::npos;) line.erase(at, root.size());
     std::cout << "[errors.md] " << command << " | "
-              << ::testing::UnitTest::GetInstance()->current_test_info()->name() << " | "
-              << line << "\n";
+              << ::testing::UnitTest::GetInstance()->current_test_info()->name() << " | " << line
+              << "\n";
   }
 
   // anchor_register on the given inputs (defaults: the good ones).
@@ -251,11 +252,11 @@ class BadInput : public testing::Test {
                                    const fs::path& reference, const fs::path& anchors,
                                    const std::string& extra = "") {
     const fs::path out = case_dir_ / "out";
-    ExpectRefused("anchor_register",
-                  StrCat("--database_path ", Quote(database), " --reference_path ",
-                         Quote(reference), " --anchor_list_path ", Quote(anchors),
-                         " --output_path ", Quote(out), extra),
-                  expected, out, {database, reference, anchors});
+    ExpectRefused(
+        "anchor_register",
+        StrCat("--database_path ", Quote(database), " --reference_path ", Quote(reference),
+               " --anchor_list_path ", Quote(anchors), " --output_path ", Quote(out), extra),
+        expected, out, {database, reference, anchors});
   }
   void ExpectReferenceRefused(const std::string& expected, const fs::path& reference) {
     ExpectAnchorRegisterRefused(expected, DatabasePath(), reference, Dir() / "anchors.txt");
@@ -269,11 +270,11 @@ class BadInput : public testing::Test {
                                        const fs::path& input, const fs::path& frames,
                                        const std::string& extra = "") {
     const fs::path out = case_dir_ / "out";
-    ExpectRefused("sequential_register",
-                  StrCat("--database_path ", Quote(database), " --input_path ", Quote(input),
-                         " --image_list_path ", Quote(frames), " --output_path ", Quote(out),
-                         extra),
-                  expected, out, {database, input, frames});
+    ExpectRefused(
+        "sequential_register",
+        StrCat("--database_path ", Quote(database), " --input_path ", Quote(input),
+               " --image_list_path ", Quote(frames), " --output_path ", Quote(out), extra),
+        expected, out, {database, input, frames});
   }
 
   static test::TempDir* dir_;
@@ -320,9 +321,10 @@ TEST_F(BadInput, AnchorRegisterOutputExists) {
   const fs::path out = case_dir_ / "out";
   fs::create_directories(out);
   WriteText(out / "keep.txt", "an earlier result\n");
-  ExpectAnchorRegisterRefused("output path " + out.string() + " exists; remove it or pass "
-                              "--overwrite 1", DatabasePath(), Dir() / "reference",
-                              Dir() / "anchors.txt");
+  ExpectAnchorRegisterRefused("output path " + out.string() +
+                                  " exists; remove it or pass "
+                                  "--overwrite 1",
+                              DatabasePath(), Dir() / "reference", Dir() / "anchors.txt");
   EXPECT_EQ(ReadFileContents(out / "keep.txt"), "an earlier result\n");
 }
 
@@ -344,7 +346,8 @@ TEST_F(BadInput, SequentialRegisterMissingInputModel) {
 TEST_F(BadInput, TruncatedCamerasBin) {
   const fs::path reference = CopyOf(Dir() / "reference", "reference");
   Truncate(reference / "cameras.bin", 20);
-  ExpectReferenceRefused((reference / "cameras.bin").string() + ": number of cameras is", reference);
+  ExpectReferenceRefused((reference / "cameras.bin").string() + ": number of cameras is",
+                         reference);
 }
 
 TEST_F(BadInput, TruncatedImagesBin) {
@@ -397,9 +400,8 @@ TEST_F(BadInput, ImageNamesMissingCamera) {
   // images.bin, first record: id (4), qvec (32), tvec (24), then camera_id.
   const uint32_t camera_id = 77;
   PatchBytes(reference / "images.bin", 8 + 4 + 56, &camera_id, sizeof(camera_id));
-  ExpectReferenceRefused("refers to camera 77, which " + (reference / "cameras.bin").string() +
-                             " lacks",
-                         reference);
+  ExpectReferenceRefused(
+      "refers to camera 77, which " + (reference / "cameras.bin").string() + " lacks", reference);
 }
 
 TEST_F(BadInput, ImageNamesMissingPoint3D) {
@@ -440,9 +442,10 @@ TEST_F(BadInput, TruncatedImagesTxt) {
   const std::vector<std::string> lines = ReadLines(reference / "images.txt");
   ASSERT_GE(lines.size(), 2u);
   const std::string image_id = lines[lines.size() - 2].substr(0, lines[lines.size() - 2].find(' '));
-  ExpectReferenceRefused(StrCat((reference / "images.txt").string(), ":", lines.size(), ": image ",
-                                image_id, " points2D: expected triples X Y POINT3D_ID, got 2 fields"),
-                         reference);
+  ExpectReferenceRefused(
+      StrCat((reference / "images.txt").string(), ":", lines.size(), ": image ", image_id,
+             " points2D: expected triples X Y POINT3D_ID, got 2 fields"),
+      reference);
 }
 
 TEST_F(BadInput, CorruptedPoints3DTxt) {
@@ -486,9 +489,10 @@ TEST_F(BadInput, KeypointBlobOfWrongSize) {
 
 TEST_F(BadInput, DescriptorBlobOfWrongSize) {
   // The frames' descriptors are read when sequential_register computes matches.
-  const fs::path database = DatabaseWith("UPDATE descriptors SET data = substr(data, 1, 100) "
-                                         "WHERE image_id IN (SELECT image_id FROM images WHERE "
-                                         "name LIKE 'query/%');");
+  const fs::path database = DatabaseWith(
+      "UPDATE descriptors SET data = substr(data, 1, 100) "
+      "WHERE image_id IN (SELECT image_id FROM images WHERE "
+      "name LIKE 'query/%');");
   ExpectSequentialRegisterRefused("blob has 100 bytes, expected rows*cols*1", database,
                                   Dir() / "augmented", Dir() / "frames.txt");
 }
@@ -505,14 +509,13 @@ TEST_F(BadInput, ReferenceImageRenamedInTheDatabase) {
   ExpectDatabaseRefused(
       StrCat("names image ", reference_image_id_,
              " 'renamed.png'; was the model built from this database?"),
-      DatabaseWith(StrCat("UPDATE images SET name = 'renamed.png' WHERE image_id = ",
-                          reference_image_id_, ";")));
+      DatabaseWith(StrCat(
+          "UPDATE images SET name = 'renamed.png' WHERE image_id = ", reference_image_id_, ";")));
 }
 
 TEST_F(BadInput, KeypointCountsDisagree) {
-  const size_t num_points2D = ReadReconstruction(Dir() / "reference")
-                                  .GetImage(reference_image_id_)
-                                  .points2D.size();
+  const size_t num_points2D =
+      ReadReconstruction(Dir() / "reference").GetImage(reference_image_id_).points2D.size();
   const fs::path database =
       DatabaseWith(StrCat("UPDATE keypoints SET rows = rows - 1, data = substr(data, 1, "
                           "length(data) - cols * 4) WHERE image_id = ",
@@ -525,9 +528,9 @@ TEST_F(BadInput, KeypointCountsDisagree) {
 TEST_F(BadInput, AnchorTheDatabaseLacks) {
   const fs::path anchors = case_dir_ / "anchors.txt";
   WriteText(anchors, "query/no_such_frame.png\n");
-  ExpectAnchorRegisterRefused("anchor 'query/no_such_frame.png' is not an image of " +
-                                  DatabasePath().string(),
-                              DatabasePath(), Dir() / "reference", anchors);
+  ExpectAnchorRegisterRefused(
+      "anchor 'query/no_such_frame.png' is not an image of " + DatabasePath().string(),
+      DatabasePath(), Dir() / "reference", anchors);
 }
 
 TEST_F(BadInput, FrameTheDatabaseLacks) {
@@ -546,7 +549,8 @@ TEST_F(BadInput, AnchorsWithZeroFeatures) {
       "UPDATE keypoints SET rows = 0, data = x'' WHERE image_id IN (SELECT image_id FROM "
       "images WHERE name LIKE 'query/%'); UPDATE descriptors SET rows = 0, data = x'' WHERE "
       "image_id IN (SELECT image_id FROM images WHERE name LIKE 'query/%');");
-  ExpectDatabaseRefused(StrCat("image ", query_image_id_, " (query/000000.png) has no keypoints "
+  ExpectDatabaseRefused(StrCat("image ", query_image_id_,
+                               " (query/000000.png) has no keypoints "
                                "(run colmap feature_extractor on it)"),
                         database);
 }
@@ -554,8 +558,8 @@ TEST_F(BadInput, AnchorsWithZeroFeatures) {
 TEST_F(BadInput, AnchorsWithZeroMatches) {
   // No verified pairs and no computing of the missing ones.
   const fs::path database = DatabaseWith("DELETE FROM two_view_geometries; DELETE FROM matches;");
-  ExpectAnchorRegisterRefused("none of the 3 anchors could be registered", database, Dir() / "reference",
-                              Dir() / "anchors.txt",
+  ExpectAnchorRegisterRefused("none of the 3 anchors could be registered", database,
+                              Dir() / "reference", Dir() / "anchors.txt",
                               " --AnchorRegistration.compute_missing_matches 0");
 }
 
@@ -565,10 +569,11 @@ TEST_F(BadInput, PlaceImagesOutsideTheReference) {
   // Query frames are in the database but not in the reference model.
   const fs::path place = case_dir_ / "place_images.txt";
   WriteText(place, "query/000001.png\nquery/000002.png\n");
-  ExpectAnchorRegisterRefused("none of the 2 place images (first: 'query/000001.png') is an "
-                              "image of the reference model",
-                              DatabasePath(), Dir() / "reference", Dir() / "anchors.txt",
-                              " --place_image_list_path " + Quote(place));
+  ExpectAnchorRegisterRefused(
+      "none of the 2 place images (first: 'query/000001.png') is an "
+      "image of the reference model",
+      DatabasePath(), Dir() / "reference", Dir() / "anchors.txt",
+      " --place_image_list_path " + Quote(place));
 }
 
 TEST_F(BadInput, EmptyFrameList) {
@@ -581,8 +586,8 @@ TEST_F(BadInput, EmptyFrameList) {
 TEST_F(BadInput, EmptyAnchorList) {
   const fs::path anchors = case_dir_ / "anchors.txt";
   WriteText(anchors, "\n");
-  ExpectAnchorRegisterRefused(anchors.string() + ": the anchor list names no image",
-                              DatabasePath(), Dir() / "reference", anchors);
+  ExpectAnchorRegisterRefused(anchors.string() + ": the anchor list names no image", DatabasePath(),
+                              Dir() / "reference", anchors);
 }
 
 TEST_F(BadInput, FramesWithoutAnchors) {
@@ -626,7 +631,8 @@ TEST_F(BadInput, EvaluateGarbageTumEstimate) {
   ExpectRefused("evaluate_trajectory",
                 StrCat("--ground_truth_path ", Quote(Data() / "ground_truth"), " --estimate_path ",
                        Quote(estimate), " --output_path ", Quote(out)),
-                estimate.string() + ": line 3: tz 'x' is not a number", out, {Data() / "ground_truth", estimate});
+                estimate.string() + ": line 3: tz 'x' is not a number", out,
+                {Data() / "ground_truth", estimate});
 }
 
 TEST_F(BadInput, EvaluateEmptyImageList) {
@@ -663,22 +669,20 @@ TEST_F(BadInput, SynthesizeGarbageSceneFile) {
   const fs::path out = case_dir_ / "dataset";
   const fs::path scene = case_dir_ / "scene.txt";
   WriteText(scene, "preset = test\nCamera.width = wide\n");
-  ExpectRefused("synthesize_inspection",
-                StrCat("--scene_path ", Quote(scene), " --output_path ", Quote(out)),
-                scene.string() + " line 2: 'wide' is not a valid value for Camera.width", out,
-                {scene});
+  ExpectRefused(
+      "synthesize_inspection", StrCat("--scene_path ", Quote(scene), " --output_path ", Quote(out)),
+      scene.string() + " line 2: 'wide' is not a valid value for Camera.width", out, {scene});
 }
 
 TEST_F(BadInput, AnchorDetectCorruptModel) {
   const fs::path out = case_dir_ / "scores";
   const fs::path model = case_dir_ / "anchor_model.pt";
   WriteText(model, std::string(2048, '\x5A'));
-  ExpectRefused("anchor_detect",
-                StrCat("predict --image_path ", Quote(Data() / "images"), " --model_path ",
-                       Quote(model), " --image_list_path ", Quote(Dir() / "frames.txt"),
-                       " --output_path ", Quote(out)),
-                "anchor model " + model.string() + ": cannot read", out,
-                {model, Dir() / "frames.txt"});
+  ExpectRefused(
+      "anchor_detect",
+      StrCat("predict --image_path ", Quote(Data() / "images"), " --model_path ", Quote(model),
+             " --image_list_path ", Quote(Dir() / "frames.txt"), " --output_path ", Quote(out)),
+      "anchor model " + model.string() + ": cannot read", out, {model, Dir() / "frames.txt"});
 }
 
 TEST_F(BadInput, AnchorDetectMissingAnnotations) {

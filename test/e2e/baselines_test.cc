@@ -66,8 +66,8 @@ class Baselines : public testing::Test {
     reference_hashes_before_ = HashFolder(data / "reference");
     single_ok_ = Run(SingleImageCommand(dir_->path() / "single"));
     database_hash_after_single_ = test::HashFile(data / "database.db");
-    colmap_ok_ = Run(StrCat("bash ", Quote(test::SourceRoot() / "scripts" / "baseline_colmap.sh"), " ",
-                            Quote(data), " ", Quote(dir_->path() / "colmap")));
+    colmap_ok_ = Run(StrCat("bash ", Quote(test::SourceRoot() / "scripts" / "baseline_colmap.sh"),
+                            " ", Quote(data), " ", Quote(dir_->path() / "colmap")));
     chain_ok_ = true;
   }
   static void TearDownTestSuite() {
@@ -121,8 +121,9 @@ std::vector<double> QueryErrors(const Reconstruction& model, const Reconstructio
     if (!StringStartsWith(image.name, "query/")) continue;
     const Image* true_image = truth.FindImageWithName(image.name);
     if (true_image == nullptr) continue;
-    errors.push_back((ProjectionCenter(image.cam_from_world) -
-                      ProjectionCenter(true_image->cam_from_world)).norm());
+    errors.push_back(
+        (ProjectionCenter(image.cam_from_world) - ProjectionCenter(true_image->cam_from_world))
+            .norm());
   }
   std::sort(errors.begin(), errors.end());
   return errors;
@@ -145,9 +146,9 @@ TEST_F(Baselines, SingleImageRegistersQueryFramesSomeWithinAMillimetre) {
   EXPECT_GE(errors.size() * 100, num_query_ * 80) << errors.size() << " of " << num_query_;
   ASSERT_FALSE(errors.empty());
   EXPECT_GE(ShareWithin(errors, 1.0, num_query_), 0.3);
-  std::cout << "single image: " << errors.size() << " of " << num_query_
-            << " frames registered, " << 100 * ShareWithin(errors, 1.0, num_query_)
-            << "% within 1 mm, median error " << errors[errors.size() / 2] << " mm\n";
+  std::cout << "single image: " << errors.size() << " of " << num_query_ << " frames registered, "
+            << 100 * ShareWithin(errors, 1.0, num_query_) << "% within 1 mm, median error "
+            << errors[errors.size() / 2] << " mm\n";
 }
 
 TEST_F(Baselines, SingleImageWritesTheOutputsAndAddsNoPoint) {
@@ -176,8 +177,7 @@ TEST_F(Baselines, SingleImageWritesTheOutputsAndAddsNoPoint) {
       << analyzer.output;
   // No temporary folder is left beside the output.
   for (const auto& entry : fs::directory_iterator(dir_->path())) {
-    EXPECT_EQ(entry.path().filename().string().find("single."), std::string::npos)
-        << entry.path();
+    EXPECT_EQ(entry.path().filename().string().find("single."), std::string::npos) << entry.path();
   }
 }
 
@@ -192,8 +192,8 @@ TEST_F(Baselines, SingleImageRefusesAnExistingOutputUnlessOverwrite) {
   const fs::path out = dir_->path() / "single_again";
   ASSERT_TRUE(Run(SingleImageCommand(out))) << *log_;
   // Runs are repeatable: the same trajectory to the byte.
-  EXPECT_TRUE(test::FilesIdentical(out / "trajectory.txt",
-                                   dir_->path() / "single" / "trajectory.txt"));
+  EXPECT_TRUE(
+      test::FilesIdentical(out / "trajectory.txt", dir_->path() / "single" / "trajectory.txt"));
   const uint64_t hash = test::HashFile(out / "images.bin");
   const test::CommandResult refused = RunCommand(SingleImageCommand(out));
   EXPECT_NE(refused.exit_code, 0) << refused.output;
@@ -250,8 +250,7 @@ TEST_F(Baselines, ColmapBaselinesLeaveThreeModelsAndTheirTimings) {
     steps.insert(fields[0]);
   }
   EXPECT_EQ(steps, (std::set<std::string>{"mapper_query_only", "image_registrator",
-                                          "mapper_fix_existing",
-                                          "mapper_fix_existing_realign"}));
+                                          "mapper_fix_existing", "mapper_fix_existing_realign"}));
   EXPECT_FALSE(fs::exists(out / "work"));
 }
 
@@ -268,20 +267,35 @@ std::vector<std::pair<std::string, bool>> HelpOptions(const std::string& output)
 }
 
 TEST(SingleImageRegisterCommand, HelpListsEveryOptionWithItsDefault) {
-  const test::CommandResult result = RunCommand(Quote(CommandPath("single_image_register")) + " -h");
+  const test::CommandResult result =
+      RunCommand(Quote(CommandPath("single_image_register")) + " -h");
   ASSERT_EQ(result.exit_code, 0) << result.output;
   const std::set<std::string> without_default = {"database_path", "input_path", "output_path",
                                                  "image_list_path", "retrieval_list_path"};
-  std::set<std::string> expected = {"database_path", "input_path", "output_path",
+  std::set<std::string> expected = {"database_path",   "input_path",          "output_path",
                                     "image_list_path", "retrieval_list_path", "overwrite"};
-  for (const char* name :
-       {"num_retrieval_candidates", "max_correspondences_per_keypoint", "use_database_matches",
-        "compute_missing_matches", "min_num_matches", "guided_search_radius_px",
-        "max_epipolar_error_px", "guided_max_ratio", "guided_max_distance", "guided_cross_check",
-        "brute_force_max_ratio", "brute_force_max_distance", "brute_force_cross_check",
-        "max_error_px", "min_num_inliers", "min_inlier_ratio", "min_num_ransac_trials",
-        "max_num_ransac_trials", "random_seed", "refine_loss_scale_px",
-        "intrinsics_from_reference", "feature_cache_size"}) {
+  for (const char* name : {"num_retrieval_candidates",
+                           "max_correspondences_per_keypoint",
+                           "use_database_matches",
+                           "compute_missing_matches",
+                           "min_num_matches",
+                           "guided_search_radius_px",
+                           "max_epipolar_error_px",
+                           "guided_max_ratio",
+                           "guided_max_distance",
+                           "guided_cross_check",
+                           "brute_force_max_ratio",
+                           "brute_force_max_distance",
+                           "brute_force_cross_check",
+                           "max_error_px",
+                           "min_num_inliers",
+                           "min_inlier_ratio",
+                           "min_num_ransac_trials",
+                           "max_num_ransac_trials",
+                           "random_seed",
+                           "refine_loss_scale_px",
+                           "intrinsics_from_reference",
+                           "feature_cache_size"}) {
     expected.insert(StrCat("SingleImageRegistration.", name));
   }
   std::set<std::string> listed;
@@ -290,10 +304,10 @@ TEST(SingleImageRegisterCommand, HelpListsEveryOptionWithItsDefault) {
     EXPECT_TRUE(has_default || without_default.count(name) > 0) << name;
   }
   EXPECT_EQ(listed, expected) << result.output;
-  const test::CommandResult bad = RunCommand(
-      Quote(CommandPath("single_image_register")) +
-      " --database_path x --input_path y --output_path z"
-      " --SingleImageRegistration.num_retrieval_candidates 0");
+  const test::CommandResult bad =
+      RunCommand(Quote(CommandPath("single_image_register")) +
+                 " --database_path x --input_path y --output_path z"
+                 " --SingleImageRegistration.num_retrieval_candidates 0");
   EXPECT_NE(bad.exit_code, 0);
   EXPECT_NE(bad.output.find("SingleImageRegistration"), std::string::npos) << bad.output;
 }

@@ -41,17 +41,16 @@ class ColmapFormatsTest : public testing::Test {
               " --SiftExtraction.use_gpu 0 --SiftExtraction.num_threads 2",
           "sequential_matcher --database_path " + database +
               " --SiftMatching.use_gpu 0 --SequentialMatching.overlap 5",
-          "mapper --database_path " + database + " --image_path " + images +
-              " --output_path " + ShellQuote(sparse.string()) + " --Mapper.num_threads 2"}) {
+          "mapper --database_path " + database + " --image_path " + images + " --output_path " +
+              ShellQuote(sparse.string()) + " --Mapper.num_threads 2"}) {
       const test::CommandResult result = RunColmap(arguments);
       *colmap_log_ += result.output;
       if (result.exit_code != 0) return;
     }
     model_ = sparse / "0";
     fs::create_directories(dir_->path() / "colmap_txt");
-    RunColmap("model_converter --input_path " + ShellQuote(model_.string()) +
-              " --output_path " + ShellQuote((dir_->path() / "colmap_txt").string()) +
-              " --output_type TXT");
+    RunColmap("model_converter --input_path " + ShellQuote(model_.string()) + " --output_path " +
+              ShellQuote((dir_->path() / "colmap_txt").string()) + " --output_type TXT");
   }
 
   static void TearDownTestSuite() {
@@ -70,8 +69,8 @@ class ColmapFormatsTest : public testing::Test {
     EXPECT_EQ(result.exit_code, 0) << result.output;
     std::map<std::string, long> counts;
     const std::regex line(R"((Cameras|Images|Registered images|Points|Observations): (\d+))");
-    for (std::sregex_iterator it(result.output.begin(), result.output.end(), line), end;
-         it != end; ++it) {
+    for (std::sregex_iterator it(result.output.begin(), result.output.end(), line), end; it != end;
+         ++it) {
       counts[(*it)[1]] = std::stol((*it)[2]);
     }
     return counts;
@@ -79,9 +78,8 @@ class ColmapFormatsTest : public testing::Test {
 
   // Output of the sqlite3 command-line tool for one query, trimmed.
   static std::string Sqlite(const std::string& query) {
-    const test::CommandResult result =
-        test::RunCommand("sqlite3 " + ShellQuote((dir_->path() / "database.db").string()) +
-                         " " + ShellQuote(query));
+    const test::CommandResult result = test::RunCommand(
+        "sqlite3 " + ShellQuote((dir_->path() / "database.db").string()) + " " + ShellQuote(query));
     EXPECT_EQ(result.exit_code, 0) << result.output;
     return StringTrim(result.output);
   }
@@ -138,8 +136,8 @@ TEST_F(ColmapFormatsTest, ColmapAcceptsOurModelAndCountsAgree) {
   const fs::path converted = dir_->path() / "ours_converted";
   fs::create_directories(converted);
   const test::CommandResult result =
-      RunColmap("model_converter --input_path " + ShellQuote(ours.string()) +
-                " --output_path " + ShellQuote(converted.string()) + " --output_type TXT");
+      RunColmap("model_converter --input_path " + ShellQuote(ours.string()) + " --output_path " +
+                ShellQuote(converted.string()) + " --output_type TXT");
   ASSERT_EQ(result.exit_code, 0) << result.output;
   const Reconstruction reread = ReadReconstructionText(converted);
   EXPECT_EQ(reread.NumPoints3D(), reconstruction.NumPoints3D());

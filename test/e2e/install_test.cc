@@ -51,8 +51,8 @@ TEST(Install, PrefixHoldsCommandsScriptsAndDocsThatRun) {
     EXPECT_EQ(help.exit_code, 0) << name << ":\n" << help.output;
     EXPECT_NE(help.output.find(name), std::string::npos) << name << " -h:\n" << help.output;
   }
-  for (const char* script :
-       {"build_reference.sh", "reference_labels.sh", "baseline_colmap.sh", "prepare_real_data.sh"}) {
+  for (const char* script : {"build_reference.sh", "reference_labels.sh", "baseline_colmap.sh",
+                             "prepare_real_data.sh"}) {
     const fs::path path = prefix / "share" / "anchorloc" / "scripts" / script;
     EXPECT_TRUE(fs::is_regular_file(path)) << path;
     EXPECT_EQ(fs::status(path).permissions() & fs::perms::owner_exec, fs::perms::owner_exec)
@@ -67,8 +67,8 @@ TEST(Install, PrefixHoldsCommandsScriptsAndDocsThatRun) {
   const fs::path data = test::TestPresetDataset();
   test::WriteLabelledAnchors(data / "anchor_labels.txt", 3, dir.path());
   const std::string labels =
-      RunCommand(StrCat("bash ", Quote(prefix / "share" / "anchorloc" / "scripts" /
-                                       "reference_labels.sh"),
+      RunCommand(StrCat("bash ",
+                        Quote(prefix / "share" / "anchorloc" / "scripts" / "reference_labels.sh"),
                         " ", Quote(data / "anchor_labels.txt"), " 1"))
           .output;
   ASSERT_EQ(test::WriteQueryFrameList(data, dir / "frames.txt"), 80u);
@@ -85,12 +85,12 @@ TEST(Install, PrefixHoldsCommandsScriptsAndDocsThatRun) {
   paths.augmented = dir / "augmented";
   paths.registered = dir / "registered";
   ASSERT_TRUE(test::RunLogged(test::RegistrationChainCommand(paths), &log)) << log;
-  ASSERT_TRUE(test::RunLogged(
-      StrCat(Quote(bin / "evaluate_trajectory"), " --ground_truth_path ",
-             Quote(data / "ground_truth"), " --estimate_path ", Quote(dir / "registered"),
-             " --image_list_path ", Quote(dir / "frames.txt"), " --output_path ",
-             Quote(dir / "report")),
-      &log))
+  ASSERT_TRUE(
+      test::RunLogged(StrCat(Quote(bin / "evaluate_trajectory"), " --ground_truth_path ",
+                             Quote(data / "ground_truth"), " --estimate_path ",
+                             Quote(dir / "registered"), " --image_list_path ",
+                             Quote(dir / "frames.txt"), " --output_path ", Quote(dir / "report")),
+                      &log))
       << log;
   size_t num_registered = 0;
   const Reconstruction registered = ReadReconstruction(dir / "registered");

@@ -63,9 +63,9 @@ TEST_F(ReferenceLabels, EveryTenthReferenceFrame) {
   int exit_code = -1;
   const std::map<std::string, int> labels = RunScript(Labels() + " 10", &exit_code);
   ASSERT_EQ(exit_code, 0);
-  const std::map<std::string, int> expected = {
-      {"db1/000000.png", 1}, {"db1/000010.png", 1}, {"db1/000020.png", 0},
-      {"db2/000000.png", 0}, {"db2/000010.png", 0}, {"db2/000020.png", 1}};
+  const std::map<std::string, int> expected = {{"db1/000000.png", 1}, {"db1/000010.png", 1},
+                                               {"db1/000020.png", 0}, {"db2/000000.png", 0},
+                                               {"db2/000010.png", 0}, {"db2/000020.png", 1}};
   EXPECT_EQ(labels, expected);
 }
 

@@ -72,9 +72,9 @@ class RegistrationChain : public testing::Test {
     database_hash_after_ = test::HashFile(data / "database.db");
     chain_ok_ = true;
     // Our commands on the truth-pose reference.
-    truth_chain_ok_ = truth_reference_ok_ &&
-                      Run(test::RegistrationChainCommand(
-                          ChainPaths(dir_->path() / "truth_reference", "truth_")));
+    truth_chain_ok_ =
+        truth_reference_ok_ &&
+        Run(test::RegistrationChainCommand(ChainPaths(dir_->path() / "truth_reference", "truth_")));
   }
 
   // The chain on the labelled anchors with REFERENCE, into PREFIX + augmented
@@ -136,17 +136,16 @@ class RegistrationChain : public testing::Test {
       }
     }
     // COLMAP's pair_id: image_id1 * 2147483647 + image_id2, image_id1 < image_id2.
-    const std::string in_pair =
-        StrCat("(pair_id / 2147483647 = ", unmatched_image_id_, " OR pair_id % 2147483647 = ",
-               unmatched_image_id_, ")");
+    const std::string in_pair = StrCat("(pair_id / 2147483647 = ", unmatched_image_id_,
+                                       " OR pair_id % 2147483647 = ", unmatched_image_id_, ")");
     if (!Run(StrCat("sqlite3 ", Quote(database_copy), " 'DELETE FROM matches WHERE ", in_pair,
                     "; DELETE FROM two_view_geometries WHERE ", in_pair, ";'"))) {
       return;
     }
-    truth_reference_ok_ = Run(StrCat(
-        "QT_QPA_PLATFORM=offscreen colmap point_triangulator --database_path ",
-        Quote(database_copy), " --image_path ", Quote(Data() / "images"),
-        " --input_path ", Quote(in), " --output_path ", Quote(dir_->path() / "truth_reference")));
+    truth_reference_ok_ = Run(
+        StrCat("QT_QPA_PLATFORM=offscreen colmap point_triangulator --database_path ",
+               Quote(database_copy), " --image_path ", Quote(Data() / "images"), " --input_path ",
+               Quote(in), " --output_path ", Quote(dir_->path() / "truth_reference")));
   }
 
   static void TearDownTestSuite() {
@@ -193,8 +192,9 @@ std::vector<double> PositionErrors(const Reconstruction& model, const Reconstruc
     if (!StringStartsWith(image.name, prefix)) continue;
     const Image* true_image = truth.FindImageWithName(image.name);
     if (true_image == nullptr) continue;
-    errors.push_back((ProjectionCenter(image.cam_from_world) -
-                      ProjectionCenter(true_image->cam_from_world)).norm());
+    errors.push_back(
+        (ProjectionCenter(image.cam_from_world) - ProjectionCenter(true_image->cam_from_world))
+            .norm());
   }
   std::sort(errors.begin(), errors.end());
   return errors;
@@ -222,17 +222,17 @@ TEST_F(RegistrationChain, ReferenceIsInTheTruthFrame) {
   EXPECT_GE(errors.size() * 10, 160u * 9) << errors.size() << " of 160";
   EXPECT_LT(Median(errors), 1.0);
   EXPECT_LT(errors[errors.size() * 9 / 10], 5.0);
-  std::cout << "reference: " << errors.size() << " of 160 registered, median "
-            << Median(errors) << " mm, p90 " << errors[errors.size() * 9 / 10] << " mm; "
-            << ReadLines(Data() / "build_reference_timings.txt").back() << " (step wall s, cpu s)\n";
+  std::cout << "reference: " << errors.size() << " of 160 registered, median " << Median(errors)
+            << " mm, p90 " << errors[errors.size() * 9 / 10] << " mm; "
+            << ReadLines(Data() / "build_reference_timings.txt").back()
+            << " (step wall s, cpu s)\n";
 }
 
 // A dataset folder that exists is refused without --overwrite and left as it was.
 TEST_F(RegistrationChain, SynthesizeRefusesAnExistingOutput) {
   const uint64_t scene_hash = test::HashFile(Data() / "scene.txt");
-  const test::CommandResult result = RunCommand(
-      StrCat(Quote(CommandPath("synthesize_inspection")), " --preset test --output_path ",
-             Quote(Data())));
+  const test::CommandResult result = RunCommand(StrCat(
+      Quote(CommandPath("synthesize_inspection")), " --preset test --output_path ", Quote(Data())));
   EXPECT_NE(result.exit_code, 0) << result.output;
   EXPECT_EQ(test::HashFile(Data() / "scene.txt"), scene_hash);
 }
@@ -303,8 +303,7 @@ TEST_F(RegistrationChain, DetectedAnchorsStartTheChain) {
   ASSERT_TRUE(Run(StrCat(Quote(CommandPath("anchor_detect")), " train --image_path ", images,
                          " --annotation_path ", Quote(dir / "training_labels.txt"),
                          " --unlabelled_image_list_path ", Quote(dir_->path() / "frames.txt"),
-                         " --output_path ", Quote(dir / "model.pt"),
-                         " --AnchorDetector.epochs 6")))
+                         " --output_path ", Quote(dir / "model.pt"), " --AnchorDetector.epochs 6")))
       << *log_;
   ASSERT_TRUE(Run(StrCat(Quote(CommandPath("anchor_detect")), " predict --image_path ", images,
                          " --model_path ", Quote(dir / "model.pt"), " --image_list_path ",
@@ -333,8 +332,8 @@ TEST_F(RegistrationChain, DetectedAnchorsStartTheChain) {
   EXPECT_LT(Median(errors), 0.3) << "median error (mm)";
   EXPECT_LT(errors.empty() ? 0.0 : errors.back(), 5.0) << "worst error (mm)";
   std::cout << "detected anchors: " << num_right << " of 8 right; " << errors.size() << " of "
-            << num_query_ << " frames registered, median error " << Median(errors)
-            << " mm, worst " << (errors.empty() ? -1.0 : errors.back()) << " mm\n";
+            << num_query_ << " frames registered, median error " << Median(errors) << " mm, worst "
+            << (errors.empty() ? -1.0 : errors.back()) << " mm\n";
 }
 
 TEST_F(RegistrationChain, ReferenceBitIdenticalAndDatabaseUnchanged) {
@@ -391,23 +390,45 @@ void ExpectHelpLists(const std::string& command, const std::set<std::string>& wi
   EXPECT_EQ(listed, expected) << command << " -h:\n" << result.output;
 }
 
-std::set<std::string> WithSection(const std::string& section,
-                                  const std::vector<std::string>& names,
+std::set<std::string> WithSection(const std::string& section, const std::vector<std::string>& names,
                                   std::set<std::string> base) {
   for (const std::string& name : names) base.insert(section + "." + name);
   return base;
 }
 
-const std::vector<std::string> kSharedOptions = {
-    "max_correspondences_per_keypoint", "use_database_matches", "compute_missing_matches",
-    "min_num_matches", "guided_search_radius_px", "max_epipolar_error_px", "guided_max_ratio",
-    "guided_max_distance", "guided_cross_check", "brute_force_max_ratio",
-    "brute_force_max_distance", "brute_force_cross_check", "max_error_px", "min_num_inliers",
-    "min_inlier_ratio", "min_num_ransac_trials", "max_num_ransac_trials", "random_seed",
-    "refine_loss_scale_px", "triangulate", "min_tri_angle_deg", "max_tri_reproj_error_px",
-    "max_link_error_px", "link_partner_keypoints", "ba_max_reproj_error_px", "ba_loss_scale_px",
-    "ba_refine_focal_length", "ba_refine_principal_point", "ba_refine_extra_params",
-    "num_threads", "intrinsics_from_reference", "refine_intrinsics", "feature_cache_size"};
+const std::vector<std::string> kSharedOptions = {"max_correspondences_per_keypoint",
+                                                 "use_database_matches",
+                                                 "compute_missing_matches",
+                                                 "min_num_matches",
+                                                 "guided_search_radius_px",
+                                                 "max_epipolar_error_px",
+                                                 "guided_max_ratio",
+                                                 "guided_max_distance",
+                                                 "guided_cross_check",
+                                                 "brute_force_max_ratio",
+                                                 "brute_force_max_distance",
+                                                 "brute_force_cross_check",
+                                                 "max_error_px",
+                                                 "min_num_inliers",
+                                                 "min_inlier_ratio",
+                                                 "min_num_ransac_trials",
+                                                 "max_num_ransac_trials",
+                                                 "random_seed",
+                                                 "refine_loss_scale_px",
+                                                 "triangulate",
+                                                 "min_tri_angle_deg",
+                                                 "max_tri_reproj_error_px",
+                                                 "max_link_error_px",
+                                                 "link_partner_keypoints",
+                                                 "ba_max_reproj_error_px",
+                                                 "ba_loss_scale_px",
+                                                 "ba_refine_focal_length",
+                                                 "ba_refine_principal_point",
+                                                 "ba_refine_extra_params",
+                                                 "num_threads",
+                                                 "intrinsics_from_reference",
+                                                 "refine_intrinsics",
+                                                 "feature_cache_size"};
 
 TEST(RegistrationCommands, HelpListsEveryOptionWithItsDefault) {
   std::vector<std::string> anchor = kSharedOptions;
@@ -421,38 +442,59 @@ TEST(RegistrationCommands, HelpListsEveryOptionWithItsDefault) {
                   {"database_path", "reference_path", "anchor_list_path", "output_path",
                    "place_image_list_path"},
                   WithSection("AnchorRegistration", anchor,
-                              {"database_path", "reference_path", "anchor_list_path",
-                               "output_path", "place_image_list_path", "overwrite"}));
+                              {"database_path", "reference_path", "anchor_list_path", "output_path",
+                               "place_image_list_path", "overwrite"}));
   std::vector<std::string> sequential = kSharedOptions;
-  for (const char* name :
-       {"use_spatial_candidates", "num_spatial_neighbors", "spatial_max_angle_deg",
-        "spatial_num_searched", "use_retrieval_candidates", "num_retrieval_candidates",
-        "use_temporal_candidates", "num_temporal_neighbors", "max_temporal_gap",
-        "max_velocity_gap", "max_rotation_change_deg", "rotation_speed_factor",
-        "max_translation_change_depth_ratio", "translation_speed_factor",
-        "rotation_bound_cap_deg", "translation_bound_cap_depth_ratio",
-        "prior_gate_radius_px", "min_gated_inlier_share", "min_num_reference_inliers",
-        "max_num_computed_triangulation_pairs", "local_ba_interval",
-        "local_ba_window", "local_ba_max_iterations", "local_ba_max_outside_observations",
-        "final_ba", "final_ba_max_iterations",
-        "anchors_yield_to_tracking", "anchor_yield_rotation_deg",
-        "anchor_yield_distance_depth_ratio", "backward_pass", "retry_failed", "retry_delay",
-        "relocalize",
-        "max_consecutive_failures", "relocalization_min_num_inliers", "checkpoint_interval"}) {
+  for (const char* name : {"use_spatial_candidates",
+                           "num_spatial_neighbors",
+                           "spatial_max_angle_deg",
+                           "spatial_num_searched",
+                           "use_retrieval_candidates",
+                           "num_retrieval_candidates",
+                           "use_temporal_candidates",
+                           "num_temporal_neighbors",
+                           "max_temporal_gap",
+                           "max_velocity_gap",
+                           "max_rotation_change_deg",
+                           "rotation_speed_factor",
+                           "max_translation_change_depth_ratio",
+                           "translation_speed_factor",
+                           "rotation_bound_cap_deg",
+                           "translation_bound_cap_depth_ratio",
+                           "prior_gate_radius_px",
+                           "min_gated_inlier_share",
+                           "min_num_reference_inliers",
+                           "max_num_computed_triangulation_pairs",
+                           "local_ba_interval",
+                           "local_ba_window",
+                           "local_ba_max_iterations",
+                           "local_ba_max_outside_observations",
+                           "final_ba",
+                           "final_ba_max_iterations",
+                           "anchors_yield_to_tracking",
+                           "anchor_yield_rotation_deg",
+                           "anchor_yield_distance_depth_ratio",
+                           "backward_pass",
+                           "retry_failed",
+                           "retry_delay",
+                           "relocalize",
+                           "max_consecutive_failures",
+                           "relocalization_min_num_inliers",
+                           "checkpoint_interval"}) {
     sequential.push_back(name);
   }
   // Required options and the optional paths (empty default, explained in the help).
-  ExpectHelpLists("sequential_register",
-                  {"database_path", "input_path", "output_path", "image_list_path",
-                   "retrieval_list_path"},
-                  WithSection("SequentialRegistration", sequential,
-                              {"database_path", "input_path", "output_path",
-                               "image_list_path", "retrieval_list_path", "overwrite", "resume",
-                               "write_computed_matches", "write_matches_to_database"}));
+  ExpectHelpLists(
+      "sequential_register",
+      {"database_path", "input_path", "output_path", "image_list_path", "retrieval_list_path"},
+      WithSection(
+          "SequentialRegistration", sequential,
+          {"database_path", "input_path", "output_path", "image_list_path", "retrieval_list_path",
+           "overwrite", "resume", "write_computed_matches", "write_matches_to_database"}));
   // A wrong value names the option and fails.
-  const test::CommandResult bad = RunCommand(
-      Quote(CommandPath("sequential_register")) +
-      " --database_path x --input_path y --output_path z --SequentialRegistration.local_ba_window 0");
+  const test::CommandResult bad = RunCommand(Quote(CommandPath("sequential_register")) +
+                                             " --database_path x --input_path y --output_path z "
+                                             "--SequentialRegistration.local_ba_window 0");
   EXPECT_NE(bad.exit_code, 0);
   EXPECT_NE(bad.output.find("SequentialRegistration"), std::string::npos) << bad.output;
 }

@@ -55,7 +55,8 @@ class Child {
       ::dup2(fd, 1);
       ::dup2(fd, 2);
       std::vector<char*> argv;
-      for (const std::string& argument : arguments) argv.push_back(const_cast<char*>(argument.c_str()));
+      for (const std::string& argument : arguments)
+        argv.push_back(const_cast<char*>(argument.c_str()));
       argv.push_back(nullptr);
       ::execv(argv[0], argv.data());
       ::_exit(127);
@@ -81,7 +82,9 @@ class Child {
     waited_ = true;
     return WIFEXITED(status_) ? WEXITSTATUS(status_) : 128 + WTERMSIG(status_);
   }
-  bool KilledBySigkill() const { return waited_ && WIFSIGNALED(status_) && WTERMSIG(status_) == SIGKILL; }
+  bool KilledBySigkill() const {
+    return waited_ && WIFSIGNALED(status_) && WTERMSIG(status_) == SIGKILL;
+  }
 
  private:
   pid_t pid_ = -1;
@@ -118,11 +121,10 @@ class ResumeTest : public testing::Test {
       *log_ += error.what();
       return;
     }
-    if (!Run(StrCat(Quote(CommandPath("anchor_register")), " --database_path ",
-                    Quote(Database()), " --reference_path ", Quote(sparse / "0"),
-                    " --anchor_list_path ", Quote(Dir() / "anchors.txt"),
-                    " --place_image_list_path ", Quote(Dir() / "place_images.txt"),
-                    " --output_path ", Quote(Augmented())))) {
+    if (!Run(StrCat(Quote(CommandPath("anchor_register")), " --database_path ", Quote(Database()),
+                    " --reference_path ", Quote(sparse / "0"), " --anchor_list_path ",
+                    Quote(Dir() / "anchors.txt"), " --place_image_list_path ",
+                    Quote(Dir() / "place_images.txt"), " --output_path ", Quote(Augmented())))) {
       return;
     }
     const auto start = std::chrono::steady_clock::now();
@@ -153,13 +155,20 @@ class ResumeTest : public testing::Test {
   static std::vector<std::string> Arguments(const fs::path& out, int num_threads,
                                             bool resume = false) {
     return {CommandPath("sequential_register").string(),
-            "--database_path", Database().string(),
-            "--input_path", Augmented().string(),
-            "--image_list_path", (Dir() / "frames.txt").string(),
-            "--output_path", out.string(),
-            "--resume", resume ? "1" : "0",
-            "--SequentialRegistration.checkpoint_interval", std::to_string(kCheckpointInterval),
-            "--SequentialRegistration.num_threads", std::to_string(num_threads)};
+            "--database_path",
+            Database().string(),
+            "--input_path",
+            Augmented().string(),
+            "--image_list_path",
+            (Dir() / "frames.txt").string(),
+            "--output_path",
+            out.string(),
+            "--resume",
+            resume ? "1" : "0",
+            "--SequentialRegistration.checkpoint_interval",
+            std::to_string(kCheckpointInterval),
+            "--SequentialRegistration.num_threads",
+            std::to_string(num_threads)};
   }
 
   static const fs::path& Dir() { return dir_->path(); }

@@ -24,13 +24,11 @@ std::vector<Eigen::Vector2d> Normalized(const PoseScene& scene) {
 
 TEST(AbsolutePoseEstimator, ResidualsAreSquaredNormalizedErrors) {
   const Rigid3d cam_from_world;  // Identity.
-  const std::vector<Eigen::Vector2d> points2D = {{0.1, 0.2}, {0.0, 0.0},
-                                                 {0.0, 0.0}};
+  const std::vector<Eigen::Vector2d> points2D = {{0.1, 0.2}, {0.0, 0.0}, {0.0, 0.0}};
   const std::vector<Eigen::Vector3d> points3D = {
       {0.2, 0.4, 2.0}, {0.3, 0.4, 1.0}, {0.0, 0.0, -1.0}};
   std::vector<double> residuals;
-  AbsolutePoseEstimator::Residuals(points2D, points3D, cam_from_world,
-                                   &residuals);
+  AbsolutePoseEstimator::Residuals(points2D, points3D, cam_from_world, &residuals);
   ASSERT_EQ(residuals.size(), 3u);
   EXPECT_NEAR(residuals[0], 0.0, 1e-15);
   EXPECT_NEAR(residuals[1], 0.25, 1e-15);
@@ -53,8 +51,7 @@ TEST(AbsolutePoseEstimator, MinimalSampleContainsTruth) {
 TEST(AbsolutePoseRefinementEstimator, DltRecoversPose) {
   const PoseScene scene = MakePoseScene(20, 0.0, 0.0, 2);
   std::vector<Rigid3d> models;
-  AbsolutePoseRefinementEstimator::Estimate(Normalized(scene), scene.points3D,
-                                            &models);
+  AbsolutePoseRefinementEstimator::Estimate(Normalized(scene), scene.points3D, &models);
   ASSERT_EQ(models.size(), 1u);
   EXPECT_LT(RotationErrorDeg(models[0], scene.cam_from_world), 1e-9);
   EXPECT_LT(CenterError(models[0], scene.cam_from_world), 1e-9);
@@ -65,30 +62,26 @@ TEST(AbsolutePoseRefinementEstimator, RefineConvergesFromPerturbedPose) {
   const PoseScene scene = MakePoseScene(50, 0.0, 0.0, 3);
   Rigid3d pose = scene.cam_from_world;
   pose.rotation =
-      Eigen::AngleAxisd(3.0 * M_PI / 180.0, Eigen::Vector3d(1, 2, 3).normalized()) *
-      pose.rotation;
+      Eigen::AngleAxisd(3.0 * M_PI / 180.0, Eigen::Vector3d(1, 2, 3).normalized()) * pose.rotation;
   pose.translation += Eigen::Vector3d(0.2, -0.1, 0.2);
-  ASSERT_TRUE(AbsolutePoseRefinementEstimator::Refine(Normalized(scene),
-                                                      scene.points3D, &pose));
+  ASSERT_TRUE(AbsolutePoseRefinementEstimator::Refine(Normalized(scene), scene.points3D, &pose));
   EXPECT_LT(RotationErrorDeg(pose, scene.cam_from_world), 1e-9);
   EXPECT_LT(CenterError(pose, scene.cam_from_world), 1e-9);
   Rigid3d unchanged;
-  EXPECT_FALSE(AbsolutePoseRefinementEstimator::Refine(
-      {Eigen::Vector2d(0, 0)}, {Eigen::Vector3d(0, 0, 1)}, &unchanged));
+  EXPECT_FALSE(AbsolutePoseRefinementEstimator::Refine({Eigen::Vector2d(0, 0)},
+                                                       {Eigen::Vector3d(0, 0, 1)}, &unchanged));
 }
 
 // The brief's bar: 50% outliers, noise-free -> exactly the true inlier set.
 TEST(EstimateAbsolutePose, HalfOutliersGiveExactInlierSet) {
   for (const uint64_t seed : {10, 11, 12, 13, 14}) {
     const PoseScene scene = MakePoseScene(1000, 0.5, 0.0, seed);
-    const auto result = EstimateAbsolutePose(AbsolutePoseEstimationOptions(),
-                                             scene.camera, scene.points2D,
-                                             scene.points3D);
+    const auto result = EstimateAbsolutePose(AbsolutePoseEstimationOptions(), scene.camera,
+                                             scene.points2D, scene.points3D);
     ASSERT_TRUE(result.has_value()) << "seed " << seed;
     EXPECT_EQ(result->num_inliers, 500u);
     EXPECT_EQ(result->inlier_mask, scene.is_inlier) << "seed " << seed;
-    EXPECT_LT(RotationErrorDeg(result->cam_from_world, scene.cam_from_world),
-              1e-8);
+    EXPECT_LT(RotationErrorDeg(result->cam_from_world, scene.cam_from_world), 1e-8);
     EXPECT_LT(CenterError(result->cam_from_world, scene.cam_from_world), 1e-8);
   }
 }
@@ -100,13 +93,10 @@ TEST(EstimateAbsolutePose, OnePixelNoiseGivesAccuratePose) {
     const PoseScene scene = MakePoseScene(1000, 0.5, 1.0, seed);
     AbsolutePoseEstimationOptions options;
     options.ransac_options.max_error = 4.0;  // 4 sigma.
-    const auto result = EstimateAbsolutePose(options, scene.camera,
-                                             scene.points2D, scene.points3D);
+    const auto result = EstimateAbsolutePose(options, scene.camera, scene.points2D, scene.points3D);
     ASSERT_TRUE(result.has_value()) << "seed " << seed;
-    EXPECT_LT(RotationErrorDeg(result->cam_from_world, scene.cam_from_world),
-              0.1);
-    EXPECT_LT(CenterError(result->cam_from_world, scene.cam_from_world),
-              1e-3 * scene.scene_size);
+    EXPECT_LT(RotationErrorDeg(result->cam_from_world, scene.cam_from_world), 0.1);
+    EXPECT_LT(CenterError(result->cam_from_world, scene.cam_from_world), 1e-3 * scene.scene_size);
     // All true inliers lie within 4 sigma but for ~0.03%; no outlier is
     // within 4 px of the (nearly exact) pose's projection.
     size_t num_true_inliers_found = 0, num_outliers_accepted = 0;
@@ -122,10 +112,8 @@ TEST(EstimateAbsolutePose, OnePixelNoiseGivesAccuratePose) {
 TEST(EstimateAbsolutePose, FixedSeedIsRepeatable) {
   const PoseScene scene = MakePoseScene(300, 0.6, 1.0, 30);
   const AbsolutePoseEstimationOptions options;
-  const auto a = EstimateAbsolutePose(options, scene.camera, scene.points2D,
-                                      scene.points3D);
-  const auto b = EstimateAbsolutePose(options, scene.camera, scene.points2D,
-                                      scene.points3D);
+  const auto a = EstimateAbsolutePose(options, scene.camera, scene.points2D, scene.points3D);
+  const auto b = EstimateAbsolutePose(options, scene.camera, scene.points2D, scene.points3D);
   ASSERT_TRUE(a.has_value() && b.has_value());
   EXPECT_EQ(a->num_trials, b->num_trials);
   EXPECT_EQ(a->inlier_mask, b->inlier_mask);
@@ -134,15 +122,13 @@ TEST(EstimateAbsolutePose, FixedSeedIsRepeatable) {
 
 TEST(EstimateAbsolutePose, PureOutliersGiveNoPose) {
   PoseScene scene = MakePoseScene(200, 1.0, 0.0, 40);
-  EXPECT_FALSE(EstimateAbsolutePose(AbsolutePoseEstimationOptions(),
-                                    scene.camera, scene.points2D,
+  EXPECT_FALSE(EstimateAbsolutePose(AbsolutePoseEstimationOptions(), scene.camera, scene.points2D,
                                     scene.points3D)
                    .has_value());
   // Too few correspondences for RANSAC at all.
   scene.points2D.resize(2);
   scene.points3D.resize(2);
-  EXPECT_FALSE(EstimateAbsolutePose(AbsolutePoseEstimationOptions(),
-                                    scene.camera, scene.points2D,
+  EXPECT_FALSE(EstimateAbsolutePose(AbsolutePoseEstimationOptions(), scene.camera, scene.points2D,
                                     scene.points3D)
                    .has_value());
 }
@@ -152,22 +138,17 @@ TEST(EstimateAbsolutePose, BrokenPreconditionsThrow) {
   std::vector<Eigen::Vector3d> fewer = scene.points3D;
   fewer.pop_back();
   const AbsolutePoseEstimationOptions options;
-  EXPECT_THROW(
-      EstimateAbsolutePose(options, scene.camera, scene.points2D, fewer), Error);
+  EXPECT_THROW(EstimateAbsolutePose(options, scene.camera, scene.points2D, fewer), Error);
   AbsolutePoseEstimationOptions bad = options;
   bad.ransac_options.max_error = -1.0;
   EXPECT_FALSE(bad.Check());
-  EXPECT_THROW(EstimateAbsolutePose(bad, scene.camera, scene.points2D,
-                                    scene.points3D),
-               Error);
+  EXPECT_THROW(EstimateAbsolutePose(bad, scene.camera, scene.points2D, scene.points3D), Error);
   bad = options;
   bad.min_num_inliers = 2;
   EXPECT_FALSE(bad.Check());
   Camera broken = scene.camera;
   broken.params.pop_back();
-  EXPECT_THROW(
-      EstimateAbsolutePose(options, broken, scene.points2D, scene.points3D),
-      Error);
+  EXPECT_THROW(EstimateAbsolutePose(options, broken, scene.points2D, scene.points3D), Error);
 }
 
 }  // namespace

@@ -40,8 +40,7 @@ std::vector<image_t> ObservingImages(point3D_t point3D_id) {
   for (image_t image_id = 1; image_id <= num_images; ++image_id) {
     const bool reference = IsReferenceImage(image_id);
     if (point3D_id <= kNumReferencePoints ||
-        (point3D_id <= kNumReferencePoints + kNumNewPoints &&
-         (!reference || image_id <= 2)) ||
+        (point3D_id <= kNumReferencePoints + kNumNewPoints && (!reference || image_id <= 2)) ||
         (point3D_id > kNumReferencePoints + kNumNewPoints && reference)) {
       images.push_back(image_id);
     }
@@ -125,15 +124,13 @@ Reconstruction MakeTruth(std::mt19937* rng) {
 
 // Perturbs the query poses (1 degree, 0.1 units per axis) and, if asked, the
 // new points (0.05 units per axis); everything else stays bit-identical.
-Reconstruction Perturb(const Reconstruction& truth, std::mt19937* rng,
-                       bool perturb_points = true) {
+Reconstruction Perturb(const Reconstruction& truth, std::mt19937* rng, bool perturb_points = true) {
   Reconstruction perturbed = truth;
   std::normal_distribution<double> unit(0.0, 1.0);
   for (const image_t image_id : perturbed.ImageIds()) {
     if (IsReferenceImage(image_id)) continue;
     Rigid3d& pose = perturbed.GetImage(image_id).cam_from_world;
-    const Eigen::Vector3d axis =
-        Eigen::Vector3d(unit(*rng), unit(*rng), unit(*rng)).normalized();
+    const Eigen::Vector3d axis = Eigen::Vector3d(unit(*rng), unit(*rng), unit(*rng)).normalized();
     pose.rotation = Eigen::AngleAxisd(kPi / 180.0, axis) * pose.rotation;
     pose.translation += 0.1 * Eigen::Vector3d(unit(*rng), unit(*rng), unit(*rng));
   }
@@ -178,10 +175,9 @@ double MaxQueryCenterError(const Reconstruction& estimate, const Reconstruction&
   double max_error = 0.0;
   for (image_t image_id = kNumReferenceImages + 1;
        image_id <= kNumReferenceImages + kNumQueryImages; ++image_id) {
-    max_error = std::max(
-        max_error, (ProjectionCenter(estimate.GetImage(image_id).cam_from_world) -
-                    ProjectionCenter(truth.GetImage(image_id).cam_from_world))
-                       .norm());
+    max_error = std::max(max_error, (ProjectionCenter(estimate.GetImage(image_id).cam_from_world) -
+                                     ProjectionCenter(truth.GetImage(image_id).cam_from_world))
+                                        .norm());
   }
   return max_error;
 }
@@ -244,20 +240,22 @@ TEST(BundleAdjustmentTest, FrozenReferenceStaysBitIdentical) {
       EXPECT_FALSE(problem.HasParameterBlock(rotation)) << image_id;
     } else {
       ASSERT_TRUE(problem.HasParameterBlock(rotation));
-      EXPECT_NE(dynamic_cast<const ceres::EigenQuaternionManifold*>(
-                    problem.GetManifold(rotation)), nullptr);
+      EXPECT_NE(dynamic_cast<const ceres::EigenQuaternionManifold*>(problem.GetManifold(rotation)),
+                nullptr);
       EXPECT_EQ(problem.ParameterBlockTangentSize(rotation), 3);
     }
   }
   for (const point3D_t point3D_id : reconstruction.Point3DIds()) {
     if (!IsReferencePoint(point3D_id)) continue;
     EXPECT_TRUE(BitIdentical(reconstruction.GetPoint3D(point3D_id).xyz.data(),
-                             before.GetPoint3D(point3D_id).xyz.data(), 3)) << point3D_id;
+                             before.GetPoint3D(point3D_id).xyz.data(), 3))
+        << point3D_id;
   }
   for (const camera_t camera_id : {1u, 2u}) {
     const std::vector<double>& params = reconstruction.GetCamera(camera_id).params;
-    EXPECT_TRUE(BitIdentical(params.data(), before.GetCamera(camera_id).params.data(),
-                             params.size())) << camera_id;
+    EXPECT_TRUE(
+        BitIdentical(params.data(), before.GetCamera(camera_id).params.data(), params.size()))
+        << camera_id;
   }
 
   // The free part fits to the noise level. sqrt(E||r||^2) of a 2D residual
@@ -272,8 +270,7 @@ TEST(BundleAdjustmentTest, FrozenReferenceStaysBitIdentical) {
   EXPECT_LE(summary.final_rms_error_px, FreePartRms(truth) + 1e-9);
   EXPECT_LT(summary.final_cost, summary.initial_cost);
 
-  std::cout << "max query center error " << MaxQueryCenterError(reconstruction, truth)
-            << "\n";
+  std::cout << "max query center error " << MaxQueryCenterError(reconstruction, truth) << "\n";
   // The reference fixes the gauge, so query poses return to the truth. The
   // scene is shallow (depth 8 +- 2), so a center is least certain along the
   // optical axis: measured 0.007 units; tolerance 0.02 (0.25% of depth).
@@ -283,10 +280,8 @@ TEST(BundleAdjustmentTest, FrozenReferenceStaysBitIdentical) {
        image_id <= kNumReferenceImages + kNumQueryImages; ++image_id) {
     const Rigid3d& estimate = reconstruction.GetImage(image_id).cam_from_world;
     const Rigid3d& expected = truth.GetImage(image_id).cam_from_world;
-    EXPECT_LT((ProjectionCenter(estimate) - ProjectionCenter(expected)).norm(), 0.02)
-        << image_id;
-    EXPECT_LT(estimate.rotation.angularDistance(expected.rotation), 0.1 * kPi / 180.0)
-        << image_id;
+    EXPECT_LT((ProjectionCenter(estimate) - ProjectionCenter(expected)).norm(), 0.02) << image_id;
+    EXPECT_LT(estimate.rotation.angularDistance(expected.rotation), 0.1 * kPi / 180.0) << image_id;
     EXPECT_NEAR(estimate.rotation.norm(), 1.0, 1e-12);
   }
 }
@@ -360,7 +355,8 @@ TEST(BundleAdjustmentTest, PointsSeenOutsideTheConfigBecomeConstant) {
   EXPECT_EQ(adjuster.problem()->NumResidualBlocks(), 5 * 200);
   for (const point3D_t point3D_id : reconstruction.Point3DIds()) {
     EXPECT_TRUE(BitIdentical(reconstruction.GetPoint3D(point3D_id).xyz.data(),
-                             before.GetPoint3D(point3D_id).xyz.data(), 3)) << point3D_id;
+                             before.GetPoint3D(point3D_id).xyz.data(), 3))
+        << point3D_id;
   }
   for (image_t image_id = 1; image_id <= kNumReferenceImages; ++image_id) {
     EXPECT_TRUE(PoseBitIdentical(reconstruction.GetImage(image_id).cam_from_world,
@@ -416,8 +412,10 @@ TEST(BundleAdjustmentTest, ExplicitVariablePointsUseOutsideObservations) {
     EXPECT_LT((ProjectionCenter(a) - ProjectionCenter(b)).norm(), 1e-7) << image_id;
   }
   for (const point3D_t point3D_id : start.Point3DIds()) {
-    EXPECT_LT((explicit_points.GetPoint3D(point3D_id).xyz -
-               frozen.GetPoint3D(point3D_id).xyz).norm(), 1e-7) << point3D_id;
+    EXPECT_LT(
+        (explicit_points.GetPoint3D(point3D_id).xyz - frozen.GetPoint3D(point3D_id).xyz).norm(),
+        1e-7)
+        << point3D_id;
   }
 }
 
@@ -493,8 +491,8 @@ TEST(BundleAdjustmentTest, RobustLossResistsOutliers) {
   const Reconstruction start = Perturb(truth, &rng);
 
   Reconstruction squared = start;
-  ASSERT_TRUE(BundleAdjust(BundleAdjustmentOptions(), FrozenReferenceConfig(squared),
-                           &squared).IsUsable());
+  ASSERT_TRUE(
+      BundleAdjust(BundleAdjustmentOptions(), FrozenReferenceConfig(squared), &squared).IsUsable());
   Reconstruction robust = start;
   BundleAdjustmentOptions options;
   options.loss_function_type = BundleAdjustmentOptions::LossFunctionType::kCauchy;
@@ -517,16 +515,18 @@ TEST(BundleAdjustmentTest, LinearSolversAgree) {
     Reconstruction reconstruction = start;
     BundleAdjustmentOptions options;
     options.linear_solver_type = solver;
-    ASSERT_TRUE(BundleAdjust(options, FrozenReferenceConfig(reconstruction),
-                             &reconstruction).IsUsable());
+    ASSERT_TRUE(
+        BundleAdjust(options, FrozenReferenceConfig(reconstruction), &reconstruction).IsUsable());
     results.push_back(reconstruction);
   }
   // Same optimum to 1e-6 units (the iterative solver's inexact steps).
   for (size_t i = 1; i < results.size(); ++i) {
     for (const image_t image_id : start.ImageIds()) {
       EXPECT_LT((ProjectionCenter(results[i].GetImage(image_id).cam_from_world) -
-                 ProjectionCenter(results[0].GetImage(image_id).cam_from_world)).norm(),
-                1e-6) << i << " " << image_id;
+                 ProjectionCenter(results[0].GetImage(image_id).cam_from_world))
+                    .norm(),
+                1e-6)
+          << i << " " << image_id;
     }
   }
 }
@@ -560,8 +560,8 @@ TEST(BundleAdjustmentTest, Preconditions) {
   std::mt19937 rng(38);
   Reconstruction reconstruction = MakeTruth(&rng);
   reconstruction.GetCamera(2).params.pop_back();
-  EXPECT_THROW(BundleAdjust(BundleAdjustmentOptions(),
-                            FrozenReferenceConfig(reconstruction), &reconstruction),
+  EXPECT_THROW(BundleAdjust(BundleAdjustmentOptions(), FrozenReferenceConfig(reconstruction),
+                            &reconstruction),
                Error);
   // An unknown image id.
   BundleAdjustmentConfig missing;

@@ -72,8 +72,8 @@ TEST(CostFunctionTest, JacobiansMatchFiniteDifferences) {
   }
 
   std::unique_ptr<ceres::CostFunction> constant_pose_cost(
-      CreateReprojectionErrorConstantPoseCostFunction(CameraModelId::kOpenCV,
-                                                      cam_from_world, observed));
+      CreateReprojectionErrorConstantPoseCostFunction(CameraModelId::kOpenCV, cam_from_world,
+                                                      observed));
   double constant_residuals[2];
   double* constant_blocks[] = {blocks[2].data(), blocks[3].data()};
   ASSERT_TRUE(constant_pose_cost->Evaluate(constant_blocks, constant_residuals, nullptr));

@@ -3,8 +3,8 @@
 #include <cmath>
 #include <random>
 
-#include <Eigen/Dense>
 #include <gtest/gtest.h>
+#include <Eigen/Dense>
 
 namespace anchorloc {
 namespace {
@@ -27,11 +27,10 @@ double DepthJacobianCondition(const P3PProblem& problem) {
   const auto& y = problem.bearings;
   const double b01 = y[0].dot(y[1]), b02 = y[0].dot(y[2]), b12 = y[1].dot(y[2]);
   Eigen::Matrix3d J;
-  J << lambda[0] - b01 * lambda[1], lambda[1] - b01 * lambda[0], 0.0,
-      lambda[0] - b02 * lambda[2], 0.0, lambda[2] - b02 * lambda[0], 0.0,
-      lambda[1] - b12 * lambda[2], lambda[2] - b12 * lambda[1];
-  const Eigen::Vector3d singular_values =
-      Eigen::JacobiSVD<Eigen::Matrix3d>(J).singularValues();
+  J << lambda[0] - b01 * lambda[1], lambda[1] - b01 * lambda[0], 0.0, lambda[0] - b02 * lambda[2],
+      0.0, lambda[2] - b02 * lambda[0], 0.0, lambda[1] - b12 * lambda[2],
+      lambda[2] - b12 * lambda[1];
+  const Eigen::Vector3d singular_values = Eigen::JacobiSVD<Eigen::Matrix3d>(J).singularValues();
   return singular_values[0] / singular_values[2];
 }
 
@@ -45,9 +44,7 @@ P3PProblem RandomWellPosedProblem(std::mt19937_64* rng) {
   while (true) {
     P3PProblem problem;
     problem.cam_from_world = Rigid3d(
-        Eigen::Quaterniond(normal(*rng), normal(*rng), normal(*rng),
-                           normal(*rng))
-            .normalized(),
+        Eigen::Quaterniond(normal(*rng), normal(*rng), normal(*rng), normal(*rng)).normalized(),
         3.0 * Eigen::Vector3d(normal(*rng), normal(*rng), normal(*rng)));
     const Rigid3d world_from_cam = problem.cam_from_world.Inverse();
     std::array<Eigen::Vector3d, 3> points_in_cam;
@@ -68,9 +65,7 @@ P3PProblem RandomWellPosedProblem(std::mt19937_64* rng) {
 }
 
 double RotationError(const Rigid3d& a, const Rigid3d& b) {
-  return (a.rotation.toRotationMatrix() - b.rotation.toRotationMatrix())
-      .cwiseAbs()
-      .maxCoeff();
+  return (a.rotation.toRotationMatrix() - b.rotation.toRotationMatrix()).cwiseAbs().maxCoeff();
 }
 
 // Largest angle (radians) between a bearing and its point seen by the pose,
@@ -81,9 +76,8 @@ double MaxBearingError(const P3PProblem& problem, const Rigid3d& cam_from_world)
     const Eigen::Vector3d in_cam = cam_from_world * problem.points3D[i];
     const double cosine = in_cam.normalized().dot(problem.bearings[i]);
     if (cosine <= 0.0) return std::numeric_limits<double>::infinity();
-    max_error = std::max(
-        max_error, std::atan2(in_cam.normalized().cross(problem.bearings[i]).norm(),
-                              cosine));
+    max_error = std::max(max_error,
+                         std::atan2(in_cam.normalized().cross(problem.bearings[i]).norm(), cosine));
   }
   return max_error;
 }
@@ -115,11 +109,9 @@ TEST(P3P, SolutionSetContainsTruth) {
     ASSERT_LE(num_solutions, 4) << "trial " << trial;
     double best = std::numeric_limits<double>::infinity();
     for (const Rigid3d& solution : solutions) {
-      const double error =
-          std::max(RotationError(solution, problem.cam_from_world),
-                   (solution.translation - problem.cam_from_world.translation)
-                           .norm() /
-                       problem.scene_size);
+      const double error = std::max(
+          RotationError(solution, problem.cam_from_world),
+          (solution.translation - problem.cam_from_world.translation).norm() / problem.scene_size);
       best = std::min(best, error);
     }
     EXPECT_LT(best, kTolerance) << "trial " << trial;
@@ -165,8 +157,7 @@ TEST(P3P, AcceptsUnnormalizedBearings) {
 TEST(P3P, DegenerateInputGivesNoSolution) {
   std::vector<Rigid3d> solutions(2);
   const std::array<Eigen::Vector3d, 3> collinear = {
-      Eigen::Vector3d(0, 0, 5), Eigen::Vector3d(1, 0, 5),
-      Eigen::Vector3d(2, 0, 5)};
+      Eigen::Vector3d(0, 0, 5), Eigen::Vector3d(1, 0, 5), Eigen::Vector3d(2, 0, 5)};
   std::array<Eigen::Vector3d, 3> bearings;
   for (int i = 0; i < 3; ++i) bearings[i] = collinear[i].normalized();
   EXPECT_EQ(P3P(bearings, collinear, &solutions), 0);
@@ -181,29 +172,25 @@ TEST(P3P, DegenerateInputGivesNoSolution) {
 TEST(P3P, CorruptedInputGivesLargeResidual) {
   std::mt19937_64 rng(11);
   std::vector<Rigid3d> solutions;
-  int num_answered = 0;   // trials with at least one pose
+  int num_answered = 0;    // trials with at least one pose
   int num_near_truth = 0;  // of those, with a pose within 10 degrees of the truth
   for (int trial = 0; trial < 100; ++trial) {
     P3PProblem problem = RandomWellPosedProblem(&rng);
     const Eigen::Vector3d fourth_in_cam(0.5, -0.3, 4.0);
-    const Eigen::Vector3d fourth_world =
-        problem.cam_from_world.Inverse() * fourth_in_cam;
-    const Eigen::Vector3d axis =
-        problem.bearings[0].cross(Eigen::Vector3d::UnitX()).normalized();
-    problem.bearings[0] =
-        Eigen::AngleAxisd(3.0 * M_PI / 180.0, axis) * problem.bearings[0];
+    const Eigen::Vector3d fourth_world = problem.cam_from_world.Inverse() * fourth_in_cam;
+    const Eigen::Vector3d axis = problem.bearings[0].cross(Eigen::Vector3d::UnitX()).normalized();
+    problem.bearings[0] = Eigen::AngleAxisd(3.0 * M_PI / 180.0, axis) * problem.bearings[0];
     const int num_solutions = P3P(problem.bearings, problem.points3D, &solutions);
     ASSERT_EQ(num_solutions, static_cast<int>(solutions.size())) << "trial " << trial;
     EXPECT_LE(num_solutions, 4) << "trial " << trial;
     double nearest_deg = 180.0;
     for (const Rigid3d& solution : solutions) {
       const Eigen::Vector3d seen = (solution * fourth_world).normalized();
-      EXPECT_GT(std::acos(std::min(1.0, seen.dot(fourth_in_cam.normalized()))),
-                1e-4)
+      EXPECT_GT(std::acos(std::min(1.0, seen.dot(fourth_in_cam.normalized()))), 1e-4)
           << "trial " << trial;
-      nearest_deg = std::min(
-          nearest_deg, solution.rotation.angularDistance(problem.cam_from_world.rotation) *
-                           180.0 / M_PI);
+      nearest_deg =
+          std::min(nearest_deg, solution.rotation.angularDistance(problem.cam_from_world.rotation) *
+                                    180.0 / M_PI);
     }
     num_answered += num_solutions > 0 ? 1 : 0;
     num_near_truth += nearest_deg < 10.0 ? 1 : 0;

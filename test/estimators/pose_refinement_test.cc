@@ -17,8 +17,7 @@ using test::RotationErrorDeg;
 Rigid3d Perturbed(const Rigid3d& pose) {
   Rigid3d perturbed = pose;
   perturbed.rotation =
-      Eigen::AngleAxisd(M_PI / 180.0, Eigen::Vector3d(3, -1, 2).normalized()) *
-      pose.rotation;
+      Eigen::AngleAxisd(M_PI / 180.0, Eigen::Vector3d(3, -1, 2).normalized()) * pose.rotation;
   perturbed.translation += Eigen::Vector3d(0.1, -0.1, 0.1);
   return perturbed;
 }
@@ -27,9 +26,8 @@ Rigid3d Perturbed(const Rigid3d& pose) {
 // meters, distortion included (the residual runs through the model itself).
 TEST(RefineAbsolutePose, ConvergesToTruthForEachCameraModel) {
   for (const CameraModelId model_id :
-       {CameraModelId::kSimplePinhole, CameraModelId::kPinhole,
-        CameraModelId::kSimpleRadial, CameraModelId::kRadial,
-        CameraModelId::kOpenCV, CameraModelId::kOpenCVFisheye,
+       {CameraModelId::kSimplePinhole, CameraModelId::kPinhole, CameraModelId::kSimpleRadial,
+        CameraModelId::kRadial, CameraModelId::kOpenCV, CameraModelId::kOpenCVFisheye,
         CameraModelId::kFullOpenCV, CameraModelId::kSimpleRadialFisheye,
         CameraModelId::kRadialFisheye}) {
     Camera camera = Camera::Create(1, model_id, 900.0, 1920, 1080);
@@ -38,14 +36,11 @@ TEST(RefineAbsolutePose, ConvergesToTruthForEachCameraModel) {
     }
     const PoseScene scene = MakePoseScene(100, 0.0, 0.0, 1, camera);
     Rigid3d pose = Perturbed(scene.cam_from_world);
-    ASSERT_TRUE(RefineAbsolutePose(AbsolutePoseRefinementOptions(),
-                                   scene.is_inlier, scene.points2D,
+    ASSERT_TRUE(RefineAbsolutePose(AbsolutePoseRefinementOptions(), scene.is_inlier, scene.points2D,
                                    scene.points3D, scene.camera, &pose))
         << CameraModelName(model_id);
-    EXPECT_LT(RotationErrorDeg(pose, scene.cam_from_world), 1e-7)
-        << CameraModelName(model_id);
-    EXPECT_LT(CenterError(pose, scene.cam_from_world), 1e-7)
-        << CameraModelName(model_id);
+    EXPECT_LT(RotationErrorDeg(pose, scene.cam_from_world), 1e-7) << CameraModelName(model_id);
+    EXPECT_LT(CenterError(pose, scene.cam_from_world), 1e-7) << CameraModelName(model_id);
     EXPECT_NEAR(pose.rotation.norm(), 1.0, 1e-12);
   }
 }
@@ -56,8 +51,7 @@ TEST(RefineAbsolutePose, OnePixelNoise) {
   for (const uint64_t seed : {2, 3, 4}) {
     const PoseScene scene = MakePoseScene(500, 0.0, 1.0, seed);
     Rigid3d pose = Perturbed(scene.cam_from_world);
-    ASSERT_TRUE(RefineAbsolutePose(AbsolutePoseRefinementOptions(),
-                                   scene.is_inlier, scene.points2D,
+    ASSERT_TRUE(RefineAbsolutePose(AbsolutePoseRefinementOptions(), scene.is_inlier, scene.points2D,
                                    scene.points3D, scene.camera, &pose));
     EXPECT_LT(RotationErrorDeg(pose, scene.cam_from_world), 0.02);
     EXPECT_LT(CenterError(pose, scene.cam_from_world), 2e-4 * scene.scene_size);
@@ -71,22 +65,20 @@ TEST(RefineAbsolutePose, RobustLossRejectsOutliersLeftInTheMask) {
   const std::vector<char> all(500, 1);
   AbsolutePoseRefinementOptions options;
   Rigid3d robust = Perturbed(scene.cam_from_world);
-  ASSERT_TRUE(RefineAbsolutePose(options, all, scene.points2D, scene.points3D,
-                                 scene.camera, &robust));
-  options.loss_function_type =
-      AbsolutePoseRefinementOptions::LossFunctionType::kTrivial;
+  ASSERT_TRUE(
+      RefineAbsolutePose(options, all, scene.points2D, scene.points3D, scene.camera, &robust));
+  options.loss_function_type = AbsolutePoseRefinementOptions::LossFunctionType::kTrivial;
   Rigid3d plain = Perturbed(scene.cam_from_world);
-  ASSERT_TRUE(RefineAbsolutePose(options, all, scene.points2D, scene.points3D,
-                                 scene.camera, &plain));
+  ASSERT_TRUE(
+      RefineAbsolutePose(options, all, scene.points2D, scene.points3D, scene.camera, &plain));
   EXPECT_LT(RotationErrorDeg(robust, scene.cam_from_world), 0.05);
   EXPECT_GT(RotationErrorDeg(plain, scene.cam_from_world),
             5.0 * RotationErrorDeg(robust, scene.cam_from_world));
   // Huber is robust too, if less so than Cauchy.
-  options.loss_function_type =
-      AbsolutePoseRefinementOptions::LossFunctionType::kHuber;
+  options.loss_function_type = AbsolutePoseRefinementOptions::LossFunctionType::kHuber;
   Rigid3d huber = Perturbed(scene.cam_from_world);
-  ASSERT_TRUE(RefineAbsolutePose(options, all, scene.points2D, scene.points3D,
-                                 scene.camera, &huber));
+  ASSERT_TRUE(
+      RefineAbsolutePose(options, all, scene.points2D, scene.points3D, scene.camera, &huber));
   EXPECT_LT(RotationErrorDeg(huber, scene.cam_from_world),
             RotationErrorDeg(plain, scene.cam_from_world));
 }
@@ -97,9 +89,8 @@ TEST(RefineAbsolutePose, TooFewInliersLeavePoseUnchanged) {
   mask[0] = mask[1] = 1;
   const Rigid3d start = Perturbed(scene.cam_from_world);
   Rigid3d pose = start;
-  EXPECT_FALSE(RefineAbsolutePose(AbsolutePoseRefinementOptions(), mask,
-                                  scene.points2D, scene.points3D, scene.camera,
-                                  &pose));
+  EXPECT_FALSE(RefineAbsolutePose(AbsolutePoseRefinementOptions(), mask, scene.points2D,
+                                  scene.points3D, scene.camera, &pose));
   EXPECT_EQ(pose.translation, start.translation);
   EXPECT_EQ(pose.rotation.coeffs(), start.rotation.coeffs());
 }
@@ -108,24 +99,23 @@ TEST(RefineAbsolutePose, BrokenPreconditionsThrow) {
   const PoseScene scene = MakePoseScene(10, 0.0, 0.0, 7);
   Rigid3d pose = scene.cam_from_world;
   const AbsolutePoseRefinementOptions options;
-  EXPECT_THROW(RefineAbsolutePose(options, std::vector<char>(9, 1),
-                                  scene.points2D, scene.points3D, scene.camera,
-                                  &pose),
+  EXPECT_THROW(RefineAbsolutePose(options, std::vector<char>(9, 1), scene.points2D, scene.points3D,
+                                  scene.camera, &pose),
                Error);
   AbsolutePoseRefinementOptions bad = options;
   bad.loss_function_scale = 0.0;
   EXPECT_FALSE(bad.Check());
-  EXPECT_THROW(RefineAbsolutePose(bad, scene.is_inlier, scene.points2D,
-                                  scene.points3D, scene.camera, &pose),
-               Error);
+  EXPECT_THROW(
+      RefineAbsolutePose(bad, scene.is_inlier, scene.points2D, scene.points3D, scene.camera, &pose),
+      Error);
   bad = options;
   bad.max_num_iterations = 0;
   EXPECT_FALSE(bad.Check());
   Camera broken = scene.camera;
   broken.params.push_back(0.0);
-  EXPECT_THROW(RefineAbsolutePose(options, scene.is_inlier, scene.points2D,
-                                  scene.points3D, broken, &pose),
-               Error);
+  EXPECT_THROW(
+      RefineAbsolutePose(options, scene.is_inlier, scene.points2D, scene.points3D, broken, &pose),
+      Error);
 }
 
 }  // namespace

@@ -25,8 +25,7 @@ struct PoseScene {
 
 // The default test camera: 1920x1080 SIMPLE_RADIAL, f = 1000 px, k = -0.05.
 inline Camera DefaultPoseSceneCamera() {
-  Camera camera =
-      Camera::Create(1, CameraModelId::kSimpleRadial, 1000.0, 1920, 1080);
+  Camera camera = Camera::Create(1, CameraModelId::kSimpleRadial, 1000.0, 1920, 1080);
   camera.params[3] = -0.05;
   return camera;
 }
@@ -36,35 +35,30 @@ inline Camera DefaultPoseSceneCamera() {
 // round(outlier_ratio * num_points) observations are replaced by random
 // pixels at least 50 px from the true projection; inliers get Gaussian pixel
 // noise of sigma noise_px.
-inline PoseScene MakePoseScene(size_t num_points, double outlier_ratio,
-                               double noise_px, uint64_t seed,
-                               const Camera& camera = DefaultPoseSceneCamera()) {
+inline PoseScene MakePoseScene(size_t num_points, double outlier_ratio, double noise_px,
+                               uint64_t seed, const Camera& camera = DefaultPoseSceneCamera()) {
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> normal(0.0, 1.0);
   std::uniform_real_distribution<double> uniform(0.0, 1.0);
   PoseScene scene;
   scene.camera = camera;
-  scene.cam_from_world = Rigid3d(
-      Eigen::Quaterniond(normal(rng), normal(rng), normal(rng), normal(rng))
-          .normalized(),
-      Eigen::Vector3d(normal(rng), normal(rng), normal(rng)));
+  scene.cam_from_world =
+      Rigid3d(Eigen::Quaterniond(normal(rng), normal(rng), normal(rng), normal(rng)).normalized(),
+              Eigen::Vector3d(normal(rng), normal(rng), normal(rng)));
   const Rigid3d world_from_cam = scene.cam_from_world.Inverse();
-  const size_t num_outliers =
-      static_cast<size_t>(std::lround(outlier_ratio * num_points));
+  const size_t num_outliers = static_cast<size_t>(std::lround(outlier_ratio * num_points));
   Eigen::AlignedBox3d box;
   for (size_t i = 0; i < num_points; ++i) {
     const Eigen::Vector2d pixel(1920.0 * uniform(rng), 1080.0 * uniform(rng));
     const double depth = 2.0 + 10.0 * uniform(rng);
-    const Eigen::Vector3d in_cam =
-        depth * scene.camera.CamFromImg(pixel).homogeneous();
+    const Eigen::Vector3d in_cam = depth * scene.camera.CamFromImg(pixel).homogeneous();
     scene.points3D.push_back(world_from_cam * in_cam);
     box.extend(scene.points3D.back());
     const bool inlier = i + num_outliers < num_points;
     scene.is_inlier.push_back(inlier);
     if (inlier) {
       const Eigen::Vector2d projected = scene.camera.ImgFromCam(in_cam);
-      scene.points2D.push_back(projected +
-                               noise_px * Eigen::Vector2d(normal(rng), normal(rng)));
+      scene.points2D.push_back(projected + noise_px * Eigen::Vector2d(normal(rng), normal(rng)));
     } else {
       Eigen::Vector2d outlier;
       do {

@@ -6,9 +6,9 @@
 #include <random>
 #include <set>
 
+#include <gtest/gtest.h>
 #include <Eigen/Core>
 #include <Eigen/Dense>
-#include <gtest/gtest.h>
 
 namespace anchorloc {
 namespace {
@@ -26,8 +26,8 @@ struct LineEstimator {
     const double slope = (Y[1] - Y[0]) / (X[1] - X[0]);
     models->emplace_back(slope, Y[0] - slope * X[0]);
   }
-  static void Residuals(const std::vector<X_t>& X, const std::vector<Y_t>& Y,
-                        const M_t& model, std::vector<double>* residuals) {
+  static void Residuals(const std::vector<X_t>& X, const std::vector<Y_t>& Y, const M_t& model,
+                        std::vector<double>* residuals) {
     residuals->resize(X.size());
     for (size_t i = 0; i < X.size(); ++i) {
       const double r = Y[i] - (model[0] * X[i] + model[1]);
@@ -59,8 +59,7 @@ struct RefiningLineEstimator : LeastSquaresLineEstimator {
     ++num_estimate_calls;
     LeastSquaresLineEstimator::Estimate(X, Y, models);
   }
-  static bool Refine(const std::vector<X_t>& X, const std::vector<Y_t>& Y,
-                     M_t* model) {
+  static bool Refine(const std::vector<X_t>& X, const std::vector<Y_t>& Y, M_t* model) {
     ++num_refine_calls;
     std::vector<M_t> models;
     LeastSquaresLineEstimator::Estimate(X, Y, &models);
@@ -139,10 +138,8 @@ TEST(ComputeRansacNumTrials, MatchesClosedForm) {
   // Times 3: 48.02 -> 49.
   EXPECT_EQ(ComputeRansacNumTrials(50, 100, 2, 0.99, 3.0), 49u);
   EXPECT_EQ(ComputeRansacNumTrials(100, 100, 3, 0.99, 3.0), 1u);
-  EXPECT_EQ(ComputeRansacNumTrials(0, 100, 3, 0.99, 3.0),
-            std::numeric_limits<size_t>::max());
-  EXPECT_EQ(ComputeRansacNumTrials(50, 100, 3, 1.0, 3.0),
-            std::numeric_limits<size_t>::max());
+  EXPECT_EQ(ComputeRansacNumTrials(0, 100, 3, 0.99, 3.0), std::numeric_limits<size_t>::max());
+  EXPECT_EQ(ComputeRansacNumTrials(50, 100, 3, 1.0, 3.0), std::numeric_limits<size_t>::max());
 }
 
 TEST(RandomSampler, DrawsDistinctIndicesUniformly) {
@@ -157,8 +154,7 @@ TEST(RandomSampler, DrawsDistinctIndicesUniformly) {
     ASSERT_EQ(indices.size(), 2u);
     ASSERT_NE(indices[0], indices[1]);
     ASSERT_LT(std::max(indices[0], indices[1]), 5u);
-    ++counts[{std::min(indices[0], indices[1]),
-              std::max(indices[0], indices[1])}];
+    ++counts[{std::min(indices[0], indices[1]), std::max(indices[0], indices[1])}];
   }
   ASSERT_EQ(counts.size(), 10u);
   // Each subset has probability 0.1: expected 10000 draws, standard
@@ -256,8 +252,7 @@ TEST(LORANSAC, LocalOptimizationImprovesNoisyFit) {
   options.max_error = 0.08;  // 4 sigma.
   options.random_seed = 5;
   const auto plain = RANSAC<LineEstimator>(options).Estimate(X, Y);
-  const auto local =
-      LORANSAC<LineEstimator, LeastSquaresLineEstimator>(options).Estimate(X, Y);
+  const auto local = LORANSAC<LineEstimator, LeastSquaresLineEstimator>(options).Estimate(X, Y);
   ASSERT_TRUE(plain.success);
   ASSERT_TRUE(local.success);
   EXPECT_GE(local.num_local_optimizations, 1u);
@@ -278,8 +273,7 @@ TEST(LORANSAC, UsesRefineWhenTheLocalEstimatorHasIt) {
   options.max_error = 0.08;
   RefiningLineEstimator::num_refine_calls = 0;
   RefiningLineEstimator::num_estimate_calls = 0;
-  const auto report =
-      LORANSAC<LineEstimator, RefiningLineEstimator>(options).Estimate(X, Y);
+  const auto report = LORANSAC<LineEstimator, RefiningLineEstimator>(options).Estimate(X, Y);
   ASSERT_TRUE(report.success);
   EXPECT_GE(RefiningLineEstimator::num_refine_calls, 1);
   EXPECT_EQ(RefiningLineEstimator::num_estimate_calls, 0);
@@ -289,8 +283,7 @@ TEST(RANSAC, MEstimatorSupportFindsTheLine) {
   std::vector<double> X, Y;
   MakeLineData(100, 100, 0.0, &X, &Y);
   const auto report =
-      RANSAC<LineEstimator, MEstimatorSupportMeasurer>(ValidOptions())
-          .Estimate(X, Y);
+      RANSAC<LineEstimator, MEstimatorSupportMeasurer>(ValidOptions()).Estimate(X, Y);
   ASSERT_TRUE(report.success);
   EXPECT_EQ(report.support.num_inliers, 100u);
   EXPECT_NEAR(report.model[0], 2.0, 1e-12);

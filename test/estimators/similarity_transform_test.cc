@@ -10,11 +10,10 @@ namespace {
 Sim3d RandomSim3d(std::mt19937_64* rng) {
   std::normal_distribution<double> normal(0.0, 1.0);
   std::uniform_real_distribution<double> log_scale(-1.5, 1.5);
-  return Sim3d(std::exp(log_scale(*rng)),
-               Eigen::Quaterniond(normal(*rng), normal(*rng), normal(*rng),
-                                  normal(*rng))
-                   .normalized(),
-               5.0 * Eigen::Vector3d(normal(*rng), normal(*rng), normal(*rng)));
+  return Sim3d(
+      std::exp(log_scale(*rng)),
+      Eigen::Quaterniond(normal(*rng), normal(*rng), normal(*rng), normal(*rng)).normalized(),
+      5.0 * Eigen::Vector3d(normal(*rng), normal(*rng), normal(*rng)));
 }
 
 std::vector<Eigen::Vector3d> RandomPoints(size_t num_points, std::mt19937_64* rng) {
@@ -93,8 +92,7 @@ TEST(EstimateSimilarityTransform, ReflectionGivesProperRotation) {
 TEST(EstimateSimilarityTransform, DegenerateInputGivesNothing) {
   const std::vector<Eigen::Vector3d> two = {{0, 0, 0}, {1, 0, 0}};
   EXPECT_FALSE(EstimateSimilarityTransform(two, two).has_value());
-  const std::vector<Eigen::Vector3d> collinear = {
-      {0, 0, 0}, {1, 1, 1}, {2, 2, 2}, {-3, -3, -3}};
+  const std::vector<Eigen::Vector3d> collinear = {{0, 0, 0}, {1, 1, 1}, {2, 2, 2}, {-3, -3, -3}};
   EXPECT_FALSE(EstimateSimilarityTransform(collinear, collinear).has_value());
   const std::vector<Eigen::Vector3d> coincident(5, Eigen::Vector3d(1, 2, 3));
   EXPECT_FALSE(EstimateRigidTransform(coincident, coincident).has_value());
@@ -138,8 +136,7 @@ TEST(EstimateSimilarityTransformRobust, BrokenPreconditionsThrow) {
   RANSACOptions options;  // max_error = 0 is invalid.
   EXPECT_THROW(EstimateSimilarityTransformRobust(options, src, src), Error);
   options.max_error = 0.1;
-  EXPECT_THROW(EstimateRigidTransformRobust(options, src, RandomPoints(9, &rng)),
-               Error);
+  EXPECT_THROW(EstimateRigidTransformRobust(options, src, RandomPoints(9, &rng)), Error);
 }
 
 }  // namespace

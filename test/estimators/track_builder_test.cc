@@ -49,8 +49,7 @@ TEST(TrackBuilderTest, ChainOfPairsIsOneTrack) {
   TrackBuilderSummary summary;
   const auto tracks = builder.Build(TrackBuilderOptions(), &summary);
   ASSERT_EQ(tracks.size(), 2u);
-  EXPECT_EQ(tracks[0], (std::vector<TrackElement>{Element(1, 10), Element(2, 20),
-                                                  Element(3, 30)}));
+  EXPECT_EQ(tracks[0], (std::vector<TrackElement>{Element(1, 10), Element(2, 20), Element(3, 30)}));
   EXPECT_EQ(tracks[1], (std::vector<TrackElement>{Element(1, 11), Element(2, 21)}));
   EXPECT_EQ(summary.num_components, 2u);
   EXPECT_EQ(summary.num_tracks, 2u);
@@ -87,11 +86,9 @@ TEST_P(RandomTracksTest, RecoversGroundTruthInAnyOrder) {
   for (const auto& track : truth) {
     if (complete) {
       for (size_t i = 0; i < track.size(); ++i)
-        for (size_t j = i + 1; j < track.size(); ++j)
-          edges.emplace_back(track[i], track[j]);
+        for (size_t j = i + 1; j < track.size(); ++j) edges.emplace_back(track[i], track[j]);
     } else {
-      for (size_t i = 1; i < track.size(); ++i)
-        edges.emplace_back(track[i - 1], track[i]);
+      for (size_t i = 1; i < track.size(); ++i) edges.emplace_back(track[i - 1], track[i]);
     }
   }
 
@@ -102,8 +99,7 @@ TEST_P(RandomTracksTest, RecoversGroundTruthInAnyOrder) {
     TrackBuilder builder;
     for (auto [a, b] : shuffled) {
       if (order_rng() % 2) std::swap(a, b);
-      builder.AddCorrespondence(a.image_id, a.point2D_idx, b.image_id,
-                                b.point2D_idx);
+      builder.AddCorrespondence(a.image_id, a.point2D_idx, b.image_id, b.point2D_idx);
     }
     TrackBuilderSummary summary;
     auto tracks = builder.Build(TrackBuilderOptions(), &summary);
@@ -119,8 +115,7 @@ TEST_P(RandomTracksTest, RecoversGroundTruthInAnyOrder) {
     });
   }
   std::sort(expected.begin(), expected.end(), [](const auto& a, const auto& b) {
-    return std::tie(a[0].image_id, a[0].point2D_idx) <
-           std::tie(b[0].image_id, b[0].point2D_idx);
+    return std::tie(a[0].image_id, a[0].point2D_idx) < std::tie(b[0].image_id, b[0].point2D_idx);
   });
 
   const auto first = build(1);
@@ -129,8 +124,7 @@ TEST_P(RandomTracksTest, RecoversGroundTruthInAnyOrder) {
   EXPECT_EQ(second, expected);
 }
 
-INSTANTIATE_TEST_SUITE_P(CompleteAndChain, RandomTracksTest,
-                         ::testing::Values(true, false));
+INSTANTIATE_TEST_SUITE_P(CompleteAndChain, RandomTracksTest, ::testing::Values(true, false));
 
 TEST(TrackBuilderTest, InconsistentComponentIsDiscardedOrTrimmed) {
   // Keypoints 0 and 1 of image 1 both reach keypoint 0 of image 2: no single
@@ -207,8 +201,7 @@ TEST(TrackBuilderTest, ExistingTracksMergeWithNewMatches) {
   TrackBuilderSummary summary;
   const auto tracks = builder.Build(TrackBuilderOptions(), &summary);
   ASSERT_EQ(tracks.size(), 2u);
-  EXPECT_EQ(tracks[0], (std::vector<TrackElement>{Element(1, 5), Element(2, 7),
-                                                  Element(9, 3)}));
+  EXPECT_EQ(tracks[0], (std::vector<TrackElement>{Element(1, 5), Element(2, 7), Element(9, 3)}));
   EXPECT_EQ(summary.num_components, 3u);
   EXPECT_EQ(summary.num_too_short, 1u);
 }

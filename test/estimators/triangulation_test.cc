@@ -40,10 +40,9 @@ Camera MakeSimpleRadialCamera() {
 // random rotation.
 Rigid3d MakePose(const Eigen::Vector3d& center, std::mt19937* rng) {
   std::uniform_real_distribution<double> angle(-0.1, 0.1);
-  const Eigen::Quaterniond rotation =
-      Eigen::AngleAxisd(angle(*rng), Eigen::Vector3d::UnitX()) *
-      Eigen::AngleAxisd(angle(*rng), Eigen::Vector3d::UnitY()) *
-      Eigen::AngleAxisd(angle(*rng), Eigen::Vector3d::UnitZ());
+  const Eigen::Quaterniond rotation = Eigen::AngleAxisd(angle(*rng), Eigen::Vector3d::UnitX()) *
+                                      Eigen::AngleAxisd(angle(*rng), Eigen::Vector3d::UnitY()) *
+                                      Eigen::AngleAxisd(angle(*rng), Eigen::Vector3d::UnitZ());
   return Rigid3d(rotation, rotation * -center);
 }
 
@@ -61,8 +60,7 @@ Eigen::Vector3d RandomPoint(std::mt19937* rng) {
   return Eigen::Vector3d(lateral(*rng), lateral(*rng), depth(*rng));
 }
 
-Eigen::Vector2d Normalized(const Rigid3d& cam_from_world,
-                           const Eigen::Vector3d& point3D) {
+Eigen::Vector2d Normalized(const Rigid3d& cam_from_world, const Eigen::Vector3d& point3D) {
   return (cam_from_world * point3D).hnormalized();
 }
 
@@ -85,9 +83,9 @@ TEST(TriangulationTest, TwoViewDLTRecoversNoiseFreePoints) {
   const std::vector<Rigid3d> poses = MakePoses(2, &rng);
   for (int trial = 0; trial < 200; ++trial) {
     const Eigen::Vector3d point3D = RandomPoint(&rng);
-    const std::optional<Eigen::Vector3d> estimate = TriangulateTwoViewDLT(
-        poses[0].ToMatrix(), poses[1].ToMatrix(), Normalized(poses[0], point3D),
-        Normalized(poses[1], point3D));
+    const std::optional<Eigen::Vector3d> estimate =
+        TriangulateTwoViewDLT(poses[0].ToMatrix(), poses[1].ToMatrix(),
+                              Normalized(poses[0], point3D), Normalized(poses[1], point3D));
     ASSERT_TRUE(estimate.has_value());
     EXPECT_LT((*estimate - point3D).norm(), kNoiseFreeTolerance) << trial;
   }
@@ -102,8 +100,7 @@ TEST(TriangulationTest, MultiViewDLTRecoversNoiseFreePoints) {
     const Eigen::Vector3d point3D = RandomPoint(&rng);
     std::vector<Eigen::Vector2d> points;
     for (const Rigid3d& pose : poses) points.push_back(Normalized(pose, point3D));
-    const std::optional<Eigen::Vector3d> estimate =
-        TriangulateMultiViewDLT(matrices, points);
+    const std::optional<Eigen::Vector3d> estimate = TriangulateMultiViewDLT(matrices, points);
     ASSERT_TRUE(estimate.has_value());
     EXPECT_LT((*estimate - point3D).norm(), kNoiseFreeTolerance) << trial;
   }
@@ -112,8 +109,7 @@ TEST(TriangulationTest, MultiViewDLTRecoversNoiseFreePoints) {
 TEST(TriangulationTest, MultiViewDLTRejectsBadInput) {
   const Matrix3x4d identity = Rigid3d().ToMatrix();
   EXPECT_FALSE(TriangulateMultiViewDLT({identity}, {Eigen::Vector2d::Zero()}));
-  EXPECT_FALSE(TriangulateMultiViewDLT({identity, identity},
-                                       {Eigen::Vector2d::Zero()}));
+  EXPECT_FALSE(TriangulateMultiViewDLT({identity, identity}, {Eigen::Vector2d::Zero()}));
 }
 
 TEST(TriangulationTest, ParallelRaysHaveNoTriangulation) {
@@ -122,10 +118,8 @@ TEST(TriangulationTest, ParallelRaysHaveNoTriangulation) {
   const Rigid3d cam1;
   const Rigid3d cam2(Eigen::Quaterniond::Identity(), Eigen::Vector3d(-1, 0, 0));
   const Eigen::Vector2d ahead(0.1, -0.2);
-  EXPECT_FALSE(
-      TriangulateTwoViewDLT(cam1.ToMatrix(), cam2.ToMatrix(), ahead, ahead));
-  EXPECT_FALSE(TriangulateMultiViewDLT({cam1.ToMatrix(), cam2.ToMatrix()},
-                                       {ahead, ahead}));
+  EXPECT_FALSE(TriangulateTwoViewDLT(cam1.ToMatrix(), cam2.ToMatrix(), ahead, ahead));
+  EXPECT_FALSE(TriangulateMultiViewDLT({cam1.ToMatrix(), cam2.ToMatrix()}, {ahead, ahead}));
 }
 
 TEST(TriangulationTest, RefinementConvergesFromPerturbedStart) {
@@ -138,8 +132,8 @@ TEST(TriangulationTest, RefinementConvergesFromPerturbedStart) {
     std::vector<Eigen::Vector2d> points;
     for (const Rigid3d& pose : poses) points.push_back(Normalized(pose, point3D));
     const Eigen::Vector3d start = point3D + Eigen::Vector3d(0.2, -0.1, 0.3);
-    const Eigen::Vector3d refined = RefineTriangulatedPoint(
-        matrices, points, std::vector<double>(4, 800.0), start, 20);
+    const Eigen::Vector3d refined =
+        RefineTriangulatedPoint(matrices, points, std::vector<double>(4, 800.0), start, 20);
     EXPECT_LT((refined - point3D).norm(), kNoiseFreeTolerance) << trial;
   }
 }
@@ -152,8 +146,7 @@ TEST(TriangulationTest, RefinementLowersNoisyCostBelowDLT) {
   const std::vector<Rigid3d> poses = MakePoses(4, &rng);
   std::vector<Matrix3x4d> matrices;
   for (const Rigid3d& pose : poses) matrices.push_back(pose.ToMatrix());
-  auto cost = [&](const std::vector<Eigen::Vector2d>& points,
-                  const Eigen::Vector3d& x) {
+  auto cost = [&](const std::vector<Eigen::Vector2d>& points, const Eigen::Vector3d& x) {
     double sum = 0.0;
     for (size_t i = 0; i < poses.size(); ++i) {
       sum += (Normalized(poses[i], x) - points[i]).squaredNorm();
@@ -165,12 +158,10 @@ TEST(TriangulationTest, RefinementLowersNoisyCostBelowDLT) {
     const Eigen::Vector3d point3D = RandomPoint(&rng);
     std::vector<Eigen::Vector2d> points;
     for (const Rigid3d& pose : poses) {
-      points.push_back(Normalized(pose, point3D) +
-                       Eigen::Vector2d(noise(rng), noise(rng)));
+      points.push_back(Normalized(pose, point3D) + Eigen::Vector2d(noise(rng), noise(rng)));
     }
     const Eigen::Vector3d dlt = *TriangulateMultiViewDLT(matrices, points);
-    const Eigen::Vector3d refined =
-        RefineTriangulatedPoint(matrices, points, {}, dlt, 20);
+    const Eigen::Vector3d refined = RefineTriangulatedPoint(matrices, points, {}, dlt, 20);
     EXPECT_LE(cost(points, refined), cost(points, dlt)) << trial;
     if (cost(points, refined) < cost(points, dlt) * (1.0 - 1e-9)) {
       ++num_strictly_better;
@@ -180,8 +171,7 @@ TEST(TriangulationTest, RefinementLowersNoisyCostBelowDLT) {
 }
 
 TEST(TriangulationTest, RefinementThrowsOnSizeMismatch) {
-  EXPECT_THROW(RefineTriangulatedPoint({Rigid3d().ToMatrix()}, {}, {},
-                                       Eigen::Vector3d(0, 0, 1), 5),
+  EXPECT_THROW(RefineTriangulatedPoint({Rigid3d().ToMatrix()}, {}, {}, Eigen::Vector3d(0, 0, 1), 5),
                Error);
 }
 
@@ -189,13 +179,11 @@ TEST(TriangulationTest, AngleOfKnownGeometry) {
   const Eigen::Vector3d center1(0, 0, 0);
   const Eigen::Vector3d center2(1, 0, 0);
   // Right angle at the point (0.5, 0, 0.5).
-  EXPECT_NEAR(CalculateTriangulationAngle(center1, center2,
-                                          Eigen::Vector3d(0.5, 0, 0.5)),
-              kPi / 2, 1e-12);
+  EXPECT_NEAR(CalculateTriangulationAngle(center1, center2, Eigen::Vector3d(0.5, 0, 0.5)), kPi / 2,
+              1e-12);
   // 45 degrees at (0, 0, 1).
-  EXPECT_NEAR(
-      CalculateTriangulationAngle(center1, center2, Eigen::Vector3d(0, 0, 1)),
-      kPi / 4, 1e-12);
+  EXPECT_NEAR(CalculateTriangulationAngle(center1, center2, Eigen::Vector3d(0, 0, 1)), kPi / 4,
+              1e-12);
   // An obtuse angle of 135 degrees folds to 45 degrees.
   EXPECT_NEAR(CalculateTriangulationAngle(center1, center2,
                                           Eigen::Vector3d(0.5, 0, 0.5 * std::tan(kPi / 8))),
@@ -232,15 +220,14 @@ TEST(TriangulationTest, TriangulatePointUsesTheCameraModel) {
   const std::vector<Rigid3d> poses = MakePoses(3, &rng);
   for (int trial = 0; trial < 50; ++trial) {
     const Eigen::Vector3d point3D = RandomPoint(&rng);
-    const std::vector<TriangulationObservation> observations =
-        Observe(poses, camera, point3D);
+    const std::vector<TriangulationObservation> observations = Observe(poses, camera, point3D);
     const std::optional<Eigen::Vector3d> estimate =
         TriangulatePoint(observations, TriangulationOptions());
     ASSERT_TRUE(estimate.has_value()) << trial;
     EXPECT_LT((*estimate - point3D).norm(), 1e-8) << trial;
     for (const TriangulationObservation& observation : observations) {
-      EXPECT_LT(CalculateReprojectionError(observation.cam_from_world, camera,
-                                           observation.point2D, *estimate),
+      EXPECT_LT(CalculateReprojectionError(observation.cam_from_world, camera, observation.point2D,
+                                           *estimate),
                 1e-6);
     }
   }
@@ -282,13 +269,11 @@ TEST(TriangulationTest, TriangulatePointRejectsPointBehindCameras) {
     observation.point2D = camera.ImgFromCam(normalized.homogeneous());
     observations.push_back(observation);
   }
-  ASSERT_LT(
-      (*TriangulateTwoViewDLT(poses[0].ToMatrix(), poses[1].ToMatrix(),
-                              Normalized(poses[0], point3D),
-                              Normalized(poses[1], point3D)) -
-       point3D)
-          .norm(),
-      kNoiseFreeTolerance);
+  ASSERT_LT((*TriangulateTwoViewDLT(poses[0].ToMatrix(), poses[1].ToMatrix(),
+                                    Normalized(poses[0], point3D), Normalized(poses[1], point3D)) -
+             point3D)
+                .norm(),
+            kNoiseFreeTolerance);
   EXPECT_FALSE(TriangulatePoint(observations, TriangulationOptions()));
 }
 
@@ -297,8 +282,7 @@ TEST(TriangulationTest, TriangulatePointRejectsLargeReprojectionError) {
   const Camera camera = MakePinholeCamera();
   const std::vector<Rigid3d> poses = MakePoses(3, &rng);
   const Eigen::Vector3d point3D = RandomPoint(&rng);
-  std::vector<TriangulationObservation> observations =
-      Observe(poses, camera, point3D);
+  std::vector<TriangulationObservation> observations = Observe(poses, camera, point3D);
   ASSERT_TRUE(TriangulatePoint(observations, TriangulationOptions()));
   // A 30 px outlier in one view leaves > 4 px of error somewhere.
   observations[2].point2D += Eigen::Vector2d(30.0, 0.0);
@@ -312,8 +296,7 @@ TEST(TriangulationTest, TriangulatePointPreconditions) {
   const Camera camera = MakePinholeCamera();
   std::mt19937 rng(18);
   const std::vector<Rigid3d> poses = MakePoses(2, &rng);
-  std::vector<TriangulationObservation> observations =
-      Observe(poses, camera, RandomPoint(&rng));
+  std::vector<TriangulationObservation> observations = Observe(poses, camera, RandomPoint(&rng));
   EXPECT_FALSE(TriangulatePoint({observations[0]}, TriangulationOptions()));
   TriangulationOptions bad;
   bad.max_reproj_error_px = 0.0;

@@ -34,7 +34,8 @@ inline Trajectory MakeHelixTrajectory(size_t num_frames, uint32_t seed = 7) {
   Trajectory trajectory;
   for (size_t i = 0; i < num_frames; ++i) {
     const double angle = 2 * M_PI * static_cast<double>(i) / 60.0;
-    const Eigen::Vector3d center(100 * std::cos(angle), 100 * std::sin(angle), 30 * angle / (2 * M_PI));
+    const Eigen::Vector3d center(100 * std::cos(angle), 100 * std::sin(angle),
+                                 30 * angle / (2 * M_PI));
     const Eigen::Quaterniond world_from_cam = RandomRotation(&rng);
     trajectory.Add(FrameName(i), Rigid3d(world_from_cam, center).Inverse());
   }

@@ -84,8 +84,7 @@ TEST(EvaluationReport, WritesJsonCsvAndMarkdown) {
   EXPECT_NE(json.find("\"ground_truth_path\": \"gt \\\"model\\\"\""), std::string::npos);
   EXPECT_NE(json.find("\"num_registered\": 8,"), std::string::npos);
   EXPECT_NE(json.find("\"mean_position_error_mm\": 3.15"), std::string::npos);
-  EXPECT_NE(json.find("{\"threshold_mm\": 2, \"count\": 9, \"percent\": 90}"),
-            std::string::npos);
+  EXPECT_NE(json.find("{\"threshold_mm\": 2, \"count\": 9, \"percent\": 90}"), std::string::npos);
   EXPECT_EQ(json.find("nan"), std::string::npos);
 
   const std::vector<std::string> csv = ReadLines(dir / "errors.csv");

@@ -13,9 +13,9 @@ constexpr double kRecoveryTolerance = 1e-9;
 
 // A similarity with nontrivial scale, rotation and translation.
 Sim3d KnownSimilarity() {
-  return Sim3d(0.37,
-               Eigen::Quaterniond(Eigen::AngleAxisd(1.1, Eigen::Vector3d(0.2, -0.5, 1).normalized())),
-               Eigen::Vector3d(250, -40, 13));
+  return Sim3d(
+      0.37, Eigen::Quaterniond(Eigen::AngleAxisd(1.1, Eigen::Vector3d(0.2, -0.5, 1).normalized())),
+      Eigen::Vector3d(250, -40, 13));
 }
 
 // The truth expressed in another world frame: estimate_world = S^-1 truth_world.
@@ -42,7 +42,8 @@ TEST(Alignment, Sim3RecoversAKnownSimilarity) {
   const Sim3d& recovered = evaluation.alignment.truth_from_estimate_world;
   EXPECT_NEAR(recovered.scale, truth_from_estimate.scale, kRecoveryTolerance);
   EXPECT_LT(recovered.rotation.angularDistance(truth_from_estimate.rotation), kRecoveryTolerance);
-  EXPECT_LT((recovered.translation - truth_from_estimate.translation).norm(), kRecoveryTolerance * 250);
+  EXPECT_LT((recovered.translation - truth_from_estimate.translation).norm(),
+            kRecoveryTolerance * 250);
   EXPECT_EQ(evaluation.alignment.num_inliers, 90u);
   for (const FrameEvaluation& frame : evaluation.frames) {
     EXPECT_LT(frame.position_error_mm, kRecoveryTolerance) << frame.name;
@@ -73,8 +74,7 @@ TEST(Alignment, Sim3IgnoresWronglyRegisteredFrames) {
   for (size_t i = 0; i < frames.size(); ++i) {
     const FrameEvaluation& frame = evaluation.frames[i];
     EXPECT_EQ(frame.alignment_inlier, i % 5 != 0) << frame.name;
-    EXPECT_NEAR(frame.position_error_mm, i % 5 == 0 ? 50.0 : 0.0, kRecoveryTolerance)
-        << frame.name;
+    EXPECT_NEAR(frame.position_error_mm, i % 5 == 0 ? 50.0 : 0.0, kRecoveryTolerance) << frame.name;
   }
   EXPECT_EQ(evaluation.summary.num_wrong, 20u);
 }
@@ -83,8 +83,8 @@ TEST(Alignment, Se3FitsRigidMotionButNotScale) {
   const Trajectory truth = test::MakeHelixTrajectory(40);
   const Sim3d rigid(1.0, KnownSimilarity().rotation, KnownSimilarity().translation);
   const auto frames = SelectEvaluationFrames(truth, {}, {});
-  const EstimateEvaluation exact = EvaluateEstimate(
-      truth, InEstimateFrame(truth, rigid), frames, WithAlignment(AlignmentType::kSe3), "se3");
+  const EstimateEvaluation exact = EvaluateEstimate(truth, InEstimateFrame(truth, rigid), frames,
+                                                    WithAlignment(AlignmentType::kSe3), "se3");
   ASSERT_TRUE(exact.alignment.success);
   EXPECT_NEAR(exact.alignment.truth_from_estimate_world.scale, 1.0, 0.0);
   EXPECT_LT(exact.summary.mean_position_error_mm, kRecoveryTolerance);

@@ -14,8 +14,8 @@ constexpr double kExactTolerance = 1e-9;
 
 // The truth with frame `name` moved by `offset` (world units) and rotated by
 // `angle_deg` about the camera's x axis.
-Trajectory Perturb(const Trajectory& truth, const std::string& name,
-                   const Eigen::Vector3d& offset, double angle_deg) {
+Trajectory Perturb(const Trajectory& truth, const std::string& name, const Eigen::Vector3d& offset,
+                   double angle_deg) {
   Trajectory perturbed;
   for (const std::string& frame : truth.Names()) {
     Rigid3d world_from_cam = truth.Find(frame)->Inverse();
@@ -48,7 +48,7 @@ TEST(Evaluation, KnownPerturbationsGiveKnownErrors) {
   const Trajectory truth = test::MakeHelixTrajectory(10);
   Trajectory estimate = Perturb(truth, test::FrameName(2), {0, 1.5, 0}, 0);
   estimate = Perturb(estimate, test::FrameName(5), {2.4, 0, 3.2}, 2.5);  // 4 mm
-  estimate = Perturb(estimate, test::FrameName(7), {0, 0, -20}, 0);   // wrong
+  estimate = Perturb(estimate, test::FrameName(7), {0, 0, -20}, 0);      // wrong
   EvaluationOptions options;
   const auto frames = SelectEvaluationFrames(truth, {}, {});
   const EstimateEvaluation evaluation = EvaluateEstimate(truth, estimate, frames, options, "p");
@@ -123,8 +123,8 @@ TEST(Evaluation, ReferenceImagesAreExcluded) {
   const auto frames = SelectEvaluationFrames(truth, {}, reference);
   EXPECT_EQ(frames, std::vector<std::string>({test::FrameName(0), test::FrameName(2),
                                               test::FrameName(3), test::FrameName(5)}));
-  const auto listed = SelectEvaluationFrames(truth, {test::FrameName(1), test::FrameName(2)},
-                                             reference);
+  const auto listed =
+      SelectEvaluationFrames(truth, {test::FrameName(1), test::FrameName(2)}, reference);
   EXPECT_EQ(listed, std::vector<std::string>({test::FrameName(2)}));
 }
 
@@ -147,8 +147,8 @@ TEST(Evaluation, RotationErrorIsAccurateForTinyAndLargeAngles) {
   const Eigen::Quaterniond a = Eigen::Quaterniond(0.3, -0.2, 0.9, 0.1).normalized();
   for (const double angle_deg : {1e-7, 0.5, 90.0, 179.0}) {
     const Eigen::Quaterniond b =
-        a * Eigen::Quaterniond(Eigen::AngleAxisd(angle_deg * M_PI / 180,
-                                                 Eigen::Vector3d(1, 2, 3).normalized()));
+        a * Eigen::Quaterniond(
+                Eigen::AngleAxisd(angle_deg * M_PI / 180, Eigen::Vector3d(1, 2, 3).normalized()));
     // Relative 1e-6 covers the tiny angle, where acos-based formulas lose everything.
     EXPECT_NEAR(RotationErrorDeg(a, b), angle_deg, 1e-6 * angle_deg + 1e-12) << angle_deg;
     // The sign of a quaternion does not matter.

@@ -52,8 +52,7 @@ TEST(TumTrajectory, RoundTripKeepsOrderAndPoses) {
 TEST(TumTrajectory, FieldsAreCentreAndWorldFromCam) {
   test::TempDir dir("tum");
   // 90 degrees about z: qz = qw = sqrt(1/2); the camera centre is (1, 2, 3).
-  WriteText(dir / "t.txt",
-            "# comment\n\n  17 1 2 3 0 0 0.7071067811865476 0.7071067811865476  \n");
+  WriteText(dir / "t.txt", "# comment\n\n  17 1 2 3 0 0 0.7071067811865476 0.7071067811865476  \n");
   const Trajectory trajectory = ReadTumTrajectory(dir / "t.txt");
   ASSERT_EQ(trajectory.Size(), 1u);
   const Rigid3d& cam_from_world = *trajectory.Find("17");

@@ -125,11 +125,11 @@ TEST(EvaluateTrajectory, ImageListSelectsFramesAndDefaultLabelsAreNames) {
                                           << test::FrameName(5) << "\n"
                                           << test::FrameName(58) << "\n";
   int exit_code = -1;
-  const std::string table = RunCapturingStdout(
-      {"--ground_truth_path", (scene.dir / "truth").string(), "--estimate_path",
-       (scene.dir / "ours").string(), "--image_list_path", (scene.dir / "frames.txt").string(),
-       "--Evaluation.thresholds", "0.5,20"},
-      &exit_code);
+  const std::string table =
+      RunCapturingStdout({"--ground_truth_path", (scene.dir / "truth").string(), "--estimate_path",
+                          (scene.dir / "ours").string(), "--image_list_path",
+                          (scene.dir / "frames.txt").string(), "--Evaluation.thresholds", "0.5,20"},
+                         &exit_code);
   ASSERT_EQ(exit_code, 0);
   EXPECT_NE(table.find("| ours "), std::string::npos) << table;
   EXPECT_NE(table.find("2 (66.7%)"), std::string::npos) << table;
@@ -143,8 +143,9 @@ TEST(EvaluateTrajectory, RefusesAnExistingOutputUnlessOverwrite) {
   fs::create_directories(report);
   std::ofstream(report / "old.txt") << "old";
   const std::vector<std::string> args = {"--ground_truth_path", (scene.dir / "truth").string(),
-                                         "--estimate_path", (scene.dir / "sfm.txt").string(),
-                                         "--alignment", "sim3", "--output_path", report.string()};
+                                         "--estimate_path",     (scene.dir / "sfm.txt").string(),
+                                         "--alignment",         "sim3",
+                                         "--output_path",       report.string()};
   int exit_code = -1;
   RunCapturingStdout(args, &exit_code);
   EXPECT_NE(exit_code, 0);

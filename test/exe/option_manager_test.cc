@@ -23,8 +23,8 @@ TEST(OptionManager, ParsesSectionKeysAndPaths) {
   manager.AddDefault("Example.max_error", &options.max_error, "px");
   manager.AddDefault("overwrite", &overwrite, "replace output");
   manager.AddCheck("Example", [&] { return options.Check(); });
-  const char* argv[] = {"example", "--database_path", "db.db",
-                        "--Example.num_temporal_neighbors", "7", "--overwrite", "1"};
+  const char* argv[] = {"example", "--database_path", "db.db", "--Example.num_temporal_neighbors",
+                        "7",       "--overwrite",     "1"};
   ASSERT_EQ(manager.Parse(7, argv), ParseStatus::kOk);
   EXPECT_EQ(database_path, "db.db");
   EXPECT_EQ(options.num_temporal_neighbors, 7);
@@ -43,8 +43,8 @@ TEST(OptionManager, MissingRequiredUnknownAndFailedCheckAreErrors) {
   EXPECT_EQ(manager.Parse(1, missing), ParseStatus::kError);
   const char* unknown[] = {"example", "--database_path", "d", "--bogus", "1"};
   EXPECT_EQ(manager.Parse(5, unknown), ParseStatus::kError);
-  const char* bad_value[] = {"example", "--database_path", "d",
-                             "--Example.num_temporal_neighbors", "0"};
+  const char* bad_value[] = {"example", "--database_path", "d", "--Example.num_temporal_neighbors",
+                             "0"};
   EXPECT_EQ(manager.Parse(5, bad_value), ParseStatus::kError);
   const char* not_a_number[] = {"example", "--database_path", "d",
                                 "--Example.num_temporal_neighbors", "x"};

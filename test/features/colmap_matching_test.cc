@@ -127,9 +127,9 @@ TEST_F(ColmapMatchingTest, TruePosesExplainColmapInliers) {
         KeypointPositions(database.ReadKeypoints(pair.image_id2));
     const std::vector<FeatureMatch> inliers = FromMatchMatrix(
         database.ReadTwoViewGeometry(pair.image_id1, pair.image_id2).inlier_matches);
-    const std::vector<FeatureMatch> explained = FilterMatchesByEpipolarError(
-        camera, truth1->cam_from_world, keypoints1, camera, truth2->cam_from_world,
-        keypoints2, inliers, 4.0);
+    const std::vector<FeatureMatch> explained =
+        FilterMatchesByEpipolarError(camera, truth1->cam_from_world, keypoints1, camera,
+                                     truth2->cam_from_world, keypoints2, inliers, 4.0);
     EXPECT_GE(explained.size(), 0.97 * inliers.size()) << image1.name << " " << image2.name;
 
     GuidedMatchingOptions options;

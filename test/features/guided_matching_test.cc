@@ -124,10 +124,9 @@ TEST(MatchProjectedPoints, RecoversTrueMatchesFromAPerturbedPrior) {
   }
   EXPECT_EQ(num_correct, static_cast<int>(matches.size()));  // no wrong match
   EXPECT_GE(num_correct, 1450);                              // >= 96.7% found
-  EXPECT_TRUE(std::is_sorted(matches.begin(), matches.end(),
-                             [](const Point3DMatch& a, const Point3DMatch& b) {
-                               return a.point_idx < b.point_idx;
-                             }));
+  EXPECT_TRUE(std::is_sorted(
+      matches.begin(), matches.end(),
+      [](const Point3DMatch& a, const Point3DMatch& b) { return a.point_idx < b.point_idx; }));
 }
 
 // Repeated structure: every point has an identical-descriptor twin keypoint
@@ -150,9 +149,9 @@ TEST(MatchProjectedPoints, IgnoresIdenticalDecoyOutsideTheRadius) {
   }
   GuidedMatchingOptions options;
   options.search_radius = 10.0;
-  const std::vector<Point3DMatch> guided = MatchProjectedPoints(
-      camera, cam_from_world, points, point_descriptors, frame.keypoints, frame.descriptors,
-      options);
+  const std::vector<Point3DMatch> guided =
+      MatchProjectedPoints(camera, cam_from_world, points, point_descriptors, frame.keypoints,
+                           frame.descriptors, options);
   int num_true = 0;
   for (const Point3DMatch& match : guided) {
     EXPECT_EQ(match.point2D_idx, match.point_idx);
@@ -163,8 +162,8 @@ TEST(MatchProjectedPoints, IgnoresIdenticalDecoyOutsideTheRadius) {
   EXPECT_TRUE(MatchDescriptors(point_descriptors, frame.descriptors, {}).empty());
 
   options.search_radius = 250.0;  // now the decoy is a candidate too
-  EXPECT_LT(MatchProjectedPoints(camera, cam_from_world, points, point_descriptors,
-                                 frame.keypoints, frame.descriptors, options)
+  EXPECT_LT(MatchProjectedPoints(camera, cam_from_world, points, point_descriptors, frame.keypoints,
+                                 frame.descriptors, options)
                 .size(),
             static_cast<size_t>(num_true) / 4);
 }
@@ -175,9 +174,9 @@ TEST(MatchProjectedPoints, CrossCheckKeepsOnePointPerKeypoint) {
   const Rigid3d cam_from_world;
   // Two points 2 px apart in the image, one keypoint; point 0's descriptor is
   // the keypoint's, point 1's a noisy copy. A third point is behind the camera.
-  const std::vector<Eigen::Vector3d> points = {
-      Eigen::Vector3d(0.0, 0.0, 5.0), Eigen::Vector3d(0.01, 0.0, 5.0),
-      Eigen::Vector3d(0.0, 0.0, -5.0)};
+  const std::vector<Eigen::Vector3d> points = {Eigen::Vector3d(0.0, 0.0, 5.0),
+                                               Eigen::Vector3d(0.01, 0.0, 5.0),
+                                               Eigen::Vector3d(0.0, 0.0, -5.0)};
   FeatureDescriptors point_descriptors = test::RandomDescriptors(3, &rng);
   point_descriptors.row(1) = test::PerturbDescriptor(point_descriptors.row(0), 30, &rng);
   point_descriptors.row(2) = point_descriptors.row(0);
@@ -185,9 +184,8 @@ TEST(MatchProjectedPoints, CrossCheckKeepsOnePointPerKeypoint) {
   const FeatureDescriptors descriptors = point_descriptors.topRows(1);
   GuidedMatchingOptions options;
   options.cross_check = false;
-  const std::vector<Point3DMatch> one_way =
-      MatchProjectedPoints(camera, cam_from_world, points, point_descriptors, keypoints,
-                           descriptors, options);
+  const std::vector<Point3DMatch> one_way = MatchProjectedPoints(
+      camera, cam_from_world, points, point_descriptors, keypoints, descriptors, options);
   EXPECT_EQ(one_way, (std::vector<Point3DMatch>{{0, 0}, {1, 0}}));
   options.cross_check = true;
   options.max_ratio = 1.0;  // the reverse ratio test would reject both here
@@ -211,7 +209,8 @@ struct TwoFrames {
 // Points seen by both frames (keypoint i of each frame observes point i).
 TwoFrames MakeTwoFrames(int num, int num_clutter, std::mt19937* rng) {
   TwoFrames frames;
-  for (const Eigen::Vector3d& point : PointsInView(frames.camera, frames.cam1_from_world, 3 * num, rng)) {
+  for (const Eigen::Vector3d& point :
+       PointsInView(frames.camera, frames.cam1_from_world, 3 * num, rng)) {
     const Eigen::Vector3d in_cam2 = frames.cam2_from_world * point;
     const Eigen::Vector2d pixel = frames.camera.ImgFromCam(in_cam2);
     if (in_cam2.z() > 0 && pixel.x() > 5 && pixel.y() > 5 && pixel.x() < kWidth - 5 &&
@@ -220,10 +219,10 @@ TwoFrames MakeTwoFrames(int num, int num_clutter, std::mt19937* rng) {
     }
   }
   const FeatureDescriptors descriptors = test::RandomDescriptors(num, rng);
-  frames.frame1 = ObserveFrame(frames.camera, frames.cam1_from_world, frames.points,
-                               descriptors, num_clutter, rng);
-  frames.frame2 = ObserveFrame(frames.camera, frames.cam2_from_world, frames.points,
-                               descriptors, num_clutter, rng);
+  frames.frame1 = ObserveFrame(frames.camera, frames.cam1_from_world, frames.points, descriptors,
+                               num_clutter, rng);
+  frames.frame2 = ObserveFrame(frames.camera, frames.cam2_from_world, frames.points, descriptors,
+                               num_clutter, rng);
   return frames;
 }
 
@@ -237,8 +236,7 @@ TEST(EpipolarConstraint, TrueCorrespondencesHaveZeroSampsonError) {
     const Eigen::Vector2d x1 = frames.camera.ImgFromCam(frames.cam1_from_world * point);
     const Eigen::Vector2d x2 = frames.camera.ImgFromCam(frames.cam2_from_world * point);
     // Exact projections through a distorted camera: below 1e-6 px.
-    EXPECT_LT(constraint.SquaredError(constraint.Undistort1(x1), constraint.Undistort2(x2)),
-              1e-12);
+    EXPECT_LT(constraint.SquaredError(constraint.Undistort1(x1), constraint.Undistort2(x2)), 1e-12);
   }
   // Coincident centres: the rotation homography takes over, exact too.
   const Rigid3d rotated(Eigen::Quaterniond(Eigen::AngleAxisd(0.1, Eigen::Vector3d::UnitX())),
@@ -265,8 +263,8 @@ TEST(MatchEpipolarGuided, IgnoresIdenticalDecoyOffTheEpipolarLine) {
   for (int i = 0; i < num; ++i) {
     frame2.descriptors.row(num2 + i) = frame2.descriptors.row(i);
     const Eigen::Vector2d& keypoint = frame2.keypoints[i];
-    frame2.keypoints.emplace_back(keypoint.x(), keypoint.y() < kHeight / 2 ? keypoint.y() + 60
-                                                                          : keypoint.y() - 60);
+    frame2.keypoints.emplace_back(
+        keypoint.x(), keypoint.y() < kHeight / 2 ? keypoint.y() + 60 : keypoint.y() - 60);
   }
   GuidedMatchingOptions options;
   options.max_epipolar_error = 2.0;
@@ -312,10 +310,9 @@ TEST(FilterMatchesByEpipolarError, KeepsExactlyThePairsWithinTheThreshold) {
   EXPECT_EQ(num_true, num);
   EXPECT_LT(inliers.size(), static_cast<size_t>(num) * 11 / 10);
   const std::vector<FeatureMatch> bad = {{0, 100000}};
-  EXPECT_THROW(FilterMatchesByEpipolarError(frames.camera, frames.cam1_from_world,
-                                            frames.frame1.keypoints, frames.camera,
-                                            frames.cam2_from_world, frames.frame2.keypoints,
-                                            bad, max_error),
+  EXPECT_THROW(FilterMatchesByEpipolarError(
+                   frames.camera, frames.cam1_from_world, frames.frame1.keypoints, frames.camera,
+                   frames.cam2_from_world, frames.frame2.keypoints, bad, max_error),
                Error);
 }
 

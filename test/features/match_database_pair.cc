@@ -4,8 +4,8 @@
 //
 // Usage: features_match_database_pair <database.db> <image_name1> <image_name2>
 //            [num_threads=1] [repetitions=5]
-// Prints "key value" lines: kernels_isa, descriptors, ours_ms (median), ours_matches, colmap_matches,
-// colmap_in_ours, colmap_in_ours_ratio.
+// Prints "key value" lines: kernels_isa, descriptors, ours_ms (median), ours_matches,
+// colmap_matches, colmap_in_ours, colmap_in_ours_ratio.
 #include <algorithm>
 #include <iostream>
 #include <set>

@@ -59,8 +59,8 @@ void BM_MatchProjectedPoints4000(benchmark::State& state) {
   options.search_radius = 20.0;
   size_t num_matches = 0;
   for (auto _ : state) {
-    num_matches = MatchProjectedPoints(camera, cam_from_world, points, point_descriptors,
-                                       keypoints, descriptors, options)
+    num_matches = MatchProjectedPoints(camera, cam_from_world, points, point_descriptors, keypoints,
+                                       descriptors, options)
                       .size();
     benchmark::DoNotOptimize(num_matches);
   }

@@ -16,8 +16,7 @@ namespace {
 // COLMAP 3.8's brute-force CPU matcher written out naively: integer dot
 // products, a sequential scan for the two largest, the acos distance, the
 // distance and ratio tests, then the cross check.
-std::vector<int> NaiveOneWay(const Eigen::MatrixXi& dots, float max_ratio,
-                             float max_distance) {
+std::vector<int> NaiveOneWay(const Eigen::MatrixXi& dots, float max_ratio, float max_distance) {
   std::vector<int> matches(dots.rows(), -1);
   for (Eigen::Index i = 0; i < dots.rows(); ++i) {
     int best_index = -1;
@@ -47,9 +46,9 @@ std::vector<int> NaiveOneWay(const Eigen::MatrixXi& dots, float max_ratio,
 }
 
 std::vector<FeatureMatch> NaiveMatch(const FeatureDescriptors& descriptors1,
-                          const FeatureDescriptors& descriptors2,
-                          const FeatureMatchingOptions& options,
-                          const std::function<bool(int, int)>& allowed = nullptr) {
+                                     const FeatureDescriptors& descriptors2,
+                                     const FeatureMatchingOptions& options,
+                                     const std::function<bool(int, int)>& allowed = nullptr) {
   Eigen::MatrixXi dots(descriptors1.rows(), descriptors2.rows());
   for (Eigen::Index i = 0; i < descriptors1.rows(); ++i) {
     for (Eigen::Index j = 0; j < descriptors2.rows(); ++j) {
@@ -94,7 +93,8 @@ void MakePair(int num1, int num2, uint32_t seed, FeatureDescriptors* descriptors
       descriptors2->row(order[k + 1]) = descriptors1->row(source);
       ++k;
     } else {
-      descriptors2->row(order[k]) = test::PerturbDescriptor(descriptors1->row(source), noise(rng), &rng);
+      descriptors2->row(order[k]) =
+          test::PerturbDescriptor(descriptors1->row(source), noise(rng), &rng);
     }
   }
 }
@@ -116,9 +116,10 @@ TEST(MatchDescriptors, EqualsNaiveReferenceExactly) {
       EXPECT_LT(expected.size(), static_cast<size_t>(std::min(num1, num2)));
       for (const int num_threads : {1, 2, 3}) {
         options.num_threads = num_threads;
-        const std::vector<FeatureMatch> matches = MatchDescriptors(descriptors1, descriptors2, options);
-        EXPECT_EQ(matches, expected) << num1 << " x " << num2 << ", cross_check "
-                                     << cross_check << ", threads " << num_threads;
+        const std::vector<FeatureMatch> matches =
+            MatchDescriptors(descriptors1, descriptors2, options);
+        EXPECT_EQ(matches, expected) << num1 << " x " << num2 << ", cross_check " << cross_check
+                                     << ", threads " << num_threads;
       }
     }
   }
@@ -145,7 +146,8 @@ TEST(MatchDescriptors, DuplicateNeighboursAreRejected) {
   descriptors2.row(1) = descriptors1.row(0);
   EXPECT_TRUE(MatchDescriptors(descriptors1, descriptors2, {}).empty());
   // With one candidate the second-best distance is acos(0) = pi/2.
-  const std::vector<FeatureMatch> single = MatchDescriptors(descriptors1, descriptors2.topRows(1), {});
+  const std::vector<FeatureMatch> single =
+      MatchDescriptors(descriptors1, descriptors2.topRows(1), {});
   ASSERT_EQ(single.size(), 1u);
   EXPECT_EQ(single[0], (FeatureMatch{0, 0}));
 }
@@ -177,9 +179,10 @@ TEST(MatchDescriptors, FilterRemovesPairs) {
       }
     }
   };
-  const std::vector<FeatureMatch> matches = MatchDescriptorsFiltered(descriptors1, descriptors2, {}, parity);
-  const std::vector<FeatureMatch> expected = NaiveMatch(
-      descriptors1, descriptors2, {}, [](int i, int j) { return (i + j) % 2 == 0; });
+  const std::vector<FeatureMatch> matches =
+      MatchDescriptorsFiltered(descriptors1, descriptors2, {}, parity);
+  const std::vector<FeatureMatch> expected =
+      NaiveMatch(descriptors1, descriptors2, {}, [](int i, int j) { return (i + j) % 2 == 0; });
   ASSERT_GT(matches.size(), 0u);
   EXPECT_EQ(matches, expected);
   EXPECT_NE(matches, MatchDescriptors(descriptors1, descriptors2, {}));

@@ -21,8 +21,7 @@ inline FeatureDescriptors RandomDescriptors(int num, std::mt19937* rng) {
     }
     values.normalize();
     for (int d = 0; d < 128; ++d) {
-      descriptors(i, d) =
-          static_cast<uint8_t>(std::min(255.0f, std::round(512.0f * values(d))));
+      descriptors(i, d) = static_cast<uint8_t>(std::min(255.0f, std::round(512.0f * values(d))));
     }
   }
   return descriptors;
@@ -34,8 +33,8 @@ inline Eigen::Matrix<uint8_t, 1, 128> PerturbDescriptor(
   std::uniform_int_distribution<int> offset(-noise, noise);
   Eigen::Matrix<uint8_t, 1, 128> result;
   for (int d = 0; d < 128; ++d) {
-    result(d) = static_cast<uint8_t>(
-        std::clamp(static_cast<int>(descriptor(d)) + offset(*rng), 0, 255));
+    result(d) =
+        static_cast<uint8_t>(std::clamp(static_cast<int>(descriptor(d)) + offset(*rng), 0, 255));
   }
   return result;
 }

@@ -28,9 +28,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
         }
         break;
       }
-      case 1:
-        (void)ReadAnchorLabels(kInput);
-        break;
+      case 1: (void)ReadAnchorLabels(kInput); break;
       case 2: {
         std::vector<std::string> names;
         std::vector<float> scores;
@@ -38,9 +36,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
         if (names.size() != scores.size()) std::abort();
         break;
       }
-      default:
-        (void)ReadRetrievalList(kInput);
-        break;
+      default: (void)ReadRetrievalList(kInput); break;
     }
   } catch (const Error&) {
   }

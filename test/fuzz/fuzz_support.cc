@@ -29,7 +29,8 @@ void RemoveScratchDir() {
 const fs::path& ScratchDir() {
   if (scratch_dir == nullptr) {
     // Reached only from the fuzzing thread; the path lives until exit.
-    const fs::path base = fs::is_directory("/dev/shm") ? fs::path("/dev/shm") : fs::temp_directory_path();
+    const fs::path base =
+        fs::is_directory("/dev/shm") ? fs::path("/dev/shm") : fs::temp_directory_path();
     scratch_dir = new fs::path(base / ("anchorloc_fuzz_" + std::to_string(getpid())));
     std::error_code error;
     fs::create_directories(*scratch_dir, error);

@@ -2,8 +2,8 @@
 
 #include <random>
 
-#include <Eigen/SVD>
 #include <gtest/gtest.h>
+#include <Eigen/SVD>
 
 namespace anchorloc {
 namespace {
@@ -86,9 +86,9 @@ TEST(Epipolar, TrueCorrespondencesHaveZeroSampsonError) {
 }
 
 TEST(Epipolar, ZeroFundamentalGivesZeroError) {
-  EXPECT_EQ(SampsonSquaredError(Eigen::Matrix3d::Zero(), Eigen::Vector2d(1, 2),
-                                Eigen::Vector2d(3, 4)),
-            0.0);
+  EXPECT_EQ(
+      SampsonSquaredError(Eigen::Matrix3d::Zero(), Eigen::Vector2d(1, 2), Eigen::Vector2d(3, 4)),
+      0.0);
 }
 
 }  // namespace

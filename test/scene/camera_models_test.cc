@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
-#include <Eigen/Core>
 #include <gtest/gtest.h>
+#include <Eigen/Core>
 
 #include "scene/camera_models_impl.h"
 #include "util/error.h"
@@ -36,24 +36,14 @@ std::vector<ModelCase> RealisticCases() {
       {CameraModelId::kPinhole, {1210, 1190, 955, 545}, 1920, 1080},
       {CameraModelId::kSimpleRadial, {1200, 960, 540, -0.08}, 1920, 1080},
       {CameraModelId::kRadial, {1200, 960, 540, -0.1, 0.02}, 1920, 1080},
-      {CameraModelId::kOpenCV,
-       {1210, 1190, 955, 545, -0.12, 0.03, 0.001, -0.0005},
-       1920,
-       1080},
-      {CameraModelId::kOpenCVFisheye,
-       {600, 605, 641, 478, 0.05, -0.01, 0.002, -0.0005},
-       1280,
-       960},
+      {CameraModelId::kOpenCV, {1210, 1190, 955, 545, -0.12, 0.03, 0.001, -0.0005}, 1920, 1080},
+      {CameraModelId::kOpenCVFisheye, {600, 605, 641, 478, 0.05, -0.01, 0.002, -0.0005}, 1280, 960},
       {CameraModelId::kFullOpenCV,
-       {1210, 1190, 955, 545, -0.2, 0.05, 0.001, -0.0005, 0.001, 0.05, 0.01,
-        0.001},
+       {1210, 1190, 955, 545, -0.2, 0.05, 0.001, -0.0005, 0.001, 0.05, 0.01, 0.001},
        1920,
        1080},
       {CameraModelId::kSimpleRadialFisheye, {600, 640, 480, 0.02}, 1280, 960},
-      {CameraModelId::kRadialFisheye,
-       {600, 640, 480, 0.03, -0.005},
-       1280,
-       960},
+      {CameraModelId::kRadialFisheye, {600, 640, 480, 0.03, -0.005}, 1280, 960},
   };
 }
 
@@ -75,13 +65,11 @@ TEST(CameraModels, IdsNamesAndParamCountsMatchColmap38) {
       {3, "RADIAL", 5, "f, cx, cy, k1, k2", true},
       {4, "OPENCV", 8, "fx, fy, cx, cy, k1, k2, p1, p2", true},
       {5, "OPENCV_FISHEYE", 8, "fx, fy, cx, cy, k1, k2, k3, k4", true},
-      {6, "FULL_OPENCV", 12, "fx, fy, cx, cy, k1, k2, p1, p2, k3, k4, k5, k6",
-       true},
+      {6, "FULL_OPENCV", 12, "fx, fy, cx, cy, k1, k2, p1, p2, k3, k4, k5, k6", true},
       {7, "FOV", 5, "fx, fy, cx, cy, omega", false},
       {8, "SIMPLE_RADIAL_FISHEYE", 4, "f, cx, cy, k", true},
       {9, "RADIAL_FISHEYE", 5, "f, cx, cy, k1, k2", true},
-      {10, "THIN_PRISM_FISHEYE", 12,
-       "fx, fy, cx, cy, k1, k2, p1, p2, k3, k4, sx1, sy1", false},
+      {10, "THIN_PRISM_FISHEYE", 12, "fx, fy, cx, cy, k1, k2, p1, p2, k3, k4, sx1, sy1", false},
   };
   for (const Expected& e : expected) {
     const auto model_id = static_cast<CameraModelId>(e.id);
@@ -97,11 +85,11 @@ TEST(CameraModels, IdsNamesAndParamCountsMatchColmap38) {
     if (e.supported) {
       EXPECT_EQ(static_cast<int>(CameraModelFromId(e.id)), e.id);
       EXPECT_EQ(CameraModelFromName(e.name), model_id);
-      const size_t struct_num_params = VisitCameraModel(
-          model_id, [](auto model) { return decltype(model)::kNumParams; });
+      const size_t struct_num_params =
+          VisitCameraModel(model_id, [](auto model) { return decltype(model)::kNumParams; });
       EXPECT_EQ(struct_num_params, e.num_params);
-      const CameraModelId struct_id = VisitCameraModel(
-          model_id, [](auto model) { return decltype(model)::kModelId; });
+      const CameraModelId struct_id =
+          VisitCameraModel(model_id, [](auto model) { return decltype(model)::kModelId; });
       EXPECT_EQ(struct_id, model_id);
     }
   }
@@ -124,19 +112,16 @@ void ExpectErrorContaining(Fn fn, const std::vector<std::string>& needles) {
 }
 
 TEST(CameraModels, UnsupportedAndUnknownIdsThrowNamingTheId) {
-  ExpectErrorContaining([] { CameraModelFromId(7); },
-                        {"7", "FOV", "not supported"});
+  ExpectErrorContaining([] { CameraModelFromId(7); }, {"7", "FOV", "not supported"});
   ExpectErrorContaining([] { CameraModelFromId(10); },
                         {"10", "THIN_PRISM_FISHEYE", "not supported"});
   ExpectErrorContaining([] { CameraModelFromId(11); }, {"11", "not supported"});
   ExpectErrorContaining([] { CameraModelFromId(-1); }, {"-1", "not supported"});
   ExpectErrorContaining([] { CameraModelFromId(4242); }, {"4242"});
-  ExpectErrorContaining([] { CameraModelFromName("FOV"); },
-                        {"FOV", "not supported"});
+  ExpectErrorContaining([] { CameraModelFromName("FOV"); }, {"FOV", "not supported"});
   ExpectErrorContaining([] { CameraModelFromName("FISHEYE_PINHOLE"); },
                         {"FISHEYE_PINHOLE", "unknown"});
-  ExpectErrorContaining(
-      [] { CameraModelNumParams(static_cast<CameraModelId>(12)); }, {"12"});
+  ExpectErrorContaining([] { CameraModelNumParams(static_cast<CameraModelId>(12)); }, {"12"});
   ExpectErrorContaining(
       [] {
         VisitCameraModel(CameraModelId::kThinPrismFisheye,
@@ -146,12 +131,10 @@ TEST(CameraModels, UnsupportedAndUnknownIdsThrowNamingTheId) {
 }
 
 TEST(CameraModels, InitializeParamsAsColmap) {
-  EXPECT_EQ(CameraModelInitializeParams(CameraModelId::kSimpleRadial, 1000,
-                                        640, 481),
+  EXPECT_EQ(CameraModelInitializeParams(CameraModelId::kSimpleRadial, 1000, 640, 481),
             (std::vector<double>{1000, 320, 240.5, 0}));
-  EXPECT_EQ(
-      CameraModelInitializeParams(CameraModelId::kOpenCV, 800, 100, 50),
-      (std::vector<double>{800, 800, 50, 25, 0, 0, 0, 0}));
+  EXPECT_EQ(CameraModelInitializeParams(CameraModelId::kOpenCV, 800, 100, 50),
+            (std::vector<double>{800, 800, 50, 25, 0, 0, 0, 0}));
   EXPECT_EQ(CameraModelInitializeParams(CameraModelId::kFOV, 800, 100, 50),
             (std::vector<double>{800, 800, 50, 25, 1e-2}));
 }
@@ -164,13 +147,10 @@ Eigen::Vector2d ClosedFormPixel(const ModelCase& c, double u, double v) {
   const double theta = std::atan(r);
   const double t2 = theta * theta;
   switch (c.model_id) {
-    case CameraModelId::kSimplePinhole:
-      return {p[0] * u + p[1], p[0] * v + p[2]};
-    case CameraModelId::kPinhole:
-      return {p[0] * u + p[2], p[1] * v + p[3]};
+    case CameraModelId::kSimplePinhole: return {p[0] * u + p[1], p[0] * v + p[2]};
+    case CameraModelId::kPinhole: return {p[0] * u + p[2], p[1] * v + p[3]};
     case CameraModelId::kSimpleRadial:
-      return {p[0] * u * (1 + p[3] * r2) + p[1],
-              p[0] * v * (1 + p[3] * r2) + p[2]};
+      return {p[0] * u * (1 + p[3] * r2) + p[1], p[0] * v * (1 + p[3] * r2) + p[2]};
     case CameraModelId::kRadial: {
       const double s = 1 + p[3] * r2 + p[4] * r2 * r2;
       return {p[0] * u * s + p[1], p[0] * v * s + p[2]};
@@ -189,8 +169,8 @@ Eigen::Vector2d ClosedFormPixel(const ModelCase& c, double u, double v) {
       return {p[0] * ud + p[2], p[1] * vd + p[3]};
     }
     case CameraModelId::kOpenCVFisheye: {
-      const double td = theta * (1 + p[4] * t2 + p[5] * t2 * t2 +
-                                 p[6] * t2 * t2 * t2 + p[7] * t2 * t2 * t2 * t2);
+      const double td =
+          theta * (1 + p[4] * t2 + p[5] * t2 * t2 + p[6] * t2 * t2 * t2 + p[7] * t2 * t2 * t2 * t2);
       return {p[0] * u * td / r + p[2], p[1] * v * td / r + p[3]};
     }
     case CameraModelId::kSimpleRadialFisheye: {
@@ -201,9 +181,7 @@ Eigen::Vector2d ClosedFormPixel(const ModelCase& c, double u, double v) {
       const double td = theta * (1 + p[3] * t2 + p[4] * t2 * t2);
       return {p[0] * u * td / r + p[1], p[0] * v * td / r + p[2]};
     }
-    default:
-      ADD_FAILURE() << "no closed form";
-      return {0, 0};
+    default: ADD_FAILURE() << "no closed form"; return {0, 0};
   }
 }
 
@@ -214,8 +192,7 @@ TEST(CameraModels, ProjectionMatchesColmapEquations) {
           Eigen::Vector3d(2.0, 1.5, 4.0)}) {
       double x = 0, y = 0;
       VisitCameraModel(c.model_id, [&](auto model) {
-        decltype(model)::ImgFromCam(c.params.data(), point.x(), point.y(),
-                                    point.z(), &x, &y);
+        decltype(model)::ImgFromCam(c.params.data(), point.x(), point.y(), point.z(), &x, &y);
       });
       const Eigen::Vector2d expected =
           ClosedFormPixel(c, point.x() / point.z(), point.y() / point.z());
@@ -253,29 +230,25 @@ TEST(CameraModels, CameraPointToPixelToNormalizedRay) {
   constexpr int kNumPoints = 2000;
   for (const ModelCase& c : RealisticCases()) {
     // Normalized extent that stays inside the image for these parameters.
-    const double mean_f =
-        VisitCameraModel(c.model_id, [&](auto model) {
-          using Model = decltype(model);
-          double sum = 0;
-          for (size_t idx : Model::kFocalLengthIdxs) sum += c.params[idx];
-          return sum / Model::kFocalLengthIdxs.size();
-        });
+    const double mean_f = VisitCameraModel(c.model_id, [&](auto model) {
+      using Model = decltype(model);
+      double sum = 0;
+      for (size_t idx : Model::kFocalLengthIdxs) sum += c.params[idx];
+      return sum / Model::kFocalLengthIdxs.size();
+    });
     const double half_u = 0.9 * c.width / 2 / mean_f;
     const double half_v = 0.9 * c.height / 2 / mean_f;
     double max_error = 0;
     for (int i = 0; i < kNumPoints; ++i) {
       const double z = depth(rng);
-      const Eigen::Vector3d point(unit(rng) * half_u * z,
-                                  unit(rng) * half_v * z, z);
+      const Eigen::Vector3d point(unit(rng) * half_u * z, unit(rng) * half_v * z, z);
       double x = 0, y = 0, u = 0, v = 0;
       VisitCameraModel(c.model_id, [&](auto model) {
         using Model = decltype(model);
-        Model::ImgFromCam(c.params.data(), point.x(), point.y(), point.z(), &x,
-                          &y);
+        Model::ImgFromCam(c.params.data(), point.x(), point.y(), point.z(), &x, &y);
         Model::CamFromImg(c.params.data(), x, y, &u, &v);
       });
-      max_error = std::max({max_error, std::abs(u - point.x() / z),
-                            std::abs(v - point.y() / z)});
+      max_error = std::max({max_error, std::abs(u - point.x() / z), std::abs(v - point.y() / z)});
     }
     EXPECT_LT(max_error, kNormalizedTolerance) << CaseName(c);
   }
@@ -300,10 +273,8 @@ TEST(CameraModels, ZeroDistortionEqualsPinhole) {
     if (fisheye) {
       // Equidistant: radius f * atan(r), strictly inside the pinhole radius.
       const double r = std::hypot(u, v);
-      EXPECT_NEAR(x, params[f.front()] * u * std::atan(r) / r + params[pp[0]],
-                  kFormulaTolerance);
-      EXPECT_LT(std::abs(x - params[pp[0]]),
-                std::abs(perspective_x - params[pp[0]]));
+      EXPECT_NEAR(x, params[f.front()] * u * std::atan(r) / r + params[pp[0]], kFormulaTolerance);
+      EXPECT_LT(std::abs(x - params[pp[0]]), std::abs(perspective_x - params[pp[0]]));
     } else {
       EXPECT_NEAR(x, perspective_x, kFormulaTolerance) << CaseName(c);
       EXPECT_NEAR(y, perspective_y, kFormulaTolerance) << CaseName(c);
@@ -316,8 +287,7 @@ TEST(CameraModels, PrincipalPointMapsToOpticalAxis) {
     const std::vector<size_t>& pp = CameraModelPrincipalPointIdxs(c.model_id);
     double u = 1, v = 1;
     VisitCameraModel(c.model_id, [&](auto model) {
-      decltype(model)::CamFromImg(c.params.data(), c.params[pp[0]],
-                                  c.params[pp[1]], &u, &v);
+      decltype(model)::CamFromImg(c.params.data(), c.params[pp[0]], c.params[pp[1]], &u, &v);
     });
     EXPECT_NEAR(u, 0.0, kNormalizedTolerance) << CaseName(c);
     EXPECT_NEAR(v, 0.0, kNormalizedTolerance) << CaseName(c);

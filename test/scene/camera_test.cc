@@ -2,9 +2,9 @@
 
 #include <string>
 
+#include <gtest/gtest.h>
 #include <Eigen/Core>
 #include <Eigen/Geometry>
-#include <gtest/gtest.h>
 
 #include "scene/camera_models_impl.h"
 #include "util/error.h"
@@ -26,8 +26,7 @@ Camera OpenCVCamera() {
 }
 
 TEST(Camera, CreateUsesColmapDefaults) {
-  const Camera camera =
-      Camera::Create(7, CameraModelId::kSimpleRadial, 1500, 1280, 720);
+  const Camera camera = Camera::Create(7, CameraModelId::kSimpleRadial, 1500, 1280, 720);
   EXPECT_EQ(camera.camera_id, 7u);
   EXPECT_EQ(camera.model_id, CameraModelId::kSimpleRadial);
   EXPECT_EQ(camera.width, 1280u);
@@ -46,8 +45,7 @@ TEST(Camera, AccessorsFollowParameterLayout) {
   EXPECT_EQ(camera.MeanFocalLength(), 1200);
   EXPECT_EQ(camera.ExtraParamsIdxs(), (std::vector<size_t>{4, 5, 6, 7}));
 
-  const Camera simple =
-      Camera::Create(1, CameraModelId::kSimplePinhole, 800, 640, 480);
+  const Camera simple = Camera::Create(1, CameraModelId::kSimplePinhole, 800, 640, 480);
   EXPECT_EQ(simple.FocalLengthX(), 800);
   EXPECT_EQ(simple.FocalLengthY(), 800);
   EXPECT_EQ(simple.MeanFocalLength(), 800);
@@ -65,8 +63,8 @@ TEST(Camera, ProjectionAgreesWithTemplatedModelAndRoundTrips) {
   const Eigen::Vector3d point_in_cam(-0.7, 0.35, 2.0);
   const Eigen::Vector2d pixel = camera.ImgFromCam(point_in_cam);
   double x = 0, y = 0;
-  OpenCVCameraModel::ImgFromCam(camera.params.data(), point_in_cam.x(),
-                                point_in_cam.y(), point_in_cam.z(), &x, &y);
+  OpenCVCameraModel::ImgFromCam(camera.params.data(), point_in_cam.x(), point_in_cam.y(),
+                                point_in_cam.z(), &x, &y);
   EXPECT_EQ(pixel.x(), x);
   EXPECT_EQ(pixel.y(), y);
 
@@ -76,12 +74,10 @@ TEST(Camera, ProjectionAgreesWithTemplatedModelAndRoundTrips) {
 
   const Eigen::Vector3d ray = camera.CamRayFromImg(pixel);
   EXPECT_NEAR(ray.norm(), 1.0, kNormalizedTolerance);
-  EXPECT_NEAR((ray - point_in_cam.normalized()).norm(), 0.0,
-              kNormalizedTolerance);
+  EXPECT_NEAR((ray - point_in_cam.normalized()).norm(), 0.0, kNormalizedTolerance);
 
   const Eigen::Vector2d corner(0.0, 0.0);
-  const Eigen::Vector2d back =
-      camera.ImgFromCam(camera.CamFromImg(corner).homogeneous());
+  const Eigen::Vector2d back = camera.ImgFromCam(camera.CamFromImg(corner).homogeneous());
   EXPECT_NEAR((back - corner).norm(), 0.0, kPixelTolerance);
 }
 
@@ -104,8 +100,7 @@ TEST(Camera, ProjectionThrowsOnBadParamsOrModel) {
   } catch (const Error& error) {
     const std::string message = error.what();
     EXPECT_NE(message.find("Camera 3"), std::string::npos) << message;
-    EXPECT_NE(message.find("4 parameters, expected 8"), std::string::npos)
-        << message;
+    EXPECT_NE(message.find("4 parameters, expected 8"), std::string::npos) << message;
   }
   camera.model_id = CameraModelId::kThinPrismFisheye;
   camera.params.assign(12, 0.0);
@@ -114,8 +109,7 @@ TEST(Camera, ProjectionThrowsOnBadParamsOrModel) {
     ADD_FAILURE() << "expected anchorloc::Error";
   } catch (const Error& error) {
     const std::string message = error.what();
-    EXPECT_NE(message.find("10 (THIN_PRISM_FISHEYE) is not supported"),
-              std::string::npos)
+    EXPECT_NE(message.find("10 (THIN_PRISM_FISHEYE) is not supported"), std::string::npos)
         << message;
   }
 }

@@ -1,7 +1,7 @@
 #include "scene/database.h"
 
-#include <cmath>
 #include <algorithm>
+#include <cmath>
 #include <fstream>
 #include <random>
 #include <sstream>
@@ -234,8 +234,7 @@ void ExpectSyntheticContent(const Database& database) {
   const TwoViewGeometry degenerate = database.ReadTwoViewGeometry(9, 2);
   EXPECT_EQ(degenerate.config, TwoViewGeometryConfig::kDegenerate);
   EXPECT_EQ(degenerate.inlier_matches.rows(), 0);
-  EXPECT_FALSE(degenerate.F || degenerate.E || degenerate.H || degenerate.qvec ||
-               degenerate.tvec);
+  EXPECT_FALSE(degenerate.F || degenerate.E || degenerate.H || degenerate.qvec || degenerate.tvec);
   EXPECT_EQ(database.NumInlierMatches(2, 1), 20u);
   EXPECT_EQ(database.NumVerifiedImagePairs(), 2u);
   const std::vector<ImagePairCount> verified = database.ReadVerifiedImagePairs();
@@ -262,11 +261,10 @@ TEST(Database, WritesIntoColmapSchemaAndReadsBack) {
   EXPECT_EQ(Sql(path, "SELECT rows, cols, length(data) FROM keypoints WHERE image_id=2"),
             "60|2|480");
   EXPECT_EQ(Sql(path, "SELECT rows, cols FROM descriptors WHERE image_id=2"), "60|128");
-  EXPECT_EQ(Sql(path, "SELECT pair_id FROM matches ORDER BY pair_id"),
-            std::to_string(ImagePairToPairId(1, 2)) + "\n" +
-                std::to_string(ImagePairToPairId(2, 9)));
-  EXPECT_EQ(Sql(path, "SELECT prior_qw IS NULL, prior_tx FROM images WHERE image_id=9"),
-            "1|7.0");
+  EXPECT_EQ(
+      Sql(path, "SELECT pair_id FROM matches ORDER BY pair_id"),
+      std::to_string(ImagePairToPairId(1, 2)) + "\n" + std::to_string(ImagePairToPairId(2, 9)));
+  EXPECT_EQ(Sql(path, "SELECT prior_qw IS NULL, prior_tx FROM images WHERE image_id=9"), "1|7.0");
   // Row-major F on disk: the second stored double is F(0, 1) = 2.
   EXPECT_EQ(Sql(path, "SELECT hex(substr(F, 9, 8)) FROM two_view_geometries WHERE rows > 0"),
             "0000000000000040");
@@ -275,7 +273,6 @@ TEST(Database, WritesIntoColmapSchemaAndReadsBack) {
   EXPECT_TRUE(database.IsReadOnly());
   ExpectSyntheticContent(database);
 }
-
 
 TEST(Database, CreatesColmapSchemaThatColmapReads) {
   TempDir dir("db_schema");
@@ -334,7 +331,6 @@ TEST(Database, CreatesColmapSchemaThatColmapReads) {
   EXPECT_EQ(geometry.qvec, truth.qvec);
   EXPECT_EQ(geometry.tvec, truth.tvec);
 }
-
 
 // ---------------------------------------------------------------------------
 // Real colmap feature extraction and matching on rendered images.
@@ -408,8 +404,7 @@ class ColmapDatabaseTest : public ::testing::Test {
     database_path_ = new fs::path(*dir_ / "database.db");
     const std::string db = ShellQuote(database_path_->string());
     test::CommandResult result = RunColmap(
-        "feature_extractor --database_path " + db + " --image_path " +
-        ShellQuote(images.string()) +
+        "feature_extractor --database_path " + db + " --image_path " + ShellQuote(images.string()) +
         " --ImageReader.single_camera 1 --SiftExtraction.use_gpu 0"
         " --SiftExtraction.num_threads 2");
     ASSERT_EQ(result.exit_code, 0) << result.output;
@@ -458,8 +453,8 @@ TEST_F(ColmapDatabaseTest, CountsEqualWhatSqliteReports) {
                 Sql(path, "SELECT rows FROM matches WHERE pair_id=" + pair));
       EXPECT_EQ(std::to_string(database.ReadMatches(image_ids[j], image_ids[i]).rows()),
                 Sql(path, "SELECT rows FROM matches WHERE pair_id=" + pair));
-      EXPECT_EQ(std::to_string(database.ReadTwoViewGeometry(image_ids[i], image_ids[j])
-                                   .inlier_matches.rows()),
+      EXPECT_EQ(std::to_string(
+                    database.ReadTwoViewGeometry(image_ids[i], image_ids[j]).inlier_matches.rows()),
                 Sql(path, "SELECT rows FROM two_view_geometries WHERE pair_id=" + pair));
     }
   }
@@ -472,7 +467,6 @@ TEST_F(ColmapDatabaseTest, CountsEqualWhatSqliteReports) {
   EXPECT_EQ(listed, Sql(path, "SELECT pair_id, rows FROM two_view_geometries WHERE rows > 0"));
   EXPECT_FALSE(listed.empty());
 }
-
 
 // Transfer error |x2 - H x1| in pixels of each inlier match.
 std::vector<double> HomographyErrors(const Eigen::Matrix3d& H, const FeatureKeypoints& keypoints1,
@@ -557,7 +551,6 @@ TEST_F(ColmapDatabaseTest, TwoViewGeometryIsOrientedAsAsked) {
   }
 }
 
-
 TEST_F(ColmapDatabaseTest, ReadOnlyOpenLeavesFileUntouched) {
   const fs::path& path = *database_path_;
   const uint64_t hash = HashFile(path);
@@ -598,8 +591,8 @@ TEST(Database, ReadOnlySeesCommittedWritesOfAnOpenWriter) {
 class CorruptDatabaseTest : public ColmapDatabaseTest {
  protected:
   void SetUp() override {
-    path_ = *dir_ / (std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) +
-                     ".db");
+    path_ = *dir_ /
+            (std::string(::testing::UnitTest::GetInstance()->current_test_info()->name()) + ".db");
     fs::copy_file(*database_path_, path_, fs::copy_options::overwrite_existing);
   }
   void TearDown() override { fs::remove(path_); }
@@ -692,8 +685,7 @@ TEST_F(CorruptDatabaseTest, NewerColmapSchemaIsAccepted) {
     EXPECT_EQ(database.NumImages(), 3u);
     EXPECT_EQ(database.ReadImage(2).name.substr(0, 4), "view");
     EXPECT_FALSE(database.ReadImage(2).prior_qvec.has_value());
-    EXPECT_EQ(database.ReadDescriptors(2).rows(),
-              static_cast<int>(database.NumKeypoints(2)));
+    EXPECT_EQ(database.ReadDescriptors(2).rows(), static_cast<int>(database.NumKeypoints(2)));
   }
   Database database(path_, Database::Mode::kReadWrite);
   DatabaseImage image;
@@ -751,7 +743,9 @@ TEST(TwoViewGeometry, InvertTwiceIsIdentity) {
   const Eigen::Quaterniond q21((*inverted.qvec)(0), (*inverted.qvec)(1), (*inverted.qvec)(2),
                                (*inverted.qvec)(3));
   EXPECT_LT((q21 * (q12 * Eigen::Vector3d(1, 2, 3) + *geometry.tvec) + *inverted.tvec -
-             Eigen::Vector3d(1, 2, 3)).norm(), 1e-12);
+             Eigen::Vector3d(1, 2, 3))
+                .norm(),
+            1e-12);
   const TwoViewGeometry twice = InvertTwoViewGeometry(inverted);
   EXPECT_EQ(twice.inlier_matches, geometry.inlier_matches);
   EXPECT_EQ(*twice.F, *geometry.F);

@@ -24,8 +24,7 @@ Reconstruction MakeSyntheticReconstruction(uint32_t seed) {
   Reconstruction reconstruction;
 
   const std::vector<std::pair<camera_t, CameraModelId>> cameras = {
-      {3, CameraModelId::kSimpleRadial}, {1, CameraModelId::kPinhole},
-      {8, CameraModelId::kOpenCV}};
+      {3, CameraModelId::kSimpleRadial}, {1, CameraModelId::kPinhole}, {8, CameraModelId::kOpenCV}};
   for (const auto& [camera_id, model_id] : cameras) {
     Camera camera;
     camera.camera_id = camera_id;
@@ -169,8 +168,8 @@ TEST(ReconstructionIo, WriteReadWriteIsByteIdentical) {
   WriteReconstructionText(original, dir / "a");
   WriteReconstructionBinary(ReadReconstructionBinary(dir / "a"), dir / "b");
   WriteReconstructionText(ReadReconstructionText(dir / "a"), dir / "b");
-  for (const char* name : {"cameras.bin", "images.bin", "points3D.bin", "cameras.txt",
-                           "images.txt", "points3D.txt"}) {
+  for (const char* name :
+       {"cameras.bin", "images.bin", "points3D.bin", "cameras.txt", "images.txt", "points3D.txt"}) {
     EXPECT_TRUE(test::FilesIdentical(dir / "a" / name, dir / "b" / name)) << name;
   }
 }
@@ -305,8 +304,8 @@ TEST_F(CorruptedImagesBin, EveryTruncationThrowsNamingTheFile) {
   ASSERT_EQ(original_[last_record], 1);
   const size_t tx = last_record + 4 + 4 * 8;
   ExpectReadError([&] { ReadFromDisk(original_.substr(0, tx + 3)); },
-                  {"images.bin", "image 1 (record 5 of 5)", "truncated", "translation",
-                   "3 remain", "byte offset " + std::to_string(tx)});
+                  {"images.bin", "image 1 (record 5 of 5)", "truncated", "translation", "3 remain",
+                   "byte offset " + std::to_string(tx)});
   // A count that fits the bytes left but leaves a record cut short.
   ExpectReadError([&] { ReadWith(Patched<uint64_t>(0, 6)); },
                   {"images.bin", "record 6 of 6", "truncated"});
@@ -365,8 +364,7 @@ TEST_F(CorruptedImagesBin, DuplicateIdThrows) {
 TEST_F(CorruptedImagesBin, MissingPoint3DThrows) {
   const size_t first_point3D_id = kCameraId + 4 + 18 + 8 + 16;
   ExpectReadError([&] { ReadWith(Patched<uint64_t>(first_point3D_id, 123456)); },
-                  {"images.bin", "image 10 point2D 0 refers to point3D 123456",
-                   "points3D.bin"});
+                  {"images.bin", "image 10 point2D 0 refers to point3D 123456", "points3D.bin"});
 }
 
 TEST_F(CorruptedImagesBin, RandomByteCorruptionNeverCrashes) {
@@ -428,8 +426,8 @@ TEST(ReconstructionIoErrors, Points3DBinBadTrackThrows) {
 
 // Writes the synthetic model as text, replaces `from` by `to` in `file` and
 // expects reading to fail with all `fragments` in the message.
-void ExpectTextEditError(const std::string& file, const std::string& from,
-                         const std::string& to, const std::vector<std::string>& fragments) {
+void ExpectTextEditError(const std::string& file, const std::string& from, const std::string& to,
+                         const std::vector<std::string>& fragments) {
   SCOPED_TRACE(file + ": " + from + " -> " + to);
   test::TempDir dir("io_text_error");
   WriteReconstructionText(MakeSyntheticReconstruction(kSeed), dir.path());
@@ -452,8 +450,7 @@ TEST(ReconstructionIoErrors, MalformedTextThrowsNamingFileLineAndRecord) {
                       {"images.txt:5", "image 10", "QW 'abc' is not a number"});
   ExpectTextEditError("images.txt", "\n2 ", "\n2 2 ",
                       {"images.txt", "image 2", "not a unit quaternion"});
-  ExpectTextEditError("images.txt", "frames/img_10.png", "",
-                      {"images.txt:5", "expected IMAGE_ID"});
+  ExpectTextEditError("images.txt", "frames/img_10.png", "", {"images.txt:5", "expected IMAGE_ID"});
   ExpectTextEditError("images.txt", " 3 frames/img_10.png", " 4 frames/img_10.png",
                       {"images.txt:5", "image 10", "refers to camera 4"});
   ExpectTextEditError("points3D.txt", "\n7 ", "\n7 x",
@@ -481,8 +478,8 @@ TEST(ReconstructionIo, ColmapReadsOurFilesAndWeReproduceItsOutput) {
   }
   Reconstruction original = MakeSyntheticReconstruction(kSeed);
   WriteReconstructionBinary(original, dir / "ours");
-  for (const auto& [sub, type] : {std::pair<const char*, const char*>{"colmap_bin", "BIN"},
-                                  {"colmap_txt", "TXT"}}) {
+  for (const auto& [sub, type] :
+       {std::pair<const char*, const char*>{"colmap_bin", "BIN"}, {"colmap_txt", "TXT"}}) {
     const test::CommandResult result = test::RunColmap(
         "model_converter --input_path " + test::ShellQuote((dir / "ours").string()) +
         " --output_path " + test::ShellQuote((dir / sub).string()) + " --output_type " + type);
@@ -500,8 +497,7 @@ TEST(ReconstructionIo, ColmapReadsOurFilesAndWeReproduceItsOutput) {
   fs::create_directories(dir / "again_txt");
   WriteReconstructionText(from_colmap_text, dir / "again_txt");
   for (const char* name : {"cameras.txt", "images.txt", "points3D.txt"}) {
-    EXPECT_TRUE(test::FilesIdentical(dir / "colmap_txt" / name, dir / "again_txt" / name))
-        << name;
+    EXPECT_TRUE(test::FilesIdentical(dir / "colmap_txt" / name, dir / "again_txt" / name)) << name;
   }
   EXPECT_EQ(from_colmap_text.NumPoints3D(), original.NumPoints3D());
   EXPECT_EQ(from_colmap.NumObservations(), original.NumObservations());

@@ -118,8 +118,7 @@ TEST(Reconstruction, DeleteObservationUnlinksOneElement) {
   reconstruction.DeleteObservation(7, 0);
   EXPECT_FALSE(reconstruction.GetImage(7).points2D[0].HasPoint3D());
   EXPECT_EQ(reconstruction.GetImage(7).points2D[2].point3D_id, id);
-  EXPECT_EQ(reconstruction.GetPoint3D(id).track,
-            (std::vector<TrackElement>{{3, 4}, {7, 2}}));
+  EXPECT_EQ(reconstruction.GetPoint3D(id).track, (std::vector<TrackElement>{{3, 4}, {7, 2}}));
   EXPECT_THROW(reconstruction.DeleteObservation(7, 0), Error);   // no longer linked
   EXPECT_THROW(reconstruction.DeleteObservation(7, 99), Error);  // no such point2D
   EXPECT_THROW(reconstruction.DeleteObservation(9, 0), Error);   // no such image
@@ -154,8 +153,7 @@ TEST(Reconstruction, DeletePoint3DUnlinksAndKeepsOrder) {
   reconstruction.DeletePoint3D(ids[1]);
   EXPECT_FALSE(reconstruction.GetImage(7).points2D[1].HasPoint3D());
   EXPECT_FALSE(reconstruction.GetImage(3).points2D[1].HasPoint3D());
-  EXPECT_EQ(reconstruction.Point3DIds(),
-            (std::vector<point3D_t>{ids[0], ids[2], ids[3], ids[4]}));
+  EXPECT_EQ(reconstruction.Point3DIds(), (std::vector<point3D_t>{ids[0], ids[2], ids[3], ids[4]}));
   EXPECT_THROW(reconstruction.DeletePoint3D(ids[1]), Error);
   // A deleted id added again appears once, at the end.
   Point3D point3D;

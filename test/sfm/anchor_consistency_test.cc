@@ -69,8 +69,7 @@ TEST(FindConsistentAnchors, OrderOfTheListDoesNotMatter) {
 TEST(FindConsistentAnchors, TwoWeakPosesAtACopyDoNotOutvoteAStrongTrueOne) {
   // As on a test preset built in CI: query frames 0 and 1 placed one sector
   // (18 deg) off with 95 and 75 inliers, frame 2 right with 228.
-  std::vector<AnchorPose> anchors = {RingAnchor(0, 18.0), RingAnchor(1, 18.6),
-                                     RingAnchor(2, 1.2)};
+  std::vector<AnchorPose> anchors = {RingAnchor(0, 18.0), RingAnchor(1, 18.6), RingAnchor(2, 1.2)};
   anchors[0].num_inliers = 95;
   anchors[1].num_inliers = 75;
   anchors[2].num_inliers = 228;

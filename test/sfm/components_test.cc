@@ -16,8 +16,8 @@
 #include "sfm/reference_index.h"
 #include "sfm/registration_common.h"
 #include "sfm/retrieval_list.h"
-#include "sfm/sequential_registration.h"
 #include "sfm/ring_scene.h"
+#include "sfm/sequential_registration.h"
 #include "support/test_support.h"
 #include "util/error.h"
 #include "util/file.h"
@@ -101,8 +101,8 @@ TEST(ReferenceCameraIndex, NearestCentresWithinViewingAngleAsBruteForce) {
     image.camera_id = 1;
     const Eigen::Quaterniond rotation =
         Eigen::Quaterniond(normal(rng), normal(rng), normal(rng), normal(rng)).normalized();
-    image.cam_from_world = Rigid3d(rotation, 10.0 * Eigen::Vector3d(normal(rng), normal(rng),
-                                                                    normal(rng)));
+    image.cam_from_world =
+        Rigid3d(rotation, 10.0 * Eigen::Vector3d(normal(rng), normal(rng), normal(rng)));
     reconstruction.AddImage(image);
     ids.push_back(id);
   }
@@ -235,8 +235,8 @@ TEST(MotionModel, RejectsAPoseOneRingCopyAwayAndAcceptsTheTrueStep) {
   prior.num_steps = 5;
   EXPECT_GT(CheckMotion(prior, truth, options).translation_bound, ok.translation_bound);
   prior.num_steps = 50;
-  const MotionCheckResult wide = CheckMotion(prior, truth * test::RingRotation(18.0).Inverse(),
-                                             options);
+  const MotionCheckResult wide =
+      CheckMotion(prior, truth * test::RingRotation(18.0).Inverse(), options);
   EXPECT_DOUBLE_EQ(wide.rotation_bound_deg, options.rotation_bound_cap_deg);
   EXPECT_DOUBLE_EQ(wide.translation_bound, 0.6 * 50.0);
   EXPECT_FALSE(wide.plausible);
@@ -261,7 +261,8 @@ TEST(MotionModel, SparseSamplingWidensTheCapsToTheMotionOfAStep) {
   // fixed caps (12 degrees, 30 mm), within three steps' motion.
   MotionPrior prior = RingPrior(0.0, 15.0);
   const MotionCheckOptions options;
-  const MotionCheckResult step = CheckMotion(prior, test::RingCameraPose(45.0, 150.0, 0.0), options);
+  const MotionCheckResult step =
+      CheckMotion(prior, test::RingCameraPose(45.0, 150.0, 0.0), options);
   EXPECT_GT(step.rotation_change_deg, options.rotation_bound_cap_deg);
   EXPECT_GT(step.translation_change, options.translation_bound_cap_depth_ratio * 50.0);
   EXPECT_TRUE(step.plausible) << step.translation_change << " " << step.rotation_change_deg;
@@ -295,7 +296,8 @@ TEST(FramePose, PriorGateRecoversTheTruePoseWhenAWrongCopyDominates) {
     points2D.push_back(pixel + Eigen::Vector2d(noise(rng), noise(rng)));
   }
   FramePoseOptions options;
-  const std::optional<FramePoseEstimate> all = EstimateFramePose(camera, points2D, points3D, options);
+  const std::optional<FramePoseEstimate> all =
+      EstimateFramePose(camera, points2D, points3D, options);
   ASSERT_TRUE(all.has_value());
   EXPECT_LT(CenterDistance(all->cam_from_world, wrong), 0.1);
 
@@ -306,15 +308,16 @@ TEST(FramePose, PriorGateRecoversTheTruePoseWhenAWrongCopyDominates) {
   prior.scene_depth = 50.0;
   EXPECT_FALSE(CheckMotion(prior, all->cam_from_world, MotionCheckOptions()).plausible);
 
-  const std::vector<size_t> near = CorrespondencesNearPrior(
-      camera, prior.predicted_cam_from_world, points2D, points3D, /*radius_px=*/60.0);
+  const std::vector<size_t> near = CorrespondencesNearPrior(camera, prior.predicted_cam_from_world,
+                                                            points2D, points3D, /*radius_px=*/60.0);
   std::vector<Eigen::Vector2d> gated2D;
   std::vector<Eigen::Vector3d> gated3D;
   for (const size_t i : near) {
     gated2D.push_back(points2D[i]);
     gated3D.push_back(points3D[i]);
   }
-  const std::optional<FramePoseEstimate> gated = EstimateFramePose(camera, gated2D, gated3D, options);
+  const std::optional<FramePoseEstimate> gated =
+      EstimateFramePose(camera, gated2D, gated3D, options);
   ASSERT_TRUE(gated.has_value());
   EXPECT_LT(CenterDistance(gated->cam_from_world, truth), 0.05);  // mm
   EXPECT_LT(RotationDifferenceDeg(gated->cam_from_world, truth), 0.05);
@@ -409,7 +412,8 @@ TEST(RetrievalList, ReadsVocabTreeRetrieverOutputAndPairLists) {
 
 TEST(AnchorList, ReadsNamesWithLocationKnowledgeAndRejectsRepeats) {
   test::TempDir dir("anchor_list");
-  WriteText(dir / "anchors.txt", "# anchors\nquery/1.png\nquery/5.png db1/3.png db2/4.png  # near\n\n");
+  WriteText(dir / "anchors.txt",
+            "# anchors\nquery/1.png\nquery/5.png db1/3.png db2/4.png  # near\n\n");
   const std::vector<AnchorSpec> anchors = ReadAnchorList(dir / "anchors.txt");
   ASSERT_EQ(anchors.size(), 2u);
   EXPECT_EQ(anchors[0].name, "query/1.png");

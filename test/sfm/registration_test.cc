@@ -69,8 +69,8 @@ TEST_F(RingRegistration, AnchorsRegisterAccuratelyAndLeaveTheReferenceUnchanged)
   const Reconstruction model = WithAnchors(database, {10, 60}, &summary);
   ASSERT_EQ(summary.num_registered, 2u);
   EXPECT_GT(summary.num_new_points, 0u);
-  const Errors errors = PositionErrors(*scene_, model, {scene_->query_names[10],
-                                                        scene_->query_names[60]});
+  const Errors errors =
+      PositionErrors(*scene_, model, {scene_->query_names[10], scene_->query_names[60]});
   EXPECT_EQ(errors.num_registered, 2u);
   EXPECT_LT(errors.max, 0.1);  // mm; keypoint noise 0.3 px at 50 mm depth
   ExpectReferenceBitIdentical(scene_->reference, model);
@@ -174,9 +174,9 @@ TEST_F(RingRegistration, WithoutReferenceHoldWindowedAdjustmentsRun) {
 // repeated copy off, as anchor_register does when a repeated part outvotes
 // the truth.
 void MisplaceAnchor(const std::string& name, Reconstruction* model) {
-  const Rigid3d turn(Eigen::Quaterniond(Eigen::AngleAxisd(18.0 * M_PI / 180.0,
-                                                          Eigen::Vector3d::UnitZ())),
-                     Eigen::Vector3d::Zero());
+  const Rigid3d turn(
+      Eigen::Quaterniond(Eigen::AngleAxisd(18.0 * M_PI / 180.0, Eigen::Vector3d::UnitZ())),
+      Eigen::Vector3d::Zero());
   Image& anchor = model->GetImage(model->FindImageWithName(name)->image_id);
   anchor.cam_from_world = anchor.cam_from_world * turn;
 }
@@ -322,8 +322,8 @@ TEST(RingRegistrationRecovery, FailedFrameIsRetriedOnceLaterFramesAreIn) {
   // Without retries the frame stays out.
   options.retry_failed = false;
   Reconstruction no_retry = AnchorFirstFrame(scene, database);
-  EXPECT_FALSE(RegisterSequence(database, scene.query_names, options, &no_retry)
-                   .frames[12].registered);
+  EXPECT_FALSE(
+      RegisterSequence(database, scene.query_names, options, &no_retry).frames[12].registered);
 }
 
 TEST(RingRegistrationRecovery, RelocalisesByRetrievalAfterABlindStretch) {
@@ -439,8 +439,9 @@ TEST(RegistrationState, RoundTripsThroughTextAndRejectsCorruption) {
     ReadRegistrationState(dir / "old.txt");
     FAIL() << "expected an error";
   } catch (const Error& error) {
-    EXPECT_NE(std::string(error.what()).find("old.txt:1: a registration state of another version "
-                                             "(v1; this build reads v3): run again without --resume"),
+    EXPECT_NE(std::string(error.what())
+                  .find("old.txt:1: a registration state of another version "
+                        "(v1; this build reads v3): run again without --resume"),
               std::string::npos)
         << error.what();
   }
@@ -462,8 +463,7 @@ TEST_F(RingRegistration, WindowedBundleAdjustmentKeepsTheReferenceBitIdentical) 
     return max_id;
   }();
   const RegistrationBundleSummary summary = AdjustRegisteredFrames(
-      &model, ids, [&](point3D_t id) { return id <= max_reference; },
-      RegistrationBundleOptions());
+      &model, ids, [&](point3D_t id) { return id <= max_reference; }, RegistrationBundleOptions());
   ASSERT_TRUE(summary.solve.IsUsable());
   EXPECT_GT(summary.solve.num_constant_points, 0u);
   EXPECT_EQ(summary.solve.num_variable_poses, 4u);

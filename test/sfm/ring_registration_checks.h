@@ -51,8 +51,8 @@ inline Errors PositionErrors(const RingScene& scene, const Reconstruction& model
 // returns that run's summary.
 inline SequentialRegistrationSummary ExpectResumeEndsAsUninterrupted(
     const Database& database, const RingScene& scene, const std::vector<std::string>& names,
-    const SequentialRegistrationOptions& options, Reconstruction* model,
-    int checkpoint_number, const std::filesystem::path& checkpoint_dir) {
+    const SequentialRegistrationOptions& options, Reconstruction* model, int checkpoint_number,
+    const std::filesystem::path& checkpoint_dir) {
   Reconstruction& uninterrupted = *model;
   int num_checkpoints = 0;
   SequentialRegistrationHooks hooks;

@@ -22,19 +22,19 @@
 namespace anchorloc::test {
 
 struct RingSceneOptions {
-  int num_copies = 20;              // repeats of the pattern around the ring
-  int num_pattern_points = 700;     // points per copy (one 18-degree sector)
-  double wall_radius = 200.0;       // mm
-  double wall_half_height = 40.0;   // mm
-  double camera_radius = 150.0;     // mm: cameras 50 mm from the wall
+  int num_copies = 20;               // repeats of the pattern around the ring
+  int num_pattern_points = 700;      // points per copy (one 18-degree sector)
+  double wall_radius = 200.0;        // mm
+  double wall_half_height = 40.0;    // mm
+  double camera_radius = 150.0;      // mm: cameras 50 mm from the wall
   int num_reference_per_pass = 120;  // two passes around the full ring
   int num_query = 80;
-  double query_start_deg = 10.0;    // query pass covers 10..130 degrees
+  double query_start_deg = 10.0;  // query pass covers 10..130 degrees
   double query_step_deg = 1.5;
   double keypoint_noise_px = 0.3;
-  double clutter_ratio = 0.2;       // unmatched keypoints per real one
-  int num_true_retrieval = 4;       // reference partners in the database
-  int num_wrong_retrieval = 6;      // partners one or two copies away
+  double clutter_ratio = 0.2;          // unmatched keypoints per real one
+  int num_true_retrieval = 4;          // reference partners in the database
+  int num_wrong_retrieval = 6;         // partners one or two copies away
   double reference_point_ratio = 0.7;  // tracks the reference model reconstructed
   // Query frames [blank_begin, blank_end) see nothing (200 clutter keypoints).
   int blank_begin = -1;
@@ -47,12 +47,12 @@ struct RingSceneOptions {
 struct RingScene {
   RingSceneOptions options;
   Camera camera;
-  Reconstruction reference;                 // reference images and points
+  Reconstruction reference;  // reference images and points
   std::vector<image_t> reference_ids;
   std::vector<image_t> query_ids;
-  std::vector<std::string> query_names;     // in time order
-  std::map<std::string, Rigid3d> truth;     // every image's true pose
-  std::vector<Eigen::Vector3d> points;      // all wall points (copy-major)
+  std::vector<std::string> query_names;  // in time order
+  std::map<std::string, Rigid3d> truth;  // every image's true pose
+  std::vector<Eigen::Vector3d> points;   // all wall points (copy-major)
   // Per image: keypoint i sees point keypoint_point[i] (-1 for clutter).
   std::map<image_t, std::vector<int>> keypoint_point;
   std::map<image_t, FeatureKeypoints> keypoints;
@@ -80,9 +80,9 @@ inline Rigid3d RingCameraPose(double deg, double radius, double z, double yaw_de
 
 // The rotation by `deg` about the ring axis (z) as a world transform.
 inline Rigid3d RingRotation(double deg) {
-  return Rigid3d(Eigen::Quaterniond(Eigen::AngleAxisd(deg * M_PI / 180.0,
-                                                      Eigen::Vector3d::UnitZ())),
-                 Eigen::Vector3d::Zero());
+  return Rigid3d(
+      Eigen::Quaterniond(Eigen::AngleAxisd(deg * M_PI / 180.0, Eigen::Vector3d::UnitZ())),
+      Eigen::Vector3d::Zero());
 }
 
 namespace internal {
@@ -107,8 +107,7 @@ inline void ObserveRing(RingScene* scene, image_t image_id, const Rigid3d& cam_f
   }
   std::uniform_real_distribution<double> u(0.0, static_cast<double>(scene->camera.width));
   std::uniform_real_distribution<double> v(0.0, static_cast<double>(scene->camera.height));
-  const int num_clutter =
-      blank ? 200 : static_cast<int>(scene->options.clutter_ratio * ids.size());
+  const int num_clutter = blank ? 200 : static_cast<int>(scene->options.clutter_ratio * ids.size());
   for (int i = 0; i < num_clutter; ++i) {
     xy.emplace_back(u(*rng), v(*rng));
     ids.push_back(-1);

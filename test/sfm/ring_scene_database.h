@@ -101,7 +101,8 @@ inline void WriteRingDatabase(const RingScene& scene, const std::filesystem::pat
     }
     if (i == isolated) continue;
     const Rigid3d& pose = scene.truth.at(scene.query_names[i]);
-    for (const image_t ref : NearestReferenceImages(scene, pose, scene.options.num_true_retrieval)) {
+    for (const image_t ref :
+         NearestReferenceImages(scene, pose, scene.options.num_true_retrieval)) {
       write_pair(scene.query_ids[i], ref, /*by_pattern=*/true);
     }
     const double copy_deg = 360.0 / scene.options.num_copies;

@@ -35,7 +35,8 @@ std::vector<double> PositionErrors(const test::RingScene& scene, const Reconstru
   std::vector<double> errors;
   for (const std::string& name : names) {
     const Image* image = model.FindImageWithName(name);
-    if (image != nullptr) errors.push_back(CenterDistance(image->cam_from_world, scene.truth.at(name)));
+    if (image != nullptr)
+      errors.push_back(CenterDistance(image->cam_from_world, scene.truth.at(name)));
   }
   std::sort(errors.begin(), errors.end());
   return errors;
@@ -66,12 +67,12 @@ TEST_F(SingleImageRing, EveryFrameThatSeesTheWallRegistersRightOrAtARepeatedCopy
   const Database database = Database::Open(*dir_ / "database.db");
   Reconstruction model = scene_->reference;
   size_t num_progress = 0;
-  const SingleImageRegistrationSummary summary = RegisterImagesIndependently(
-      database, scene_->query_names, SingleImageRegistrationOptions(), &model, {},
-      [&](const RegistrationProgress& p) {
-        ++num_progress;
-        EXPECT_EQ(p.num_done, num_progress);
-      });
+  const SingleImageRegistrationSummary summary =
+      RegisterImagesIndependently(database, scene_->query_names, SingleImageRegistrationOptions(),
+                                  &model, {}, [&](const RegistrationProgress& p) {
+                                    ++num_progress;
+                                    EXPECT_EQ(p.num_done, num_progress);
+                                  });
   EXPECT_EQ(num_progress, scene_->query_names.size());
   ASSERT_EQ(summary.frames.size(), scene_->query_names.size());
   // 80 frames, 4 blank: every other one registers.
@@ -102,8 +103,9 @@ TEST_F(SingleImageRing, EveryFrameThatSeesTheWallRegistersRightOrAtARepeatedCopy
     const double copy_deg = 360.0 / scene_->options.num_copies;
     double nearest_copy = std::numeric_limits<double>::infinity();
     for (const double k : {-2.0, -1.0, 1.0, 2.0}) {
-      nearest_copy = std::min(nearest_copy, CenterDistance(image->cam_from_world,
-                                                           truth * test::RingRotation(k * copy_deg)));
+      nearest_copy =
+          std::min(nearest_copy,
+                   CenterDistance(image->cam_from_world, truth * test::RingRotation(k * copy_deg)));
     }
     const double error = CenterDistance(image->cam_from_world, truth);
     if (error < 0.2) {
@@ -131,8 +133,8 @@ TEST_F(SingleImageRing, LeavesTheReferenceUnchangedAndAddsNoPoint) {
   EXPECT_EQ(model.NumCameras(), before.NumCameras());
   size_t num_differing = 0;
   for (const image_t id : before.ImageIds()) {
-    num_differing += NumDifferingBits(model.GetImage(id).cam_from_world,
-                                      before.GetImage(id).cam_from_world);
+    num_differing +=
+        NumDifferingBits(model.GetImage(id).cam_from_world, before.GetImage(id).cam_from_world);
   }
   size_t num_new_observations = 0;
   for (const point3D_t id : before.Point3DIds()) {
@@ -167,23 +169,23 @@ TEST_F(SingleImageRing, EachFrameIsIndependentOfTheOthers) {
   Reconstruction backwards = scene_->reference;
   RegisterImagesIndependently(database, reversed, SingleImageRegistrationOptions(), &backwards);
   Reconstruction alone = scene_->reference;
-  RegisterImagesIndependently(database, {scene_->query_names[50]},
-                              SingleImageRegistrationOptions(), &alone);
+  RegisterImagesIndependently(database, {scene_->query_names[50]}, SingleImageRegistrationOptions(),
+                              &alone);
   size_t num_differing = 0;
   size_t num_compared = 0;
   for (const image_t id : scene_->query_ids) {
     ASSERT_EQ(all.ExistsImage(id), backwards.ExistsImage(id));
     if (!all.ExistsImage(id)) continue;
-    num_differing += NumDifferingBits(all.GetImage(id).cam_from_world,
-                                      backwards.GetImage(id).cam_from_world);
+    num_differing +=
+        NumDifferingBits(all.GetImage(id).cam_from_world, backwards.GetImage(id).cam_from_world);
     ++num_compared;
   }
   EXPECT_EQ(num_compared, 76u);
   EXPECT_EQ(num_differing, 0u);
   const image_t id50 = scene_->query_ids[50];
   ASSERT_TRUE(alone.ExistsImage(id50));
-  EXPECT_EQ(NumDifferingBits(all.GetImage(id50).cam_from_world,
-                             alone.GetImage(id50).cam_from_world), 0u);
+  EXPECT_EQ(
+      NumDifferingBits(all.GetImage(id50).cam_from_world, alone.GetImage(id50).cam_from_world), 0u);
 }
 
 TEST_F(SingleImageRing, RetrievalListReplacesTheDatabaseRanking) {
@@ -226,20 +228,20 @@ TEST_F(SingleImageRing, ComputesBruteForceMatchesWhereTheDatabaseHasNoPair) {
   // Without computing them, no pair, no pose.
   options.matching.compute_missing_matches = false;
   Reconstruction without = scene_->reference;
-  EXPECT_EQ(RegisterImagesIndependently(database, frames, options, &without, retrieval)
-                .num_registered,
-            0u);
+  EXPECT_EQ(
+      RegisterImagesIndependently(database, frames, options, &without, retrieval).num_registered,
+      0u);
 }
 
 TEST_F(SingleImageRing, FramesInTheModelAreKeptAsTheyAre) {
   const Database database = Database::Open(*dir_ / "database.db");
   Reconstruction model = scene_->reference;
-  RegisterImagesIndependently(database, {scene_->query_names[20]},
-                              SingleImageRegistrationOptions(), &model);
+  RegisterImagesIndependently(database, {scene_->query_names[20]}, SingleImageRegistrationOptions(),
+                              &model);
   const Rigid3d pose20 = model.GetImage(scene_->query_ids[20]).cam_from_world;
-  const SingleImageRegistrationSummary summary = RegisterImagesIndependently(
-      database, {scene_->query_names[20], scene_->query_names[21]},
-      SingleImageRegistrationOptions(), &model);
+  const SingleImageRegistrationSummary summary =
+      RegisterImagesIndependently(database, {scene_->query_names[20], scene_->query_names[21]},
+                                  SingleImageRegistrationOptions(), &model);
   EXPECT_EQ(summary.frames[0].method, RegistrationMethod::kAnchor);
   EXPECT_TRUE(summary.frames[1].registered);
   EXPECT_EQ(NumDifferingBits(model.GetImage(scene_->query_ids[20]).cam_from_world, pose20), 0u);

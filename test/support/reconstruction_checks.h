@@ -12,8 +12,7 @@ namespace anchorloc::test {
 inline bool SameBits(double a, double b) { return std::memcmp(&a, &b, sizeof(double)) == 0; }
 
 // Every reference pose, camera and point of `before` is bit-identical in `after`.
-inline void ExpectReferenceBitIdentical(const Reconstruction& before,
-                                        const Reconstruction& after) {
+inline void ExpectReferenceBitIdentical(const Reconstruction& before, const Reconstruction& after) {
   for (const camera_t id : before.CameraIds()) {
     const Camera& a = before.GetCamera(id);
     const Camera& b = after.GetCamera(id);
@@ -28,7 +27,8 @@ inline void ExpectReferenceBitIdentical(const Reconstruction& before,
     for (int k = 0; k < 4; ++k) {
       num_differing += SameBits(a.rotation.coeffs()[k], b.rotation.coeffs()[k]) ? 0 : 1;
     }
-    for (int k = 0; k < 3; ++k) num_differing += SameBits(a.translation[k], b.translation[k]) ? 0 : 1;
+    for (int k = 0; k < 3; ++k)
+      num_differing += SameBits(a.translation[k], b.translation[k]) ? 0 : 1;
   }
   for (const point3D_t id : before.Point3DIds()) {
     ASSERT_TRUE(after.ExistsPoint3D(id)) << "reference point " << id << " was deleted";

@@ -111,8 +111,8 @@ fs::path TestPresetDataset() {
       RunCommand(StrCat(ShellQuote(generator.string()), " --preset test --output_path ",
                         ShellQuote(dataset.string())));
   if (render.exit_code != 0) ThrowError("synthesize_inspection failed:\n", render.output);
-  const CommandResult build = RunCommand(
-      StrCat("bash ", ShellQuote(script.string()), " ", ShellQuote(dataset.string())));
+  const CommandResult build =
+      RunCommand(StrCat("bash ", ShellQuote(script.string()), " ", ShellQuote(dataset.string())));
   if (build.exit_code != 0) ThrowError("build_reference.sh failed:\n", build.output);
   std::ofstream(dataset / "COMPLETE") << "built\n";
   return dataset;
@@ -133,14 +133,13 @@ size_t WriteQueryFrameList(const fs::path& data, const fs::path& list_path) {
 
 std::string RegistrationChainCommand(const RegistrationChainPaths& paths) {
   const auto quote = [](const fs::path& path) { return ShellQuote(path.string()); };
-  return StrCat(quote(paths.bin / "anchor_register"), " --database_path ", quote(paths.database),
-                " --reference_path ", quote(paths.reference), " --anchor_list_path ",
-                quote(paths.anchor_list), " --place_image_list_path ",
-                quote(paths.place_image_list), " --output_path ", quote(paths.augmented), " && ",
-                quote(paths.bin / "sequential_register"), " --database_path ",
-                quote(paths.database), " --input_path ", quote(paths.augmented),
-                " --image_list_path ", quote(paths.image_list), " --output_path ",
-                quote(paths.registered));
+  return StrCat(
+      quote(paths.bin / "anchor_register"), " --database_path ", quote(paths.database),
+      " --reference_path ", quote(paths.reference), " --anchor_list_path ",
+      quote(paths.anchor_list), " --place_image_list_path ", quote(paths.place_image_list),
+      " --output_path ", quote(paths.augmented), " && ", quote(paths.bin / "sequential_register"),
+      " --database_path ", quote(paths.database), " --input_path ", quote(paths.augmented),
+      " --image_list_path ", quote(paths.image_list), " --output_path ", quote(paths.registered));
 }
 
 bool BuildSmallColmapReference(const fs::path& data, const fs::path& dir, int max_num_features,

@@ -16,9 +16,7 @@ class TempDir {
   TempDir(const TempDir&) = delete;
   TempDir& operator=(const TempDir&) = delete;
   const std::filesystem::path& path() const { return path_; }
-  std::filesystem::path operator/(const std::string& child) const {
-    return path_ / child;
-  }
+  std::filesystem::path operator/(const std::string& child) const { return path_ / child; }
 
  private:
   std::filesystem::path path_;
@@ -64,7 +62,8 @@ std::filesystem::path TestPresetDataset();
 // Writes LIST_PATH: the query frames of a rendered dataset DATA
 // (images/query/*, as "query/NAME"), sorted by name, one a line. Returns
 // their number; throws anchorloc::Error if the file cannot be written.
-size_t WriteQueryFrameList(const std::filesystem::path& data, const std::filesystem::path& list_path);
+size_t WriteQueryFrameList(const std::filesystem::path& data,
+                           const std::filesystem::path& list_path);
 
 // A small colmap reference of a rendered inspection DATA: writes
 // DIR/reference_images.txt (db1, db2) and DIR/frames.txt (query), by name,
@@ -77,14 +76,14 @@ bool BuildSmallColmapReference(const std::filesystem::path& data, const std::fil
 
 // Inputs and outputs of our registration chain on a dataset.
 struct RegistrationChainPaths {
-  std::filesystem::path bin;              // folder of the commands
+  std::filesystem::path bin;  // folder of the commands
   std::filesystem::path database;
   std::filesystem::path reference;
   std::filesystem::path anchor_list;
   std::filesystem::path place_image_list;
-  std::filesystem::path image_list;       // the frames to register
-  std::filesystem::path augmented;        // anchor_register's output
-  std::filesystem::path registered;       // sequential_register's output
+  std::filesystem::path image_list;  // the frames to register
+  std::filesystem::path augmented;   // anchor_register's output
+  std::filesystem::path registered;  // sequential_register's output
 };
 
 // One shell command: BIN/anchor_register, then (if it succeeds)

@@ -78,9 +78,11 @@ TEST(CombustorScene, SwirlerSectorsAreIdentical) {
   for (int k = 0; k < 3000; ++k) {
     const double r = radius(random), a = angle(random);
     const Eigen::Vector2d uv = r * Eigen::Vector2d(std::cos(a), std::sin(a));
-    const Eigen::Vector2d rotated = r * Eigen::Vector2d(std::cos(a + 7 * sector), std::sin(a + 7 * sector));
+    const Eigen::Vector2d rotated =
+        r * Eigen::Vector2d(std::cos(a + 7 * sector), std::sin(a + 7 * sector));
     EXPECT_NEAR(dome.Albedo(uv), dome.Albedo(rotated), 1e-9) << r << " " << a;
-    const Eigen::Vector2d half = r * Eigen::Vector2d(std::cos(a + 0.5 * sector), std::sin(a + 0.5 * sector));
+    const Eigen::Vector2d half =
+        r * Eigen::Vector2d(std::cos(a + 0.5 * sector), std::sin(a + 0.5 * sector));
     if (std::abs(dome.Albedo(uv) - dome.Albedo(half)) > 0.05) ++num_differing_neighbours;
   }
   EXPECT_GT(num_differing_neighbours, 100);  // a half sector away it does differ
@@ -88,7 +90,10 @@ TEST(CombustorScene, SwirlerSectorsAreIdentical) {
   for (int k = 0; k < options.num_swirlers; ++k) {
     const Eigen::Vector2d center = dome.SwirlerCenter(k);
     EXPECT_LT(dome.Albedo(center), 0.1);
-    EXPECT_GT(dome.Albedo(center + Eigen::Vector2d(0.5 * (options.orifice_radius_mm + options.tip_radius_mm), 0.0)), 0.8);
+    EXPECT_GT(
+        dome.Albedo(center + Eigen::Vector2d(
+                                 0.5 * (options.orifice_radius_mm + options.tip_radius_mm), 0.0)),
+        0.8);
   }
 }
 
@@ -112,7 +117,8 @@ TEST(CombustorScene, SootVariesSlowlyAndStreaksRepeat) {
 
 TEST(CombustorScene, InsertPointSeenFromNearbyNotThroughWalls) {
   const CombustorScene combustor = MakeCombustorScene(FastOptions());
-  const Eigen::Vector3d near_port(130.0 * std::cos(-20 * kDegree), 130.0 * std::sin(-20 * kDegree), 40.0);
+  const Eigen::Vector3d near_port(130.0 * std::cos(-20 * kDegree), 130.0 * std::sin(-20 * kDegree),
+                                  40.0);
   int num_visible = 0;
   for (const Eigen::Vector3d& point : combustor.insert_point_ring) {
     if (PointVisibleFrom(combustor.scene, near_port, point, combustor.outer_liner)) ++num_visible;

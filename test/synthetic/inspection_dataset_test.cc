@@ -5,11 +5,11 @@
 
 #include <gtest/gtest.h>
 
+#include "image/png_io.h"
 #include "scene/reconstruction_io.h"
 #include "support/test_support.h"
 #include "synthetic/dark_centroid.h"
 #include "synthetic/inspection_parameters.h"
-#include "image/png_io.h"
 #include "util/error.h"
 #include "util/file.h"
 
@@ -123,7 +123,8 @@ TEST_F(TestPresetDataset, LandmarksImagedAtTheirProjections) {
     for (const SceneLandmark& landmark : combustor.landmarks) {
       const Eigen::Vector3d in_cam = image.cam_from_world * landmark.center;
       if (in_cam.z() <= 0.0 || in_cam.norm() > 120.0) continue;  // behind, or too dark
-      if (!PointVisibleFrom(combustor.scene, eye, landmark.center, landmark.surface_index)) continue;
+      if (!PointVisibleFrom(combustor.scene, eye, landmark.center, landmark.surface_index))
+        continue;
       const Eigen::Vector2d pixel = camera.ImgFromCam(in_cam);
       // Beyond the fold of the barrel model (normalized radius 1 / sqrt(-3 k))
       // a point also lands inside the image, where the image shows another.
@@ -136,7 +137,8 @@ TEST_F(TestPresetDataset, LandmarksImagedAtTheirProjections) {
         const double a = 2.0 * M_PI * k / 12;
         tip_visible = PointVisibleFrom(
             combustor.scene, eye,
-            dome.PointAt(center_uv + landmark.ring_radius_mm * Eigen::Vector2d(std::cos(a), std::sin(a))),
+            dome.PointAt(center_uv +
+                         landmark.ring_radius_mm * Eigen::Vector2d(std::cos(a), std::sin(a))),
             landmark.surface_index);
       }
       if (!tip_visible) continue;
@@ -188,8 +190,8 @@ TEST_F(TestPresetDataset, LandmarksImagedAtTheirProjections) {
       const Eigen::Vector2d found = test::DarkCentroidBelowMidLevel(*bitmap, pixel, window_px);
       const double error = (found - expected).norm();
       EXPECT_LT(error, kCentroidTolerancePx)
-          << image.name << " " << landmark.name << " expected " << expected.transpose()
-          << " found " << found.transpose();
+          << image.name << " " << landmark.name << " expected " << expected.transpose() << " found "
+          << found.transpose();
       max_error = std::max(max_error, error);
       ++num_checked;
     }
@@ -214,8 +216,8 @@ TEST(InspectionDataset, SameSeedGivesByteIdenticalOutput) {
   WriteInspectionDataset(options, "test", second.path());
   options.seed = 2;
   WriteInspectionDataset(options, "test", other.path());
-  for (const std::string name : {"images/db1/000000.png", "images/db2/000002.png",
-                                 "images/query/000001.png"}) {
+  for (const std::string name :
+       {"images/db1/000000.png", "images/db2/000002.png", "images/query/000001.png"}) {
     EXPECT_TRUE(test::FilesIdentical(first / name, second / name)) << name;
     EXPECT_FALSE(test::FilesIdentical(first / name, other / name)) << name;
   }
@@ -223,8 +225,8 @@ TEST(InspectionDataset, SameSeedGivesByteIdenticalOutput) {
                                  "ground_truth/points3D.txt", "anchor_labels.txt", "scene.txt"}) {
     EXPECT_TRUE(test::FilesIdentical(first / name, second / name)) << name;
   }
-  EXPECT_FALSE(test::FilesIdentical(first / "ground_truth/images.txt",
-                                    other / "ground_truth/images.txt"));
+  EXPECT_FALSE(
+      test::FilesIdentical(first / "ground_truth/images.txt", other / "ground_truth/images.txt"));
 }
 
 TEST(InspectionDataset, PresetsAndChecks) {

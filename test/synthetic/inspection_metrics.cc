@@ -107,7 +107,8 @@ void CheckMatches(const fs::path& data_dir, const Reconstruction& truth) {
   std::map<image_t, FeatureKeypoints> keypoints;
   auto keypoints_of = [&](image_t image_id) -> const FeatureKeypoints& {
     auto it = keypoints.find(image_id);
-    if (it == keypoints.end()) it = keypoints.emplace(image_id, database.ReadKeypoints(image_id)).first;
+    if (it == keypoints.end())
+      it = keypoints.emplace(image_id, database.ReadKeypoints(image_id)).first;
     return it->second;
   };
   for (const ImagePairCount& pair : database.ReadVerifiedImagePairs()) {
@@ -156,13 +157,15 @@ void CheckMatches(const fs::path& data_dir, const Reconstruction& truth) {
     }
   }
   for (const auto& [kind, c] : census) {
-    std::printf("matches %-16s verified pairs %6zu, mostly wrong %5zu (%.1f %%), wrong inliers %.1f %%\n",
-                kind.c_str(), c.pairs, c.false_pairs, Percent(c.false_pairs, c.pairs),
-                Percent(c.wrong_inliers, c.inliers));
+    std::printf(
+        "matches %-16s verified pairs %6zu, mostly wrong %5zu (%.1f %%), wrong inliers %.1f %%\n",
+        kind.c_str(), c.pairs, c.false_pairs, Percent(c.false_pairs, c.pairs),
+        Percent(c.wrong_inliers, c.inliers));
   }
   for (const auto& [gap, c] : by_gap) {
-    std::printf("matches within a pass, frame gap %2d-%2d: pairs %6zu, mostly wrong %5zu (%.1f %%)\n",
-                gap, gap + 4, c.pairs, c.false_pairs, Percent(c.false_pairs, c.pairs));
+    std::printf(
+        "matches within a pass, frame gap %2d-%2d: pairs %6zu, mostly wrong %5zu (%.1f %%)\n", gap,
+        gap + 4, c.pairs, c.false_pairs, Percent(c.false_pairs, c.pairs));
   }
 }
 
@@ -201,9 +204,10 @@ void ReportReference(const fs::path& data_dir, const Reconstruction& truth) {
   }
   for (const std::string pass : {"db1/", "db2/"}) {
     size_t num_pass_frames = 0;
-    const std::vector<double> pass_errors = PositionErrors(truth, reference, {pass}, &num_pass_frames);
-    std::printf("  %s registered %zu / %zu, median error %.3f mm\n", pass.c_str(), pass_errors.size(),
-                num_pass_frames, Median(pass_errors));
+    const std::vector<double> pass_errors =
+        PositionErrors(truth, reference, {pass}, &num_pass_frames);
+    std::printf("  %s registered %zu / %zu, median error %.3f mm\n", pass.c_str(),
+                pass_errors.size(), num_pass_frames, Median(pass_errors));
   }
   std::printf("reference_points3D %zu\n", reference.NumPoints3D());
   ListErrors(truth, reference);
@@ -230,9 +234,10 @@ void ReportTracking(const fs::path& data_dir, const Reconstruction& truth) {
     least = std::min(least, inliers);
     if (inliers >= kMinTrackMatches) ++num_tracked;
   }
-  std::printf("query_consecutive_pairs_with_%zu_verified %zu / %zu = %.1f %% (median %.0f, least %zu)\n",
-              kMinTrackMatches, num_tracked, num_pairs, Percent(num_tracked, num_pairs),
-              Median(counts), num_pairs > 0 ? least : 0);
+  std::printf(
+      "query_consecutive_pairs_with_%zu_verified %zu / %zu = %.1f %% (median %.0f, least %zu)\n",
+      kMinTrackMatches, num_tracked, num_pairs, Percent(num_tracked, num_pairs), Median(counts),
+      num_pairs > 0 ? least : 0);
 }
 
 void ReportRegistered(const fs::path& path, const Reconstruction& truth) {
@@ -302,8 +307,9 @@ int main(int argc, char** argv) {
     }
   }
   if (data_dir.empty()) {
-    std::fprintf(stderr, "usage: inspection_metrics --data_dir DATA [--registered_path MODEL] "
-                         "[--query_models_path SPARSE]\n");
+    std::fprintf(stderr,
+                 "usage: inspection_metrics --data_dir DATA [--registered_path MODEL] "
+                 "[--query_models_path SPARSE]\n");
     return EXIT_FAILURE;
   }
   try {

@@ -62,7 +62,8 @@ TEST(InspectionPass, OutAndBackReturnsAndPausesStop) {
   options.pause_duration_s = 1.0;
   options.jitter_mm = 0.0;
   options.speed_variation = 0.0;
-  const std::vector<SyntheticFrame> frames = MakeInspectionPass("query", options, CombustorOptions());
+  const std::vector<SyntheticFrame> frames =
+      MakeInspectionPass("query", options, CombustorOptions());
   EXPECT_NEAR(RingAngleDeg(frames.front().cam_from_world), options.start_angle_deg, 1e-6);
   EXPECT_NEAR(RingAngleDeg(frames.back().cam_from_world), options.start_angle_deg, 1e-6);
   double farthest = -180.0;
@@ -96,7 +97,8 @@ TEST(InspectionPass, StopTurnsAndTiltsWithoutMoving) {
   options.pause_duration_s = 3.0;
   options.pause_look_deg = 120.0;
   options.pause_pitch_deg = -40.0;
-  const std::vector<SyntheticFrame> frames = MakeInspectionPass("query", options, CombustorOptions());
+  const std::vector<SyntheticFrame> frames =
+      MakeInspectionPass("query", options, CombustorOptions());
   // The frame that looks lowest is the middle of the stop.
   size_t lowest = 0;
   for (size_t k = 0; k < frames.size(); ++k) {
@@ -111,19 +113,24 @@ TEST(InspectionPass, StopTurnsAndTiltsWithoutMoving) {
   const auto axis = [&](size_t k) {
     return (frames[k].cam_from_world.rotation.inverse() * Eigen::Vector3d::UnitZ()).normalized();
   };
-  const auto horizontal = [](Eigen::Vector3d v) { return Eigen::Vector3d(v.x(), v.y(), 0.0).normalized(); };
+  const auto horizontal = [](Eigen::Vector3d v) {
+    return Eigen::Vector3d(v.x(), v.y(), 0.0).normalized();
+  };
   // 1.5 s before, the probe still looks up at 40 deg; the horizontal part of
   // its view turned by 120 deg, less the ring angle travelled meanwhile (none).
   const size_t before = lowest - 45;
   EXPECT_NEAR(ViewPitchDeg(frames[before].cam_from_world), 40.0, 0.5);
   const double turn_deg =
-      std::acos(std::clamp(horizontal(axis(before)).dot(horizontal(axis(lowest))), -1.0, 1.0)) / kDegree;
+      std::acos(std::clamp(horizontal(axis(before)).dot(horizontal(axis(lowest))), -1.0, 1.0)) /
+      kDegree;
   EXPECT_NEAR(turn_deg, 120.0, 1.0);
   // The camera centre stays put during the stop (the speed ramps down to
   // zero before it starts).
   for (size_t k = lowest - 44; k <= lowest + 44; ++k) {
     EXPECT_LT((ProjectionCenter(frames[k].cam_from_world) -
-               ProjectionCenter(frames[lowest].cam_from_world)).norm(), 1e-6);
+               ProjectionCenter(frames[lowest].cam_from_world))
+                  .norm(),
+              1e-6);
   }
 }
 
@@ -135,7 +142,8 @@ TEST(InspectionPass, PortPitchOffsetTiltsBothEndsOnly) {
   options.jitter_deg = 0.0;
   options.initial_turn_s = 3.0;
   options.port_pitch_offset_deg = -40.0;
-  const std::vector<SyntheticFrame> frames = MakeInspectionPass("query", options, CombustorOptions());
+  const std::vector<SyntheticFrame> frames =
+      MakeInspectionPass("query", options, CombustorOptions());
   // Full offset at the first and the last frame, none from 3 s in to 3 s
   // before the end (exact: the fade is a smoothstep that reaches 0).
   EXPECT_NEAR(ViewPitchDeg(frames.front().cam_from_world), 10.0, 1e-6);

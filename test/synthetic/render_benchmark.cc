@@ -59,10 +59,9 @@ int main(int argc, char** argv) {
   const double cpu_start = ProcessCpuSeconds();
   uint64_t checksum = 0;
   for (size_t k = 0; k < frames.size(); ++k) {
-    const anchorloc::Bitmap bitmap =
-        frames[k].exposure_cam_from_world.empty()
-            ? renderer.Render(frames[k].cam_from_world, k)
-            : renderer.Render(frames[k].exposure_cam_from_world, k);
+    const anchorloc::Bitmap bitmap = frames[k].exposure_cam_from_world.empty()
+                                         ? renderer.Render(frames[k].cam_from_world, k)
+                                         : renderer.Render(frames[k].exposure_cam_from_world, k);
     checksum += bitmap.data[bitmap.data.size() / 2];
   }
   const double wall = timer.ElapsedSeconds();
@@ -72,9 +71,10 @@ int main(int argc, char** argv) {
               preset.c_str(), options.width, options.height, samples,
               options.query.exposure_samples, num_threads, frames.size());
   std::printf("wall: %.2f s, %.1f frames/s\n", wall, frames.size() / wall);
-  std::printf("cpu:  %.2f s, %.1f frames per CPU second (x %d threads = %.1f frames/s on "
-              "idle cores)\n",
-              cpu, frames.size() / cpu, num_threads, num_threads * frames.size() / cpu);
+  std::printf(
+      "cpu:  %.2f s, %.1f frames per CPU second (x %d threads = %.1f frames/s on "
+      "idle cores)\n",
+      cpu, frames.size() / cpu, num_threads, num_threads * frames.size() / cpu);
   std::printf("checksum %llu\n", static_cast<unsigned long long>(checksum));
   return EXIT_SUCCESS;
 }

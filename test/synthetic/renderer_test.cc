@@ -4,8 +4,8 @@
 #include <memory>
 #include <random>
 
-#include <Eigen/Geometry>
 #include <gtest/gtest.h>
+#include <Eigen/Geometry>
 
 #include "synthetic/dark_centroid.h"
 #include "synthetic/trajectory.h"

@@ -4,8 +4,8 @@
 #include <memory>
 #include <random>
 
-#include <Eigen/Geometry>
 #include <gtest/gtest.h>
+#include <Eigen/Geometry>
 
 #include "synthetic/synthetic_scene.h"
 #include "util/error.h"

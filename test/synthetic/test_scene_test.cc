@@ -2,13 +2,13 @@
 
 #include <cmath>
 
-#include <Eigen/Geometry>
 #include <gtest/gtest.h>
+#include <Eigen/Geometry>
 
+#include "image/png_io.h"
 #include "scene/reconstruction_io.h"
 #include "support/test_support.h"
 #include "synthetic/dark_centroid.h"
-#include "image/png_io.h"
 #include "util/error.h"
 
 namespace anchorloc {

@@ -3,8 +3,8 @@
 #include <cmath>
 #include <memory>
 
-#include <Eigen/Geometry>
 #include <gtest/gtest.h>
+#include <Eigen/Geometry>
 
 #include "util/error.h"
 

@@ -22,8 +22,7 @@ Eigen::Vector3d NullVectorOfRank2(const Eigen::Matrix3d& m) {
   const Eigen::Vector3d c0 = m.col(1).cross(m.col(2));
   const Eigen::Vector3d c1 = m.col(2).cross(m.col(0));
   const Eigen::Vector3d c2 = m.col(0).cross(m.col(1));
-  const double n0 = c0.squaredNorm(), n1 = c1.squaredNorm(),
-               n2 = c2.squaredNorm();
+  const double n0 = c0.squaredNorm(), n1 = c1.squaredNorm(), n2 = c2.squaredNorm();
   if (n0 >= n1 && n0 >= n2) return c0 / std::sqrt(n0);
   if (n1 >= n2) return c1 / std::sqrt(n1);
   return c2 / std::sqrt(n2);
@@ -44,15 +43,13 @@ void RefineDepths(const Equations& e, Eigen::Vector3d* lambda) {
   const double scale = e.a01 + e.a02 + e.a12;
   for (int iteration = 0; iteration < kMaxNumIterations; ++iteration) {
     const double l0 = (*lambda)[0], l1 = (*lambda)[1], l2 = (*lambda)[2];
-    const Eigen::Vector3d residual(
-        l0 * l0 + l1 * l1 - 2.0 * e.b01 * l0 * l1 - e.a01,
-        l0 * l0 + l2 * l2 - 2.0 * e.b02 * l0 * l2 - e.a02,
-        l1 * l1 + l2 * l2 - 2.0 * e.b12 * l1 * l2 - e.a12);
+    const Eigen::Vector3d residual(l0 * l0 + l1 * l1 - 2.0 * e.b01 * l0 * l1 - e.a01,
+                                   l0 * l0 + l2 * l2 - 2.0 * e.b02 * l0 * l2 - e.a02,
+                                   l1 * l1 + l2 * l2 - 2.0 * e.b12 * l1 * l2 - e.a12);
     if (residual.cwiseAbs().maxCoeff() <= kRelativeTolerance * scale) return;
     Eigen::Matrix3d jacobian;
-    jacobian << 2.0 * (l0 - e.b01 * l1), 2.0 * (l1 - e.b01 * l0), 0.0,
-        2.0 * (l0 - e.b02 * l2), 0.0, 2.0 * (l2 - e.b02 * l0), 0.0,
-        2.0 * (l1 - e.b12 * l2), 2.0 * (l2 - e.b12 * l1);
+    jacobian << 2.0 * (l0 - e.b01 * l1), 2.0 * (l1 - e.b01 * l0), 0.0, 2.0 * (l0 - e.b02 * l2), 0.0,
+        2.0 * (l2 - e.b02 * l0), 0.0, 2.0 * (l1 - e.b12 * l2), 2.0 * (l2 - e.b12 * l1);
     const Eigen::Matrix3d cofactor = Cofactor(jacobian);
     const double det = jacobian.col(0).dot(cofactor.col(0));
     if (std::abs(det) < 1e-300) return;
@@ -74,14 +71,12 @@ double SolveCubicOneRealRoot(double b, double c, double d) {
   double t;
   if (discriminant > 0.0) {
     // One real root (Cardano), written to avoid cancellation.
-    const double u = -std::copysign(
-        std::cbrt(std::abs(half_q) + std::sqrt(discriminant)), q);
+    const double u = -std::copysign(std::cbrt(std::abs(half_q) + std::sqrt(discriminant)), q);
     t = u == 0.0 ? 0.0 : u - p_third / u;
   } else if (p_third < 0.0) {
     // Three real roots (trigonometric form); the largest.
     const double r = std::sqrt(-p_third);
-    const double cos_3phi =
-        std::clamp(-half_q / (r * r * r), -1.0, 1.0);
+    const double cos_3phi = std::clamp(-half_q / (r * r * r), -1.0, 1.0);
     t = 2.0 * r * std::cos(std::acos(cos_3phi) / 3.0);
   } else {
     t = 0.0;
@@ -97,8 +92,7 @@ double SolveCubicOneRealRoot(double b, double c, double d) {
 }
 
 int P3P(const std::array<Eigen::Vector3d, 3>& bearings,
-        const std::array<Eigen::Vector3d, 3>& points3D,
-        std::vector<Rigid3d>* cam_from_world) {
+        const std::array<Eigen::Vector3d, 3>& points3D, std::vector<Rigid3d>* cam_from_world) {
   cam_from_world->clear();
   const Eigen::Vector3d y0 = bearings[0].normalized();
   const Eigen::Vector3d y1 = bearings[1].normalized();
@@ -124,17 +118,16 @@ int P3P(const std::array<Eigen::Vector3d, 3>& bearings,
   if (!(std::abs(world_det) > 1e-12 * e.a01 * e.a02 * (e.a01 + e.a02))) {
     return 0;  // Collinear (or coincident) points.
   }
-  const Eigen::Matrix3d world_frame_inverse =
-      world_cofactor.transpose() / world_det;
+  const Eigen::Matrix3d world_frame_inverse = world_cofactor.transpose() / world_det;
 
   // Eliminating the constants a_ij pairwise gives two homogeneous quadrics
   // lambda^T D lambda = 0 that every solution satisfies (Sec. 3 of the paper).
   Eigen::Matrix3d D1, D2;
-  D1 << e.a12, -e.a12 * e.b01, 0.0,  //
+  D1 << e.a12, -e.a12 * e.b01, 0.0,                  //
       -e.a12 * e.b01, e.a12 - e.a01, e.a01 * e.b12,  //
       0.0, e.a01 * e.b12, -e.a01;
   D2 << e.a12, 0.0, -e.a12 * e.b02,  //
-      0.0, -e.a02, e.a02 * e.b12,  //
+      0.0, -e.a02, e.a02 * e.b12,    //
       -e.a12 * e.b02, e.a02 * e.b12, e.a12 - e.a02;
 
   // det(D1 + gamma D2) = c3 gamma^3 + c2 gamma^2 + c1 gamma + c0. A root
@@ -171,8 +164,7 @@ int P3P(const std::array<Eigen::Vector3d, 3>& bearings,
   const double s1 = 0.5 * (trace + std::copysign(std::sqrt(discriminant), trace));
   if (s1 == 0.0) return 0;
   const double s2 = minors / s1;
-  const Eigen::Vector3d e1 =
-      NullVectorOfRank2(D0 - s1 * Eigen::Matrix3d::Identity());
+  const Eigen::Vector3d e1 = NullVectorOfRank2(D0 - s1 * Eigen::Matrix3d::Identity());
   const Eigen::Vector3d e2 = e3.cross(e1);
   const double slope = std::sqrt(std::max(0.0, -s2 / s1));
 
@@ -198,8 +190,7 @@ int P3P(const std::array<Eigen::Vector3d, 3>& bearings,
     const double quadratic_discriminant = B * B - A * C;
     if (quadratic_discriminant < 0.0) continue;
     // Roots of A tau^2 + 2 B tau + C = 0 without cancellation.
-    const double root =
-        -(B + std::copysign(std::sqrt(quadratic_discriminant), B));
+    const double root = -(B + std::copysign(std::sqrt(quadratic_discriminant), B));
     double taus[2];
     int num_taus = 0;
     if (A != 0.0) taus[num_taus++] = root / A;

@@ -19,8 +19,7 @@ namespace anchorloc {
 // up to 4 poses; returns their number (0 for degenerate input, e.g. collinear
 // points or parallel bearings).
 int P3P(const std::array<Eigen::Vector3d, 3>& bearings,
-        const std::array<Eigen::Vector3d, 3>& points3D,
-        std::vector<Rigid3d>* cam_from_world);
+        const std::array<Eigen::Vector3d, 3>& points3D, std::vector<Rigid3d>* cam_from_world);
 
 // Real root of t^3 + b t^2 + c t + d = 0 (the largest if there are three),
 // polished by Newton's method. Exposed for testing.

@@ -26,12 +26,10 @@ void BM_LoRansacPose1000(benchmark::State& state) {
   }
   AbsolutePoseEstimationOptions options;
   RANSACOptions ransac_options = options.ransac_options;
-  ransac_options.max_error =
-      scene.camera.CamFromImgThreshold(ransac_options.max_error);
+  ransac_options.max_error = scene.camera.CamFromImgThreshold(ransac_options.max_error);
   size_t num_trials = 0, num_inliers = 0;
   for (auto _ : state) {
-    LORANSAC<AbsolutePoseEstimator, AbsolutePoseRefinementEstimator> ransac(
-        ransac_options);
+    LORANSAC<AbsolutePoseEstimator, AbsolutePoseRefinementEstimator> ransac(ransac_options);
     const auto report = ransac.Estimate(normalized, scene.points3D);
     num_trials = report.num_trials;
     num_inliers = report.support.num_inliers;
@@ -47,8 +45,8 @@ void BM_EstimateAbsolutePose1000(benchmark::State& state) {
   const test::PoseScene& scene = Scene();
   const AbsolutePoseEstimationOptions options;
   for (auto _ : state) {
-    benchmark::DoNotOptimize(EstimateAbsolutePose(
-        options, scene.camera, scene.points2D, scene.points3D));
+    benchmark::DoNotOptimize(
+        EstimateAbsolutePose(options, scene.camera, scene.points2D, scene.points3D));
   }
 }
 BENCHMARK(BM_EstimateAbsolutePose1000)->Unit(benchmark::kMillisecond);
@@ -56,9 +54,8 @@ BENCHMARK(BM_EstimateAbsolutePose1000)->Unit(benchmark::kMillisecond);
 // Ceres refinement over the 500 inliers from the RANSAC pose.
 void BM_RefineAbsolutePose500(benchmark::State& state) {
   const test::PoseScene& scene = Scene();
-  const auto estimate = EstimateAbsolutePose(
-      AbsolutePoseEstimationOptions(), scene.camera, scene.points2D,
-      scene.points3D);
+  const auto estimate = EstimateAbsolutePose(AbsolutePoseEstimationOptions(), scene.camera,
+                                             scene.points2D, scene.points3D);
   if (!estimate) {
     state.SkipWithError("EstimateAbsolutePose failed");
     return;
@@ -66,9 +63,8 @@ void BM_RefineAbsolutePose500(benchmark::State& state) {
   const AbsolutePoseRefinementOptions options;
   for (auto _ : state) {
     Rigid3d pose = estimate->cam_from_world;
-    benchmark::DoNotOptimize(RefineAbsolutePose(options, estimate->inlier_mask,
-                                                scene.points2D, scene.points3D,
-                                                scene.camera, &pose));
+    benchmark::DoNotOptimize(RefineAbsolutePose(options, estimate->inlier_mask, scene.points2D,
+                                                scene.points3D, scene.camera, &pose));
   }
 }
 BENCHMARK(BM_RefineAbsolutePose500)->Unit(benchmark::kMillisecond);

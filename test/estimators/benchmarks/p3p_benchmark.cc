@@ -28,8 +28,7 @@ std::vector<Problem> MakeProblems() {
   std::vector<Problem> problems(1024);
   for (Problem& problem : problems) {
     const Rigid3d world_from_cam(
-        Eigen::Quaterniond(normal(rng), normal(rng), normal(rng), normal(rng))
-            .normalized(),
+        Eigen::Quaterniond(normal(rng), normal(rng), normal(rng), normal(rng)).normalized(),
         3.0 * Eigen::Vector3d(normal(rng), normal(rng), normal(rng)));
     for (int i = 0; i < 3; ++i) {
       const double z = depth(rng);
@@ -52,8 +51,7 @@ void BM_P3P(benchmark::State& state) {
     num_solutions += P3P(problem.bearings, problem.points3D, &solutions);
     benchmark::DoNotOptimize(solutions.data());
   }
-  state.counters["solutions_per_solve"] =
-      static_cast<double>(num_solutions) / state.iterations();
+  state.counters["solutions_per_solve"] = static_cast<double>(num_solutions) / state.iterations();
 }
 BENCHMARK(BM_P3P)->Unit(benchmark::kMicrosecond);
 
@@ -61,8 +59,7 @@ void BM_Umeyama100(benchmark::State& state) {
   std::mt19937_64 rng(1991);
   std::uniform_real_distribution<double> uniform(-10.0, 10.0);
   std::vector<Eigen::Vector3d> src, dst;
-  const Sim3d truth(2.0, Eigen::Quaterniond(0.5, 0.5, -0.5, 0.5),
-                    Eigen::Vector3d(1, 2, 3));
+  const Sim3d truth(2.0, Eigen::Quaterniond(0.5, 0.5, -0.5, 0.5), Eigen::Vector3d(1, 2, 3));
   for (int i = 0; i < 100; ++i) {
     src.emplace_back(uniform(rng), uniform(rng), uniform(rng));
     dst.push_back(truth * src.back());
