@@ -16,6 +16,7 @@
 
 #include "anchors/anchor_detector_impl.h"
 #include "util/error.h"
+#include "util/option_check.h"
 
 namespace anchorloc {
 namespace fs = std::filesystem;
@@ -37,16 +38,36 @@ std::map<std::string, std::vector<int64_t>> TensorShapes(torch::nn::Module& modu
 }  // namespace
 
 bool AnchorDetectorOptions::Check() const {
-  return image_size >= 16 && epochs >= 1 && batch_size >= 2 && learning_rate > 0.0 &&
-         weight_decay >= 0.0 && average_fraction >= 0.0 && average_fraction <= 1.0 &&
-         averaging_learning_rate > 0.0 && margin > 0.0 && validation_fraction >= 0.0 &&
-         validation_fraction < 1.0 && max_brightness >= 0.0 && max_contrast >= 0.0 &&
-         max_contrast < 1.0 && max_shift_fraction >= 0.0 && max_shift_fraction < 0.5 &&
-         max_zoom >= 0.0 && max_zoom <= 3.0 && max_rotation_deg >= 0.0 &&
-         max_rotation_deg <= 180.0 && unlabelled_per_batch >= 0 && unlabelled_prior >= 0.0 &&
-         unlabelled_prior < 1.0 && temporal_support_radius >= 0 && num_threads >= 0 &&
-         num_anchors >= 1 &&
-         (adapt_batch_norm_frames == 0 || adapt_batch_norm_frames >= kMinBatchNormAdaptationFrames);
+  CHECK_OPTION_GE(image_size, 16);
+  CHECK_OPTION_GE(epochs, 1);
+  CHECK_OPTION_GE(batch_size, 2);
+  CHECK_OPTION_GT(learning_rate, 0.0);
+  CHECK_OPTION_GE(weight_decay, 0.0);
+  CHECK_OPTION_GE(average_fraction, 0.0);
+  CHECK_OPTION_LE(average_fraction, 1.0);
+  CHECK_OPTION_GT(averaging_learning_rate, 0.0);
+  CHECK_OPTION_GT(margin, 0.0);
+  CHECK_OPTION_GE(validation_fraction, 0.0);
+  CHECK_OPTION_LT(validation_fraction, 1.0);
+  CHECK_OPTION_GE(max_brightness, 0.0);
+  CHECK_OPTION_GE(max_contrast, 0.0);
+  CHECK_OPTION_LT(max_contrast, 1.0);
+  CHECK_OPTION_GE(max_shift_fraction, 0.0);
+  CHECK_OPTION_LT(max_shift_fraction, 0.5);
+  CHECK_OPTION_GE(max_zoom, 0.0);
+  CHECK_OPTION_LE(max_zoom, 3.0);
+  CHECK_OPTION_GE(max_rotation_deg, 0.0);
+  CHECK_OPTION_LE(max_rotation_deg, 180.0);
+  CHECK_OPTION_GE(unlabelled_per_batch, 0);
+  CHECK_OPTION_GE(unlabelled_prior, 0.0);
+  CHECK_OPTION_LT(unlabelled_prior, 1.0);
+  CHECK_OPTION_GE(temporal_support_radius, 0);
+  CHECK_OPTION_GE(num_threads, 0);
+  CHECK_OPTION_GE(num_anchors, 1);
+  CHECK_OPTION(
+      adapt_batch_norm_frames == 0 || adapt_batch_norm_frames >= kMinBatchNormAdaptationFrames,
+      adapt_batch_norm_frames, "be 0 or >= " + std::to_string(kMinBatchNormAdaptationFrames));
+  return true;
 }
 
 void SetTorchThreads(int num_threads) { at::set_num_threads(EffectiveNumThreads(num_threads)); }

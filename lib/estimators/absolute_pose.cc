@@ -7,6 +7,7 @@
 
 #include "estimators/solvers/p3p.h"
 #include "util/error.h"
+#include "util/option_check.h"
 
 namespace anchorloc {
 namespace {
@@ -217,7 +218,9 @@ bool AbsolutePoseRefinementEstimator::Refine(const std::vector<X_t>& points2D,
 }
 
 bool AbsolutePoseEstimationOptions::Check() const {
-  return ransac_options.Check() && min_num_inliers >= 3;
+  CHECK_OPTION_NESTED(ransac_options);
+  CHECK_OPTION_GE(min_num_inliers, 3);
+  return true;
 }
 
 std::optional<AbsolutePoseResult> EstimateAbsolutePose(
@@ -227,12 +230,7 @@ std::optional<AbsolutePoseResult> EstimateAbsolutePose(
     ThrowError("EstimateAbsolutePose: ", points2D.size(), " points2D but ", points3D.size(),
                " points3D");
   }
-  if (!options.Check()) {
-    ThrowError(
-        "EstimateAbsolutePose: invalid AbsolutePoseEstimationOptions "
-        "(max_error=",
-        options.ransac_options.max_error, " px, min_num_inliers=", options.min_num_inliers, ")");
-  }
+  ThrowIfInvalid(options, "AbsolutePoseEstimationOptions (EstimateAbsolutePose)");
   std::vector<Eigen::Vector2d> points2D_normalized(points2D.size());
   for (size_t i = 0; i < points2D.size(); ++i) {
     points2D_normalized[i] = camera.CamFromImg(points2D[i]);

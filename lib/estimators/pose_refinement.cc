@@ -14,6 +14,7 @@
 
 #include "scene/camera_models_impl.h"
 #include "util/error.h"
+#include "util/option_check.h"
 
 namespace anchorloc {
 namespace {
@@ -75,8 +76,12 @@ bool AbsolutePoseRefinementOptions::Check() const {
   using Type = LossFunctionType;
   const bool known_loss = loss_function_type == Type::kTrivial ||
                           loss_function_type == Type::kHuber || loss_function_type == Type::kCauchy;
-  return known_loss && loss_function_scale > 0.0 && std::isfinite(loss_function_scale) &&
-         max_num_iterations >= 1 && function_tolerance >= 0.0;
+  CHECK_OPTION(known_loss, loss_function_type, "be kTrivial, kHuber or kCauchy");
+  CHECK_OPTION_GT(loss_function_scale, 0.0);
+  CHECK_OPTION_FINITE(loss_function_scale);
+  CHECK_OPTION_GE(max_num_iterations, 1);
+  CHECK_OPTION_GE(function_tolerance, 0.0);
+  return true;
 }
 
 bool RefineAbsolutePose(const AbsolutePoseRefinementOptions& options,
@@ -88,12 +93,7 @@ bool RefineAbsolutePose(const AbsolutePoseRefinementOptions& options,
     ThrowError("RefineAbsolutePose: ", points2D.size(), " points2D, ", points3D.size(),
                " points3D and ", inlier_mask.size(), " inlier mask entries differ");
   }
-  if (!options.Check()) {
-    ThrowError(
-        "RefineAbsolutePose: invalid AbsolutePoseRefinementOptions "
-        "(loss_function_scale=",
-        options.loss_function_scale, ", max_num_iterations=", options.max_num_iterations, ")");
-  }
+  ThrowIfInvalid(options, "AbsolutePoseRefinementOptions (RefineAbsolutePose)");
   if (!camera.HasValidParams()) {
     ThrowError("RefineAbsolutePose: camera ", camera.camera_id, " has model ",
                static_cast<int>(camera.model_id), " with ", camera.params.size(),

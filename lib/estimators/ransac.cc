@@ -2,14 +2,24 @@
 
 #include <cmath>
 
+#include "util/option_check.h"
+
 namespace anchorloc {
 
 bool RANSACOptions::Check() const {
   // Written so that NaN fails every comparison.
-  return max_error > 0.0 && std::isfinite(max_error) && min_inlier_ratio >= 0.0 &&
-         min_inlier_ratio <= 1.0 && confidence > 0.0 && confidence <= 1.0 &&
-         dyn_num_trials_multiplier > 0.0 && std::isfinite(dyn_num_trials_multiplier) &&
-         max_num_trials >= 1 && min_num_trials <= max_num_trials && random_seed >= -1;
+  CHECK_OPTION_GT(max_error, 0.0);
+  CHECK_OPTION_FINITE(max_error);
+  CHECK_OPTION_GE(min_inlier_ratio, 0.0);
+  CHECK_OPTION_LE(min_inlier_ratio, 1.0);
+  CHECK_OPTION_GT(confidence, 0.0);
+  CHECK_OPTION_LE(confidence, 1.0);
+  CHECK_OPTION_GT(dyn_num_trials_multiplier, 0.0);
+  CHECK_OPTION_FINITE(dyn_num_trials_multiplier);
+  CHECK_OPTION_GE(max_num_trials, 1);
+  CHECK_OPTION_LE(min_num_trials, max_num_trials);
+  CHECK_OPTION_GE(random_seed, -1);
+  return true;
 }
 
 size_t ComputeRansacNumTrials(size_t num_inliers, size_t num_total, size_t num_samples_per_model,

@@ -2,6 +2,7 @@
 #pragma once
 
 #include "estimators/ransac.h"
+#include "util/option_check.h"
 
 namespace anchorloc {
 
@@ -9,14 +10,7 @@ template <typename E, typename S, typename Sa, typename L>
 RANSAC<E, S, Sa, L>::RANSAC(const RANSACOptions& options)
     : sampler(static_cast<size_t>(E::kMinNumSamples), Seed(options.random_seed)),
       options_(options) {
-  if (!options.Check()) {
-    ThrowError("RANSACOptions: invalid values (max_error=", options.max_error,
-               ", min_inlier_ratio=", options.min_inlier_ratio, ", confidence=", options.confidence,
-               ", dyn_num_trials_multiplier=", options.dyn_num_trials_multiplier,
-               ", min_num_trials=", options.min_num_trials,
-               ", max_num_trials=", options.max_num_trials, ", random_seed=", options.random_seed,
-               ")");
-  }
+  ThrowIfInvalid(options, "RANSACOptions");
   // The worst assumed inlier ratio bounds the trials, as in COLMAP; the
   // minimum number of trials still wins over that bound.
   constexpr size_t kNumTotal = 100000;

@@ -3,6 +3,7 @@
 #include <Eigen/Dense>
 
 #include "util/error.h"
+#include "util/option_check.h"
 
 namespace anchorloc {
 namespace {
@@ -78,9 +79,7 @@ std::optional<RobustTransformResult<typename Estimator::M_t>> RunRobust(
     const char* function, const RANSACOptions& options, const std::vector<Eigen::Vector3d>& src,
     const std::vector<Eigen::Vector3d>& dst) {
   CheckSizes(function, src.size(), dst.size());
-  if (!options.Check()) {
-    ThrowError(function, ": invalid RANSACOptions (max_error=", options.max_error, ")");
-  }
+  ThrowIfInvalid(options, StrCat("RANSACOptions (", function, ")"));
   LORANSAC<Estimator, Estimator> ransac(options);
   auto report = ransac.Estimate(src, dst);
   if (!report.success) return std::nullopt;

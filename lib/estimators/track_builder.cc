@@ -6,6 +6,7 @@
 #include <glog/logging.h>
 
 #include "util/error.h"
+#include "util/option_check.h"
 
 namespace anchorloc {
 namespace {
@@ -70,7 +71,10 @@ bool UnionFind::Union(size_t a, size_t b) {
   return true;
 }
 
-bool TrackBuilderOptions::Check() const { return min_track_length >= 2; }
+bool TrackBuilderOptions::Check() const {
+  CHECK_OPTION_GE(min_track_length, 2);
+  return true;
+}
 
 size_t TrackBuilder::NodeIndex(image_t image_id, point2D_t point2D_idx) {
   const uint64_t key = (static_cast<uint64_t>(image_id) << 32) | point2D_idx;
@@ -126,10 +130,7 @@ bool TrackBuilder::Connected(const TrackElement& a, const TrackElement& b) {
 
 std::vector<std::vector<TrackElement>> TrackBuilder::Build(const TrackBuilderOptions& options,
                                                            TrackBuilderSummary* summary) {
-  if (!options.Check()) {
-    ThrowError("TrackBuilderOptions: min_track_length must be >= 2, not ",
-               options.min_track_length);
-  }
+  ThrowIfInvalid(options, "TrackBuilderOptions");
   // Group nodes by root; the root -> component map is dense over roots.
   std::unordered_map<size_t, size_t> component_of_root;
   std::vector<std::vector<TrackElement>> components;

@@ -9,6 +9,7 @@
 #include <Eigen/SVD>
 
 #include "util/error.h"
+#include "util/option_check.h"
 
 namespace anchorloc {
 namespace {
@@ -165,8 +166,11 @@ bool HasPositiveDepth(const Matrix3x4d& cam_from_world, const Eigen::Vector3d& p
 }
 
 bool TriangulationOptions::Check() const {
-  return min_tri_angle_deg >= 0.0 && min_tri_angle_deg < 90.0 && max_reproj_error_px > 0.0 &&
-         max_refinement_iterations >= 0;
+  CHECK_OPTION_GE(min_tri_angle_deg, 0.0);
+  CHECK_OPTION_LT(min_tri_angle_deg, 90.0);
+  CHECK_OPTION_GT(max_reproj_error_px, 0.0);
+  CHECK_OPTION_GE(max_refinement_iterations, 0);
+  return true;
 }
 
 double MaxTriangulationAngle(const std::vector<Rigid3d>& cams_from_world,
@@ -197,11 +201,7 @@ double CalculateReprojectionError(const Rigid3d& cam_from_world, const Camera& c
 std::optional<Eigen::Vector3d> TriangulatePoint(
     const std::vector<TriangulationObservation>& observations,
     const TriangulationOptions& options) {
-  if (!options.Check()) {
-    ThrowError("TriangulationOptions: invalid values (min_tri_angle_deg=",
-               options.min_tri_angle_deg, ", max_reproj_error_px=", options.max_reproj_error_px,
-               ", max_refinement_iterations=", options.max_refinement_iterations, ")");
-  }
+  ThrowIfInvalid(options, "TriangulationOptions");
   if (observations.size() < 2) {
     return std::nullopt;
   }

@@ -9,6 +9,7 @@
 #include "eval/evaluation_report.h"
 #include "eval/plot.h"
 #include "util/error.h"
+#include "util/option_check.h"
 
 namespace anchorloc {
 namespace {
@@ -78,8 +79,11 @@ std::string PanelLetter(size_t index) {
 }  // namespace
 
 bool PlotOptions::Check() const {
-  return (top_view == "pca" || top_view == "xy" || top_view == "xz" || top_view == "yz") &&
-         panel_size_px >= 100 && panel_size_px <= 4000;
+  CHECK_OPTION(top_view == "pca" || top_view == "xy" || top_view == "xz" || top_view == "yz",
+               top_view, "be one of pca, xy, xz, yz");
+  CHECK_OPTION_GE(panel_size_px, 100);
+  CHECK_OPTION_LE(panel_size_px, 4000);
+  return true;
 }
 
 TopView ComputeTopView(const std::vector<Eigen::Vector3d>& truth_centers, const std::string& mode,

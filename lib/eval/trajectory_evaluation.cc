@@ -9,6 +9,7 @@
 
 #include "eval/trajectory_alignment.h"
 #include "util/error.h"
+#include "util/option_check.h"
 
 namespace anchorloc {
 namespace {
@@ -49,14 +50,21 @@ std::string AlignmentTypeName(AlignmentType type) {
 }
 
 bool EvaluationOptions::Check() const {
-  if (thresholds_mm.empty()) return false;
+  CHECK_OPTION(!thresholds_mm.empty(), thresholds_mm, "hold at least one threshold");
   for (size_t i = 0; i < thresholds_mm.size(); ++i) {
-    if (!(thresholds_mm[i] > 0) || !std::isfinite(thresholds_mm[i])) return false;
-    if (i > 0 && !(thresholds_mm[i] > thresholds_mm[i - 1])) return false;
+    CHECK_OPTION(thresholds_mm[i] > 0 && std::isfinite(thresholds_mm[i]), thresholds_mm[i],
+                 "be > 0 and finite at i = " + std::to_string(i));
+    CHECK_OPTION(i == 0 || thresholds_mm[i] > thresholds_mm[i - 1], thresholds_mm[i],
+                 "be > thresholds_mm[i - 1] (increasing) at i = " + std::to_string(i));
   }
-  return mm_per_unit > 0 && std::isfinite(mm_per_unit) && alignment_max_error_mm > 0 &&
-         alignment_min_num_frames >= 3 && alignment_max_num_trials > 0 &&
-         alignment_confidence > 0 && alignment_confidence < 1;
+  CHECK_OPTION_GT(mm_per_unit, 0);
+  CHECK_OPTION_FINITE(mm_per_unit);
+  CHECK_OPTION_GT(alignment_max_error_mm, 0);
+  CHECK_OPTION_GE(alignment_min_num_frames, 3);
+  CHECK_OPTION_GT(alignment_max_num_trials, 0);
+  CHECK_OPTION_GT(alignment_confidence, 0);
+  CHECK_OPTION_LT(alignment_confidence, 1);
+  return true;
 }
 
 bool NaturalNameLess(const std::string& a, const std::string& b) {

@@ -137,12 +137,7 @@ int RunEvaluateTrajectory(int argc, char** argv) {
     if (estimate_paths.empty()) ThrowError("give at least one --estimate_path");
     options.alignment = ParseAlignmentType(alignment);
     options.thresholds_mm = ParseThresholds(thresholds);
-    if (!options.Check()) {
-      ThrowError(
-          "invalid Evaluation options: thresholds must be positive and ascending, "
-          "mm_per_unit and alignment_max_error_mm positive, alignment_min_num_frames "
-          ">= 3, alignment_confidence in (0, 1)");
-    }
+    manager.ThrowIfInvalid("Evaluation", [&] { return options.Check(); });
     const std::vector<std::string> labels = MakeLabels(estimate_paths, labels_given);
 
     // Claim the output first so that a refused folder fails before the work.

@@ -3,11 +3,13 @@
 #include <cmath>
 #include <iostream>
 #include <sstream>
+#include <unordered_map>
 
 #include <glog/logging.h>
 #include <boost/program_options.hpp>
 
 #include "util/error.h"
+#include "util/option_check.h"
 
 namespace anchorloc {
 namespace po = boost::program_options;
@@ -48,6 +50,23 @@ struct OptionManager::Impl {
   std::string usage;
   po::options_description description{"Options"};
   std::vector<std::pair<std::string, std::function<bool()>>> checks;
+  // The key of every bound variable, by its address.
+  std::unordered_map<const void*, std::string> keys;
+
+  // Registers `name` for `value` and returns it for Boost's description.
+  const char* Bind(const std::string& name, const void* value) {
+    keys[value] = name;
+    return name.c_str();
+  }
+
+  // "--Section.key must ..." for a bound field, else "invalid WHAT options:
+  // field must ...".
+  std::string ViolationText(const std::string& what, const OptionViolation& violation) const {
+    const auto it = keys.find(violation.field);
+    if (violation.field != nullptr && it != keys.end())
+      return "--" + it->second + " " + violation.rule;
+    return "invalid " + what + " options: " + violation.Message();
+  }
 };
 
 OptionManager::OptionManager(std::string command_name, std::string usage)
@@ -61,47 +80,49 @@ OptionManager::~OptionManager() = default;
 
 void OptionManager::AddRequired(const std::string& name, std::string* value,
                                 const std::string& help) {
-  impl_->description.add_options()(name.c_str(), po::value<std::string>(value)->required(),
-                                   help.c_str());
+  impl_->description.add_options()(impl_->Bind(name, value),
+                                   po::value<std::string>(value)->required(), help.c_str());
 }
 
 void OptionManager::AddRequired(const std::string& name, int* value, const std::string& help) {
-  impl_->description.add_options()(name.c_str(), po::value<int>(value)->required(), help.c_str());
+  impl_->description.add_options()(impl_->Bind(name, value), po::value<int>(value)->required(),
+                                   help.c_str());
 }
 
 void OptionManager::AddDefault(const std::string& name, std::string* value,
                                const std::string& help) {
   impl_->description.add_options()(
-      name.c_str(), po::value<std::string>(value)->default_value(*value), help.c_str());
+      impl_->Bind(name, value), po::value<std::string>(value)->default_value(*value), help.c_str());
 }
 
 void OptionManager::AddDefault(const std::string& name, int* value, const std::string& help) {
-  impl_->description.add_options()(name.c_str(), po::value<int>(value)->default_value(*value),
-                                   help.c_str());
+  impl_->description.add_options()(impl_->Bind(name, value),
+                                   po::value<int>(value)->default_value(*value), help.c_str());
 }
 
 void OptionManager::AddDefault(const std::string& name, double* value, const std::string& help) {
   impl_->description.add_options()(
-      name.c_str(), po::value<double>(value)->default_value(*value, ShortestText(*value)),
-      help.c_str());
+      impl_->Bind(name, value),
+      po::value<double>(value)->default_value(*value, ShortestText(*value)), help.c_str());
 }
 
 void OptionManager::AddDefault(const std::string& name, bool* value, const std::string& help) {
   // COLMAP's convention: booleans take a value, `--flag 1` or `--flag 0`.
   impl_->description.add_options()(
-      name.c_str(), po::value<bool>(value)->default_value(*value, *value ? "1" : "0"),
+      impl_->Bind(name, value), po::value<bool>(value)->default_value(*value, *value ? "1" : "0"),
       help.c_str());
 }
 
 void OptionManager::AddDefault(const std::string& name, uint64_t* value, const std::string& help) {
-  impl_->description.add_options()(name.c_str(), po::value<uint64_t>(value)->default_value(*value),
-                                   help.c_str());
+  impl_->description.add_options()(impl_->Bind(name, value),
+                                   po::value<uint64_t>(value)->default_value(*value), help.c_str());
 }
 
 void OptionManager::AddRepeated(const std::string& name, std::vector<std::string>* values,
                                 const std::string& help) {
-  impl_->description.add_options()(
-      name.c_str(), po::value<std::vector<std::string>>(values)->composing(), help.c_str());
+  impl_->description.add_options()(impl_->Bind(name, values),
+                                   po::value<std::vector<std::string>>(values)->composing(),
+                                   help.c_str());
 }
 
 void OptionManager::AddCheck(const std::string& what, std::function<bool()> check) {
@@ -128,6 +149,13 @@ ParseStatus OptionManager::Parse(int argc, const char* const* argv) {
     }
   }
   return ParseStatus::kOk;
+}
+
+void OptionManager::ThrowIfInvalid(const std::string& what,
+                                   const std::function<bool()>& check) const {
+  if (const std::optional<OptionViolation> violation = FindOptionViolation(check)) {
+    ThrowError(impl_->ViolationText(what, *violation));
+  }
 }
 
 int RunGuarded(const std::string& command_name, const std::function<int()>& body) {

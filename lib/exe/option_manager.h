@@ -38,9 +38,13 @@ class OptionManager {
   void AddRepeated(const std::string& name, std::vector<std::string>* values,
                    const std::string& help);
 
-  // A check run after parsing (e.g. `options.Check()`); `what` names the
-  // option section in the error message.
+  // A check run after parsing (e.g. `options.Check()`); its error names the
+  // broken rule by the option's key ("--Section.field must be >= 1, got 0"),
+  // or by `what` (the section) and the field for a field with no key.
   void AddCheck(const std::string& what, std::function<bool()> check);
+  // Runs `check` now, for options completed after Parse; throws
+  // anchorloc::Error with the same message if it fails.
+  void ThrowIfInvalid(const std::string& what, const std::function<bool()>& check) const;
 
   // Parses the arguments; on error prints one line naming the option.
   ParseStatus Parse(int argc, const char* const* argv);

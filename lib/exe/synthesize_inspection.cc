@@ -83,11 +83,7 @@ int RunSynthesizeInspection(int argc, char** argv) {
       options.db1.num_frames = options.db2.num_frames = options.query.num_frames = num_frames;
     }
     options.render.num_threads = num_threads;
-    if (!options.Check()) {
-      ThrowError(
-          "invalid scene options (a value out of range, or image corners beyond the "
-          "fold of the radial distortion: make Camera.radial_distortion less negative)");
-    }
+    manager.ThrowIfInvalid("scene", [&] { return options.Check(); });
 
     AtomicOutputDir output(output_path, overwrite);
     Timer timer;

@@ -7,6 +7,7 @@
 #include "features/matching.h"
 #include "geometry/epipolar.h"
 #include "util/error.h"
+#include "util/option_check.h"
 
 namespace anchorloc {
 namespace {
@@ -28,11 +29,7 @@ struct Candidates {
 };
 
 void CheckOptions(const GuidedMatchingOptions& options) {
-  if (!options.Check()) {
-    ThrowError("GuidedMatchingOptions: invalid values (search_radius ", options.search_radius,
-               ", max_epipolar_error ", options.max_epipolar_error, ", max_ratio ",
-               options.max_ratio, ", max_distance ", options.max_distance, ")");
-  }
+  ThrowIfInvalid(options, "GuidedMatchingOptions");
 }
 
 void CheckDescriptors(const FeatureDescriptors& descriptors, size_t num_expected,
@@ -56,8 +53,12 @@ Eigen::Matrix3d PinholeCalibration(const Camera& camera) {
 }  // namespace
 
 bool GuidedMatchingOptions::Check() const {
-  return search_radius > 0.0 && max_epipolar_error > 0.0 && max_ratio > 0.0 && max_ratio <= 1.0 &&
-         max_distance > 0.0;
+  CHECK_OPTION_GT(search_radius, 0.0);
+  CHECK_OPTION_GT(max_epipolar_error, 0.0);
+  CHECK_OPTION_GT(max_ratio, 0.0);
+  CHECK_OPTION_LE(max_ratio, 1.0);
+  CHECK_OPTION_GT(max_distance, 0.0);
+  return true;
 }
 
 std::vector<Point3DMatch> MatchProjectedPoints(const Camera& camera, const Rigid3d& cam_from_world,

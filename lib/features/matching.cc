@@ -7,6 +7,7 @@
 
 #include "features/matching_kernels.h"
 #include "util/error.h"
+#include "util/option_check.h"
 
 namespace anchorloc {
 namespace {
@@ -86,7 +87,10 @@ int NumThreads(const FeatureMatchingOptions& options, Eigen::Index rows1, Eigen:
 }  // namespace
 
 bool FeatureMatchingOptions::Check() const {
-  return max_ratio > 0.0 && max_ratio <= 1.0 && max_distance > 0.0;
+  CHECK_OPTION_GT(max_ratio, 0.0);
+  CHECK_OPTION_LE(max_ratio, 1.0);
+  CHECK_OPTION_GT(max_distance, 0.0);
+  return true;
 }
 
 float DescriptorDistanceFromDot(float dot) {
@@ -122,10 +126,7 @@ std::vector<FeatureMatch> MatchDescriptorsFiltered(const FeatureDescriptors& des
                                                    const FeatureDescriptors& descriptors2,
                                                    const FeatureMatchingOptions& options,
                                                    const TileFilter& filter) {
-  if (!options.Check()) {
-    ThrowError("FeatureMatchingOptions: invalid max_ratio ", options.max_ratio, " or max_distance ",
-               options.max_distance);
-  }
+  ThrowIfInvalid(options, "FeatureMatchingOptions");
   const Eigen::Index rows1 = descriptors1.rows();
   const Eigen::Index rows2 = descriptors2.rows();
   for (const FeatureDescriptors* descriptors : {&descriptors1, &descriptors2}) {

@@ -13,6 +13,7 @@
 #include "sfm/registration_common.h"
 #include "util/error.h"
 #include "util/file.h"
+#include "util/option_check.h"
 #include "util/string.h"
 #include "util/timer.h"
 
@@ -62,14 +63,23 @@ std::vector<std::string> ListPlaceImages(const Reconstruction& model,
 }
 
 bool AnchorConsistencyOptions::Check() const {
-  return max_frame_gap >= 1 && max_rotation_deg > 0.0 && max_distance_depth_ratio > 0.0 &&
-         min_support_ratio >= 1.0;
+  CHECK_OPTION_GE(max_frame_gap, 1);
+  CHECK_OPTION_GT(max_rotation_deg, 0.0);
+  CHECK_OPTION_GT(max_distance_depth_ratio, 0.0);
+  CHECK_OPTION_GE(min_support_ratio, 1.0);
+  return true;
 }
 
 bool AnchorRegistrationOptions::Check() const {
-  return max_num_candidates >= 1 && max_correspondences_per_keypoint >= 1 && matching.Check() &&
-         pose.Check() && triangulation.Check() && bundle.Check() && feature_cache_size >= 1 &&
-         consistency.Check();
+  CHECK_OPTION_GE(max_num_candidates, 1);
+  CHECK_OPTION_GE(max_correspondences_per_keypoint, 1);
+  CHECK_OPTION_NESTED(matching);
+  CHECK_OPTION_NESTED(pose);
+  CHECK_OPTION_NESTED(triangulation);
+  CHECK_OPTION_NESTED(bundle);
+  CHECK_OPTION_GE(feature_cache_size, 1);
+  CHECK_OPTION_NESTED(consistency);
+  return true;
 }
 
 std::vector<bool> FindConsistentAnchors(const std::vector<AnchorPose>& anchors,
@@ -172,7 +182,7 @@ AnchorRegistrationSummary RegisterAnchors(const Database& database,
                                           const std::vector<AnchorSpec>& anchors,
                                           const AnchorRegistrationOptions& options,
                                           Reconstruction* model) {
-  if (!options.Check()) ThrowError("invalid AnchorRegistration options");
+  ThrowIfInvalid(options, "AnchorRegistration options");
   ConformModelToDatabase(database, "reference model", model);
   const std::unordered_map<std::string, DatabaseImage> by_name = DatabaseImagesByName(database);
   std::unordered_map<std::string, image_t> reference_by_name;

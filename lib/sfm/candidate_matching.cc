@@ -2,16 +2,21 @@
 
 #include "sfm/frame_matching.h"
 #include "util/error.h"
+#include "util/option_check.h"
 
 namespace anchorloc {
 
-bool CandidateMatchingOptions::Check() const { return guided.Check() && brute_force.Check(); }
+bool CandidateMatchingOptions::Check() const {
+  CHECK_OPTION_NESTED(guided);
+  CHECK_OPTION_NESTED(brute_force);
+  return true;
+}
 
 CandidateMatcher::CandidateMatcher(const Database* database, FeatureCache* features,
                                    const VerifiedPairIndex* pairs,
                                    const CandidateMatchingOptions& options)
     : database_(database), features_(features), pairs_(pairs), options_(options) {
-  if (!options_.Check()) ThrowError("invalid CandidateMatchingOptions");
+  ThrowIfInvalid(options_, "CandidateMatchingOptions");
 }
 
 std::optional<std::vector<FeatureMatch>> CandidateMatcher::DatabaseMatches(image_t image_id1,

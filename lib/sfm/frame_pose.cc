@@ -10,6 +10,7 @@
 #include "estimators/triangulation.h"
 #include "sfm/frame_triangulation.h"
 #include "util/error.h"
+#include "util/option_check.h"
 
 namespace anchorloc {
 namespace {
@@ -28,16 +29,21 @@ AbsolutePoseRefinementOptions RefinementOptions(const FramePoseOptions& options)
 }  // namespace
 
 bool FramePoseOptions::Check() const {
-  return max_error_px > 0 && min_num_inliers >= 3 && min_inlier_ratio > 0 &&
-         min_inlier_ratio <= 1 && min_num_trials <= max_num_trials && max_num_trials >= 1 &&
-         refine_loss_scale > 0;
+  CHECK_OPTION_GT(max_error_px, 0);
+  CHECK_OPTION_GE(min_num_inliers, 3);
+  CHECK_OPTION_GT(min_inlier_ratio, 0);
+  CHECK_OPTION_LE(min_inlier_ratio, 1);
+  CHECK_OPTION_LE(min_num_trials, max_num_trials);
+  CHECK_OPTION_GE(max_num_trials, 1);
+  CHECK_OPTION_GT(refine_loss_scale, 0);
+  return true;
 }
 
 std::optional<FramePoseEstimate> EstimateFramePose(const Camera& camera,
                                                    const std::vector<Eigen::Vector2d>& points2D,
                                                    const std::vector<Eigen::Vector3d>& points3D,
                                                    const FramePoseOptions& options) {
-  if (!options.Check()) ThrowError("invalid FramePoseOptions");
+  ThrowIfInvalid(options, "FramePoseOptions");
   if (points2D.size() != points3D.size()) {
     ThrowError("EstimateFramePose: ", points2D.size(), " points2D but ", points3D.size(),
                " points3D");

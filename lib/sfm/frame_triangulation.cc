@@ -6,6 +6,7 @@
 
 #include "estimators/track_builder.h"
 #include "util/error.h"
+#include "util/option_check.h"
 
 namespace anchorloc {
 namespace {
@@ -33,7 +34,9 @@ double ObservationError(const Reconstruction& reconstruction, image_t image_id,
 }  // namespace
 
 bool FrameTriangulationOptions::Check() const {
-  return triangulation.Check() && max_link_error_px > 0;
+  CHECK_OPTION_NESTED(triangulation);
+  CHECK_OPTION_GT(max_link_error_px, 0);
+  return true;
 }
 
 bool TrackHasImage(const Point3D& point3D, image_t image_id) {
@@ -56,7 +59,7 @@ FrameTriangulationSummary TriangulateFrame(Reconstruction* reconstruction, image
                                            const std::vector<TriangulationPartner>& partners,
                                            const FrameTriangulationOptions& options,
                                            std::vector<point3D_t>* new_point_ids) {
-  if (!options.Check()) ThrowError("invalid FrameTriangulationOptions");
+  ThrowIfInvalid(options, "FrameTriangulationOptions");
   FrameTriangulationSummary summary;
   const Image& frame = reconstruction->GetImage(frame_id);
   for (const TriangulationPartner& partner : partners) {

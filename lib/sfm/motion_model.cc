@@ -1,4 +1,5 @@
 #include "sfm/motion_model.h"
+#include "util/option_check.h"
 
 #include <algorithm>
 #include <cmath>
@@ -30,10 +31,13 @@ Rigid3d InterpolatePose(const Rigid3d& a, const Rigid3d& b, double t) {
 }
 
 bool MotionCheckOptions::Check() const {
-  return max_rotation_change_deg >= 0 && rotation_speed_factor >= 0 &&
-         max_translation_change_depth_ratio > 0 && translation_speed_factor >= 0 &&
-         rotation_bound_cap_deg >= max_rotation_change_deg &&
-         translation_bound_cap_depth_ratio >= max_translation_change_depth_ratio;
+  CHECK_OPTION_GE(max_rotation_change_deg, 0);
+  CHECK_OPTION_GE(rotation_speed_factor, 0);
+  CHECK_OPTION_GT(max_translation_change_depth_ratio, 0);
+  CHECK_OPTION_GE(translation_speed_factor, 0);
+  CHECK_OPTION_GE(rotation_bound_cap_deg, max_rotation_change_deg);
+  CHECK_OPTION_GE(translation_bound_cap_depth_ratio, max_translation_change_depth_ratio);
+  return true;
 }
 
 MotionStep MedianStep(const std::vector<Rigid3d>& poses_in_order) {

@@ -6,14 +6,21 @@
 #include "estimators/triangulation.h"
 #include "sfm/frame_triangulation.h"
 #include "util/error.h"
+#include "util/option_check.h"
 
 namespace anchorloc {
+
+bool RegistrationBundleOptions::Check() const {
+  CHECK_OPTION_NESTED(solver);
+  CHECK_OPTION_GT(max_reproj_error_px, 0);
+  return true;
+}
 
 RegistrationBundleSummary AdjustRegisteredFrames(
     Reconstruction* reconstruction, const std::vector<image_t>& image_ids,
     const std::function<bool(point3D_t)>& is_frozen_point, const RegistrationBundleOptions& options,
     const std::vector<camera_t>& variable_cameras) {
-  if (!options.Check()) ThrowError("invalid RegistrationBundleOptions");
+  ThrowIfInvalid(options, "RegistrationBundleOptions");
   RegistrationBundleSummary summary;
   BundleAdjustmentConfig config;
   for (const camera_t camera_id : variable_cameras) config.SetVariableIntrinsics(camera_id);

@@ -32,7 +32,7 @@ struct RegistrationBundleOptions {
     // the same for its local adjustments).
     solver.function_tolerance = 1e-6;
   }
-  bool Check() const { return solver.Check() && max_reproj_error_px > 0; }
+  bool Check() const;
 };
 
 struct RegistrationBundleSummary {

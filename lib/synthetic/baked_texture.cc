@@ -6,6 +6,7 @@
 #include <thread>
 
 #include "util/error.h"
+#include "util/option_check.h"
 
 namespace anchorloc {
 namespace {
@@ -31,15 +32,18 @@ double FastAtan2(double y, double x) {
 }  // namespace
 
 bool BakeGrid::Check() const {
-  const bool u_ok = mapping == Mapping::kPolar || u_max_mm > u_min_mm;
-  const bool v_ok =
-      mapping == Mapping::kPolar ? v_max_mm > v_min_mm && v_min_mm >= 0.0 : v_max_mm > v_min_mm;
-  return u_ok && v_ok && texel_mm > 0.0;
+  CHECK_OPTION(mapping == Mapping::kPolar || u_max_mm > u_min_mm, u_max_mm,
+               "be > u_min_mm unless the mapping is kPolar");
+  CHECK_OPTION_GT(v_max_mm, v_min_mm);
+  CHECK_OPTION(mapping != Mapping::kPolar || v_min_mm >= 0.0, v_min_mm,
+               "be >= 0.0 for the kPolar mapping (it is a radius)");
+  CHECK_OPTION_GT(texel_mm, 0.0);
+  return true;
 }
 
 BakedTexture::BakedTexture(const Texture& source, const BakeGrid& grid, int num_threads)
     : grid_(grid) {
-  if (!grid.Check()) ThrowError("BakeGrid: invalid grid");
+  ThrowIfInvalid(grid, "BakeGrid");
   const double u_extent = grid.mapping == BakeGrid::Mapping::kPolar ? 2.0 * M_PI * grid.v_max_mm
                                                                     : grid.u_max_mm - grid.u_min_mm;
   const double v_extent = grid.v_max_mm - grid.v_min_mm;

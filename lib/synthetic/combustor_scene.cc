@@ -7,6 +7,7 @@
 #include "synthetic/combustor_textures.h"
 #include "synthetic/random.h"
 #include "util/error.h"
+#include "util/option_check.h"
 
 namespace anchorloc {
 namespace {
@@ -204,21 +205,46 @@ std::shared_ptr<BakedTexture> BakeRing(const Texture& texture, double texel_mm,
 
 bool CombustorOptions::Check() const {
   const double port_reach = outer_radius_mm - probe_length_mm;
-  return inner_radius_mm > 0.0 && outer_radius_mm > inner_radius_mm + 20.0 && height_mm >= 30.0 &&
-         num_swirlers >= 1 && num_swirlers <= 360 && cooling_hole_pitch_mm > 0.0 &&
-         cooling_hole_radius_mm > 0.0 && 2.0 * cooling_hole_radius_mm < cooling_hole_pitch_mm &&
-         dilution_hole_radius_mm > 0.0 && metal_albedo >= 0.0 && metal_albedo <= 1.0 &&
-         texture_contrast >= 0.0 && texture_cell_mm > 0.0 && deposit_density_per_cm2 >= 0.0 &&
-         deposit_density_per_cm2 <= 6.25 && deposit_contrast >= 0.0 && soot_strength >= 0.0 &&
-         soot_strength <= 1.0 && streak_strength >= 0.0 && streak_strength <= 1.0 &&
-         port_height_mm - kPortPlateRadiusMm >= 0.0 &&
-         port_height_mm + kPortPlateRadiusMm <= height_mm && probe_length_mm > 0.0 &&
-         probe_radius_mm > 0.0 && port_reach > inner_radius_mm && texel_mm > 0.0 &&
-         texel_mm <= 1.0 && num_threads >= 0;
+  CHECK_OPTION_GT(inner_radius_mm, 0.0);
+  CHECK_OPTION_GT(outer_radius_mm, inner_radius_mm + 20.0);
+  CHECK_OPTION_GE(height_mm, 30.0);
+  CHECK_OPTION_GE(num_swirlers, 1);
+  CHECK_OPTION_LE(num_swirlers, 360);
+  CHECK_OPTION_GT(cooling_hole_pitch_mm, 0.0);
+  CHECK_OPTION_GT(cooling_hole_radius_mm, 0.0);
+  CHECK_OPTION(2.0 * cooling_hole_radius_mm < cooling_hole_pitch_mm, cooling_hole_radius_mm,
+               StrCat("be < half of cooling_hole_pitch_mm (", cooling_hole_pitch_mm,
+                      "), so that the holes do not touch"));
+  CHECK_OPTION_GT(dilution_hole_radius_mm, 0.0);
+  CHECK_OPTION_GE(metal_albedo, 0.0);
+  CHECK_OPTION_LE(metal_albedo, 1.0);
+  CHECK_OPTION_GE(texture_contrast, 0.0);
+  CHECK_OPTION_GT(texture_cell_mm, 0.0);
+  CHECK_OPTION_GE(deposit_density_per_cm2, 0.0);
+  CHECK_OPTION_LE(deposit_density_per_cm2, 6.25);
+  CHECK_OPTION_GE(deposit_contrast, 0.0);
+  CHECK_OPTION_GE(soot_strength, 0.0);
+  CHECK_OPTION_LE(soot_strength, 1.0);
+  CHECK_OPTION_GE(streak_strength, 0.0);
+  CHECK_OPTION_LE(streak_strength, 1.0);
+  CHECK_OPTION(port_height_mm - kPortPlateRadiusMm >= 0.0, port_height_mm,
+               StrCat("be >= the port plate radius (", kPortPlateRadiusMm, " mm)"));
+  CHECK_OPTION(port_height_mm + kPortPlateRadiusMm <= height_mm, port_height_mm,
+               StrCat("be <= height_mm (", height_mm, ") minus the port plate radius (",
+                      kPortPlateRadiusMm, " mm)"));
+  CHECK_OPTION_GT(probe_length_mm, 0.0);
+  CHECK_OPTION_GT(probe_radius_mm, 0.0);
+  CHECK_OPTION(port_reach > inner_radius_mm, probe_length_mm,
+               StrCat("be < outer_radius_mm - inner_radius_mm (", outer_radius_mm - inner_radius_mm,
+                      "), so that the probe does not reach the inner liner"));
+  CHECK_OPTION_GT(texel_mm, 0.0);
+  CHECK_OPTION_LE(texel_mm, 1.0);
+  CHECK_OPTION_GE(num_threads, 0);
+  return true;
 }
 
 CombustorScene MakeCombustorScene(const CombustorOptions& options) {
-  if (!options.Check()) ThrowError("CombustorOptions: invalid options");
+  ThrowIfInvalid(options, "CombustorOptions");
   CombustorScene combustor;
   SyntheticScene& scene = combustor.scene;
   const Eigen::Vector3d x = Eigen::Vector3d::UnitX();

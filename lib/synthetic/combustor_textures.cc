@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "util/error.h"
+#include "util/option_check.h"
 
 namespace anchorloc {
 namespace {
@@ -66,8 +67,14 @@ double PatchTexture::Albedo(const Eigen::Vector2d& uv_mm) const {
 }
 
 bool SootOptions::Check() const {
-  return strength >= 0.0 && strength <= 1.0 && cell_size_deg > 0.0 && streak_strength >= 0.0 &&
-         streak_strength <= 1.0 && streak_width_deg > 0.0 && num_swirlers >= 1;
+  CHECK_OPTION_GE(strength, 0.0);
+  CHECK_OPTION_LE(strength, 1.0);
+  CHECK_OPTION_GT(cell_size_deg, 0.0);
+  CHECK_OPTION_GE(streak_strength, 0.0);
+  CHECK_OPTION_LE(streak_strength, 1.0);
+  CHECK_OPTION_GT(streak_width_deg, 0.0);
+  CHECK_OPTION_GE(num_swirlers, 1);
+  return true;
 }
 
 SootTexture::SootTexture(const SootOptions& options, RingCoordinates coordinates, double radius_mm,
@@ -77,7 +84,7 @@ SootTexture::SootTexture(const SootOptions& options, RingCoordinates coordinates
       radius_mm_(radius_mm),
       height_mm_(height_mm),
       noise_(SootNoiseOptions(options)) {
-  if (!options.Check()) ThrowError("SootOptions: invalid options");
+  ThrowIfInvalid(options, "SootOptions");
   if (coordinates == RingCoordinates::kCylinder && !(radius_mm > 0.0)) {
     ThrowError("SootTexture: radius must be > 0");
   }
@@ -104,17 +111,25 @@ double SootTexture::Albedo(const Eigen::Vector2d& uv_mm) const {
 }
 
 bool SwirlerDomeOptions::Check() const {
-  return num_swirlers >= 1 && swirler_circle_radius_mm > 0.0 && orifice_radius_mm > 0.0 &&
-         tip_radius_mm > orifice_radius_mm && vane_inner_radius_mm > tip_radius_mm &&
-         cup_radius_mm > vane_inner_radius_mm && cup_rim_radius_mm > cup_radius_mm &&
-         cooling_ring_radius_mm > cup_rim_radius_mm && num_vanes >= 1 &&
-         num_cooling_ring_holes >= 0 && hole_radius_mm > 0.0 && hole_row_pitch_mm > 0.0;
+  CHECK_OPTION_GE(num_swirlers, 1);
+  CHECK_OPTION_GT(swirler_circle_radius_mm, 0.0);
+  CHECK_OPTION_GT(orifice_radius_mm, 0.0);
+  CHECK_OPTION_GT(tip_radius_mm, orifice_radius_mm);
+  CHECK_OPTION_GT(vane_inner_radius_mm, tip_radius_mm);
+  CHECK_OPTION_GT(cup_radius_mm, vane_inner_radius_mm);
+  CHECK_OPTION_GT(cup_rim_radius_mm, cup_radius_mm);
+  CHECK_OPTION_GT(cooling_ring_radius_mm, cup_rim_radius_mm);
+  CHECK_OPTION_GE(num_vanes, 1);
+  CHECK_OPTION_GE(num_cooling_ring_holes, 0);
+  CHECK_OPTION_GT(hole_radius_mm, 0.0);
+  CHECK_OPTION_GT(hole_row_pitch_mm, 0.0);
+  return true;
 }
 
 SwirlerDomeTexture::SwirlerDomeTexture(TexturePtr base, const SwirlerDomeOptions& options)
     : base_(std::move(base)), options_(options) {
   if (!base_) ThrowError("SwirlerDomeTexture: null base texture");
-  if (!options.Check()) ThrowError("SwirlerDomeOptions: invalid options");
+  ThrowIfInvalid(options, "SwirlerDomeOptions");
 }
 
 Eigen::Vector2d SwirlerDomeTexture::SwirlerCenter(int k) const {

@@ -10,6 +10,7 @@
 #include "synthetic/inspection_parameters.h"
 #include "synthetic/random.h"
 #include "util/error.h"
+#include "util/option_check.h"
 #include "util/timer.h"
 
 namespace anchorloc {
@@ -106,17 +107,24 @@ void WriteAnchorLabels(const std::vector<std::pair<std::string, bool>>& labels,
 }  // namespace
 
 bool InspectionDatasetOptions::Check() const {
-  if (!(width >= 16 && height >= 16 && focal_length_ratio > 0.0 && radial_distortion > -1.0 &&
-        anchor_max_distance_mm > 0.0 && combustor.Check() && db1.Check() && db2.Check() &&
-        query.Check() && render.Check())) {
-    return false;
-  }
-  if (radial_distortion < 0.0) {
-    // The distorted radius r (1 + k r^2) peaks at r = 1 / sqrt(-3 k) with
-    // value (2/3) / sqrt(-3 k); the corners must stay below (95% of) it.
-    const double corner = std::hypot(0.5 * width, 0.5 * height) / (focal_length_ratio * width);
-    if (corner > 0.95 * (2.0 / 3.0) / std::sqrt(-3.0 * radial_distortion)) return false;
-  }
+  CHECK_OPTION_GE(width, 16);
+  CHECK_OPTION_GE(height, 16);
+  CHECK_OPTION_GT(focal_length_ratio, 0.0);
+  CHECK_OPTION_GT(radial_distortion, -1.0);
+  CHECK_OPTION_GT(anchor_max_distance_mm, 0.0);
+  CHECK_OPTION_NESTED(combustor);
+  CHECK_OPTION_NESTED(db1);
+  CHECK_OPTION_NESTED(db2);
+  CHECK_OPTION_NESTED(query);
+  CHECK_OPTION_NESTED(render);
+  // With k < 0 the distorted radius r (1 + k r^2) peaks at r = 1 / sqrt(-3 k)
+  // with value (2/3) / sqrt(-3 k); the corners must stay below (95% of) it.
+  // (Neither side is NaN here: the rules above hold.)
+  const double corner = std::hypot(0.5 * width, 0.5 * height) / (focal_length_ratio * width);
+  CHECK_OPTION(radial_distortion >= 0.0 ||
+                   corner <= 0.95 * (2.0 / 3.0) / std::sqrt(-3.0 * radial_distortion),
+               radial_distortion,
+               "be >= 0.0 or leave the image corners within 95% of the peak of r (1 + k r^2)");
   return true;
 }
 
@@ -184,7 +192,7 @@ bool SeesInsertPoint(const CombustorScene& combustor, const Camera& camera,
 }
 
 InspectionDataset MakeInspectionDataset(const InspectionDatasetOptions& options) {
-  if (!options.Check()) ThrowError("InspectionDatasetOptions: invalid options");
+  ThrowIfInvalid(options, "InspectionDatasetOptions");
   InspectionDataset dataset;
   CombustorOptions combustor_options = options.combustor;
   combustor_options.seed = HashCombine(options.seed, 1);

@@ -7,6 +7,7 @@
 
 #include "synthetic/random.h"
 #include "util/error.h"
+#include "util/option_check.h"
 
 namespace anchorloc {
 namespace {
@@ -179,19 +180,35 @@ double DistanceToSegment(const Eigen::Vector3d& point, const Eigen::Vector3d& a,
 }  // namespace
 
 bool InspectionPassOptions::Check() const {
-  return num_frames >= 1 && frame_rate_hz > 0.0 && (out_and_back == 0 || out_and_back == 1) &&
-         radius_wobble_mm >= 0.0 && height_wobble_mm >= 0.0 && wobble_cycles >= 0.0 &&
-         std::abs(pitch_deg) < 75.0 && std::abs(pitch_deg + pause_pitch_deg) < 75.0 &&
-         std::abs(pitch_deg + port_pitch_offset_deg) < 75.0 && speed_variation >= 0.0 &&
-         speed_variation < 1.0 && num_pauses >= 0 && pause_duration_s > 0.0 &&
-         initial_turn_s > 0.0 && jitter_mm >= 0.0 && jitter_deg >= 0.0 && jitter_hz > 0.0 &&
-         exposure_s >= 0.0 && exposure_samples >= 1 && exposure_samples <= 16 &&
-         wall_margin_mm >= 0.0;
+  CHECK_OPTION_GE(num_frames, 1);
+  CHECK_OPTION_GT(frame_rate_hz, 0.0);
+  CHECK_OPTION(out_and_back == 0 || out_and_back == 1, out_and_back, "be 0 or 1");
+  CHECK_OPTION_GE(radius_wobble_mm, 0.0);
+  CHECK_OPTION_GE(height_wobble_mm, 0.0);
+  CHECK_OPTION_GE(wobble_cycles, 0.0);
+  CHECK_OPTION(std::abs(pitch_deg) < 75.0, pitch_deg, "be within (-75, 75) degrees");
+  CHECK_OPTION(std::abs(pitch_deg + pause_pitch_deg) < 75.0, pause_pitch_deg,
+               "keep pitch_deg + pause_pitch_deg within (-75, 75) degrees");
+  CHECK_OPTION(std::abs(pitch_deg + port_pitch_offset_deg) < 75.0, port_pitch_offset_deg,
+               "keep pitch_deg + port_pitch_offset_deg within (-75, 75) degrees");
+  CHECK_OPTION_GE(speed_variation, 0.0);
+  CHECK_OPTION_LT(speed_variation, 1.0);
+  CHECK_OPTION_GE(num_pauses, 0);
+  CHECK_OPTION_GT(pause_duration_s, 0.0);
+  CHECK_OPTION_GT(initial_turn_s, 0.0);
+  CHECK_OPTION_GE(jitter_mm, 0.0);
+  CHECK_OPTION_GE(jitter_deg, 0.0);
+  CHECK_OPTION_GT(jitter_hz, 0.0);
+  CHECK_OPTION_GE(exposure_s, 0.0);
+  CHECK_OPTION_GE(exposure_samples, 1);
+  CHECK_OPTION_LE(exposure_samples, 16);
+  CHECK_OPTION_GE(wall_margin_mm, 0.0);
+  return true;
 }
 
 CameraTrajectory MakeInspectionTrajectory(const InspectionPassOptions& options,
                                           const CombustorOptions& combustor) {
-  if (!options.Check()) ThrowError("InspectionPassOptions: invalid options");
+  ThrowIfInvalid(options, "InspectionPassOptions");
   const double duration_s = std::max(1, options.num_frames - 1) / options.frame_rate_hz;
   if (options.num_pauses * (options.pause_duration_s + 2.0 * kPauseRampS) > 0.8 * duration_s) {
     ThrowError("InspectionPassOptions: ", options.num_pauses, " stops of ",

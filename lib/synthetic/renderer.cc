@@ -7,19 +7,29 @@
 
 #include "synthetic/random.h"
 #include "util/error.h"
+#include "util/option_check.h"
 
 namespace anchorloc {
 
 bool RenderOptions::Check() const {
-  return supersampling >= 1 && supersampling <= 16 && light_power >= 0.0 &&
-         light_reference_distance_mm > 0.0 && ambient >= 0.0 && background >= 0.0 &&
-         background <= 1.0 && vignetting >= 0.0 && vignetting <= 1.0 && gamma > 0.0 &&
-         noise_stddev >= 0.0 && num_threads >= 0;
+  CHECK_OPTION_GE(supersampling, 1);
+  CHECK_OPTION_LE(supersampling, 16);
+  CHECK_OPTION_GE(light_power, 0.0);
+  CHECK_OPTION_GT(light_reference_distance_mm, 0.0);
+  CHECK_OPTION_GE(ambient, 0.0);
+  CHECK_OPTION_GE(background, 0.0);
+  CHECK_OPTION_LE(background, 1.0);
+  CHECK_OPTION_GE(vignetting, 0.0);
+  CHECK_OPTION_LE(vignetting, 1.0);
+  CHECK_OPTION_GT(gamma, 0.0);
+  CHECK_OPTION_GE(noise_stddev, 0.0);
+  CHECK_OPTION_GE(num_threads, 0);
+  return true;
 }
 
 Renderer::Renderer(const SyntheticScene& scene, const Camera& camera, const RenderOptions& options)
     : scene_(scene), camera_(camera), options_(options) {
-  if (!options.Check()) ThrowError("RenderOptions: invalid options");
+  ThrowIfInvalid(options, "RenderOptions");
   if (camera.width == 0 || camera.height == 0 || !camera.HasValidParams()) {
     ThrowError("Renderer: camera ", camera.camera_id, " has no size or wrong parameters");
   }

@@ -7,6 +7,7 @@
 #include "synthetic/random.h"
 #include "synthetic/trajectory.h"
 #include "util/error.h"
+#include "util/option_check.h"
 
 namespace anchorloc {
 namespace {
@@ -79,10 +80,15 @@ TexturePtr LidTexture(uint64_t seed) {
 
 }  // namespace
 
-bool TestSceneOptions::Check() const { return num_frames >= 1 && width >= 16 && height >= 16; }
+bool TestSceneOptions::Check() const {
+  CHECK_OPTION_GE(num_frames, 1);
+  CHECK_OPTION_GE(width, 16);
+  CHECK_OPTION_GE(height, 16);
+  return true;
+}
 
 TestScene MakeTestScene(const TestSceneOptions& options) {
-  if (!options.Check()) ThrowError("TestSceneOptions: invalid options");
+  ThrowIfInvalid(options, "TestSceneOptions");
   TestScene test;
   SyntheticScene& scene = test.scene;
   const uint64_t seed = options.seed;

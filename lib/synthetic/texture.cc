@@ -5,6 +5,7 @@
 
 #include "synthetic/random.h"
 #include "util/error.h"
+#include "util/option_check.h"
 
 namespace anchorloc {
 namespace {
@@ -41,12 +42,17 @@ double EdgeCoverage(double signed_distance_mm, double edge_width_mm) {
 double ConstantTexture::Albedo(const Eigen::Vector2d&) const { return albedo_; }
 
 bool FbmNoiseOptions::Check() const {
-  return cell_size_mm > 0.0 && num_octaves >= 1 && num_octaves <= 16 && gain > 0.0 &&
-         contrast >= 0.0 && u_period_mm >= 0.0;
+  CHECK_OPTION_GT(cell_size_mm, 0.0);
+  CHECK_OPTION_GE(num_octaves, 1);
+  CHECK_OPTION_LE(num_octaves, 16);
+  CHECK_OPTION_GT(gain, 0.0);
+  CHECK_OPTION_GE(contrast, 0.0);
+  CHECK_OPTION_GE(u_period_mm, 0.0);
+  return true;
 }
 
 FbmNoiseTexture::FbmNoiseTexture(const FbmNoiseOptions& options) : options_(options) {
-  if (!options.Check()) ThrowError("FbmNoiseOptions: invalid options");
+  ThrowIfInvalid(options, "FbmNoiseOptions");
   cell_size_mm_ = options.cell_size_mm;
   if (options.u_period_mm > 0.0) {
     period_cells_ = CellsPerPeriod(options.u_period_mm, options.cell_size_mm);
@@ -96,15 +102,21 @@ double FbmNoiseTexture::Albedo(const Eigen::Vector2d& uv_mm) const {
 }
 
 bool RandomSpotsOptions::Check() const {
-  return cell_size_mm > 0.0 && probability >= 0.0 && probability <= 1.0 && min_radius_mm > 0.0 &&
-         max_radius_mm >= min_radius_mm && max_radius_mm <= cell_size_mm && edge_width_mm >= 0.0 &&
-         u_period_mm >= 0.0;
+  CHECK_OPTION_GT(cell_size_mm, 0.0);
+  CHECK_OPTION_GE(probability, 0.0);
+  CHECK_OPTION_LE(probability, 1.0);
+  CHECK_OPTION_GT(min_radius_mm, 0.0);
+  CHECK_OPTION_GE(max_radius_mm, min_radius_mm);
+  CHECK_OPTION_LE(max_radius_mm, cell_size_mm);
+  CHECK_OPTION_GE(edge_width_mm, 0.0);
+  CHECK_OPTION_GE(u_period_mm, 0.0);
+  return true;
 }
 
 RandomSpotsTexture::RandomSpotsTexture(TexturePtr base, const RandomSpotsOptions& options)
     : base_(std::move(base)), options_(options) {
   if (!base_) ThrowError("RandomSpotsTexture: null base texture");
-  if (!options.Check()) ThrowError("RandomSpotsOptions: invalid options");
+  ThrowIfInvalid(options, "RandomSpotsOptions");
   cell_size_mm_ = options.cell_size_mm;
   if (options.u_period_mm > 0.0) {
     period_cells_ = CellsPerPeriod(options.u_period_mm, options.cell_size_mm);
@@ -142,14 +154,19 @@ double RandomSpotsTexture::Albedo(const Eigen::Vector2d& uv_mm) const {
 }
 
 bool StripesOptions::Check() const {
-  return period_mm > 0.0 && duty > 0.0 && duty < 1.0 && opacity >= 0.0 && opacity <= 1.0 &&
-         edge_width_mm >= 0.0;
+  CHECK_OPTION_GT(period_mm, 0.0);
+  CHECK_OPTION_GT(duty, 0.0);
+  CHECK_OPTION_LT(duty, 1.0);
+  CHECK_OPTION_GE(opacity, 0.0);
+  CHECK_OPTION_LE(opacity, 1.0);
+  CHECK_OPTION_GE(edge_width_mm, 0.0);
+  return true;
 }
 
 StripesTexture::StripesTexture(TexturePtr base, const StripesOptions& options)
     : base_(std::move(base)), options_(options) {
   if (!base_) ThrowError("StripesTexture: null base texture");
-  if (!options.Check()) ThrowError("StripesOptions: invalid options");
+  ThrowIfInvalid(options, "StripesOptions");
 }
 
 double StripesTexture::Albedo(const Eigen::Vector2d& uv_mm) const {
@@ -165,14 +182,20 @@ double StripesTexture::Albedo(const Eigen::Vector2d& uv_mm) const {
 }
 
 bool HoleGridOptions::Check() const {
-  return pitch_u_mm > 0.0 && pitch_v_mm > 0.0 && first_row <= last_row && radius_mm > 0.0 &&
-         rim_width_mm >= 0.0 && edge_width_mm >= 0.0 && u_period_mm >= 0.0;
+  CHECK_OPTION_GT(pitch_u_mm, 0.0);
+  CHECK_OPTION_GT(pitch_v_mm, 0.0);
+  CHECK_OPTION_LE(first_row, last_row);
+  CHECK_OPTION_GT(radius_mm, 0.0);
+  CHECK_OPTION_GE(rim_width_mm, 0.0);
+  CHECK_OPTION_GE(edge_width_mm, 0.0);
+  CHECK_OPTION_GE(u_period_mm, 0.0);
+  return true;
 }
 
 HoleGridTexture::HoleGridTexture(TexturePtr base, const HoleGridOptions& options)
     : base_(std::move(base)), options_(options) {
   if (!base_) ThrowError("HoleGridTexture: null base texture");
-  if (!options.Check()) ThrowError("HoleGridOptions: invalid options");
+  ThrowIfInvalid(options, "HoleGridOptions");
   pitch_u_mm_ = options.pitch_u_mm;
   if (options.u_period_mm > 0.0) {
     pitch_u_mm_ = options.u_period_mm /

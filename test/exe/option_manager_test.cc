@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include "util/error.h"
+#include "util/option_check.h"
 
 namespace anchorloc {
 namespace {
@@ -10,7 +11,11 @@ namespace {
 struct ExampleOptions {
   int num_temporal_neighbors = 25;  // frames
   double max_error = 4.0;           // pixels
-  bool Check() const { return num_temporal_neighbors > 0 && max_error > 0; }
+  bool Check() const {
+    CHECK_OPTION_GT(num_temporal_neighbors, 0);
+    CHECK_OPTION_GT(max_error, 0);
+    return true;
+  }
 };
 
 TEST(OptionManager, ParsesSectionKeysAndPaths) {
@@ -49,6 +54,29 @@ TEST(OptionManager, MissingRequiredUnknownAndFailedCheckAreErrors) {
   const char* not_a_number[] = {"example", "--database_path", "d",
                                 "--Example.num_temporal_neighbors", "x"};
   EXPECT_EQ(manager.Parse(5, not_a_number), ParseStatus::kError);
+}
+
+TEST(OptionManager, AFailedCheckNamesTheOptionKeyAndTheRule) {
+  ExampleOptions options;
+  double unbound = 1.0;  // a field with no key
+  OptionManager manager("example", "usage");
+  manager.AddDefault("Example.num_temporal_neighbors", &options.num_temporal_neighbors, "n");
+  manager.AddCheck("Example", [&] { return options.Check(); });
+  const char* bad_value[] = {"example", "--Example.num_temporal_neighbors", "-3"};
+  ::testing::internal::CaptureStderr();
+  EXPECT_EQ(manager.Parse(3, bad_value), ParseStatus::kError);
+  EXPECT_EQ(::testing::internal::GetCapturedStderr(),
+            "example: --Example.num_temporal_neighbors must be > 0, got -3 (see -h)\n");
+  // A field without a key is named by the section and its field name.
+  options.num_temporal_neighbors = 5;
+  options.max_error = -1.0;
+  try {
+    manager.ThrowIfInvalid("Example", [&] { return options.Check(); });
+    FAIL() << "no throw";
+  } catch (const Error& error) {
+    EXPECT_STREQ(error.what(), "invalid Example options: max_error must be > 0, got -1");
+  }
+  EXPECT_NO_THROW(manager.ThrowIfInvalid("Example", [&] { return unbound > 0; }));
 }
 
 TEST(OptionManager, HelpListsDefaults) {
