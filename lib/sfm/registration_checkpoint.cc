@@ -89,6 +89,16 @@ std::optional<double> ParseOptional(const std::string& text) {
 
 }  // namespace
 
+const char* StageName(RegistrationState::Stage stage) {
+  switch (stage) {
+    case RegistrationState::Stage::kForward: return "forward";
+    case RegistrationState::Stage::kBackward: return "backward";
+    case RegistrationState::Stage::kRetries: return "retries";
+    case RegistrationState::Stage::kDone: return "done";
+  }
+  return "unknown";
+}
+
 void WriteRegistrationState(const RegistrationState& state, const fs::path& path) {
   std::ofstream stream(path);
   if (!stream) ThrowError(path.string(), ": cannot open for writing");
@@ -106,7 +116,7 @@ void WriteRegistrationState(const RegistrationState& state, const fs::path& path
   WriteList(stream, "registration_order", state.registration_order);
   WriteList(stream, "pending_retries", state.pending_retries);
   stream << "frames " << state.frames.size() << '\n';
-  for (const RegistrationState::Frame& frame : state.frames) {
+  for (const FrameState& frame : state.frames) {
     const FrameRecord& r = frame.record;
     if (r.name.empty() || r.name.find_first_of(" \t\n") != std::string::npos) {
       ThrowError(path.string(), ": frame name '", r.name, "' is empty or contains whitespace");
@@ -146,7 +156,7 @@ RegistrationState ReadRegistrationState(const fs::path& path) {
   const size_t num_frames = reader.Value<size_t>("frames");
   for (size_t i = 0; i < num_frames; ++i) {
     std::istringstream stream = reader.Next("frame");
-    RegistrationState::Frame frame;
+    FrameState frame;
     FrameRecord& r = frame.record;
     int method = 0;
     int anchor_check = 0;
@@ -156,7 +166,7 @@ RegistrationState ReadRegistrationState(const fs::path& path) {
           r.num_temporal >> r.num_correspondences >> r.num_inliers >> r.mean_reproj_error_px >>
           r.time_ms >> r.prior_gated >> jump >> jump_deg >> anchor_check >> frame.track_root >>
           frame.confirmed) ||
-        method < 0 || method > static_cast<int>(RegistrationMethod::kRelocalized) ||
+        method < 0 || method > static_cast<int>(RegistrationMethod::kSingleImage) ||
         anchor_check < 0 || anchor_check > static_cast<int>(AnchorCheck::kDropped)) {
       reader.Fail(reader.line(), "malformed frame line");
     }
@@ -170,7 +180,7 @@ RegistrationState ReadRegistrationState(const fs::path& path) {
     }
     state.frames.push_back(std::move(frame));
   }
-  for (const RegistrationState::Frame& frame : state.frames) {
+  for (const FrameState& frame : state.frames) {
     if (frame.track_root < -1 || frame.track_root >= static_cast<long>(num_frames)) {
       reader.Fail(reader.line(), "a track root beyond the frames");
     }

@@ -7,10 +7,26 @@
 #include <vector>
 
 #include "scene/reconstruction.h"
-#include "sfm/sequential_registration.h"
+#include "sfm/registration_log.h"
 
 namespace anchorloc {
 
+// Where one frame of the sequence stands.
+struct FrameState {
+  bool anchor = false;  // registered in the input model (and not dropped)
+  bool registered = false;
+  bool retried = false;
+  double scene_depth = 0.0;  // median depth of its points when registered
+  // The anchor or relocalised frame whose tracking placed this frame (itself
+  // for those; -1 while unregistered), and, for such a root, whether an
+  // anchor reached by that tracking agreed with it.
+  long track_root = -1;
+  bool confirmed = false;
+  FrameRecord record;
+};
+
+// The whole state of a sequential registration run: the registrar works on
+// it, and a checkpoint writes it as it is.
 struct RegistrationState {
   enum class Stage : int { kForward = 0, kBackward = 1, kRetries = 2, kDone = 3 };
   Stage stage = Stage::kForward;
@@ -21,24 +37,17 @@ struct RegistrationState {
   // Points up to this id are the reference's own (trusted by the pose hold).
   point3D_t max_reference_point3D_id = 0;
 
-  struct Frame {
-    bool anchor = false;
-    bool registered = false;
-    bool retried = false;
-    double scene_depth = 0.0;
-    long track_root = -1;    // frame whose tracking placed it (-1: none)
-    bool confirmed = false;  // as a track root: an anchor agreed with it
-    FrameRecord record;
-  };
-  std::vector<Frame> frames;  // in frame order
+  std::vector<FrameState> frames;  // in frame order
   std::vector<size_t> registration_order;
   std::vector<size_t> pending_retries;
   int num_since_local_ba = 0;
   size_t num_done = 0;
   size_t num_registered = 0;
   size_t num_local_bundle_adjustments = 0;
-  double elapsed_s = 0.0;
+  double elapsed_s = 0.0;  // registration time up to this state, seconds
 };
+
+const char* StageName(RegistrationState::Stage stage);  // "forward", ...
 
 // Writes / reads the state as text (state.txt); numbers round-trip exactly.
 // Reading throws anchorloc::Error naming the file and line on malformed input.

@@ -27,6 +27,7 @@
 #include "sfm/frame_triangulation.h"
 #include "sfm/motion_model.h"
 #include "sfm/registration_bundle.h"
+#include "sfm/registration_log.h"
 
 namespace anchorloc {
 
@@ -131,50 +132,6 @@ struct SequentialRegistrationOptions {
   bool Check() const;
 };
 
-// How a frame was registered.
-enum class RegistrationMethod { kNone, kAnchor, kForward, kBackward, kRetry, kRelocalized };
-const char* RegistrationMethodName(RegistrationMethod method);
-
-// What the pass found when it reached an anchor: not checked (other frames
-// and the earliest anchor), no tracked pose, the tracked pose within the
-// yield bounds, beyond them with the anchor kept, beyond them with the anchor
-// replaced by tracking; or the anchor was dropped, a later anchor having
-// contradicted the tracking from it before a second anchor confirmed it.
-enum class AnchorCheck { kNotChecked, kNoTrackedPose, kAgreed, kKept, kYielded, kDropped };
-const char* AnchorCheckName(AnchorCheck check);  // "" for kNotChecked
-
-// One row of registration_log.csv.
-struct FrameRecord {
-  std::string name;
-  image_t image_id = kInvalidImageId;
-  bool registered = false;
-  RegistrationMethod method = RegistrationMethod::kNone;
-  size_t num_spatial = 0;  // candidates per kind (with matches)
-  size_t num_retrieval = 0;
-  size_t num_temporal = 0;
-  size_t num_correspondences = 0;  // 2D-3D
-  size_t num_inliers = 0;
-  double mean_reproj_error_px = 0.0;
-  double time_ms = 0.0;
-  // The pose came from the correspondences near the prediction (the normal
-  // case while tracking); false: from all of them (no prior, or the gated
-  // ones gave no plausible pose).
-  bool prior_gated = false;
-  // Anchors reached by tracking: distance (model units) and rotation (deg)
-  // between the tracked pose and the anchor's own.
-  std::optional<double> anchor_jump;
-  std::optional<double> anchor_jump_deg;
-  AnchorCheck anchor_check = AnchorCheck::kNotChecked;
-};
-
-// Progress after each frame.
-struct RegistrationProgress {
-  size_t num_done = 0;
-  size_t num_frames = 0;
-  size_t num_registered = 0;
-  double elapsed_s = 0.0;
-};
-
 struct SequentialRegistrationSummary {
   std::vector<FrameRecord> frames;  // in frame order
   size_t num_registered = 0;
@@ -213,9 +170,5 @@ SequentialRegistrationSummary RegisterSequence(
     const SequentialRegistrationOptions& options, Reconstruction* model,
     const std::map<image_t, std::vector<image_t>>& retrieval = {},
     const SequentialRegistrationHooks& hooks = SequentialRegistrationHooks());
-
-// Writes registration_log.csv: a header, then one line per frame.
-void WriteRegistrationLog(const std::vector<FrameRecord>& frames,
-                          const std::filesystem::path& path);
 
 }  // namespace anchorloc

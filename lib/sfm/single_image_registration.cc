@@ -11,13 +11,18 @@
 #include "sfm/registration_common.h"
 #include "sfm/retrieval_candidates.h"
 #include "util/error.h"
+#include "util/option_check.h"
 #include "util/timer.h"
 
 namespace anchorloc {
 
 bool SingleImageRegistrationOptions::Check() const {
-  return num_retrieval_candidates >= 1 && matching.Check() &&
-         max_correspondences_per_keypoint >= 1 && pose.Check() && feature_cache_size >= 1;
+  CHECK_OPTION_GE(num_retrieval_candidates, 1);
+  CHECK_OPTION_NESTED(matching);
+  CHECK_OPTION_GE(max_correspondences_per_keypoint, 1);
+  CHECK_OPTION_NESTED(pose);
+  CHECK_OPTION_GE(feature_cache_size, 1);
+  return true;
 }
 
 SingleImageRegistrationSummary RegisterImagesIndependently(
@@ -25,7 +30,7 @@ SingleImageRegistrationSummary RegisterImagesIndependently(
     const SingleImageRegistrationOptions& options, Reconstruction* model,
     const std::map<image_t, std::vector<image_t>>& retrieval,
     const std::function<void(const RegistrationProgress&)>& progress) {
-  if (!options.Check()) ThrowError("invalid SingleImageRegistration options");
+  ThrowIfInvalid(options, "SingleImageRegistration options");
   ConformModelToDatabase(database, "input model", model);
   const std::unordered_map<std::string, DatabaseImage> by_name = DatabaseImagesByName(database);
   std::vector<const DatabaseImage*> frames;
@@ -102,7 +107,7 @@ SingleImageRegistrationSummary RegisterImagesIndependently(
         AddRegisteredImage(*frame, *keypoints, estimate->cam_from_world, model);
         LinkPoseInliers(model, frame->image_id, correspondences, estimate->inlier_mask);
         record.registered = true;
-        record.method = RegistrationMethod::kForward;
+        record.method = RegistrationMethod::kSingleImage;
         record.num_inliers = estimate->num_inliers;
         record.mean_reproj_error_px = estimate->mean_reproj_error_px;
       }

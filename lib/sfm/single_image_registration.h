@@ -16,7 +16,7 @@
 #include "scene/reconstruction.h"
 #include "sfm/candidate_matching.h"
 #include "sfm/frame_pose.h"
-#include "sfm/sequential_registration.h"
+#include "sfm/registration_log.h"
 
 namespace anchorloc {
 
@@ -43,7 +43,7 @@ struct SingleImageRegistrationOptions {
 
 struct SingleImageRegistrationSummary {
   // In frame order; num_retrieval counts the candidates with matches, the
-  // other candidate counts stay 0; method is kForward when registered
+  // other candidate counts stay 0; method is kSingleImage when registered
   // (kAnchor for frames already in the input model).
   std::vector<FrameRecord> frames;
   size_t num_registered = 0;

@@ -395,7 +395,7 @@ TEST(RegistrationState, RoundTripsThroughTextAndRejectsCorruption) {
   state.elapsed_s = 1.0 / 3.0;
   state.registration_order = {0};
   state.pending_retries = {0};
-  RegistrationState::Frame frame;
+  FrameState frame;
   frame.anchor = true;
   frame.registered = true;
   frame.scene_depth = 0.1;

@@ -8,6 +8,8 @@
 
 #include <gtest/gtest.h>
 
+#include "sfm/frame_triangulation.h"
+#include "sfm/motion_model.h"
 #include "sfm/ring_scene.h"
 #include "sfm/single_image_registration.h"
 #include "support/reconstruction_checks.h"
@@ -83,7 +85,7 @@ TEST_F(SingleImageRing, EveryFrameThatSeesTheWallRegistersRightOrAtARepeatedCopy
   }
   for (const FrameRecord& record : summary.frames) {
     if (!record.registered) continue;
-    EXPECT_EQ(record.method, RegistrationMethod::kForward);
+    EXPECT_EQ(record.method, RegistrationMethod::kSingleImage);
     EXPECT_GE(record.num_inliers, 30u);
     EXPECT_GT(record.num_retrieval, 0u);
     EXPECT_EQ(record.num_spatial + record.num_temporal, 0u);

@@ -1,5 +1,6 @@
 // One frame of sequential registration: its motion prior, candidates,
-// matches, 2D-3D correspondences, pose and triangulation.
+// matches, 2D-3D correspondences, pose and triangulation (nothing is
+// committed to the model here but the triangulated points).
 #include <algorithm>
 #include <cmath>
 
@@ -7,27 +8,23 @@
 
 #include "estimators/triangulation.h"
 #include "sfm/correspondences.h"
+#include "sfm/registrar.h"
 #include "sfm/registration_common.h"
 #include "sfm/retrieval_candidates.h"
-#include "sfm/sequential_registrar.h"
 #include "util/error.h"
 
 namespace anchorloc::internal {
 
-bool SequentialRegistrar::IsReferencePoint(point3D_t point3D_id) const {
-  return point3D_id <= max_reference_point3D_id_;
-}
-
 const Rigid3d& SequentialRegistrar::Pose(size_t index) const {
-  return model_->GetImage(frames_[index].image.image_id).cam_from_world;
+  return model_->GetImage(images_[index].image_id).cam_from_world;
 }
 
 std::optional<size_t> SequentialRegistrar::NearestRegistered(size_t index, int step,
                                                              int max_gap) const {
   for (int d = 1; d <= max_gap; ++d) {
     const long j = static_cast<long>(index) + step * d;
-    if (j < 0 || j >= static_cast<long>(frames_.size())) break;
-    if (frames_[static_cast<size_t>(j)].registered) return static_cast<size_t>(j);
+    if (j < 0 || j >= static_cast<long>(state_.frames.size())) break;
+    if (state_.frames[static_cast<size_t>(j)].registered) return static_cast<size_t>(j);
   }
   return std::nullopt;
 }
@@ -36,7 +33,7 @@ MotionPrior SequentialRegistrar::PriorFromSide(size_t index, size_t last) const 
   MotionPrior prior;
   prior.predicted_cam_from_world = Pose(last);
   prior.num_steps = std::abs(static_cast<double>(index) - static_cast<double>(last));
-  prior.scene_depth = frames_[last].scene_depth;
+  prior.scene_depth = state_.frames[last].scene_depth;
   // The registered frame before `last`, seen from `index`, gives the velocity.
   const int away = last < index ? -1 : 1;
   const std::optional<size_t> previous = NearestRegistered(last, away, options_.max_velocity_gap);
@@ -77,7 +74,8 @@ std::optional<MotionPrior> SequentialRegistrar::MakePrior(size_t index, Mode mod
         prior.speed = CenterDistance(Pose(*before), Pose(*after)) / span;
         prior.angular_speed_deg = RotationDifferenceDeg(Pose(*before), Pose(*after)) / span;
         prior.num_steps = static_cast<double>(std::min(index - *before, *after - index));
-        prior.scene_depth = 0.5 * (frames_[*before].scene_depth + frames_[*after].scene_depth);
+        prior.scene_depth =
+            0.5 * (state_.frames[*before].scene_depth + state_.frames[*after].scene_depth);
         return prior;
       }
       if (before) return PriorFromSide(index, *before);
@@ -106,7 +104,7 @@ std::vector<FrameCandidate> SequentialRegistrar::SelectCandidates(size_t index,
   }
   if (options_.use_retrieval_candidates || mode == Mode::kRelocalize) {
     for (const image_t other :
-         RetrievalCandidates(frames_[index].image.image_id, pairs_, retrieval_, reference_ids_,
+         RetrievalCandidates(images_[index].image_id, pairs_, retrieval_, reference_ids_,
                              static_cast<size_t>(options_.num_retrieval_candidates))) {
       add(other, CandidateKind::kRetrieval);
     }
@@ -118,10 +116,10 @@ std::vector<FrameCandidate> SequentialRegistrar::SelectCandidates(size_t index,
          ++d) {
       for (const int step : {-direction_, direction_}) {
         const long j = static_cast<long>(index) + step * d;
-        if (j < 0 || j >= static_cast<long>(frames_.size())) continue;
-        if (!frames_[static_cast<size_t>(j)].registered) continue;
+        if (j < 0 || j >= static_cast<long>(state_.frames.size())) continue;
+        if (!state_.frames[static_cast<size_t>(j)].registered) continue;
         if (num >= static_cast<size_t>(options_.num_temporal_neighbors)) break;
-        add(frames_[static_cast<size_t>(j)].image.image_id, CandidateKind::kTemporal);
+        add(images_[static_cast<size_t>(j)].image_id, CandidateKind::kTemporal);
         ++num;
       }
     }
@@ -131,7 +129,7 @@ std::vector<FrameCandidate> SequentialRegistrar::SelectCandidates(size_t index,
 
 SequentialRegistrar::Attempt SequentialRegistrar::EstimatePose(size_t index, Mode mode) {
   Attempt attempt;
-  Frame& frame = frames_[index];
+  FrameState& frame = state_.frames[index];
   FrameRecord& record = frame.record;
   record.num_spatial = record.num_retrieval = record.num_temporal = 0;
   record.num_correspondences = record.num_inliers = 0;
@@ -141,10 +139,11 @@ SequentialRegistrar::Attempt SequentialRegistrar::EstimatePose(size_t index, Mod
   if (mode != Mode::kRelocalize && !prior) return attempt;
   const std::vector<FrameCandidate> candidates =
       SelectCandidates(index, prior ? &*prior : nullptr, mode);
-  AddCameraIfMissing(database_, frame.image.camera_id, model_,
+  const DatabaseImage& image = images_[index];
+  AddCameraIfMissing(database_, image.camera_id, model_,
                      options_.intrinsics_from_reference ? &reference_list_ : nullptr);
-  const Camera& camera = model_->GetCamera(frame.image.camera_id);
-  attempt.matches = matcher_->Match(*model_, frame.image.image_id, camera, candidates,
+  const Camera& camera = model_->GetCamera(image.camera_id);
+  attempt.matches = matcher_->Match(*model_, image.image_id, camera, candidates,
                                     prior ? &prior->predicted_cam_from_world : nullptr);
   CorrespondenceCollector collector;
   for (const CandidateMatches& candidate : attempt.matches) {
@@ -160,8 +159,7 @@ SequentialRegistrar::Attempt SequentialRegistrar::EstimatePose(size_t index, Mod
   attempt.correspondences =
       collector.Resolve(static_cast<size_t>(options_.max_correspondences_per_keypoint));
   record.num_correspondences = attempt.correspondences.size();
-  const std::shared_ptr<const KeypointPositionList> keypoints =
-      features_.Keypoints(frame.image.image_id);
+  const std::shared_ptr<const KeypointPositionList> keypoints = features_.Keypoints(image.image_id);
   std::vector<Eigen::Vector2d> points2D;
   std::vector<Eigen::Vector3d> points3D;
   points2D.reserve(attempt.correspondences.size());
@@ -254,7 +252,7 @@ SequentialRegistrar::Attempt SequentialRegistrar::EstimatePose(size_t index, Mod
 }
 
 void SequentialRegistrar::Triangulate(size_t index, Attempt* attempt) {
-  const image_t frame_id = frames_[index].image.image_id;
+  const image_t frame_id = images_[index].image_id;
   const Image& frame = model_->GetImage(frame_id);
   const Camera& camera = model_->GetCamera(frame.camera_id);
   std::vector<TriangulationPartner> partners;
@@ -292,7 +290,7 @@ void SequentialRegistrar::Triangulate(size_t index, Attempt* attempt) {
 
 void SequentialRegistrar::RecordComputedMatches(size_t index,
                                                 const std::vector<CandidateMatches>& matches) {
-  const image_t frame_id = frames_[index].image.image_id;
+  const image_t frame_id = images_[index].image_id;
   const Image& frame = model_->GetImage(frame_id);
   for (const CandidateMatches& candidate : matches) {
     if (candidate.source == MatchSource::kDatabase) continue;

@@ -1,6 +1,9 @@
-// The state machine behind RegisterSequence (sfm/sequential_registration.h);
-// internal to lib/sfm. sequential_registration.cc drives the passes, retries
-// and bundle adjustments; sequential_frame.cc registers one frame.
+// SequentialRegistrar, the state machine behind RegisterSequence
+// (sfm/sequential_registration.h); internal to lib/sfm. Its state is a
+// RegistrationState (sfm/registration_checkpoint.h), which checkpoints save
+// as it is. registrar.cc runs the passes, retries and bundle adjustments;
+// registrar_anchors.cc decides between an anchor and the tracking that
+// reaches it; registrar_frame.cc estimates one frame's pose.
 #pragma once
 
 #include <memory>
@@ -31,20 +34,6 @@ class SequentialRegistrar {
   // What a frame attempt may use.
   enum class Mode { kTrack, kRetry, kRelocalize, kAnchorCheck };
 
-  struct Frame {
-    DatabaseImage image;
-    bool anchor = false;  // registered in the input model
-    bool registered = false;
-    bool retried = false;
-    double scene_depth = 0.0;  // median depth of its points when registered
-    // The anchor or relocalised frame whose tracking placed this frame
-    // (itself for those; -1 while unregistered), and, for a root, whether an
-    // anchor reached by that tracking agreed with it.
-    long track_root = -1;
-    bool confirmed = false;
-    FrameRecord record;
-  };
-
   // The outcome of estimating one frame's pose (nothing committed yet).
   struct Attempt {
     bool success = false;
@@ -53,12 +42,25 @@ class SequentialRegistrar {
     std::vector<CandidateMatches> matches;
   };
 
-  // Passes (sequential_registration.cc).
+  // Passes and adjustments (registrar.cc).
   void StartFromAnchors();
   void ResumeFrom(const RegistrationState& state);
   void RunPass(int direction);
   void MaybeCheckpoint();
   bool RegisterFrame(size_t index, Mode mode, RegistrationMethod method);
+  void RetryPending(size_t current, bool all);
+  void Commit(size_t index, Attempt* attempt);
+  // True for a point of the reference (not one anchor_register or this run
+  // triangulated): ids up to max_reference_point3D_id.
+  bool IsReferencePoint(point3D_t point3D_id) const;
+  // True if the frame observes at least min_num_reference_inliers reference
+  // points: the reference holds its pose, which adjustments keep.
+  bool HeldByReference(image_t image_id) const;
+  void LocalBundleAdjustment();
+  void FinalBundleAdjustment();
+  void ReportProgress();
+
+  // Anchors reached by tracking (registrar_anchors.cc).
   void CheckAnchor(size_t index);
   // Replaces an anchor's pose and links by the tracked attempt's.
   void YieldAnchorToTracking(size_t index, Attempt* attempt);
@@ -73,19 +75,8 @@ class SequentialRegistrar {
   // Takes a registered frame out of the model: its observations go, points
   // left with fewer than two observations too, and it counts as unregistered.
   void Deregister(size_t index);
-  void RetryPending(size_t current, bool all);
-  void Commit(size_t index, Attempt* attempt);
-  // True for a point of the reference (not one anchor_register or this run
-  // triangulated): ids up to max_reference_point3D_id_.
-  bool IsReferencePoint(point3D_t point3D_id) const;
-  // True if the frame observes at least min_num_reference_inliers reference
-  // points: the reference holds its pose, which adjustments keep.
-  bool HeldByReference(image_t image_id) const;
-  void LocalBundleAdjustment();
-  void FinalBundleAdjustment();
-  void ReportProgress();
 
-  // One frame (sequential_frame.cc).
+  // One frame (registrar_frame.cc).
   std::optional<MotionPrior> MakePrior(size_t index, Mode mode) const;
   MotionPrior PriorFromSide(size_t index, size_t last) const;
   std::vector<FrameCandidate> SelectCandidates(size_t index, const MotionPrior* prior, Mode mode);
@@ -103,12 +94,10 @@ class SequentialRegistrar {
   const std::map<image_t, std::vector<image_t>>& retrieval_;
   SequentialRegistrationHooks hooks_;
 
-  std::vector<Frame> frames_;
+  std::vector<DatabaseImage> images_;  // of the frames, in frame order
   std::unordered_map<image_t, size_t> frame_of_image_;
   std::unordered_set<image_t> reference_ids_;
   std::vector<image_t> reference_list_;
-  point3D_t max_input_point3D_id_ = 0;
-  point3D_t max_reference_point3D_id_ = 0;
   // Median step between reference images in name order: the speed of a prior
   // whose velocity is unknown.
   MotionStep reference_step_;
@@ -117,18 +106,12 @@ class SequentialRegistrar {
   std::unique_ptr<ReferenceCameraIndex> reference_index_;
   std::unique_ptr<CandidateMatcher> matcher_;
 
+  // Everything a checkpoint saves; elapsed_s is that of the run a resume
+  // continues (timer_ adds this run's).
+  RegistrationState state_;
   int direction_ = 1;  // of the current pass
   size_t earliest_anchor_ = 0;
-  RegistrationState::Stage stage_ = RegistrationState::Stage::kForward;
-  long next_index_ = 0;  // next frame of the current pass
-  int consecutive_failures_ = 0;
   int num_since_checkpoint_ = 0;
-  double elapsed_before_s_ = 0.0;  // of the run a resume continues
-  std::vector<size_t> registration_order_;
-  std::vector<size_t> pending_retries_;
-  int num_since_local_ba_ = 0;
-  size_t num_done_ = 0;
-  size_t num_registered_ = 0;
   Timer timer_;
   SequentialRegistrationSummary summary_;
 };

@@ -1,0 +1,358 @@
+// The passes of sequential registration (forward from the earliest anchor,
+// backward before it, the retries) and the schedule of its bundle
+// adjustments; also the state a checkpoint saves and a resume restores.
+#include "sfm/registrar.h"
+
+#include <algorithm>
+
+#include <glog/logging.h>
+
+#include "sfm/registration_common.h"
+#include "util/error.h"
+#include "util/option_check.h"
+
+namespace anchorloc::internal {
+
+SequentialRegistrar::SequentialRegistrar(const Database& database,
+                                         const std::vector<std::string>& frame_names,
+                                         const SequentialRegistrationOptions& options,
+                                         Reconstruction* model,
+                                         const std::map<image_t, std::vector<image_t>>& retrieval,
+                                         const SequentialRegistrationHooks& hooks)
+    : database_(database),
+      options_(options),
+      model_(model),
+      retrieval_(retrieval),
+      hooks_(hooks),
+      features_(&database, static_cast<size_t>(std::max(1, options.feature_cache_size))) {
+  ThrowIfInvalid(options_, "SequentialRegistration options");
+  ConformModelToDatabase(database_, "input model", model_);
+  const std::unordered_map<std::string, DatabaseImage> by_name = DatabaseImagesByName(database_);
+  for (const std::string& name : frame_names) {
+    const auto it = by_name.find(name);
+    if (it == by_name.end()) {
+      ThrowError("frame '", name, "' is not an image of ", database_.path().string());
+    }
+    if (!frame_of_image_.emplace(it->second.image_id, state_.frames.size()).second) {
+      ThrowError("frame '", name, "' is listed twice");
+    }
+    const DatabaseImage& image = it->second;
+    FrameState frame;
+    frame.anchor = model_->ExistsImage(image.image_id);
+    frame.registered = frame.anchor;
+    frame.record.name = name;
+    frame.record.image_id = image.image_id;
+    if (frame.anchor) {
+      frame.record.registered = true;
+      frame.record.method = RegistrationMethod::kAnchor;
+      frame.scene_depth = MedianPointDepth(*model_, image.image_id);
+    }
+    images_.push_back(image);
+    state_.frames.push_back(std::move(frame));
+  }
+  std::vector<image_t> reference;
+  for (const image_t image_id : model_->ImageIds()) {
+    if (frame_of_image_.count(image_id) == 0) reference.push_back(image_id);
+  }
+  reference_ids_.insert(reference.begin(), reference.end());
+  reference_list_ = reference;
+  reference_index_ = std::make_unique<ReferenceCameraIndex>(*model_, reference);
+  {
+    // The reference passes were filmed like the query: their median step (in
+    // name order) is the scale of one step's motion.
+    std::vector<std::pair<std::string, Rigid3d>> named;
+    for (const image_t image_id : reference) {
+      const Image& image = model_->GetImage(image_id);
+      named.emplace_back(image.name, image.cam_from_world);
+    }
+    std::sort(named.begin(), named.end(),
+              [](const auto& a, const auto& b) { return a.first < b.first; });
+    std::vector<Rigid3d> poses;
+    for (const auto& [name, pose] : named) poses.push_back(pose);
+    reference_step_ = MedianStep(poses);
+  }
+  state_.max_input_point3D_id = MaxPoint3DId(*model_);
+  pairs_ = VerifiedPairIndex(database_.ReadVerifiedImagePairs());
+  matcher_ = std::make_unique<CandidateMatcher>(&database_, &features_, &pairs_, options_.matching);
+  LOG(INFO) << state_.frames.size() << " frames, " << reference.size() << " reference images, "
+            << model_->NumPoints3D() << " points, " << pairs_.NumPairs()
+            << " verified pairs in the database; the reference's median step is "
+            << reference_step_.distance << " (model units) and " << reference_step_.rotation_deg
+            << " deg";
+}
+
+SequentialRegistrationSummary SequentialRegistrar::Run() {
+  timer_.Restart();
+  using Stage = RegistrationState::Stage;
+  if (hooks_.resume != nullptr) {
+    ResumeFrom(*hooks_.resume);
+  } else {
+    StartFromAnchors();
+  }
+  if (state_.stage == Stage::kForward) {
+    direction_ = 1;
+    RunPass(+1);
+    state_.stage = Stage::kBackward;
+    state_.next_index = static_cast<long>(earliest_anchor_) - 1;
+    state_.consecutive_failures = 0;
+  }
+  if (state_.stage == Stage::kBackward) {
+    direction_ = -1;
+    if (options_.backward_pass) RunPass(-1);
+    state_.stage = Stage::kRetries;
+  }
+  if (state_.stage == Stage::kRetries) {
+    if (options_.retry_failed) RetryPending(0, /*all=*/true);
+    state_.stage = Stage::kDone;
+  }
+  summary_.registration_time_s = state_.elapsed_s + timer_.ElapsedSeconds();
+  if (options_.final_ba) FinalBundleAdjustment();
+  for (const FrameState& frame : state_.frames) summary_.frames.push_back(frame.record);
+  summary_.num_registered = state_.num_registered;
+  summary_.num_local_bundle_adjustments = state_.num_local_bundle_adjustments;
+  for (const point3D_t id : model_->Point3DIds()) {
+    summary_.num_new_points += id > state_.max_input_point3D_id ? 1 : 0;
+  }
+  return std::move(summary_);
+}
+
+void SequentialRegistrar::StartFromAnchors() {
+  // The reference's largest point id. Points get ids above every existing
+  // one, so those anchor_register added lie above the reference's; each has
+  // an anchor in its track. The largest id of a point no frame observes is
+  // thus at most the reference's largest, and above it only points an anchor
+  // placed. (A resumed run reads it from its checkpoint: by then frames
+  // observe reference points.)
+  for (const point3D_t point3D_id : model_->Point3DIds()) {
+    bool seen_by_frame = false;
+    for (const TrackElement& element : model_->GetPoint3D(point3D_id).track) {
+      if (frame_of_image_.count(element.image_id) > 0) {
+        seen_by_frame = true;
+        break;
+      }
+    }
+    if (!seen_by_frame)
+      state_.max_reference_point3D_id = std::max(state_.max_reference_point3D_id, point3D_id);
+  }
+  earliest_anchor_ = state_.frames.size();
+  for (size_t i = 0; i < state_.frames.size(); ++i) {
+    if (!state_.frames[i].anchor) continue;
+    earliest_anchor_ = std::min(earliest_anchor_, i);
+    state_.frames[i].track_root = static_cast<long>(i);
+    state_.registration_order.push_back(i);
+    ++state_.num_registered;
+  }
+  if (earliest_anchor_ == state_.frames.size()) {
+    ThrowError(
+        "no frame of the list is registered in the input model: register anchors first "
+        "(anchor_register)");
+  }
+  state_.num_done = 1;  // the earliest anchor; later ones count when the pass reaches them
+  state_.stage = RegistrationState::Stage::kForward;
+  state_.next_index = static_cast<long>(earliest_anchor_) + 1;
+  LOG(INFO) << state_.registration_order.size() << " anchors; the earliest is frame "
+            << earliest_anchor_ << " (" << state_.frames[earliest_anchor_].record.name << ")";
+}
+
+void SequentialRegistrar::ResumeFrom(const RegistrationState& state) {
+  if (state.frames.size() != state_.frames.size()) {
+    ThrowError("the checkpoint holds ", state.frames.size(), " frames, the frame list ",
+               state_.frames.size(), "; resume with the same frames");
+  }
+  earliest_anchor_ = images_.size();
+  for (size_t i = 0; i < images_.size(); ++i) {
+    const FrameState& saved = state.frames[i];
+    if (saved.record.name != state_.frames[i].record.name) {
+      ThrowError("frame ", i, " is '", state_.frames[i].record.name, "' but the checkpoint has '",
+                 saved.record.name, "'; resume with the same frames");
+    }
+    if (saved.registered != model_->ExistsImage(images_[i].image_id)) {
+      ThrowError("checkpoint: frame '", saved.record.name, "' is ",
+                 saved.registered ? "registered" : "not registered",
+                 " in the state but not so in the model");
+    }
+    // A dropped anchor still marks where the forward pass began.
+    if (saved.anchor || saved.record.anchor_check == AnchorCheck::kDropped) {
+      earliest_anchor_ = std::min(earliest_anchor_, i);
+    }
+  }
+  if (earliest_anchor_ == images_.size()) ThrowError("checkpoint: no anchor among the frames");
+  state_ = state;
+  LOG(INFO) << "resuming at the " << StageName(state_.stage) << " stage, frame "
+            << state_.next_index << ": " << state_.num_registered << " of " << state_.frames.size()
+            << " frames registered";
+}
+
+void SequentialRegistrar::MaybeCheckpoint() {
+  if (options_.checkpoint_interval <= 0 || !hooks_.checkpoint) return;
+  if (++num_since_checkpoint_ < options_.checkpoint_interval) return;
+  num_since_checkpoint_ = 0;
+  RegistrationState snapshot = state_;
+  snapshot.elapsed_s += timer_.ElapsedSeconds();
+  hooks_.checkpoint(*model_, snapshot);
+}
+
+void SequentialRegistrar::RunPass(int direction) {
+  const RegistrationMethod method =
+      direction > 0 ? RegistrationMethod::kForward : RegistrationMethod::kBackward;
+  for (; state_.next_index >= 0 && state_.next_index < static_cast<long>(state_.frames.size());) {
+    const size_t index = static_cast<size_t>(state_.next_index);
+    state_.next_index += direction;
+    if (state_.frames[index].anchor) {
+      CheckAnchor(index);
+      state_.consecutive_failures = 0;
+      MaybeCheckpoint();
+      continue;
+    }
+    if (state_.frames[index].registered) continue;
+    bool registered = RegisterFrame(index, Mode::kTrack, method);
+    if (!registered) {
+      ++state_.consecutive_failures;
+      if (options_.relocalize && state_.consecutive_failures >= options_.max_consecutive_failures) {
+        registered = RegisterFrame(index, Mode::kRelocalize, RegistrationMethod::kRelocalized);
+      }
+    }
+    ++state_.num_done;
+    if (registered) {
+      state_.consecutive_failures = 0;
+      if (options_.retry_failed) RetryPending(index, /*all=*/false);
+    } else if (options_.retry_failed) {
+      state_.pending_retries.push_back(index);
+    }
+    ReportProgress();
+    MaybeCheckpoint();
+  }
+}
+
+bool SequentialRegistrar::RegisterFrame(size_t index, Mode mode, RegistrationMethod method) {
+  Timer timer;
+  Attempt attempt = EstimatePose(index, mode);
+  FrameRecord& record = state_.frames[index].record;
+  if (attempt.success) {
+    const long root = mode == Mode::kRelocalize ? static_cast<long>(index) : PriorRoot(index, mode);
+    Commit(index, &attempt);
+    state_.frames[index].track_root = root;
+    record.registered = true;
+    record.method = method;
+  }
+  record.time_ms = timer.ElapsedMilliseconds();
+  VLOG(1) << record.name << ": " << (attempt.success ? RegistrationMethodName(method) : "failed")
+          << ", " << record.num_inliers << "/" << record.num_correspondences << " inliers";
+  return attempt.success;
+}
+
+void SequentialRegistrar::RetryPending(size_t current, bool all) {
+  std::vector<size_t> keep;
+  for (const size_t index : state_.pending_retries) {
+    const long distance = std::labs(static_cast<long>(current) - static_cast<long>(index));
+    if (state_.frames[index].registered || state_.frames[index].retried) continue;
+    if (!all && distance < options_.retry_delay) {
+      keep.push_back(index);
+      continue;
+    }
+    state_.frames[index].retried = true;
+    if (RegisterFrame(index, Mode::kRetry, RegistrationMethod::kRetry)) continue;
+    // Still failing: relocalisation by retrieval alone is the last resort.
+    if (options_.relocalize) {
+      RegisterFrame(index, Mode::kRelocalize, RegistrationMethod::kRelocalized);
+    }
+  }
+  state_.pending_retries = std::move(keep);
+}
+
+void SequentialRegistrar::Commit(size_t index, Attempt* attempt) {
+  FrameState& frame = state_.frames[index];
+  const DatabaseImage& image = images_[index];
+  const std::shared_ptr<const KeypointPositionList> keypoints = features_.Keypoints(image.image_id);
+  AddRegisteredImage(image, *keypoints, attempt->estimate.cam_from_world, model_);
+  LinkPoseInliers(model_, image.image_id, attempt->correspondences, attempt->estimate.inlier_mask);
+  frame.registered = true;
+  ++state_.num_registered;
+  if (options_.triangulate) Triangulate(index, attempt);
+  if (options_.record_computed_matches) RecordComputedMatches(index, attempt->matches);
+  frame.scene_depth = MedianPointDepth(*model_, image.image_id);
+  state_.registration_order.push_back(index);
+  if (++state_.num_since_local_ba >= options_.local_ba_interval) LocalBundleAdjustment();
+}
+
+bool SequentialRegistrar::IsReferencePoint(point3D_t point3D_id) const {
+  return point3D_id <= state_.max_reference_point3D_id;
+}
+
+bool SequentialRegistrar::HeldByReference(image_t image_id) const {
+  if (options_.min_num_reference_inliers <= 0) return false;
+  size_t num_reference = 0;
+  for (const Point2D& point2D : model_->GetImage(image_id).points2D) {
+    num_reference += point2D.HasPoint3D() && IsReferencePoint(point2D.point3D_id) ? 1 : 0;
+  }
+  return num_reference >= static_cast<size_t>(options_.min_num_reference_inliers);
+}
+
+void SequentialRegistrar::LocalBundleAdjustment() {
+  state_.num_since_local_ba = 0;
+  std::vector<image_t> window;
+  std::unordered_set<size_t> seen;
+  for (auto it = state_.registration_order.rbegin();
+       it != state_.registration_order.rend() &&
+       seen.size() < static_cast<size_t>(options_.local_ba_window);
+       ++it) {
+    if (!seen.insert(*it).second) continue;
+    const image_t image_id = images_[*it].image_id;
+    if (!HeldByReference(image_id)) window.push_back(image_id);
+  }
+  if (window.empty()) return;
+  RegistrationBundleOptions bundle = options_.bundle;
+  bundle.solver.max_num_iterations = options_.local_ba_max_iterations;
+  bundle.solver.max_outside_observations_per_point = options_.local_ba_max_outside_observations;
+  const point3D_t max_input = state_.max_input_point3D_id;
+  const RegistrationBundleSummary result = AdjustRegisteredFrames(
+      model_, window, [max_input](point3D_t id) { return id <= max_input; }, bundle);
+  ++state_.num_local_bundle_adjustments;
+  VLOG(1) << "windowed BA over " << window.size() << " frames: " << result.solve.BriefReport();
+}
+
+void SequentialRegistrar::FinalBundleAdjustment() {
+  Timer timer;
+  std::vector<image_t> registered;
+  for (size_t i = 0; i < images_.size(); ++i) {
+    const image_t image_id = images_[i].image_id;
+    if (state_.frames[i].registered && !HeldByReference(image_id)) registered.push_back(image_id);
+  }
+  if (registered.empty()) return;
+  RegistrationBundleOptions bundle = options_.bundle;
+  bundle.solver.max_num_iterations = options_.final_ba_max_iterations;
+  const point3D_t max_input = state_.max_input_point3D_id;
+  std::vector<camera_t> variable_cameras;
+  if (options_.refine_intrinsics) {
+    std::unordered_set<camera_t> reference_cameras;
+    for (const image_t image_id : reference_list_) {
+      reference_cameras.insert(model_->GetImage(image_id).camera_id);
+    }
+    std::unordered_set<camera_t> seen;
+    for (const image_t image_id : registered) {
+      const camera_t camera_id = model_->GetImage(image_id).camera_id;
+      if (reference_cameras.count(camera_id) == 0 && seen.insert(camera_id).second) {
+        variable_cameras.push_back(camera_id);
+      }
+    }
+  }
+  summary_.final_bundle = AdjustRegisteredFrames(
+      model_, registered, [max_input](point3D_t id) { return id <= max_input; }, bundle,
+      variable_cameras);
+  summary_.final_ba_time_s = timer.ElapsedSeconds();
+  LOG(INFO) << "final bundle adjustment over " << registered.size()
+            << " frames: " << summary_.final_bundle.solve.BriefReport() << "; "
+            << summary_.final_bundle.num_filtered_observations << " observations filtered";
+}
+
+void SequentialRegistrar::ReportProgress() {
+  if (!hooks_.progress) return;
+  RegistrationProgress progress;
+  progress.num_done = std::min(state_.num_done, state_.frames.size());
+  progress.num_frames = state_.frames.size();
+  progress.num_registered = state_.num_registered;
+  progress.elapsed_s = state_.elapsed_s + timer_.ElapsedSeconds();
+  hooks_.progress(progress);
+}
+
+}  // namespace anchorloc::internal

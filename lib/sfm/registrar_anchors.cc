@@ -1,0 +1,160 @@
+// Anchors met by tracking: each is compared with the pose tracking finds
+// for it; an anchor that agrees confirms the tracking it ends, one that
+// disagrees yields to confirmed tracking or has unconfirmed tracking redone
+// from it (the frames tracked from that root removed and registered again).
+#include <algorithm>
+
+#include <glog/logging.h>
+
+#include "sfm/registrar.h"
+#include "sfm/registration_common.h"
+#include "util/error.h"
+
+namespace anchorloc::internal {
+
+void SequentialRegistrar::CheckAnchor(size_t index) {
+  Timer timer;
+  Attempt attempt = EstimatePose(index, Mode::kAnchorCheck);
+  FrameState& frame = state_.frames[index];
+  FrameRecord& record = frame.record;
+  record.registered = true;
+  record.method = RegistrationMethod::kAnchor;
+  frame.track_root = static_cast<long>(index);
+  bool triangulate = options_.triangulate;
+  if (attempt.success) {
+    const long root = PriorRoot(index, Mode::kAnchorCheck);
+    const Rigid3d& anchor_pose = Pose(index);
+    record.anchor_jump = CenterDistance(attempt.estimate.cam_from_world, anchor_pose);
+    record.anchor_jump_deg = RotationDifferenceDeg(attempt.estimate.cam_from_world, anchor_pose);
+    const std::string jump =
+        StrCat("anchor ", record.name, " reached by tracking from frame ", root,
+               ": the tracked pose is ", *record.anchor_jump, " (model units) and ",
+               *record.anchor_jump_deg, " deg from the anchor's");
+    if (!AnchorFarFromTracking(record)) {
+      record.anchor_check = AnchorCheck::kAgreed;
+      frame.confirmed = true;
+      state_.frames[root].confirmed = true;
+      LOG(INFO) << jump << "; tracking continues from the anchor";
+    } else if (!options_.anchors_yield_to_tracking) {
+      record.anchor_check = AnchorCheck::kKept;
+      LOG(WARNING) << jump << ", beyond the bounds; tracking continues from the anchor";
+    } else if (state_.frames[root].confirmed) {
+      record.anchor_check = AnchorCheck::kYielded;
+      LOG(WARNING) << jump
+                   << ", beyond the bounds, and an anchor confirmed that tracking; "
+                      "the anchor is taken for a repeated part and tracking's pose replaces it";
+      YieldAnchorToTracking(index, &attempt);
+      frame.track_root = root;
+      record.method = direction_ > 0 ? RegistrationMethod::kForward : RegistrationMethod::kBackward;
+    } else {
+      record.anchor_check = AnchorCheck::kKept;
+      LOG(WARNING) << jump
+                   << ", beyond the bounds, and no anchor confirmed that tracking; "
+                      "the anchor is kept and the frames tracked from frame "
+                   << root << " are registered again from it";
+      RetrackFrom(index, root);
+      triangulate = false;  // the attempt's partners are gone; the new ones used it
+    }
+  } else {
+    record.anchor_check = AnchorCheck::kNoTrackedPose;
+    LOG(INFO) << "anchor " << record.name << " reached, but tracking found no pose for it";
+  }
+  // The anchor's pose stays; its matches still link and triangulate points.
+  if (triangulate) Triangulate(index, &attempt);
+  state_.registration_order.push_back(index);
+  record.time_ms = timer.ElapsedMilliseconds();
+  ++state_.num_done;
+  ReportProgress();
+}
+
+bool SequentialRegistrar::AnchorFarFromTracking(const FrameRecord& record) const {
+  if (*record.anchor_jump_deg > options_.anchor_yield_rotation_deg) return true;
+  const double depth = MedianPointDepth(*model_, record.image_id);
+  return depth > 0.0 && *record.anchor_jump > options_.anchor_yield_distance_depth_ratio * depth;
+}
+
+long SequentialRegistrar::PriorRoot(size_t index, Mode mode) const {
+  const int gap = options_.max_temporal_gap;
+  std::optional<size_t> from;
+  if (mode == Mode::kRetry) {
+    const std::optional<size_t> before = NearestRegistered(index, -1, gap);
+    const std::optional<size_t> after = NearestRegistered(index, +1, gap);
+    from = before;
+    if (!before || (after && *after - index < index - *before)) from = after;
+  } else {
+    from = NearestRegistered(index, -direction_, gap);
+  }
+  return from ? state_.frames[*from].track_root : static_cast<long>(index);
+}
+
+void SequentialRegistrar::RetrackFrom(size_t kept, long root) {
+  const bool root_is_anchor = state_.frames[root].anchor;
+  long farthest = static_cast<long>(kept);
+  size_t num_dropped = 0;
+  for (size_t k = 0; k < state_.frames.size(); ++k) {
+    if (k == kept || !state_.frames[k].registered || state_.frames[k].track_root != root) continue;
+    Deregister(k);
+    ++num_dropped;
+    const long position = static_cast<long>(k);
+    farthest = direction_ > 0 ? std::min(farthest, position) : std::max(farthest, position);
+  }
+  if (root_is_anchor) state_.frames[root].record.anchor_check = AnchorCheck::kDropped;
+  // Back from the kept anchor over them, as the backward pass does.
+  const int forward = direction_;
+  direction_ = -forward;
+  const RegistrationMethod method =
+      forward > 0 ? RegistrationMethod::kBackward : RegistrationMethod::kForward;
+  size_t num_registered = 0;
+  for (long k = static_cast<long>(kept) - forward; forward > 0 ? k >= farthest : k <= farthest;
+       k -= forward) {
+    const size_t index = static_cast<size_t>(k);
+    if (state_.frames[index].registered) continue;
+    if (RegisterFrame(index, Mode::kTrack, method)) {
+      ++num_registered;
+    } else if (options_.retry_failed &&
+               std::find(state_.pending_retries.begin(), state_.pending_retries.end(), index) ==
+                   state_.pending_retries.end()) {
+      state_.pending_retries.push_back(index);
+    }
+  }
+  direction_ = forward;
+  LOG(INFO) << num_dropped << " frames tracked from frame " << root
+            << (root_is_anchor ? " (an anchor, now dropped)" : "") << " removed; " << num_registered
+            << " registered again from anchor " << state_.frames[kept].record.name;
+}
+
+void SequentialRegistrar::Deregister(size_t index) {
+  FrameState& frame = state_.frames[index];
+  UnlinkImage(model_, images_[index].image_id, [](point3D_t) { return false; });
+  model_->DeleteImage(images_[index].image_id);
+  frame.anchor = false;
+  frame.registered = false;
+  frame.retried = false;
+  frame.scene_depth = 0.0;
+  frame.track_root = -1;
+  frame.confirmed = false;
+  frame.record.registered = false;
+  frame.record.method = RegistrationMethod::kNone;
+  --state_.num_registered;
+  state_.registration_order.erase(
+      std::remove(state_.registration_order.begin(), state_.registration_order.end(), index),
+      state_.registration_order.end());
+}
+
+void SequentialRegistrar::YieldAnchorToTracking(size_t index, Attempt* attempt) {
+  const image_t image_id = images_[index].image_id;
+  // Points the anchor leaves with fewer than two observations go (never a
+  // reference point: the reference's tracks have two or more).
+  UnlinkImage(model_, image_id, [](point3D_t) { return false; });
+  Image& image = model_->GetImage(image_id);
+  image.cam_from_world = attempt->estimate.cam_from_world;
+  std::vector<char> inliers = attempt->estimate.inlier_mask;
+  for (size_t i = 0; i < inliers.size(); ++i) {
+    if (inliers[i] && !model_->ExistsPoint3D(attempt->correspondences[i].point3D_id))
+      inliers[i] = 0;
+  }
+  LinkPoseInliers(model_, image_id, attempt->correspondences, inliers);
+  state_.frames[index].scene_depth = MedianPointDepth(*model_, image_id);
+}
+
+}  // namespace anchorloc::internal
