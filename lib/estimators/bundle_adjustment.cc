@@ -11,6 +11,7 @@
 
 #include "estimators/cost_functions.h"
 #include "util/error.h"
+#include "util/option_check.h"
 
 namespace anchorloc {
 namespace {
@@ -96,14 +97,85 @@ const char* TerminationName(BundleAdjustmentSummary::Termination termination) {
   return "unknown";
 }
 
+// Ceres' options for a problem with `num_variable_poses` free poses and
+// `num_residuals` residuals: the linear solver kAuto picks by the number of
+// poses (dense Schur, sparse Schur if Ceres has sparse algebra, else
+// iterative Schur), one thread below min_num_residuals_for_multi_threading.
+ceres::Solver::Options MakeSolverOptions(const BundleAdjustmentOptions& options,
+                                         size_t num_variable_poses, int num_residuals) {
+  ceres::Solver::Options solver_options;
+  solver_options.max_num_iterations = options.max_num_iterations;
+  solver_options.max_linear_solver_iterations = options.max_linear_solver_iterations;
+  solver_options.function_tolerance = options.function_tolerance;
+  solver_options.gradient_tolerance = options.gradient_tolerance;
+  solver_options.parameter_tolerance = options.parameter_tolerance;
+  solver_options.minimizer_progress_to_stdout = false;
+  solver_options.logging_type = ceres::SILENT;
+
+  using Solver = BundleAdjustmentOptions::LinearSolverType;
+  Solver solver = options.linear_solver_type;
+  const bool has_sparse = solver_options.sparse_linear_algebra_library_type != ceres::NO_SPARSE;
+  if (solver == Solver::kAuto) {
+    if (num_variable_poses <= static_cast<size_t>(options.max_num_images_dense_schur)) {
+      solver = Solver::kDenseSchur;
+    } else if (num_variable_poses <= static_cast<size_t>(options.max_num_images_sparse_schur) &&
+               has_sparse) {
+      solver = Solver::kSparseSchur;
+    } else {
+      solver = Solver::kIterativeSchur;
+    }
+  }
+  switch (solver) {
+    case Solver::kAuto:
+    case Solver::kDenseSchur: solver_options.linear_solver_type = ceres::DENSE_SCHUR; break;
+    case Solver::kSparseSchur: solver_options.linear_solver_type = ceres::SPARSE_SCHUR; break;
+    case Solver::kIterativeSchur:
+      solver_options.linear_solver_type = ceres::ITERATIVE_SCHUR;
+      solver_options.preconditioner_type = ceres::SCHUR_JACOBI;
+      break;
+  }
+
+  int num_threads = options.num_threads;
+  if (num_threads <= 0) {
+    num_threads = std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
+  }
+  if (num_residuals < options.min_num_residuals_for_multi_threading) {
+    num_threads = 1;
+  }
+  solver_options.num_threads = num_threads;
+
+  std::string solver_error;
+  if (!solver_options.IsValid(&solver_error)) {
+    ThrowError("BundleAdjuster: invalid Ceres options: ", solver_error);
+  }
+  return solver_options;
+}
+
+// The outcome of ceres::Solve in `summary`.
+void CopyCeresSummary(const ceres::Solver::Summary& ceres_summary,
+                      BundleAdjustmentSummary* summary) {
+  summary->termination = ConvertTermination(ceres_summary.termination_type);
+  summary->message = ceres_summary.message;
+  summary->initial_cost = ceres_summary.initial_cost;
+  summary->final_cost = ceres_summary.final_cost;
+  // Ceres lists the initial evaluation as iteration 0.
+  summary->num_iterations = std::max(0, static_cast<int>(ceres_summary.iterations.size()) - 1);
+  summary->solve_time_s = ceres_summary.total_time_in_seconds;
+}
+
 }  // namespace
 
 bool BundleAdjustmentOptions::Check() const {
-  return loss_function_scale > 0.0 && max_num_images_dense_schur >= 0 &&
-         max_num_images_sparse_schur >= max_num_images_dense_schur && max_num_iterations >= 1 &&
-         max_linear_solver_iterations >= 1 && function_tolerance >= 0.0 &&
-         gradient_tolerance >= 0.0 && parameter_tolerance >= 0.0 &&
-         min_num_residuals_for_multi_threading >= 0;
+  CHECK_OPTION_GT(loss_function_scale, 0.0);
+  CHECK_OPTION_GE(max_num_images_dense_schur, 0);
+  CHECK_OPTION_GE(max_num_images_sparse_schur, max_num_images_dense_schur);
+  CHECK_OPTION_GE(max_num_iterations, 1);
+  CHECK_OPTION_GE(max_linear_solver_iterations, 1);
+  CHECK_OPTION_GE(function_tolerance, 0.0);
+  CHECK_OPTION_GE(gradient_tolerance, 0.0);
+  CHECK_OPTION_GE(parameter_tolerance, 0.0);
+  CHECK_OPTION_GE(min_num_residuals_for_multi_threading, 0);
+  return true;
 }
 
 // ---------------------------------------------------------------------------
@@ -200,12 +272,7 @@ std::string BundleAdjustmentSummary::BriefReport() const {
 BundleAdjuster::BundleAdjuster(const BundleAdjustmentOptions& options,
                                const BundleAdjustmentConfig& config)
     : options_(options), config_(config) {
-  if (!options_.Check()) {
-    ThrowError("BundleAdjustmentOptions: invalid values (loss_function_scale=",
-               options_.loss_function_scale, ", max_num_iterations=", options_.max_num_iterations,
-               ", max_num_images_dense_schur=", options_.max_num_images_dense_schur,
-               ", max_num_images_sparse_schur=", options_.max_num_images_sparse_schur, ")");
-  }
+  ThrowIfInvalid(options_, "BundleAdjustmentOptions");
 }
 
 BundleAdjuster::~BundleAdjuster() = default;
@@ -291,22 +358,25 @@ void BundleAdjuster::ParameterizeProblem(Reconstruction* reconstruction) {
   }
 }
 
-BundleAdjustmentSummary BundleAdjuster::Solve(Reconstruction* reconstruction) {
-  CHECK(reconstruction != nullptr);
+void BundleAdjuster::BuildProblem(Reconstruction* reconstruction) {
   point_is_constant_.clear();
   constant_points_in_problem_.clear();
   variable_points_in_problem_.clear();
   cameras_in_problem_.clear();
   variable_poses_in_problem_.clear();
   num_observations_ = 0;
-
   // The previous problem refers to the previous loss function: drop it first.
   problem_.reset();
   loss_function_ = CreateLossFunction(options_);
   ceres::Problem::Options problem_options;
   problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   problem_ = std::make_unique<ceres::Problem>(problem_options);
+  AddImageObservations(reconstruction);
+  AddOutsideObservations(reconstruction);
+  ParameterizeProblem(reconstruction);
+}
 
+void BundleAdjuster::AddImageObservations(Reconstruction* reconstruction) {
   for (const image_t image_id : config_.Images()) {
     Image& image = reconstruction->GetImage(image_id);
     const bool constant_pose = config_.HasConstantCamPose(image_id);
@@ -321,8 +391,9 @@ BundleAdjustmentSummary BundleAdjuster::Solve(Reconstruction* reconstruction) {
       }
     }
   }
-  // Observations of explicit points in images outside the config enter with
-  // their poses fixed.
+}
+
+void BundleAdjuster::AddOutsideObservations(Reconstruction* reconstruction) {
   for (const auto* explicit_points : {&config_.VariablePoints(), &config_.ConstantPoints()}) {
     for (const point3D_t point3D_id : *explicit_points) {
       const Point3D& point3D = reconstruction->GetPoint3D(point3D_id);
@@ -347,8 +418,10 @@ BundleAdjustmentSummary BundleAdjuster::Solve(Reconstruction* reconstruction) {
       }
     }
   }
-  ParameterizeProblem(reconstruction);
+}
 
+BundleAdjustmentSummary BundleAdjuster::DescribeProblem(
+    const Reconstruction& reconstruction) const {
   BundleAdjustmentSummary summary;
   summary.num_observations = num_observations_;
   summary.num_residuals = static_cast<size_t>(problem_->NumResiduals());
@@ -364,80 +437,33 @@ BundleAdjustmentSummary BundleAdjuster::Solve(Reconstruction* reconstruction) {
   summary.num_variable_points = variable_points_in_problem_.size();
   summary.num_constant_points = constant_points_in_problem_.size();
   for (const camera_t camera_id : cameras_in_problem_) {
-    if (IsIntrinsicsConstant(reconstruction->GetCamera(camera_id))) {
+    if (IsIntrinsicsConstant(reconstruction.GetCamera(camera_id))) {
       ++summary.num_constant_cameras;
     } else {
       ++summary.num_variable_cameras;
     }
   }
+  return summary;
+}
+
+BundleAdjustmentSummary BundleAdjuster::Solve(Reconstruction* reconstruction) {
+  CHECK(reconstruction != nullptr);
+  BuildProblem(reconstruction);
+  BundleAdjustmentSummary summary = DescribeProblem(*reconstruction);
   if (summary.num_residuals == 0) {
     summary.message = "no observation with a variable parameter";
     return summary;
   }
-
-  ceres::Solver::Options solver_options;
-  solver_options.max_num_iterations = options_.max_num_iterations;
-  solver_options.max_linear_solver_iterations = options_.max_linear_solver_iterations;
-  solver_options.function_tolerance = options_.function_tolerance;
-  solver_options.gradient_tolerance = options_.gradient_tolerance;
-  solver_options.parameter_tolerance = options_.parameter_tolerance;
-  solver_options.minimizer_progress_to_stdout = false;
-  solver_options.logging_type = ceres::SILENT;
-
-  using Solver = BundleAdjustmentOptions::LinearSolverType;
-  Solver solver = options_.linear_solver_type;
-  const bool has_sparse = solver_options.sparse_linear_algebra_library_type != ceres::NO_SPARSE;
-  if (solver == Solver::kAuto) {
-    const size_t num_poses = summary.num_variable_poses;
-    if (num_poses <= static_cast<size_t>(options_.max_num_images_dense_schur)) {
-      solver = Solver::kDenseSchur;
-    } else if (num_poses <= static_cast<size_t>(options_.max_num_images_sparse_schur) &&
-               has_sparse) {
-      solver = Solver::kSparseSchur;
-    } else {
-      solver = Solver::kIterativeSchur;
-    }
-  }
-  switch (solver) {
-    case Solver::kAuto:
-    case Solver::kDenseSchur: solver_options.linear_solver_type = ceres::DENSE_SCHUR; break;
-    case Solver::kSparseSchur: solver_options.linear_solver_type = ceres::SPARSE_SCHUR; break;
-    case Solver::kIterativeSchur:
-      solver_options.linear_solver_type = ceres::ITERATIVE_SCHUR;
-      solver_options.preconditioner_type = ceres::SCHUR_JACOBI;
-      break;
-  }
-
-  int num_threads = options_.num_threads;
-  if (num_threads <= 0) {
-    num_threads = std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
-  }
-  if (problem_->NumResiduals() < options_.min_num_residuals_for_multi_threading) {
-    num_threads = 1;
-  }
-  solver_options.num_threads = num_threads;
-
-  std::string solver_error;
-  if (!solver_options.IsValid(&solver_error)) {
-    ThrowError("BundleAdjuster: invalid Ceres options: ", solver_error);
-  }
-
+  const ceres::Solver::Options solver_options =
+      MakeSolverOptions(options_, summary.num_variable_poses, problem_->NumResiduals());
   summary.initial_rms_error_px = RmsReprojectionError(problem_.get());
   ceres::Solver::Summary ceres_summary;
   ceres::Solve(solver_options, problem_.get(), &ceres_summary);
   summary.final_rms_error_px = RmsReprojectionError(problem_.get());
-
   for (const image_t image_id : variable_poses_in_problem_) {
     reconstruction->GetImage(image_id).cam_from_world.rotation.normalize();
   }
-
-  summary.termination = ConvertTermination(ceres_summary.termination_type);
-  summary.message = ceres_summary.message;
-  summary.initial_cost = ceres_summary.initial_cost;
-  summary.final_cost = ceres_summary.final_cost;
-  // Ceres lists the initial evaluation as iteration 0.
-  summary.num_iterations = std::max(0, static_cast<int>(ceres_summary.iterations.size()) - 1);
-  summary.solve_time_s = ceres_summary.total_time_in_seconds;
+  CopyCeresSummary(ceres_summary, &summary);
   if (options_.print_summary) {
     LOG(INFO) << summary.BriefReport();
   }

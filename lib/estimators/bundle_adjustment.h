@@ -192,6 +192,14 @@ class BundleAdjuster {
                       Reconstruction* reconstruction);
   // Constant blocks and manifolds, after all residuals are in.
   void ParameterizeProblem(Reconstruction* reconstruction);
+  // A new problem with every observation the config brings in: those of its
+  // images, then those of its explicit points in images outside it (their
+  // poses constant); parameterized.
+  void BuildProblem(Reconstruction* reconstruction);
+  void AddImageObservations(Reconstruction* reconstruction);
+  void AddOutsideObservations(Reconstruction* reconstruction);
+  // The summary's counts of what the built problem holds.
+  BundleAdjustmentSummary DescribeProblem(const Reconstruction& reconstruction) const;
 
   const BundleAdjustmentOptions options_;
   const BundleAdjustmentConfig config_;
