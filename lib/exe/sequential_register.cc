@@ -11,7 +11,7 @@
 #include "exe/anchor_register.h"
 #include "exe/option_manager.h"
 #include "exe/progress_line.h"
-#include "exe/registration_outputs.h"
+#include "exe/registration_io.h"
 #include "scene/reconstruction_io.h"
 #include "sfm/registration_checkpoint.h"
 #include "sfm/retrieval_candidates.h"
@@ -76,12 +76,7 @@ size_t WriteMatchesToDatabase(
 
 int RunSequentialRegister(int argc, char** argv) {
   return RunGuarded(kCommand, [&]() -> int {
-    std::string database_path;
-    std::string input_path;
-    std::string output_path;
-    std::string image_list_path;
-    std::string retrieval_list_path;
-    bool overwrite = false;
+    RegistrationPaths paths;
     bool write_computed_matches = false;
     bool write_matches_to_database = false;
     bool resume = false;
@@ -90,17 +85,12 @@ int RunSequentialRegister(int argc, char** argv) {
     const std::string s = "SequentialRegistration.";
 
     OptionManager m(kCommand, kUsage);
-    m.AddRequired("database_path", &database_path,
-                  "COLMAP database.db (read only unless --write_matches_to_database 1)");
-    m.AddRequired("input_path", &input_path, "augmented model folder (anchor_register output)");
-    m.AddRequired("output_path", &output_path, "output folder");
-    m.AddDefault("image_list_path", &image_list_path,
-                 "frames in time order, anchors included (default: database images outside "
-                 "the reference, by name)");
-    m.AddDefault("retrieval_list_path", &retrieval_list_path,
-                 "retrieval candidates: colmap vocab_tree_retriever output or "
-                 "'query reference' pairs (default: database verified partners)");
-    m.AddDefault("overwrite", &overwrite, "replace an existing --output_path");
+    AddRegistrationPathOptions(
+        "COLMAP database.db (read only unless --write_matches_to_database 1)",
+        "augmented model folder (anchor_register output)",
+        "frames in time order, anchors included (default: database images outside the "
+        "reference, by name)",
+        &paths, &m);
     m.AddDefault("resume", &resume,
                  "continue from OUT.checkpoint (left by an interrupted run) if it exists");
     m.AddDefault("write_computed_matches", &write_computed_matches,
@@ -205,21 +195,18 @@ int RunSequentialRegister(int argc, char** argv) {
     internal::ApplyExtras(extras, &o.pose, &o.bundle);
     o.record_computed_matches = write_computed_matches || write_matches_to_database;
 
-    AtomicOutputDir output(output_path, overwrite);
-    RequireFile(database_path, "--database_path");
-    RequireDirectory(input_path, "--input_path");
+    AtomicOutputDir output(paths.output_path, paths.overwrite);
+    RequireFile(paths.database_path, "--database_path");
+    RequireDirectory(paths.input_path, "--input_path");
     const fs::path checkpoint_path =
-        fs::path(fs::path(output_path).lexically_normal().string() + ".checkpoint");
-    Reconstruction model = ReadReconstruction(input_path);
+        fs::path(fs::path(paths.output_path).lexically_normal().string() + ".checkpoint");
+    Reconstruction model = ReadReconstruction(paths.input_path);
     SequentialRegistrationSummary summary;
     {
-      const Database database = Database::Open(database_path);
+      const Database database = Database::Open(paths.database_path);
       // Frames from the input model (a checkpoint's model holds frames too).
-      const std::vector<std::string> frames =
-          image_list_path.empty()
-              ? DefaultFrameNames(database, model, input_path, /*require_anchor_list=*/true)
-              : ReadFrameList(image_list_path, database);
-      if (frames.empty()) ThrowError("no frames to register");
+      const RegistrationInputs inputs =
+          ReadRegistrationInputs(paths, database, model, /*require_anchor_list=*/true);
       std::unique_ptr<RegistrationState> resume_state;
       if (resume && fs::exists(checkpoint_path)) {
         resume_state = std::make_unique<RegistrationState>(ReadCheckpoint(checkpoint_path, &model));
@@ -227,14 +214,6 @@ int RunSequentialRegister(int argc, char** argv) {
       } else if (resume) {
         LOG(INFO) << "no " << checkpoint_path.string() << ": starting from the anchors";
       }
-      std::map<image_t, std::vector<image_t>> retrieval;
-      if (!retrieval_list_path.empty()) {
-        retrieval = ReadRetrievalListIds(retrieval_list_path, database);
-        LOG(INFO) << retrieval_list_path << ": retrieval lists of " << retrieval.size()
-                  << " images";
-      }
-      LOG(INFO) << "input " << input_path << ": " << model.NumImages() << " images, "
-                << model.NumPoints3D() << " points; " << frames.size() << " frames";
       ProgressLine progress(kCommand);
       SequentialRegistrationHooks hooks;
       hooks.progress = [&](const RegistrationProgress& p) { progress.Update(p); };
@@ -242,15 +221,15 @@ int RunSequentialRegister(int argc, char** argv) {
         WriteCheckpoint(current, state, checkpoint_path);
       };
       hooks.resume = resume_state.get();
-      summary = RegisterSequence(database, frames, o, &model, retrieval, hooks);
+      summary = RegisterSequence(database, inputs.frames, o, &model, inputs.retrieval, hooks);
     }
     WriteRegistrationOutputs(model, summary.frames, output.path());
     if (write_computed_matches) {
       WriteMatchList(model, summary.computed_matches, output.path() / "matches.txt");
     }
     if (write_matches_to_database) {
-      const size_t num = WriteMatchesToDatabase(database_path, summary.computed_matches);
-      LOG(INFO) << "wrote " << num << " computed pairs to " << database_path;
+      const size_t num = WriteMatchesToDatabase(paths.database_path, summary.computed_matches);
+      LOG(INFO) << "wrote " << num << " computed pairs to " << paths.database_path;
     }
     output.Commit();
     fs::remove_all(checkpoint_path);

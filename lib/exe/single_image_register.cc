@@ -8,7 +8,7 @@
 #include "exe/anchor_register.h"
 #include "exe/option_manager.h"
 #include "exe/progress_line.h"
-#include "exe/registration_outputs.h"
+#include "exe/registration_io.h"
 #include "scene/reconstruction_io.h"
 #include "sfm/retrieval_candidates.h"
 #include "sfm/single_image_registration.h"
@@ -33,28 +33,17 @@ constexpr const char* kUsage =
 
 int RunSingleImageRegister(int argc, char** argv) {
   return RunGuarded(kCommand, [&]() -> int {
-    std::string database_path;
-    std::string input_path;
-    std::string output_path;
-    std::string image_list_path;
-    std::string retrieval_list_path;
-    bool overwrite = false;
+    RegistrationPaths paths;
     SingleImageRegistrationOptions o;
     internal::RegistrationCliExtras extras;
     const std::string s = "SingleImageRegistration.";
 
     OptionManager m(kCommand, kUsage);
-    m.AddRequired("database_path", &database_path, "COLMAP database.db (read only)");
-    m.AddRequired("input_path", &input_path,
-                  "reference model folder (or anchor_register output); read only");
-    m.AddRequired("output_path", &output_path, "output folder");
-    m.AddDefault("image_list_path", &image_list_path,
-                 "frames to register (default: database images outside the input model, "
-                 "by name)");
-    m.AddDefault("retrieval_list_path", &retrieval_list_path,
-                 "retrieval candidates: colmap vocab_tree_retriever output or "
-                 "'query reference' pairs (default: database verified partners)");
-    m.AddDefault("overwrite", &overwrite, "replace an existing --output_path");
+    AddRegistrationPathOptions(
+        "COLMAP database.db (read only)",
+        "reference model folder (or anchor_register output); read only",
+        "frames to register (default: database images outside the input model, by name)", &paths,
+        &m);
     m.AddDefault(s + "num_retrieval_candidates", &o.num_retrieval_candidates,
                  "reference images matched to each frame (paper: 20)");
     m.AddDefault(s + "max_correspondences_per_keypoint", &o.max_correspondences_per_keypoint,
@@ -72,29 +61,18 @@ int RunSingleImageRegister(int argc, char** argv) {
     if (status == ParseStatus::kError) return EXIT_FAILURE;
     o.pose.random_seed = extras.random_seed;
 
-    AtomicOutputDir output(output_path, overwrite);
-    RequireFile(database_path, "--database_path");
-    RequireDirectory(input_path, "--input_path");
-    Reconstruction model = ReadReconstruction(input_path);
+    AtomicOutputDir output(paths.output_path, paths.overwrite);
+    RequireFile(paths.database_path, "--database_path");
+    RequireDirectory(paths.input_path, "--input_path");
+    Reconstruction model = ReadReconstruction(paths.input_path);
     SingleImageRegistrationSummary summary;
     {
-      const Database database = Database::Open(database_path);
-      const std::vector<std::string> frames =
-          image_list_path.empty()
-              ? DefaultFrameNames(database, model, input_path, /*require_anchor_list=*/false)
-              : ReadFrameList(image_list_path, database);
-      if (frames.empty()) ThrowError("no frames to register");
-      std::map<image_t, std::vector<image_t>> retrieval;
-      if (!retrieval_list_path.empty()) {
-        retrieval = ReadRetrievalListIds(retrieval_list_path, database);
-        LOG(INFO) << retrieval_list_path << ": retrieval lists of " << retrieval.size()
-                  << " images";
-      }
-      LOG(INFO) << "input " << input_path << ": " << model.NumImages() << " images, "
-                << model.NumPoints3D() << " points; " << frames.size() << " frames";
+      const Database database = Database::Open(paths.database_path);
+      const RegistrationInputs inputs =
+          ReadRegistrationInputs(paths, database, model, /*require_anchor_list=*/false);
       ProgressLine progress(kCommand);
       summary =
-          RegisterImagesIndependently(database, frames, o, &model, retrieval,
+          RegisterImagesIndependently(database, inputs.frames, o, &model, inputs.retrieval,
                                       [&](const RegistrationProgress& p) { progress.Update(p); });
     }
     WriteRegistrationOutputs(model, summary.frames, output.path());

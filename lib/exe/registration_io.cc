@@ -1,16 +1,49 @@
-#include "exe/registration_outputs.h"
+#include "exe/registration_io.h"
 
 #include <algorithm>
 #include <unordered_set>
 
+#include <glog/logging.h>
+
 #include "eval/trajectory.h"
 #include "eval/trajectory_io.h"
 #include "scene/reconstruction_io.h"
+#include "sfm/retrieval_candidates.h"
 #include "util/error.h"
 #include "util/file.h"
 #include "util/string.h"
 
 namespace anchorloc {
+
+void AddRegistrationPathOptions(const std::string& database_help, const std::string& input_help,
+                                const std::string& image_list_help, RegistrationPaths* paths,
+                                OptionManager* manager) {
+  manager->AddRequired("database_path", &paths->database_path, database_help);
+  manager->AddRequired("input_path", &paths->input_path, input_help);
+  manager->AddRequired("output_path", &paths->output_path, "output folder");
+  manager->AddDefault("image_list_path", &paths->image_list_path, image_list_help);
+  manager->AddDefault("retrieval_list_path", &paths->retrieval_list_path,
+                      "retrieval candidates: colmap vocab_tree_retriever output or "
+                      "'query reference' pairs (default: database verified partners)");
+  manager->AddDefault("overwrite", &paths->overwrite, "replace an existing --output_path");
+}
+
+RegistrationInputs ReadRegistrationInputs(const RegistrationPaths& paths, const Database& database,
+                                          const Reconstruction& model, bool require_anchor_list) {
+  RegistrationInputs inputs;
+  inputs.frames = paths.image_list_path.empty()
+                      ? DefaultFrameNames(database, model, paths.input_path, require_anchor_list)
+                      : ReadFrameList(paths.image_list_path, database);
+  if (inputs.frames.empty()) ThrowError("no frames to register");
+  if (!paths.retrieval_list_path.empty()) {
+    inputs.retrieval = ReadRetrievalListIds(paths.retrieval_list_path, database);
+    LOG(INFO) << paths.retrieval_list_path << ": retrieval lists of " << inputs.retrieval.size()
+              << " images";
+  }
+  LOG(INFO) << "input " << paths.input_path << ": " << model.NumImages() << " images, "
+            << model.NumPoints3D() << " points; " << inputs.frames.size() << " frames";
+  return inputs;
+}
 
 std::vector<std::string> DefaultFrameNames(const Database& database, const Reconstruction& model,
                                            const std::filesystem::path& input_path,
