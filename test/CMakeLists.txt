@@ -1,5 +1,5 @@
 # Shared helpers for tests: temporary folders, running the colmap binary, file hashing.
-add_library(anchorloc_test_support STATIC support/test_support.cc)
+add_library(anchorloc_test_support STATIC support/test_support.cc support/help_checks.cc)
 target_include_directories(anchorloc_test_support PUBLIC ${PROJECT_SOURCE_DIR}/test
                                                          ${PROJECT_SOURCE_DIR}/lib)
 target_link_libraries(anchorloc_test_support PUBLIC anchorloc_util GTest::gtest)

@@ -25,6 +25,7 @@
 #include "e2e/labelled_anchors.h"
 #include "scene/database.h"
 #include "scene/reconstruction_io.h"
+#include "support/shared_inputs.h"
 #include "support/test_support.h"
 #include "util/error.h"
 #include "util/file.h"
@@ -35,9 +36,8 @@ namespace {
 namespace fs = std::filesystem;
 using test::CommandPath;
 using test::HashFile;
+using test::Quote;
 using test::ShellQuote;
-
-std::string Quote(const fs::path& path) { return ShellQuote(path.string()); }
 
 // How a command ended: its exit code or the signal that killed it, and its stderr.
 struct Outcome {
@@ -99,43 +99,31 @@ std::string LineWith(const std::string& text, const std::string& needle) {
                                               : end - (begin == std::string::npos ? 0 : begin + 1));
 }
 
-class BadInput : public testing::Test {
- protected:
-  static void SetUpTestSuite() {
-    dir_ = new test::TempDir("bad_input");
-    log_ = new std::string;
+class BadInput : public test::SharedInputsTest<BadInput> {
+ public:
+  static constexpr const char* kDirName = "bad_input";
+
+  static bool BuildInputs() {
     const fs::path data = Data();
-    // A small inspection: 14 frames a pass, 8 degrees out and back, the
-    // test preset's motion per frame (its wobble cycles scaled to 14 of 80 frames).
-    std::string synthesize = StrCat(Quote(CommandPath("synthesize_inspection")),
-                                    " --preset test --num_frames 14 --output_path ", Quote(data));
-    for (const char* pass : {"Db1", "Db2", "Query"}) {
-      synthesize += StrCat(" --", pass, ".sweep_deg 8 --", pass, ".wobble_cycles 0.175 --", pass,
-                           ".num_pauses 0");
-    }
-    if (!Run(synthesize)) return;
-    if (!test::BuildSmallColmapReference(data, Dir(), 1024, log_)) return;
+    // A small inspection: 14 frames a pass.
+    if (!Run(test::SmallInspectionCommand(data, "--num_frames 14"))) return false;
+    if (!test::BuildSmallColmapReference(data, Dir(), 1024, Log())) return false;
     fs::rename(Dir() / "sparse" / "0", Dir() / "reference");
     // Anchors: the first 3 labelled query frames that see the insert point,
     // matched with the reference frames labelled so.
-    try {
-      test::WriteLabelledAnchors(data / "anchor_labels.txt", 3, Dir());
-    } catch (const Error& error) {
-      *log_ += error.what();
-      return;
-    }
+    test::WriteLabelledAnchors(data / "anchor_labels.txt", 3, Dir());
     if (!Run(StrCat(Quote(CommandPath("anchor_register")), " --database_path ",
                     Quote(DatabasePath()), " --reference_path ", Quote(Dir() / "reference"),
                     " --anchor_list_path ", Quote(Dir() / "anchors.txt"),
                     " --place_image_list_path ", Quote(Dir() / "place_images.txt"),
                     " --output_path ", Quote(Dir() / "augmented")))) {
-      return;
+      return false;
     }
     fs::create_directories(Dir() / "reference_txt");
     if (!Run(StrCat("QT_QPA_PLATFORM=offscreen colmap model_converter --input_path ",
                     Quote(Dir() / "reference"), " --output_path ", Quote(Dir() / "reference_txt"),
                     " --output_type TXT"))) {
-      return;
+      return false;
     }
     {
       const Database db = Database::Open(data / "database.db");
@@ -151,26 +139,19 @@ class BadInput : public testing::Test {
     const Reconstruction reference = ReadReconstruction(Dir() / "reference");
     reference_image_id_ = reference.ImageIds().front();
     if (query_image_id_ == 0) {
-      *log_ += "the database has no image query/000000.png\n";
-      return;
+      *Log() += "the database has no image query/000000.png\n";
+      return false;
     }
-    setup_ok_ = true;
-  }
-
-  static void TearDownTestSuite() {
-    delete dir_;
-    delete log_;
+    return true;
   }
 
   void SetUp() override {
-    ASSERT_TRUE(setup_ok_) << "building the inputs failed:\n" << *log_;
+    SharedInputsTest::SetUp();
+    if (HasFatalFailure()) return;
     case_dir_ = Dir() / ::testing::UnitTest::GetInstance()->current_test_info()->name();
     fs::create_directories(case_dir_);
   }
 
-  static bool Run(const std::string& command) { return test::RunLogged(command, log_); }
-
-  static const fs::path& Dir() { return dir_->path(); }
   static fs::path Data() { return Dir() / "data"; }
   static fs::path DatabasePath() { return Data() / "database.db"; }
 
@@ -277,17 +258,11 @@ class BadInput : public testing::Test {
         expected, out, {database, input, frames});
   }
 
-  static test::TempDir* dir_;
-  static std::string* log_;
-  static bool setup_ok_;
   static image_t query_image_id_;
   static image_t reference_image_id_;
   fs::path case_dir_;
 };
 
-test::TempDir* BadInput::dir_ = nullptr;
-std::string* BadInput::log_ = nullptr;
-bool BadInput::setup_ok_ = false;
 image_t BadInput::query_image_id_ = 0;
 image_t BadInput::reference_image_id_ = 0;
 

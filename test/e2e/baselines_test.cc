@@ -22,6 +22,8 @@
 
 #include "geometry/rigid3.h"
 #include "scene/reconstruction_io.h"
+#include "support/help_checks.h"
+#include "support/shared_inputs.h"
 #include "support/test_support.h"
 #include "util/error.h"
 #include "util/file.h"
@@ -31,10 +33,8 @@ namespace anchorloc {
 namespace {
 namespace fs = std::filesystem;
 using test::CommandPath;
+using test::Quote;
 using test::RunCommand;
-using test::ShellQuote;
-
-std::string Quote(const fs::path& path) { return ShellQuote(path.string()); }
 
 // Hashes of every file of a folder (sorted by name), to show it unchanged.
 std::vector<std::pair<std::string, uint64_t>> HashFolder(const fs::path& folder) {
@@ -48,52 +48,33 @@ std::vector<std::pair<std::string, uint64_t>> HashFolder(const fs::path& folder)
   return hashes;
 }
 
-class Baselines : public testing::Test {
- protected:
-  static void SetUpTestSuite() {
-    dir_ = new test::TempDir("baselines_e2e");
-    log_ = new std::string;
-    data_ = new fs::path;
-    try {
-      *data_ = test::TestPresetDataset();  // shared with the other e2e tests
-    } catch (const Error& error) {
-      *log_ += error.what();
-      return;
-    }
-    const fs::path data = *data_;
-    num_query_ = test::WriteQueryFrameList(data, dir_->path() / "frames.txt");
+class Baselines : public test::SharedInputsTest<Baselines> {
+ public:
+  static constexpr const char* kDirName = "baselines_e2e";
+
+  static bool BuildInputs() {
+    data_ = test::TestPresetDataset();  // shared with the other e2e tests
+    const fs::path data = data_;
+    num_query_ = test::WriteQueryFrameList(data, Dir() / "frames.txt");
     database_hash_before_ = test::HashFile(data / "database.db");
     reference_hashes_before_ = HashFolder(data / "reference");
-    single_ok_ = Run(SingleImageCommand(dir_->path() / "single"));
+    single_ok_ = Run(SingleImageCommand(Dir() / "single"));
     database_hash_after_single_ = test::HashFile(data / "database.db");
     colmap_ok_ = Run(StrCat("bash ", Quote(test::SourceRoot() / "scripts" / "baseline_colmap.sh"),
-                            " ", Quote(data), " ", Quote(dir_->path() / "colmap")));
-    chain_ok_ = true;
-  }
-  static void TearDownTestSuite() {
-    delete dir_;
-    delete log_;
-    delete data_;
+                            " ", Quote(data), " ", Quote(Dir() / "colmap")));
+    return true;
   }
 
   static std::string SingleImageCommand(const fs::path& output,
                                         const std::string& list = "frames.txt") {
     return StrCat(Quote(CommandPath("single_image_register")), " --database_path ",
                   Quote(Data() / "database.db"), " --input_path ", Quote(Data() / "reference"),
-                  " --image_list_path ", Quote(dir_->path() / list), " --output_path ",
-                  Quote(output));
+                  " --image_list_path ", Quote(Dir() / list), " --output_path ", Quote(output));
   }
 
-  static bool Run(const std::string& command) { return test::RunLogged(command, log_); }
+  static fs::path Data() { return data_; }
 
-  void SetUp() override { ASSERT_TRUE(chain_ok_) << "the dataset could not be built:\n" << *log_; }
-
-  static fs::path Data() { return *data_; }
-
-  static test::TempDir* dir_;
-  static std::string* log_;
-  static fs::path* data_;
-  static bool chain_ok_;
+  static inline fs::path data_;
   static bool single_ok_;
   static bool colmap_ok_;
   static size_t num_query_;
@@ -102,10 +83,6 @@ class Baselines : public testing::Test {
   static std::vector<std::pair<std::string, uint64_t>> reference_hashes_before_;
 };
 
-test::TempDir* Baselines::dir_ = nullptr;
-std::string* Baselines::log_ = nullptr;
-fs::path* Baselines::data_ = nullptr;
-bool Baselines::chain_ok_ = false;
 bool Baselines::single_ok_ = false;
 bool Baselines::colmap_ok_ = false;
 size_t Baselines::num_query_ = 0;
@@ -139,9 +116,9 @@ double ShareWithin(const std::vector<double>& errors, double bound, size_t num) 
 // (seen on an earlier test dataset: 41% of the frames within 1 mm, the rest
 // one sector away); those that are right are within a millimetre.
 TEST_F(Baselines, SingleImageRegistersQueryFramesSomeWithinAMillimetre) {
-  ASSERT_TRUE(single_ok_) << *log_;
+  ASSERT_TRUE(single_ok_) << *Log();
   const Reconstruction truth = ReadReconstruction(Data() / "ground_truth");
-  const Reconstruction model = ReadReconstruction(dir_->path() / "single");
+  const Reconstruction model = ReadReconstruction(Dir() / "single");
   const std::vector<double> errors = QueryErrors(model, truth);
   EXPECT_GE(errors.size() * 100, num_query_ * 80) << errors.size() << " of " << num_query_;
   ASSERT_FALSE(errors.empty());
@@ -152,8 +129,8 @@ TEST_F(Baselines, SingleImageRegistersQueryFramesSomeWithinAMillimetre) {
 }
 
 TEST_F(Baselines, SingleImageWritesTheOutputsAndAddsNoPoint) {
-  ASSERT_TRUE(single_ok_) << *log_;
-  const fs::path out = dir_->path() / "single";
+  ASSERT_TRUE(single_ok_) << *Log();
+  const fs::path out = Dir() / "single";
   const Reconstruction reference = ReadReconstruction(Data() / "reference");
   const Reconstruction model = ReadReconstruction(out);
   EXPECT_EQ(model.NumPoints3D(), reference.NumPoints3D());
@@ -176,7 +153,7 @@ TEST_F(Baselines, SingleImageWritesTheOutputsAndAddsNoPoint) {
             std::string::npos)
       << analyzer.output;
   // No temporary folder is left beside the output.
-  for (const auto& entry : fs::directory_iterator(dir_->path())) {
+  for (const auto& entry : fs::directory_iterator(Dir())) {
     EXPECT_EQ(entry.path().filename().string().find("single."), std::string::npos) << entry.path();
   }
 }
@@ -188,22 +165,21 @@ TEST_F(Baselines, InputsStayUnchanged) {
 }
 
 TEST_F(Baselines, SingleImageRefusesAnExistingOutputUnlessOverwrite) {
-  ASSERT_TRUE(single_ok_) << *log_;
-  const fs::path out = dir_->path() / "single_again";
-  ASSERT_TRUE(Run(SingleImageCommand(out))) << *log_;
+  ASSERT_TRUE(single_ok_) << *Log();
+  const fs::path out = Dir() / "single_again";
+  ASSERT_TRUE(Run(SingleImageCommand(out))) << *Log();
   // Runs are repeatable: the same trajectory to the byte.
-  EXPECT_TRUE(
-      test::FilesIdentical(out / "trajectory.txt", dir_->path() / "single" / "trajectory.txt"));
+  EXPECT_TRUE(test::FilesIdentical(out / "trajectory.txt", Dir() / "single" / "trajectory.txt"));
   const uint64_t hash = test::HashFile(out / "images.bin");
   const test::CommandResult refused = RunCommand(SingleImageCommand(out));
   EXPECT_NE(refused.exit_code, 0) << refused.output;
   EXPECT_EQ(test::HashFile(out / "images.bin"), hash);
   // --overwrite with another input (the first 10 frames): the output is the
   // new run's, not the old one left in place.
-  const std::vector<std::string> frames = ReadLines(dir_->path() / "frames.txt");
+  const std::vector<std::string> frames = ReadLines(Dir() / "frames.txt");
   ASSERT_GT(frames.size(), 10u);
   {
-    std::ofstream first(dir_->path() / "first_frames.txt");
+    std::ofstream first(Dir() / "first_frames.txt");
     for (size_t i = 0; i < 10; ++i) first << frames[i] << '\n';
   }
   const test::CommandResult replaced =
@@ -222,8 +198,8 @@ TEST_F(Baselines, SingleImageRefusesAnExistingOutputUnlessOverwrite) {
 }
 
 TEST_F(Baselines, ColmapBaselinesLeaveThreeModelsAndTheirTimings) {
-  ASSERT_TRUE(colmap_ok_) << *log_;
-  const fs::path out = dir_->path() / "colmap";
+  ASSERT_TRUE(colmap_ok_) << *Log();
+  const fs::path out = Dir() / "colmap";
   const Reconstruction truth = ReadReconstruction(Data() / "ground_truth");
   for (const char* name : {"mapper_query_only", "image_registrator", "mapper_fix_existing"}) {
     const Reconstruction model = ReadReconstruction(out / name);
@@ -254,62 +230,29 @@ TEST_F(Baselines, ColmapBaselinesLeaveThreeModelsAndTheirTimings) {
   EXPECT_FALSE(fs::exists(out / "work"));
 }
 
-// "  --name ..." lines of -h and whether each shows a default.
-std::vector<std::pair<std::string, bool>> HelpOptions(const std::string& output) {
-  std::vector<std::pair<std::string, bool>> options;
-  std::istringstream stream(output);
-  std::string line;
-  while (std::getline(stream, line)) {
-    if (!StringStartsWith(line, "  --")) continue;
-    options.emplace_back(SplitWhitespace(line)[0].substr(2), line.find("(=") != std::string::npos);
-  }
-  return options;
-}
-
 TEST(SingleImageRegisterCommand, HelpListsEveryOptionWithItsDefault) {
-  const test::CommandResult result =
-      RunCommand(Quote(CommandPath("single_image_register")) + " -h");
-  ASSERT_EQ(result.exit_code, 0) << result.output;
-  const std::set<std::string> without_default = {"database_path", "input_path", "output_path",
-                                                 "image_list_path", "retrieval_list_path"};
-  std::set<std::string> expected = {"database_path",   "input_path",          "output_path",
-                                    "image_list_path", "retrieval_list_path", "overwrite"};
-  for (const char* name : {"num_retrieval_candidates",
-                           "max_correspondences_per_keypoint",
-                           "use_database_matches",
-                           "compute_missing_matches",
-                           "min_num_matches",
-                           "guided_search_radius_px",
-                           "max_epipolar_error_px",
-                           "guided_max_ratio",
-                           "guided_max_distance",
-                           "guided_cross_check",
-                           "brute_force_max_ratio",
-                           "brute_force_max_distance",
-                           "brute_force_cross_check",
-                           "max_error_px",
-                           "min_num_inliers",
-                           "min_inlier_ratio",
-                           "min_num_ransac_trials",
-                           "max_num_ransac_trials",
-                           "random_seed",
-                           "refine_loss_scale_px",
-                           "intrinsics_from_reference",
-                           "feature_cache_size"}) {
-    expected.insert(StrCat("SingleImageRegistration.", name));
-  }
-  std::set<std::string> listed;
-  for (const auto& [name, has_default] : HelpOptions(result.output)) {
-    listed.insert(name);
-    EXPECT_TRUE(has_default || without_default.count(name) > 0) << name;
-  }
-  EXPECT_EQ(listed, expected) << result.output;
+  std::vector<std::string> options = {"num_retrieval_candidates",
+                                      "max_correspondences_per_keypoint"};
+  options.insert(options.end(), test::kMatchingOptionNames.begin(),
+                 test::kMatchingOptionNames.end());
+  options.insert(options.end(), test::kPoseOptionNames.begin(), test::kPoseOptionNames.end());
+  options.push_back("intrinsics_from_reference");
+  options.push_back("feature_cache_size");
+  test::ExpectHelpLists(
+      "single_image_register",
+      {"database_path", "input_path", "output_path", "image_list_path", "retrieval_list_path"},
+      test::WithSection("SingleImageRegistration", options,
+                        {"database_path", "input_path", "output_path", "image_list_path",
+                         "retrieval_list_path", "overwrite"}));
   const test::CommandResult bad =
       RunCommand(Quote(CommandPath("single_image_register")) +
                  " --database_path x --input_path y --output_path z"
                  " --SingleImageRegistration.num_retrieval_candidates 0");
   EXPECT_NE(bad.exit_code, 0);
-  EXPECT_NE(bad.output.find("SingleImageRegistration"), std::string::npos) << bad.output;
+  EXPECT_NE(bad.output.find("--SingleImageRegistration.num_retrieval_candidates must be >= 1, "
+                            "got 0"),
+            std::string::npos)
+      << bad.output;
 }
 
 }  // namespace

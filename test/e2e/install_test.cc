@@ -20,9 +20,8 @@
 namespace anchorloc {
 namespace {
 namespace fs = std::filesystem;
+using test::Quote;
 using test::RunCommand;
-
-std::string Quote(const fs::path& path) { return test::ShellQuote(path.string()); }
 
 fs::path BuildDir() { return test::CommandPath("sequential_register").parent_path().parent_path(); }
 

@@ -29,7 +29,9 @@
 #include "geometry/rigid3.h"
 #include "scene/database.h"
 #include "scene/reconstruction_io.h"
+#include "support/help_checks.h"
 #include "support/reconstruction_checks.h"
+#include "support/shared_inputs.h"
 #include "support/test_support.h"
 #include "util/error.h"
 #include "util/file.h"
@@ -39,42 +41,31 @@ namespace anchorloc {
 namespace {
 namespace fs = std::filesystem;
 using test::CommandPath;
+using test::ExpectHelpLists;
+using test::Quote;
 using test::RunCommand;
-using test::ShellQuote;
+using test::WithSection;
 
-std::string Quote(const fs::path& path) { return ShellQuote(path.string()); }
+class RegistrationChain : public test::SharedInputsTest<RegistrationChain> {
+ public:
+  static constexpr const char* kDirName = "registration_e2e";
 
-class RegistrationChain : public testing::Test {
- protected:
-  static void SetUpTestSuite() {
-    dir_ = new test::TempDir("registration_e2e");
-    log_ = new std::string;
-    data_ = new fs::path;
-    try {
-      *data_ = test::TestPresetDataset();
-    } catch (const Error& error) {
-      *log_ += error.what();
-      return;
-    }
-    const fs::path data = *data_;
+  static bool BuildInputs() {
+    data_ = test::TestPresetDataset();
+    const fs::path data = data_;
     // Anchors: the first query frames labelled as seeing the insert point,
     // matched with the reference frames labelled so.
-    try {
-      test::WriteLabelledAnchors(data / "anchor_labels.txt", 3, dir_->path());
-    } catch (const Error& error) {
-      *log_ += error.what();
-      return;
-    }
-    num_query_ = test::WriteQueryFrameList(data, dir_->path() / "frames.txt");
+    test::WriteLabelledAnchors(data / "anchor_labels.txt", 3, Dir());
+    num_query_ = test::WriteQueryFrameList(data, Dir() / "frames.txt");
     database_hash_before_ = test::HashFile(data / "database.db");
     BuildTruthPoseReference();
-    if (!Run(test::RegistrationChainCommand(ChainPaths(data / "reference", "")))) return;
+    if (!Run(test::RegistrationChainCommand(ChainPaths(data / "reference", "")))) return false;
     database_hash_after_ = test::HashFile(data / "database.db");
-    chain_ok_ = true;
     // Our commands on the truth-pose reference.
     truth_chain_ok_ =
         truth_reference_ok_ &&
-        Run(test::RegistrationChainCommand(ChainPaths(dir_->path() / "truth_reference", "truth_")));
+        Run(test::RegistrationChainCommand(ChainPaths(Dir() / "truth_reference", "truth_")));
+    return true;
   }
 
   // The chain on the labelled anchors with REFERENCE, into PREFIX + augmented
@@ -85,11 +76,11 @@ class RegistrationChain : public testing::Test {
     paths.bin = CommandPath("sequential_register").parent_path();
     paths.database = Data() / "database.db";
     paths.reference = reference;
-    paths.anchor_list = dir_->path() / "anchors.txt";
-    paths.place_image_list = dir_->path() / "place_images.txt";
-    paths.image_list = dir_->path() / "frames.txt";
-    paths.augmented = dir_->path() / (prefix + "augmented");
-    paths.registered = dir_->path() / (prefix + "registered");
+    paths.anchor_list = Dir() / "anchors.txt";
+    paths.place_image_list = Dir() / "place_images.txt";
+    paths.image_list = Dir() / "frames.txt";
+    paths.augmented = Dir() / (prefix + "augmented");
+    paths.registered = Dir() / (prefix + "registered");
     return paths;
   }
 
@@ -121,13 +112,13 @@ class RegistrationChain : public testing::Test {
         input.AddImage(reference);
       }
     }
-    const fs::path in = dir_->path() / "truth_reference_input";
+    const fs::path in = Dir() / "truth_reference_input";
     fs::create_directories(in);
-    fs::create_directories(dir_->path() / "truth_reference");
+    fs::create_directories(Dir() / "truth_reference");
     WriteReconstructionText(input, in);
-    const fs::path database_copy = dir_->path() / "truth_reference_database.db";
+    const fs::path database_copy = Dir() / "truth_reference_database.db";
     fs::copy_file(Data() / "database.db", database_copy);
-    const std::vector<std::string> place = ReadLines(dir_->path() / "place_images.txt");
+    const std::vector<std::string> place = ReadLines(Dir() / "place_images.txt");
     for (const image_t image_id : input.ImageIds()) {
       const std::string& name = input.GetImage(image_id).name;
       if (std::find(place.begin(), place.end(), name) != place.end()) continue;
@@ -145,25 +136,12 @@ class RegistrationChain : public testing::Test {
     truth_reference_ok_ = Run(
         StrCat("QT_QPA_PLATFORM=offscreen colmap point_triangulator --database_path ",
                Quote(database_copy), " --image_path ", Quote(Data() / "images"), " --input_path ",
-               Quote(in), " --output_path ", Quote(dir_->path() / "truth_reference")));
+               Quote(in), " --output_path ", Quote(Dir() / "truth_reference")));
   }
 
-  static void TearDownTestSuite() {
-    delete dir_;
-    delete log_;
-    delete data_;
-  }
+  static fs::path Data() { return data_; }
 
-  static bool Run(const std::string& command) { return test::RunLogged(command, log_); }
-
-  void SetUp() override { ASSERT_TRUE(chain_ok_) << "the chain failed:\n" << *log_; }
-
-  static fs::path Data() { return *data_; }
-
-  static test::TempDir* dir_;
-  static std::string* log_;
-  static fs::path* data_;
-  static bool chain_ok_;
+  static inline fs::path data_;
   static bool truth_reference_ok_;
   static bool truth_chain_ok_;
   static image_t unmatched_image_id_;
@@ -172,10 +150,6 @@ class RegistrationChain : public testing::Test {
   static size_t num_query_;
 };
 
-test::TempDir* RegistrationChain::dir_ = nullptr;
-std::string* RegistrationChain::log_ = nullptr;
-fs::path* RegistrationChain::data_ = nullptr;
-bool RegistrationChain::chain_ok_ = false;
 bool RegistrationChain::truth_reference_ok_ = false;
 bool RegistrationChain::truth_chain_ok_ = false;
 image_t RegistrationChain::unmatched_image_id_ = kInvalidImageId;
@@ -239,7 +213,7 @@ TEST_F(RegistrationChain, SynthesizeRefusesAnExistingOutput) {
 
 TEST_F(RegistrationChain, FramesRegisterNearTheTruth) {
   const Reconstruction truth = ReadReconstruction(Data() / "ground_truth");
-  const Reconstruction registered = ReadReconstruction(dir_->path() / "registered");
+  const Reconstruction registered = ReadReconstruction(Dir() / "registered");
   const std::vector<double> errors = PositionErrors(registered, truth, "query/");
   // The reference's own accuracy bounds ours; report it with a failure.
   const std::vector<double> reference_errors =
@@ -256,14 +230,14 @@ TEST_F(RegistrationChain, FramesRegisterNearTheTruth) {
 }
 
 TEST_F(RegistrationChain, OnATruthPoseReferenceFramesRegisterNearTheTruth) {
-  ASSERT_TRUE(truth_chain_ok_) << *log_;
+  ASSERT_TRUE(truth_chain_ok_) << *Log();
   // colmap wrote the unmatched image without points2D; our output gives it
   // its database keypoints, none linked to a point.
-  const Reconstruction reference = ReadReconstruction(dir_->path() / "truth_reference");
+  const Reconstruction reference = ReadReconstruction(Dir() / "truth_reference");
   ASSERT_TRUE(reference.ExistsImage(unmatched_image_id_));
   EXPECT_TRUE(reference.GetImage(unmatched_image_id_).points2D.empty());
   const Reconstruction truth = ReadReconstruction(Data() / "ground_truth");
-  const Reconstruction registered = ReadReconstruction(dir_->path() / "truth_registered");
+  const Reconstruction registered = ReadReconstruction(Dir() / "truth_registered");
   ASSERT_TRUE(registered.ExistsImage(unmatched_image_id_));
   const Image& unmatched = registered.GetImage(unmatched_image_id_);
   EXPECT_EQ(unmatched.points2D.size(),
@@ -287,12 +261,12 @@ TEST_F(RegistrationChain, OnATruthPoseReferenceFramesRegisterNearTheTruth) {
 // predicts 8 anchors; the annotated frames that see the insert point are the
 // place images. Seen: 8 of 8 anchors right, 80 of 80 frames, median 0.10 mm.
 TEST_F(RegistrationChain, DetectedAnchorsStartTheChain) {
-  const fs::path dir = dir_->path() / "detected";
+  const fs::path dir = Dir() / "detected";
   fs::create_directories(dir);
   const fs::path script = test::SourceRoot() / "scripts" / "reference_labels.sh";
   ASSERT_TRUE(Run(StrCat("bash ", Quote(script), " ", Quote(Data() / "anchor_labels.txt"),
                          " 2 --fill 1 > ", Quote(dir / "training_labels.txt"))))
-      << *log_;
+      << *Log();
   {
     std::ofstream place(dir / "place_images.txt");
     for (const AnchorLabel& label : ReadAnchorLabels(dir / "training_labels.txt")) {
@@ -302,14 +276,14 @@ TEST_F(RegistrationChain, DetectedAnchorsStartTheChain) {
   const std::string images = Quote(Data() / "images");
   ASSERT_TRUE(Run(StrCat(Quote(CommandPath("anchor_detect")), " train --image_path ", images,
                          " --annotation_path ", Quote(dir / "training_labels.txt"),
-                         " --unlabelled_image_list_path ", Quote(dir_->path() / "frames.txt"),
+                         " --unlabelled_image_list_path ", Quote(Dir() / "frames.txt"),
                          " --output_path ", Quote(dir / "model.pt"), " --AnchorDetector.epochs 6")))
-      << *log_;
+      << *Log();
   ASSERT_TRUE(Run(StrCat(Quote(CommandPath("anchor_detect")), " predict --image_path ", images,
                          " --model_path ", Quote(dir / "model.pt"), " --image_list_path ",
-                         Quote(dir_->path() / "frames.txt"), " --output_path ",
-                         Quote(dir / "anchors"), " --AnchorDetector.num_anchors 8")))
-      << *log_;
+                         Quote(Dir() / "frames.txt"), " --output_path ", Quote(dir / "anchors"),
+                         " --AnchorDetector.num_anchors 8")))
+      << *Log();
   // The detected anchors see the insert point (one miss allowed).
   std::set<std::string> labelled;
   for (const AnchorLabel& label : ReadAnchorLabels(Data() / "anchor_labels.txt")) {
@@ -324,7 +298,7 @@ TEST_F(RegistrationChain, DetectedAnchorsStartTheChain) {
   test::RegistrationChainPaths paths = ChainPaths(Data() / "reference", "detected/");
   paths.anchor_list = dir / "anchors" / "anchors.txt";
   paths.place_image_list = dir / "place_images.txt";
-  ASSERT_TRUE(Run(test::RegistrationChainCommand(paths))) << *log_;
+  ASSERT_TRUE(Run(test::RegistrationChainCommand(paths))) << *Log();
   const std::vector<double> errors =
       PositionErrors(ReadReconstruction(dir / "registered"),
                      ReadReconstruction(Data() / "ground_truth"), "query/");
@@ -339,11 +313,11 @@ TEST_F(RegistrationChain, DetectedAnchorsStartTheChain) {
 TEST_F(RegistrationChain, ReferenceBitIdenticalAndDatabaseUnchanged) {
   EXPECT_EQ(database_hash_before_, database_hash_after_);
   const Reconstruction reference = ReadReconstruction(Data() / "reference");
-  test::ExpectReferenceBitIdentical(reference, ReadReconstruction(dir_->path() / "registered"));
+  test::ExpectReferenceBitIdentical(reference, ReadReconstruction(Dir() / "registered"));
 }
 
 TEST_F(RegistrationChain, OutputsAreCompleteAndOpenInColmap) {
-  const fs::path out = dir_->path() / "registered";
+  const fs::path out = Dir() / "registered";
   const Reconstruction registered = ReadReconstruction(out);
   size_t num_registered_query = 0;
   for (const image_t id : registered.ImageIds()) {
@@ -365,73 +339,24 @@ TEST_F(RegistrationChain, OutputsAreCompleteAndOpenInColmap) {
       << analyzer.output;
 }
 
-// The option names -h prints ("  --name ..." lines) and whether each shows a default.
-std::vector<std::pair<std::string, bool>> HelpOptions(const std::string& output) {
-  std::vector<std::pair<std::string, bool>> options;
-  std::istringstream stream(output);
-  std::string line;
-  while (std::getline(stream, line)) {
-    if (!StringStartsWith(line, "  --")) continue;
-    const std::string name = SplitWhitespace(line)[0].substr(2);
-    options.emplace_back(name, line.find("(=") != std::string::npos);
+// The options anchor_register and sequential_register share: matching,
+// pose, triangulation, bundle adjustment and cameras.
+std::vector<std::string> SharedOptions() {
+  std::vector<std::string> names = {"max_correspondences_per_keypoint"};
+  names.insert(names.end(), test::kMatchingOptionNames.begin(), test::kMatchingOptionNames.end());
+  names.insert(names.end(), test::kPoseOptionNames.begin(), test::kPoseOptionNames.end());
+  for (const char* name :
+       {"triangulate", "min_tri_angle_deg", "max_tri_reproj_error_px", "max_link_error_px",
+        "link_partner_keypoints", "ba_max_reproj_error_px", "ba_loss_scale_px",
+        "ba_refine_focal_length", "ba_refine_principal_point", "ba_refine_extra_params",
+        "num_threads", "intrinsics_from_reference", "refine_intrinsics", "feature_cache_size"}) {
+    names.push_back(name);
   }
-  return options;
+  return names;
 }
-
-void ExpectHelpLists(const std::string& command, const std::set<std::string>& without_default,
-                     const std::set<std::string>& expected) {
-  const test::CommandResult result = RunCommand(Quote(CommandPath(command)) + " -h");
-  ASSERT_EQ(result.exit_code, 0) << result.output;
-  std::set<std::string> listed;
-  for (const auto& [name, has_default] : HelpOptions(result.output)) {
-    listed.insert(name);
-    EXPECT_TRUE(has_default || without_default.count(name) > 0) << command << " --" << name;
-  }
-  EXPECT_EQ(listed, expected) << command << " -h:\n" << result.output;
-}
-
-std::set<std::string> WithSection(const std::string& section, const std::vector<std::string>& names,
-                                  std::set<std::string> base) {
-  for (const std::string& name : names) base.insert(section + "." + name);
-  return base;
-}
-
-const std::vector<std::string> kSharedOptions = {"max_correspondences_per_keypoint",
-                                                 "use_database_matches",
-                                                 "compute_missing_matches",
-                                                 "min_num_matches",
-                                                 "guided_search_radius_px",
-                                                 "max_epipolar_error_px",
-                                                 "guided_max_ratio",
-                                                 "guided_max_distance",
-                                                 "guided_cross_check",
-                                                 "brute_force_max_ratio",
-                                                 "brute_force_max_distance",
-                                                 "brute_force_cross_check",
-                                                 "max_error_px",
-                                                 "min_num_inliers",
-                                                 "min_inlier_ratio",
-                                                 "min_num_ransac_trials",
-                                                 "max_num_ransac_trials",
-                                                 "random_seed",
-                                                 "refine_loss_scale_px",
-                                                 "triangulate",
-                                                 "min_tri_angle_deg",
-                                                 "max_tri_reproj_error_px",
-                                                 "max_link_error_px",
-                                                 "link_partner_keypoints",
-                                                 "ba_max_reproj_error_px",
-                                                 "ba_loss_scale_px",
-                                                 "ba_refine_focal_length",
-                                                 "ba_refine_principal_point",
-                                                 "ba_refine_extra_params",
-                                                 "num_threads",
-                                                 "intrinsics_from_reference",
-                                                 "refine_intrinsics",
-                                                 "feature_cache_size"};
 
 TEST(RegistrationCommands, HelpListsEveryOptionWithItsDefault) {
-  std::vector<std::string> anchor = kSharedOptions;
+  std::vector<std::string> anchor = SharedOptions();
   for (const char* name :
        {"max_num_candidates", "bundle_adjust", "ba_max_num_iterations", "reject_inconsistent",
         "consistency_max_frame_gap", "consistency_max_rotation_deg",
@@ -444,7 +369,7 @@ TEST(RegistrationCommands, HelpListsEveryOptionWithItsDefault) {
                   WithSection("AnchorRegistration", anchor,
                               {"database_path", "reference_path", "anchor_list_path", "output_path",
                                "place_image_list_path", "overwrite"}));
-  std::vector<std::string> sequential = kSharedOptions;
+  std::vector<std::string> sequential = SharedOptions();
   for (const char* name : {"use_spatial_candidates",
                            "num_spatial_neighbors",
                            "spatial_max_angle_deg",
@@ -491,12 +416,15 @@ TEST(RegistrationCommands, HelpListsEveryOptionWithItsDefault) {
           "SequentialRegistration", sequential,
           {"database_path", "input_path", "output_path", "image_list_path", "retrieval_list_path",
            "overwrite", "resume", "write_computed_matches", "write_matches_to_database"}));
-  // A wrong value names the option and fails.
+  // A wrong value fails, naming the option and the rule it breaks.
   const test::CommandResult bad = RunCommand(Quote(CommandPath("sequential_register")) +
                                              " --database_path x --input_path y --output_path z "
                                              "--SequentialRegistration.local_ba_window 0");
   EXPECT_NE(bad.exit_code, 0);
-  EXPECT_NE(bad.output.find("SequentialRegistration"), std::string::npos) << bad.output;
+  EXPECT_NE(bad.output.find("sequential_register: --SequentialRegistration.local_ba_window must "
+                            "be >= 1, got 0 (see -h)"),
+            std::string::npos)
+      << bad.output;
 }
 
 }  // namespace

@@ -26,6 +26,7 @@
 #include "geometry/rigid3.h"
 #include "scene/reconstruction_io.h"
 #include "sfm/registration_checkpoint.h"
+#include "support/shared_inputs.h"
 #include "support/test_support.h"
 #include "util/error.h"
 #include "util/file.h"
@@ -35,9 +36,7 @@ namespace anchorloc {
 namespace {
 namespace fs = std::filesystem;
 using test::CommandPath;
-using test::ShellQuote;
-
-std::string Quote(const fs::path& path) { return ShellQuote(path.string()); }
+using test::Quote;
 
 // Frames between checkpoints.
 constexpr int kCheckpointInterval = 3;
@@ -92,58 +91,38 @@ class Child {
   bool waited_ = false;
 };
 
-class ResumeTest : public testing::Test {
- protected:
-  static void SetUpTestSuite() {
-    dir_ = new test::TempDir("resume");
-    log_ = new std::string;
+class ResumeTest : public test::SharedInputsTest<ResumeTest> {
+ public:
+  static constexpr const char* kDirName = "resume";
+
+  static bool BuildInputs() {
     const fs::path data = Dir() / "data";
-    std::string synthesize = StrCat(Quote(CommandPath("synthesize_inspection")),
-                                    " --preset test --output_path ", Quote(data),
-                                    " --Db1.num_frames 14 --Db2.num_frames 14"
-                                    " --Query.num_frames 24");
-    // 8 degrees out and back, the test preset's motion per frame on the
-    // reference passes (its wobble cycles scaled to 14 of 80 frames); the
-    // query moves slower (24 frames), so that several checkpoints come.
-    for (const char* pass : {"Db1", "Db2", "Query"}) {
-      synthesize += StrCat(" --", pass, ".sweep_deg 8 --", pass, ".wobble_cycles 0.175 --", pass,
-                           ".num_pauses 0");
+    // The query moves slower (24 frames over the same sweep), so that
+    // several checkpoints come.
+    if (!Run(test::SmallInspectionCommand(
+            data, "--Db1.num_frames 14 --Db2.num_frames 14 --Query.num_frames 24"))) {
+      return false;
     }
-    if (!Run(synthesize)) return;
-    if (!test::BuildSmallColmapReference(data, Dir(), 512, log_)) return;
+    if (!test::BuildSmallColmapReference(data, Dir(), 512, Log())) return false;
     num_frames_ = ReadLines(Dir() / "frames.txt").size();
     const fs::path sparse = Dir() / "sparse";
     // Anchors: the first 2 labelled query frames that see the insert point,
     // matched with the reference frames labelled so.
-    try {
-      test::WriteLabelledAnchors(data / "anchor_labels.txt", 2, Dir());
-    } catch (const Error& error) {
-      *log_ += error.what();
-      return;
-    }
+    test::WriteLabelledAnchors(data / "anchor_labels.txt", 2, Dir());
     if (!Run(StrCat(Quote(CommandPath("anchor_register")), " --database_path ", Quote(Database()),
                     " --reference_path ", Quote(sparse / "0"), " --anchor_list_path ",
                     Quote(Dir() / "anchors.txt"), " --place_image_list_path ",
                     Quote(Dir() / "place_images.txt"), " --output_path ", Quote(Augmented())))) {
-      return;
+      return false;
     }
     const auto start = std::chrono::steady_clock::now();
     if (!Run(StrCat(Quote(CommandPath("sequential_register")), " ",
                     Join(Arguments(Dir() / "full", 2), " ")))) {
-      return;
+      return false;
     }
     full_run_s_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    setup_ok_ = true;
+    return true;
   }
-
-  static void TearDownTestSuite() {
-    delete dir_;
-    delete log_;
-  }
-
-  void SetUp() override { ASSERT_TRUE(setup_ok_) << "building the inputs failed:\n" << *log_; }
-
-  static bool Run(const std::string& command) { return test::RunLogged(command, log_); }
 
   static std::string Join(const std::vector<std::string>& parts, const std::string& glue) {
     std::string joined;
@@ -171,7 +150,6 @@ class ResumeTest : public testing::Test {
             std::to_string(num_threads)};
   }
 
-  static const fs::path& Dir() { return dir_->path(); }
   static fs::path Database() { return Dir() / "data" / "database.db"; }
   static fs::path Augmented() { return Dir() / "augmented"; }
 
@@ -262,16 +240,10 @@ class ResumeTest : public testing::Test {
     ExpectSameAsFull(out);
   }
 
-  static test::TempDir* dir_;
-  static std::string* log_;
-  static bool setup_ok_;
   static size_t num_frames_;
   static double full_run_s_;
 };
 
-test::TempDir* ResumeTest::dir_ = nullptr;
-std::string* ResumeTest::log_ = nullptr;
-bool ResumeTest::setup_ok_ = false;
 size_t ResumeTest::num_frames_ = 0;
 double ResumeTest::full_run_s_ = 0.0;
 

@@ -212,6 +212,17 @@ uint64_t HashFile(const fs::path& path) {
   return hash;
 }
 
+std::string SmallInspectionCommand(const fs::path& data, const std::string& frame_options) {
+  std::string command =
+      StrCat(ShellQuote(CommandPath("synthesize_inspection").string()),
+             " --preset test --output_path ", ShellQuote(data.string()), " ", frame_options);
+  for (const char* pass : {"Db1", "Db2", "Query"}) {
+    command += StrCat(" --", pass, ".sweep_deg 8 --", pass, ".wobble_cycles 0.175 --", pass,
+                      ".num_pauses 0");
+  }
+  return command;
+}
+
 std::string ShellQuote(const std::string& text) {
   std::string quoted = "'";
   for (const char c : text) {

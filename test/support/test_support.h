@@ -86,11 +86,19 @@ struct RegistrationChainPaths {
   std::filesystem::path registered;  // sequential_register's output
 };
 
+// BIN/synthesize_inspection --preset test into `data` with `frame_options`
+// (e.g. "--num_frames 14"), each pass 8 degrees out and back with no pause:
+// the test preset's motion per frame at 14 frames a pass (its wobble cycles
+// scaled to 14 of 80 frames).
+std::string SmallInspectionCommand(const std::filesystem::path& data,
+                                   const std::string& frame_options);
+
 // One shell command: BIN/anchor_register, then (if it succeeds)
 // BIN/sequential_register on its output.
 std::string RegistrationChainCommand(const RegistrationChainPaths& paths);
 
 // Quotes a path for /bin/sh.
 std::string ShellQuote(const std::string& text);
+inline std::string Quote(const std::filesystem::path& path) { return ShellQuote(path.string()); }
 
 }  // namespace anchorloc::test
