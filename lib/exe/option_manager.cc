@@ -63,8 +63,9 @@ struct OptionManager::Impl {
   // field must ...".
   std::string ViolationText(const std::string& what, const OptionViolation& violation) const {
     const auto it = keys.find(violation.field);
-    if (violation.field != nullptr && it != keys.end())
+    if (violation.field != nullptr && it != keys.end()) {
       return "--" + it->second + " " + violation.rule;
+    }
     return "invalid " + what + " options: " + violation.Message();
   }
 };
@@ -143,8 +144,9 @@ ParseStatus OptionManager::Parse(int argc, const char* const* argv) {
     return ParseStatus::kError;
   }
   for (const auto& [what, check] : impl_->checks) {
-    if (!check()) {
-      std::cerr << impl_->command_name << ": invalid " << what << " options (see -h)" << std::endl;
+    if (const std::optional<OptionViolation> violation = FindOptionViolation(check)) {
+      std::cerr << impl_->command_name << ": " << impl_->ViolationText(what, *violation)
+                << " (see -h)" << std::endl;
       return ParseStatus::kError;
     }
   }
