@@ -244,15 +244,11 @@ TEST(SingleImageRegisterCommand, HelpListsEveryOptionWithItsDefault) {
       test::WithSection("SingleImageRegistration", options,
                         {"database_path", "input_path", "output_path", "image_list_path",
                          "retrieval_list_path", "overwrite"}));
-  const test::CommandResult bad =
-      RunCommand(Quote(CommandPath("single_image_register")) +
-                 " --database_path x --input_path y --output_path z"
-                 " --SingleImageRegistration.num_retrieval_candidates 0");
-  EXPECT_NE(bad.exit_code, 0);
-  EXPECT_NE(bad.output.find("--SingleImageRegistration.num_retrieval_candidates must be >= 1, "
-                            "got 0"),
-            std::string::npos)
-      << bad.output;
+  test::ExpectOptionRefused(
+      "single_image_register",
+      "--database_path x --input_path y --output_path z "
+      "--SingleImageRegistration.num_retrieval_candidates 0",
+      "--SingleImageRegistration.num_retrieval_candidates must be >= 1, got 0");
 }
 
 }  // namespace

@@ -417,14 +417,15 @@ TEST(RegistrationCommands, HelpListsEveryOptionWithItsDefault) {
           {"database_path", "input_path", "output_path", "image_list_path", "retrieval_list_path",
            "overwrite", "resume", "write_computed_matches", "write_matches_to_database"}));
   // A wrong value fails, naming the option and the rule it breaks.
-  const test::CommandResult bad = RunCommand(Quote(CommandPath("sequential_register")) +
-                                             " --database_path x --input_path y --output_path z "
-                                             "--SequentialRegistration.local_ba_window 0");
-  EXPECT_NE(bad.exit_code, 0);
-  EXPECT_NE(bad.output.find("sequential_register: --SequentialRegistration.local_ba_window must "
-                            "be >= 1, got 0 (see -h)"),
-            std::string::npos)
-      << bad.output;
+  test::ExpectOptionRefused("sequential_register",
+                            "--database_path x --input_path y --output_path z "
+                            "--SequentialRegistration.local_ba_window 0",
+                            "--SequentialRegistration.local_ba_window must be >= 1, got 0");
+  // A nested option is named by its key too.
+  test::ExpectOptionRefused("sequential_register",
+                            "--database_path x --input_path y --output_path z "
+                            "--SequentialRegistration.guided_max_ratio 1.5",
+                            "--SequentialRegistration.guided_max_ratio must be <= 1.0, got 1.5");
 }
 
 }  // namespace

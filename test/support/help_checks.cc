@@ -53,4 +53,13 @@ void ExpectHelpLists(const std::string& command, const std::set<std::string>& wi
   EXPECT_EQ(listed, expected) << command << " -h:\n" << result.output;
 }
 
+void ExpectOptionRefused(const std::string& command, const std::string& arguments,
+                         const std::string& message) {
+  const CommandResult result = RunCommand(Quote(CommandPath(command)) + " " + arguments);
+  EXPECT_NE(result.exit_code, 0) << result.output;
+  const std::string line = command + ": " + message + " (see -h)";
+  EXPECT_NE(result.output.find(line), std::string::npos) << "expected: " << line << "\n"
+                                                         << result.output;
+}
+
 }  // namespace anchorloc::test

@@ -1,4 +1,5 @@
-// Checks of what a command's -h lists: every option, each with its default.
+// Checks of a command's options: what -h lists (every option, each with its
+// default) and how a value that breaks a rule is refused.
 #pragma once
 
 #include <set>
@@ -21,5 +22,10 @@ std::set<std::string> WithSection(const std::string& section, const std::vector<
 // lines), each with a default ("(=...)") but those in `without_default`.
 void ExpectHelpLists(const std::string& command, const std::set<std::string>& without_default,
                      const std::set<std::string>& expected);
+
+// Expects BIN/command `arguments` to fail with the one line
+// "command: `message` (see -h)" among its output.
+void ExpectOptionRefused(const std::string& command, const std::string& arguments,
+                         const std::string& message);
 
 }  // namespace anchorloc::test
