@@ -26,6 +26,25 @@ bool HasAllFiles(const fs::path& folder, const std::string& extension) {
 
 }  // namespace
 
+std::vector<std::string> UnknownModelFolderFiles(const fs::path& folder,
+                                                 const std::string& extension) {
+  std::set<std::string> known;
+  for (const char* stem : kModelStems) known.insert(std::string(stem) + extension);
+  // colmap 3.8's mapper writes its options beside every model it saves; our
+  // commands write their logs, lists and trajectory beside theirs (and a
+  // checkpoint its state).
+  for (const char* name : {"project.ini", "anchor_log.csv", "anchors.txt", "registration_log.csv",
+                           "trajectory.txt", "matches.txt", "state.txt"}) {
+    known.insert(name);
+  }
+  std::set<std::string> unknown;  // sorted, so the warnings are reproducible
+  for (const fs::directory_entry& entry : fs::directory_iterator(folder)) {
+    const std::string name = entry.path().filename().string();
+    if (known.count(name) == 0) unknown.insert(name);
+  }
+  return {unknown.begin(), unknown.end()};
+}
+
 Reconstruction ReadReconstruction(const fs::path& folder) {
   RequireDirectory(folder, "model folder");
   std::string extension;
@@ -52,16 +71,7 @@ Reconstruction ReadReconstruction(const fs::path& folder) {
                " holds neither cameras.bin, images.bin, points3D.bin nor "
                "cameras.txt, images.txt, points3D.txt");
   }
-  std::set<std::string> used;
-  for (const char* stem : kModelStems) used.insert(std::string(stem) + extension);
-  // colmap 3.8's mapper writes its options beside every model it saves.
-  used.insert("project.ini");
-  std::set<std::string> ignored;  // sorted, so the warning is reproducible
-  for (const fs::directory_entry& entry : fs::directory_iterator(folder)) {
-    const std::string name = entry.path().filename().string();
-    if (used.count(name) == 0) ignored.insert(name);
-  }
-  for (const std::string& name : ignored) {
+  for (const std::string& name : UnknownModelFolderFiles(folder, extension)) {
     LOG(WARNING) << folder.string() << ": ignoring " << name << " (not part of a COLMAP 3.8 "
                  << extension << " model)";
   }

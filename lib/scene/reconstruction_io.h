@@ -3,6 +3,7 @@
 
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include <Eigen/Core>
 
@@ -16,6 +17,13 @@ namespace anchorloc {
 // frames.bin, ...) are ignored with a warning. Throws anchorloc::Error naming
 // the file, the record and the problem on malformed input.
 Reconstruction ReadReconstruction(const std::filesystem::path& folder);
+
+// The files of a model folder ReadReconstruction warns about, by name: all
+// but the model's three (with `extension`, ".bin" or ".txt"), colmap's
+// project.ini and what our commands write beside a model (anchor_log.csv,
+// anchors.txt, registration_log.csv, trajectory.txt, matches.txt, state.txt).
+std::vector<std::string> UnknownModelFolderFiles(const std::filesystem::path& folder,
+                                                 const std::string& extension);
 
 // Read cameras/images/points3D.{bin,txt} of a folder; throw as above. Both
 // check the model with Reconstruction::CheckConsistency after reading.

@@ -241,6 +241,18 @@ TEST(ReconstructionIo, ReadReconstructionDetectsFormatAndIgnoresExtraFiles) {
   }
   ExpectReconstructionsEqual(original, ReadReconstruction(dir / "bin"));
   ExpectReconstructionsEqual(original, ReadReconstruction(dir / "txt"));
+  // Warned about: newer COLMAP's files and the other format's; not the
+  // project file nor the logs and lists our commands write beside a model.
+  for (const char* ours : {"anchor_log.csv", "anchors.txt", "registration_log.csv",
+                           "trajectory.txt", "matches.txt", "state.txt"}) {
+    WriteBytes(dir / "bin" / ours, "x");
+  }
+  WriteBytes(dir / "bin" / "cameras.txt", "x");
+  EXPECT_EQ(UnknownModelFolderFiles(dir / "bin", ".bin"),
+            (std::vector<std::string>{"cameras.txt", "frames.bin", "rigs.bin"}));
+  EXPECT_EQ(UnknownModelFolderFiles(dir / "txt", ".txt"),
+            (std::vector<std::string>{"frames.bin", "rigs.bin"}));
+  ExpectReconstructionsEqual(original, ReadReconstruction(dir / "bin"));
   fs::create_directories(dir / "empty");
   ExpectReadError([&] { ReadReconstruction(dir / "empty"); }, {"neither cameras.bin"});
   // A partial model names the missing file.
