@@ -106,6 +106,22 @@ void ApplyExtras(const RegistrationCliExtras& extras, FramePoseOptions* pose,
 namespace {
 
 constexpr const char* kCommand = "anchor_register";
+
+// "name: why; name: why; ..." for the first anchors that failed (the log
+// lists them all).
+std::string FailureReasons(const AnchorRegistrationSummary& summary) {
+  constexpr size_t kMaxListed = 3;
+  std::string reasons;
+  size_t num_failed = 0;
+  for (const AnchorResult& anchor : summary.anchors) {
+    if (anchor.registered) continue;
+    if (num_failed++ < kMaxListed) {
+      reasons += StrCat(reasons.empty() ? "" : "; ", anchor.name, ": ", anchor.failure);
+    }
+  }
+  if (num_failed > kMaxListed) reasons += StrCat("; and ", num_failed - kMaxListed, " more");
+  return reasons;
+}
 constexpr const char* kUsage =
     "anchor_register --database_path D --reference_path REF --anchor_list_path A\n"
     "                --output_path OUT [--place_image_list_path PLACE] [--overwrite 1]\n"
@@ -216,7 +232,8 @@ int RunAnchorRegister(int argc, char** argv) {
     Timer timer;
     const AnchorRegistrationSummary summary = RegisterAnchors(database, anchors, options, &model);
     if (summary.num_registered == 0) {
-      ThrowError("none of the ", anchors.size(), " anchors could be registered (see the log)");
+      ThrowError("none of the ", anchors.size(),
+                 " anchors could be registered: ", FailureReasons(summary));
     }
     WriteReconstructionBinary(model, output.path());
     WriteAnchorLog(summary, output.path() / "anchor_log.csv");

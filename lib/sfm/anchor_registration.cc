@@ -229,11 +229,16 @@ AnchorRegistrationSummary RegisterAnchors(const Database& database,
       ThrowError("anchor '", spec.name, "' is an image of the reference model");
     }
     std::vector<FrameCandidate> candidates;
+    // Listed images the model lacks (a mapper drops images it cannot
+    // register) are skipped, as place images are.
+    size_t num_unlisted = 0;
     for (const std::string& name : spec.reference_names) {
       const auto ref = reference_by_name.find(name);
       if (ref == reference_by_name.end()) {
-        ThrowError("anchor '", spec.name, "': listed image '", name,
-                   "' is not in the reference model");
+        LOG(WARNING) << "anchor " << spec.name << ": listed image " << name
+                     << " is not in the reference model; skipped";
+        ++num_unlisted;
+        continue;
       }
       candidates.push_back({ref->second, CandidateKind::kListed});
     }
@@ -270,7 +275,10 @@ AnchorRegistrationSummary RegisterAnchors(const Database& database,
     const std::optional<FramePoseEstimate> estimate =
         candidates.empty() ? std::nullopt
                            : EstimateFramePose(camera, points2D, points3D, options.pose);
-    if (candidates.empty()) {
+    if (candidates.empty() && num_unlisted > 0) {
+      result.failure = StrCat("none of its ", num_unlisted,
+                              " listed reference images is in the reference model");
+    } else if (candidates.empty()) {
       result.failure = "no candidate reference image (no verified partner in the database)";
     } else if (!estimate) {
       result.failure = StrCat("no pose with >= ", options.pose.min_num_inliers, " inliers from ",

@@ -134,9 +134,10 @@ struct AnchorRegistrationSummary {
 };
 
 // Registers the anchors into `model` (the reference: every image of it) in
-// place. Throws anchorloc::Error if an anchor or listed reference image is
-// unknown, an anchor is already in the model, or the model does not belong
-// to the database. Anchors that fail are reported, not thrown.
+// place. Listed reference images the model lacks are skipped (an anchor
+// with none left fails). Throws anchorloc::Error if an anchor is unknown or
+// already in the model, or the model does not belong to the database.
+// Anchors that fail are reported, not thrown.
 AnchorRegistrationSummary RegisterAnchors(const Database& database,
                                           const std::vector<AnchorSpec>& anchors,
                                           const AnchorRegistrationOptions& options,

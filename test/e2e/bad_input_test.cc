@@ -533,9 +533,13 @@ TEST_F(BadInput, AnchorsWithZeroFeatures) {
 TEST_F(BadInput, AnchorsWithZeroMatches) {
   // No verified pairs and no computing of the missing ones.
   const fs::path database = DatabaseWith("DELETE FROM two_view_geometries; DELETE FROM matches;");
-  ExpectAnchorRegisterRefused("none of the 3 anchors could be registered", database,
-                              Dir() / "reference", Dir() / "anchors.txt",
-                              " --AnchorRegistration.compute_missing_matches 0");
+  // The message says why, for each anchor.
+  const std::string first = ReadLines(Dir() / "anchors.txt").at(0);
+  ExpectAnchorRegisterRefused(
+      StrCat("none of the 3 anchors could be registered: ", first,
+             ": no candidate reference image (no verified partner in the database); "),
+      database, Dir() / "reference", Dir() / "anchors.txt",
+      " --AnchorRegistration.compute_missing_matches 0");
 }
 
 // ---- frame and anchor lists -----------------------------------------------

@@ -84,8 +84,27 @@ TEST_F(RingRegistration, AnchorListErrorsNameTheImage) {
   EXPECT_THROW(RegisterAnchors(database, {unknown}, AnchorRegistrationOptions(), &model), Error);
   AnchorSpec reference{scene_->reference.GetImage(1).name, {}};
   EXPECT_THROW(RegisterAnchors(database, {reference}, AnchorRegistrationOptions(), &model), Error);
-  AnchorSpec bad_listed{scene_->query_names[0], {"db9/none.png"}};
-  EXPECT_THROW(RegisterAnchors(database, {bad_listed}, AnchorRegistrationOptions(), &model), Error);
+}
+
+// Listed reference images the model lacks are skipped; an anchor left with
+// none fails, saying so, and the others still register.
+TEST_F(RingRegistration, ListedImagesTheModelLacksAreSkipped) {
+  const Database database = Database::Open(*dir_ / "database.db");
+  Reconstruction model = scene_->reference;
+  AnchorSpec partly{scene_->query_names[10], {"db9/none.png"}};
+  for (const image_t id : test::NearestReferenceImages(*scene_, scene_->truth.at(partly.name), 2)) {
+    partly.reference_names.push_back(scene_->reference.GetImage(id).name);
+  }
+  const AnchorSpec none_left{scene_->query_names[60], {"db9/none.png", "db9/gone.png"}};
+  const AnchorRegistrationSummary summary =
+      RegisterAnchors(database, {partly, none_left}, AnchorRegistrationOptions(), &model);
+  ASSERT_EQ(summary.anchors.size(), 2u);
+  EXPECT_TRUE(summary.anchors[0].registered) << summary.anchors[0].failure;
+  EXPECT_EQ(summary.anchors[0].num_candidates, 2u);
+  EXPECT_FALSE(summary.anchors[1].registered);
+  EXPECT_EQ(summary.anchors[1].failure,
+            "none of its 2 listed reference images is in the reference model");
+  EXPECT_LT(PositionErrors(*scene_, model, {partly.name}).max, 0.1);  // mm, as above
 }
 
 // The place list fills the anchors that list no image, skips the names the
