@@ -19,6 +19,26 @@ const Rigid3d* Trajectory::Find(const std::string& name) const {
   return it == poses_.end() ? nullptr : &it->second;
 }
 
+std::string BaseName(const std::string& name) {
+  const size_t slash = name.find_last_of('/');
+  return slash == std::string::npos ? name : name.substr(slash + 1);
+}
+
+Trajectory WithBaseNames(const Trajectory& trajectory, const std::string& source) {
+  Trajectory renamed;
+  std::unordered_map<std::string, std::string> full_names;
+  for (const std::string& name : trajectory.Names()) {
+    const std::string base = BaseName(name);
+    const auto [it, inserted] = full_names.emplace(base, name);
+    if (!inserted) {
+      ThrowError(source, ": frames '", it->second, "' and '", name, "' share the base name '", base,
+                 "'; match by full names");
+    }
+    renamed.Add(base, *trajectory.Find(name), source);
+  }
+  return renamed;
+}
+
 Trajectory TrajectoryFromReconstruction(const Reconstruction& reconstruction,
                                         const std::string& source) {
   Trajectory trajectory;

@@ -34,6 +34,14 @@ class Trajectory {
   std::unordered_map<std::string, Rigid3d> poses_;
 };
 
+// The image name without its folders ("db1/000017.png" -> "000017.png").
+std::string BaseName(const std::string& name);
+
+// The trajectory with every frame renamed to its BaseName, in the same order;
+// throws anchorloc::Error (naming `source` and both frames) if two frames
+// share a base name.
+Trajectory WithBaseNames(const Trajectory& trajectory, const std::string& source = "trajectory");
+
 // The registered images of a model as a trajectory, in the model's image
 // order; throws if two images share a name.
 Trajectory TrajectoryFromReconstruction(const Reconstruction& reconstruction,

@@ -211,4 +211,25 @@ EstimateEvaluation EvaluateEstimate(const Trajectory& truth, const Trajectory& e
   return evaluation;
 }
 
+std::string FrameMismatchHint(const Trajectory& truth, const Trajectory& estimate,
+                              const std::vector<std::string>& frames,
+                              const EvaluationOptions& options,
+                              const EstimateEvaluation& evaluation) {
+  if (options.alignment != AlignmentType::kNone) return "";
+  const double unaligned = evaluation.summary.median_position_error_mm;
+  if (!(unaligned > options.thresholds_mm.back())) return "";
+  EvaluationOptions sim3 = options;
+  sim3.alignment = AlignmentType::kSim3;
+  // The inlier bound scales with the error the frames have as they are.
+  sim3.alignment_max_error_mm = std::max(options.alignment_max_error_mm, 0.05 * unaligned);
+  const EstimateEvaluation aligned = EvaluateEstimate(truth, estimate, frames, sim3, "sim3");
+  const double aligned_median = aligned.summary.median_position_error_mm;
+  if (!aligned.alignment.success || !(aligned_median < 0.1 * unaligned)) return "";
+  return StrCat("median position error ", unaligned, " mm without alignment, ", aligned_median,
+                " mm after a sim3 alignment (scale ",
+                aligned.alignment.truth_from_estimate_world.scale,
+                "): the estimate looks like it is in another world frame than the truth; "
+                "evaluate with --alignment sim3");
+}
+
 }  // namespace anchorloc

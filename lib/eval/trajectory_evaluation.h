@@ -129,6 +129,16 @@ EstimateEvaluation EvaluateEstimate(const Trajectory& truth, const Trajectory& e
                                     const std::vector<std::string>& frames,
                                     const EvaluationOptions& options, const std::string& label);
 
+// A hint for an estimate evaluated without alignment that is plainly in
+// another world frame than the truth (a mapper model has its own): its median
+// position error is beyond the largest threshold and a sim3 alignment on the
+// same frames cuts it to under a tenth. Empty otherwise, and for an
+// evaluation with alignment.
+std::string FrameMismatchHint(const Trajectory& truth, const Trajectory& estimate,
+                              const std::vector<std::string>& frames,
+                              const EvaluationOptions& options,
+                              const EstimateEvaluation& evaluation);
+
 // Recomputes the summary of already measured frames.
 EstimateSummary SummarizeFrames(const std::vector<FrameEvaluation>& frames,
                                 const EvaluationOptions& options);

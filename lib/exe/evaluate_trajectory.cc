@@ -22,9 +22,12 @@ constexpr const char* kCommand = "evaluate_trajectory";
 constexpr const char* kUsage =
     "evaluate_trajectory --ground_truth_path GT --estimate_path E1 [--estimate_path E2 ...]\n"
     "                    [--label NAME ...] [--image_list_path FRAMES] [--reference_path REF]\n"
-    "                    [--alignment none|se3|sim3] [--output_path REPORT_DIR]\n"
-    "                    [--Evaluation.thresholds 1,2,5]\n"
-    "Models are COLMAP folders (binary or text) or TUM files; frames pair by image name.";
+    "                    [--alignment none|se3|sim3] [--name_match full|basename]\n"
+    "                    [--output_path REPORT_DIR] [--Evaluation.thresholds 1,2,5]\n"
+    "                    [--Evaluation.mm_per_unit 1]\n"
+    "Models are COLMAP folders (binary or text) or TUM files; frames pair by image name.\n"
+    "Errors are in mm, taking one model unit as --Evaluation.mm_per_unit mm (1000 for\n"
+    "models in metres). A model of its own world frame (colmap mapper) needs --alignment.";
 
 // "1,2,5" -> {1, 2, 5}; throws naming the option on anything else.
 std::vector<double> ParseThresholds(const std::string& text) {
@@ -88,6 +91,7 @@ int RunEvaluateTrajectory(int argc, char** argv) {
     std::string image_list_path;
     std::string reference_path;
     std::string alignment = "none";
+    std::string name_match = "full";
     std::string output_path;
     bool overwrite = false;
     std::string thresholds = "1,2,5";
@@ -103,11 +107,17 @@ int RunEvaluateTrajectory(int argc, char** argv) {
                         "name of each estimate in the table, in --estimate_path order "
                         "(default: folder or file name)");
     manager.AddDefault("image_list_path", &image_list_path,
-                       "frames to evaluate, one image name a line (default: every truth frame)");
+                       "frames to evaluate (the query frames), one image name a line; a frame "
+                       "no estimate holds counts as not registered (default: every truth "
+                       "frame not in --reference_path)");
     manager.AddDefault("reference_path", &reference_path,
-                       "reference model whose image names are excluded from the evaluation");
+                       "reference model whose images are excluded from the evaluation (images "
+                       "a mapper left out of it are not: give --image_list_path instead)");
     manager.AddDefault("alignment", &alignment,
                        "none | se3 | sim3: how each estimate is aligned to the truth");
+    manager.AddDefault("name_match", &name_match,
+                       "full | basename: pair frames by their whole image names, or by the "
+                       "names without folders (a truth named 000017.png for query/000017.png)");
     manager.AddDefault("output_path", &output_path,
                        "report folder (metrics.json, errors.csv, report.md, PNG plots)");
     manager.AddDefault("overwrite", &overwrite, "replace an existing --output_path");
@@ -136,6 +146,10 @@ int RunEvaluateTrajectory(int argc, char** argv) {
 
     if (estimate_paths.empty()) ThrowError("give at least one --estimate_path");
     options.alignment = ParseAlignmentType(alignment);
+    if (name_match != "full" && name_match != "basename") {
+      ThrowError("--name_match '", name_match, "': expected full or basename");
+    }
+    const bool by_base_name = name_match == "basename";
     options.thresholds_mm = ParseThresholds(thresholds);
     manager.ThrowIfInvalid("Evaluation", [&] { return options.Check(); });
     const std::vector<std::string> labels = MakeLabels(estimate_paths, labels_given);
@@ -144,18 +158,26 @@ int RunEvaluateTrajectory(int argc, char** argv) {
     std::unique_ptr<AtomicOutputDir> output;
     if (!output_path.empty()) output = std::make_unique<AtomicOutputDir>(output_path, overwrite);
 
-    const Trajectory truth = ReadTrajectory(ground_truth_path);
-    LOG(INFO) << "ground truth " << ground_truth_path << ": " << truth.Size() << " frames";
+    Trajectory truth = ReadTrajectory(ground_truth_path);
+    if (by_base_name) truth = WithBaseNames(truth, ground_truth_path);
+    LOG(INFO) << "ground truth " << ground_truth_path << ": " << truth.Size()
+              << " frames; errors in mm, one model unit taken as " << options.mm_per_unit
+              << " mm (--Evaluation.mm_per_unit)";
     std::unordered_set<std::string> excluded;
     EvaluationInputs inputs;
     if (!reference_path.empty()) {
       const Trajectory reference = ReadTrajectory(reference_path);
-      excluded.insert(reference.Names().begin(), reference.Names().end());
+      for (const std::string& name : reference.Names()) {
+        excluded.insert(by_base_name ? BaseName(name) : name);
+      }
     }
     std::vector<std::string> image_list;
     if (!image_list_path.empty()) {
       image_list = ReadImageList(image_list_path);
       if (image_list.empty()) ThrowError(image_list_path, ": the image list is empty");
+      if (by_base_name) {
+        for (std::string& name : image_list) name = BaseName(name);
+      }
     }
     const std::vector<std::string> frames = SelectEvaluationFrames(truth, image_list, excluded);
     const size_t num_candidates = image_list.empty() ? truth.Size() : image_list.size();
@@ -171,14 +193,17 @@ int RunEvaluateTrajectory(int argc, char** argv) {
 
     std::vector<EstimateEvaluation> evaluations;
     for (size_t e = 0; e < estimate_paths.size(); ++e) {
-      const Trajectory estimate = ReadTrajectory(estimate_paths[e]);
+      Trajectory estimate = ReadTrajectory(estimate_paths[e]);
+      if (by_base_name) estimate = WithBaseNames(estimate, estimate_paths[e]);
       evaluations.push_back(EvaluateEstimate(truth, estimate, frames, options, labels[e]));
       const EstimateEvaluation& evaluation = evaluations.back();
       if (evaluation.summary.num_registered == 0) {
         LOG(WARNING) << labels[e] << ": none of its " << estimate.Size()
                      << " images is an evaluated frame; do the image names match the "
-                        "truth's (e.g. a folder prefix)?";
+                        "truth's (e.g. a folder prefix: --name_match basename)?";
       }
+      const std::string hint = FrameMismatchHint(truth, estimate, frames, options, evaluation);
+      if (!hint.empty()) LOG(WARNING) << labels[e] << ": " << hint;
       const AlignmentResult& alignment_result = evaluation.alignment;
       std::string alignment_text = "no alignment";
       if (alignment_result.type != AlignmentType::kNone) {

@@ -175,5 +175,55 @@ TEST(Evaluation, OptionsCheck) {
   EXPECT_THROW(ParseAlignmentType("affine"), Error);
 }
 
+// A mapper model is in its own world frame: without alignment its errors
+// are those of the frames' offset, which a hint points out; an estimate in
+// the truth's frame (or evaluated with alignment) gets no hint.
+TEST(Evaluation, EstimateInAnotherWorldFrameGetsAHint) {
+  const Trajectory truth = test::MakeHelixTrajectory(30);
+  const Trajectory other_frame = test::TransformTrajectory(
+      truth, 0.01, Eigen::Quaterniond(Eigen::AngleAxisd(2.0, Eigen::Vector3d::UnitY())),
+      Eigen::Vector3d(3.0, -1.0, 2.0));
+  const auto frames = SelectEvaluationFrames(truth, {}, {});
+  EvaluationOptions options;
+  const EstimateEvaluation far = EvaluateEstimate(truth, other_frame, frames, options, "far");
+  const std::string hint = FrameMismatchHint(truth, other_frame, frames, options, far);
+  EXPECT_NE(hint.find("another world frame"), std::string::npos) << hint;
+  EXPECT_NE(hint.find("--alignment sim3"), std::string::npos) << hint;
+  const EstimateEvaluation same = EvaluateEstimate(truth, truth, frames, options, "same");
+  EXPECT_EQ(FrameMismatchHint(truth, truth, frames, options, same), "");
+  // Frames wrong each in its own way (tens of mm) are no other world frame.
+  Trajectory scattered = truth;
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> offset(-30.0, 30.0);
+  for (const std::string& name : truth.Names()) {
+    scattered = Perturb(scattered, name, {offset(rng), offset(rng), offset(rng)}, 0);
+  }
+  const EstimateEvaluation wrong = EvaluateEstimate(truth, scattered, frames, options, "wrong");
+  EXPECT_EQ(FrameMismatchHint(truth, scattered, frames, options, wrong), "");
+  options.alignment = AlignmentType::kSim3;
+  const EstimateEvaluation aligned = EvaluateEstimate(truth, other_frame, frames, options, "a");
+  EXPECT_EQ(FrameMismatchHint(truth, other_frame, frames, options, aligned), "");
+}
+
+TEST(Evaluation, BaseNamesPairFramesAcrossFolders) {
+  Trajectory with_folders;
+  with_folders.Add("query/000001.png", Rigid3d());
+  with_folders.Add("query/000002.png", Rigid3d());
+  const Trajectory renamed = WithBaseNames(with_folders, "estimate");
+  EXPECT_EQ(renamed.Names(), (std::vector<std::string>{"000001.png", "000002.png"}));
+  EXPECT_EQ(BaseName("a/b/c.png"), "c.png");
+  EXPECT_EQ(BaseName("c.png"), "c.png");
+  Trajectory clash = with_folders;
+  clash.Add("db1/000001.png", Rigid3d());
+  try {
+    WithBaseNames(clash, "estimate");
+    FAIL() << "no throw";
+  } catch (const Error& error) {
+    EXPECT_STREQ(error.what(),
+                 "estimate: frames 'query/000001.png' and 'db1/000001.png' share the base name "
+                 "'000001.png'; match by full names");
+  }
+}
+
 }  // namespace
 }  // namespace anchorloc

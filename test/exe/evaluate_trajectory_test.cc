@@ -137,6 +137,31 @@ TEST(EvaluateTrajectory, ImageListSelectsFramesAndDefaultLabelsAreNames) {
   EXPECT_NE(table.find("<= 0.5 mm"), std::string::npos) << table;
 }
 
+// An estimate whose images sit in a folder the truth's names lack pairs with
+// --name_match basename only.
+TEST(EvaluateTrajectory, BaseNamesPairFramesAcrossFolders) {
+  Scene scene;
+  Trajectory in_folder;
+  for (size_t i = 0; i < 6; ++i) {
+    in_folder.Add("query/" + test::FrameName(i), *scene.truth_query.Find(test::FrameName(i)));
+  }
+  WriteTumTrajectory(in_folder, scene.dir / "in_folder.txt");
+  const std::vector<std::string> args = {
+      "--ground_truth_path", (scene.dir / "truth").string(),
+      "--reference_path",    (scene.dir / "reference").string(),
+      "--estimate_path",     (scene.dir / "in_folder.txt").string()};
+  int exit_code = -1;
+  EXPECT_NE(RunCapturingStdout(args, &exit_code).find(" 0 (0.0%) |"), std::string::npos);
+  std::vector<std::string> by_base_name = args;
+  by_base_name.insert(by_base_name.end(), {"--name_match", "basename"});
+  const std::string table = RunCapturingStdout(by_base_name, &exit_code);
+  ASSERT_EQ(exit_code, 0);
+  EXPECT_NE(table.find(" 6 (10.0%) |"), std::string::npos) << table;
+  by_base_name.back() = "folder";
+  RunCapturingStdout(by_base_name, &exit_code);
+  EXPECT_NE(exit_code, 0);
+}
+
 TEST(EvaluateTrajectory, RefusesAnExistingOutputUnlessOverwrite) {
   Scene scene;
   const fs::path report = scene.dir / "report";
