@@ -5,7 +5,7 @@ set -euo pipefail
 
 packages=(
   build-essential cmake ninja-build pkg-config git file  # file: cpack -G DEB
-  colmap sqlite3
+  colmap sqlite3 bc  # bc: scripts/build_reference.sh timings
   libceres-dev libeigen3-dev libboost-program-options-dev libsqlite3-dev
   libgoogle-glog-dev libgflags-dev libgtest-dev libpng-dev
   libnanoflann-dev libcairo2-dev libtorch-dev
