@@ -57,6 +57,7 @@ add_subdirectory(commands)
 # package: `cpack -G DEB --config build/CPackConfig.cmake`.
 install(PROGRAMS scripts/build_reference.sh scripts/reference_labels.sh
                  scripts/baseline_colmap.sh scripts/prepare_real_data.sh
+                 scripts/localize_images.sh
         DESTINATION ${CMAKE_INSTALL_DATADIR}/anchorloc/scripts)
 install(DIRECTORY docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR})
 install(FILES README.md LICENSE DESTINATION ${CMAKE_INSTALL_DOCDIR})

@@ -77,7 +77,12 @@ case "$camera_model" in
           "PINHOLE, SIMPLE_RADIAL, RADIAL, OPENCV, OPENCV_FISHEYE, FULL_OPENCV, FOV," \
           "SIMPLE_RADIAL_FISHEYE, RADIAL_FISHEYE, THIN_PRISM_FISHEYE)" ;;
 esac
+# Our commands: $ANCHORLOC_BIN, else the source tree's build, else PATH (installed).
 bin_dir="${ANCHORLOC_BIN:-$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)/build/commands}"
+if [[ -z "${ANCHORLOC_BIN:-}" && ! -x "$bin_dir/anchor_register" ]] &&
+   command -v anchor_register > /dev/null; then
+  bin_dir="$(dirname "$(command -v anchor_register)")"
+fi
 for command in anchor_register sequential_register; do
   [[ -x "$bin_dir/$command" ]] || fail "$bin_dir/$command not found (build first, or set ANCHORLOC_BIN)"
 done
@@ -91,6 +96,7 @@ for folder in "$reference_image_path" "$query_image_path"; do
   [[ -d "$folder" ]] || fail "$folder is not a folder"
   [[ -n "$(list_images "$folder")" ]] || fail "$folder holds no image (.jpg, .png, .tif)"
 done
+[[ -d "$(dirname "$output_path")" ]] || fail "the folder of --output_path $output_path does not exist"
 if [[ -e "$output_path" && "$overwrite" != "1" ]]; then
   fail "output path $output_path exists; remove it or pass --overwrite 1"
 fi

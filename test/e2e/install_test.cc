@@ -50,13 +50,18 @@ TEST(Install, PrefixHoldsCommandsScriptsAndDocsThatRun) {
     EXPECT_EQ(help.exit_code, 0) << name << ":\n" << help.output;
     EXPECT_NE(help.output.find(name), std::string::npos) << name << " -h:\n" << help.output;
   }
-  for (const char* script : {"build_reference.sh", "reference_labels.sh", "baseline_colmap.sh",
-                             "prepare_real_data.sh"}) {
+  for (const char* script : {"localize_images.sh", "build_reference.sh", "reference_labels.sh",
+                             "baseline_colmap.sh", "prepare_real_data.sh"}) {
     const fs::path path = prefix / "share" / "anchorloc" / "scripts" / script;
     EXPECT_TRUE(fs::is_regular_file(path)) << path;
     EXPECT_EQ(fs::status(path).permissions() & fs::perms::owner_exec, fs::perms::owner_exec)
         << path;
   }
+  const test::CommandResult usage =
+      RunCommand(Quote(prefix / "share" / "anchorloc" / "scripts" / "localize_images.sh") + " -h");
+  EXPECT_EQ(usage.exit_code, 0) << usage.output;
+  EXPECT_NE(usage.output.find("Usage: scripts/localize_images.sh"), std::string::npos)
+      << usage.output;
   for (const char* doc : {"usage.md", "errors.md", "README.md", "LICENSE"}) {
     EXPECT_TRUE(fs::is_regular_file(prefix / "share" / "doc" / "anchorloc" / doc)) << doc;
   }
