@@ -16,6 +16,7 @@
 #include <iostream>
 #include <limits>
 #include <map>
+#include <regex>
 #include <string>
 #include <vector>
 
@@ -223,9 +224,43 @@ class BadInput : public test::SharedInputsTest<BadInput> {
     }
     const std::string root = Dir().string() + "/";
     for (size_t at; (at = line.find(root)) != std::string::npos;) line.erase(at, root.size());
-    std::cout << "[errors.md] " << command << " | "
-              << ::testing::UnitTest::GetInstance()->current_test_info()->name() << " | " << line
-              << "\n";
+    const std::string case_name = ::testing::UnitTest::GetInstance()->current_test_info()->name();
+    for (size_t at; (at = line.find(case_name + "/")) != std::string::npos;) {
+      line.erase(at, case_name.size() + 1);
+    }
+    std::cout << "[errors.md] " << command << " | " << case_name << " | " << line << "\n";
+    ExpectDocumented(command, case_name, line);
+  }
+
+  // docs/errors.md quotes each case's message: its row (`case_name` in the
+  // case column) quotes the message `line` printed, up to the numbers
+  // (counts, ids, offsets and values vary with the model colmap's mapper builds).
+  static void ExpectDocumented(const std::string& command, const std::string& case_name,
+                               const std::string& line) {
+    // Numbers (with sign, decimals, exponent) become one '#', and spaces go
+    // (the values are printed padded to a width).
+    const auto mask_numbers = [](const std::string& text) {
+      static const std::regex kNumber(R"([-+]?(\d+\.?\d*|\.\d+)(e[-+]?\d+)?)");
+      std::string masked = std::regex_replace(text, kNumber, "#");
+      masked.erase(std::remove(masked.begin(), masked.end(), ' '), masked.end());
+      return masked;
+    };
+    for (const std::string& row : ReadLines(test::SourceRoot() / "docs" / "errors.md")) {
+      if (row.find(StrCat(": `", case_name, "` |")) == std::string::npos) continue;
+      // The message is the last cell's quoted text (a remark may follow it).
+      const size_t open = row.rfind("| `");
+      ASSERT_NE(open, std::string::npos) << row;
+      const size_t close = row.find('`', open + 3);
+      ASSERT_NE(close, std::string::npos) << row;
+      const std::string message = row.substr(open + 3, close - open - 3);
+      EXPECT_EQ(mask_numbers(message), mask_numbers(line))
+          << "docs/errors.md row of " << case_name << " (" << command << "):\n"
+          << row << "\nthe command printed:\n"
+          << line;
+      return;
+    }
+    ADD_FAILURE() << "docs/errors.md has no row for " << case_name << ": add | " << command
+                  << " | ... `" << case_name << "` | ... | `" << line << "` |";
   }
 
   // anchor_register on the given inputs (defaults: the good ones).
