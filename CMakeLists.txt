@@ -59,6 +59,8 @@ install(PROGRAMS scripts/build_reference.sh scripts/reference_labels.sh
                  scripts/baseline_colmap.sh scripts/prepare_real_data.sh
                  scripts/localize_images.sh
         DESTINATION ${CMAKE_INSTALL_DATADIR}/anchorloc/scripts)
+# Sourced by build_reference.sh and localize_images.sh from their folder.
+install(FILES scripts/colmap_functions.sh DESTINATION ${CMAKE_INSTALL_DATADIR}/anchorloc/scripts)
 install(DIRECTORY docs/ DESTINATION ${CMAKE_INSTALL_DOCDIR})
 install(FILES README.md LICENSE DESTINATION ${CMAKE_INSTALL_DOCDIR})
 

@@ -86,6 +86,7 @@ done
 
 export QT_QPA_PLATFORM=offscreen
 colmap_bin="${COLMAP:-colmap}"
+source "$(dirname "${BASH_SOURCE[0]}")/colmap_functions.sh"
 work="$data_dir/build_reference_work"
 rm -rf "$work" "$data_dir/reference" "$data_dir/database.db"
 mkdir -p "$work"
@@ -148,13 +149,9 @@ step sequential_matcher "$colmap_bin" sequential_matcher --database_path "$datab
   "${sift_matching[@]}" --SequentialMatching.overlap "$overlap" \
   --SequentialMatching.quadratic_overlap 0 --SequentialMatching.loop_detection 0
 
-step vocab_tree_retriever bash -c '"$0" vocab_tree_retriever --database_path "$1" \
-  --vocab_tree_path "$2" --database_image_list_path "$3" --query_image_list_path "$4" \
-  --num_images "$5" > "$6"' "$colmap_bin" "$database" "$work/vocab_tree.bin" \
-  "$work/reference_images.txt" "$work/query_images.txt" "$num_images" "$work/retrieval.txt"
-# "Querying for image query/000001.png [2/80] in 0.01s" then "  image_id=3, image_name=db1/..., score=..."
-awk '/^Querying for image /{query=$4} /image_name=/{sub(/.*image_name=/, ""); sub(/,.*/, ""); print query, $0}' \
-  "$work/retrieval.txt" > "$work/query_pairs.txt"
+step vocab_tree_retriever retrieve_pairs "$database" "$work/vocab_tree.bin" \
+  "$work/reference_images.txt" "$work/query_images.txt" "$num_images" "$work/retrieval.txt" \
+  "$work/query_pairs.txt"
 step query_matching "$colmap_bin" matches_importer --database_path "$database" \
   --match_list_path "$work/query_pairs.txt" --match_type pairs "${sift_matching[@]}"
 
@@ -165,14 +162,7 @@ step mapper "$colmap_bin" mapper --database_path "$database" --image_path "$data
   --Mapper.ba_refine_extra_params 0 --Mapper.ba_global_images_ratio 1.2 \
   --Mapper.ba_global_points_ratio 1.2
 
-# The largest model (most registered images).
-best_model=""
-best_count=-1
-for model in "$work"/sparse/*/; do
-  [[ -f "$model/images.bin" ]] || continue
-  count=$("$colmap_bin" model_analyzer --path "$model" 2>&1 | sed -n 's/.*Registered images: *//p')
-  if [[ -n "$count" && "$count" -gt "$best_count" ]]; then best_count=$count; best_model=$model; fi
-done
+read -r best_count best_model <<< "$(largest_model "$work/sparse")"
 if [[ -z "$best_model" ]]; then
   echo "build_reference.sh: the mapper produced no model; see $log" >&2
   exit 1

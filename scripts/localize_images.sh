@@ -103,6 +103,7 @@ fi
 
 export QT_QPA_PLATFORM=offscreen
 colmap_bin="${COLMAP:-colmap}"
+source "$(dirname "${BASH_SOURCE[0]}")/colmap_functions.sh"
 final="$(cd "$(dirname "$output_path")" && pwd)/$(basename "$output_path")"
 out="$final.tmp-$$"
 rm -rf "$out"
@@ -165,12 +166,9 @@ step sequential_matcher "$colmap_bin" sequential_matcher --database_path "$datab
   --SequentialMatching.quadratic_overlap 0 --SequentialMatching.loop_detection 0
 num_retrieved=$(( num_reference / 2 < 20 ? num_reference / 2 : 20 ))
 (( num_retrieved >= 1 )) || num_retrieved=1
-step vocab_tree_retriever bash -c '"$0" vocab_tree_retriever --database_path "$1" \
-  --vocab_tree_path "$2" --database_image_list_path "$3" --query_image_list_path "$4" \
-  --num_images "$5" > "$6"' "$colmap_bin" "$database" "$out/vocab_tree.bin" \
-  "$out/reference_images.txt" "$out/query_images.txt" "$num_retrieved" "$out/retrieval.txt"
-awk '/^Querying for image /{q=$4} /image_name=/{sub(/.*image_name=/,""); sub(/,.*/,""); print q, $0}' \
-  "$out/retrieval.txt" > "$out/query_pairs.txt"
+step vocab_tree_retriever retrieve_pairs "$database" "$out/vocab_tree.bin" \
+  "$out/reference_images.txt" "$out/query_images.txt" "$num_retrieved" "$out/retrieval.txt" \
+  "$out/query_pairs.txt"
 step query_matching "$colmap_bin" matches_importer --database_path "$database" \
   --match_list_path "$out/query_pairs.txt" --match_type pairs "${matching[@]}"
 
@@ -181,23 +179,13 @@ mapper() {
     --image_list_path "$out/reference_images.txt" --output_path "$out/sparse" \
     --Mapper.num_threads "$num_threads" "$@"
 }
-# The largest model of sparse/ (most registered images): "count folder".
-largest_model() {
-  local best="" best_count=0 model count
-  for model in "$out"/sparse/*/; do
-    [[ -f "$model/images.bin" ]] || continue
-    count=$("$colmap_bin" model_analyzer --path "$model" 2>&1 | sed -n 's/.*Registered images: *//p')
-    if [[ -n "$count" && "$count" -gt "$best_count" ]]; then best_count=$count; best=$model; fi
-  done
-  echo "$best_count $best"
-}
 step mapper mapper
-read -r num_in_model model <<< "$(largest_model)"
+read -r num_in_model model <<< "$(largest_model "$out/sparse")"
 if [[ -z "$model" ]]; then
   echo "localize_images.sh: the mapper built no model; again with relaxed initialisation" >&2
   step mapper_relaxed mapper --Mapper.init_min_num_inliers 30 --Mapper.init_max_error 8 \
     --Mapper.abs_pose_min_num_inliers 15
-  read -r num_in_model model <<< "$(largest_model)"
+  read -r num_in_model model <<< "$(largest_model "$out/sparse")"
 fi
 [[ -n "$model" ]] || fail "colmap mapper built no model of the $num_reference reference images (see $out/logs/mapper*.log): do they overlap?"
 num_models=$(find "$out/sparse" -mindepth 1 -maxdepth 1 -type d | wc -l)

@@ -50,6 +50,8 @@ TEST(Install, PrefixHoldsCommandsScriptsAndDocsThatRun) {
     EXPECT_EQ(help.exit_code, 0) << name << ":\n" << help.output;
     EXPECT_NE(help.output.find(name), std::string::npos) << name << " -h:\n" << help.output;
   }
+  EXPECT_TRUE(
+      fs::is_regular_file(prefix / "share" / "anchorloc" / "scripts" / "colmap_functions.sh"));
   for (const char* script : {"localize_images.sh", "build_reference.sh", "reference_labels.sh",
                              "baseline_colmap.sh", "prepare_real_data.sh"}) {
     const fs::path path = prefix / "share" / "anchorloc" / "scripts" / script;

@@ -99,7 +99,9 @@ class FileLock {
 fs::path TestPresetDataset() {
   const fs::path generator = CommandPath("synthesize_inspection");
   const fs::path script = SourceRoot() / "scripts" / "build_reference.sh";
-  const uint64_t version = HashFile(generator) ^ (HashFile(script) * 1099511628211ull);
+  const uint64_t version =
+      HashFile(generator) ^ (HashFile(script) * 1099511628211ull) ^
+      (HashFile(SourceRoot() / "scripts" / "colmap_functions.sh") * 0x9e3779b97f4a7c15ull);
   const fs::path fixtures = BinaryDir() / "test" / "fixtures";
   fs::create_directories(fixtures);
   const fs::path dataset = fixtures / StrCat("test_preset_", std::hex, version);
