@@ -392,7 +392,8 @@ class AnchorTrainer {
         options_(options),
         rng_(options.random_seed),
         split_(SplitTrainingFrames(is_anchor, options.validation_fraction, &rng_)),
-        schedule_(options) {
+        schedule_(options),
+        batches_(images, unlabelled, split_, options, *impl, &rng_) {
     for (const std::vector<size_t>* set : {&split_.validation_anchors, &split_.validation_others}) {
       for (const size_t i : *set) {
         validation_images_.push_back(images[i]);
@@ -400,7 +401,6 @@ class AnchorTrainer {
       }
     }
     SetNormalization(images, split_, impl_);
-    batches_.emplace(images, unlabelled, split_, options, *impl_, &rng_);
   }
 
   AnchorTrainingReport Run(const AnchorBatchCallback& on_batch,
@@ -460,10 +460,10 @@ class AnchorTrainer {
     std::vector<float> labels;
     double loss_sum = 0.0;
     for (int batch = 0; batch < num_batches; ++batch) {
-      batches_->Next(&batch_images, &labels);
+      batches_.Next(&batch_images, &labels);
       const torch::Tensor scores =
           impl_->network->forward(MakeInputBatch(*impl_, batch_images, {}));
-      torch::Tensor loss = BatchLoss(scores, labels, options_, *batches_);
+      torch::Tensor loss = BatchLoss(scores, labels, options_, batches_);
       optimizer->zero_grad();
       loss.backward();
       optimizer->step();
@@ -503,9 +503,9 @@ class AnchorTrainer {
   std::mt19937_64 rng_;
   TrainingSplit split_;
   LearningRateSchedule schedule_;
+  BatchSampler batches_;  // draws nothing until Next
   std::vector<GreyImage> validation_images_;
   std::vector<bool> validation_labels_;
-  std::optional<BatchSampler> batches_;
   std::vector<torch::Tensor> average_;  // running mean of the parameters
   int64_t num_snapshots_ = 0;
 };

@@ -245,7 +245,9 @@ class BadInput : public test::SharedInputsTest<BadInput> {
       masked.erase(std::remove(masked.begin(), masked.end(), ' '), masked.end());
       return masked;
     };
-    for (const std::string& row : ReadLines(test::SourceRoot() / "docs" / "errors.md")) {
+    static const std::vector<std::string> rows =
+        ReadLines(test::SourceRoot() / "docs" / "errors.md");
+    for (const std::string& row : rows) {
       if (row.find(StrCat(": `", case_name, "` |")) == std::string::npos) continue;
       // The message is the last cell's quoted text (a remark may follow it).
       const size_t open = row.rfind("| `");
