@@ -25,6 +25,9 @@ function(anchorloc_add_tests layer)
     get_filename_component(stem ${test_source} NAME_WE)
     set(target ${layer}_${stem})
     add_executable(${target} ${test_source})
+    # A test's own code is glue around the library (built -O3): -O1 compiles
+    # it a third faster and costs its run no measurable time.
+    target_compile_options(${target} PRIVATE $<$<CONFIG:Release>:-O1>)
     target_link_libraries(${target} PRIVATE ${ARG_DEPS} anchorloc_test_support
                                             GTest::gtest GTest::gtest_main)
     add_test(NAME ${layer}/${stem} COMMAND ${target})

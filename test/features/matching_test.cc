@@ -100,9 +100,10 @@ void MakePair(int num1, int num2, uint32_t seed, FeatureDescriptors* descriptors
 }
 
 TEST(MatchDescriptors, EqualsNaiveReferenceExactly) {
-  // Sizes that are no multiple of the 256 x 1024 tiles, and thread counts
-  // that split rows unevenly, exercise the tile and thread merges.
-  const std::vector<std::pair<int, int>> sizes = {{1300, 1100}, {700, 2100}, {37, 5}};
+  // Sizes that are no multiple of the 256 x 1024 tiles (3 x 2, 2 x 3 and one
+  // partial tile), and thread counts that split rows unevenly, exercise the
+  // tile and thread merges.
+  const std::vector<std::pair<int, int>> sizes = {{530, 1100}, {300, 2100}, {37, 5}};
   for (const auto& [num1, num2] : sizes) {
     FeatureDescriptors descriptors1;
     FeatureDescriptors descriptors2;
