@@ -18,10 +18,18 @@
 #      several models the largest is kept, with a warning naming how many
 #      reference images it drops.
 #   5. Anchors: --anchor_list_path, or the first query image (--anchors
-#      first, the default), registered against its verified partners.
+#      first, the default), registered against its verified partners; or
+#      (--anchors detected) the query images anchor_detect predict scores
+#      highest, with a model from --anchor_model_path or one anchor_detect
+#      train fits on --anchor_label_path (reference images 'NAME 0|1', NAME
+#      relative to R: 1 where the image sees the distinctive place, as in
+#      the paper about a tenth of them labelled). The reference images
+#      labelled 1 are the place images the anchors are matched with.
+#      --AnchorDetector.* options go to train or predict, whichever has them.
 #   6. anchor_register, sequential_register (with the retrieval lists).
 # Result in OUTPUT_PATH: reference/ (the colmap model), database.db,
-# augmented/ (anchor_register), registered/ (sequential_register: model,
+# augmented/ (anchor_register), anchor_detection/ and anchor_model.pt
+# (--anchors detected), registered/ (sequential_register: model,
 # trajectory.txt, registration_log.csv), logs/ (one log a step),
 # timings.txt ("step wall_s" lines) and report.txt. The chain runs in
 # OUTPUT_PATH.tmp-PID, renamed into place when it is complete; a failed step
@@ -30,7 +38,9 @@
 #
 # Usage: scripts/localize_images.sh --reference_image_path R --query_image_path Q
 #          --output_path OUT [--camera_model SIMPLE_RADIAL] [--camera_params P]
-#          [--anchor_list_path A | --anchors first] [--overlap 10]
+#          [--anchor_list_path A | --anchors first |
+#           --anchors detected (--anchor_label_path L | --anchor_model_path M)
+#           [--AnchorDetector.<option> V ...]] [--overlap 10]
 #          [--num_threads 2] [--overwrite 1]
 # Image names are relative to R and Q; they are registered as reference/NAME
 # and query/NAME. Anchor lists name query images as query/NAME.
@@ -46,6 +56,9 @@ camera_model="SIMPLE_RADIAL"
 camera_params=""
 anchor_list_path=""
 anchors="first"
+anchor_label_path=""
+anchor_model_path=""
+detector_options=()
 overlap=10
 num_threads=2
 overwrite=0
@@ -59,6 +72,9 @@ while [[ $# -gt 0 ]]; do
     --camera_params) camera_params="$2"; shift 2 ;;
     --anchor_list_path) anchor_list_path="$2"; shift 2 ;;
     --anchors) anchors="$2"; shift 2 ;;
+    --anchor_label_path) anchor_label_path="$2"; shift 2 ;;
+    --anchor_model_path) anchor_model_path="$2"; shift 2 ;;
+    --AnchorDetector.*) detector_options+=("$1" "$2"); shift 2 ;;
     --overlap) overlap="$2"; shift 2 ;;
     --num_threads) num_threads="$2"; shift 2 ;;
     --overwrite) overwrite="$2"; shift 2 ;;
@@ -68,7 +84,21 @@ done
 [[ -n "$reference_image_path" ]] || fail "--reference_image_path is required (see -h)"
 [[ -n "$query_image_path" ]] || fail "--query_image_path is required (see -h)"
 [[ -n "$output_path" ]] || fail "--output_path is required (see -h)"
-[[ "$anchors" == "first" ]] || fail "--anchors '$anchors': only 'first' (or --anchor_list_path)"
+case "$anchors" in
+  first)
+    [[ -z "$anchor_label_path$anchor_model_path" ]] ||
+      fail "--anchor_label_path and --anchor_model_path need --anchors detected"
+    [[ ${#detector_options[@]} -eq 0 ]] || fail "--AnchorDetector.* options need --anchors detected" ;;
+  detected)
+    [[ -z "$anchor_list_path" ]] || fail "--anchors detected and --anchor_list_path exclude each other"
+    [[ -n "$anchor_label_path$anchor_model_path" ]] ||
+      fail "--anchors detected needs --anchor_label_path (to train) or --anchor_model_path"
+    [[ -z "$anchor_label_path" || -f "$anchor_label_path" ]] ||
+      fail "--anchor_label_path $anchor_label_path is not a file"
+    [[ -z "$anchor_model_path" || -f "$anchor_model_path" ]] ||
+      fail "--anchor_model_path $anchor_model_path is not a file" ;;
+  *) fail "--anchors '$anchors': 'first' or 'detected' (or --anchor_list_path)" ;;
+esac
 # colmap 3.8's camera models (colmap/src/base/camera_models.h).
 case "$camera_model" in
   SIMPLE_PINHOLE|PINHOLE|SIMPLE_RADIAL|RADIAL|OPENCV|OPENCV_FISHEYE|FULL_OPENCV|FOV|\
@@ -83,9 +113,36 @@ if [[ -z "${ANCHORLOC_BIN:-}" && ! -x "$bin_dir/anchor_register" ]] &&
    command -v anchor_register > /dev/null; then
   bin_dir="$(dirname "$(command -v anchor_register)")"
 fi
-for command in anchor_register sequential_register; do
+commands=(anchor_register sequential_register)
+[[ "$anchors" != "detected" ]] || commands+=(anchor_detect)
+for command in "${commands[@]}"; do
   [[ -x "$bin_dir/$command" ]] || fail "$bin_dir/$command not found (build first, or set ANCHORLOC_BIN)"
 done
+
+# --anchors detected: each --AnchorDetector option goes to the subcommand(s)
+# whose -h lists it (an option line starts with it).
+train_options=()
+predict_options=()
+if [[ "$anchors" == "detected" ]]; then
+  if [[ " ${detector_options[*]} " != *" --AnchorDetector.num_threads "* ]]; then
+    train_options+=(--AnchorDetector.num_threads "$num_threads")
+    predict_options+=(--AnchorDetector.num_threads "$num_threads")
+  fi
+  train_help="$("$bin_dir/anchor_detect" train -h 2>&1)"
+  predict_help="$("$bin_dir/anchor_detect" predict -h 2>&1)"
+  lists_option() { awk -v key="$1" '$1 == key { found = 1 } END { exit !found }' <<< "$2"; }
+  for (( i = 0; i < ${#detector_options[@]}; i += 2 )); do
+    key="${detector_options[i]}"
+    known=0
+    if lists_option "$key" "$train_help"; then
+      train_options+=("$key" "${detector_options[i + 1]}"); known=1
+    fi
+    if lists_option "$key" "$predict_help"; then
+      predict_options+=("$key" "${detector_options[i + 1]}"); known=1
+    fi
+    (( known )) || fail "$key is an option of neither 'anchor_detect train' nor 'anchor_detect predict'"
+  done
+fi
 
 # Image names below a folder, relative to it, sorted (jpg, png, tif, any case).
 list_images() {
@@ -97,6 +154,13 @@ for folder in "$reference_image_path" "$query_image_path"; do
   [[ -n "$(list_images "$folder")" ]] || fail "$folder holds no image (.jpg, .png, .tif)"
 done
 [[ -d "$(dirname "$output_path")" ]] || fail "the folder of --output_path $output_path does not exist"
+if [[ -n "$anchor_label_path" ]]; then
+  unknown=$(awk 'NF { print $1 }' "$anchor_label_path" | LC_ALL=C sort -u |
+            LC_ALL=C comm -23 - <(list_images "$reference_image_path") | head -n 3 | paste -sd ' ' -)
+  [[ -z "$unknown" ]] || fail "--anchor_label_path $anchor_label_path names images that are not in $reference_image_path: $unknown"
+  awk 'NF && ($2 == 1) { n++ } END { exit !n }' "$anchor_label_path" ||
+    fail "--anchor_label_path $anchor_label_path labels no image 1 (seeing the place)"
+fi
 if [[ -e "$output_path" && "$overwrite" != "1" ]]; then
   fail "output path $output_path exists; remove it or pass --overwrite 1"
 fi
@@ -195,14 +259,31 @@ fi
 mv "$model" "$out/reference"
 rm -rf "$out/sparse"
 
+place_options=()
 if [[ -n "$anchor_list_path" ]]; then
   cp "$anchor_list_path" "$out/anchors.txt"
+elif [[ "$anchors" == "detected" ]]; then
+  model="$anchor_model_path"
+  if [[ -n "$anchor_label_path" ]]; then
+    # Labels name reference images relative to R; the database has reference/NAME.
+    awk 'NF { print "reference/" $0 }' "$anchor_label_path" > "$out/anchor_labels.txt"
+    awk '$2 == 1 { print $1 }' "$out/anchor_labels.txt" > "$out/place_images.txt"
+    place_options=(--place_image_list_path "$out/place_images.txt")
+    model="$out/anchor_model.pt"
+    step anchor_train "$bin_dir/anchor_detect" train --image_path "$out/images" \
+      --annotation_path "$out/anchor_labels.txt" --output_path "$model" "${train_options[@]}"
+  fi
+  step anchor_detect "$bin_dir/anchor_detect" predict --image_path "$out/images" \
+    --model_path "$model" --image_list_path "$out/query_images.txt" \
+    --output_path "$out/anchor_detection" "${predict_options[@]}"
+  cp "$out/anchor_detection/anchors.txt" "$out/anchors.txt"
 else
   head -n 1 "$out/query_images.txt" > "$out/anchors.txt"
 fi
 step anchor_register "$bin_dir/anchor_register" --database_path "$database" \
   --reference_path "$out/reference" --anchor_list_path "$out/anchors.txt" \
-  --output_path "$out/augmented" --AnchorRegistration.num_threads "$num_threads"
+  --output_path "$out/augmented" --AnchorRegistration.num_threads "$num_threads" \
+  "${place_options[@]}"
 step sequential_register "$bin_dir/sequential_register" --database_path "$database" \
   --input_path "$out/augmented" --image_list_path "$out/query_images.txt" \
   --retrieval_list_path "$out/retrieval.txt" --output_path "$out/registered" \

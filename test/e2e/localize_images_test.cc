@@ -1,7 +1,9 @@
 // scripts/localize_images.sh as a user runs it on their own images: the
 // first reference pass of a 14-frame render as the reference, its query pass
-// as the query, the calibrated intrinsics given; and the bad inputs it must
-// refuse with a clear message.
+// as the query, the calibrated intrinsics given; anchors from the first query
+// image and from the CNN trained on labelled reference images; and the bad
+// inputs it must refuse with a clear message.
+#include <fstream>
 #include <random>
 #include <string>
 #include <vector>
@@ -50,6 +52,19 @@ class LocalizeImages : public test::SharedInputsTest<LocalizeImages> {
   static std::string Images(const std::string& pass) {
     return Quote(Dir() / "DATA" / "images" / pass);
   }
+
+  // The query frames of `out` evaluated against the truth after a sim3
+  // alignment (the reference is colmap's own frame, as any mapper model).
+  static EstimateSummary Evaluate(const fs::path& out) {
+    const Trajectory truth = ReadTrajectory(Dir() / "DATA" / "ground_truth");
+    const std::vector<std::string> query = ReadLines(out / "query_images.txt");
+    EXPECT_EQ(query.size(), 14u);
+    EvaluationOptions options;
+    options.alignment = AlignmentType::kSim3;
+    return EvaluateEstimate(truth, ReadTrajectory(out / "registered"),
+                            SelectEvaluationFrames(truth, query, {}), options, "localize_images")
+        .summary;
+  }
 };
 
 TEST_F(LocalizeImages, LocalizesTheQueryAgainstAReferenceOfItsOwn) {
@@ -65,20 +80,11 @@ TEST_F(LocalizeImages, LocalizesTheQueryAgainstAReferenceOfItsOwn) {
   for (const auto& entry : fs::directory_iterator(Dir())) {
     EXPECT_EQ(entry.path().filename().string().find("out.tmp-"), std::string::npos);
   }
-  // The reference is colmap's own frame: errors after a sim3 alignment to the
-  // truth, as for any mapper reference.
-  const Trajectory truth = ReadTrajectory(Dir() / "DATA" / "ground_truth");
-  const std::vector<std::string> query = ReadLines(out / "query_images.txt");
-  ASSERT_EQ(query.size(), 14u);
-  EvaluationOptions options;
-  options.alignment = AlignmentType::kSim3;
-  const EstimateEvaluation evaluation =
-      EvaluateEstimate(truth, ReadTrajectory(out / "registered"),
-                       SelectEvaluationFrames(truth, query, {}), options, "localize_images");
+  const EstimateSummary summary = Evaluate(out);
   // Seen: 14 of 14 registered, median 0.10 mm.
-  EXPECT_GE(evaluation.summary.num_registered, 12u);
-  EXPECT_LT(evaluation.summary.median_position_error_mm, 0.5);
-  EXPECT_EQ(evaluation.summary.num_wrong, 0u);
+  EXPECT_GE(summary.num_registered, 12u);
+  EXPECT_LT(summary.median_position_error_mm, 0.5);
+  EXPECT_EQ(summary.num_wrong, 0u);
   EXPECT_NE(ReadFileContents(out / "report.txt").find("query: "), std::string::npos);
 
   // An existing output is kept unless --overwrite 1.
@@ -88,6 +94,39 @@ TEST_F(LocalizeImages, LocalizesTheQueryAgainstAReferenceOfItsOwn) {
   EXPECT_NE(again.exit_code, 0);
   EXPECT_NE(again.output.find("exists; remove it or pass --overwrite 1"), std::string::npos)
       << again.output;
+}
+
+// --anchors detected: anchor_detect train on the labels, predict on the query,
+// the images labelled 1 as the place images. Every frame of this short render
+// sees the insert point, so the labels (the first half of the pass) only
+// exercise the chain; how well the CNN detects is anchors/'s to test.
+TEST_F(LocalizeImages, AnchorsFromACnnTrainedOnLabelledReferenceImages) {
+  const fs::path labels = Dir() / "labels.txt";
+  {
+    std::ofstream file(labels);
+    for (int k = 0; k < 14; ++k)
+      file << StrCat(k < 10 ? "00000" : "0000", k, ".png ", k < 7 ? 1 : 0, "\n");
+  }
+  const fs::path out = Dir() / "detected";
+  const test::CommandResult result = Localize(StrCat(
+      "--reference_image_path ", Images("db1"), " --query_image_path ", Images("query"),
+      " --output_path ", Quote(out), " --camera_params ", CameraParams(),
+      " --anchors detected --anchor_label_path ", Quote(labels),
+      " --AnchorDetector.epochs 4 --AnchorDetector.image_size 64 --AnchorDetector.num_anchors 3"));
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  EXPECT_TRUE(fs::is_regular_file(out / "anchor_model.pt"));
+  EXPECT_EQ(ReadLines(out / "anchor_detection" / "scores.csv").size(), 15u) << "header + 14";
+  const std::vector<std::string> anchors = ReadLines(out / "anchors.txt");
+  ASSERT_EQ(anchors.size(), 3u);
+  for (const std::string& anchor : anchors) EXPECT_TRUE(StringStartsWith(anchor, "query/"));
+  EXPECT_EQ(ReadLines(out / "place_images.txt").size(), 7u);
+  const std::string timings = ReadFileContents(out / "timings.txt");
+  EXPECT_NE(timings.find("anchor_train "), std::string::npos) << timings;
+  EXPECT_NE(timings.find("anchor_detect "), std::string::npos) << timings;
+  const EstimateSummary summary = Evaluate(out);
+  EXPECT_GE(summary.num_registered, 12u);
+  EXPECT_LT(summary.median_position_error_mm, 0.5);
+  EXPECT_EQ(summary.num_wrong, 0u);
 }
 
 TEST_F(LocalizeImages, BadInputsGetClearErrors) {
@@ -107,6 +146,32 @@ TEST_F(LocalizeImages, BadInputsGetClearErrors) {
   EXPECT_NE(bad_model.output.find("--camera_model 'PINHOL' is not a colmap 3.8 camera model"),
             std::string::npos)
       << bad_model.output;
+  EXPECT_FALSE(fs::exists(Dir() / "bad_out"));
+
+  // --anchors detected without what it needs, or with labels or options that
+  // cannot be right: refused before any step runs.
+  const fs::path labels = Dir() / "bad_labels.txt";
+  std::ofstream(labels) << "000001.png 0\nnot_there.png 1\n";
+  const fs::path negatives = Dir() / "negative_labels.txt";
+  std::ofstream(negatives) << "000001.png 0\n";
+  const std::string base = StrCat("--reference_image_path ", Images("db1"), " --query_image_path ",
+                                  Images("query"), " --output_path ", out);
+  const std::vector<std::pair<std::string, std::string>> detected_cases = {
+      {" --anchors detected", "--anchors detected needs --anchor_label_path (to train) or"},
+      {" --anchors detected --anchor_model_path " + Quote(Dir() / "none.pt"), "is not a file"},
+      {" --anchors detected --anchor_label_path " + Quote(labels), "names images that are not in"},
+      {" --anchors detected --anchor_label_path " + Quote(negatives),
+       "labels no image 1 (seeing the place)"},
+      {" --anchors detected --anchor_model_path " + Quote(labels) + " --AnchorDetector.epoch 3",
+       "--AnchorDetector.epoch is an option of neither"},
+      {" --anchor_label_path " + Quote(labels), "need --anchors detected"},
+      {" --anchors seen", "--anchors 'seen': 'first' or 'detected'"},
+  };
+  for (const auto& [arguments, message] : detected_cases) {
+    const test::CommandResult refused = Localize(base + arguments);
+    EXPECT_NE(refused.exit_code, 0) << arguments;
+    EXPECT_NE(refused.output.find(message), std::string::npos) << arguments << refused.output;
+  }
   EXPECT_FALSE(fs::exists(Dir() / "bad_out"));
 
   // A query that sees nothing of the reference (noise): the step that fails
