@@ -50,6 +50,13 @@ void AddPass(const std::string& section, InspectionPassOptions* pass,
       "poses sampled over the shutter time (1 = sharp)");
   add("wall_margin_mm", &pass->wall_margin_mm,
       "least camera distance to walls and the probe tube (mm)");
+  add("dash_start_s", &pass->dash_start_s,
+      "start of a fast, blurred stretch (s from the first frame)");
+  add("dash_duration_s", &pass->dash_duration_s, "length of that stretch (s; 0 = none)");
+  add("dash_speed_factor", &pass->dash_speed_factor, "speed in it over the speed outside (>= 1)");
+  add("dash_exposure_s", &pass->dash_exposure_s, "shutter time of its frames (s)");
+  add("dash_exposure_samples", &pass->dash_exposure_samples,
+      "poses sampled over that shutter time (1 = sharp)");
 }
 
 std::string FormatValue(const std::variant<int*, double*, uint64_t*>& value) {

@@ -129,6 +129,11 @@ class PassPath {
       const double outside = std::abs(t - pause_time) - 0.5 * options_.pause_duration_s;
       speed *= SmoothStep(outside / kPauseRampS);
     }
+    if (options_.dash_duration_s > 0.0) {
+      const double half = 0.5 * options_.dash_duration_s;
+      const double inside = half - std::abs(t - (options_.dash_start_s + half));
+      speed *= 1.0 + (options_.dash_speed_factor - 1.0) * SmoothStep(inside / kPauseRampS + 1.0);
+    }
     return speed;
   }
 
@@ -203,6 +208,12 @@ bool InspectionPassOptions::Check() const {
   CHECK_OPTION_GE(exposure_samples, 1);
   CHECK_OPTION_LE(exposure_samples, 16);
   CHECK_OPTION_GE(wall_margin_mm, 0.0);
+  CHECK_OPTION_GE(dash_start_s, 0.0);
+  CHECK_OPTION_GE(dash_duration_s, 0.0);
+  CHECK_OPTION_GE(dash_speed_factor, 1.0);
+  CHECK_OPTION_GE(dash_exposure_s, 0.0);
+  CHECK_OPTION_GE(dash_exposure_samples, 1);
+  CHECK_OPTION_LE(dash_exposure_samples, 16);
   return true;
 }
 
@@ -235,9 +246,12 @@ std::vector<SyntheticFrame> MakeInspectionPass(const std::string& name,
     std::snprintf(file_name, sizeof(file_name), "%06d.png", k);
     frame.name = name + "/" + file_name;
     frame.cam_from_world = trajectory(t);
-    if (options.exposure_samples > 1) {
-      frame.exposure_cam_from_world =
-          ExposurePoses(trajectory, t, options.exposure_s, options.exposure_samples);
+    const bool in_dash = options.dash_duration_s > 0.0 && t >= options.dash_start_s &&
+                         t <= options.dash_start_s + options.dash_duration_s;
+    const double exposure_s = in_dash ? options.dash_exposure_s : options.exposure_s;
+    const int exposure_samples = in_dash ? options.dash_exposure_samples : options.exposure_samples;
+    if (exposure_samples > 1) {
+      frame.exposure_cam_from_world = ExposurePoses(trajectory, t, exposure_s, exposure_samples);
     }
     // Every exposure pose must keep its distance from the walls and the tube.
     std::vector<Rigid3d> poses = frame.exposure_cam_from_world;

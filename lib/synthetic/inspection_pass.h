@@ -62,6 +62,17 @@ struct InspectionPassOptions {
   // Shutter time (s) and the poses it is sampled at (1 = no motion blur).
   double exposure_s = 1.0 / 60.0;
   int exposure_samples = 2;
+  // A dash: over [dash_start_s, dash_start_s + dash_duration_s] the probe is
+  // pushed dash_speed_factor times as fast (ramping over 0.5 s at each end;
+  // the pass still covers sweep_deg, slower elsewhere), and frames whose
+  // mid-exposure lies in it are exposed dash_exposure_s at
+  // dash_exposure_samples poses: a fast, blurred stretch where tracking
+  // starves. dash_duration_s 0: none (the frames are those without it).
+  double dash_start_s = 0.0;
+  double dash_duration_s = 0.0;
+  double dash_speed_factor = 1.0;
+  double dash_exposure_s = 0.0;
+  int dash_exposure_samples = 1;
   // Closest allowed distance (mm) from a camera centre to any wall or the probe tube.
   double wall_margin_mm = 6.0;
   // Seeds the drifts, stops and jitter.

@@ -173,6 +173,49 @@ TEST(InspectionPass, RefusesCamerasInsideWallsOrTube) {
   options = InspectionPassOptions();
   options.exposure_samples = 0;
   EXPECT_THROW(MakeInspectionPass("db1", options, CombustorOptions()), Error);
+  options = InspectionPassOptions();
+  options.dash_speed_factor = 0.5;  // a dash is never slower
+  EXPECT_THROW(MakeInspectionPass("db1", options, CombustorOptions()), Error);
+}
+
+// A dash: the probe covers more ring angle a frame inside it than just
+// before it, its frames carry the dash's exposure poses, and a dash of no
+// duration leaves every pose as it was.
+TEST(InspectionPass, DashIsFastAndBlurred) {
+  InspectionPassOptions options;
+  options.num_frames = 120;  // 4 s at 30 Hz
+  options.sweep_deg = 60.0;
+  options.speed_variation = 0.0;
+  options.jitter_mm = 0.0;
+  options.jitter_deg = 0.0;
+  const std::vector<SyntheticFrame> plain = MakeInspectionPass("db1", options, CombustorOptions());
+  options.dash_start_s = 2.0;
+  options.dash_speed_factor = 3.0;
+  options.dash_exposure_s = 0.05;
+  options.dash_exposure_samples = 8;
+  const std::vector<SyntheticFrame> none = MakeInspectionPass("db1", options, CombustorOptions());
+  for (size_t k = 0; k < plain.size(); ++k) {
+    EXPECT_EQ(none[k].cam_from_world.translation, plain[k].cam_from_world.translation) << k;
+    EXPECT_EQ(none[k].exposure_cam_from_world.size(), plain[k].exposure_cam_from_world.size());
+  }
+  options.dash_duration_s = 1.0;  // frames 60 to 90
+  const std::vector<SyntheticFrame> dash = MakeInspectionPass("db1", options, CombustorOptions());
+  const auto step_deg = [&](size_t k) {
+    return RingAngleDeg(dash[k + 1].cam_from_world) - RingAngleDeg(dash[k].cam_from_world);
+  };
+  // Full speed inside (2.5 to 3 s), none of the ramp before 1.5 s: 3 times.
+  EXPECT_NEAR(step_deg(80) / step_deg(30), 3.0, 0.05);
+  EXPECT_NEAR(RingAngleDeg(dash.back().cam_from_world) - RingAngleDeg(dash[0].cam_from_world), 60.0,
+              1e-6);
+  EXPECT_EQ(dash[75].exposure_cam_from_world.size(), 8u);
+  EXPECT_EQ(dash[40].exposure_cam_from_world.size(), 2u);  // the default exposure
+  // The blur: its exposure poses span the 0.05 s shutter at 3 times the speed.
+  const auto distance = [](const Rigid3d& a, const Rigid3d& b) {
+    return (ProjectionCenter(a) - ProjectionCenter(b)).norm();
+  };
+  EXPECT_GT(
+      distance(dash[75].exposure_cam_from_world.front(), dash[75].exposure_cam_from_world.back()),
+      distance(dash[75].cam_from_world, dash[76].cam_from_world));
 }
 
 TEST(InspectionPass, SameSeedSamePath) {
