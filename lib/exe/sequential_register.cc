@@ -179,6 +179,18 @@ int RunSequentialRegister(int argc, char** argv) {
                  "failures before relocalisation");
     m.AddDefault(s + "relocalization_min_num_inliers", &o.relocalization_min_num_inliers,
                  "pose inliers a relocalised frame needs");
+    m.AddDefault(s + "bounded_relocalization", &o.bounded_relocalization,
+                 "relocalise only within a radius of the motion before the gap, to the one "
+                 "retrieved place that clearly beats the others");
+    m.AddDefault(s + "relocalization_floor_depth_ratio", &o.relocalization_bound.floor_depth_ratio,
+                 "radius: this fraction of the scene depth ...");
+    m.AddDefault(s + "relocalization_speed_factor", &o.relocalization_bound.speed_factor,
+                 "... plus this times the recent speed times the frames since the last pose");
+    m.AddDefault(s + "relocalization_same_place_depth_ratio",
+                 &o.relocalization_bound.same_place_depth_ratio,
+                 "poses closer than this fraction of the scene depth are one place");
+    m.AddDefault(s + "relocalization_min_inlier_ratio", &o.relocalization_bound.min_inlier_ratio,
+                 "the place taken needs this many times the inliers of any other in the radius");
     m.AddDefault(s + "intrinsics_from_reference", &o.intrinsics_from_reference,
                  "a frame camera missing from the model takes the intrinsics of the reference "
                  "camera of its model and size");

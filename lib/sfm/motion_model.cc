@@ -57,6 +57,72 @@ MotionStep MedianStep(const std::vector<Rigid3d>& poses_in_order) {
   return step;
 }
 
+bool RelocalizationBoundOptions::Check() const {
+  CHECK_OPTION_GT(floor_depth_ratio, 0.0);
+  CHECK_OPTION_GE(speed_factor, 0.0);
+  CHECK_OPTION_GT(same_place_depth_ratio, 0.0);
+  CHECK_OPTION_GE(min_inlier_ratio, 1.0);
+  return true;
+}
+
+const char* RelocalizationDecisionName(RelocalizationDecision decision) {
+  switch (decision) {
+    case RelocalizationDecision::kChosen: return "chosen";
+    case RelocalizationDecision::kNoHypothesis: return "no_hypothesis";
+    case RelocalizationDecision::kOutsideBound: return "outside_bound";
+    case RelocalizationDecision::kAmbiguous: return "ambiguous";
+  }
+  return "unknown";
+}
+
+RelocalizationChoice ChooseRelocalization(const MotionPrior& gap_prior,
+                                          const std::vector<PoseHypothesis>& hypotheses,
+                                          const RelocalizationBoundOptions& options) {
+  RelocalizationChoice choice;
+  const double steps = std::max(1.0, gap_prior.num_steps);
+  choice.radius = options.floor_depth_ratio * gap_prior.scene_depth +
+                  options.speed_factor * gap_prior.speed * steps;
+  if (hypotheses.empty()) return choice;
+  const Eigen::Vector3d predicted = ProjectionCenter(gap_prior.predicted_cam_from_world);
+  const auto inside = [&](size_t i) {
+    return (ProjectionCenter(hypotheses[i].cam_from_world) - predicted).norm() <= choice.radius;
+  };
+  for (size_t i = 0; i < hypotheses.size(); ++i) {
+    if (inside(i) && (!choice.best_inside ||
+                      hypotheses[i].num_inliers > hypotheses[*choice.best_inside].num_inliers)) {
+      choice.best_inside = i;
+    }
+  }
+  if (!choice.best_inside) {
+    choice.decision = RelocalizationDecision::kOutsideBound;
+    return choice;
+  }
+  const size_t best = *choice.best_inside;
+  const Eigen::Vector3d best_center = ProjectionCenter(hypotheses[best].cam_from_world);
+  const double same_place = options.same_place_depth_ratio * gap_prior.scene_depth;
+  for (size_t i = 0; i < hypotheses.size(); ++i) {
+    if ((ProjectionCenter(hypotheses[i].cam_from_world) - best_center).norm() <= same_place) {
+      continue;
+    }
+    if (!choice.rival || hypotheses[i].num_inliers > hypotheses[*choice.rival].num_inliers) {
+      choice.rival = i;
+    }
+  }
+  if (choice.rival) {
+    const double best_inliers = static_cast<double>(hypotheses[best].num_inliers);
+    const double rival_inliers = static_cast<double>(hypotheses[*choice.rival].num_inliers);
+    const double needed =
+        inside(*choice.rival) ? options.min_inlier_ratio * rival_inliers : rival_inliers;
+    if (best_inliers < needed) {
+      choice.decision = RelocalizationDecision::kAmbiguous;
+      return choice;
+    }
+  }
+  choice.decision = RelocalizationDecision::kChosen;
+  choice.chosen = best;
+  return choice;
+}
+
 MotionCheckResult CheckMotion(const MotionPrior& prior, const Rigid3d& estimated,
                               const MotionCheckOptions& options) {
   MotionCheckResult result;

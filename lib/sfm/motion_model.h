@@ -87,4 +87,56 @@ struct MotionCheckResult {
 MotionCheckResult CheckMotion(const MotionPrior& prior, const Rigid3d& estimated,
                               const MotionCheckOptions& options);
 
+// Relocalisation after a gap: the probe cannot be anywhere. Its centre lies
+// within a radius of the constant-velocity prediction from before the gap
+// that grows with the frames elapsed; among pose hypotheses at different
+// places (one per retrieved place, say), one is taken only if it lies within
+// that radius and clearly beats every other.
+struct RelocalizationBoundOptions {
+  // Radius: floor_depth_ratio times the scene depth plus speed_factor times
+  // the recent speed times the frames elapsed (the probe may have sped up to
+  // 1 + speed_factor times its pace, or stopped).
+  double floor_depth_ratio = 0.5;
+  double speed_factor = 1.0;
+  // Hypotheses whose centres are closer than this fraction of the scene
+  // depth are one place (the one with more inliers stands for it).
+  double same_place_depth_ratio = 0.5;
+  // The chosen place needs this many times the inliers of any other place
+  // within the radius, and at least as many as any place outside it (a
+  // stronger place outside says the prediction, not the place, is wrong).
+  double min_inlier_ratio = 1.5;
+
+  bool Check() const;
+};
+
+struct PoseHypothesis {
+  Rigid3d cam_from_world;
+  size_t num_inliers = 0;
+};
+
+// Why a hypothesis was taken or none.
+enum class RelocalizationDecision {
+  kChosen,
+  kNoHypothesis,
+  kOutsideBound,  // no hypothesis within the radius
+  kAmbiguous,     // another place is (nearly) as strong
+};
+const char* RelocalizationDecisionName(RelocalizationDecision decision);
+
+struct RelocalizationChoice {
+  RelocalizationDecision decision = RelocalizationDecision::kNoHypothesis;
+  std::optional<size_t> chosen;  // index into the hypotheses, with kChosen
+  double radius = 0.0;           // model units
+  // The best place within the radius and the strongest other place (index
+  // into the hypotheses, if any), as measured.
+  std::optional<size_t> best_inside;
+  std::optional<size_t> rival;
+};
+
+// The motion-bounded test of `hypotheses` against `gap_prior` (prediction
+// from the last registered frame before the gap, num_steps the frames since).
+RelocalizationChoice ChooseRelocalization(const MotionPrior& gap_prior,
+                                          const std::vector<PoseHypothesis>& hypotheses,
+                                          const RelocalizationBoundOptions& options);
+
 }  // namespace anchorloc

@@ -81,6 +81,14 @@ class SequentialRegistrar {
   MotionPrior PriorFromSide(size_t index, size_t last) const;
   std::vector<FrameCandidate> SelectCandidates(size_t index, const MotionPrior* prior, Mode mode);
   Attempt EstimatePose(size_t index, Mode mode);
+  // Relocalisation bounded by the motion before the gap: a pose per place of
+  // the retrieved candidates (and one over all of them), ChooseRelocalization
+  // between them. The chosen pose, its correspondences put in `attempt`; or
+  // nullopt (nothing chosen, `attempt` unchanged). Unbounded (the pose over
+  // all correspondences) if no frame is registered to predict from.
+  std::optional<FramePoseEstimate> RelocalizeWithinBound(size_t index, const Camera& camera,
+                                                         const FramePoseOptions& pose_options,
+                                                         Attempt* attempt);
   void Triangulate(size_t index, Attempt* attempt);
   void RecordComputedMatches(size_t index, const std::vector<CandidateMatches>& matches);
   const Rigid3d& Pose(size_t index) const;

@@ -159,6 +159,16 @@ SequentialRegistrar::Attempt SequentialRegistrar::EstimatePose(size_t index, Mod
   attempt.correspondences =
       collector.Resolve(static_cast<size_t>(options_.max_correspondences_per_keypoint));
   record.num_correspondences = attempt.correspondences.size();
+  FramePoseOptions pose_options = options_.pose;
+  std::optional<FramePoseEstimate> estimate;
+  if (mode == Mode::kRelocalize) {
+    pose_options.min_num_inliers = static_cast<size_t>(options_.relocalization_min_num_inliers);
+    if (options_.bounded_relocalization) {
+      estimate = RelocalizeWithinBound(index, camera, pose_options, &attempt);
+      if (!estimate) return attempt;
+      record.num_correspondences = attempt.correspondences.size();
+    }
+  }
   const std::shared_ptr<const KeypointPositionList> keypoints = features_.Keypoints(image.image_id);
   std::vector<Eigen::Vector2d> points2D;
   std::vector<Eigen::Vector3d> points3D;
@@ -167,10 +177,6 @@ SequentialRegistrar::Attempt SequentialRegistrar::EstimatePose(size_t index, Mod
   for (const Correspondence2D3D& c : attempt.correspondences) {
     points2D.push_back(keypoints->at(c.point2D_idx));
     points3D.push_back(model_->GetPoint3D(c.point3D_id).xyz);
-  }
-  FramePoseOptions pose_options = options_.pose;
-  if (mode == Mode::kRelocalize) {
-    pose_options.min_num_inliers = static_cast<size_t>(options_.relocalization_min_num_inliers);
   }
   const auto plausible = [&](const std::optional<FramePoseEstimate>& pose) {
     if (!pose || !prior) return pose.has_value();
@@ -182,7 +188,6 @@ SequentialRegistrar::Attempt SequentialRegistrar::EstimatePose(size_t index, Mod
                                  << " deg from the " << prior->num_steps << "-step prediction";
     return check.plausible;
   };
-  std::optional<FramePoseEstimate> estimate;
   if (prior) {
     // The correspondences the prediction supports first: with repeated parts
     // round the ring, those of a wrong copy lie far from it; and RANSAC on a
@@ -225,7 +230,7 @@ SequentialRegistrar::Attempt SequentialRegistrar::EstimatePose(size_t index, Mod
   }
   if (!estimate) {
     // No prior, or the prediction was off: all correspondences, and the
-    // motion check still applies.
+    // motion check still applies. (A bounded relocalisation has its pose.)
     estimate = EstimateFramePose(camera, points2D, points3D, pose_options);
     if (!plausible(estimate)) estimate.reset();
   }
@@ -249,6 +254,87 @@ SequentialRegistrar::Attempt SequentialRegistrar::EstimatePose(size_t index, Mod
   attempt.estimate = std::move(*estimate);
   attempt.success = true;
   return attempt;
+}
+
+std::optional<FramePoseEstimate> SequentialRegistrar::RelocalizeWithinBound(
+    size_t index, const Camera& camera, const FramePoseOptions& pose_options, Attempt* attempt) {
+  const long num_frames = static_cast<long>(state_.frames.size());
+  std::optional<size_t> last = NearestRegistered(index, -direction_, static_cast<int>(num_frames));
+  if (!last) last = NearestRegistered(index, direction_, static_cast<int>(num_frames));
+  const FrameRecord& record = state_.frames[index].record;
+  const std::shared_ptr<const KeypointPositionList> keypoints =
+      features_.Keypoints(images_[index].image_id);
+  // A pose hypothesis from the matches of some candidates.
+  struct Hypothesis {
+    FramePoseEstimate estimate;
+    std::vector<Correspondence2D3D> correspondences;
+  };
+  std::vector<Hypothesis> hypotheses;
+  const auto estimate_from = [&](const std::vector<const CandidateMatches*>& candidates) {
+    CorrespondenceCollector collector;
+    for (const CandidateMatches* candidate : candidates) {
+      collector.AddMatches(*model_, candidate->image_id, candidate->matches, true);
+    }
+    Hypothesis hypothesis;
+    hypothesis.correspondences =
+        collector.Resolve(static_cast<size_t>(options_.max_correspondences_per_keypoint));
+    std::vector<Eigen::Vector2d> points2D;
+    std::vector<Eigen::Vector3d> points3D;
+    for (const Correspondence2D3D& c : hypothesis.correspondences) {
+      points2D.push_back(keypoints->at(c.point2D_idx));
+      points3D.push_back(model_->GetPoint3D(c.point3D_id).xyz);
+    }
+    if (points2D.size() < pose_options.min_num_inliers) return;
+    std::optional<FramePoseEstimate> estimate =
+        EstimateFramePose(camera, points2D, points3D, pose_options);
+    if (!estimate) return;
+    hypothesis.estimate = std::move(*estimate);
+    hypotheses.push_back(std::move(hypothesis));
+  };
+  std::vector<const CandidateMatches*> all;
+  for (const CandidateMatches& candidate : attempt->matches) all.push_back(&candidate);
+  estimate_from(all);
+  if (!last) {
+    if (hypotheses.empty()) return std::nullopt;
+    attempt->correspondences = std::move(hypotheses[0].correspondences);
+    return std::move(hypotheses[0].estimate);
+  }
+  const MotionPrior gap_prior = PriorFromSide(index, *last);
+  // Places: candidates grouped greedily (best retrieved first) by the
+  // distance of their centres to each group's first.
+  const double same_place =
+      options_.relocalization_bound.same_place_depth_ratio * gap_prior.scene_depth;
+  std::vector<std::vector<const CandidateMatches*>> places;
+  std::vector<Eigen::Vector3d> place_centers;
+  for (const CandidateMatches* candidate : all) {
+    const Eigen::Vector3d center =
+        ProjectionCenter(model_->GetImage(candidate->image_id).cam_from_world);
+    size_t p = 0;
+    while (p < places.size() && (place_centers[p] - center).norm() > same_place) ++p;
+    if (p == places.size()) {
+      places.emplace_back();
+      place_centers.push_back(center);
+    }
+    places[p].push_back(candidate);
+  }
+  if (places.size() > 1) {
+    for (const auto& place : places) estimate_from(place);
+  }
+  std::vector<PoseHypothesis> poses;
+  for (const Hypothesis& hypothesis : hypotheses) {
+    poses.push_back({hypothesis.estimate.cam_from_world, hypothesis.estimate.num_inliers});
+  }
+  const RelocalizationChoice choice =
+      ChooseRelocalization(gap_prior, poses, options_.relocalization_bound);
+  VLOG(1) << record.name << ": relocalisation " << RelocalizationDecisionName(choice.decision)
+          << " (" << places.size() << " places, " << poses.size() << " poses, radius "
+          << choice.radius << " from frame " << *last << "; best inside "
+          << (choice.best_inside ? poses[*choice.best_inside].num_inliers : 0) << " inliers, rival "
+          << (choice.rival ? poses[*choice.rival].num_inliers : 0) << ")";
+  if (!choice.chosen) return std::nullopt;
+  Hypothesis& chosen = hypotheses[*choice.chosen];
+  attempt->correspondences = std::move(chosen.correspondences);
+  return std::move(chosen.estimate);
 }
 
 void SequentialRegistrar::Triangulate(size_t index, Attempt* attempt) {

@@ -18,6 +18,7 @@ bool SequentialRegistrationOptions::Check() const {
   CHECK_OPTION_NESTED(matching);
   CHECK_OPTION_NESTED(pose);
   CHECK_OPTION_NESTED(motion);
+  CHECK_OPTION_NESTED(relocalization_bound);
   CHECK_OPTION_GT(prior_gate_radius_px, 0);
   CHECK_OPTION_GE(min_gated_inlier_share, 0);
   CHECK_OPTION_LE(min_gated_inlier_share, 1);

@@ -114,6 +114,15 @@ struct SequentialRegistrationOptions {
   bool relocalize = true;     // retrieval alone after failures
   int max_consecutive_failures = 5;
   int relocalization_min_num_inliers = 60;
+  // Relocalisation bounded by the motion before the gap (ChooseRelocalization):
+  // one pose per retrieved place, taken only within the radius and clearly
+  // the strongest; else the frame stays unregistered this attempt. Off (the
+  // default): the pose over all retrieved correspondences, anywhere. Off
+  // because on alone it can make things worse: on the dash stress (#16) a
+  // frame it held as ambiguous was then tracked across the gap onto a wrong
+  // copy; tracking and retries across gaps need the same test first.
+  bool bounded_relocalization = false;
+  RelocalizationBoundOptions relocalization_bound;
 
   // A frame camera missing from the model takes the intrinsics of the
   // reference camera of its model and size (see AddCameraIfMissing).

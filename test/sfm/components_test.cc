@@ -242,6 +242,51 @@ TEST(MotionModel, RejectsAPoseOneRingCopyAwayAndAcceptsTheTrueStep) {
   EXPECT_FALSE(wide.plausible);
 }
 
+// Relocalisation after a gap on the ring above (1.5 degrees, 3.9 mm a
+// frame; depth 50 mm): the radius is 25 mm plus 3.9 mm a frame elapsed; a
+// copy one swirler away (18 degrees) is 47 mm from the truth.
+TEST(MotionModel, RelocalizationTakesTheOnePlaceWithinTheBoundThatClearlyWins) {
+  MotionPrior prior = RingPrior(40.0, 41.5);
+  const RelocalizationBoundOptions options;
+  const auto ring_pose = [](double deg) { return test::RingCameraPose(deg, 150.0, 0.4, 1.0); };
+  // 3 frames since the last pose: the prediction is 4.5 degrees on.
+  prior.num_steps = 3.0;
+  prior.predicted_cam_from_world = ring_pose(46.0);
+  const Rigid3d truth = ring_pose(46.0);
+  const Rigid3d copy = ring_pose(64.0);
+  const Rigid3d near_truth = ring_pose(47.5);  // 3.9 mm on: the same place
+  RelocalizationChoice choice = ChooseRelocalization(prior, {{copy, 90}, {truth, 100}}, options);
+  EXPECT_NEAR(choice.radius, 25.0 + 3.0 * prior.speed, 1e-9);
+  EXPECT_EQ(choice.decision, RelocalizationDecision::kChosen);
+  EXPECT_EQ(choice.chosen, std::optional<size_t>(1));
+  // A copy outside the radius that is stronger: the prediction may be what
+  // is wrong, so nothing is taken.
+  choice = ChooseRelocalization(prior, {{copy, 150}, {truth, 100}}, options);
+  EXPECT_EQ(choice.decision, RelocalizationDecision::kAmbiguous);
+  EXPECT_FALSE(choice.chosen);
+  EXPECT_EQ(choice.rival, std::optional<size_t>(0));
+  // The copy alone: outside the bound, refused however strong.
+  choice = ChooseRelocalization(prior, {{copy, 500}}, options);
+  EXPECT_EQ(choice.decision, RelocalizationDecision::kOutsideBound);
+  // Two poses at one place are no rivals.
+  choice = ChooseRelocalization(prior, {{truth, 100}, {near_truth, 95}}, options);
+  EXPECT_EQ(choice.decision, RelocalizationDecision::kChosen);
+  EXPECT_FALSE(choice.rival);
+  // 10 frames since: the copy is within the radius too, and must be beaten
+  // 1.5 times over.
+  prior.num_steps = 10.0;
+  EXPECT_EQ(ChooseRelocalization(prior, {{copy, 90}, {truth, 100}}, options).decision,
+            RelocalizationDecision::kAmbiguous);
+  choice = ChooseRelocalization(prior, {{copy, 90}, {truth, 140}}, options);
+  EXPECT_EQ(choice.decision, RelocalizationDecision::kChosen);
+  EXPECT_EQ(choice.chosen, std::optional<size_t>(1));
+  EXPECT_EQ(ChooseRelocalization(prior, {}, options).decision,
+            RelocalizationDecision::kNoHypothesis);
+  RelocalizationBoundOptions invalid;
+  invalid.min_inlier_ratio = 0.9;
+  EXPECT_FALSE(invalid.Check());
+}
+
 TEST(MotionModel, MedianStepOfASequenceIgnoresOneJump) {
   // Steps of 3 degrees round the ring, one jump of 60 (a second pass).
   std::vector<Rigid3d> poses;
