@@ -405,6 +405,11 @@ TEST(RegistrationCommands, HelpListsEveryOptionWithItsDefault) {
                            "relocalize",
                            "max_consecutive_failures",
                            "relocalization_min_num_inliers",
+                           "bounded_relocalization",
+                           "relocalization_floor_depth_ratio",
+                           "relocalization_speed_factor",
+                           "relocalization_same_place_depth_ratio",
+                           "relocalization_min_inlier_ratio",
                            "checkpoint_interval"}) {
     sequential.push_back(name);
   }
