@@ -186,6 +186,10 @@ int RunSequentialRegister(int argc, char** argv) {
                  "radius: this fraction of the scene depth ...");
     m.AddDefault(s + "relocalization_speed_factor", &o.relocalization_bound.speed_factor,
                  "... plus this times the recent speed times the frames since the last pose");
+    m.AddDefault(s + "relocalization_rotation_floor_deg",
+                 &o.relocalization_bound.rotation_floor_deg,
+                 "rotation from the prediction allowed: this (degrees) plus the speed factor times "
+                 "the recent rotation per frame times the frames");
     m.AddDefault(s + "relocalization_same_place_depth_ratio",
                  &o.relocalization_bound.same_place_depth_ratio,
                  "poses closer than this fraction of the scene depth are one place");

@@ -60,6 +60,7 @@ MotionStep MedianStep(const std::vector<Rigid3d>& poses_in_order) {
 bool RelocalizationBoundOptions::Check() const {
   CHECK_OPTION_GT(floor_depth_ratio, 0.0);
   CHECK_OPTION_GE(speed_factor, 0.0);
+  CHECK_OPTION_GT(rotation_floor_deg, 0.0);
   CHECK_OPTION_GT(same_place_depth_ratio, 0.0);
   CHECK_OPTION_GE(min_inlier_ratio, 1.0);
   return true;
@@ -82,10 +83,15 @@ RelocalizationChoice ChooseRelocalization(const MotionPrior& gap_prior,
   const double steps = std::max(1.0, gap_prior.num_steps);
   choice.radius = options.floor_depth_ratio * gap_prior.scene_depth +
                   options.speed_factor * gap_prior.speed * steps;
+  choice.rotation_bound_deg =
+      options.rotation_floor_deg + options.speed_factor * gap_prior.angular_speed_deg * steps;
   if (hypotheses.empty()) return choice;
   const Eigen::Vector3d predicted = ProjectionCenter(gap_prior.predicted_cam_from_world);
   const auto inside = [&](size_t i) {
-    return (ProjectionCenter(hypotheses[i].cam_from_world) - predicted).norm() <= choice.radius;
+    const Rigid3d& pose = hypotheses[i].cam_from_world;
+    return (ProjectionCenter(pose) - predicted).norm() <= choice.radius &&
+           RotationDifferenceDeg(pose, gap_prior.predicted_cam_from_world) <=
+               choice.rotation_bound_deg;
   };
   for (size_t i = 0; i < hypotheses.size(); ++i) {
     if (inside(i) && (!choice.best_inside ||

@@ -88,8 +88,9 @@ MotionCheckResult CheckMotion(const MotionPrior& prior, const Rigid3d& estimated
                               const MotionCheckOptions& options);
 
 // Relocalisation after a gap: the probe cannot be anywhere. Its centre lies
-// within a radius of the constant-velocity prediction from before the gap
-// that grows with the frames elapsed; among pose hypotheses at different
+// within a radius of the constant-velocity prediction from before the gap,
+// and its orientation within an angle of it, both growing with the frames
+// elapsed; among pose hypotheses at different
 // places (one per retrieved place, say), one is taken only if it lies within
 // that radius and clearly beats every other.
 struct RelocalizationBoundOptions {
@@ -98,6 +99,9 @@ struct RelocalizationBoundOptions {
   // 1 + speed_factor times its pace, or stopped).
   double floor_depth_ratio = 0.5;
   double speed_factor = 1.0;
+  // Rotation from the prediction allowed: rotation_floor_deg plus
+  // speed_factor times the recent rotation per frame times the frames.
+  double rotation_floor_deg = 30.0;
   // Hypotheses whose centres are closer than this fraction of the scene
   // depth are one place (the one with more inliers stands for it).
   double same_place_depth_ratio = 0.5;
@@ -127,6 +131,7 @@ struct RelocalizationChoice {
   RelocalizationDecision decision = RelocalizationDecision::kNoHypothesis;
   std::optional<size_t> chosen;  // index into the hypotheses, with kChosen
   double radius = 0.0;           // model units
+  double rotation_bound_deg = 0.0;
   // The best place within the radius and the strongest other place (index
   // into the hypotheses, if any), as measured.
   std::optional<size_t> best_inside;

@@ -79,15 +79,22 @@ class SequentialRegistrar {
   // One frame (registrar_frame.cc).
   std::optional<MotionPrior> MakePrior(size_t index, Mode mode) const;
   MotionPrior PriorFromSide(size_t index, size_t last) const;
-  std::vector<FrameCandidate> SelectCandidates(size_t index, const MotionPrior* prior, Mode mode);
+  // `gap_prior` (a bounded relocalisation's) adds the reference images
+  // nearest its prediction, so that every place within the bound competes.
+  std::vector<FrameCandidate> SelectCandidates(size_t index, const MotionPrior* prior, Mode mode,
+                                               const MotionPrior* gap_prior);
+  // The prior from the last registered frame before `index` in pass order
+  // (else after it), however far: the prediction a relocalisation is bounded by.
+  std::optional<MotionPrior> GapPrior(size_t index) const;
   Attempt EstimatePose(size_t index, Mode mode);
   // Relocalisation bounded by the motion before the gap: a pose per place of
-  // the retrieved candidates (and one over all of them), ChooseRelocalization
-  // between them. The chosen pose, its correspondences put in `attempt`; or
-  // nullopt (nothing chosen, `attempt` unchanged). Unbounded (the pose over
-  // all correspondences) if no frame is registered to predict from.
+  // the candidates (and one over all of them), ChooseRelocalization between
+  // them. The chosen pose, its correspondences put in `attempt`; or nullopt
+  // (nothing chosen, `attempt` unchanged). Unbounded (the pose over all
+  // correspondences) without a gap prior (no frame registered to predict from).
   std::optional<FramePoseEstimate> RelocalizeWithinBound(size_t index, const Camera& camera,
                                                          const FramePoseOptions& pose_options,
+                                                         const MotionPrior* gap_prior,
                                                          Attempt* attempt);
   void Triangulate(size_t index, Attempt* attempt);
   void RecordComputedMatches(size_t index, const std::vector<CandidateMatches>& matches);

@@ -86,9 +86,18 @@ std::optional<MotionPrior> SequentialRegistrar::MakePrior(size_t index, Mode mod
   return std::nullopt;
 }
 
+std::optional<MotionPrior> SequentialRegistrar::GapPrior(size_t index) const {
+  const int num_frames = static_cast<int>(state_.frames.size());
+  std::optional<size_t> last = NearestRegistered(index, -direction_, num_frames);
+  if (!last) last = NearestRegistered(index, direction_, num_frames);
+  if (!last) return std::nullopt;
+  return PriorFromSide(index, *last);
+}
+
 std::vector<FrameCandidate> SequentialRegistrar::SelectCandidates(size_t index,
                                                                   const MotionPrior* prior,
-                                                                  Mode mode) {
+                                                                  Mode mode,
+                                                                  const MotionPrior* gap_prior) {
   std::vector<FrameCandidate> candidates;
   std::unordered_set<image_t> chosen;
   auto add = [&](image_t image_id, CandidateKind kind) {
@@ -99,6 +108,16 @@ std::vector<FrameCandidate> SequentialRegistrar::SelectCandidates(size_t index,
     for (const SpatialNeighbor& neighbor : reference_index_->Nearest(
              prior->predicted_cam_from_world, static_cast<size_t>(options_.num_spatial_neighbors),
              options_.spatial_max_angle_deg, static_cast<size_t>(options_.spatial_num_searched))) {
+      add(neighbor.image_id, CandidateKind::kSpatial);
+    }
+  }
+  if (gap_prior != nullptr && options_.use_spatial_candidates) {
+    // Orientation is less certain after a gap: a right angle from the
+    // prediction's axis, three times the tracking count.
+    for (const SpatialNeighbor& neighbor :
+         reference_index_->Nearest(gap_prior->predicted_cam_from_world,
+                                   3 * static_cast<size_t>(options_.num_spatial_neighbors), 90.0,
+                                   3 * static_cast<size_t>(options_.spatial_num_searched))) {
       add(neighbor.image_id, CandidateKind::kSpatial);
     }
   }
@@ -137,8 +156,10 @@ SequentialRegistrar::Attempt SequentialRegistrar::EstimatePose(size_t index, Mod
   record.prior_gated = false;
   const std::optional<MotionPrior> prior = MakePrior(index, mode);
   if (mode != Mode::kRelocalize && !prior) return attempt;
+  const std::optional<MotionPrior> gap_prior =
+      mode == Mode::kRelocalize && options_.bounded_relocalization ? GapPrior(index) : std::nullopt;
   const std::vector<FrameCandidate> candidates =
-      SelectCandidates(index, prior ? &*prior : nullptr, mode);
+      SelectCandidates(index, prior ? &*prior : nullptr, mode, gap_prior ? &*gap_prior : nullptr);
   const DatabaseImage& image = images_[index];
   AddCameraIfMissing(database_, image.camera_id, model_,
                      options_.intrinsics_from_reference ? &reference_list_ : nullptr);
@@ -164,7 +185,8 @@ SequentialRegistrar::Attempt SequentialRegistrar::EstimatePose(size_t index, Mod
   if (mode == Mode::kRelocalize) {
     pose_options.min_num_inliers = static_cast<size_t>(options_.relocalization_min_num_inliers);
     if (options_.bounded_relocalization) {
-      estimate = RelocalizeWithinBound(index, camera, pose_options, &attempt);
+      estimate = RelocalizeWithinBound(index, camera, pose_options,
+                                       gap_prior ? &*gap_prior : nullptr, &attempt);
       if (!estimate) return attempt;
       record.num_correspondences = attempt.correspondences.size();
     }
@@ -257,10 +279,8 @@ SequentialRegistrar::Attempt SequentialRegistrar::EstimatePose(size_t index, Mod
 }
 
 std::optional<FramePoseEstimate> SequentialRegistrar::RelocalizeWithinBound(
-    size_t index, const Camera& camera, const FramePoseOptions& pose_options, Attempt* attempt) {
-  const long num_frames = static_cast<long>(state_.frames.size());
-  std::optional<size_t> last = NearestRegistered(index, -direction_, static_cast<int>(num_frames));
-  if (!last) last = NearestRegistered(index, direction_, static_cast<int>(num_frames));
+    size_t index, const Camera& camera, const FramePoseOptions& pose_options,
+    const MotionPrior* gap_prior, Attempt* attempt) {
   const FrameRecord& record = state_.frames[index].record;
   const std::shared_ptr<const KeypointPositionList> keypoints =
       features_.Keypoints(images_[index].image_id);
@@ -294,16 +314,15 @@ std::optional<FramePoseEstimate> SequentialRegistrar::RelocalizeWithinBound(
   std::vector<const CandidateMatches*> all;
   for (const CandidateMatches& candidate : attempt->matches) all.push_back(&candidate);
   estimate_from(all);
-  if (!last) {
+  if (gap_prior == nullptr) {
     if (hypotheses.empty()) return std::nullopt;
     attempt->correspondences = std::move(hypotheses[0].correspondences);
     return std::move(hypotheses[0].estimate);
   }
-  const MotionPrior gap_prior = PriorFromSide(index, *last);
   // Places: candidates grouped greedily (best retrieved first) by the
   // distance of their centres to each group's first.
   const double same_place =
-      options_.relocalization_bound.same_place_depth_ratio * gap_prior.scene_depth;
+      options_.relocalization_bound.same_place_depth_ratio * gap_prior->scene_depth;
   std::vector<std::vector<const CandidateMatches*>> places;
   std::vector<Eigen::Vector3d> place_centers;
   for (const CandidateMatches* candidate : all) {
@@ -325,10 +344,10 @@ std::optional<FramePoseEstimate> SequentialRegistrar::RelocalizeWithinBound(
     poses.push_back({hypothesis.estimate.cam_from_world, hypothesis.estimate.num_inliers});
   }
   const RelocalizationChoice choice =
-      ChooseRelocalization(gap_prior, poses, options_.relocalization_bound);
+      ChooseRelocalization(*gap_prior, poses, options_.relocalization_bound);
   VLOG(1) << record.name << ": relocalisation " << RelocalizationDecisionName(choice.decision)
           << " (" << places.size() << " places, " << poses.size() << " poses, radius "
-          << choice.radius << " from frame " << *last << "; best inside "
+          << choice.radius << ", " << gap_prior->num_steps << " frames on; best inside "
           << (choice.best_inside ? poses[*choice.best_inside].num_inliers : 0) << " inliers, rival "
           << (choice.rival ? poses[*choice.rival].num_inliers : 0) << ")";
   if (!choice.chosen) return std::nullopt;

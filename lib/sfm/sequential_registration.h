@@ -115,12 +115,13 @@ struct SequentialRegistrationOptions {
   int max_consecutive_failures = 5;
   int relocalization_min_num_inliers = 60;
   // Relocalisation bounded by the motion before the gap (ChooseRelocalization):
-  // one pose per retrieved place, taken only within the radius and clearly
-  // the strongest; else the frame stays unregistered this attempt. Off (the
-  // default): the pose over all retrieved correspondences, anywhere. Off
-  // because on alone it can make things worse: on the dash stress (#16) a
-  // frame it held as ambiguous was then tracked across the gap onto a wrong
-  // copy; tracking and retries across gaps need the same test first.
+  // retrieval and the reference images nearest the prediction as candidates,
+  // one pose per place of them, taken only within the bound and clearly the
+  // strongest; else the frame stays unregistered this attempt. Off (the
+  // default): retrieval alone, the pose over all its correspondences,
+  // anywhere. Off because it does not yet fix what it is for: on the faint
+  // dash stress (docs/benchmark.md section 6) the true place, beyond a
+  // prediction the dash outran, is never among the candidates.
   bool bounded_relocalization = false;
   RelocalizationBoundOptions relocalization_bound;
 

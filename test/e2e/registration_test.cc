@@ -408,6 +408,7 @@ TEST(RegistrationCommands, HelpListsEveryOptionWithItsDefault) {
                            "bounded_relocalization",
                            "relocalization_floor_depth_ratio",
                            "relocalization_speed_factor",
+                           "relocalization_rotation_floor_deg",
                            "relocalization_same_place_depth_ratio",
                            "relocalization_min_inlier_ratio",
                            "checkpoint_interval"}) {

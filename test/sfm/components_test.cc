@@ -282,6 +282,16 @@ TEST(MotionModel, RelocalizationTakesTheOnePlaceWithinTheBoundThatClearlyWins) {
   EXPECT_EQ(choice.chosen, std::optional<size_t>(1));
   EXPECT_EQ(ChooseRelocalization(prior, {}, options).decision,
             RelocalizationDecision::kNoHypothesis);
+  // Near the predicted centre but facing elsewhere (a copy's view fitted
+  // the wrong way round): outside the rotation bound.
+  const Rigid3d turned(
+      Eigen::Quaterniond(Eigen::AngleAxisd(100.0 * M_PI / 180.0, Eigen::Vector3d::UnitY())) *
+          truth.rotation,
+      Eigen::Vector3d::Zero());
+  const Rigid3d facing_away(turned.rotation, turned.rotation * -ProjectionCenter(truth));
+  choice = ChooseRelocalization(prior, {{facing_away, 300}}, options);
+  EXPECT_EQ(choice.decision, RelocalizationDecision::kOutsideBound);
+  EXPECT_NEAR(choice.rotation_bound_deg, 30.0 + 10.0 * prior.angular_speed_deg, 1e-9);
   RelocalizationBoundOptions invalid;
   invalid.min_inlier_ratio = 0.9;
   EXPECT_FALSE(invalid.Check());
