@@ -319,8 +319,9 @@ std::optional<FramePoseEstimate> SequentialRegistrar::RelocalizeWithinBound(
     attempt->correspondences = std::move(hypotheses[0].correspondences);
     return std::move(hypotheses[0].estimate);
   }
-  // Places: candidates grouped greedily (best retrieved first) by the
-  // distance of their centres to each group's first.
+  // Places: candidates grouped greedily, in candidate order (nearest the
+  // prediction, then best retrieved), by the distance of their centres to
+  // each group's first.
   const double same_place =
       options_.relocalization_bound.same_place_depth_ratio * gap_prior->scene_depth;
   std::vector<std::vector<const CandidateMatches*>> places;
