@@ -155,10 +155,11 @@ for folder in "$reference_image_path" "$query_image_path"; do
 done
 [[ -d "$(dirname "$output_path")" ]] || fail "the folder of --output_path $output_path does not exist"
 if [[ -n "$anchor_label_path" ]]; then
-  unknown=$(awk 'NF { print $1 }' "$anchor_label_path" | LC_ALL=C sort -u |
+  # As anchor_detect reads them: blank lines and '#' comments aside.
+  unknown=$(awk 'NF && $1 !~ /^#/ { print $1 }' "$anchor_label_path" | LC_ALL=C sort -u |
             LC_ALL=C comm -23 - <(list_images "$reference_image_path") | head -n 3 | paste -sd ' ' -)
   [[ -z "$unknown" ]] || fail "--anchor_label_path $anchor_label_path names images that are not in $reference_image_path: $unknown"
-  awk 'NF && ($2 == 1) { n++ } END { exit !n }' "$anchor_label_path" ||
+  awk 'NF && $1 !~ /^#/ && $2 == 1 { n++ } END { exit !n }' "$anchor_label_path" ||
     fail "--anchor_label_path $anchor_label_path labels no image 1 (seeing the place)"
 fi
 if [[ -e "$output_path" && "$overwrite" != "1" ]]; then
@@ -266,7 +267,7 @@ elif [[ "$anchors" == "detected" ]]; then
   model="$anchor_model_path"
   if [[ -n "$anchor_label_path" ]]; then
     # Labels name reference images relative to R; the database has reference/NAME.
-    awk 'NF { print "reference/" $0 }' "$anchor_label_path" > "$out/anchor_labels.txt"
+    awk 'NF && $1 !~ /^#/ { print "reference/" $1, $2 }' "$anchor_label_path" > "$out/anchor_labels.txt"
     awk '$2 == 1 { print $1 }' "$out/anchor_labels.txt" > "$out/place_images.txt"
     place_options=(--place_image_list_path "$out/place_images.txt")
     model="$out/anchor_model.pt"
