@@ -1,7 +1,8 @@
 // The baselines on real colmap output: synthesize_inspection --preset test,
 // scripts/build_reference.sh (stock colmap 3.8; the dataset
 // test::TestPresetDataset shares between the e2e tests), then single_image_register
-// on the reference and scripts/baseline_colmap.sh. single_image_register
+// on the reference and scripts/baseline_colmap.sh (its query-only mapper on
+// the first half of the query frames). single_image_register
 // must register the query frames (a good share within a millimetre), write the
 // same outputs as sequential_register, add no point, leave the reference and
 // the database byte-identical, refuse an existing output without
@@ -60,8 +61,16 @@ class Baselines : public test::SharedInputsTest<Baselines> {
     reference_hashes_before_ = HashFolder(data / "reference");
     single_ok_ = Run(SingleImageCommand(Dir() / "single"));
     database_hash_after_single_ = test::HashFile(data / "database.db");
+    // The query-only mapper on the first half of the frames (its time is
+    // most of the script's; the other two baselines take every frame).
+    const std::vector<std::string> frames = ReadLines(Dir() / "frames.txt");
+    {
+      std::ofstream first_half(Dir() / "first_half.txt");
+      for (size_t i = 0; i < frames.size() / 2; ++i) first_half << frames[i] << "\n";
+    }
     colmap_ok_ = Run(StrCat("bash ", Quote(test::SourceRoot() / "scripts" / "baseline_colmap.sh"),
-                            " ", Quote(data), " ", Quote(Dir() / "colmap")));
+                            " ", Quote(data), " ", Quote(Dir() / "colmap"),
+                            " --query_image_list_path ", Quote(Dir() / "first_half.txt")));
     return true;
   }
 
@@ -208,7 +217,7 @@ TEST_F(Baselines, ColmapBaselinesLeaveThreeModelsAndTheirTimings) {
       num_query += StringStartsWith(model.GetImage(id).name, "query/") ? 1 : 0;
     }
     EXPECT_GT(num_query, 0u) << name;
-    std::cout << name << ": " << num_query << " of " << num_query_ << " query frames\n";
+    std::cout << name << ": " << num_query << " query frames registered\n";
   }
   // The two registrations into the reference are in its (millimetre) frame:
   // many frames within 2 mm (none were before the fix_existing model was
