@@ -90,9 +90,9 @@ MotionCheckResult CheckMotion(const MotionPrior& prior, const Rigid3d& estimated
 // Relocalisation after a gap: the probe cannot be anywhere. Its centre lies
 // within a radius of the constant-velocity prediction from before the gap,
 // and its orientation within an angle of it, both growing with the frames
-// elapsed; among pose hypotheses at different
-// places (one per retrieved place, say), one is taken only if it lies within
-// that radius and clearly beats every other.
+// elapsed. Among pose hypotheses at different places (one per candidate
+// place, say), one is taken only if it lies within those bounds and clearly
+// beats every other.
 struct RelocalizationBoundOptions {
   // Radius: floor_depth_ratio times the scene depth plus speed_factor times
   // the recent speed times the frames elapsed (the probe may have sped up to

@@ -63,8 +63,9 @@ struct InspectionPassOptions {
   double exposure_s = 1.0 / 60.0;
   int exposure_samples = 2;
   // A dash: over [dash_start_s, dash_start_s + dash_duration_s] the probe is
-  // pushed dash_speed_factor times as fast (ramping over 0.5 s at each end;
-  // the pass still covers sweep_deg, slower elsewhere), and frames whose
+  // pushed dash_speed_factor times as fast (ramping up over the 0.5 s before
+  // and down over the 0.5 s after; the pass still covers sweep_deg, slower
+  // elsewhere), and frames whose
   // mid-exposure lies in it are exposed dash_exposure_s at
   // dash_exposure_samples poses: a fast, blurred stretch where tracking
   // starves. dash_duration_s 0: none (the frames are those without it).
