@@ -268,10 +268,7 @@ AnchorRegistrationSummary RegisterAnchors(const Database& database,
         features.Keypoints(anchor.image_id);
     std::vector<Eigen::Vector2d> points2D;
     std::vector<Eigen::Vector3d> points3D;
-    for (const Correspondence2D3D& c : correspondences) {
-      points2D.push_back((*keypoints)[c.point2D_idx]);
-      points3D.push_back(model->GetPoint3D(c.point3D_id).xyz);
-    }
+    CorrespondencePoints(*model, *keypoints, correspondences, &points2D, &points3D);
     const std::optional<FramePoseEstimate> estimate =
         candidates.empty() ? std::nullopt
                            : EstimateFramePose(camera, points2D, points3D, options.pose);

@@ -40,6 +40,21 @@ size_t CorrespondenceCollector::AddMatches(const Reconstruction& reconstruction,
   return num_added;
 }
 
+void CorrespondencePoints(const Reconstruction& model,
+                          const std::vector<Eigen::Vector2d>& keypoints,
+                          const std::vector<Correspondence2D3D>& correspondences,
+                          std::vector<Eigen::Vector2d>* points2D,
+                          std::vector<Eigen::Vector3d>* points3D) {
+  points2D->clear();
+  points3D->clear();
+  points2D->reserve(correspondences.size());
+  points3D->reserve(correspondences.size());
+  for (const Correspondence2D3D& c : correspondences) {
+    points2D->push_back(keypoints.at(c.point2D_idx));
+    points3D->push_back(model.GetPoint3D(c.point3D_id).xyz);
+  }
+}
+
 size_t CountKeypoints(const std::vector<Correspondence2D3D>& correspondences) {
   size_t num_keypoints = 0;
   for (size_t i = 0; i < correspondences.size(); ++i) {

@@ -28,6 +28,14 @@ struct Correspondence2D3D {
 // index (as CorrespondenceCollector::Resolve returns them).
 size_t CountKeypoints(const std::vector<Correspondence2D3D>& correspondences);
 
+// The pixel (of `keypoints`, the frame's) and the 3D point (of `model`) of
+// each correspondence, in order: the input of EstimateFramePose.
+void CorrespondencePoints(const Reconstruction& model,
+                          const std::vector<Eigen::Vector2d>& keypoints,
+                          const std::vector<Correspondence2D3D>& correspondences,
+                          std::vector<Eigen::Vector2d>* points2D,
+                          std::vector<Eigen::Vector3d>* points3D);
+
 // Accumulates votes (keypoint, 3D point) and resolves them per keypoint.
 class CorrespondenceCollector {
  public:

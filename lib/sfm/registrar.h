@@ -93,6 +93,7 @@ class SequentialRegistrar {
   // (nothing chosen, `attempt` unchanged). Unbounded (the pose over all
   // correspondences) without a gap prior (no frame registered to predict from).
   std::optional<FramePoseEstimate> RelocalizeWithinBound(size_t index, const Camera& camera,
+                                                         const KeypointPositionList& keypoints,
                                                          const FramePoseOptions& pose_options,
                                                          const MotionPrior* gap_prior,
                                                          Attempt* attempt);

@@ -180,26 +180,21 @@ SequentialRegistrar::Attempt SequentialRegistrar::EstimatePose(size_t index, Mod
   attempt.correspondences =
       collector.Resolve(static_cast<size_t>(options_.max_correspondences_per_keypoint));
   record.num_correspondences = attempt.correspondences.size();
+  const std::shared_ptr<const KeypointPositionList> keypoints = features_.Keypoints(image.image_id);
   FramePoseOptions pose_options = options_.pose;
   std::optional<FramePoseEstimate> estimate;
   if (mode == Mode::kRelocalize) {
     pose_options.min_num_inliers = static_cast<size_t>(options_.relocalization_min_num_inliers);
     if (options_.bounded_relocalization) {
-      estimate = RelocalizeWithinBound(index, camera, pose_options,
+      estimate = RelocalizeWithinBound(index, camera, *keypoints, pose_options,
                                        gap_prior ? &*gap_prior : nullptr, &attempt);
       if (!estimate) return attempt;
       record.num_correspondences = attempt.correspondences.size();
     }
   }
-  const std::shared_ptr<const KeypointPositionList> keypoints = features_.Keypoints(image.image_id);
   std::vector<Eigen::Vector2d> points2D;
   std::vector<Eigen::Vector3d> points3D;
-  points2D.reserve(attempt.correspondences.size());
-  points3D.reserve(attempt.correspondences.size());
-  for (const Correspondence2D3D& c : attempt.correspondences) {
-    points2D.push_back(keypoints->at(c.point2D_idx));
-    points3D.push_back(model_->GetPoint3D(c.point3D_id).xyz);
-  }
+  CorrespondencePoints(*model_, *keypoints, attempt.correspondences, &points2D, &points3D);
   const auto plausible = [&](const std::optional<FramePoseEstimate>& pose) {
     if (!pose || !prior) return pose.has_value();
     const MotionCheckResult check = CheckMotion(*prior, pose->cam_from_world, options_.motion);
@@ -279,41 +274,28 @@ SequentialRegistrar::Attempt SequentialRegistrar::EstimatePose(size_t index, Mod
 }
 
 std::optional<FramePoseEstimate> SequentialRegistrar::RelocalizeWithinBound(
-    size_t index, const Camera& camera, const FramePoseOptions& pose_options,
-    const MotionPrior* gap_prior, Attempt* attempt) {
+    size_t index, const Camera& camera, const KeypointPositionList& keypoints,
+    const FramePoseOptions& pose_options, const MotionPrior* gap_prior, Attempt* attempt) {
   const FrameRecord& record = state_.frames[index].record;
-  const std::shared_ptr<const KeypointPositionList> keypoints =
-      features_.Keypoints(images_[index].image_id);
   // A pose hypothesis from the matches of some candidates.
   struct Hypothesis {
     FramePoseEstimate estimate;
     std::vector<Correspondence2D3D> correspondences;
   };
   std::vector<Hypothesis> hypotheses;
-  const auto estimate_from = [&](const std::vector<const CandidateMatches*>& candidates) {
-    CorrespondenceCollector collector;
-    for (const CandidateMatches* candidate : candidates) {
-      collector.AddMatches(*model_, candidate->image_id, candidate->matches, true);
-    }
-    Hypothesis hypothesis;
-    hypothesis.correspondences =
-        collector.Resolve(static_cast<size_t>(options_.max_correspondences_per_keypoint));
+  const auto estimate_from = [&](std::vector<Correspondence2D3D> correspondences) {
     std::vector<Eigen::Vector2d> points2D;
     std::vector<Eigen::Vector3d> points3D;
-    for (const Correspondence2D3D& c : hypothesis.correspondences) {
-      points2D.push_back(keypoints->at(c.point2D_idx));
-      points3D.push_back(model_->GetPoint3D(c.point3D_id).xyz);
-    }
+    CorrespondencePoints(*model_, keypoints, correspondences, &points2D, &points3D);
     if (points2D.size() < pose_options.min_num_inliers) return;
     std::optional<FramePoseEstimate> estimate =
         EstimateFramePose(camera, points2D, points3D, pose_options);
     if (!estimate) return;
-    hypothesis.estimate = std::move(*estimate);
-    hypotheses.push_back(std::move(hypothesis));
+    hypotheses.push_back({std::move(*estimate), std::move(correspondences)});
   };
-  std::vector<const CandidateMatches*> all;
-  for (const CandidateMatches& candidate : attempt->matches) all.push_back(&candidate);
-  estimate_from(all);
+  // Over all candidates: the frame's correspondences as EstimatePose
+  // collected them (a relocalisation has no temporal candidates).
+  estimate_from(attempt->correspondences);
   if (gap_prior == nullptr) {
     if (hypotheses.empty()) return std::nullopt;
     attempt->correspondences = std::move(hypotheses[0].correspondences);
@@ -326,19 +308,26 @@ std::optional<FramePoseEstimate> SequentialRegistrar::RelocalizeWithinBound(
       options_.relocalization_bound.same_place_depth_ratio * gap_prior->scene_depth;
   std::vector<std::vector<const CandidateMatches*>> places;
   std::vector<Eigen::Vector3d> place_centers;
-  for (const CandidateMatches* candidate : all) {
+  for (const CandidateMatches& candidate : attempt->matches) {
     const Eigen::Vector3d center =
-        ProjectionCenter(model_->GetImage(candidate->image_id).cam_from_world);
+        ProjectionCenter(model_->GetImage(candidate.image_id).cam_from_world);
     size_t p = 0;
     while (p < places.size() && (place_centers[p] - center).norm() > same_place) ++p;
     if (p == places.size()) {
       places.emplace_back();
       place_centers.push_back(center);
     }
-    places[p].push_back(candidate);
+    places[p].push_back(&candidate);
   }
   if (places.size() > 1) {
-    for (const auto& place : places) estimate_from(place);
+    for (const std::vector<const CandidateMatches*>& place : places) {
+      CorrespondenceCollector collector;
+      for (const CandidateMatches* candidate : place) {
+        collector.AddMatches(*model_, candidate->image_id, candidate->matches);
+      }
+      estimate_from(
+          collector.Resolve(static_cast<size_t>(options_.max_correspondences_per_keypoint)));
+    }
   }
   std::vector<PoseHypothesis> poses;
   for (const Hypothesis& hypothesis : hypotheses) {

@@ -95,12 +95,7 @@ SingleImageRegistrationSummary RegisterImagesIndependently(
           features.Keypoints(frame->image_id);
       std::vector<Eigen::Vector2d> points2D;
       std::vector<Eigen::Vector3d> points3D;
-      points2D.reserve(correspondences.size());
-      points3D.reserve(correspondences.size());
-      for (const Correspondence2D3D& c : correspondences) {
-        points2D.push_back(keypoints->at(c.point2D_idx));
-        points3D.push_back(model->GetPoint3D(c.point3D_id).xyz);
-      }
+      CorrespondencePoints(*model, *keypoints, correspondences, &points2D, &points3D);
       const std::optional<FramePoseEstimate> estimate =
           EstimateFramePose(camera, points2D, points3D, options.pose);
       if (estimate) {
