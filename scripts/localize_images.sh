@@ -149,15 +149,21 @@ list_images() {
   (cd "$1" && find -L . -type f \( -iname '*.jpg' -o -iname '*.jpeg' -o -iname '*.png' \
      -o -iname '*.tif' -o -iname '*.tiff' \) | sed 's|^\./||' | LC_ALL=C sort)
 }
-for folder in "$reference_image_path" "$query_image_path"; do
-  [[ -d "$folder" ]] || fail "$folder is not a folder"
-  [[ -n "$(list_images "$folder")" ]] || fail "$folder holds no image (.jpg, .png, .tif)"
-done
+# Each folder is listed once; the image lists below are these.
+images_of() {
+  [[ -d "$1" ]] || fail "$1 is not a folder"
+  local names
+  names="$(list_images "$1")"
+  [[ -n "$names" ]] || fail "$1 holds no image (.jpg, .png, .tif)"
+  echo "$names"
+}
+reference_names="$(images_of "$reference_image_path")" || exit 1
+query_names="$(images_of "$query_image_path")" || exit 1
 [[ -d "$(dirname "$output_path")" ]] || fail "the folder of --output_path $output_path does not exist"
 if [[ -n "$anchor_label_path" ]]; then
   # As anchor_detect reads them: blank lines and '#' comments aside.
   unknown=$(awk 'NF && $1 !~ /^#/ { print $1 }' "$anchor_label_path" | LC_ALL=C sort -u |
-            LC_ALL=C comm -23 - <(list_images "$reference_image_path") | head -n 3 | paste -sd ' ' -)
+            LC_ALL=C comm -23 - <(echo "$reference_names") | head -n 3 | paste -sd ' ' -)
   [[ -z "$unknown" ]] || fail "--anchor_label_path $anchor_label_path names images that are not in $reference_image_path: $unknown"
   awk 'NF && $1 !~ /^#/ && $2 == 1 { n++ } END { exit !n }' "$anchor_label_path" ||
     fail "--anchor_label_path $anchor_label_path labels no image 1 (seeing the place)"
@@ -175,8 +181,8 @@ rm -rf "$out"
 mkdir -p "$out/images" "$out/logs"
 ln -s "$(cd "$reference_image_path" && pwd)" "$out/images/reference"
 ln -s "$(cd "$query_image_path" && pwd)" "$out/images/query"
-list_images "$out/images/reference" | sed 's|^|reference/|' > "$out/reference_images.txt"
-list_images "$out/images/query" | sed 's|^|query/|' > "$out/query_images.txt"
+sed 's|^|reference/|' <<< "$reference_names" > "$out/reference_images.txt"
+sed 's|^|query/|' <<< "$query_names" > "$out/query_images.txt"
 num_reference=$(wc -l < "$out/reference_images.txt")
 num_query=$(wc -l < "$out/query_images.txt")
 timings="$out/timings.txt"
