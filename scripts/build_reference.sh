@@ -21,7 +21,10 @@
 #   6. model_aligner: a similarity from the largest model to the true camera
 #      centres of the reference images (never the query's), robust (RANSAC).
 # Result: DATA_DIR/reference/ (COLMAP binary model, mm), DATA_DIR/database.db,
-# DATA_DIR/build_reference_timings.txt ("step wall_s cpu_s" lines).
+# DATA_DIR/build_reference_timings.txt ("step wall_s cpu_s" lines),
+# DATA_DIR/feature_extractor_options.txt (the camera and SIFT options of
+# step 1, a "--key value" a line: what new videos are extracted with, see
+# scripts/make_reference_dir.sh).
 #
 # Usage: scripts/build_reference.sh DATA_DIR [--num_threads N]
 #          [--max_num_features N] [--num_visual_words N] [--overlap N]
@@ -128,6 +131,9 @@ sift_matching=(--SiftMatching.use_gpu 0 --SiftMatching.num_threads "$num_threads
 # then keeps fixed.
 camera_params="$(awk '!/^#/ && NF >= 8 { print $5 "," $6 "," $7 "," $8; exit }' \
   "$data_dir/ground_truth/cameras.txt")"
+printf -- '%s %s\n' --ImageReader.camera_model SIMPLE_RADIAL \
+  --ImageReader.camera_params "$camera_params" "${sift_extraction[@]:4}" \
+  > "$data_dir/feature_extractor_options.txt"
 extract() {
   "$colmap_bin" feature_extractor --database_path "$database" --image_path "$data_dir/images" \
     --image_list_path "$1" --ImageReader.single_camera_per_folder 1 \
