@@ -18,8 +18,8 @@
 #   3. sequential_matcher (overlap --overlap in name order; with
 #      --reference_dir, matches_importer on the query's own such pairs), then
 #      each query image matched with its best reference images by
-#      vocab_tree_retriever and matches_importer (at most 20, at most half of
-#      the reference).
+#      vocab_tree_retriever and matches_importer (--num_retrieved, at most
+#      half of the reference).
 #   4. mapper on the reference images. If it builds no model, once more with
 #      relaxed initialisation (--Mapper.init_min_num_inliers 30,
 #      --Mapper.init_max_error 8, --Mapper.abs_pose_min_num_inliers 15); of
@@ -56,7 +56,8 @@
 #          [--anchor_list_path A | --anchors first |
 #           --anchors detected (--anchor_label_path L | --anchor_model_path M)
 #           [--AnchorDetector.<option> V ...]] [--place_image_list_path P]
-#          [--query_name query] [--overlap 10] [--num_threads 2] [--overwrite 1]
+#          [--query_name query] [--overlap 10] [--num_retrieved 20]
+#          [--num_threads 2] [--overwrite 1]
 # Image names are relative to R and Q; they are registered as reference/NAME
 # and QUERY_NAME/NAME (query/NAME by default). Anchor lists name query images
 # so. With --reference_dir, the query is extracted with
@@ -85,6 +86,7 @@ place_image_list_path=""
 detector_options=()
 query_name="query"
 overlap=10
+num_retrieved=20
 num_threads=2
 overwrite=0
 while [[ $# -gt 0 ]]; do
@@ -108,6 +110,7 @@ while [[ $# -gt 0 ]]; do
     --AnchorDetector.*) detector_options+=("$1" "$2"); shift 2 ;;
     --query_name) query_name="$2"; shift 2 ;;
     --overlap) overlap="$2"; shift 2 ;;
+    --num_retrieved) num_retrieved="$2"; shift 2 ;;
     --num_threads) num_threads="$2"; shift 2 ;;
     --overwrite) overwrite="$2"; shift 2 ;;
     *) fail "unknown option $1 (see -h)" ;;
@@ -123,6 +126,8 @@ done
   fail "--query_image_path and --video_path exclude each other"
 [[ -n "$output_path" ]] || fail "--output_path is required (see -h)"
 [[ "$frame_step" =~ ^[1-9][0-9]*$ ]] || fail "--frame_step '$frame_step': a positive integer"
+[[ "$num_retrieved" =~ ^[1-9][0-9]*$ ]] ||
+  fail "--num_retrieved '$num_retrieved': a positive integer"
 [[ -z "$video_path" || -f "$video_path" ]] || fail "--video_path $video_path is not a file"
 [[ "$query_name" =~ ^[A-Za-z0-9._-]+$ ]] ||
   fail "--query_name '$query_name': letters, digits, '.', '_' or '-' only"
@@ -406,7 +411,7 @@ else
     "${matching[@]}" --SequentialMatching.overlap "$overlap" \
     --SequentialMatching.quadratic_overlap 0 --SequentialMatching.loop_detection 0
 fi
-num_retrieved=$(( num_reference / 2 < 20 ? num_reference / 2 : 20 ))
+(( num_retrieved <= num_reference / 2 )) || num_retrieved=$(( num_reference / 2 ))
 (( num_retrieved >= 1 )) || num_retrieved=1
 step vocab_tree_retriever retrieve_pairs "$database" "$out/vocab_tree.bin" \
   "$out/reference_images.txt" "$out/query_images.txt" "$num_retrieved" "$out/retrieval.txt" \

@@ -1,8 +1,9 @@
 // scripts/localize_images.sh as a user runs it on their own images: the
 // first reference pass of a 14-frame render as the reference, its query pass
 // as the query, the calibrated intrinsics given; anchors from the first query
-// image and from the CNN trained on labelled reference images; and the bad
-// inputs it must refuse with a clear message.
+// image and from the CNN trained on labelled reference images; that output
+// as a REF_DIR for a video of the query (--reference_dir, --video_path); and
+// the bad inputs it must refuse with a clear message.
 #include <fstream>
 #include <random>
 #include <string>
@@ -127,6 +128,53 @@ TEST_F(LocalizeImages, AnchorsFromACnnTrainedOnLabelledReferenceImages) {
   EXPECT_GE(summary.num_registered, 12u);
   EXPECT_LT(summary.median_position_error_mm, 0.5);
   EXPECT_EQ(summary.num_wrong, 0u);
+
+  // That output is a REF_DIR: a video of the query pass, every second frame,
+  // localized against it with its model, CNN and place images.
+  const fs::path video = Dir() / "query.mp4";
+  ASSERT_EQ(test::RunCommand(StrCat("ffmpeg -nostdin -v error -framerate 10 -i ",
+                                    Quote(Dir() / "DATA" / "images" / "query" / "%06d.png"),
+                                    " -c:v libx264 -crf 18 -pix_fmt yuv420p ", Quote(video)))
+                .exit_code,
+            0);
+  const uint64_t database_hash = test::HashFile(out / "database.db");
+  // The reference's own query images are named as this folder's would be.
+  const test::CommandResult clash =
+      Localize(StrCat("--reference_dir ", Quote(out), " --query_image_path ", Images("query"),
+                      " --output_path ", Quote(Dir() / "clash")));
+  EXPECT_NE(clash.exit_code, 0);
+  EXPECT_NE(clash.output.find("already holds images named as the query (query/000000.png"),
+            std::string::npos)
+      << clash.output;
+  const fs::path from_video = Dir() / "from_video";
+  const test::CommandResult again = Localize(StrCat(
+      "--reference_dir ", Quote(out), " --video_path ", Quote(video), " --frame_step 2",
+      " --output_path ", Quote(from_video), " --anchors detected --AnchorDetector.num_anchors 2"));
+  ASSERT_EQ(again.exit_code, 0) << again.output;
+  EXPECT_EQ(test::HashFile(out / "database.db"), database_hash);
+  const std::vector<std::string> times = ReadLines(from_video / "frame_times.txt");
+  ASSERT_EQ(times.size(), 7u);
+  EXPECT_EQ(times[1], "query/frame_000001.png 0.2");
+  // Frame K of the video is query frame 2K; the reference is the one above,
+  // in colmap's frame, so aligned by a similarity as there.
+  const Trajectory estimate = ReadTrajectory(from_video / "registered" / "trajectory.txt");
+  Trajectory renamed;
+  std::vector<std::string> frames;
+  for (const std::string& name : estimate.Names()) {
+    const int k = std::stoi(name.substr(name.find("frame_") + 6, 6));
+    frames.push_back(StrCat("query/0000", 2 * k < 10 ? "0" : "", 2 * k, ".png"));
+    renamed.Add(frames.back(), *estimate.Find(name));
+  }
+  EvaluationOptions options;
+  options.alignment = AlignmentType::kSim3;
+  const EstimateSummary video_summary =
+      EvaluateEstimate(ReadTrajectory(Dir() / "DATA" / "ground_truth"), renamed, frames, options,
+                       "from_video")
+          .summary;
+  // Seen: 7 of 7, median 0.1 mm.
+  EXPECT_GE(video_summary.num_registered, 6u);
+  EXPECT_LT(video_summary.median_position_error_mm, 0.5);
+  EXPECT_EQ(video_summary.num_wrong, 0u);
 }
 
 TEST_F(LocalizeImages, BadInputsGetClearErrors) {
@@ -166,12 +214,32 @@ TEST_F(LocalizeImages, BadInputsGetClearErrors) {
        "--AnchorDetector.epoch is an option of neither"},
       {" --anchor_label_path " + Quote(labels), "need --anchors detected"},
       {" --anchors seen", "--anchors 'seen': 'first' or 'detected'"},
+      // The inputs of the other modes, and the options passed to colmap.
+      {" --reference_dir " + Quote(Dir()), "--reference_image_path and --reference_dir exclude"},
+      {" --video_path " + Quote(labels), "--query_image_path and --video_path exclude each other"},
+      {" --frame_step 0", "--frame_step '0': a positive integer"},
+      {" --SiftExtraction.max_features 100",
+       "--SiftExtraction.max_features is not an option of colmap feature_extractor"},
+      {" --SiftExtraction.num_threads 4", "--SiftExtraction.num_threads is set by this script"},
+      {" --SiftMatching.max_trials 5", "--SiftMatching.max_trials is not an option of colmap"},
   };
   for (const auto& [arguments, message] : detected_cases) {
     const test::CommandResult refused = Localize(base + arguments);
     EXPECT_NE(refused.exit_code, 0) << arguments;
     EXPECT_NE(refused.output.find(message), std::string::npos) << arguments << refused.output;
   }
+  EXPECT_FALSE(fs::exists(Dir() / "bad_out"));
+  // A REF_DIR without its database, and a video that is not there.
+  const test::CommandResult no_database = Localize(StrCat(
+      "--reference_dir ", Quote(empty), " --video_path ", Quote(labels), " --output_path ", out));
+  EXPECT_NE(no_database.exit_code, 0);
+  EXPECT_NE(no_database.output.find("has no database.db (see docs/batch.md"), std::string::npos)
+      << no_database.output;
+  const test::CommandResult no_video =
+      Localize(StrCat("--reference_image_path ", Images("db1"), " --video_path ",
+                      Quote(Dir() / "none.mp4"), " --output_path ", out));
+  EXPECT_NE(no_video.exit_code, 0);
+  EXPECT_NE(no_video.output.find("none.mp4 is not a file"), std::string::npos) << no_video.output;
   EXPECT_FALSE(fs::exists(Dir() / "bad_out"));
 
   // A query that sees nothing of the reference (noise): the step that fails
