@@ -57,7 +57,8 @@ add_subdirectory(commands)
 # package: `cpack -G DEB --config build/CPackConfig.cmake`.
 install(PROGRAMS scripts/build_reference.sh scripts/reference_labels.sh
                  scripts/baseline_colmap.sh scripts/prepare_real_data.sh
-                 scripts/localize_images.sh
+                 scripts/localize_images.sh scripts/make_reference_dir.sh
+                 scripts/batch_localize.sh
         DESTINATION ${CMAKE_INSTALL_DATADIR}/anchorloc/scripts)
 # Sourced by build_reference.sh and localize_images.sh from their folder.
 install(FILES scripts/colmap_functions.sh DESTINATION ${CMAKE_INSTALL_DATADIR}/anchorloc/scripts)
@@ -77,6 +78,9 @@ set(CPACK_DEBIAN_PACKAGE_SECTION science)
 # sqlite3 are the programs the scripts run.
 set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
 set(CPACK_DEBIAN_PACKAGE_DEPENDS "colmap, sqlite3")
+# Videos (localize_images.sh --video_path) and batches on a cluster
+# (batch_localize.sh --slurm 1).
+set(CPACK_DEBIAN_PACKAGE_RECOMMENDS "ffmpeg, slurm-client")
 include(CPack)
 
 if(ANCHORLOC_BUILD_TESTS)

@@ -11,6 +11,8 @@ packages=(
   libnanoflann-dev libcairo2-dev libtorch-dev
   clang-14 libclang-rt-14-dev  # sanitizer and libFuzzer builds (.ci/run, scripts/fuzz.sh)
   clang-format-14  # scripts/format.sh (checked by .ci/run)
+  ffmpeg  # videos: localize_images.sh --video_path, the batch test encodes H.264
+  slurm-wlm munge iproute2  # batch_localize.sh --slurm 1, its test's cluster (scripts/slurm_local.sh)
 )
 
 missing=()
