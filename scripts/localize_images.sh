@@ -169,6 +169,10 @@ if [[ -n "$options_file" && -f "$options_file" ]]; then
     [[ -n "$key" && "$key" != \#* ]] || continue
     [[ -n "$value" && -z "$rest" ]] ||
       fail "$options_file:$line_number: expected '--key value', got '$key $value $rest'"
+    # Another camera model on the command line: not this one's parameters.
+    if [[ "$key" == --ImageReader.camera_params && -n "$camera_model" && -z "$camera_params" ]]; then
+      continue
+    fi
     set_extractor_option "$key" "$value"
   done < "$options_file"
 fi
