@@ -6,7 +6,8 @@ file(GLOB exe_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.cc)
 list(REMOVE_ITEM exe_sources ${CMAKE_CURRENT_SOURCE_DIR}/anchor_detect.cc)
 add_library(anchorloc_exe STATIC ${exe_sources})
 target_include_directories(anchorloc_exe PUBLIC ${PROJECT_SOURCE_DIR}/lib)
-target_link_libraries(anchorloc_exe PUBLIC anchorloc_sfm anchorloc_eval anchorloc_synthetic
+target_link_libraries(anchorloc_exe PUBLIC anchorloc_sfm anchorloc_eval anchorloc_inspection
+                                           anchorloc_synthetic
                                            Boost::program_options gflags)
 
 add_library(anchorloc_exe_anchor_detect STATIC anchor_detect.cc)

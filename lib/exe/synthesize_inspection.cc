@@ -3,11 +3,13 @@
 #include <cstring>
 #include <filesystem>
 #include <string>
+#include <vector>
 
 #include <glog/logging.h>
 
 #include "exe/option_manager.h"
 #include "synthetic/inspection_dataset.h"
+#include "synthetic/inspection_marks.h"
 #include "synthetic/inspection_parameters.h"
 #include "util/error.h"
 #include "util/file.h"
@@ -22,7 +24,8 @@ constexpr const char* kUsage =
     "                      [--num_frames N] [--Section.field value ...]\n"
     "Renders a borescope inspection of an annular combustion chamber: reference passes\n"
     "db1, db2 and the query pass, with the ground truth (COLMAP text model, mm), the\n"
-    "insert-point labels and scene.txt. Same parameters and seed: byte-identical output.\n"
+    "insert-point labels and scene.txt; with --Marks.num_labels, defect marks with their\n"
+    "true 3D spots. Same parameters and seed: byte-identical output.\n"
     "The defaults below are those of the chosen preset (or scene file).";
 
 // The value of `--name value` or `--name=value` in argv, or "" if absent:
@@ -61,6 +64,7 @@ int RunSynthesizeInspection(int argc, char** argv) {
     bool overwrite = false;
     int num_frames = 0;
     int num_threads = 0;
+    InspectionMarkOptions marks;
     OptionManager manager(kCommand, kUsage);
     manager.AddRequired("output_path", &output_path, "dataset folder to write");
     manager.AddDefault("preset", &preset, "test | default: the base of every other option");
@@ -71,6 +75,20 @@ int RunSynthesizeInspection(int argc, char** argv) {
                        "frames in every pass (0: each pass's own Db1/Db2/Query.num_frames)");
     manager.AddDefault("num_threads", &num_threads,
                        "render threads (0: all cores); no effect on the output");
+    manager.AddDefault("Marks.num_labels", &marks.num_labels,
+                       "spots to mark for locate_points (OUT/marks.txt, the truth in "
+                       "OUT/ground_truth/marks.txt); 0: none");
+    manager.AddDefault("Marks.views_per_label", &marks.views_per_label,
+                       "query frames marking each spot, at most");
+    manager.AddDefault("Marks.border_fraction", &marks.border_fraction,
+                       "marks keep this fraction of the width and height off the border");
+    manager.AddDefault("Marks.min_frame_gap", &marks.min_frame_gap,
+                       "frames marking one spot lie at least this many frames apart");
+    manager.AddDefault("Marks.max_incidence_deg", &marks.max_incidence_deg,
+                       "marking frames see the spot at most this far off its normal (deg)");
+    manager.AddDefault("Marks.max_distance_mm", &marks.max_distance_mm,
+                       "and at most this far from it (mm)");
+    manager.AddDefault("Marks.seed", &marks.seed, "seeds the spots and frames");
     for (const InspectionParameter& parameter : InspectionParameters(&options)) {
       std::visit([&](auto* value) { manager.AddDefault(parameter.name, value, parameter.help); },
                  parameter.value);
@@ -84,10 +102,16 @@ int RunSynthesizeInspection(int argc, char** argv) {
     }
     options.render.num_threads = num_threads;
     manager.ThrowIfInvalid("scene", [&] { return options.Check(); });
+    manager.ThrowIfInvalid("Marks", [&] { return marks.Check(); });
 
     AtomicOutputDir output(output_path, overwrite);
     Timer timer;
     const InspectionDataset dataset = WriteInspectionDataset(options, preset, output.path());
+    if (marks.num_labels > 0) {
+      const std::vector<InspectionMark> written = MakeInspectionMarks(dataset, marks);
+      WriteInspectionMarks(written, output.path());
+      LOG(INFO) << "marked " << written.size() << " views of the spots";
+    }
     output.Commit();
     size_t num_anchors = 0;
     for (const auto& label : dataset.anchor_labels) num_anchors += label.second ? 1 : 0;

@@ -8,7 +8,9 @@ namespace anchorloc {
 // synthesize_inspection --output_path OUT [--preset test|default]
 // [--scene_path OUT/scene.txt] [--num_frames N] [--Section.field value ...]:
 // writes OUT/images/{db1,db2,query}/, OUT/ground_truth/, OUT/anchor_labels.txt
-// and OUT/scene.txt. Returns 0 on success (or after -h), non-zero on error.
+// and OUT/scene.txt (with --Marks.num_labels, OUT/marks.txt and
+// OUT/ground_truth/marks.txt). Returns 0 on success (or after -h), non-zero
+// on error.
 int RunSynthesizeInspection(int argc, char** argv);
 
 }  // namespace anchorloc

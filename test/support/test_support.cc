@@ -109,9 +109,9 @@ fs::path TestPresetDataset() {
   if (fs::exists(dataset / "COMPLETE")) return dataset;
   fs::remove_all(dataset);
   const fs::path log = fixtures / "test_preset.log";
-  const CommandResult render =
-      RunCommand(StrCat(ShellQuote(generator.string()), " --preset test --output_path ",
-                        ShellQuote(dataset.string())));
+  const CommandResult render = RunCommand(
+      StrCat(ShellQuote(generator.string()), " --preset test --Marks.num_labels 40 --output_path ",
+             ShellQuote(dataset.string())));
   if (render.exit_code != 0) ThrowError("synthesize_inspection failed:\n", render.output);
   const CommandResult build =
       RunCommand(StrCat("bash ", ShellQuote(script.string()), " ", ShellQuote(dataset.string())));

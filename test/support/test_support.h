@@ -52,7 +52,8 @@ uint64_t HashFile(const std::filesystem::path& path);
 std::filesystem::path SourceRoot();
 
 // The --preset test inspection dataset with its reference:
-// synthesize_inspection --preset test, then scripts/build_reference.sh (stock
+// synthesize_inspection --preset test (with 40 marked spots, marks.txt and
+// ground_truth/marks.txt), then scripts/build_reference.sh (stock
 // colmap). Built once per build tree and per version of the generator binary
 // and the script, then shared by the end-to-end tests, which must only read
 // it (they hash it to prove that). Concurrent callers wait on a file lock

@@ -1,0 +1,1 @@
+anchorloc_add_layer(inspection DEPS anchorloc_estimators)

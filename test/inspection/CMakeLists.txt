@@ -1,0 +1,1 @@
+anchorloc_add_tests(inspection DEPS anchorloc_inspection)
