@@ -16,8 +16,8 @@
 #include <gtest/gtest.h>
 
 #include "eval/trajectory_evaluation.h"
-#include "geometry/rigid3.h"
 #include "eval/trajectory_io.h"
+#include "geometry/rigid3.h"
 #include "support/shared_inputs.h"
 #include "support/test_support.h"
 #include "util/error.h"
@@ -158,9 +158,9 @@ class BatchLocalize : public test::SharedInputsTest<BatchLocalize> {
       EXPECT_EQ(row.at("anchors_listed"), std::string(video.id) == "entry" ? "3" : "1");
       EXPECT_GE(std::stoi(row.at("anchors_registered")), 1);
       EXPECT_TRUE(fs::is_regular_file(out / "videos" / video.id / "frame_times.txt"));
-      const Trajectory estimate = AsQueryFrames(
-          ReadTrajectory(out / "videos" / video.id / "registered" / "trajectory.txt"),
-          video.first_frame);
+      const Trajectory estimate =
+          AsQueryFrames(ReadTrajectory(out / "videos" / video.id / "registered" / "trajectory.txt"),
+                        video.first_frame);
       std::vector<std::string> frames;
       for (const std::string& name : estimate.Names()) frames.push_back(name);
       const EstimateSummary accuracy =
@@ -224,9 +224,9 @@ class SlurmCluster {
     char folder[] = "/tmp/anchorloc-slurm-XXXXXX";
     if (mkdtemp(folder) == nullptr) return;
     dir_ = folder;
-    const test::CommandResult started = test::RunCommand(
-        StrCat("bash ", Quote(test::SourceRoot() / "scripts" / "slurm_local.sh"), " start ",
-               Quote(dir_), " 2>&1 >", Quote(dir_ / "env.sh")));
+    const test::CommandResult started =
+        test::RunCommand(StrCat("bash ", Quote(test::SourceRoot() / "scripts" / "slurm_local.sh"),
+                                " start ", Quote(dir_), " 2>&1 >", Quote(dir_ / "env.sh")));
     output_ = started.output;
     started_ = started.exit_code == 0;
   }
@@ -256,8 +256,8 @@ TEST_F(BatchLocalize, SlurmJobArrayGivesTheLocalRunsTrajectories) {
   }
   const fs::path out = Dir() / "slurm";
   const test::CommandResult batch = test::RunCommand(
-      StrCat("SLURM_CONF=", Quote(cluster.conf()), " ANCHORLOC_BIN=",
-             Quote(test::CommandPath("anchor_register").parent_path()), " bash ",
+      StrCat("SLURM_CONF=", Quote(cluster.conf()),
+             " ANCHORLOC_BIN=", Quote(test::CommandPath("anchor_register").parent_path()), " bash ",
              Quote(Script("batch_localize.sh")), " --manifest ", Quote(Dir() / "manifest.tsv"),
              " --reference_dir ", Quote(Dir() / "REF"), kBatchOptions, " --output_path ",
              Quote(out), " --slurm 1 --wait 1"));
@@ -314,9 +314,9 @@ TEST_F(BatchLocalize, BadManifestsGetClearErrors) {
        "--partition and --time need --slurm 1"},
   };
   for (const auto& [options, message] : option_cases) {
-    const test::CommandResult result = test::RunCommand(
-        StrCat("bash ", Quote(Script("batch_localize.sh")), " --manifest ",
-               Quote(Dir() / "manifest.tsv"), options, " --output_path ", Quote(Dir() / "bad_out")));
+    const test::CommandResult result = test::RunCommand(StrCat(
+        "bash ", Quote(Script("batch_localize.sh")), " --manifest ", Quote(Dir() / "manifest.tsv"),
+        options, " --output_path ", Quote(Dir() / "bad_out")));
     EXPECT_EQ(result.exit_code, 1) << options;
     EXPECT_NE(result.output.find(message), std::string::npos) << options << result.output;
     EXPECT_FALSE(fs::exists(Dir() / "bad_out")) << options;
