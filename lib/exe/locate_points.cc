@@ -90,7 +90,8 @@ void WriteMarksModel(const Reconstruction& model, const std::vector<LocatedMark>
     out.AddImage(image);
   };
   for (const LocatedLabel& label : labels) {
-    for (const size_t i : label.marks) add_image(model.FindImageWithName(marks[i].mark.frame)->image_id);
+    for (const size_t i : label.marks)
+      add_image(model.FindImageWithName(marks[i].mark.frame)->image_id);
     for (const SpotView& view : label.views) add_image(view.image_id);
   }
   point3D_t id = 1;
@@ -163,15 +164,14 @@ int RunLocatePoints(int argc, char** argv) {
     for (const LocatedLabel& label : labels) {
       for (const size_t i : label.inconsistent) {
         located[i].located = false;
-        located[i].error = StrCat("its surface point lies ",
-                                  (located[i].point - label.point).norm(), " from where the ",
-                                  label.marks.size() + label.inconsistent.size(), " marks of ",
-                                  label.label, " meet; left out");
+        located[i].error =
+            StrCat("its surface point lies ", (located[i].point - label.point).norm(),
+                   " from where the ", label.marks.size() + label.inconsistent.size(), " marks of ",
+                   label.label, " meet; left out");
       }
     }
     const fs::path points_path = output.path() / "points.csv";
-    std::ofstream points =
-        OpenCsv(points_path, "label,frame,x,y,X,Y,Z,sigma_mm,surface_points");
+    std::ofstream points = OpenCsv(points_path, "label,frame,x,y,X,Y,Z,sigma_mm,surface_points");
     size_t num_located = 0;
     for (const LocatedMark& mark : located) {
       if (!mark.located) continue;

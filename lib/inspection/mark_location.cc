@@ -115,8 +115,8 @@ std::optional<Eigen::Matrix<double, 6, 6>> PoseCovariance(const Reconstruction& 
     const Eigen::VectorXd minus = residuals(Perturbed(image.cam_from_world, delta));
     jacobian.col(k) = (plus - minus) / (2.0 * kStep);
   }
-  const double variance = r0.squaredNorm() / static_cast<double>(std::max<Eigen::Index>(
-                                                 1, r0.size() - 6));
+  const double variance =
+      r0.squaredNorm() / static_cast<double>(std::max<Eigen::Index>(1, r0.size() - 6));
   const Eigen::Matrix<double, 6, 6> information = jacobian.transpose() * jacobian;
   const Eigen::FullPivLU<Eigen::Matrix<double, 6, 6>> lu(information);
   if (!lu.isInvertible()) return std::nullopt;
@@ -212,7 +212,8 @@ LocatedMark LocateMark(const Reconstruction& model, const Mark& mark,
     return located;
   };
   const Image* image = model.FindImageWithName(mark.frame);
-  if (image == nullptr) return fail(StrCat("frame ", mark.frame, " is not registered in the model"));
+  if (image == nullptr)
+    return fail(StrCat("frame ", mark.frame, " is not registered in the model"));
   const Camera& camera = model.GetCamera(image->camera_id);
   if (!(mark.pixel.x() >= 0.0 && mark.pixel.y() >= 0.0 && mark.pixel.x() <= camera.width &&
         mark.pixel.y() <= camera.height)) {
@@ -239,9 +240,9 @@ LocatedMark LocateMark(const Reconstruction& model, const Mark& mark,
     if (in_cam.z() <= 0.0) continue;
     const double distance_px = (camera.ImgFromCam(in_cam) - mark.pixel).norm();
     if (!(distance_px <= options.search_radius_px)) continue;
-    const bool observed =
-        std::any_of(point.track.begin(), point.track.end(),
-                    [&](const TrackElement& element) { return element.image_id == image->image_id; });
+    const bool observed = std::any_of(
+        point.track.begin(), point.track.end(),
+        [&](const TrackElement& element) { return element.image_id == image->image_id; });
     candidates.push_back({observed, distance_px, id, in_cam.z()});
   }
   std::sort(candidates.begin(), candidates.end(), [](const Candidate& a, const Candidate& b) {
@@ -269,8 +270,7 @@ LocatedMark LocateMark(const Reconstruction& model, const Mark& mark,
   ransac.confidence = 0.999;
   ransac.max_num_trials = 2000;
   const std::vector<Eigen::Vector3d> local(
-      points.begin(),
-      points.begin() + std::min<size_t>(points.size(), options.num_local_points));
+      points.begin(), points.begin() + std::min<size_t>(points.size(), options.num_local_points));
   const std::optional<RobustPlane> fit = EstimatePlaneRobust(local, ransac);
   if (!fit) {
     return fail(StrCat("no plane fits 3 of the ", local.size(),
@@ -295,8 +295,8 @@ LocatedMark LocateMark(const Reconstruction& model, const Mark& mark,
   }
   if (inliers.size() < static_cast<size_t>(options.min_surface_points)) {
     return fail(StrCat(inliers.size(), " of the ", points.size(),
-                       " model points around the mark lie on one plane (within ",
-                       ransac.max_error, "); ", options.min_surface_points, " needed"));
+                       " model points around the mark lie on one plane (within ", ransac.max_error,
+                       "); ", options.min_surface_points, " needed"));
   }
   for (const size_t i : inliers) located.surface_points.push_back(candidates[i].id);
   located.num_surface_points = inliers.size();
@@ -307,9 +307,9 @@ LocatedMark LocateMark(const Reconstruction& model, const Mark& mark,
   }
   std::vector<Eigen::Vector3d> surface;
   for (const size_t i : inliers) surface.push_back(points[i]);
-  const std::optional<Patch> patch =
-      inliers.size() >= static_cast<size_t>(options.min_patch_points) ? FitPatch(surface, plane)
-                                                                       : std::nullopt;
+  const std::optional<Patch> patch = inliers.size() >= static_cast<size_t>(options.min_patch_points)
+                                         ? FitPatch(surface, plane)
+                                         : std::nullopt;
   const auto intersect = [&](const Eigen::Vector3d& eye,
                              const Eigen::Vector3d& ray) -> std::optional<Eigen::Vector3d> {
     const double cosine = plane.normal.dot(ray);
@@ -331,7 +331,8 @@ LocatedMark LocateMark(const Reconstruction& model, const Mark& mark,
   located.normal = patch ? patch->Normal(*point) : plane.normal;
   double residual_sum = 0.0;
   for (const Eigen::Vector3d& surface_point : surface) {
-    residual_sum += std::pow(patch ? patch->Height(surface_point) : plane.SignedDistance(surface_point), 2);
+    residual_sum +=
+        std::pow(patch ? patch->Height(surface_point) : plane.SignedDistance(surface_point), 2);
   }
 
   // Uncertainty: the plane's offset (its inliers' RMS over sqrt(n)) along
@@ -342,8 +343,8 @@ LocatedMark LocateMark(const Reconstruction& model, const Mark& mark,
   // The fit's RMS over the square root of the points beyond its unknowns.
   const double num_free = patch ? 6.0 : 3.0;
   const double num_points = static_cast<double>(located.num_surface_points);
-  located.plane_sigma = std::sqrt(residual_sum / std::max(1.0, num_points - num_free)) /
-                        std::sqrt(num_points);
+  located.plane_sigma =
+      std::sqrt(residual_sum / std::max(1.0, num_points - num_free)) / std::sqrt(num_points);
   located.plane_sigma = std::max(located.plane_sigma, 1e-9 * depth);
   located.ray_sigma = distance * located.ray_angle_sigma;
   if (const auto covariance = PoseCovariance(model, *image)) {
@@ -363,8 +364,7 @@ LocatedMark LocateMark(const Reconstruction& model, const Mark& mark,
     located.pose_variance = (jacobian * *covariance * jacobian.transpose()).trace();
   }
   located.sigma = std::sqrt(std::pow(located.plane_sigma / cosine, 2) +
-                            2.0 * std::pow(located.ray_sigma / cosine, 2) +
-                            located.pose_variance);
+                            2.0 * std::pow(located.ray_sigma / cosine, 2) + located.pose_variance);
   located.located = true;
   return located;
 }
@@ -436,8 +436,8 @@ std::vector<LocatedLabel> CombineLabels(const Reconstruction& model,
         if (consensus.size() > rays.size()) rays = consensus;
       }
     }
-    label.triangulated = rays.size() >= 2 && triangulate(rays, &triangulated,
-                                                          &triangulated_covariance);
+    label.triangulated =
+        rays.size() >= 2 && triangulate(rays, &triangulated, &triangulated_covariance);
     std::vector<size_t> dropped;
     for (const size_t i : indices) {
       if (label.triangulated && std::find(rays.begin(), rays.end(), i) == rays.end()) {
@@ -446,9 +446,8 @@ std::vector<LocatedLabel> CombineLabels(const Reconstruction& model,
     }
     for (const size_t i : indices) {
       if (!marks[i].located) continue;
-      const double gate =
-          options.consistency_sigmas *
-          std::sqrt(marks[i].sigma * marks[i].sigma + triangulated_covariance.trace());
+      const double gate = options.consistency_sigmas * std::sqrt(marks[i].sigma * marks[i].sigma +
+                                                                 triangulated_covariance.trace());
       const bool ray_dropped = std::find(dropped.begin(), dropped.end(), i) != dropped.end();
       if (label.triangulated && (ray_dropped || (marks[i].point - triangulated).norm() > gate)) {
         label.inconsistent.push_back(i);
@@ -522,14 +521,13 @@ std::vector<LocatedLabel> CombineLabels(const Reconstruction& model,
           continue;
         }
         ++num_in_image;
-        num_seen += std::any_of(point.track.begin(), point.track.end(),
-                                [&](const TrackElement& element) {
-                                  return element.image_id == image_id;
-                                });
+        num_seen +=
+            std::any_of(point.track.begin(), point.track.end(),
+                        [&](const TrackElement& element) { return element.image_id == image_id; });
       }
-      const double visibility = num_in_image == 0 ? 0.0
-                                                  : static_cast<double>(num_seen) /
-                                                        static_cast<double>(num_in_image);
+      const double visibility =
+          num_in_image == 0 ? 0.0
+                            : static_cast<double>(num_seen) / static_cast<double>(num_in_image);
       // A label placed by its rays alone has no surface points to check.
       if (!surface.empty() && (visibility < options.min_view_visibility || num_seen == 0)) continue;
       SpotView view;

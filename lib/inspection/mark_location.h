@@ -1,8 +1,8 @@
 // Where a defect marked in registered frames lies on the part: the viewing
 // ray of each mark met with a plane fitted (LO-RANSAC) to the model points
-// around it, or a quadratic patch over that plane, the marks of one label combined with their rays, the
-// uncertainty from the fit and the frame's pose covariance, and the
-// reference images that see the spot best.
+// around it, or a quadratic patch over that plane, the marks of one label combined with their rays,
+// the uncertainty from the fit and the frame's pose covariance, and the reference images that see
+// the spot best.
 #pragma once
 
 #include <filesystem>
@@ -51,10 +51,10 @@ struct MarkLocationOptions {
 
 // One line of a mark list: "frame x y [label]".
 struct Mark {
-  size_t line = 0;    // in the list, from 1
-  std::string frame;  // image name in the model
+  size_t line = 0;                                  // in the list, from 1
+  std::string frame;                                // image name in the model
   Eigen::Vector2d pixel = Eigen::Vector2d::Zero();  // COLMAP convention
-  std::string label;  // "line_N" when the line names none
+  std::string label;                                // "line_N" when the line names none
 };
 
 // A mark list and the lines it could not read ("file:N: why").
@@ -75,7 +75,7 @@ struct LocatedMark {
   std::string error;  // why not located
   Eigen::Vector3d point = Eigen::Vector3d::Zero();
   Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();  // the fitted plane's, facing the camera
-  double sigma = 0.0;  // model units, 1 sigma: the fit's and the pose's
+  double sigma = 0.0;             // model units, 1 sigma: the fit's and the pose's
   size_t num_surface_points = 0;  // plane inliers
   std::vector<point3D_t> surface_points;
   // For the label's combination: the camera centre and ray (set whenever

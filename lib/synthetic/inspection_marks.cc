@@ -9,8 +9,8 @@
 
 #include "geometry/rigid3.h"
 #include "synthetic/random.h"
-#include "util/option_check.h"
 #include "util/error.h"
+#include "util/option_check.h"
 #include "util/string.h"
 
 namespace anchorloc {
@@ -76,10 +76,10 @@ std::vector<InspectionMark> MakeInspectionMarks(const InspectionDataset& dataset
     for (int attempt = 0; attempt < kMaxTries; ++attempt) {
       const size_t first = random.NextBits() % query.size();
       const Eigen::Vector2d pixel(
-          camera.width * (options.border_fraction + (1.0 - 2.0 * options.border_fraction) *
-                                                        random.Uniform()),
-          camera.height * (options.border_fraction + (1.0 - 2.0 * options.border_fraction) *
-                                                         random.Uniform()));
+          camera.width *
+              (options.border_fraction + (1.0 - 2.0 * options.border_fraction) * random.Uniform()),
+          camera.height *
+              (options.border_fraction + (1.0 - 2.0 * options.border_fraction) * random.Uniform()));
       const Rigid3d& cam_from_world = query[first].cam_from_world;
       const Rigid3d world_from_cam = cam_from_world.Inverse();
       Ray ray;
@@ -114,8 +114,8 @@ std::vector<InspectionMark> MakeInspectionMarks(const InspectionDataset& dataset
       // The other query frames that see it, in a random order, kept apart.
       std::vector<size_t> frames = {first};
       const size_t offset = random.NextBits() % query.size();
-      for (size_t step = 0; step < query.size() &&
-                            frames.size() < static_cast<size_t>(options.views_per_label);
+      for (size_t step = 0;
+           step < query.size() && frames.size() < static_cast<size_t>(options.views_per_label);
            ++step) {
         const size_t k = (offset + step * 7919) % query.size();
         bool apart = true;

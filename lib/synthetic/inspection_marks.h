@@ -36,7 +36,7 @@ struct InspectionMark {
   std::string frame;  // image name, "query/000123.png"
   Eigen::Vector2d pixel = Eigen::Vector2d::Zero();
   std::string label;
-  Eigen::Vector3d point = Eigen::Vector3d::Zero();   // the spot (world, mm)
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();    // the spot (world, mm)
   Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();  // its surface normal
   // The reference (db1, db2) frame that sees the spot best: unoccluded, in
   // the image, the most pixels per mm of surface (cos(incidence) / distance).

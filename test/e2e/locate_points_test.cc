@@ -12,8 +12,8 @@
 #include <string>
 #include <vector>
 
-#include <Eigen/Core>
 #include <gtest/gtest.h>
+#include <Eigen/Core>
 
 #include "labelled_anchors.h"
 #include "support/shared_inputs.h"
@@ -39,9 +39,9 @@ std::map<std::string, TrueSpot> ReadTrueSpots(const fs::path& path) {
     const std::vector<std::string> fields = SplitWhitespace(line);
     if (fields.empty() || fields[0][0] == '#') continue;
     if (fields.size() != 11) ThrowError(path.string(), ": bad line: ", line);
-    spots[fields[3]] = {Eigen::Vector3d(std::stod(fields[4]), std::stod(fields[5]),
-                                        std::stod(fields[6])),
-                        fields[10]};
+    spots[fields[3]] = {
+        Eigen::Vector3d(std::stod(fields[4]), std::stod(fields[5]), std::stod(fields[6])),
+        fields[10]};
   }
   return spots;
 }
@@ -126,16 +126,15 @@ TEST_F(LocatePoints, PlacesTheMarkedSpotsAndTheirBestViews) {
   for (const auto& [label, spot] : truth) {
     const std::vector<std::string>& listed = views[label];
     EXPECT_LE(listed.size(), 3u);
-    num_best_listed +=
-        std::find(listed.begin(), listed.end(), spot.best_reference) != listed.end();
+    num_best_listed += std::find(listed.begin(), listed.end(), spot.best_reference) != listed.end();
   }
   EXPECT_GE(num_best_listed, 30u) << "of 40";
 
   // The marks as a model the real colmap reads.
   fs::create_directories(Dir() / "marks_bin");
-  const test::CommandResult converted = test::RunColmap(
-      StrCat("model_converter --input_path ", Quote(out / "marks"), " --output_path ",
-             Quote(Dir() / "marks_bin"), " --output_type BIN"));
+  const test::CommandResult converted =
+      test::RunColmap(StrCat("model_converter --input_path ", Quote(out / "marks"),
+                             " --output_path ", Quote(Dir() / "marks_bin"), " --output_type BIN"));
   EXPECT_EQ(converted.exit_code, 0) << converted.output;
   EXPECT_TRUE(fs::is_regular_file(Dir() / "marks_bin" / "points3D.bin"));
 }

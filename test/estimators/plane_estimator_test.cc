@@ -2,8 +2,8 @@
 
 #include <random>
 
-#include <Eigen/Geometry>
 #include <gtest/gtest.h>
+#include <Eigen/Geometry>
 
 namespace anchorloc {
 namespace {

@@ -109,8 +109,8 @@ TEST_F(FlatWall, CombinesALabelsMarksAndListsItsViews) {
   EXPECT_LT((label.point - spot_).norm(), 1e-6);
   ASSERT_EQ(label.views.size(), 1u);
   EXPECT_EQ(label.views[0].name, "reference_near");
-  EXPECT_LT((label.views[0].pixel - model_.GetCamera(1).ImgFromCam(
-                                        model_.GetImage(3).cam_from_world * spot_))
+  EXPECT_LT((label.views[0].pixel -
+             model_.GetCamera(1).ImgFromCam(model_.GetImage(3).cam_from_world * spot_))
                 .norm(),
             1e-6);
   // The wall's normal against the direction to that camera, (0, 0, 2) - spot.
