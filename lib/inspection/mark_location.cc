@@ -123,6 +123,44 @@ std::optional<Eigen::Matrix<double, 6, 6>> PoseCovariance(const Reconstruction& 
   return Eigen::Matrix<double, 6, 6>(variance * lu.inverse());
 }
 
+// True if `pixel` lies in the camera's image (its edges included).
+bool InImage(const Camera& camera, const Eigen::Vector2d& pixel) {
+  return pixel.x() >= 0.0 && pixel.y() >= 0.0 && pixel.x() <= camera.width &&
+         pixel.y() <= camera.height;
+}
+
+// The pixel where the camera sees `point`, if it is in front and in the image.
+std::optional<Eigen::Vector2d> ProjectIntoImage(const Camera& camera, const Rigid3d& cam_from_world,
+                                                const Eigen::Vector3d& point) {
+  const Eigen::Vector3d in_cam = cam_from_world * point;
+  if (in_cam.z() <= 0.0) return std::nullopt;
+  const Eigen::Vector2d pixel = camera.ImgFromCam(in_cam);
+  if (!InImage(camera, pixel)) return std::nullopt;
+  return pixel;
+}
+
+// True if the image observes the point (its track holds the image).
+bool Observes(const Point3D& point, image_t image_id) {
+  return std::any_of(point.track.begin(), point.track.end(),
+                     [&](const TrackElement& element) { return element.image_id == image_id; });
+}
+
+// The angle between two unit vectors (deg).
+double AngleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  return std::acos(std::clamp(a.dot(b), -1.0, 1.0)) * 180.0 / M_PI;
+}
+
+// Adds a mark's ray to normal equations H X = b of sum |(I - r r^T)(X - c)|^2
+// / s^2, s its lateral sigma at `distance` along it.
+void AddRay(const LocatedMark& mark, double distance, Eigen::Matrix3d* information,
+            Eigen::Vector3d* weighted) {
+  const double sigma = distance * mark.ray_angle_sigma;
+  const Eigen::Matrix3d across =
+      (Eigen::Matrix3d::Identity() - mark.ray * mark.ray.transpose()) / (sigma * sigma);
+  *information += across;
+  *weighted += across * mark.eye;
+}
+
 // The ray through `pixel` from the camera, in world coordinates.
 void WorldRay(const Camera& camera, const Rigid3d& cam_from_world, const Eigen::Vector2d& pixel,
               Eigen::Vector3d* eye, Eigen::Vector3d* ray) {
@@ -215,8 +253,7 @@ LocatedMark LocateMark(const Reconstruction& model, const Mark& mark,
   if (image == nullptr)
     return fail(StrCat("frame ", mark.frame, " is not registered in the model"));
   const Camera& camera = model.GetCamera(image->camera_id);
-  if (!(mark.pixel.x() >= 0.0 && mark.pixel.y() >= 0.0 && mark.pixel.x() <= camera.width &&
-        mark.pixel.y() <= camera.height)) {
+  if (!InImage(camera, mark.pixel)) {
     return fail(StrCat("pixel (", mark.pixel.x(), ", ", mark.pixel.y(), ") is outside the ",
                        camera.width, " x ", camera.height, " image"));
   }
@@ -240,10 +277,7 @@ LocatedMark LocateMark(const Reconstruction& model, const Mark& mark,
     if (in_cam.z() <= 0.0) continue;
     const double distance_px = (camera.ImgFromCam(in_cam) - mark.pixel).norm();
     if (!(distance_px <= options.search_radius_px)) continue;
-    const bool observed = std::any_of(
-        point.track.begin(), point.track.end(),
-        [&](const TrackElement& element) { return element.image_id == image->image_id; });
-    candidates.push_back({observed, distance_px, id, in_cam.z()});
+    candidates.push_back({Observes(point, image->image_id), distance_px, id, in_cam.z()});
   }
   std::sort(candidates.begin(), candidates.end(), [](const Candidate& a, const Candidate& b) {
     return a.observed != b.observed ? a.observed : a.distance_px < b.distance_px;
@@ -395,12 +429,7 @@ std::vector<LocatedLabel> CombineLabels(const Reconstruction& model,
         Eigen::Matrix3d information = Eigen::Matrix3d::Zero();
         Eigen::Vector3d weighted = Eigen::Vector3d::Zero();
         for (size_t k = 0; k < used.size(); ++k) {
-          const LocatedMark& mark = marks[used[k]];
-          const double sigma = distances[k] * mark.ray_angle_sigma;
-          const Eigen::Matrix3d across =
-              (Eigen::Matrix3d::Identity() - mark.ray * mark.ray.transpose()) / (sigma * sigma);
-          information += across;
-          weighted += across * mark.eye;
+          AddRay(marks[used[k]], distances[k], &information, &weighted);
         }
         *covariance = information.inverse();
         *point = *covariance * weighted;
@@ -420,12 +449,10 @@ std::vector<LocatedLabel> CombineLabels(const Reconstruction& model,
     };
     for (size_t a = 0; a < indices.size(); ++a) {
       for (size_t b = a + 1; b < indices.size(); ++b) {
-        const double angle_deg =
-            std::acos(std::clamp(marks[indices[a]].ray.dot(marks[indices[b]].ray), -1.0, 1.0)) *
-            180.0 / M_PI;
         Eigen::Vector3d point;
         Eigen::Matrix3d covariance;
-        if (angle_deg < options.min_triangulation_angle_deg ||
+        if (AngleDeg(marks[indices[a]].ray, marks[indices[b]].ray) <
+                options.min_triangulation_angle_deg ||
             !triangulate({indices[a], indices[b]}, &point, &covariance)) {
           continue;
         }
@@ -438,17 +465,11 @@ std::vector<LocatedLabel> CombineLabels(const Reconstruction& model,
     }
     label.triangulated =
         rays.size() >= 2 && triangulate(rays, &triangulated, &triangulated_covariance);
-    std::vector<size_t> dropped;
-    for (const size_t i : indices) {
-      if (label.triangulated && std::find(rays.begin(), rays.end(), i) == rays.end()) {
-        dropped.push_back(i);
-      }
-    }
     for (const size_t i : indices) {
       if (!marks[i].located) continue;
       const double gate = options.consistency_sigmas * std::sqrt(marks[i].sigma * marks[i].sigma +
                                                                  triangulated_covariance.trace());
-      const bool ray_dropped = std::find(dropped.begin(), dropped.end(), i) != dropped.end();
+      const bool ray_dropped = std::find(rays.begin(), rays.end(), i) == rays.end();
       if (label.triangulated && (ray_dropped || (marks[i].point - triangulated).norm() > gate)) {
         label.inconsistent.push_back(i);
       } else {
@@ -467,12 +488,8 @@ std::vector<LocatedLabel> CombineLabels(const Reconstruction& model,
     std::unordered_set<point3D_t> surface;
     const Eigen::Vector3d anchor = label.triangulated ? triangulated : marks[label.marks[0]].point;
     for (const size_t i : label.triangulated ? rays : label.marks) {
-      const LocatedMark& mark = marks[i];
-      const double sigma = std::max(1e-9, mark.ray.dot(anchor - mark.eye)) * mark.ray_angle_sigma;
-      const Eigen::Matrix3d across =
-          (Eigen::Matrix3d::Identity() - mark.ray * mark.ray.transpose()) / (sigma * sigma);
-      information += across;
-      weighted += across * mark.eye;
+      AddRay(marks[i], std::max(1e-9, marks[i].ray.dot(anchor - marks[i].eye)), &information,
+             &weighted);
     }
     for (const size_t i : label.marks) {
       const LocatedMark& mark = marks[i];
@@ -498,32 +515,19 @@ std::vector<LocatedLabel> CombineLabels(const Reconstruction& model,
       if (!model.ExistsImage(image_id)) continue;
       const Image& image = model.GetImage(image_id);
       const Camera& camera = model.GetCamera(image.camera_id);
-      const Eigen::Vector3d in_cam = image.cam_from_world * label.point;
-      if (in_cam.z() <= 0.0) continue;
-      const Eigen::Vector2d pixel = camera.ImgFromCam(in_cam);
-      if (pixel.x() < 0.0 || pixel.y() < 0.0 || pixel.x() > camera.width ||
-          pixel.y() > camera.height) {
-        continue;
-      }
+      const std::optional<Eigen::Vector2d> pixel =
+          ProjectIntoImage(camera, image.cam_from_world, label.point);
+      if (!pixel) continue;
       const Eigen::Vector3d to_eye = ProjectionCenter(image.cam_from_world) - label.point;
-      const double angle_deg =
-          std::acos(std::clamp(label.normal.dot(to_eye.normalized()), -1.0, 1.0)) * 180.0 / M_PI;
+      const double angle_deg = AngleDeg(label.normal, to_eye.normalized());
       if (angle_deg > options.max_view_angle_deg) continue;
       // The share of the spot's surface points in this image that it observes.
       size_t num_seen = 0, num_in_image = 0;
       for (const point3D_t id : surface) {
         const Point3D& point = model.GetPoint3D(id);
-        const Eigen::Vector3d point_in_cam = image.cam_from_world * point.xyz;
-        if (point_in_cam.z() <= 0.0) continue;
-        const Eigen::Vector2d point_pixel = camera.ImgFromCam(point_in_cam);
-        if (point_pixel.x() < 0.0 || point_pixel.y() < 0.0 || point_pixel.x() > camera.width ||
-            point_pixel.y() > camera.height) {
-          continue;
-        }
+        if (!ProjectIntoImage(camera, image.cam_from_world, point.xyz)) continue;
         ++num_in_image;
-        num_seen +=
-            std::any_of(point.track.begin(), point.track.end(),
-                        [&](const TrackElement& element) { return element.image_id == image_id; });
+        num_seen += Observes(point, image_id);
       }
       const double visibility =
           num_in_image == 0 ? 0.0
@@ -533,7 +537,7 @@ std::vector<LocatedLabel> CombineLabels(const Reconstruction& model,
       SpotView view;
       view.image_id = image_id;
       view.name = image.name;
-      view.pixel = pixel;
+      view.pixel = *pixel;
       view.angle_deg = angle_deg;
       view.distance = to_eye.norm();
       view.visibility = visibility;
