@@ -107,11 +107,13 @@ run_video() {
 }
 
 # summary.csv and summary.html from the manifest, the status files and each
-# finished video's report and registration log.
+# finished video's report and registration log: a row of each a video.
 summarize() {
   local out="$1" id path anchors place
-  local csv="$out/summary.csv.tmp"
+  local csv="$out/summary.csv.tmp" rows="$out/summary.rows.tmp"
+  local num_videos=0 num_ok=0 num_failed=0
   echo "id,path,status,frames,registered,registered_share,anchors_listed,anchors_registered,anchors_checked,max_anchor_drift,wall_s,error" > "$csv"
+  : > "$rows"
   while IFS=$'\t' read -r id path anchors place; do
     local status="not run" wall="" error="" frames="" registered="" share="" listed="" reg_anchors="" checked="" drift=""
     if [[ -f "$out/status/$id.tsv" ]]; then
@@ -130,23 +132,29 @@ summarize() {
       [[ "$drift" != "-" ]] || drift=""
       share=$(awk -v r="$registered" -v f="$frames" 'BEGIN { printf "%.3f", f ? r / f : 0 }')
     fi
-    error="${error//\"/\"\"}"
+    num_videos=$(( num_videos + 1 ))
+    [[ "$status" != ok ]] || num_ok=$(( num_ok + 1 ))
+    [[ "$status" != failed ]] || num_failed=$(( num_failed + 1 ))
     printf '%s,"%s",%s,%s,%s,%s,%s,%s,%s,%s,%s,"%s"\n' "$id" "${path//\"/\"\"}" "$status" \
       "$frames" "$registered" "$share" "$listed" "$reg_anchors" "$checked" "$drift" "$wall" \
-      "$error" >> "$csv"
+      "${error//\"/\"\"}" >> "$csv"
+    # The page's row: the video linked to its report (once finished) and log.
+    local link
+    link="$(html_escape "$id")"
+    [[ ! -f "$video/report.txt" ]] || link="<a href=\"videos/$id/report.txt\">$link</a>"
+    echo "<tr class=\"${status// /-}\"><td class=\"text\" title=\"$(html_escape "$path")\">$link (<a href=\"logs/$id.log\">log</a>)</td><td class=\"text\">$status</td><td>$frames</td><td>$registered</td><td>$share</td><td>$listed</td><td>$reg_anchors</td><td>$checked</td><td>$drift</td><td>$wall</td><td class=\"text\">$(html_escape "$error")</td></tr>" >> "$rows"
   done < "$out/manifest.txt"
   mv "$csv" "$out/summary.csv"
-  write_html "$out" > "$out/summary.html.tmp"
+  write_html "$out" "$rows" > "$out/summary.html.tmp"
+  rm -f "$rows"
   mv "$out/summary.html.tmp" "$out/summary.html"
-  awk -F, 'NR > 1 { ++n; if ($3 == "ok") ++ok; else if ($3 == "failed") ++bad }
-    END { printf "batch_localize.sh: %d videos: %d localized, %d failed, %d not run\n", n, ok, bad, n - ok - bad > "/dev/stderr"
-          exit ok < n ? 2 : 0 }' \
-    "$out/summary.csv"
+  echo "batch_localize.sh: $num_videos videos: $num_ok localized, $num_failed failed, $(( num_videos - num_ok - num_failed )) not run" >&2
+  (( num_ok == num_videos )) || return 2
 }
 
-# summary.csv as a page: a row a video, linked to its report and log.
+# The summary page around its rows (file ROWS).
 write_html() {
-  local out="$1"
+  local out="$1" rows="$2"
   cat <<'HEAD'
 <!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>anchorloc batch summary</title>
@@ -162,24 +170,7 @@ tr.not-run td { background: #eee; }
 HEAD
   echo "<p>Reference: $(html_escape "$(sed -n 2p "$out/task_options.txt")"). Written $(date -u '+%Y-%m-%d %H:%M UTC').</p>"
   echo "<table><tr><th>video</th><th>status</th><th>frames</th><th>registered</th><th>share</th><th>anchors listed</th><th>anchors registered</th><th>later anchors checked</th><th>max drift at an anchor (model units)</th><th>wall (s)</th><th>error</th></tr>"
-  # summary.csv's fields: plain, but for the quoted path (2nd) and error (last).
-  tail -n +2 "$out/summary.csv" | while IFS= read -r row; do
-    local id rest path error
-    id="${row%%,*}"
-    rest="${row#*,\"}"
-    path="${rest%%\",*}"
-    rest="${rest#*\",}"
-    error="${rest#*,\"}"
-    error="${error%\"}"
-    IFS=, read -r status frames registered share listed reg_anchors checked drift wall _ <<< "$rest"
-    local link
-    link="$(html_escape "$id")"
-    if [[ -f "$out/videos/$id/report.txt" ]]; then
-      link="<a href=\"videos/$id/report.txt\">$link</a>"
-    fi
-    link="$link (<a href=\"logs/$id.log\">log</a>)"
-    echo "<tr class=\"${status// /-}\"><td class=\"text\" title=\"$(html_escape "${path//\"\"/\"}")\">$link</td><td class=\"text\">$status</td><td>$frames</td><td>$registered</td><td>$share</td><td>$listed</td><td>$reg_anchors</td><td>$checked</td><td>$drift</td><td>$wall</td><td class=\"text\">$(html_escape "${error//\"\"/\"}")</td></tr>"
-  done
+  cat "$rows"
   echo "</table></body></html>"
 }
 html_escape() { sed 's/&/\&amp;/g; s/</\&lt;/g; s/>/\&gt;/g; s/"/\&quot;/g' <<< "$1"; }
