@@ -382,8 +382,6 @@ if [[ -n "$reference_dir" ]]; then
   rm -rf "$out/reference_txt"
   num_reference=$(wc -l < "$out/reference_images.txt")
   (( num_reference > 0 )) || fail "$reference_dir/reference holds no image"
-  num_in_model=$num_reference
-  num_models=1
   cp "$reference_dir/vocab_tree.bin" "$out/vocab_tree.bin"
   step extract_query extract "$out/query_images.txt"
   # Each query image with the next --overlap ones, as sequential_matcher pairs them.
@@ -484,7 +482,7 @@ step sequential_register "$bin_dir/sequential_register" --database_path "$databa
 num_registered=$(awk -F, 'NR > 1 && $2 == 1' "$out/registered/registration_log.csv" | wc -l)
 {
   if [[ -n "$reference_dir" ]]; then
-    echo "reference: $num_in_model images in $reference_dir/reference"
+    echo "reference: $num_reference images in $reference_dir/reference"
   else
     echo "reference: $num_in_model of $num_reference images in the model ($num_models models built)"
   fi
