@@ -13,6 +13,7 @@ packages=(
   clang-format-14  # scripts/format.sh (checked by .ci/run)
   ffmpeg  # videos: localize_images.sh --video_path, the batch test encodes H.264
   slurm-wlm munge iproute2  # batch_localize.sh --slurm 1, its test's cluster (scripts/slurm_local.sh)
+  libjs-three chromium  # inspection_report's 3D view, its test in headless Chromium
 )
 
 missing=()

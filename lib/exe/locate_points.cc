@@ -2,15 +2,13 @@
 
 #include <cstdlib>
 #include <filesystem>
-#include <fstream>
-#include <iomanip>
 #include <unordered_set>
 
 #include <glog/logging.h>
 
 #include "eval/trajectory_io.h"
 #include "exe/option_manager.h"
-#include "inspection/mark_location.h"
+#include "inspection/mark_outputs.h"
 #include "scene/database.h"
 #include "scene/reconstruction_io.h"
 #include "sfm/registration_common.h"
@@ -34,18 +32,6 @@ constexpr const char* kUsage =
     "The reference images: --reference_image_list_path, else the model's images but the\n"
     "frames of REGISTERED/registration_log.csv. A mark that cannot be placed (unknown or\n"
     "unregistered frame, outside the image, too few points) is listed in skipped.csv.";
-
-std::ofstream OpenCsv(const fs::path& path, const std::string& header) {
-  std::ofstream file(path);
-  if (!file) ThrowError(path.string(), ": cannot open for writing");
-  file << header << '\n' << std::setprecision(10);
-  return file;
-}
-
-void CloseCsv(std::ofstream* file, const fs::path& path) {
-  file->close();
-  if (!*file) ThrowError(path.string(), ": write failed");
-}
 
 // The reference images of `model`: those of the list, or every image but the
 // frames of INPUT/registration_log.csv (all if there is none).
@@ -77,36 +63,31 @@ std::unordered_set<image_t> ReferenceImages(const Reconstruction& model, const f
   return reference;
 }
 
-// OUT/marks/: the marked frames and the views as images (no points2D), one
-// red point a label (no track), readable by colmap.
-void WriteMarksModel(const Reconstruction& model, const std::vector<LocatedMark>& marks,
-                     const std::vector<LocatedLabel>& labels, const fs::path& folder) {
-  Reconstruction out;
-  const auto add_image = [&](image_t image_id) {
-    if (out.ExistsImage(image_id)) return;
-    Image image = model.GetImage(image_id);
-    image.points2D.clear();
-    if (!out.ExistsCamera(image.camera_id)) out.AddCamera(model.GetCamera(image.camera_id));
-    out.AddImage(image);
-  };
-  for (const LocatedLabel& label : labels) {
-    for (const size_t i : label.marks)
-      add_image(model.FindImageWithName(marks[i].mark.frame)->image_id);
-    for (const SpotView& view : label.views) add_image(view.image_id);
-  }
-  point3D_t id = 1;
-  for (const LocatedLabel& label : labels) {
-    Point3D point;
-    point.xyz = label.point;
-    point.color = Eigen::Matrix<uint8_t, 3, 1>(255, 0, 0);
-    point.error = 0.0;
-    out.AddPoint3DWithId(id++, point);
-  }
-  fs::create_directories(folder);
-  WriteReconstructionText(out, folder);
-}
-
 }  // namespace
+
+void AddLocatePointsOptions(MarkLocationOptions* options, OptionManager* manager) {
+  manager->AddDefault("LocatePoints.search_radius_px", &options->search_radius_px,
+                      "model points projecting this close to a mark are its surface (px)");
+  manager->AddDefault("LocatePoints.min_surface_points", &options->min_surface_points,
+                      "fewer surface points (plane inliers): the mark is not placed");
+  manager->AddDefault("LocatePoints.max_surface_points", &options->max_surface_points,
+                      "surface points used at most, nearest in the image first");
+  manager->AddDefault("LocatePoints.num_local_points", &options->num_local_points,
+                      "the plane is found among this many surface points nearest the mark");
+  manager->AddDefault("LocatePoints.min_patch_points", &options->min_patch_points,
+                      "with this many plane inliers, a quadratic patch is met by the ray");
+  manager->AddDefault("LocatePoints.plane_max_error_depth_ratio",
+                      &options->plane_max_error_depth_ratio,
+                      "plane inliers lie within this share of the mark's depth of it");
+  manager->AddDefault("LocatePoints.mark_sigma_px", &options->mark_sigma_px,
+                      "how precisely a mark is placed (px, 1 sigma)");
+  manager->AddDefault("LocatePoints.num_views", &options->num_views,
+                      "reference views listed for each label");
+  manager->AddDefault("LocatePoints.max_view_angle_deg", &options->max_view_angle_deg,
+                      "a view sees the spot at most this far from its normal (deg)");
+  manager->AddDefault("LocatePoints.min_view_visibility", &options->min_view_visibility,
+                      "a view observes at least this share of the spot's surface points");
+}
 
 int RunLocatePoints(int argc, char** argv) {
   return RunGuarded(kCommand, [&]() -> int {
@@ -122,27 +103,7 @@ int RunLocatePoints(int argc, char** argv) {
     manager.AddDefault("reference_image_list_path", &reference_list_path,
                        "the reference images, one name a line (default: see above)");
     manager.AddDefault("overwrite", &overwrite, "replace an existing --output_path");
-    manager.AddDefault("LocatePoints.search_radius_px", &options.search_radius_px,
-                       "model points projecting this close to a mark are its surface (px)");
-    manager.AddDefault("LocatePoints.min_surface_points", &options.min_surface_points,
-                       "fewer surface points (plane inliers): the mark is not placed");
-    manager.AddDefault("LocatePoints.max_surface_points", &options.max_surface_points,
-                       "surface points used at most, nearest in the image first");
-    manager.AddDefault("LocatePoints.num_local_points", &options.num_local_points,
-                       "the plane is found among this many surface points nearest the mark");
-    manager.AddDefault("LocatePoints.min_patch_points", &options.min_patch_points,
-                       "with this many plane inliers, a quadratic patch is met by the ray");
-    manager.AddDefault("LocatePoints.plane_max_error_depth_ratio",
-                       &options.plane_max_error_depth_ratio,
-                       "plane inliers lie within this share of the mark's depth of it");
-    manager.AddDefault("LocatePoints.mark_sigma_px", &options.mark_sigma_px,
-                       "how precisely a mark is placed (px, 1 sigma)");
-    manager.AddDefault("LocatePoints.num_views", &options.num_views,
-                       "reference views listed for each label");
-    manager.AddDefault("LocatePoints.max_view_angle_deg", &options.max_view_angle_deg,
-                       "a view sees the spot at most this far from its normal (deg)");
-    manager.AddDefault("LocatePoints.min_view_visibility", &options.min_view_visibility,
-                       "a view observes at least this share of the spot's surface points");
+    AddLocatePointsOptions(&options, &manager);
     const ParseStatus status = manager.Parse(argc, argv);
     if (status == ParseStatus::kHelpPrinted) return EXIT_SUCCESS;
     if (status == ParseStatus::kError) return EXIT_FAILURE;
@@ -154,78 +115,18 @@ int RunLocatePoints(int argc, char** argv) {
     ConformModelToDatabase(database, input_path, &model);
     const std::unordered_set<image_t> reference =
         ReferenceImages(model, input_path, reference_list_path);
-    const MarkList list = ReadMarkList(point_list_path);
 
-    std::vector<LocatedMark> located;
-    for (const Mark& mark : list.marks) located.push_back(LocateMark(model, mark, options));
-    const std::vector<LocatedLabel> labels = CombineLabels(model, located, reference, options);
-
-    // A mark far from its label's triangulation is skipped too.
-    for (const LocatedLabel& label : labels) {
-      for (const size_t i : label.inconsistent) {
-        located[i].located = false;
-        located[i].error =
-            StrCat("its surface point lies ", (located[i].point - label.point).norm(),
-                   " from where the ", label.marks.size() + label.inconsistent.size(), " marks of ",
-                   label.label, " meet; left out");
-      }
-    }
-    const fs::path points_path = output.path() / "points.csv";
-    std::ofstream points = OpenCsv(points_path, "label,frame,x,y,X,Y,Z,sigma_mm,surface_points");
-    size_t num_located = 0;
-    for (const LocatedMark& mark : located) {
-      if (!mark.located) continue;
-      ++num_located;
-      points << mark.mark.label << ',' << mark.mark.frame << ',' << mark.mark.pixel.x() << ','
-             << mark.mark.pixel.y() << ',' << mark.point.x() << ',' << mark.point.y() << ','
-             << mark.point.z() << ',' << mark.sigma << ',' << mark.num_surface_points << '\n';
-    }
-    // A label's spot from all its marks: frame "*", no pixel.
-    for (const LocatedLabel& label : labels) {
-      size_t num_surface = 0;
-      for (const size_t i : label.marks) num_surface += located[i].num_surface_points;
-      points << label.label << ",*,,," << label.point.x() << ',' << label.point.y() << ','
-             << label.point.z() << ',' << label.sigma << ',' << num_surface << '\n';
-    }
-    CloseCsv(&points, points_path);
-
-    const fs::path views_path = output.path() / "views.csv";
-    std::ofstream views =
-        OpenCsv(views_path, "label,reference_image,u,v,angle_deg,distance,visibility,rank");
-    for (const LocatedLabel& label : labels) {
-      for (size_t rank = 0; rank < label.views.size(); ++rank) {
-        const SpotView& view = label.views[rank];
-        views << label.label << ',' << view.name << ',' << view.pixel.x() << ',' << view.pixel.y()
-              << ',' << view.angle_deg << ',' << view.distance << ',' << view.visibility << ','
-              << rank + 1 << '\n';
-      }
-    }
-    CloseCsv(&views, views_path);
-
-    const fs::path skipped_path = output.path() / "skipped.csv";
-    std::ofstream skipped = OpenCsv(skipped_path, "line,frame,label,reason");
-    for (const std::string& error : list.errors) {
-      LOG(WARNING) << error;
-      skipped << ",,,\"" << error << "\"\n";
-    }
-    for (const LocatedMark& mark : located) {
-      if (mark.located) continue;
-      const std::string message = StrCat(point_list_path, ":", mark.mark.line, ": ", mark.error);
-      LOG(WARNING) << message;
-      skipped << mark.mark.line << ',' << mark.mark.frame << ',' << mark.mark.label << ",\""
-              << mark.error << "\"\n";
-    }
-    CloseCsv(&skipped, skipped_path);
-    WriteMarksModel(model, located, labels, output.path() / "marks");
-
-    const size_t num_lines = list.marks.size() + list.errors.size();
+    const PlacedMarks placed = PlaceMarks(model, ReadMarkList(point_list_path), reference, options);
+    WriteMarkOutputs(model, placed, point_list_path, output.path());
+    const size_t num_located = placed.NumLocated();
+    const size_t num_lines = placed.list.marks.size() + placed.list.errors.size();
     if (num_located == 0) {
       ThrowError(point_list_path, ": none of its ", num_lines, " marks could be placed (see ",
                  output.final_path().string(), "/skipped.csv after a run that places one)");
     }
     output.Commit();
-    LOG(INFO) << "placed " << num_located << " of " << num_lines << " marks, " << labels.size()
-              << " labels, in " << output.final_path().string();
+    LOG(INFO) << "placed " << num_located << " of " << num_lines << " marks, "
+              << placed.labels.size() << " labels, in " << output.final_path().string();
     return EXIT_SUCCESS;
   });
 }

@@ -2,6 +2,9 @@
 // the part, with their uncertainty and the reference views that see them.
 #pragma once
 
+#include "exe/option_manager.h"
+#include "inspection/mark_location.h"
+
 namespace anchorloc {
 
 // locate_points --input_path REGISTERED --database_path D --point_list_path
@@ -11,5 +14,8 @@ namespace anchorloc {
 // Returns 0 if at least one mark was located (or after -h), non-zero on
 // error.
 int RunLocatePoints(int argc, char** argv);
+
+// Adds the --LocatePoints.<option> keys (inspection_report has them too).
+void AddLocatePointsOptions(MarkLocationOptions* options, OptionManager* manager);
 
 }  // namespace anchorloc

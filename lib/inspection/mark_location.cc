@@ -9,6 +9,7 @@
 
 #include "estimators/plane_estimator.h"
 #include "geometry/rigid3.h"
+#include "inspection/image_projection.h"
 #include "util/error.h"
 #include "util/option_check.h"
 #include "util/string.h"
@@ -121,22 +122,6 @@ std::optional<Eigen::Matrix<double, 6, 6>> PoseCovariance(const Reconstruction& 
   const Eigen::FullPivLU<Eigen::Matrix<double, 6, 6>> lu(information);
   if (!lu.isInvertible()) return std::nullopt;
   return Eigen::Matrix<double, 6, 6>(variance * lu.inverse());
-}
-
-// True if `pixel` lies in the camera's image (its edges included).
-bool InImage(const Camera& camera, const Eigen::Vector2d& pixel) {
-  return pixel.x() >= 0.0 && pixel.y() >= 0.0 && pixel.x() <= camera.width &&
-         pixel.y() <= camera.height;
-}
-
-// The pixel where the camera sees `point`, if it is in front and in the image.
-std::optional<Eigen::Vector2d> ProjectIntoImage(const Camera& camera, const Rigid3d& cam_from_world,
-                                                const Eigen::Vector3d& point) {
-  const Eigen::Vector3d in_cam = cam_from_world * point;
-  if (in_cam.z() <= 0.0) return std::nullopt;
-  const Eigen::Vector2d pixel = camera.ImgFromCam(in_cam);
-  if (!InImage(camera, pixel)) return std::nullopt;
-  return pixel;
 }
 
 // True if the image observes the point (its track holds the image).

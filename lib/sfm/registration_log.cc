@@ -1,9 +1,12 @@
 #include "sfm/registration_log.h"
 
+#include <cstdlib>
 #include <fstream>
 #include <iomanip>
+#include <map>
 
 #include "util/error.h"
+#include "util/string.h"
 
 namespace anchorloc {
 
@@ -53,6 +56,94 @@ void WriteRegistrationLog(const std::vector<FrameRecord>& frames,
   }
   stream.close();
   if (!stream) ThrowError(path.string(), ": write failed");
+}
+
+std::vector<FrameRecord> ReadRegistrationLog(const std::filesystem::path& path) {
+  std::ifstream stream(path);
+  if (!stream) ThrowError(path.string(), ": cannot open the registration log");
+  std::string text;
+  if (!std::getline(stream, text)) ThrowError(path.string(), ": empty, expected a header line");
+  std::map<std::string, size_t> columns;
+  const std::vector<std::string> header = StringSplit(text, ",");
+  for (size_t k = 0; k < header.size(); ++k) columns[StringTrim(header[k])] = k;
+  for (const char* required : {"name", "registered", "how"}) {
+    if (columns.count(required) == 0) {
+      ThrowError(path.string(), ":1: no '", required, "' column in the header");
+    }
+  }
+  std::vector<FrameRecord> frames;
+  for (size_t line = 2; std::getline(stream, text); ++line) {
+    if (StringTrim(text).empty()) continue;
+    const std::vector<std::string> fields = StringSplit(text, ",");
+    if (fields.size() < header.size()) {
+      ThrowError(path.string(), ":", line, ": ", fields.size(), " fields, the header has ",
+                 header.size());
+    }
+    const auto field = [&](const char* name) -> const std::string* {
+      const auto it = columns.find(name);
+      return it == columns.end() ? nullptr : &fields[it->second];
+    };
+    const auto number = [&](const char* name, double* value) {
+      const std::string* text_value = field(name);
+      if (text_value == nullptr || text_value->empty()) return;
+      char* end = nullptr;
+      *value = std::strtod(text_value->c_str(), &end);
+      if (*end != '\0') {
+        ThrowError(path.string(), ":", line, ": ", name, " is not a number: '", *text_value, "'");
+      }
+    };
+    const auto count = [&](const char* name, size_t* value) {
+      double number_value = 0.0;
+      number(name, &number_value);
+      if (number_value < 0.0) ThrowError(path.string(), ":", line, ": ", name, " is negative");
+      *value = static_cast<size_t>(number_value);
+    };
+    FrameRecord frame;
+    frame.name = *field("name");
+    double registered = 0.0;
+    number("registered", &registered);
+    frame.registered = registered != 0.0;
+    bool known = false;
+    for (int method = 0; method <= static_cast<int>(RegistrationMethod::kSingleImage); ++method) {
+      if (*field("how") == RegistrationMethodName(static_cast<RegistrationMethod>(method))) {
+        frame.method = static_cast<RegistrationMethod>(method);
+        known = true;
+      }
+    }
+    if (!known) ThrowError(path.string(), ":", line, ": unknown method '", *field("how"), "'");
+    count("spatial_candidates", &frame.num_spatial);
+    count("retrieval_candidates", &frame.num_retrieval);
+    count("temporal_candidates", &frame.num_temporal);
+    count("matches_2d3d", &frame.num_correspondences);
+    count("inliers", &frame.num_inliers);
+    number("mean_reproj_error_px", &frame.mean_reproj_error_px);
+    number("ms", &frame.time_ms);
+    double prior_gated = 0.0;
+    number("prior_gated", &prior_gated);
+    frame.prior_gated = prior_gated != 0.0;
+    for (const auto& [name, jump] : {std::pair{"anchor_jump", &frame.anchor_jump},
+                                     std::pair{"anchor_jump_deg", &frame.anchor_jump_deg}}) {
+      const std::string* value = field(name);
+      if (value == nullptr || value->empty()) continue;
+      double number_value = 0.0;
+      number(name, &number_value);
+      *jump = number_value;
+    }
+    if (const std::string* check = field("anchor_check"); check != nullptr) {
+      bool check_known = false;
+      for (int k = 0; k <= static_cast<int>(AnchorCheck::kDropped); ++k) {
+        if (*check == AnchorCheckName(static_cast<AnchorCheck>(k))) {
+          frame.anchor_check = static_cast<AnchorCheck>(k);
+          check_known = true;
+        }
+      }
+      if (!check_known) {
+        ThrowError(path.string(), ":", line, ": unknown anchor check '", *check, "'");
+      }
+    }
+    frames.push_back(std::move(frame));
+  }
+  return frames;
 }
 
 }  // namespace anchorloc

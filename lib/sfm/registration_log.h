@@ -69,4 +69,10 @@ struct RegistrationProgress {
 void WriteRegistrationLog(const std::vector<FrameRecord>& frames,
                           const std::filesystem::path& path);
 
+// Reads registration_log.csv (columns found by their header names; those a
+// reader does not know are skipped). Throws anchorloc::Error naming the file
+// and line if it cannot be read, lacks the name, registered or how column,
+// or holds a malformed number or an unknown method.
+std::vector<FrameRecord> ReadRegistrationLog(const std::filesystem::path& path);
+
 }  // namespace anchorloc

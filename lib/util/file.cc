@@ -1,6 +1,7 @@
 #include "util/file.h"
 
 #include <fstream>
+#include <iomanip>
 #include <random>
 #include <sstream>
 
@@ -52,6 +53,18 @@ std::vector<std::string> ReadLines(const fs::path& path) {
   }
   if (file.bad()) ThrowError(path.string(), ": read error");
   return lines;
+}
+
+std::ofstream OpenCsv(const std::filesystem::path& path, const std::string& header) {
+  std::ofstream file(path);
+  if (!file) ThrowError(path.string(), ": cannot open for writing");
+  file << header << '\n' << std::setprecision(10);
+  return file;
+}
+
+void CloseCsv(std::ofstream* file, const std::filesystem::path& path) {
+  file->close();
+  if (!*file) ThrowError(path.string(), ": write failed");
 }
 
 void RemoveStaleTempSiblings(const fs::path& final_path) {

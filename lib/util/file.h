@@ -2,6 +2,7 @@
 #pragma once
 
 #include <filesystem>
+#include <fstream>
 #include <string>
 #include <vector>
 
@@ -18,6 +19,12 @@ std::string ReadFileContents(const std::filesystem::path& path);
 
 // Reads the lines of a text file (without line ends); throws if unreadable.
 std::vector<std::string> ReadLines(const std::filesystem::path& path);
+
+// A CSV file opened for writing with its header line written and 10
+// significant digits set; throws anchorloc::Error naming it if it cannot be
+// opened. CloseCsv closes it and throws naming it if a write failed.
+std::ofstream OpenCsv(const std::filesystem::path& path, const std::string& header);
+void CloseCsv(std::ofstream* file, const std::filesystem::path& path);
 
 // Removes FINAL.tmp-<pid>-<hex> folders beside `final_path` whose process no
 // longer exists (left by a killed run); folders of live processes stay.

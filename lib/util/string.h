@@ -19,4 +19,14 @@ std::string StringTrim(std::string_view text);
 bool StringStartsWith(std::string_view text, std::string_view prefix);
 bool StringEndsWith(std::string_view text, std::string_view suffix);
 
+// A JSON string literal: quotes, backslashes and control characters escaped.
+std::string JsonString(const std::string& text);
+
+// A JSON number with `precision` significant digits (17: round trip), or
+// null for NaN and infinities.
+std::string JsonNumber(double value, int precision = 17);
+
+// A CSV field, quoted (quotes doubled) if it holds a comma, quote or newline.
+std::string CsvField(const std::string& text);
+
 }  // namespace anchorloc
