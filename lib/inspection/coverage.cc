@@ -123,18 +123,30 @@ double RobustExtent(const std::vector<Eigen::Vector3d>& points) {
   return extent;
 }
 
-// Groups sorted-by-value indices into runs whose neighbouring values are at
-// most `gap` apart.
-std::vector<std::vector<size_t>> SplitByGaps(std::vector<size_t> indices,
-                                             const std::vector<double>& values, double gap) {
-  std::sort(indices.begin(), indices.end(),
-            [&](size_t a, size_t b) { return values[a] < values[b]; });
-  std::vector<std::vector<size_t>> runs;
-  for (size_t k = 0; k < indices.size(); ++k) {
-    if (k == 0 || values[indices[k]] - values[indices[k - 1]] > gap) runs.emplace_back();
-    runs.back().push_back(indices[k]);
+// Splits points into sheets by one coordinate: a histogram of `bin` wide
+// bins, the bins holding at least 2% of the fullest (and `min_count`) are
+// occupied, and runs of occupied bins (one empty bin bridged) are the
+// sheets; points in the other bins are noise between sheets, in none.
+std::vector<std::vector<size_t>> SplitIntoSheets(const std::vector<size_t>& indices,
+                                                 const std::vector<double>& values, double bin,
+                                                 int min_count) {
+  std::vector<std::vector<size_t>> sheets;
+  if (indices.empty()) return sheets;
+  double low = values[indices[0]];
+  for (const size_t i : indices) low = std::min(low, values[i]);
+  std::map<long, std::vector<size_t>> bins;
+  for (const size_t i : indices) bins[static_cast<long>((values[i] - low) / bin)].push_back(i);
+  size_t fullest = 0;
+  for (const auto& [key, members] : bins) fullest = std::max(fullest, members.size());
+  const size_t threshold = std::max<size_t>(min_count, static_cast<size_t>(0.02 * fullest));
+  long previous = std::numeric_limits<long>::min();
+  for (const auto& [key, members] : bins) {
+    if (members.size() < threshold) continue;
+    if (previous == std::numeric_limits<long>::min() || key - previous > 2) sheets.emplace_back();
+    sheets.back().insert(sheets.back().end(), members.begin(), members.end());
+    previous = key;
   }
-  return runs;
+  return sheets;
 }
 
 // A point's place on the map: panel and (u, v) in the panel's units.
@@ -144,18 +156,24 @@ struct MapPlace {
   double v = 0.0;
 };
 
-// Sets a panel's v grid over the values of its points.
-void FitPanelRows(const std::vector<size_t>& members, const std::vector<MapPlace>& places,
-                  double step, CoveragePanel* panel) {
-  double v_min = places[members.front()].v;
-  double v_max = v_min;
-  for (const size_t i : members) {
-    v_min = std::min(v_min, places[i].v);
-    v_max = std::max(v_max, places[i].v);
-  }
+// Sets a panel's v grid over its points' v from the 1st to the 99th
+// percentile, a cell beyond either; the points outside (stray ones) leave
+// the panel.
+void FitPanelRows(const std::vector<size_t>& members, double step, CoveragePanel* panel,
+                  std::vector<MapPlace>* places) {
+  std::vector<double> v;
+  for (const size_t i : members) v.push_back((*places)[i].v);
+  std::sort(v.begin(), v.end());
+  const double v_min = v[v.size() / 100] - step;
+  const double v_max = v[v.size() - 1 - v.size() / 100] + step;
   panel->v_min = v_min;
   panel->v_step = step;
-  panel->num_v = std::max(1, static_cast<int>(std::ceil((v_max - v_min) / step + 1e-9)));
+  panel->num_v = std::max(1, static_cast<int>(std::ceil((v_max - v_min) / step - 1e-9)));
+  for (const size_t i : members) {
+    if ((*places)[i].v < v_min || (*places)[i].v >= v_min + panel->num_v * step) {
+      (*places)[i].panel = -1;
+    }
+  }
 }
 
 // kRing: walls (by radius) and end faces (by height), u the angle in deg.
@@ -182,7 +200,8 @@ void MapRing(const std::vector<Eigen::Vector3d>& points,
   }
   const auto add_panels = [&](const std::vector<size_t>& members, bool end_face) {
     const std::vector<double>& across = end_face ? height : radius;  // what separates sheets
-    for (const std::vector<size_t>& sheet : SplitByGaps(members, across, 2.0 * patch_size)) {
+    for (const std::vector<size_t>& sheet :
+         SplitIntoSheets(members, across, patch_size, options.min_patch_points)) {
       if (static_cast<int>(sheet.size()) < options.min_patch_points) continue;
       std::vector<double> sheet_radius;
       std::vector<double> sheet_across;
@@ -201,7 +220,7 @@ void MapRing(const std::vector<Eigen::Vector3d>& points,
       panel.num_u = std::max(1, static_cast<int>(std::ceil(2.0 * M_PI * arc_radius / patch_size)));
       panel.u_min = 0.0;
       panel.u_step = 360.0 / panel.num_u;
-      FitPanelRows(sheet, *places, patch_size, &panel);
+      FitPanelRows(sheet, patch_size, &panel, places);
       panels->push_back(panel);
     }
   };
@@ -223,19 +242,25 @@ void MapPlane(const std::vector<Eigen::Vector3d>& points, double patch_size,
   const Eigen::Vector3d e2 = solver.eigenvectors().col(1);
   std::vector<size_t> members(points.size());
   std::iota(members.begin(), members.end(), 0);
-  double u_min = std::numeric_limits<double>::max();
-  double u_max = std::numeric_limits<double>::lowest();
+  std::vector<double> u(points.size());
   for (size_t i = 0; i < points.size(); ++i) {
     (*places)[i] = {0, (points[i] - mean).dot(e1), (points[i] - mean).dot(e2)};
-    u_min = std::min(u_min, (*places)[i].u);
-    u_max = std::max(u_max, (*places)[i].u);
+    u[i] = (*places)[i].u;
   }
+  // From the 1st to the 99th percentile, a cell beyond either: stray points
+  // leave the map.
+  std::sort(u.begin(), u.end());
   CoveragePanel panel;
   panel.name = "plane";
-  panel.u_min = u_min;
+  panel.u_min = u[u.size() / 100] - patch_size;
   panel.u_step = patch_size;
-  panel.num_u = std::max(1, static_cast<int>(std::ceil((u_max - u_min) / patch_size + 1e-9)));
-  FitPanelRows(members, *places, patch_size, &panel);
+  const double u_max = u[u.size() - 1 - u.size() / 100] + patch_size;
+  panel.num_u = std::max(1, static_cast<int>(std::ceil((u_max - panel.u_min) / patch_size - 1e-9)));
+  FitPanelRows(members, patch_size, &panel, places);
+  for (MapPlace& place : *places) {
+    if (place.u < panel.u_min || place.u >= panel.u_min + panel.num_u * patch_size)
+      place.panel = -1;
+  }
   panels->push_back(panel);
 }
 
@@ -303,6 +328,36 @@ std::vector<bool> SeenPoints(const Reconstruction& model,
   return seen;
 }
 
+// The columns worth drawing: on a ring, the shortest arc holding every
+// patch (the widest empty arc left out), with a column either side.
+void SetDisplayWindows(const std::vector<CoveragePatch>& patches,
+                       std::vector<CoveragePanel>* panels) {
+  for (int k = 0; k < static_cast<int>(panels->size()); ++k) {
+    CoveragePanel& panel = (*panels)[k];
+    panel.display_first = 0;
+    panel.display_count = panel.num_u;
+    if (!panel.wraps) continue;
+    std::vector<bool> occupied(panel.num_u, false);
+    for (const CoveragePatch& patch : patches) {
+      if (patch.panel == k) occupied[patch.u] = true;
+    }
+    int best_gap = 0;
+    int gap_end = 0;  // the first occupied column after the widest gap
+    for (int start = 0; start < panel.num_u; ++start) {
+      if (occupied[start]) continue;
+      int length = 0;
+      while (length < panel.num_u && !occupied[(start + length) % panel.num_u]) ++length;
+      if (length > best_gap) {
+        best_gap = length;
+        gap_end = (start + length) % panel.num_u;
+      }
+    }
+    if (best_gap <= 2 || best_gap >= panel.num_u) continue;
+    panel.display_first = (gap_end - 1 + panel.num_u) % panel.num_u;
+    panel.display_count = panel.num_u - best_gap + 2;
+  }
+}
+
 // Connected unseen patches, largest first.
 std::vector<UnseenRegion> UnseenRegions(const std::vector<CoveragePanel>& panels,
                                         std::vector<CoveragePatch>* patches) {
@@ -365,6 +420,10 @@ std::vector<UnseenRegion> UnseenRegions(const std::vector<CoveragePanel>& panels
     }
     region.u_min = panel.u_min + first * panel.u_step;
     region.u_max = panel.u_min + (last + 1) * panel.u_step;
+    if (panel.wraps && region.u_max > 360.0) {  // -30 to 10 deg, not 330 to 370
+      region.u_min -= 360.0;
+      region.u_max -= 360.0;
+    }
     region.v_min = v_min;
     region.v_max = v_max;
     regions.push_back(std::move(region));
@@ -458,6 +517,7 @@ Coverage ComputeCoverage(const Reconstruction& model,
     coverage.num_points_seen += patch.num_seen;
     coverage.patches.push_back(std::move(patch));
   }
+  SetDisplayWindows(coverage.patches, &coverage.panels);
   coverage.unseen = UnseenRegions(coverage.panels, &coverage.patches);
   return coverage;
 }

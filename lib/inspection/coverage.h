@@ -68,6 +68,11 @@ struct CoveragePanel {
   double v_step = 0.0;
   int num_u = 0;
   int num_v = 0;
+  // The columns worth drawing: display_count of them from display_first
+  // (around the ring if they pass num_u); on a ring part of which only an
+  // arc was reconstructed, that arc.
+  int display_first = 0;
+  int display_count = 0;
 };
 
 // A cell of a panel holding reference points.

@@ -332,7 +332,9 @@ void WriteDataScript(const ReportData& data, const InspectionReportInputs& input
        << ", \"u_step\": " << JsonNumber(panel.u_step, 6)
        << ", \"v_min\": " << JsonNumber(panel.v_min, 6)
        << ", \"v_step\": " << JsonNumber(panel.v_step, 6) << ", \"num_u\": " << panel.num_u
-       << ", \"num_v\": " << panel.num_v << ", \"cells\": [";
+       << ", \"display_first\": " << panel.display_first
+       << ", \"display_count\": " << panel.display_count << ", \"num_v\": " << panel.num_v
+       << ", \"cells\": [";
     bool first_cell = true;
     for (const CoveragePatch& patch : coverage.patches) {
       if (patch.panel != static_cast<int>(k)) continue;

@@ -76,6 +76,7 @@ void WriteMarksModel(const Reconstruction& model, const PlacedMarks& placed,
 
 void WriteMarkOutputs(const Reconstruction& model, const PlacedMarks& placed,
                       const std::string& list_path, const fs::path& folder) {
+  fs::create_directories(folder);
   const fs::path points_path = folder / "points.csv";
   std::ofstream points = OpenCsv(points_path, "label,frame,x,y,X,Y,Z,sigma_mm,surface_points");
   for (const LocatedMark& mark : placed.marks) {

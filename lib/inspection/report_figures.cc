@@ -199,18 +199,26 @@ void WriteCoverageFigure(const ReportData& data, const std::filesystem::path& pa
     panel.top = 70 + k * (panel_height + 70);
     panel.width = 1050;
     panel.height = panel_height;
-    panel.x = {sheet.u_min, sheet.u_min + sheet.num_u * sheet.u_step};
+    // The drawn columns: display_count from display_first, angles past 360
+    // (or, for an arc across 0, below it) kept continuous.
+    double u_start = sheet.u_min + sheet.display_first * sheet.u_step;
+    const double u_span = sheet.display_count * sheet.u_step;
+    if (sheet.wraps && u_start + u_span > 360.0 && u_start >= 180.0) u_start -= 360.0;
+    const auto column = [&](int u) {
+      return (u - sheet.display_first + sheet.num_u) % sheet.num_u;
+    };
+    panel.x = {u_start, u_start + u_span};
     panel.y = {sheet.v_min, sheet.v_min + sheet.num_v * sheet.v_step};
     const bool ring = sheet.wraps;
     const bool end_face = StringStartsWith(sheet.name, "end");
     DrawPanelAxes(canvas, panel, ring ? "angle around the axis (deg)" : "u (model units)",
                   ring ? (end_face ? "radius" : "height") : "v (model units)", sheet.name);
     for (const CoveragePatch& patch : coverage.patches) {
-      if (patch.panel != k) continue;
-      const Eigen::Vector2d a = panel.ToPixel(sheet.u_min + patch.u * sheet.u_step,
-                                              sheet.v_min + (patch.v + 1) * sheet.v_step);
-      const Eigen::Vector2d b = panel.ToPixel(sheet.u_min + (patch.u + 1) * sheet.u_step,
-                                              sheet.v_min + patch.v * sheet.v_step);
+      if (patch.panel != k || column(patch.u) >= sheet.display_count) continue;
+      const double u0 = u_start + column(patch.u) * sheet.u_step;
+      const Eigen::Vector2d a = panel.ToPixel(u0, sheet.v_min + (patch.v + 1) * sheet.v_step);
+      const Eigen::Vector2d b =
+          panel.ToPixel(u0 + sheet.u_step, sheet.v_min + patch.v * sheet.v_step);
       canvas.SetColor(patch.seen ? Color{0.2, 0.65, 0.3, 1.0} : Color{0.85, 0.15, 0.15, 1.0});
       canvas.FillRect(a.x(), a.y(), std::max(1.0, b.x() - a.x()), std::max(1.0, b.y() - a.y()));
     }
@@ -220,7 +228,8 @@ void WriteCoverageFigure(const ReportData& data, const std::filesystem::path& pa
       const UnseenRegion& region = coverage.unseen[r];
       if (region.panel != k) continue;
       const CoveragePatch& patch = coverage.patches[region.patches[region.patches.size() / 2]];
-      const Eigen::Vector2d p = panel.ToPixel(sheet.u_min + (patch.u + 0.5) * sheet.u_step,
+      if (column(patch.u) >= sheet.display_count) continue;
+      const Eigen::Vector2d p = panel.ToPixel(u_start + (column(patch.u) + 0.5) * sheet.u_step,
                                               sheet.v_min + (patch.v + 0.5) * sheet.v_step);
       canvas.SetColor({1, 1, 1, 1});
       canvas.Text(StrCat(r + 1), p.x(), p.y(), 12, TextAlign::kCenter, TextAlign::kCenter, false,

@@ -43,11 +43,20 @@
   scene.background = new THREE.Color(BACKGROUND);
 
   // The scene's extent: reference points and frame centres.
-  const box = new THREE.Box3();
+  // The 2nd to 98th percentile on each axis: stray points do not shrink the view.
   const xyz = R.points.xyz;
-  for (let i = 0; i < xyz.length; i += 3) box.expandByPoint(new THREE.Vector3(xyz[i], xyz[i + 1], xyz[i + 2]));
-  R.frames.forEach((f) => { if (f.c) box.expandByPoint(new THREE.Vector3(f.c[0], f.c[1], f.c[2])); });
-  if (box.isEmpty()) box.expandByPoint(new THREE.Vector3(0, 0, 0));
+  const box = new THREE.Box3();
+  const centers = R.frames.filter((f) => f.c).map((f) => f.c);
+  const low = [], high = [];
+  for (let axis = 0; axis < 3; ++axis) {
+    const values = [];
+    for (let i = axis; i < xyz.length; i += 3) values.push(xyz[i]);
+    centers.forEach((c) => values.push(c[axis]));
+    values.sort((a, b) => a - b);
+    low.push(values.length ? values[Math.floor(0.02 * (values.length - 1))] : 0);
+    high.push(values.length ? values[Math.ceil(0.98 * (values.length - 1))] : 0);
+  }
+  box.set(new THREE.Vector3(low[0], low[1], low[2]), new THREE.Vector3(high[0], high[1], high[2]));
   const center = box.getCenter(new THREE.Vector3());
   const size = Math.max(box.getSize(new THREE.Vector3()).length(), 1e-6);
   const glyph = size / 80;  // a camera's drawn size
@@ -59,7 +68,7 @@
   R.frames.forEach((f) => { if (f.d) meanView.add(new THREE.Vector3(f.d[0], f.d[1], f.d[2])); });
   if (meanView.length() < 1e-9) meanView.set(0, 0, -1);
   meanView.normalize();
-  camera.position.copy(center).addScaledVector(meanView, -0.9 * size);
+  camera.position.copy(center).addScaledVector(meanView, -0.8 * size);
   const meanUp = new THREE.Vector3();
   R.frames.forEach((f) => { if (f.u) meanUp.add(new THREE.Vector3(f.u[0], f.u[1], f.u[2])); });
   if (meanUp.length() > 1e-9) camera.up.copy(meanUp.normalize());
@@ -77,7 +86,7 @@
   }
 
   const rgb = R.points.rgb.map((c) => c / 255);
-  const referencePoints = pointsObject(xyz, rgb, size / 600);
+  const referencePoints = pointsObject(xyz, rgb, size / 300);
   scene.add(referencePoints);
   const referenceCameras = pointsObject(
       [].concat.apply([], R.reference_cameras.map((c) => c.c)),
@@ -313,7 +322,12 @@
       const width = Math.max(300, maps.clientWidth - 4);
       const left = 60, top = 22, bottom = 30;
       const plotWidth = width - left - 10;
-      const cellWidth = plotWidth / panel.num_u;
+      // The drawn columns: display_count from display_first (around the ring).
+      const column = (u) => (u - panel.display_first + panel.num_u) % panel.num_u;
+      let uStart = panel.u_min + panel.display_first * panel.u_step;
+      const uSpan = panel.display_count * panel.u_step;
+      if (panel.wraps && uStart + uSpan > 360 && uStart >= 180) uStart -= 360;
+      const cellWidth = plotWidth / panel.display_count;
       const cellHeight = Math.max(3, Math.min(24, 240 / panel.num_v));
       canvas.width = width;
       canvas.height = top + bottom + cellHeight * panel.num_v;
@@ -325,9 +339,10 @@
       ctx.fillStyle = '#eee';
       ctx.fillRect(left, top, plotWidth, cellHeight * panel.num_v);
       panel.cells.forEach(([u, v, seen]) => {
+        if (column(u) >= panel.display_count) return;
         ctx.fillStyle = seen ? '#2e9e4f' : '#d32f2f';
         // v grows upwards.
-        ctx.fillRect(left + u * cellWidth, top + (panel.num_v - 1 - v) * cellHeight,
+        ctx.fillRect(left + column(u) * cellWidth, top + (panel.num_v - 1 - v) * cellHeight,
                      Math.max(1, cellWidth), cellHeight);
       });
       ctx.fillStyle = '#222';
@@ -336,7 +351,7 @@
       ctx.fillText(panel.name + (panel.wraps ? (end ? ': angle (deg) by radius' : ': angle (deg) by height') : ''), left, 15);
       ctx.font = '11px sans-serif';
       for (let t = 0; t <= 4; ++t) {
-        const u = panel.u_min + t / 4 * panel.num_u * panel.u_step;
+        const u = uStart + t / 4 * uSpan;
         ctx.fillText(u.toFixed(panel.wraps ? 0 : 1), left + t / 4 * plotWidth - 8, canvas.height - 12);
       }
       ctx.fillText(panel.v_min.toFixed(0), 4, top + cellHeight * panel.num_v);
@@ -346,8 +361,8 @@
       ctx.font = 'bold 12px sans-serif';
       R.coverage.unseen.forEach((area, r) => {
         if (area.panel !== k || r >= 9) return;
-        const cell = panel.cells.find((c) => c[3] === r);
-        if (cell) ctx.fillText(String(r + 1), left + (cell[0] + 0.2) * cellWidth, top + (panel.num_v - 0.3 - cell[1]) * cellHeight);
+        const cell = panel.cells.find((c) => c[3] === r && column(c[0]) < panel.display_count);
+        if (cell) ctx.fillText(String(r + 1), left + (column(cell[0]) + 0.2) * cellWidth, top + (panel.num_v - 0.3 - cell[1]) * cellHeight);
       });
     });
   }
@@ -396,6 +411,7 @@
 
   drawTimeline();
   drawCoverage();
+  if (registered.length > 0) selectFrame(registered[0]);
   render();
   window.addEventListener('resize', () => { drawTimeline(); drawCoverage(); });
 
