@@ -60,18 +60,7 @@ class InspectionReport : public test::SharedInputsTest<InspectionReport> {
 
   static bool BuildInputs() {
     data_ = test::TestPresetDataset();  // shared with the other e2e tests
-    test::WriteLabelledAnchors(data_ / "anchor_labels.txt", 1, Dir());
-    test::WriteQueryFrameList(data_, Dir() / "frames.txt");
-    test::RegistrationChainPaths paths;
-    paths.bin = test::CommandPath("sequential_register").parent_path();
-    paths.database = data_ / "database.db";
-    paths.reference = data_ / "reference";
-    paths.anchor_list = Dir() / "anchors.txt";
-    paths.place_image_list = Dir() / "place_images.txt";
-    paths.image_list = Dir() / "frames.txt";
-    paths.augmented = Dir() / "augmented";
-    paths.registered = Dir() / "registered";
-    return Run(test::RegistrationChainCommand(paths));
+    return Run(test::TestPresetChainCommand(data_, Dir()));
   }
 
   // inspection_report on a registered model, a ring about the model's z axis
@@ -117,7 +106,8 @@ TEST_F(InspectionReport, WritesThePageFiguresAndTables) {
 
   // The page in a real browser, with its self-test.
   const std::string chromium =
-      "chromium --headless --no-sandbox --disable-gpu --use-angle=swiftshader "
+      "chromium --headless --no-sandbox --disable-gpu --disable-dev-shm-usage "
+      "--use-angle=swiftshader "
       "--enable-unsafe-swiftshader --window-size=1400,1800 --virtual-time-budget=15000 ";
   const test::CommandResult dom =
       test::RunCommand(StrCat(chromium, "--enable-logging=stderr --v=0 --dump-dom ",

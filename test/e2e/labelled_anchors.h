@@ -8,6 +8,7 @@
 #include <string>
 
 #include "anchors/anchor_io.h"
+#include "support/test_support.h"
 #include "util/error.h"
 #include "util/string.h"
 
@@ -38,6 +39,25 @@ inline void WriteLabelledAnchors(const std::filesystem::path& labels, size_t max
     ThrowError(labels.string(), ": ", num_anchors, " query and ", num_place,
                " reference frames labelled as anchors; need both");
   }
+}
+
+// The registration chain on the test preset's query from its first labelled
+// anchor: writes DIR/anchors.txt, place_images.txt and frames.txt, and
+// returns the command that writes DIR/augmented and DIR/registered.
+inline std::string TestPresetChainCommand(const std::filesystem::path& data,
+                                          const std::filesystem::path& dir) {
+  WriteLabelledAnchors(data / "anchor_labels.txt", 1, dir);
+  WriteQueryFrameList(data, dir / "frames.txt");
+  RegistrationChainPaths paths;
+  paths.bin = CommandPath("sequential_register").parent_path();
+  paths.database = data / "database.db";
+  paths.reference = data / "reference";
+  paths.anchor_list = dir / "anchors.txt";
+  paths.place_image_list = dir / "place_images.txt";
+  paths.image_list = dir / "frames.txt";
+  paths.augmented = dir / "augmented";
+  paths.registered = dir / "registered";
+  return RegistrationChainCommand(paths);
 }
 
 }  // namespace anchorloc::test

@@ -67,18 +67,7 @@ class LocatePoints : public test::SharedInputsTest<LocatePoints> {
 
   static bool BuildInputs() {
     data_ = test::TestPresetDataset();  // shared with the other e2e tests
-    test::WriteLabelledAnchors(data_ / "anchor_labels.txt", 1, Dir());
-    test::WriteQueryFrameList(data_, Dir() / "frames.txt");
-    test::RegistrationChainPaths paths;
-    paths.bin = test::CommandPath("sequential_register").parent_path();
-    paths.database = data_ / "database.db";
-    paths.reference = data_ / "reference";
-    paths.anchor_list = Dir() / "anchors.txt";
-    paths.place_image_list = Dir() / "place_images.txt";
-    paths.image_list = Dir() / "frames.txt";
-    paths.augmented = Dir() / "augmented";
-    paths.registered = Dir() / "registered";
-    return Run(test::RegistrationChainCommand(paths));
+    return Run(test::TestPresetChainCommand(data_, Dir()));
   }
 
   static test::CommandResult Locate(const fs::path& marks, const fs::path& out) {
