@@ -87,6 +87,8 @@ void AddLocatePointsOptions(MarkLocationOptions* options, OptionManager* manager
                       "a view sees the spot at most this far from its normal (deg)");
   manager->AddDefault("LocatePoints.min_view_visibility", &options->min_view_visibility,
                       "a view observes at least this share of the spot's surface points");
+  manager->AddDefault("LocatePoints.view_border_fraction", &options->view_border_fraction,
+                      "a view shows the spot at least this share of its size inside its border");
 }
 
 int RunLocatePoints(int argc, char** argv) {

@@ -82,6 +82,8 @@ int RunSynthesizeInspection(int argc, char** argv) {
                        "query frames marking each spot, at most");
     manager.AddDefault("Marks.border_fraction", &marks.border_fraction,
                        "marks keep this fraction of the width and height off the border");
+    manager.AddDefault("Marks.view_border_fraction", &marks.view_border_fraction,
+                       "the best reference view shows the spot this share of its size inside");
     manager.AddDefault("Marks.min_frame_gap", &marks.min_frame_gap,
                        "frames marking one spot lie at least this many frames apart");
     manager.AddDefault("Marks.max_incidence_deg", &marks.max_incidence_deg,

@@ -31,6 +31,8 @@ bool MarkLocationOptions::Check() const {
   CHECK_OPTION_LT(max_view_angle_deg, 90.0);
   CHECK_OPTION_GE(min_view_visibility, 0.0);
   CHECK_OPTION_LE(min_view_visibility, 1.0);
+  CHECK_OPTION_GE(view_border_fraction, 0.0);
+  CHECK_OPTION_LT(view_border_fraction, 0.5);
   return true;
 }
 
@@ -503,6 +505,13 @@ std::vector<LocatedLabel> CombineLabels(const Reconstruction& model,
       const std::optional<Eigen::Vector2d> pixel =
           ProjectIntoImage(camera, image.cam_from_world, label.point);
       if (!pixel) continue;
+      const Eigen::Vector2d margin =
+          options.view_border_fraction * Eigen::Vector2d(camera.width, camera.height);
+      if ((pixel->array() < margin.array()).any() ||
+          (pixel->array() > Eigen::Vector2d(camera.width, camera.height).array() - margin.array())
+              .any()) {
+        continue;
+      }
       const Eigen::Vector3d to_eye = ProjectionCenter(image.cam_from_world) - label.point;
       const double angle_deg = AngleDeg(label.normal, to_eye.normalized());
       if (angle_deg > options.max_view_angle_deg) continue;

@@ -42,10 +42,15 @@ struct MarkLocationOptions {
   double consistency_sigmas = 4.0;
   // Reference views listed for each label.
   int num_views = 3;
-  // A view must see the spot at most this far from the surface normal (deg)
-  // and at least this share of its surface points.
+  // A view must see the spot at most this far from the surface normal (deg),
+  // at least this share of its surface points, and show it at least
+  // view_border_fraction of its width and height inside its border (4%:
+  // a spot at the very edge is no view of it; a percent under
+  // synthesize_inspection's 5% for the best view, as the estimated spot's
+  // pixel errs by a few).
   double max_view_angle_deg = 80.0;
   double min_view_visibility = 0.05;
+  double view_border_fraction = 0.04;
   bool Check() const;
 };
 

@@ -21,6 +21,8 @@ bool InspectionMarkOptions::Check() const {
   CHECK_OPTION_GE(views_per_label, 1);
   CHECK_OPTION_GE(border_fraction, 0.0);
   CHECK_OPTION_LT(border_fraction, 0.5);
+  CHECK_OPTION_GE(view_border_fraction, 0.0);
+  CHECK_OPTION_LT(view_border_fraction, 0.5);
   CHECK_OPTION_GE(min_frame_gap, 1);
   CHECK_OPTION_GT(max_incidence_deg, 0.0);
   CHECK_OPTION_LE(max_incidence_deg, 90.0);
@@ -98,7 +100,7 @@ std::vector<InspectionMark> MakeInspectionMarks(const InspectionDataset& dataset
       for (size_t pass = 0; pass < kQueryPass; ++pass) {
         for (const SyntheticFrame& frame : dataset.passes[pass]) {
           if (!VisiblePixel(combustor, dataset.cameras[pass], frame.cam_from_world, hit->point,
-                            hit->normal, hit->surface_index, 0.0, 90.0,
+                            hit->normal, hit->surface_index, options.view_border_fraction, 90.0,
                             std::numeric_limits<double>::infinity())) {
             continue;
           }

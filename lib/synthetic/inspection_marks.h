@@ -20,6 +20,10 @@ struct InspectionMarkOptions {
   // Marks keep this fraction of the width and height off the image border
   // (px fraction), where the borescope's distortion is strongest.
   double border_fraction = 0.15;
+  // The reference frame that sees a spot best shows it at least this
+  // fraction of the width and height inside its border: a defect at the very
+  // edge of an image is not one an inspector can look at.
+  double view_border_fraction = 0.05;
   // The frames marking one spot lie at least this many frames apart.
   int min_frame_gap = 5;
   // Each marking frame sees the spot at most this far from its surface
