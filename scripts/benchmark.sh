@@ -35,10 +35,13 @@
 #          [--output_path DIR] [--anchors detected|labels] [--build_dir DIR]
 #          [--num_threads N] [--num_anchors N] [--label_stride N]
 #          [--place_images labels|none] [--label_fill 0|1] [--unlabelled 0|1]
+#          [--max_label_anchors N]
 # Defaults: --preset test, --data_dir OUTPUT/data, --output_path
 # ./benchmark_<preset> (replaced, except a --data_dir inside it), --anchors
 # detected, --build_dir build (built beforehand: scripts/build.sh), 2 threads,
-# --num_anchors 8 for the test preset, else anchor_detect's default (32).
+# --num_anchors 8 for the test preset, else anchor_detect's default (32)
+# (detected anchors); --anchors labels takes every labelled query frame, or
+# the first --max_label_anchors of them.
 # DATA_DIR is written only when it must be rendered or its reference built;
 # the commands read its database and never modify it.
 set -euo pipefail
@@ -52,6 +55,7 @@ anchors_from=detected
 build_dir="$root/build"
 num_threads=2
 num_anchors=""
+max_label_anchors=""
 label_stride=""
 place_images=labels
 label_fill=1
@@ -65,6 +69,7 @@ while [[ $# -gt 0 ]]; do
     --build_dir) build_dir="$2"; shift 2 ;;
     --num_threads) num_threads="$2"; shift 2 ;;
     --num_anchors) num_anchors="$2"; shift 2 ;;
+    --max_label_anchors) max_label_anchors="$2"; shift 2 ;;
     --label_stride) label_stride="$2"; shift 2 ;;
     --place_images) place_images="$2"; shift 2 ;;
     --label_fill) label_fill="$2"; shift 2 ;;
@@ -171,7 +176,8 @@ if [[ "$anchors_from" == detected ]]; then
     ${num_anchors:+--AnchorDetector.num_anchors "$num_anchors"}
   anchor_list="$output/anchors/anchors.txt"
 else
-  awk '$1 ~ /^query\// && $2 == 1 {print $1}' "$data_dir/anchor_labels.txt" > "$output/anchors.txt"
+  awk -v max="${max_label_anchors:-0}" '$1 ~ /^query\// && $2 == 1 && (max == 0 || n++ < max) {print $1}' \
+    "$data_dir/anchor_labels.txt" > "$output/anchors.txt"
   anchor_list="$output/anchors.txt"
 fi
 

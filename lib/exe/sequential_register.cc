@@ -195,6 +195,12 @@ int RunSequentialRegister(int argc, char** argv) {
                  "poses closer than this fraction of the scene depth are one place");
     m.AddDefault(s + "relocalization_min_inlier_ratio", &o.relocalization_bound.min_inlier_ratio,
                  "the place taken needs this many times the inliers of any other in the radius");
+    m.AddDefault(s + "revise_contradicted_tracks", &o.revise_contradicted_tracks,
+                 "a relocalisation the motion cannot reach from an unconfirmed track puts both on "
+                 "trial: that track registered again from it, the better supported kept");
+    m.AddDefault(s + "revision_min_support_ratio", &o.revision_min_support_ratio,
+                 "the re-registered track needs more than this times the reference observations "
+                 "it had");
     m.AddDefault(s + "intrinsics_from_reference", &o.intrinsics_from_reference,
                  "a frame camera missing from the model takes the intrinsics of the reference "
                  "camera of its model and size");

@@ -20,7 +20,7 @@ namespace {
 
 constexpr const char* kCommand = "synthesize_inspection";
 constexpr const char* kUsage =
-    "synthesize_inspection --output_path OUT [--preset test|default] [--scene_path SCENE]\n"
+    "synthesize_inspection --output_path OUT [--preset P] [--scene_path SCENE]\n"
     "                      [--num_frames N] [--Section.field value ...]\n"
     "Renders a borescope inspection of an annular combustion chamber: reference passes\n"
     "db1, db2 and the query pass, with the ground truth (COLMAP text model, mm), the\n"
@@ -67,7 +67,9 @@ int RunSynthesizeInspection(int argc, char** argv) {
     InspectionMarkOptions marks;
     OptionManager manager(kCommand, kUsage);
     manager.AddRequired("output_path", &output_path, "dataset folder to write");
-    manager.AddDefault("preset", &preset, "test | default: the base of every other option");
+    manager.AddDefault("preset", &preset,
+                       "default | test | test_dash | test_faint_dash (the test preset with issue "
+                       "#16's dash stress): the base of every other option");
     manager.AddDefault("scene_path", &scene_path,
                        "scene.txt of an earlier run: its parameters are the base instead");
     manager.AddDefault("overwrite", &overwrite, "replace an existing --output_path");

@@ -234,6 +234,7 @@ bool SequentialRegistrar::RegisterFrame(size_t index, Mode mode, RegistrationMet
     state_.frames[index].track_root = root;
     record.registered = true;
     record.method = method;
+    if (options_.revise_contradicted_tracks) ReviseContradictedPieces(index);
   }
   record.time_ms = timer.ElapsedMilliseconds();
   VLOG(1) << record.name << ": " << (attempt.success ? RegistrationMethodName(method) : "failed")

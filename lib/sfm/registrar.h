@@ -70,11 +70,25 @@ class SequentialRegistrar {
   // from (for retries the nearer side); `index` itself if there is none.
   long PriorRoot(size_t index, Mode mode) const;
   // Removes the frames tracked from `root` (an anchor among them stops being
-  // one) and registers them again, backwards from the anchor `kept`.
-  void RetrackFrom(size_t kept, long root);
+  // one) and registers them again from `kept`, moving `step` (+1 or -1)
+  // away from it over them.
+  void RetrackFrom(size_t kept, long root, int step);
+  // True if the track from `root` is trusted: an anchor placed it, or an
+  // anchor it reached agreed.
+  bool Trusted(long root) const;
   // Takes a registered frame out of the model: its observations go, points
   // left with fewer than two observations too, and it counts as unregistered.
   void Deregister(size_t index);
+  // After `index` is registered (or an anchor reached): the nearest
+  // registered frame on either side whose track is another one that no
+  // anchor confirmed, if the motion from it cannot reach `index`, is on a
+  // wrong place or `index` is. That piece is put on trial: registered again
+  // from `index` (RetrackFrom), and kept so if as many of its frames
+  // register, observing more than revision_min_support_ratio times the
+  // reference points they did; else restored as it was.
+  void ReviseContradictedPieces(size_t index);
+  // Observations of reference points by the registered frames among `frames`.
+  size_t ReferenceSupport(const std::vector<size_t>& frames) const;
 
   // One frame (registrar_frame.cc).
   std::optional<MotionPrior> MakePrior(size_t index, Mode mode) const;
@@ -128,6 +142,7 @@ class SequentialRegistrar {
   int direction_ = 1;  // of the current pass
   size_t earliest_anchor_ = 0;
   int num_since_checkpoint_ = 0;
+  bool revising_ = false;  // inside ReviseContradictedPieces
   Timer timer_;
   SequentialRegistrationSummary summary_;
 };

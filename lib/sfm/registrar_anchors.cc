@@ -52,12 +52,18 @@ void SequentialRegistrar::CheckAnchor(size_t index) {
                    << ", beyond the bounds, and no anchor confirmed that tracking; "
                       "the anchor is kept and the frames tracked from frame "
                    << root << " are registered again from it";
-      RetrackFrom(index, root);
+      RetrackFrom(index, root, -direction_);
       triangulate = false;  // the attempt's partners are gone; the new ones used it
     }
   } else {
     record.anchor_check = AnchorCheck::kNoTrackedPose;
     LOG(INFO) << "anchor " << record.name << " reached, but tracking found no pose for it";
+    // The anchor may be out of reach of an untrusted track before it.
+    if (options_.revise_contradicted_tracks && options_.anchors_yield_to_tracking) {
+      const size_t num_before = summary_.num_revisions;
+      ReviseContradictedPieces(index);
+      if (summary_.num_revisions != num_before) triangulate = false;  // its partners went
+    }
   }
   // The anchor's pose stays; its matches still link and triangulate points.
   if (triangulate) Triangulate(index, &attempt);
@@ -87,7 +93,7 @@ long SequentialRegistrar::PriorRoot(size_t index, Mode mode) const {
   return from ? state_.frames[*from].track_root : static_cast<long>(index);
 }
 
-void SequentialRegistrar::RetrackFrom(size_t kept, long root) {
+void SequentialRegistrar::RetrackFrom(size_t kept, long root, int step) {
   const bool root_is_anchor = state_.frames[root].anchor;
   long farthest = static_cast<long>(kept);
   size_t num_dropped = 0;
@@ -96,17 +102,17 @@ void SequentialRegistrar::RetrackFrom(size_t kept, long root) {
     Deregister(k);
     ++num_dropped;
     const long position = static_cast<long>(k);
-    farthest = direction_ > 0 ? std::min(farthest, position) : std::max(farthest, position);
+    farthest = step < 0 ? std::min(farthest, position) : std::max(farthest, position);
   }
   if (root_is_anchor) state_.frames[root].record.anchor_check = AnchorCheck::kDropped;
-  // Back from the kept anchor over them, as the backward pass does.
+  // From `kept` over them, as a pass in that direction does.
   const int forward = direction_;
-  direction_ = -forward;
+  direction_ = step;
   const RegistrationMethod method =
-      forward > 0 ? RegistrationMethod::kBackward : RegistrationMethod::kForward;
+      step < 0 ? RegistrationMethod::kBackward : RegistrationMethod::kForward;
   size_t num_registered = 0;
-  for (long k = static_cast<long>(kept) - forward; forward > 0 ? k >= farthest : k <= farthest;
-       k -= forward) {
+  for (long k = static_cast<long>(kept) + step; step < 0 ? k >= farthest : k <= farthest;
+       k += step) {
     const size_t index = static_cast<size_t>(k);
     if (state_.frames[index].registered) continue;
     if (RegisterFrame(index, Mode::kTrack, method)) {
@@ -121,6 +127,73 @@ void SequentialRegistrar::RetrackFrom(size_t kept, long root) {
   LOG(INFO) << num_dropped << " frames tracked from frame " << root
             << (root_is_anchor ? " (an anchor, now dropped)" : "") << " removed; " << num_registered
             << " registered again from anchor " << state_.frames[kept].record.name;
+}
+
+size_t SequentialRegistrar::ReferenceSupport(const std::vector<size_t>& frames) const {
+  size_t support = 0;
+  for (const size_t k : frames) {
+    if (!state_.frames[k].registered) continue;
+    for (const Point2D& point2D : model_->GetImage(images_[k].image_id).points2D) {
+      support += point2D.HasPoint3D() && IsReferencePoint(point2D.point3D_id) ? 1 : 0;
+    }
+  }
+  return support;
+}
+
+bool SequentialRegistrar::Trusted(long root) const {
+  return root >= 0 && (state_.frames[root].anchor || state_.frames[root].confirmed);
+}
+
+void SequentialRegistrar::ReviseContradictedPieces(size_t index) {
+  if (revising_) return;
+  revising_ = true;
+  for (const int side : {-direction_, direction_}) {
+    const std::optional<size_t> neighbor =
+        NearestRegistered(index, side, options_.max_temporal_gap);
+    if (!neighbor) continue;
+    const long root = state_.frames[*neighbor].track_root;
+    if (root == state_.frames[index].track_root || Trusted(root)) continue;
+    const MotionCheckResult check =
+        CheckMotion(PriorFromSide(index, *neighbor), Pose(index), options_.motion);
+    if (check.plausible) continue;
+    std::vector<size_t> piece;
+    for (size_t k = 0; k < state_.frames.size(); ++k) {
+      if (k != index && state_.frames[k].registered && state_.frames[k].track_root == root) {
+        piece.push_back(k);
+      }
+    }
+    const size_t old_support = ReferenceSupport(piece);
+    const std::string contradiction = StrCat(
+        state_.frames[index].record.name, " is ", check.translation_change, " (model units) and ",
+        check.rotation_change_deg, " deg from where ", state_.frames[*neighbor].record.name,
+        " predicts it (at most ", check.translation_bound, " and ", check.rotation_bound_deg,
+        " deg); the ", piece.size(), " frames tracked from ", state_.frames[root].record.name,
+        " (no anchor confirmed them; ", old_support, " reference observations)");
+    // The trial, undone unless it registers as many frames, observing more
+    // reference points.
+    Reconstruction saved_model = *model_;
+    RegistrationState saved_state = state_;
+    auto saved_matches = summary_.computed_matches;
+    RetrackFrom(index, root, side);
+    size_t num_again = 0;
+    for (const size_t k : piece) num_again += state_.frames[k].registered ? 1 : 0;
+    const size_t new_support = ReferenceSupport(piece);
+    if (num_again >= piece.size() &&
+        static_cast<double>(new_support) >
+            options_.revision_min_support_ratio * static_cast<double>(old_support)) {
+      LOG(WARNING) << contradiction << " were registered again from it, " << num_again
+                   << " of them, with " << new_support << " reference observations";
+      ++summary_.num_revisions;
+      continue;
+    }
+    *model_ = std::move(saved_model);
+    state_ = std::move(saved_state);
+    summary_.computed_matches = std::move(saved_matches);
+    VLOG(1) << contradiction << " stay: registered again from it, " << num_again << " of them had "
+            << new_support << " reference observations";
+    ++summary_.num_revision_trials_lost;
+  }
+  revising_ = false;
 }
 
 void SequentialRegistrar::Deregister(size_t index) {

@@ -33,6 +33,7 @@ bool SequentialRegistrationOptions::Check() const {
   CHECK_OPTION_GE(retry_delay, 1);
   CHECK_OPTION_GE(max_consecutive_failures, 1);
   CHECK_OPTION_GE(relocalization_min_num_inliers, 3);
+  CHECK_OPTION_GE(revision_min_support_ratio, 0.0);
   CHECK_OPTION_GE(feature_cache_size, 1);
   CHECK_OPTION_GE(checkpoint_interval, 0);
   CHECK_OPTION_GT(anchor_yield_rotation_deg, 0);

@@ -124,6 +124,14 @@ struct SequentialRegistrationOptions {
   // prediction the dash outran, is never among the candidates.
   bool bounded_relocalization = false;
   RelocalizationBoundOptions relocalization_bound;
+  // A registered frame (or anchor) that the motion from the registered frame
+  // beside it cannot reach, where that frame's track no anchor confirmed,
+  // puts that track on trial: its frames are registered again from the
+  // frame, and stay so if as many register and they observe more than
+  // revision_min_support_ratio times the reference points they did; else
+  // they are restored.
+  bool revise_contradicted_tracks = true;
+  double revision_min_support_ratio = 1.0;
 
   // A frame camera missing from the model takes the intrinsics of the
   // reference camera of its model and size (see AddCameraIfMissing).
@@ -150,6 +158,10 @@ struct SequentialRegistrationSummary {
   RegistrationBundleSummary final_bundle;
   double registration_time_s = 0.0;  // passes (without the final BA)
   double final_ba_time_s = 0.0;
+  // Tracks registered again from a frame that contradicted them, and trials
+  // that left them as they were (ReviseContradictedPieces).
+  size_t num_revisions = 0;
+  size_t num_revision_trials_lost = 0;
   // Computed matches (if recorded): (frame, other) -> matches from frame.
   std::map<std::pair<image_t, image_t>, std::vector<FeatureMatch>> computed_matches;
 };

@@ -85,6 +85,28 @@ void SetHardQuery(InspectionPassOptions* query) {
   query->jitter_mm = 0.1;  // half the hand shake, so that a stop is nearly a pure rotation
 }
 
+// Issue #16's stress (the test_dash and test_faint_dash presets): from 2 s
+// into the query the probe moves three times as fast for `duration_s`, with
+// a 0.08 s shutter sampled at 8 poses, and colmap finds no feature in most
+// of those frames.
+void SetDash(double duration_s, InspectionPassOptions* query) {
+  query->dash_start_s = 2.0;
+  query->dash_duration_s = duration_s;
+  query->dash_speed_factor = 3.0;
+  query->dash_exposure_s = 0.08;
+  query->dash_exposure_samples = 8;
+}
+
+// test_faint_dash: no deposits or streaks, faint soot and metal noise, so
+// that the 20 swirler copies differ only by faint noise (like the hidden
+// pipe of identical segments of issue #16).
+void SetFaintTexture(CombustorOptions* combustor) {
+  combustor->deposit_density_per_cm2 = 0.0;
+  combustor->soot_strength = 0.03;
+  combustor->streak_strength = 0.0;
+  combustor->texture_contrast = 0.08;
+}
+
 void SetRenderDefaults(RenderOptions* render) {
   render->supersampling = 2;
   render->light_power = 1.0;
@@ -136,7 +158,7 @@ InspectionDatasetOptions InspectionPreset(const std::string& name) {
     SetHardQuery(&options.query);
     return options;
   }
-  if (name == "test") {
+  if (name == "test" || name == "test_dash" || name == "test_faint_dash") {
     options.width = 320;
     options.height = 240;
     options.combustor.texel_mm = 0.15;
@@ -152,9 +174,12 @@ InspectionDatasetOptions InspectionPreset(const std::string& name) {
     options.query.num_pauses = 1;
     options.query.pause_duration_s = 1.5;
     options.db2.initial_turn_s = 1.5;
+    if (name == "test") return options;
+    SetDash(name == "test_dash" ? 1.2 : 1.5, &options.query);
+    if (name == "test_faint_dash") SetFaintTexture(&options.combustor);
     return options;
   }
-  ThrowError("unknown preset '", name, "' (known: test, default)");
+  ThrowError("unknown preset '", name, "' (known: test, test_dash, test_faint_dash, default)");
 }
 
 const std::vector<std::string>& InspectionPassNames() {

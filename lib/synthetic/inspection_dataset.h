@@ -42,8 +42,11 @@ struct InspectionDatasetOptions {
 };
 
 // Options of a named preset: "test" (about 80 frames a pass at 320 x 240,
-// for unit and CI tests) or "default" (about 600 frames a pass at 640 x 480,
-// the benchmark). Throws anchorloc::Error for another name.
+// for unit and CI tests), "default" (about 600 frames a pass at 640 x 480,
+// the benchmark), or issue #16's stresses on the test preset: "test_dash"
+// (from 2 s a 1.2 s dash in the query: three times the speed, a 0.08 s
+// shutter) and "test_faint_dash" (a 1.5 s dash among swirlers that differ
+// only by faint noise). Throws anchorloc::Error for another name.
 InspectionDatasetOptions InspectionPreset(const std::string& name);
 
 // The pass folder names, in image-id and camera-id order.

@@ -42,6 +42,8 @@ namespace {
 namespace fs = std::filesystem;
 using test::CommandPath;
 using test::ExpectHelpLists;
+using test::Median;
+using test::PositionErrors;
 using test::Quote;
 using test::RunCommand;
 using test::WithSection;
@@ -158,26 +160,6 @@ uint64_t RegistrationChain::database_hash_after_ = 1;
 size_t RegistrationChain::num_query_ = 0;
 
 // Position errors (mm) of the named images of `model` against the truth.
-std::vector<double> PositionErrors(const Reconstruction& model, const Reconstruction& truth,
-                                   const std::string& prefix) {
-  std::vector<double> errors;
-  for (const image_t id : model.ImageIds()) {
-    const Image& image = model.GetImage(id);
-    if (!StringStartsWith(image.name, prefix)) continue;
-    const Image* true_image = truth.FindImageWithName(image.name);
-    if (true_image == nullptr) continue;
-    errors.push_back(
-        (ProjectionCenter(image.cam_from_world) - ProjectionCenter(true_image->cam_from_world))
-            .norm());
-  }
-  std::sort(errors.begin(), errors.end());
-  return errors;
-}
-
-double Median(const std::vector<double>& values) {
-  return values.empty() ? -1.0 : values[values.size() / 2];
-}
-
 // scripts/build_reference.sh: at least 90% of the 160 db1 + db2 frames
 // registered, camera centres within 1 mm of the truth (median) and 5 mm (90th
 // percentile) after model_aligner, no query frame in the reference; the
@@ -411,6 +393,8 @@ TEST(RegistrationCommands, HelpListsEveryOptionWithItsDefault) {
                            "relocalization_rotation_floor_deg",
                            "relocalization_same_place_depth_ratio",
                            "relocalization_min_inlier_ratio",
+                           "revise_contradicted_tracks",
+                           "revision_min_support_ratio",
                            "checkpoint_interval"}) {
     sequential.push_back(name);
   }

@@ -1,13 +1,41 @@
 // Checks on models shared by the test suites.
 #pragma once
 
+#include <algorithm>
 #include <cstring>
+#include <string>
+#include <vector>
 
 #include <gtest/gtest.h>
 
+#include "geometry/rigid3.h"
 #include "scene/reconstruction.h"
+#include "util/string.h"
 
 namespace anchorloc::test {
+
+// Camera-centre distances to the truth of the images of `model` whose name
+// starts with `prefix` (and that `truth` holds), ascending.
+inline std::vector<double> PositionErrors(const Reconstruction& model, const Reconstruction& truth,
+                                          const std::string& prefix) {
+  std::vector<double> errors;
+  for (const image_t id : model.ImageIds()) {
+    const Image& image = model.GetImage(id);
+    if (!StringStartsWith(image.name, prefix)) continue;
+    const Image* true_image = truth.FindImageWithName(image.name);
+    if (true_image == nullptr) continue;
+    errors.push_back(
+        (ProjectionCenter(image.cam_from_world) - ProjectionCenter(true_image->cam_from_world))
+            .norm());
+  }
+  std::sort(errors.begin(), errors.end());
+  return errors;
+}
+
+// The middle one of sorted values, -1 if there is none.
+inline double Median(const std::vector<double>& values) {
+  return values.empty() ? -1.0 : values[values.size() / 2];
+}
 
 inline bool SameBits(double a, double b) { return std::memcmp(&a, &b, sizeof(double)) == 0; }
 

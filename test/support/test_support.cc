@@ -96,22 +96,26 @@ class FileLock {
 
 }  // namespace
 
-fs::path TestPresetDataset() {
+fs::path TestPresetDataset() { return RenderedDataset("test", "--Marks.num_labels 40"); }
+
+fs::path RenderedDataset(const std::string& preset, const std::string& arguments) {
   const fs::path generator = CommandPath("synthesize_inspection");
   const fs::path script = SourceRoot() / "scripts" / "build_reference.sh";
-  const uint64_t version =
+  uint64_t version =
       HashFile(generator) ^ (HashFile(script) * 1099511628211ull) ^
       (HashFile(SourceRoot() / "scripts" / "colmap_functions.sh") * 0x9e3779b97f4a7c15ull);
+  for (const char c : arguments)
+    version = (version ^ static_cast<unsigned char>(c)) * 1099511628211ull;
   const fs::path fixtures = BinaryDir() / "test" / "fixtures";
   fs::create_directories(fixtures);
-  const fs::path dataset = fixtures / StrCat("test_preset_", std::hex, version);
-  const FileLock lock(fixtures / "test_preset.lock");
+  const std::string stem = preset == "test" ? "test_preset" : preset;
+  const fs::path dataset = fixtures / StrCat(stem, "_", std::hex, version);
+  const FileLock lock(fixtures / StrCat(stem, ".lock"));
   if (fs::exists(dataset / "COMPLETE")) return dataset;
   fs::remove_all(dataset);
-  const fs::path log = fixtures / "test_preset.log";
-  const CommandResult render = RunCommand(
-      StrCat(ShellQuote(generator.string()), " --preset test --Marks.num_labels 40 --output_path ",
-             ShellQuote(dataset.string())));
+  const CommandResult render =
+      RunCommand(StrCat(ShellQuote(generator.string()), " --preset ", preset, " ", arguments,
+                        " --output_path ", ShellQuote(dataset.string())));
   if (render.exit_code != 0) ThrowError("synthesize_inspection failed:\n", render.output);
   const CommandResult build =
       RunCommand(StrCat("bash ", ShellQuote(script.string()), " ", ShellQuote(dataset.string())));

@@ -60,6 +60,10 @@ std::filesystem::path SourceRoot();
 // for one build. Throws anchorloc::Error with the build log on failure.
 std::filesystem::path TestPresetDataset();
 
+// The same for any preset of synthesize_inspection and extra generator
+// `arguments` (fixtures/<preset>_<version>; "test" is TestPresetDataset's).
+std::filesystem::path RenderedDataset(const std::string& preset, const std::string& arguments);
+
 // Writes LIST_PATH: the query frames of a rendered dataset DATA
 // (images/query/*, as "query/NAME"), sorted by name, one a line. Returns
 // their number; throws anchorloc::Error if the file cannot be written.
