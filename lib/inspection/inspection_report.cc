@@ -276,6 +276,7 @@ void WriteDataScript(const ReportData& data, const InspectionReportInputs& input
        << ", \"registered\": " << (frame.record.registered ? "true" : "false")
        << ", \"how\": " << JsonString(RegistrationMethodName(frame.record.method))
        << ", \"color\": " << JsonString(MethodColor(frame.record))
+       << ", \"track\": " << JsonString(TrackConfidenceName(frame.record.confidence))
        << ", \"inliers\": " << frame.record.num_inliers
        << ", \"matches\": " << frame.record.num_correspondences
        << ", \"error_px\": " << JsonNumber(frame.record.mean_reproj_error_px, 4)

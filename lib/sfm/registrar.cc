@@ -107,7 +107,13 @@ SequentialRegistrationSummary SequentialRegistrar::Run() {
   }
   summary_.registration_time_s = state_.elapsed_s + timer_.ElapsedSeconds();
   if (options_.final_ba) FinalBundleAdjustment();
-  for (const FrameState& frame : state_.frames) summary_.frames.push_back(frame.record);
+  for (const FrameState& frame : state_.frames) {
+    summary_.frames.push_back(frame.record);
+    if (frame.registered && frame.track_root >= 0) {
+      summary_.frames.back().confidence =
+          Trusted(frame.track_root) ? TrackConfidence::kTrusted : TrackConfidence::kUnconfirmed;
+    }
+  }
   summary_.num_registered = state_.num_registered;
   summary_.num_local_bundle_adjustments = state_.num_local_bundle_adjustments;
   for (const point3D_t id : model_->Point3DIds()) {
@@ -243,8 +249,11 @@ bool SequentialRegistrar::RegisterFrame(size_t index, Mode mode, RegistrationMet
 }
 
 void SequentialRegistrar::RetryPending(size_t current, bool all) {
+  // A copy: registering a frame may queue frames (a track registered again)
+  // or restore the state (a trial lost), changing the list.
+  const std::vector<size_t> pending = state_.pending_retries;
   std::vector<size_t> keep;
-  for (const size_t index : state_.pending_retries) {
+  for (const size_t index : pending) {
     const long distance = std::labs(static_cast<long>(current) - static_cast<long>(index));
     if (state_.frames[index].registered || state_.frames[index].retried) continue;
     if (!all && distance < options_.retry_delay) {
@@ -256,6 +265,13 @@ void SequentialRegistrar::RetryPending(size_t current, bool all) {
     // Still failing: relocalisation by retrieval alone is the last resort.
     if (options_.relocalize) {
       RegisterFrame(index, Mode::kRelocalize, RegistrationMethod::kRelocalized);
+    }
+  }
+  // The frames queued meanwhile (not those of `pending`, done or kept).
+  for (const size_t index : state_.pending_retries) {
+    if (std::find(pending.begin(), pending.end(), index) == pending.end() &&
+        std::find(keep.begin(), keep.end(), index) == keep.end()) {
+      keep.push_back(index);
     }
   }
   state_.pending_retries = std::move(keep);

@@ -187,7 +187,9 @@ void SequentialRegistrar::ReviseContradictedPieces(size_t index) {
       continue;
     }
     *model_ = std::move(saved_model);
-    state_ = std::move(saved_state);
+    // Assigned, not moved: the frames' storage stays where callers' references
+    // into it point (the frame count never changes).
+    state_ = saved_state;
     summary_.computed_matches = std::move(saved_matches);
     VLOG(1) << contradiction << " stay: registered again from it, " << num_again << " of them had "
             << new_support << " reference observations";

@@ -35,13 +35,22 @@ const char* AnchorCheckName(AnchorCheck check) {
   return "unknown";
 }
 
+const char* TrackConfidenceName(TrackConfidence confidence) {
+  switch (confidence) {
+    case TrackConfidence::kNone: return "";
+    case TrackConfidence::kTrusted: return "trusted";
+    case TrackConfidence::kUnconfirmed: return "unconfirmed";
+  }
+  return "unknown";
+}
+
 void WriteRegistrationLog(const std::vector<FrameRecord>& frames,
                           const std::filesystem::path& path) {
   std::ofstream stream(path);
   if (!stream) ThrowError(path.string(), ": cannot open for writing");
   stream << "name,registered,how,spatial_candidates,retrieval_candidates,temporal_candidates,"
             "matches_2d3d,inliers,mean_reproj_error_px,ms,prior_gated,anchor_jump,anchor_jump_deg,"
-            "anchor_check\n";
+            "anchor_check,track\n";
   stream << std::setprecision(6);
   for (const FrameRecord& frame : frames) {
     stream << frame.name << ',' << (frame.registered ? 1 : 0) << ','
@@ -52,7 +61,8 @@ void WriteRegistrationLog(const std::vector<FrameRecord>& frames,
     if (frame.anchor_jump) stream << *frame.anchor_jump;
     stream << ',';
     if (frame.anchor_jump_deg) stream << *frame.anchor_jump_deg;
-    stream << ',' << AnchorCheckName(frame.anchor_check) << '\n';
+    stream << ',' << AnchorCheckName(frame.anchor_check) << ','
+           << TrackConfidenceName(frame.confidence) << '\n';
   }
   stream.close();
   if (!stream) ThrowError(path.string(), ": write failed");
@@ -140,6 +150,16 @@ std::vector<FrameRecord> ReadRegistrationLog(const std::filesystem::path& path) 
       if (!check_known) {
         ThrowError(path.string(), ":", line, ": unknown anchor check '", *check, "'");
       }
+    }
+    if (const std::string* track = field("track"); track != nullptr) {
+      bool track_known = false;
+      for (int k = 0; k <= static_cast<int>(TrackConfidence::kUnconfirmed); ++k) {
+        if (*track == TrackConfidenceName(static_cast<TrackConfidence>(k))) {
+          frame.confidence = static_cast<TrackConfidence>(k);
+          track_known = true;
+        }
+      }
+      if (!track_known) ThrowError(path.string(), ":", line, ": unknown track '", *track, "'");
     }
     frames.push_back(std::move(frame));
   }

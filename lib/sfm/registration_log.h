@@ -33,6 +33,13 @@ const char* RegistrationMethodName(RegistrationMethod method);
 enum class AnchorCheck { kNotChecked, kNoTrackedPose, kAgreed, kKept, kYielded, kDropped };
 const char* AnchorCheckName(AnchorCheck check);  // "" for kNotChecked
 
+// How far a registered frame's place is to be trusted: its track began at an
+// anchor or was confirmed by one (kTrusted), or it began at a relocalised
+// frame no anchor has confirmed (kUnconfirmed: it may be on a repeated
+// part). kNone: not registered, or not tracked (single_image_register).
+enum class TrackConfidence { kNone, kTrusted, kUnconfirmed };
+const char* TrackConfidenceName(TrackConfidence confidence);  // "" for kNone
+
 // One row of registration_log.csv.
 struct FrameRecord {
   std::string name;
@@ -55,6 +62,7 @@ struct FrameRecord {
   std::optional<double> anchor_jump;
   std::optional<double> anchor_jump_deg;
   AnchorCheck anchor_check = AnchorCheck::kNotChecked;
+  TrackConfidence confidence = TrackConfidence::kNone;  // set when the run ends
 };
 
 // Progress after each frame.

@@ -519,6 +519,7 @@ TEST(RegistrationLog, OneRowPerFrameWithTheDocumentedColumns) {
   anchor.anchor_jump = 0.25;
   anchor.anchor_jump_deg = 0.5;
   anchor.anchor_check = AnchorCheck::kAgreed;
+  anchor.confidence = TrackConfidence::kTrusted;
   FrameRecord failed;
   failed.name = "q/1.png";
   failed.num_spatial = 3;
@@ -528,9 +529,9 @@ TEST(RegistrationLog, OneRowPerFrameWithTheDocumentedColumns) {
   EXPECT_EQ(lines[0],
             "name,registered,how,spatial_candidates,retrieval_candidates,temporal_candidates,"
             "matches_2d3d,inliers,mean_reproj_error_px,ms,prior_gated,anchor_jump,"
-            "anchor_jump_deg,anchor_check");
-  EXPECT_EQ(lines[1], "q/0.png,1,anchor,0,0,0,0,0,0,0,0,0.25,0.5,agreed");
-  EXPECT_EQ(lines[2], "q/1.png,0,none,3,0,0,0,0,0,0,0,,,");
+            "anchor_jump_deg,anchor_check,track");
+  EXPECT_EQ(lines[1], "q/0.png,1,anchor,0,0,0,0,0,0,0,0,0.25,0.5,agreed,trusted");
+  EXPECT_EQ(lines[2], "q/1.png,0,none,3,0,0,0,0,0,0,0,,,,");
 }
 
 }  // namespace

@@ -31,6 +31,8 @@ TEST(RegistrationLog, ReadsWhatIsWritten) {
   frames[1].anchor_jump = 1.5;
   frames[1].anchor_jump_deg = 0.25;
   frames[1].anchor_check = AnchorCheck::kYielded;
+  frames[0].confidence = TrackConfidence::kTrusted;
+  frames[1].confidence = TrackConfidence::kUnconfirmed;
   frames[2].name = "query/frame_000003.png";
   const std::filesystem::path path = dir.path() / "registration_log.csv";
   WriteRegistrationLog(frames, path);
@@ -50,6 +52,7 @@ TEST(RegistrationLog, ReadsWhatIsWritten) {
     EXPECT_EQ(read[i].anchor_jump, frames[i].anchor_jump);
     EXPECT_EQ(read[i].anchor_jump_deg, frames[i].anchor_jump_deg);
     EXPECT_EQ(read[i].anchor_check, frames[i].anchor_check);
+    EXPECT_EQ(read[i].confidence, frames[i].confidence);
   }
 }
 

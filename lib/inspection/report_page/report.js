@@ -109,6 +109,11 @@
   }
   function frameColor(f, by) {
     if (by === 'error') return ramp(1 - Math.min(1, f.error_px / 2));
+    if (by === 'track') {
+      // Tracked from an anchor (or confirmed by one): blue; from a relocalised
+      // frame no anchor confirmed (maybe a repeated part): orange.
+      return f.track === 'unconfirmed' ? [1.0, 0.5, 0.05] : [0.12, 0.47, 0.71];
+    }
     if (by === 'how') {
       const c = new THREE.Color(f.color);
       return [c.r, c.g, c.b];
@@ -163,7 +168,9 @@
     pointColors.needsUpdate = true;
     lineColors.needsUpdate = true;
     $('colorbar').textContent = by === 'inliers' ? '(purple 0 to yellow ' + inlierScale + ' inliers)'
-        : by === 'error' ? '(yellow 0 px to purple 2 px or more)' : '(colours as the timeline)';
+        : by === 'error' ? '(yellow 0 px to purple 2 px or more)'
+        : by === 'track' ? '(blue: tracked from an anchor; orange: unconfirmed, maybe a repeated part)'
+        : '(colours as the timeline)';
   }
   colorFrames();
   $('color-by').addEventListener('change', () => { colorFrames(); render(); });
@@ -237,7 +244,8 @@
     const f = R.frames[i];
     $('frame-title').textContent = (i + 1) + ': ' + f.name;
     $('frame-info').innerHTML = f.registered
-        ? 'registered (' + escapeHtml(f.how) + '), ' + f.inliers + ' inliers of ' + f.matches +
+        ? 'registered (' + escapeHtml(f.how) + (f.track ? ', ' + escapeHtml(f.track) : '') + '), ' +
+          f.inliers + ' inliers of ' + f.matches +
           ' matches, ' + f.error_px.toFixed(2) + ' px'
         : '<span style="color:#d62728">not registered</span>';
     let html = figure(f.thumb, 'this frame');
