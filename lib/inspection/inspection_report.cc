@@ -42,9 +42,12 @@ namespace {
 // by id with the same position (the reference is held constant).
 void FindReference(const Reconstruction& reference, const fs::path& reference_path,
                    const fs::path& input_path, ReportData* data) {
+  std::unordered_map<std::string, image_t> by_name;
+  for (const image_t id : data->model.ImageIds()) by_name[data->model.GetImage(id).name] = id;
   for (const image_t id : reference.ImageIds()) {
     const std::string& name = reference.GetImage(id).name;
-    const Image* image = data->model.FindImageWithName(name);
+    const auto found = by_name.find(name);
+    const Image* image = found == by_name.end() ? nullptr : &data->model.GetImage(found->second);
     if (image == nullptr) {
       ThrowError(input_path.string(), " lacks the reference image ", name, " of ",
                  reference_path.string(), ": it was not registered against that reference");
@@ -88,11 +91,13 @@ void GatherFrames(const fs::path& input_path, const InspectionReportOptions& opt
     std::sort(records.begin(), records.end(),
               [](const FrameRecord& a, const FrameRecord& b) { return a.name < b.name; });
   }
-  // Who observes each point: for the reference views sharing most points.
+  std::unordered_map<std::string, image_t> by_name;
+  for (const image_t id : data->model.ImageIds()) by_name[data->model.GetImage(id).name] = id;
   for (const FrameRecord& record : records) {
     ReportFrame frame;
     frame.record = record;
-    const Image* image = data->model.FindImageWithName(record.name);
+    const auto found = by_name.find(record.name);
+    const Image* image = found == by_name.end() ? nullptr : &data->model.GetImage(found->second);
     if (record.registered && image == nullptr) {
       summary->warnings.push_back(StrCat(log.string(), ": ", record.name,
                                          " is logged as registered but is not in the model"));
@@ -104,6 +109,7 @@ void GatherFrames(const fs::path& input_path, const InspectionReportOptions& opt
       frame.center = ProjectionCenter(image->cam_from_world);
       frame.direction = world_from_cam.col(2);
       frame.up = -world_from_cam.col(1);
+      // The reference images sharing the most points with it.
       std::unordered_map<image_t, size_t> shared;
       for (const Point2D& point2D : image->points2D) {
         if (!point2D.HasPoint3D()) continue;

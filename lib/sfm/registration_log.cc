@@ -4,6 +4,7 @@
 #include <fstream>
 #include <iomanip>
 #include <map>
+#include <optional>
 
 #include "util/error.h"
 #include "util/string.h"
@@ -68,6 +69,19 @@ void WriteRegistrationLog(const std::vector<FrameRecord>& frames,
   if (!stream) ThrowError(path.string(), ": write failed");
 }
 
+namespace {
+
+// The value of an enum (0 to `last`) whose name is `text`.
+template <typename Enum>
+std::optional<Enum> EnumFromName(const std::string& text, Enum last, const char* (*name)(Enum)) {
+  for (int k = 0; k <= static_cast<int>(last); ++k) {
+    if (text == name(static_cast<Enum>(k))) return static_cast<Enum>(k);
+  }
+  return std::nullopt;
+}
+
+}  // namespace
+
 std::vector<FrameRecord> ReadRegistrationLog(const std::filesystem::path& path) {
   std::ifstream stream(path);
   if (!stream) ThrowError(path.string(), ": cannot open the registration log");
@@ -113,14 +127,10 @@ std::vector<FrameRecord> ReadRegistrationLog(const std::filesystem::path& path) 
     double registered = 0.0;
     number("registered", &registered);
     frame.registered = registered != 0.0;
-    bool known = false;
-    for (int method = 0; method <= static_cast<int>(RegistrationMethod::kSingleImage); ++method) {
-      if (*field("how") == RegistrationMethodName(static_cast<RegistrationMethod>(method))) {
-        frame.method = static_cast<RegistrationMethod>(method);
-        known = true;
-      }
-    }
-    if (!known) ThrowError(path.string(), ":", line, ": unknown method '", *field("how"), "'");
+    const std::optional<RegistrationMethod> method =
+        EnumFromName(*field("how"), RegistrationMethod::kSingleImage, &RegistrationMethodName);
+    if (!method) ThrowError(path.string(), ":", line, ": unknown method '", *field("how"), "'");
+    frame.method = *method;
     count("spatial_candidates", &frame.num_spatial);
     count("retrieval_candidates", &frame.num_retrieval);
     count("temporal_candidates", &frame.num_temporal);
@@ -140,26 +150,16 @@ std::vector<FrameRecord> ReadRegistrationLog(const std::filesystem::path& path) 
       *jump = number_value;
     }
     if (const std::string* check = field("anchor_check"); check != nullptr) {
-      bool check_known = false;
-      for (int k = 0; k <= static_cast<int>(AnchorCheck::kDropped); ++k) {
-        if (*check == AnchorCheckName(static_cast<AnchorCheck>(k))) {
-          frame.anchor_check = static_cast<AnchorCheck>(k);
-          check_known = true;
-        }
-      }
-      if (!check_known) {
-        ThrowError(path.string(), ":", line, ": unknown anchor check '", *check, "'");
-      }
+      const std::optional<AnchorCheck> value =
+          EnumFromName(*check, AnchorCheck::kDropped, &AnchorCheckName);
+      if (!value) ThrowError(path.string(), ":", line, ": unknown anchor check '", *check, "'");
+      frame.anchor_check = *value;
     }
     if (const std::string* track = field("track"); track != nullptr) {
-      bool track_known = false;
-      for (int k = 0; k <= static_cast<int>(TrackConfidence::kUnconfirmed); ++k) {
-        if (*track == TrackConfidenceName(static_cast<TrackConfidence>(k))) {
-          frame.confidence = static_cast<TrackConfidence>(k);
-          track_known = true;
-        }
-      }
-      if (!track_known) ThrowError(path.string(), ":", line, ": unknown track '", *track, "'");
+      const std::optional<TrackConfidence> value =
+          EnumFromName(*track, TrackConfidence::kUnconfirmed, &TrackConfidenceName);
+      if (!value) ThrowError(path.string(), ":", line, ": unknown track '", *track, "'");
+      frame.confidence = *value;
     }
     frames.push_back(std::move(frame));
   }

@@ -105,10 +105,12 @@ TEST_F(InspectionReport, WritesThePageFiguresAndTables) {
   std::cout << "test preset: coverage " << coverage << std::endl;
 
   // The page in a real browser, with its self-test.
-  const std::string chromium =
-      "chromium --headless --no-sandbox --disable-gpu --disable-dev-shm-usage "
-      "--use-angle=swiftshader "
-      "--enable-unsafe-swiftshader --window-size=1400,1800 --virtual-time-budget=15000 ";
+  // Its own profile folder: HOME may not be writable.
+  const std::string chromium = StrCat(
+      "chromium --headless --no-sandbox --disable-gpu --disable-dev-shm-usage --no-first-run "
+      "--use-angle=swiftshader --enable-unsafe-swiftshader --window-size=1400,1800 "
+      "--virtual-time-budget=15000 --user-data-dir=",
+      Quote(Dir() / "chromium_profile"), " ");
   const test::CommandResult dom =
       test::RunCommand(StrCat(chromium, "--enable-logging=stderr --v=0 --dump-dom ",
                               Quote("file://" + (out / "index.html").string() + "#selftest"), " 2>",
