@@ -446,6 +446,8 @@ InspectionReportSummary WriteInspectionReport(const InspectionReportInputs& inpu
   summary.num_unseen_regions = data.coverage.unseen.size();
 
   fs::create_directories(folder);
+  // Logged as they arise; the marks' by WriteMarkOutputs.
+  for (const std::string& warning : summary.warnings) LOG(WARNING) << warning;
   if (!inputs.point_list_path.empty()) {
     data.marks = PlaceMarks(data.model, ReadMarkList(inputs.point_list_path), data.reference_set,
                             options.marks);
@@ -464,11 +466,14 @@ InspectionReportSummary WriteInspectionReport(const InspectionReportInputs& inpu
   std::map<std::string, std::string> thumbs;
   if (!inputs.image_path.empty()) {
     RequireDirectory(inputs.image_path, "image folder (--image_path)");
+    std::vector<std::string> thumbnail_warnings;
     thumbs = WriteThumbnails(data, inputs.image_path, options.thumbnail_width, folder,
-                             &summary.warnings);
+                             &thumbnail_warnings);
+    for (const std::string& warning : thumbnail_warnings) LOG(WARNING) << warning;
+    summary.warnings.insert(summary.warnings.end(), thumbnail_warnings.begin(),
+                            thumbnail_warnings.end());
   }
   summary.num_thumbnails = thumbs.size();
-  for (const std::string& warning : summary.warnings) LOG(WARNING) << warning;
 
   fs::create_directories(folder / "js");
   fs::copy_file(three, folder / "js" / "three.min.js", fs::copy_options::overwrite_existing);

@@ -3,7 +3,7 @@
 // files it writes, the page checked in a real browser (headless Chromium:
 // no console error, a drawn 3D canvas, timeline and coverage map, a timeline
 // click and a camera pick that select a frame whose thumbnails load), the
-// coverage of a model stripped of half its frames, and bad inputs.
+// coverage of a model stripped of most of its frames, and bad inputs.
 #include <algorithm>
 #include <cmath>
 #include <filesystem>
@@ -155,9 +155,10 @@ TEST_F(InspectionReport, WritesThePageFiguresAndTables) {
   EXPECT_GT(values.size(), 20u) << "the screenshot looks blank";
 }
 
-// The registered model without the frames on one side of the query's sweep
-// (their centres' angle about z beyond the median): far less is seen.
-TEST_F(InspectionReport, HalfTheSweepSeesLess) {
+// The registered model with only the quarter of the frames at one end of
+// the query's sweep (their centres' angle about z): far less is seen. Seen:
+// 69% of the patches with every frame, 47% with that quarter.
+TEST_F(InspectionReport, OneEndOfTheSweepSeesLess) {
   Reconstruction model = ReadReconstruction(Dir() / "registered");
   const Reconstruction reference = ReadReconstruction(data_ / "reference");
   std::set<std::string> reference_names;
@@ -172,22 +173,22 @@ TEST_F(InspectionReport, HalfTheSweepSeesLess) {
   ASSERT_EQ(frames.size(), 80u);
   std::sort(frames.begin(), frames.end());
   for (size_t i = frames.size() / 4; i < frames.size(); ++i) model.DeleteImage(frames[i].second);
-  const fs::path half = Dir() / "half_registered";
-  fs::create_directories(half);
-  WriteReconstructionBinary(model, half);
+  const fs::path end = Dir() / "end_registered";
+  fs::create_directories(end);
+  WriteReconstructionBinary(model, end);
   const test::CommandResult whole = Report(Dir() / "registered", Dir() / "report_whole", "");
   ASSERT_EQ(whole.exit_code, 0) << whole.output;
-  const test::CommandResult result = Report(half, Dir() / "report_half", "");
+  const test::CommandResult result = Report(end, Dir() / "report_end", "");
   ASSERT_EQ(result.exit_code, 0) << result.output;
   // No registration_log.csv: the frames are the images outside the reference.
   EXPECT_NE(result.output.find("no registration_log.csv"), std::string::npos) << result.output;
   const double whole_coverage = CoverageOf(Dir() / "report_whole");
-  const double half_coverage = CoverageOf(Dir() / "report_half");
-  std::cout << "coverage: whole query " << whole_coverage << ", half of its sweep " << half_coverage
-            << std::endl;
-  EXPECT_LT(half_coverage, 0.8 * whole_coverage);
-  EXPECT_GT(half_coverage, 0.2 * whole_coverage);
-  EXPECT_GT(ReadLines(Dir() / "report_half" / "unseen_areas.csv").size(),
+  const double end_coverage = CoverageOf(Dir() / "report_end");
+  std::cout << "coverage: whole query " << whole_coverage << ", one end of its sweep "
+            << end_coverage << std::endl;
+  EXPECT_LT(end_coverage, 0.8 * whole_coverage);
+  EXPECT_GT(end_coverage, 0.2 * whole_coverage);
+  EXPECT_GT(ReadLines(Dir() / "report_end" / "unseen_areas.csv").size(),
             ReadLines(Dir() / "report_whole" / "unseen_areas.csv").size() - 1);
 }
 
