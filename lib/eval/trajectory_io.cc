@@ -75,11 +75,18 @@ Trajectory ReadTumTrajectory(const fs::path& path) {
   return trajectory;
 }
 
-void WriteTumTrajectory(const Trajectory& trajectory, const fs::path& path) {
+void WriteTumTrajectory(const Trajectory& trajectory, const fs::path& path,
+                        const std::vector<std::string>& comments) {
   std::ofstream file(path);
   if (!file) ThrowError(path.string(), ": cannot open for writing");
   file << "# TUM trajectory written by anchorloc\n"
        << "# name tx ty tz qx qy qz qw (camera centre in world, world_from_cam rotation)\n";
+  for (const std::string& comment : comments) {
+    if (comment.find('\n') != std::string::npos) {
+      ThrowError(path.string(), ": a comment line holds a line break");
+    }
+    file << "# " << comment << '\n';
+  }
   file << std::setprecision(std::numeric_limits<double>::max_digits10);
   for (const std::string& name : trajectory.Names()) {
     if (name.empty() || HasWhitespace(name) || name[0] == '#') {

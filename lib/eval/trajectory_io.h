@@ -20,11 +20,13 @@ namespace anchorloc {
 // non-finite values, zero quaternion, duplicate names).
 Trajectory ReadTumTrajectory(const std::filesystem::path& path);
 
-// Writes a TUM trajectory file with a comment header; numbers are written with
+// Writes a TUM trajectory file with a comment header (and `comments`, each a
+// '#' line after it); numbers are written with
 // 17 significant digits, so reading back loses only the rounding of the
 // centre/rotation conversion (relative ~1e-16).
 // Throws if a name is empty or contains whitespace, or the file cannot be written.
-void WriteTumTrajectory(const Trajectory& trajectory, const std::filesystem::path& path);
+void WriteTumTrajectory(const Trajectory& trajectory, const std::filesystem::path& path,
+                        const std::vector<std::string>& comments = {});
 
 // Reads a trajectory from a COLMAP model folder (binary or text; registered
 // images only) or, if `path` is a regular file, from a TUM file.

@@ -95,10 +95,40 @@ void WriteRegistrationOutputs(const Reconstruction& model, const std::vector<Fra
                               const std::filesystem::path& folder) {
   WriteReconstructionBinary(model, folder);
   Trajectory trajectory;
+  // The stretches of frames tracked from a relocalised frame no anchor
+  // confirmed (registration_log.csv's track column), "first to last".
+  size_t num_trusted = 0, num_unconfirmed = 0;
+  std::vector<std::string> stretches;
+  const FrameRecord* first = nullptr;
+  const FrameRecord* last = nullptr;
+  const auto close_stretch = [&] {
+    if (first != nullptr) {
+      stretches.push_back(first == last ? first->name : StrCat(first->name, " to ", last->name));
+    }
+    first = last = nullptr;
+  };
   for (const FrameRecord& frame : frames) {
-    if (frame.registered) trajectory.Add(frame.name, model.GetImage(frame.image_id).cam_from_world);
+    if (!frame.registered) continue;
+    trajectory.Add(frame.name, model.GetImage(frame.image_id).cam_from_world);
+    num_trusted += frame.confidence == TrackConfidence::kTrusted ? 1 : 0;
+    if (frame.confidence != TrackConfidence::kUnconfirmed) {
+      close_stretch();
+      continue;
+    }
+    ++num_unconfirmed;
+    if (first == nullptr) first = &frame;
+    last = &frame;
   }
-  WriteTumTrajectory(trajectory, folder / "trajectory.txt");
+  close_stretch();
+  std::vector<std::string> comments;
+  if (num_trusted + num_unconfirmed > 0) {
+    comments.push_back(StrCat("track: ", num_trusted, " frames trusted (tracked from an anchor or ",
+                              "confirmed by one), ", num_unconfirmed,
+                              " unconfirmed (from a relocalised frame no anchor confirmed; maybe "
+                              "on a repeated part)"));
+    for (const std::string& stretch : stretches) comments.push_back("unconfirmed: " + stretch);
+  }
+  WriteTumTrajectory(trajectory, folder / "trajectory.txt", comments);
   WriteRegistrationLog(frames, folder / "registration_log.csv");
 }
 

@@ -8,6 +8,7 @@
 #include "scene/reconstruction_io.h"
 #include "support/test_support.h"
 #include "util/error.h"
+#include "util/file.h"
 
 namespace anchorloc {
 namespace {
@@ -47,6 +48,18 @@ TEST(TumTrajectory, RoundTripKeepsOrderAndPoses) {
   WriteTumTrajectory(trajectory, dir / "a.txt");
   const Trajectory read = ReadTumTrajectory(dir / "a.txt");
   ExpectSamePoses(trajectory, read, kRoundTripTolerance);
+}
+
+TEST(TumTrajectory, CommentsFollowTheHeaderAndAreSkippedOnReading) {
+  test::TempDir dir("tum_comments");
+  const Trajectory trajectory = test::MakeHelixTrajectory(5);
+  WriteTumTrajectory(trajectory, dir / "a.txt", {"track: 5 frames trusted", "unconfirmed: x"});
+  const std::vector<std::string> lines = ReadLines(dir / "a.txt");
+  ASSERT_EQ(lines.size(), 2u + 2u + 5u);
+  EXPECT_EQ(lines[2], "# track: 5 frames trusted");
+  EXPECT_EQ(lines[3], "# unconfirmed: x");
+  ExpectSamePoses(trajectory, ReadTumTrajectory(dir / "a.txt"), kRoundTripTolerance);
+  EXPECT_THROW(WriteTumTrajectory(trajectory, dir / "b.txt", {"two\nlines"}), Error);
 }
 
 TEST(TumTrajectory, FieldsAreCentreAndWorldFromCam) {
