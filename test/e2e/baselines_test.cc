@@ -24,6 +24,7 @@
 #include "geometry/rigid3.h"
 #include "scene/reconstruction_io.h"
 #include "support/help_checks.h"
+#include "support/reconstruction_checks.h"
 #include "support/shared_inputs.h"
 #include "support/test_support.h"
 #include "util/error.h"
@@ -99,22 +100,6 @@ uint64_t Baselines::database_hash_before_ = 0;
 uint64_t Baselines::database_hash_after_single_ = 1;
 std::vector<std::pair<std::string, uint64_t>> Baselines::reference_hashes_before_;
 
-// Sorted position errors (mm) of the query images of `model`.
-std::vector<double> QueryErrors(const Reconstruction& model, const Reconstruction& truth) {
-  std::vector<double> errors;
-  for (const image_t id : model.ImageIds()) {
-    const Image& image = model.GetImage(id);
-    if (!StringStartsWith(image.name, "query/")) continue;
-    const Image* true_image = truth.FindImageWithName(image.name);
-    if (true_image == nullptr) continue;
-    errors.push_back(
-        (ProjectionCenter(image.cam_from_world) - ProjectionCenter(true_image->cam_from_world))
-            .norm());
-  }
-  std::sort(errors.begin(), errors.end());
-  return errors;
-}
-
 // Share of `num` frames whose error is within `bound` mm.
 double ShareWithin(const std::vector<double>& errors, double bound, size_t num) {
   const size_t within = std::upper_bound(errors.begin(), errors.end(), bound) - errors.begin();
@@ -128,7 +113,7 @@ TEST_F(Baselines, SingleImageRegistersQueryFramesSomeWithinAMillimetre) {
   ASSERT_TRUE(single_ok_) << *Log();
   const Reconstruction truth = ReadReconstruction(Data() / "ground_truth");
   const Reconstruction model = ReadReconstruction(Dir() / "single");
-  const std::vector<double> errors = QueryErrors(model, truth);
+  const std::vector<double> errors = test::PositionErrors(model, truth, "query/");
   EXPECT_GE(errors.size() * 100, num_query_ * 80) << errors.size() << " of " << num_query_;
   ASSERT_FALSE(errors.empty());
   EXPECT_GE(ShareWithin(errors, 1.0, num_query_), 0.3);
@@ -223,7 +208,8 @@ TEST_F(Baselines, ColmapBaselinesLeaveThreeModelsAndTheirTimings) {
   // many frames within 2 mm (none were before the fix_existing model was
   // mapped back from colmap's normalization).
   for (const char* name : {"image_registrator", "mapper_fix_existing"}) {
-    const std::vector<double> errors = QueryErrors(ReadReconstruction(out / name), truth);
+    const std::vector<double> errors =
+        test::PositionErrors(ReadReconstruction(out / name), truth, "query/");
     ASSERT_FALSE(errors.empty()) << name;
     EXPECT_GE(ShareWithin(errors, 2.0, num_query_), 0.3) << name;
   }

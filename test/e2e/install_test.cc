@@ -72,26 +72,17 @@ TEST(Install, PrefixHoldsCommandsScriptsAndDocsThatRun) {
   // The installed commands, nothing from the build tree: labelled anchors,
   // then every query frame, then the evaluation against the truth.
   const fs::path data = test::TestPresetDataset();
-  test::WriteLabelledAnchors(data / "anchor_labels.txt", 3, dir.path());
   const std::string labels =
       RunCommand(StrCat("bash ",
                         Quote(prefix / "share" / "anchorloc" / "scripts" / "reference_labels.sh"),
                         " ", Quote(data / "anchor_labels.txt"), " 1"))
           .output;
-  ASSERT_EQ(test::WriteQueryFrameList(data, dir / "frames.txt"), 80u);
   EXPECT_NE(labels.find("db1/000000.png"), std::string::npos) << labels;
   const fs::path bin = prefix / "bin";
   std::string log;
-  test::RegistrationChainPaths paths;
-  paths.bin = bin;
-  paths.database = data / "database.db";
-  paths.reference = data / "reference";
-  paths.anchor_list = dir / "anchors.txt";
-  paths.place_image_list = dir / "place_images.txt";
-  paths.image_list = dir / "frames.txt";
-  paths.augmented = dir / "augmented";
-  paths.registered = dir / "registered";
-  ASSERT_TRUE(test::RunLogged(test::RegistrationChainCommand(paths), &log)) << log;
+  const std::string chain = test::TestPresetChainCommand(data, dir.path(), 3, bin);
+  ASSERT_EQ(ReadLines(dir / "frames.txt").size(), 80u);
+  ASSERT_TRUE(test::RunLogged(chain, &log)) << log;
   ASSERT_TRUE(
       test::RunLogged(StrCat(Quote(bin / "evaluate_trajectory"), " --ground_truth_path ",
                              Quote(data / "ground_truth"), " --estimate_path ",

@@ -41,15 +41,17 @@ inline void WriteLabelledAnchors(const std::filesystem::path& labels, size_t max
   }
 }
 
-// The registration chain on the test preset's query from its first labelled
-// anchor: writes DIR/anchors.txt, place_images.txt and frames.txt, and
+// The registration chain on the test preset's query from its first
+// `num_anchors` labelled anchors, with the commands in `bin` (default: the
+// build's): writes DIR/anchors.txt, place_images.txt and frames.txt, and
 // returns the command that writes DIR/augmented and DIR/registered.
 inline std::string TestPresetChainCommand(const std::filesystem::path& data,
-                                          const std::filesystem::path& dir) {
-  WriteLabelledAnchors(data / "anchor_labels.txt", 1, dir);
+                                          const std::filesystem::path& dir, size_t num_anchors = 1,
+                                          const std::filesystem::path& bin = {}) {
+  WriteLabelledAnchors(data / "anchor_labels.txt", num_anchors, dir);
   WriteQueryFrameList(data, dir / "frames.txt");
   RegistrationChainPaths paths;
-  paths.bin = CommandPath("sequential_register").parent_path();
+  paths.bin = bin.empty() ? CommandPath("sequential_register").parent_path() : bin;
   paths.database = data / "database.db";
   paths.reference = data / "reference";
   paths.anchor_list = dir / "anchors.txt";
