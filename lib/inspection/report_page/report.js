@@ -243,10 +243,13 @@
     selected = i;
     const f = R.frames[i];
     $('frame-title').textContent = (i + 1) + ': ' + f.name;
+    const track = f.track ? ', ' + escapeHtml(f.track) : '';
+    // An anchor's pose is anchor_register's: the log holds no matches for it.
+    const counts = f.how === 'anchor' && f.matches === 0
+        ? 'placed by anchor_register'
+        : f.inliers + ' inliers of ' + f.matches + ' matches, ' + f.error_px.toFixed(2) + ' px';
     $('frame-info').innerHTML = f.registered
-        ? 'registered (' + escapeHtml(f.how) + (f.track ? ', ' + escapeHtml(f.track) : '') + '), ' +
-          f.inliers + ' inliers of ' + f.matches +
-          ' matches, ' + f.error_px.toFixed(2) + ' px'
+        ? 'registered (' + escapeHtml(f.how) + track + '), ' + counts
         : '<span style="color:#d62728">not registered</span>';
     let html = figure(f.thumb, 'this frame');
     (f.views || []).forEach((v) => {
@@ -297,6 +300,11 @@
     R.frames.forEach((f, i) => {
       ctx.fillStyle = f.color;
       ctx.fillRect(i * cell, 0, Math.max(1, cell), timeline.height);
+      // Unconfirmed tracking (maybe a repeated part): an orange band on top.
+      if (f.track === 'unconfirmed') {
+        ctx.fillStyle = '#ff7f0e';
+        ctx.fillRect(i * cell, 0, Math.max(1, cell), 8);
+      }
     });
     if (selected >= 0) {
       ctx.strokeStyle = '#000';
@@ -317,7 +325,10 @@
   const legend = {};
   R.frames.forEach((f) => { legend[f.registered ? f.how : 'failed'] = f.color; });
   $('legend').innerHTML = Object.keys(legend).map((k) =>
-      '<span><i style="background:' + legend[k] + '"></i>' + escapeHtml(k) + '</span>').join('');
+      '<span><i style="background:' + legend[k] + '"></i>' + escapeHtml(k) + '</span>').join('') +
+      (R.frames.some((f) => f.track === 'unconfirmed')
+          ? '<span><i style="background:#ff7f0e; height: 4px"></i>band: unconfirmed track</span>'
+          : '');
 
   // ---- Coverage ----------------------------------------------------------
   const coverageCanvases = [];
