@@ -77,7 +77,8 @@ set(CPACK_DEBIAN_PACKAGE_SECTION science)
 # dependencies on their Debian packages through dpkg-shlibdeps; colmap and
 # sqlite3 are the programs the scripts run.
 set(CPACK_DEBIAN_PACKAGE_SHLIBDEPS ON)
-set(CPACK_DEBIAN_PACKAGE_DEPENDS "colmap, sqlite3")
+# libjs-three: inspection_report copies three.js into its reports.
+set(CPACK_DEBIAN_PACKAGE_DEPENDS "colmap, sqlite3, libjs-three")
 # Videos (localize_images.sh --video_path) and batches on a cluster
 # (batch_localize.sh --slurm 1).
 set(CPACK_DEBIAN_PACKAGE_RECOMMENDS "ffmpeg, slurm-client")

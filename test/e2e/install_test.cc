@@ -113,8 +113,9 @@ TEST(Install, DebianPackageDependsOnDebianPackages) {
   const test::CommandResult depends =
       RunCommand(StrCat("dpkg-deb -f ", Quote(packages[0]), " Depends"));
   ASSERT_EQ(depends.exit_code, 0) << depends.output;
-  // colmap for the scripts; the shared libraries through dpkg-shlibdeps.
-  for (const char* package : {"colmap", "sqlite3", "libgoogle-glog", "libtorch",
+  // colmap for the scripts, libjs-three for inspection_report's pages; the
+  // shared libraries through dpkg-shlibdeps.
+  for (const char* package : {"colmap", "sqlite3", "libjs-three", "libgoogle-glog", "libtorch",
                               "libboost-program-options", "libpng16"}) {
     EXPECT_NE(depends.output.find(package), std::string::npos)
         << package << " missing from Depends: " << depends.output;
