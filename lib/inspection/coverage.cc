@@ -177,13 +177,13 @@ void FitPanelRows(const std::vector<size_t>& members, double step, CoveragePanel
   }
 }
 
-// kRing: walls (by radius) and end faces (by height), u the angle in deg.
+// kRing: walls (by radius) and end faces (by height), u the angle in deg
+// from e1 towards e2 (RingBasis).
 void MapRing(const std::vector<Eigen::Vector3d>& points,
              const std::vector<Eigen::Vector3d>& normals, const CoverageOptions& options,
-             double patch_size, std::vector<CoveragePanel>* panels, std::vector<MapPlace>* places) {
+             const Eigen::Vector3d& e1, const Eigen::Vector3d& e2, double patch_size,
+             std::vector<CoveragePanel>* panels, std::vector<MapPlace>* places) {
   const Eigen::Vector3d axis = options.axis.normalized();
-  Eigen::Vector3d e1, e2;
-  RingBasis(axis, &e1, &e2);
   std::vector<double> radius(points.size());
   std::vector<double> height(points.size());
   std::vector<size_t> walls;
@@ -229,9 +229,10 @@ void MapRing(const std::vector<Eigen::Vector3d>& points,
   add_panels(ends, true);
 }
 
-// kPlane: the points' two main directions.
+// kPlane: the points' two main directions (e1, e2, about their mean).
 void MapPlane(const std::vector<Eigen::Vector3d>& points, double patch_size,
-              std::vector<CoveragePanel>* panels, std::vector<MapPlace>* places) {
+              std::vector<CoveragePanel>* panels, std::vector<MapPlace>* places,
+              Eigen::Vector3d* origin, Eigen::Vector3d* e1_out, Eigen::Vector3d* e2_out) {
   Eigen::Vector3d mean = Eigen::Vector3d::Zero();
   for (const Eigen::Vector3d& point : points) mean += point;
   mean /= static_cast<double>(points.size());
@@ -263,6 +264,9 @@ void MapPlane(const std::vector<Eigen::Vector3d>& points, double patch_size,
       place.panel = -1;
   }
   panels->push_back(panel);
+  *origin = mean;
+  *e1_out = e1;
+  *e2_out = e2;
 }
 
 // The frames' view of each point: in the image, within reach and angle, not
@@ -484,9 +488,13 @@ Coverage ComputeCoverage(const Reconstruction& model,
 
   std::vector<MapPlace> places(points.size());
   if (options.map == CoverageMap::kRing) {
-    MapRing(points, normals, options, coverage.patch_size, &coverage.panels, &places);
+    coverage.map_origin = options.axis_point;
+    RingBasis(options.axis, &coverage.map_e1, &coverage.map_e2);
+    MapRing(points, normals, options, coverage.map_e1, coverage.map_e2, coverage.patch_size,
+            &coverage.panels, &places);
   } else {
-    MapPlane(points, coverage.patch_size, &coverage.panels, &places);
+    MapPlane(points, coverage.patch_size, &coverage.panels, &places, &coverage.map_origin,
+             &coverage.map_e1, &coverage.map_e2);
   }
 
   const std::vector<bool> seen =

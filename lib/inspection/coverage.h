@@ -105,8 +105,14 @@ struct Coverage {
   std::vector<UnseenRegion> unseen;    // largest first
   double patch_size = 0.0;             // used (model units)
   double max_distance = 0.0;           // used (model units)
-  size_t num_points = 0;               // reference points in the patches
-  size_t num_points_seen = 0;          // of those
+  // The map's 2D basis, for top views: on a ring the axis point and the angle
+  // basis across the axis (RingBasis), on a plane the points' mean and two
+  // main directions.
+  Eigen::Vector3d map_origin = Eigen::Vector3d::Zero();
+  Eigen::Vector3d map_e1 = Eigen::Vector3d::UnitX();
+  Eigen::Vector3d map_e2 = Eigen::Vector3d::UnitY();
+  size_t num_points = 0;       // reference points in the patches
+  size_t num_points_seen = 0;  // of those
   // Seen patches over patches.
   double Fraction() const;
 };

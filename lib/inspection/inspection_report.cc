@@ -133,27 +133,6 @@ void GatherFrames(const fs::path& input_path, const InspectionReportOptions& opt
   summary->num_frames = data->frames.size();
 }
 
-// The top views' basis: the ring's axis frame, or the points' main plane.
-void SetViewBasis(const CoverageOptions& options, ReportData* data) {
-  if (options.map == CoverageMap::kRing) {
-    data->view_origin = options.axis_point;
-    RingBasis(options.axis, &data->view_e1, &data->view_e2);
-    return;
-  }
-  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-  for (const point3D_t id : data->reference_points) mean += data->model.GetPoint3D(id).xyz;
-  mean /= std::max<size_t>(1, data->reference_points.size());
-  Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
-  for (const point3D_t id : data->reference_points) {
-    const Eigen::Vector3d d = data->model.GetPoint3D(id).xyz - mean;
-    scatter += d * d.transpose();
-  }
-  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(scatter);
-  data->view_origin = mean;
-  data->view_e1 = solver.eigenvectors().col(2);
-  data->view_e2 = solver.eigenvectors().col(1);
-}
-
 // Writes a thumbnail `width` px wide (box filter) of a PNG; other formats
 // are copied as they are (the browser shows them). Returns false, with a
 // warning, if the image cannot be read.
@@ -440,7 +419,6 @@ InspectionReportSummary WriteInspectionReport(const InspectionReportInputs& inpu
   }
   data.coverage = ComputeCoverage(data.model, data.reference_points, data.reference_set, registered,
                                   options.coverage);
-  SetViewBasis(options.coverage, &data);
   summary.coverage = data.coverage.Fraction();
   summary.num_patches = data.coverage.patches.size();
   summary.num_unseen_regions = data.coverage.unseen.size();

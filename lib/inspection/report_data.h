@@ -36,11 +36,6 @@ struct ReportData {
   std::vector<point3D_t> reference_points;  // the reference's, in the model
   Coverage coverage;
   std::optional<PlacedMarks> marks;
-  // The map's 2D basis for top views: the ring's axis frame or the points'
-  // main plane (e1, e2 in the view, origin at `view_origin`).
-  Eigen::Vector3d view_origin = Eigen::Vector3d::Zero();
-  Eigen::Vector3d view_e1 = Eigen::Vector3d::UnitX();
-  Eigen::Vector3d view_e2 = Eigen::Vector3d::UnitY();
 };
 
 // The colour of a frame's registration method on the timeline and in the

@@ -52,8 +52,8 @@ double InlierScale(const ReportData& data) {
 void WriteOverviewFigure(const ReportData& data, const std::filesystem::path& path) {
   Canvas canvas(1000, 900);
   const auto view = [&](const Eigen::Vector3d& point) {
-    const Eigen::Vector3d d = point - data.view_origin;
-    return Eigen::Vector2d(d.dot(data.view_e1), d.dot(data.view_e2));
+    const Eigen::Vector3d d = point - data.coverage.map_origin;
+    return Eigen::Vector2d(d.dot(data.coverage.map_e1), d.dot(data.coverage.map_e2));
   };
   // Square axes over the points and cameras.
   Eigen::Vector2d low = Eigen::Vector2d::Constant(std::numeric_limits<double>::max());
