@@ -11,6 +11,7 @@
 #include <Eigen/Dense>
 #include <nanoflann.hpp>
 
+#include "estimators/plane_estimator.h"
 #include "geometry/rigid3.h"
 #include "inspection/image_projection.h"
 #include "util/error.h"
@@ -46,6 +47,12 @@ void RingBasis(const Eigen::Vector3d& axis, Eigen::Vector3d* e1, Eigen::Vector3d
   *e2 = a.cross(*e1);
 }
 
+double CoveragePanel::DisplayUStart() const {
+  const double start = u_min + display_first * u_step;
+  const bool across_zero = wraps && start + display_count * u_step > 360.0 && start >= 180.0;
+  return across_zero ? start - 360.0 : start;
+}
+
 double Coverage::Fraction() const {
   if (patches.empty()) return 0.0;
   const size_t num_seen = std::count_if(patches.begin(), patches.end(),
@@ -75,7 +82,9 @@ double Median(std::vector<double> values) {
   return *middle;
 }
 
-// The unit normal of each point's local plane, facing the images observing it.
+// The unit normal of each point's local plane (FitPlane over its nearest
+// points), facing the images observing it; where the neighbours lie on a
+// line, the direction towards those images.
 std::vector<Eigen::Vector3d> PointNormals(const Reconstruction& model,
                                           const std::vector<point3D_t>& ids,
                                           const std::vector<Eigen::Vector3d>& points,
@@ -84,19 +93,12 @@ std::vector<Eigen::Vector3d> PointNormals(const Reconstruction& model,
   std::vector<Eigen::Vector3d> normals(points.size());
   std::vector<size_t> indices(num_neighbors);
   std::vector<double> squared_distances(num_neighbors);
+  std::vector<Eigen::Vector3d> neighbors;
   for (size_t i = 0; i < points.size(); ++i) {
     const size_t found =
         tree.knnSearch(points[i].data(), num_neighbors, indices.data(), squared_distances.data());
-    Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-    for (size_t k = 0; k < found; ++k) mean += points[indices[k]];
-    mean /= static_cast<double>(found);
-    Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
-    for (size_t k = 0; k < found; ++k) {
-      const Eigen::Vector3d d = points[indices[k]] - mean;
-      scatter += d * d.transpose();
-    }
-    const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(scatter);
-    Eigen::Vector3d normal = solver.eigenvectors().col(0);
+    neighbors.clear();
+    for (size_t k = 0; k < found; ++k) neighbors.push_back(points[indices[k]]);
     Eigen::Vector3d towards_cameras = Eigen::Vector3d::Zero();
     for (const TrackElement& element : model.GetPoint3D(ids[i]).track) {
       if (reference_images.count(element.image_id) == 0) continue;
@@ -104,8 +106,13 @@ std::vector<Eigen::Vector3d> PointNormals(const Reconstruction& model,
           (ProjectionCenter(model.GetImage(element.image_id).cam_from_world) - points[i])
               .normalized();
     }
-    if (normal.dot(towards_cameras) < 0.0) normal = -normal;
-    normals[i] = normal;
+    const std::optional<Plane> plane = FitPlane(neighbors);
+    if (!plane) {
+      normals[i] =
+          towards_cameras.norm() > 0.0 ? towards_cameras.normalized() : Eigen::Vector3d::UnitZ();
+      continue;
+    }
+    normals[i] = plane->normal.dot(towards_cameras) < 0.0 ? -plane->normal : plane->normal;
   }
   return normals;
 }
@@ -157,23 +164,38 @@ struct MapPlace {
   double v = 0.0;
 };
 
-// Sets a panel's v grid over its points' v from the 1st to the 99th
-// percentile, a cell beyond either; the points outside (stray ones) leave
-// the panel.
+// One axis of a panel's grid: cells of `step` from `min`, over values from
+// their 1st to their 99th percentile and a cell beyond either; values
+// outside are stray points, off the map.
+struct GridAxis {
+  double min = 0.0;
+  int count = 1;
+  bool Contains(double value, double step) const {
+    return value >= min && value < min + count * step;
+  }
+};
+
+GridAxis RobustGridAxis(std::vector<double> values, double step) {
+  std::sort(values.begin(), values.end());
+  GridAxis axis;
+  axis.min = values[values.size() / 100] - step;
+  const double max = values[values.size() - 1 - values.size() / 100] + step;
+  axis.count = std::max(1, static_cast<int>(std::ceil((max - axis.min) / step - 1e-9)));
+  return axis;
+}
+
+// Sets a panel's v grid over its points' v (RobustGridAxis); the points
+// outside it leave the panel.
 void FitPanelRows(const std::vector<size_t>& members, double step, CoveragePanel* panel,
                   std::vector<MapPlace>* places) {
   std::vector<double> v;
   for (const size_t i : members) v.push_back((*places)[i].v);
-  std::sort(v.begin(), v.end());
-  const double v_min = v[v.size() / 100] - step;
-  const double v_max = v[v.size() - 1 - v.size() / 100] + step;
-  panel->v_min = v_min;
+  const GridAxis rows = RobustGridAxis(std::move(v), step);
+  panel->v_min = rows.min;
   panel->v_step = step;
-  panel->num_v = std::max(1, static_cast<int>(std::ceil((v_max - v_min) / step - 1e-9)));
+  panel->num_v = rows.count;
   for (const size_t i : members) {
-    if ((*places)[i].v < v_min || (*places)[i].v >= v_min + panel->num_v * step) {
-      (*places)[i].panel = -1;
-    }
+    if (!rows.Contains((*places)[i].v, step)) (*places)[i].panel = -1;
   }
 }
 
@@ -249,19 +271,15 @@ void MapPlane(const std::vector<Eigen::Vector3d>& points, double patch_size,
     (*places)[i] = {0, (points[i] - mean).dot(e1), (points[i] - mean).dot(e2)};
     u[i] = (*places)[i].u;
   }
-  // From the 1st to the 99th percentile, a cell beyond either: stray points
-  // leave the map.
-  std::sort(u.begin(), u.end());
+  const GridAxis columns = RobustGridAxis(std::move(u), patch_size);
   CoveragePanel panel;
   panel.name = "plane";
-  panel.u_min = u[u.size() / 100] - patch_size;
+  panel.u_min = columns.min;
   panel.u_step = patch_size;
-  const double u_max = u[u.size() - 1 - u.size() / 100] + patch_size;
-  panel.num_u = std::max(1, static_cast<int>(std::ceil((u_max - panel.u_min) / patch_size - 1e-9)));
+  panel.num_u = columns.count;
   FitPanelRows(members, patch_size, &panel, places);
   for (MapPlace& place : *places) {
-    if (place.u < panel.u_min || place.u >= panel.u_min + panel.num_u * patch_size)
-      place.panel = -1;
+    if (!columns.Contains(place.u, patch_size)) place.panel = -1;
   }
   panels->push_back(panel);
   *origin = mean;

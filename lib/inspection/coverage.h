@@ -73,6 +73,11 @@ struct CoveragePanel {
   // arc was reconstructed, that arc.
   int display_first = 0;
   int display_count = 0;
+  // Where the drawn columns start (panel units): an arc across angle 0
+  // starts below it (-30 to 10 deg, not 330 to 370).
+  double DisplayUStart() const;
+  // The drawn column of cell column u (>= display_count: not drawn).
+  int DisplayColumn(int u) const { return (u - display_first + num_u) % num_u; }
 };
 
 // A cell of a panel holding reference points.

@@ -319,6 +319,7 @@ void WriteDataScript(const ReportData& data, const InspectionReportInputs& input
        << ", \"v_min\": " << JsonNumber(panel.v_min, 6)
        << ", \"v_step\": " << JsonNumber(panel.v_step, 6) << ", \"num_u\": " << panel.num_u
        << ", \"display_first\": " << panel.display_first
+       << ", \"display_u_start\": " << JsonNumber(panel.DisplayUStart(), 6)
        << ", \"display_count\": " << panel.display_count << ", \"num_v\": " << panel.num_v
        << ", \"cells\": [";
     bool first_cell = true;

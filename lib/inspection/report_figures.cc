@@ -200,14 +200,10 @@ void WriteCoverageFigure(const ReportData& data, const std::filesystem::path& pa
     panel.top = 70 + k * (panel_height + 70);
     panel.width = 1050;
     panel.height = panel_height;
-    // The drawn columns: display_count from display_first, angles past 360
-    // (or, for an arc across 0, below it) kept continuous.
-    double u_start = sheet.u_min + sheet.display_first * sheet.u_step;
+    // The drawn columns: display_count from display_first.
+    const double u_start = sheet.DisplayUStart();
     const double u_span = sheet.display_count * sheet.u_step;
-    if (sheet.wraps && u_start + u_span > 360.0 && u_start >= 180.0) u_start -= 360.0;
-    const auto column = [&](int u) {
-      return (u - sheet.display_first + sheet.num_u) % sheet.num_u;
-    };
+    const auto column = [&](int u) { return sheet.DisplayColumn(u); };
     panel.x = {u_start, u_start + u_span};
     panel.y = {sheet.v_min, sheet.v_min + sheet.num_v * sheet.v_step};
     const bool ring = sheet.wraps;

@@ -341,11 +341,11 @@
       const width = Math.max(300, maps.clientWidth - 4);
       const left = 60, top = 22, bottom = 30;
       const plotWidth = width - left - 10;
-      // The drawn columns: display_count from display_first (around the ring).
+      // The drawn columns: display_count from display_first (around the ring),
+      // from display_u_start (CoveragePanel::DisplayUStart).
       const column = (u) => (u - panel.display_first + panel.num_u) % panel.num_u;
-      let uStart = panel.u_min + panel.display_first * panel.u_step;
+      const uStart = panel.display_u_start;
       const uSpan = panel.display_count * panel.u_step;
-      if (panel.wraps && uStart + uSpan > 360 && uStart >= 180) uStart -= 360;
       const cellWidth = plotWidth / panel.display_count;
       const cellHeight = Math.max(3, Math.min(24, 240 / panel.num_v));
       canvas.width = width;
