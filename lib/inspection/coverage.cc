@@ -60,6 +60,10 @@ double Coverage::Fraction() const {
   return static_cast<double>(num_seen) / patches.size();
 }
 
+double Coverage::Share(const UnseenRegion& region) const {
+  return patches.empty() ? 0.0 : static_cast<double>(region.patches.size()) / patches.size();
+}
+
 namespace {
 
 // nanoflann's dataset concept over a vector of points.

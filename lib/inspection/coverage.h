@@ -120,6 +120,8 @@ struct Coverage {
   size_t num_points_seen = 0;  // of those
   // Seen patches over patches.
   double Fraction() const;
+  // An unseen region's patches over all patches: its share of the part.
+  double Share(const UnseenRegion& region) const;
 };
 
 // The ring's angle basis: unit e1 (angle 0) and e2 (90 deg) across `axis`.

@@ -38,16 +38,30 @@ bool InspectionReportOptions::Check() const {
 
 namespace {
 
+// The registered model's images by name (a linear search per frame would
+// cost frames x images on a long video).
+class ImagesByName {
+ public:
+  explicit ImagesByName(const Reconstruction& model) : model_(model) {
+    for (const image_t id : model.ImageIds()) ids_[model.GetImage(id).name] = id;
+  }
+  const Image* Find(const std::string& name) const {
+    const auto found = ids_.find(name);
+    return found == ids_.end() ? nullptr : &model_.GetImage(found->second);
+  }
+
+ private:
+  const Reconstruction& model_;
+  std::unordered_map<std::string, image_t> ids_;
+};
+
 // The reference's images and points in the registered model: by name, and
 // by id with the same position (the reference is held constant).
 void FindReference(const Reconstruction& reference, const fs::path& reference_path,
-                   const fs::path& input_path, ReportData* data) {
-  std::unordered_map<std::string, image_t> by_name;
-  for (const image_t id : data->model.ImageIds()) by_name[data->model.GetImage(id).name] = id;
+                   const fs::path& input_path, const ImagesByName& images, ReportData* data) {
   for (const image_t id : reference.ImageIds()) {
     const std::string& name = reference.GetImage(id).name;
-    const auto found = by_name.find(name);
-    const Image* image = found == by_name.end() ? nullptr : &data->model.GetImage(found->second);
+    const Image* image = images.Find(name);
     if (image == nullptr) {
       ThrowError(input_path.string(), " lacks the reference image ", name, " of ",
                  reference_path.string(), ": it was not registered against that reference");
@@ -72,7 +86,7 @@ void FindReference(const Reconstruction& reference, const fs::path& reference_pa
 // The frames in time order: INPUT/registration_log.csv, else the model's
 // images outside the reference, by name.
 void GatherFrames(const fs::path& input_path, const InspectionReportOptions& options,
-                  InspectionReportSummary* summary, ReportData* data) {
+                  const ImagesByName& images, InspectionReportSummary* summary, ReportData* data) {
   std::vector<FrameRecord> records;
   const fs::path log = input_path / "registration_log.csv";
   if (fs::exists(log)) {
@@ -91,13 +105,10 @@ void GatherFrames(const fs::path& input_path, const InspectionReportOptions& opt
     std::sort(records.begin(), records.end(),
               [](const FrameRecord& a, const FrameRecord& b) { return a.name < b.name; });
   }
-  std::unordered_map<std::string, image_t> by_name;
-  for (const image_t id : data->model.ImageIds()) by_name[data->model.GetImage(id).name] = id;
   for (const FrameRecord& record : records) {
     ReportFrame frame;
     frame.record = record;
-    const auto found = by_name.find(record.name);
-    const Image* image = found == by_name.end() ? nullptr : &data->model.GetImage(found->second);
+    const Image* image = images.Find(record.name);
     if (record.registered && image == nullptr) {
       summary->warnings.push_back(StrCat(log.string(), ": ", record.name,
                                          " is logged as registered but is not in the model"));
@@ -133,17 +144,16 @@ void GatherFrames(const fs::path& input_path, const InspectionReportOptions& opt
   summary->num_frames = data->frames.size();
 }
 
-// Writes a thumbnail `width` px wide (box filter) of a PNG; other formats
-// are copied as they are (the browser shows them). Returns false, with a
+// Writes a thumbnail `width` px wide (box filter) of a PNG (`extension`, the
+// source's in lower case, is ".png"); other formats are copied as they are
+// (the browser shows them). Returns false, with a
 // warning, if the image cannot be read.
-bool WriteThumbnail(const fs::path& source, int width, const fs::path& target,
-                    std::vector<std::string>* warnings) {
+bool WriteThumbnail(const fs::path& source, const std::string& extension, int width,
+                    const fs::path& target, std::vector<std::string>* warnings) {
   if (!fs::exists(source)) {
     warnings->push_back(StrCat(source.string(), ": no such image; no thumbnail"));
     return false;
   }
-  std::string extension = source.extension().string();
-  std::transform(extension.begin(), extension.end(), extension.begin(), ::tolower);
   if (extension != ".png") {
     fs::copy_file(source, target, fs::copy_options::overwrite_existing);
     return true;
@@ -202,7 +212,9 @@ std::map<std::string, std::string> WriteThumbnails(const ReportData& data,
     std::transform(extension.begin(), extension.end(), extension.begin(), ::tolower);
     const std::string relative =
         StrCat("thumbs/", thumbs.size(), extension.empty() ? ".png" : extension);
-    if (WriteThumbnail(source, width, folder / relative, warnings)) thumbs[name] = relative;
+    if (WriteThumbnail(source, extension, width, folder / relative, warnings)) {
+      thumbs[name] = relative;
+    }
   }
   return thumbs;
 }
@@ -215,6 +227,14 @@ std::string Vec3(const Eigen::Vector3d& v, int precision = 7) {
 std::string ThumbOf(const std::map<std::string, std::string>& thumbs, const std::string& name) {
   const auto it = thumbs.find(name);
   return it == thumbs.end() ? "null" : JsonString(it->second);
+}
+
+void WriteText(const fs::path& path, const std::string& text) {
+  std::ofstream file(path);
+  if (!file) ThrowError(path.string(), ": cannot open for writing");
+  file << text;
+  file.close();
+  if (!file) ThrowError(path.string(), ": write failed");
 }
 
 // data.js: the report's data as one JavaScript assignment (a page opened
@@ -335,12 +355,10 @@ void WriteDataScript(const ReportData& data, const InspectionReportInputs& input
   for (size_t r = 0; r < coverage.unseen.size(); ++r) {
     const UnseenRegion& region = coverage.unseen[r];
     js << (r ? ",\n" : "\n") << "{\"panel\": " << region.panel
-       << ", \"patches\": " << region.patches.size() << ", \"share\": "
-       << JsonNumber(static_cast<double>(region.patches.size()) /
-                         std::max<size_t>(1, coverage.patches.size()),
-                     4)
-       << ", \"u\": [" << JsonNumber(region.u_min, 5) << "," << JsonNumber(region.u_max, 5)
-       << "], \"v\": [" << JsonNumber(region.v_min, 5) << "," << JsonNumber(region.v_max, 5)
+       << ", \"patches\": " << region.patches.size()
+       << ", \"share\": " << JsonNumber(coverage.Share(region), 4) << ", \"u\": ["
+       << JsonNumber(region.u_min, 5) << "," << JsonNumber(region.u_max, 5) << "], \"v\": ["
+       << JsonNumber(region.v_min, 5) << "," << JsonNumber(region.v_max, 5)
        << "], \"centroid\": " << Vec3(region.centroid) << "}";
   }
   js << "]},\n\"warnings\": [";
@@ -348,19 +366,7 @@ void WriteDataScript(const ReportData& data, const InspectionReportInputs& input
     js << (i ? "," : "") << JsonString(summary.warnings[i]);
   }
   js << "]\n};\n";
-  std::ofstream file(path);
-  if (!file) ThrowError(path.string(), ": cannot open for writing");
-  file << js.str();
-  file.close();
-  if (!file) ThrowError(path.string(), ": write failed");
-}
-
-void WriteText(const fs::path& path, const char* text) {
-  std::ofstream file(path);
-  if (!file) ThrowError(path.string(), ": cannot open for writing");
-  file << text;
-  file.close();
-  if (!file) ThrowError(path.string(), ": write failed");
+  WriteText(path, js.str());
 }
 
 void WriteCoverageTables(const Coverage& coverage, const fs::path& folder) {
@@ -386,10 +392,9 @@ void WriteCoverageTables(const Coverage& coverage, const fs::path& folder) {
   for (size_t r = 0; r < coverage.unseen.size(); ++r) {
     const UnseenRegion& region = coverage.unseen[r];
     areas << r + 1 << ',' << CsvField(coverage.panels[region.panel].name) << ','
-          << region.patches.size() << ','
-          << static_cast<double>(region.patches.size()) / coverage.patches.size() << ','
-          << region.u_min << ',' << region.u_max << ',' << region.v_min << ',' << region.v_max
-          << ',' << region.centroid.x() << ',' << region.centroid.y() << ',' << region.centroid.z()
+          << region.patches.size() << ',' << coverage.Share(region) << ',' << region.u_min << ','
+          << region.u_max << ',' << region.v_min << ',' << region.v_max << ','
+          << region.centroid.x() << ',' << region.centroid.y() << ',' << region.centroid.z()
           << '\n';
   }
   CloseCsv(&areas, areas_path);
@@ -411,8 +416,9 @@ InspectionReportSummary WriteInspectionReport(const InspectionReportInputs& inpu
   ReportData data;
   data.model = ReadReconstruction(inputs.input_path);
   const Reconstruction reference = ReadReconstruction(inputs.reference_path);
-  FindReference(reference, inputs.reference_path, inputs.input_path, &data);
-  GatherFrames(inputs.input_path, options, &summary, &data);
+  const ImagesByName images(data.model);
+  FindReference(reference, inputs.reference_path, inputs.input_path, images, &data);
+  GatherFrames(inputs.input_path, options, images, &summary, &data);
 
   std::vector<image_t> registered;
   for (const ReportFrame& frame : data.frames) {

@@ -79,18 +79,20 @@ void WriteOverviewFigure(const ReportData& data, const std::filesystem::path& pa
   DrawPanelAxes(canvas, panel, "e1 (model units)", "e2 (model units)",
                 "Reference (grey), reference cameras (blue), frames by inliers, marks (red)");
   canvas.ClipRect(panel.left, panel.top, panel.width, panel.height);
+  const auto to_pixel = [&](const Eigen::Vector3d& point) {
+    const Eigen::Vector2d q = view(point);
+    return panel.ToPixel(q.x(), q.y());
+  };
   const size_t stride = std::max<size_t>(1, data.reference_points.size() / 60000);
   canvas.SetColor({0.55, 0.55, 0.55, 0.5});
   for (size_t i = 0; i < data.reference_points.size(); i += stride) {
-    const Eigen::Vector2d p =
-        panel.ToPixel(view(data.model.GetPoint3D(data.reference_points[i]).xyz).x(),
-                      view(data.model.GetPoint3D(data.reference_points[i]).xyz).y());
+    const Eigen::Vector2d p = to_pixel(data.model.GetPoint3D(data.reference_points[i]).xyz);
     canvas.FillRect(p.x(), p.y(), 1.2, 1.2);
   }
   canvas.SetColor({0.35, 0.55, 0.9, 0.6});
   for (const image_t image_id : data.reference_images) {
-    const Eigen::Vector2d c = view(ProjectionCenter(data.model.GetImage(image_id).cam_from_world));
-    const Eigen::Vector2d p = panel.ToPixel(c.x(), c.y());
+    const Eigen::Vector2d p =
+        to_pixel(ProjectionCenter(data.model.GetImage(image_id).cam_from_world));
     canvas.FillCircle(p.x(), p.y(), 2.0);
   }
   const double scale = InlierScale(data);
@@ -101,12 +103,10 @@ void WriteOverviewFigure(const ReportData& data, const std::filesystem::path& pa
       previous = nullptr;
       continue;
     }
-    const Eigen::Vector2d c = view(frame.center);
-    const Eigen::Vector2d p = panel.ToPixel(c.x(), c.y());
+    const Eigen::Vector2d p = to_pixel(frame.center);
     canvas.SetColor(ColorMap(frame.record.num_inliers / scale));
     if (previous != nullptr) {
-      const Eigen::Vector2d q = view(previous->center);
-      const Eigen::Vector2d pq = panel.ToPixel(q.x(), q.y());
+      const Eigen::Vector2d pq = to_pixel(previous->center);
       canvas.Line(pq.x(), pq.y(), p.x(), p.y());
     }
     canvas.FillCircle(p.x(), p.y(), 2.5);
@@ -114,8 +114,7 @@ void WriteOverviewFigure(const ReportData& data, const std::filesystem::path& pa
   }
   if (data.marks) {
     for (const LocatedLabel& label : data.marks->labels) {
-      const Eigen::Vector2d c = view(label.point);
-      const Eigen::Vector2d p = panel.ToPixel(c.x(), c.y());
+      const Eigen::Vector2d p = to_pixel(label.point);
       canvas.SetColor({0.85, 0.1, 0.1, 1.0});
       canvas.FillCircle(p.x(), p.y(), 4.0);
       canvas.SetColor({0.4, 0.0, 0.0, 1.0});
