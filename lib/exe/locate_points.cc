@@ -12,6 +12,7 @@
 #include "scene/database.h"
 #include "scene/reconstruction_io.h"
 #include "sfm/registration_common.h"
+#include "sfm/registration_log.h"
 #include "util/error.h"
 #include "util/file.h"
 #include "util/string.h"
@@ -51,8 +52,7 @@ std::unordered_set<image_t> ReferenceImages(const Reconstruction& model, const f
   std::unordered_set<std::string> frames;
   const fs::path log = input / "registration_log.csv";
   if (fs::exists(log)) {
-    const std::vector<std::string> lines = ReadLines(log);
-    for (size_t i = 1; i < lines.size(); ++i) frames.insert(lines[i].substr(0, lines[i].find(',')));
+    for (const FrameRecord& frame : ReadRegistrationLog(log)) frames.insert(frame.name);
   } else {
     LOG(WARNING) << input.string()
                  << " has no registration_log.csv: every image is taken for a reference image";
