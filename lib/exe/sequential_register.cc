@@ -196,8 +196,9 @@ int RunSequentialRegister(int argc, char** argv) {
     m.AddDefault(s + "relocalization_min_inlier_ratio", &o.relocalization_bound.min_inlier_ratio,
                  "the place taken needs this many times the inliers of any other in the radius");
     m.AddDefault(s + "revise_contradicted_tracks", &o.revise_contradicted_tracks,
-                 "a relocalisation the motion cannot reach from an unconfirmed track puts both on "
-                 "trial: that track registered again from it, the better supported kept");
+                 "a frame the motion cannot reach from an unconfirmed track beside it puts that "
+                 "track on trial: registered again from the frame, kept so if as many frames "
+                 "register observing more reference points, else restored");
     m.AddDefault(s + "revision_min_support_ratio", &o.revision_min_support_ratio,
                  "the re-registered track needs more than this times the reference observations "
                  "it had");

@@ -2,9 +2,11 @@
 
 namespace anchorloc {
 
-bool InImage(const Camera& camera, const Eigen::Vector2d& pixel) {
-  return pixel.x() >= 0.0 && pixel.y() >= 0.0 && pixel.x() <= camera.width &&
-         pixel.y() <= camera.height;
+bool InImage(const Camera& camera, const Eigen::Vector2d& pixel, double border_fraction) {
+  const double margin_x = border_fraction * camera.width;
+  const double margin_y = border_fraction * camera.height;
+  return pixel.x() >= margin_x && pixel.y() >= margin_y && pixel.x() <= camera.width - margin_x &&
+         pixel.y() <= camera.height - margin_y;
 }
 
 std::optional<Eigen::Vector2d> ProjectIntoImage(const Camera& camera, const Rigid3d& cam_from_world,

@@ -10,8 +10,9 @@
 
 namespace anchorloc {
 
-// True if `pixel` lies in the camera's image (its edges included).
-bool InImage(const Camera& camera, const Eigen::Vector2d& pixel);
+// True if `pixel` lies in the camera's image (its edges included), at least
+// `border_fraction` of its width and height inside the border.
+bool InImage(const Camera& camera, const Eigen::Vector2d& pixel, double border_fraction = 0.0);
 
 // The pixel where the camera sees `point`, if it is in front and in the image.
 std::optional<Eigen::Vector2d> ProjectIntoImage(const Camera& camera, const Rigid3d& cam_from_world,

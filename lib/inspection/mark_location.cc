@@ -504,14 +504,7 @@ std::vector<LocatedLabel> CombineLabels(const Reconstruction& model,
       const Camera& camera = model.GetCamera(image.camera_id);
       const std::optional<Eigen::Vector2d> pixel =
           ProjectIntoImage(camera, image.cam_from_world, label.point);
-      if (!pixel) continue;
-      const Eigen::Vector2d margin =
-          options.view_border_fraction * Eigen::Vector2d(camera.width, camera.height);
-      if ((pixel->array() < margin.array()).any() ||
-          (pixel->array() > Eigen::Vector2d(camera.width, camera.height).array() - margin.array())
-              .any()) {
-        continue;
-      }
+      if (!pixel || !InImage(camera, *pixel, options.view_border_fraction)) continue;
       const Eigen::Vector3d to_eye = ProjectionCenter(image.cam_from_world) - label.point;
       const double angle_deg = AngleDeg(label.normal, to_eye.normalized());
       if (angle_deg > options.max_view_angle_deg) continue;
