@@ -9,9 +9,9 @@
 #include <tuple>
 
 #include <Eigen/Dense>
-#include <nanoflann.hpp>
 
 #include "estimators/plane_estimator.h"
+#include "geometry/point_kd_tree.h"
 #include "geometry/rigid3.h"
 #include "inspection/image_projection.h"
 #include "util/error.h"
@@ -66,19 +66,6 @@ double Coverage::Share(const UnseenRegion& region) const {
 
 namespace {
 
-// nanoflann's dataset concept over a vector of points.
-struct PointCloud {
-  const std::vector<Eigen::Vector3d>* points = nullptr;
-  size_t kdtree_get_point_count() const { return points->size(); }
-  double kdtree_get_pt(size_t index, size_t dim) const { return (*points)[index](dim); }
-  template <class BoundingBox>
-  bool kdtree_get_bbox(BoundingBox&) const {
-    return false;
-  }
-};
-using KdTree = nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, PointCloud>,
-                                                   PointCloud, 3, size_t>;
-
 double Median(std::vector<double> values) {
   if (values.empty()) return 0.0;
   const auto middle = values.begin() + values.size() / 2;
@@ -93,7 +80,7 @@ std::vector<Eigen::Vector3d> PointNormals(const Reconstruction& model,
                                           const std::vector<point3D_t>& ids,
                                           const std::vector<Eigen::Vector3d>& points,
                                           const std::unordered_set<image_t>& reference_images,
-                                          const KdTree& tree, int num_neighbors) {
+                                          const PointKdTree& tree, int num_neighbors) {
   std::vector<Eigen::Vector3d> normals(points.size());
   std::vector<size_t> indices(num_neighbors);
   std::vector<double> squared_distances(num_neighbors);
@@ -295,7 +282,7 @@ void MapPlane(const std::vector<Eigen::Vector3d>& points, double patch_size,
 // behind the surface the frame observes there.
 std::vector<bool> SeenPoints(const Reconstruction& model,
                              const std::vector<Eigen::Vector3d>& points,
-                             const std::vector<Eigen::Vector3d>& normals, const KdTree& tree,
+                             const std::vector<Eigen::Vector3d>& normals, const PointKdTree& tree,
                              const std::vector<image_t>& frames, double max_distance,
                              const CoverageOptions& options) {
   std::vector<bool> seen(points.size(), false);
@@ -486,9 +473,8 @@ Coverage ComputeCoverage(const Reconstruction& model,
   std::vector<Eigen::Vector3d> points;
   points.reserve(reference_points.size());
   for (const point3D_t id : reference_points) points.push_back(model.GetPoint3D(id).xyz);
-  PointCloud cloud{&points};
-  KdTree tree(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(10));
-  tree.buildIndex();
+  PointCloudAdaptor cloud{&points};
+  PointKdTree tree(3, cloud, nanoflann::KDTreeSingleIndexAdaptorParams(10));  // built here
   const std::vector<Eigen::Vector3d> normals = PointNormals(
       model, reference_points, points, reference_images, tree, options.num_normal_neighbors);
 

@@ -3,31 +3,13 @@
 #include <algorithm>
 #include <cmath>
 
-#include <nanoflann.hpp>
+#include "geometry/point_kd_tree.h"
 
 namespace anchorloc {
-namespace {
-
-// nanoflann's dataset concept over a vector of centres.
-struct CenterCloud {
-  const std::vector<Eigen::Vector3d>* centers = nullptr;
-  size_t kdtree_get_point_count() const { return centers->size(); }
-  double kdtree_get_pt(size_t index, size_t dim) const { return (*centers)[index](dim); }
-  template <class BoundingBox>
-  bool kdtree_get_bbox(BoundingBox&) const {
-    return false;
-  }
-};
-
-using KdTree =
-    nanoflann::KDTreeSingleIndexAdaptor<nanoflann::L2_Simple_Adaptor<double, CenterCloud>,
-                                        CenterCloud, 3, size_t>;
-
-}  // namespace
 
 struct ReferenceCameraIndex::Tree {
-  CenterCloud cloud;
-  std::unique_ptr<KdTree> tree;
+  PointCloudAdaptor cloud;
+  std::unique_ptr<PointKdTree> tree;
 };
 
 Eigen::Vector3d ViewingDirection(const Rigid3d& cam_from_world) {
@@ -44,9 +26,9 @@ ReferenceCameraIndex::ReferenceCameraIndex(const Reconstruction& reconstruction,
     centers_.push_back(ProjectionCenter(cam_from_world));
     axes_.push_back(ViewingDirection(cam_from_world));
   }
-  tree_->cloud.centers = &centers_;
+  tree_->cloud.points = &centers_;
   tree_->tree =
-      std::make_unique<KdTree>(3, tree_->cloud, nanoflann::KDTreeSingleIndexAdaptorParams(10));
+      std::make_unique<PointKdTree>(3, tree_->cloud, nanoflann::KDTreeSingleIndexAdaptorParams(10));
 }
 
 ReferenceCameraIndex::~ReferenceCameraIndex() = default;
