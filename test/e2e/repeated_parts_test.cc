@@ -10,14 +10,13 @@
 // asks the outcome, not the failure: no frame off, and no fewer frames.
 #include <algorithm>
 #include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
 
-#include "anchors/anchor_io.h"
+#include "e2e/labelled_anchors.h"
 #include "scene/reconstruction_io.h"
 #include "support/reconstruction_checks.h"
 #include "support/shared_inputs.h"
@@ -36,19 +35,7 @@ class RepeatedParts : public test::SharedInputsTest<RepeatedParts> {
 
   static bool BuildInputs() {
     data_ = test::RenderedDataset("test_faint_dash", "");
-    {
-      std::ofstream anchors(Dir() / "anchors.txt");
-      std::ofstream place(Dir() / "place_images.txt");
-      int num_anchors = 0;
-      for (const AnchorLabel& label : ReadAnchorLabels(data_ / "anchor_labels.txt")) {
-        if (!label.is_anchor) continue;
-        if (!StringStartsWith(label.name, "query/")) {
-          place << label.name << '\n';
-        } else if (num_anchors++ < 5) {
-          anchors << label.name << '\n';
-        }
-      }
-    }
+    test::WriteLabelledAnchors(data_ / "anchor_labels.txt", 5, Dir());
     test::WriteQueryFrameList(data_, Dir() / "frames.txt");
     return Run(
         StrCat(Quote(test::CommandPath("anchor_register")), " --database_path ",
