@@ -15,6 +15,13 @@ std::optional<Eigen::Vector2d> ProjectIntoImage(const Camera& camera, const Rigi
   if (in_cam.z() <= 0.0) return std::nullopt;
   const Eigen::Vector2d pixel = camera.ImgFromCam(in_cam);
   if (!InImage(camera, pixel)) return std::nullopt;
+  // A point far outside the field of view can fold into the image where the
+  // distortion stops growing with the radius; the pixel's ray then misses it.
+  constexpr double kMaxRoundTripErrorPx = 0.5;
+  if (!((camera.CamFromImg(pixel) - in_cam.hnormalized()).norm() * camera.MeanFocalLength() <=
+        kMaxRoundTripErrorPx)) {
+    return std::nullopt;
+  }
   return pixel;
 }
 

@@ -8,6 +8,7 @@
 #include <Eigen/Dense>
 
 #include "estimators/plane_estimator.h"
+#include "geometry/convex_hull.h"
 #include "geometry/rigid3.h"
 #include "inspection/image_projection.h"
 #include "util/error.h"
@@ -225,6 +226,38 @@ std::optional<Patch> FitPatch(const std::vector<Eigen::Vector3d>& points, const 
   return patch;
 }
 
+// Where the ray meets the plane (its parameter), the plane facing it at
+// least 5 degrees off edge-on; nullopt if not or behind the eye.
+std::optional<double> MeetPlane(const Plane& plane, const Eigen::Vector3d& eye,
+                                const Eigen::Vector3d& ray) {
+  const double cosine = plane.normal.dot(ray);
+  if (!(cosine < -std::cos(85.0 * M_PI / 180.0))) return std::nullopt;
+  const double t = -plane.SignedDistance(eye) / cosine;
+  if (!(t > 0.0)) return std::nullopt;
+  return t;
+}
+
+// The convex hull of points on a plane, in its own coordinates.
+struct PlaneHull {
+  PlaneHull() = default;
+  PlaneHull(const Plane& plane, const std::vector<Eigen::Vector3d>& points)
+      : u_axis(plane.normal.unitOrthogonal()), v_axis(plane.normal.cross(u_axis)) {
+    std::vector<Eigen::Vector2d> in_plane;
+    for (const Eigen::Vector3d& point : points) in_plane.push_back(InPlane(point));
+    hull = ConvexHull(std::move(in_plane));
+  }
+  Eigen::Vector2d InPlane(const Eigen::Vector3d& point) const {
+    return Eigen::Vector2d(u_axis.dot(point), v_axis.dot(point));
+  }
+  // True if the point, projected on the plane, lies in the hull.
+  bool Contains(const Eigen::Vector3d& point) const {
+    return InConvexPolygon(hull, InPlane(point));
+  }
+
+  Eigen::Vector3d u_axis = Eigen::Vector3d::UnitX(), v_axis = Eigen::Vector3d::UnitY();
+  std::vector<Eigen::Vector2d> hull;
+};
+
 }  // namespace
 
 LocatedMark LocateMark(const Reconstruction& model, const Mark& mark,
@@ -260,11 +293,13 @@ LocatedMark LocateMark(const Reconstruction& model, const Mark& mark,
   std::vector<Candidate> candidates;
   for (const point3D_t id : model.Point3DIds()) {
     const Point3D& point = model.GetPoint3D(id);
-    const Eigen::Vector3d in_cam = image->cam_from_world * point.xyz;
-    if (in_cam.z() <= 0.0) continue;
-    const double distance_px = (camera.ImgFromCam(in_cam) - mark.pixel).norm();
+    const std::optional<Eigen::Vector2d> pixel =
+        ProjectIntoImage(camera, image->cam_from_world, point.xyz);
+    if (!pixel) continue;
+    const double distance_px = (*pixel - mark.pixel).norm();
     if (!(distance_px <= options.search_radius_px)) continue;
-    candidates.push_back({Observes(point, image->image_id), distance_px, id, in_cam.z()});
+    const double depth = (image->cam_from_world * point.xyz).z();
+    candidates.push_back({Observes(point, image->image_id), distance_px, id, depth});
   }
   std::sort(candidates.begin(), candidates.end(), [](const Candidate& a, const Candidate& b) {
     return a.observed != b.observed ? a.observed : a.distance_px < b.distance_px;
@@ -322,27 +357,43 @@ LocatedMark LocateMark(const Reconstruction& model, const Mark& mark,
   for (const size_t i : inliers) located.surface_points.push_back(candidates[i].id);
   located.num_surface_points = inliers.size();
 
-  if (plane.normal.dot(located.eye) - plane.offset < 0.0) {
+  if (plane.SignedDistance(located.eye) < 0.0) {
     plane.normal = -plane.normal;
     plane.offset = -plane.offset;
   }
   std::vector<Eigen::Vector3d> surface;
   for (const size_t i : inliers) surface.push_back(points[i]);
-  const std::optional<Patch> patch = inliers.size() >= static_cast<size_t>(options.min_patch_points)
-                                         ? FitPatch(surface, plane)
-                                         : std::nullopt;
+  const PlaneHull hull(plane, surface);
+  std::optional<Patch> patch = inliers.size() >= static_cast<size_t>(options.min_patch_points)
+                                   ? FitPatch(surface, plane)
+                                   : std::nullopt;
+  // The patch only where its three more unknowns pay for themselves
+  // (Schwarz's BIC: n ln(RSS_patch / RSS_plane) + 3 ln n < 0); else its
+  // curvature is the points' noise.
+  if (patch) {
+    double plane_rss = 0.0, patch_rss = 0.0;
+    for (const Eigen::Vector3d& point : surface) {
+      plane_rss += std::pow(plane.SignedDistance(point), 2);
+      patch_rss += std::pow(patch->Height(point), 2);
+    }
+    const double n = static_cast<double>(surface.size());
+    if (!(n * std::log(std::max(patch_rss, 1e-30 * plane_rss) / plane_rss) + 3.0 * std::log(n) <
+          0.0)) {
+      patch.reset();
+    }
+  }
+  // The ray met with the patch, if it meets it inside the surface's points
+  // (a quadratic bends away where no point holds it), else with the plane.
   const auto intersect = [&](const Eigen::Vector3d& eye,
                              const Eigen::Vector3d& ray) -> std::optional<Eigen::Vector3d> {
-    const double cosine = plane.normal.dot(ray);
-    if (!(cosine < -std::cos(85.0 * M_PI / 180.0))) return std::nullopt;
-    const double t = (plane.offset - plane.normal.dot(eye)) / cosine;
-    if (!(t > 0.0)) return std::nullopt;
+    const std::optional<double> t = MeetPlane(plane, eye, ray);
+    if (!t) return std::nullopt;
     if (patch) {
-      if (const std::optional<double> t_patch = patch->Intersect(eye, ray, t)) {
-        return eye + ray * *t_patch;
+      if (const std::optional<double> t_patch = patch->Intersect(eye, ray, *t)) {
+        if (hull.Contains(eye + ray * *t_patch)) return eye + ray * *t_patch;
       }
     }
-    return eye + ray * t;
+    return eye + ray * *t;
   };
   const std::optional<Eigen::Vector3d> point = intersect(located.eye, located.ray);
   if (!point) {
@@ -462,6 +513,34 @@ std::vector<LocatedLabel> CombineLabels(const Reconstruction& model,
       } else {
         label.marks.push_back(i);
       }
+    }
+    // Marks whose surface points contradict one another (further apart than
+    // consistency_sigmas of their sigmas): while a pair does, the mark in the
+    // most such pairs is left out, of equals the less certain (two rays
+    // spanning a few degrees do not decide between their surfaces).
+    while (label.marks.size() >= 2) {
+      std::vector<int> num_conflicts(label.marks.size(), 0);
+      for (size_t a = 0; a < label.marks.size(); ++a) {
+        for (size_t b = a + 1; b < label.marks.size(); ++b) {
+          const LocatedMark& mark_a = marks[label.marks[a]];
+          const LocatedMark& mark_b = marks[label.marks[b]];
+          if ((mark_a.point - mark_b.point).norm() >
+              options.consistency_sigmas * std::hypot(mark_a.sigma, mark_b.sigma)) {
+            ++num_conflicts[a];
+            ++num_conflicts[b];
+          }
+        }
+      }
+      size_t worst = 0;
+      for (size_t k = 1; k < label.marks.size(); ++k) {
+        if (std::make_pair(num_conflicts[k], marks[label.marks[k]].sigma) >
+            std::make_pair(num_conflicts[worst], marks[label.marks[worst]].sigma)) {
+          worst = k;
+        }
+      }
+      if (num_conflicts[worst] == 0) break;
+      label.inconsistent.push_back(label.marks[worst]);
+      label.marks.erase(label.marks.begin() + static_cast<std::ptrdiff_t>(worst));
     }
     if (label.marks.empty() && !label.triangulated) continue;
 

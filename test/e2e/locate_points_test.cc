@@ -87,9 +87,9 @@ TEST_F(LocatePoints, PlacesTheMarkedSpotsAndTheirBestViews) {
   const std::map<std::string, TrueSpot> truth = ReadTrueSpots(data_ / "ground_truth" / "marks.txt");
   ASSERT_EQ(truth.size(), 40u);
 
-  // Each label's spot (frame "*"): seen 40 of 40 placed, median 0.40 mm, one
-  // 12.5 mm off (a spot on the dome whose two marks met a wrong plane and
-  // whose rays span too little angle to triangulate), the next 4.7 mm.
+  // Each label's spot (frame "*"): on 7 builds of the reference, 40 of 40
+  // placed, medians 0.35 to 0.51 mm, none more than 5 mm off (worst 2.7 to
+  // 4.5 mm; docs/locate_points.md).
   std::vector<double> errors;
   for (const auto& row : ReadCsv(out / "points.csv")) {
     if (row.at("frame") != "*") continue;
@@ -101,18 +101,17 @@ TEST_F(LocatePoints, PlacesTheMarkedSpotsAndTheirBestViews) {
   ASSERT_GE(errors.size(), 38u);
   std::sort(errors.begin(), errors.end());
   // Issue #18 asks under 0.5 mm; the reference colmap builds varies from run
-  // to run, and so does this (0.40 and 0.55 mm seen on two builds).
-  EXPECT_LT(errors[errors.size() / 2], 0.8) << "median error (mm)";
+  // to run, and so does this.
+  EXPECT_LT(errors[errors.size() / 2], 0.65) << "median error (mm)";
   const size_t num_far = static_cast<size_t>(
       std::count_if(errors.begin(), errors.end(), [](double error) { return error > 5.0; }));
-  EXPECT_LE(num_far, 2u) << "labels more than 5 mm off; worst " << errors.back() << " mm";
+  EXPECT_LE(num_far, 1u) << "labels more than 5 mm off; worst " << errors.back() << " mm";
 
   // The reference frame that truly sees the spot best (off its border) among
-  // the 3 listed: seen 38 and 35 of 40 on two builds of the test preset
-  // (issue #18 asks 95%). On the first, one miss was a spot whose estimated
-  // normal tilts the ranking (the true best ranks 7th), the other a view at
-  // the border margin (the true spot inside it, the estimated one outside).
-  // The reference colmap builds varies from build to build.
+  // the 3 listed: 36 to 39 of 40 on 7 builds of the reference (issue #18
+  // asks 95%). Misses are spots whose estimated normal tilts the ranking and
+  // views at the border margin (the true spot inside it, the estimated one
+  // outside).
   std::map<std::string, std::vector<std::string>> views;
   for (const auto& row : ReadCsv(out / "views.csv")) {
     views[row.at("label")].push_back(row.at("reference_image"));
@@ -123,7 +122,7 @@ TEST_F(LocatePoints, PlacesTheMarkedSpotsAndTheirBestViews) {
     EXPECT_LE(listed.size(), 3u);
     num_best_listed += std::find(listed.begin(), listed.end(), spot.best_reference) != listed.end();
   }
-  EXPECT_GE(num_best_listed, 33u) << "of 40";
+  EXPECT_GE(num_best_listed, 34u) << "of 40";
 
   // The marks as a model the real colmap reads.
   fs::create_directories(Dir() / "marks_bin");

@@ -135,6 +135,27 @@ TEST_F(FlatWall, LeavesOutAMarkFarFromTheOthers) {
   EXPECT_LT((labels[0].point - spot_).norm(), 0.05);
 }
 
+// Two marks from frames 0.3 units apart (rays 1.7 degrees apart: too little
+// to triangulate) whose surface points disagree (the second moved 2 units
+// along its ray, as a wrong plane would put it, and less certain): the
+// second is left out and the first places the label.
+TEST_F(FlatWall, LeavesOutTheLessCertainOfTwoContradictingMarks) {
+  AddImage(5, "frame_beside", Rigid3d(Eigen::Quaterniond::Identity(), Eigen::Vector3d(-0.3, 0, 0)));
+  std::vector<LocatedMark> marks = {LocateMark(model_, MarkOf("frame1", spot_, "a"), {}),
+                                    LocateMark(model_, MarkOf("frame_beside", spot_, "a"), {})};
+  ASSERT_TRUE(marks[0].located && marks[1].located);
+  marks[1].point -= 2.0 * marks[1].ray;
+  marks[1].sigma = 2.0 * marks[0].sigma;
+  const std::vector<LocatedLabel> labels = CombineLabels(model_, marks, {3}, {});
+  ASSERT_EQ(labels.size(), 1u);
+  ASSERT_EQ(labels[0].inconsistent.size(), 1u);
+  EXPECT_EQ(labels[0].inconsistent[0], 1u);
+  EXPECT_FALSE(labels[0].triangulated);
+  ASSERT_EQ(labels[0].marks.size(), 1u);
+  // The first mark's ray and tangent plane: the spot to 1e-6 units.
+  EXPECT_LT((labels[0].point - spot_).norm(), 1e-6);
+}
+
 TEST(ReadMarkList, ReadsGoodLinesAndNamesTheBadOnes) {
   const std::filesystem::path path =
       std::filesystem::temp_directory_path() / "anchorloc_mark_list_test.txt";
