@@ -43,6 +43,20 @@ find_package(Boost REQUIRED COMPONENTS program_options)
 find_package(glog REQUIRED)
 find_package(gflags REQUIRED)
 find_package(PNG REQUIRED)
+# VLFeat (Debian's libvlfeat-dev, no CMake or pkg-config files): SIFT as
+# colmap extracts it on the CPU.
+find_path(VLFEAT_INCLUDE_DIR vl/sift.h REQUIRED)
+find_library(VLFEAT_LIBRARY NAMES vl REQUIRED)
+# FreeImage (Debian's libfreeimage-dev, no CMake files): the pixel operations
+# of colmap's image reader (image/bitmap_ops).
+find_path(FREEIMAGE_INCLUDE_DIR FreeImage.h REQUIRED)
+find_library(FREEIMAGE_LIBRARY NAMES freeimage REQUIRED)
+add_library(FreeImage::FreeImage UNKNOWN IMPORTED)
+set_target_properties(FreeImage::FreeImage PROPERTIES IMPORTED_LOCATION "${FREEIMAGE_LIBRARY}"
+                      INTERFACE_INCLUDE_DIRECTORIES "${FREEIMAGE_INCLUDE_DIR}")
+add_library(VLFeat::VLFeat UNKNOWN IMPORTED)
+set_target_properties(VLFeat::VLFeat PROPERTIES IMPORTED_LOCATION "${VLFEAT_LIBRARY}"
+                      INTERFACE_INCLUDE_DIRECTORIES "${VLFEAT_INCLUDE_DIR}")
 find_package(Threads REQUIRED)
 
 include(cmake/AnchorlocLayer.cmake)

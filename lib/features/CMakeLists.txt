@@ -1,4 +1,4 @@
-anchorloc_add_layer(features DEPS anchorloc_scene)
+anchorloc_add_layer(features DEPS anchorloc_scene anchorloc_image VLFeat::VLFeat)
 
 # The matching kernels (matching_kernels.cc, and only that file) are compiled
 # for the best of AVX-512, AVX2 + FMA or the default ISA that the build host

@@ -1,1 +1,1 @@
-anchorloc_add_layer(image DEPS anchorloc_util PNG::PNG)
+anchorloc_add_layer(image DEPS anchorloc_util PNG::PNG FreeImage::FreeImage)

@@ -1,6 +1,7 @@
 // An 8-bit raster image (grey or RGB) in memory.
 #pragma once
 
+#include <cstddef>
 #include <cstdint>
 #include <vector>
 

@@ -1,6 +1,7 @@
 anchorloc_add_tests(features DEPS anchorloc_features)
 # The comparison with real colmap renders its images with the synthetic layer.
 target_link_libraries(features_colmap_matching_test PRIVATE anchorloc_synthetic)
+target_link_libraries(features_colmap_sift_test PRIVATE anchorloc_synthetic)
 
 # Times our matcher on one pair of a COLMAP database (scripts/benchmark_matching.sh).
 add_executable(features_match_database_pair match_database_pair.cc)
