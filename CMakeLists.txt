@@ -54,6 +54,10 @@ find_library(FREEIMAGE_LIBRARY NAMES freeimage REQUIRED)
 add_library(FreeImage::FreeImage UNKNOWN IMPORTED)
 set_target_properties(FreeImage::FreeImage PROPERTIES IMPORTED_LOCATION "${FREEIMAGE_LIBRARY}"
                       INTERFACE_INCLUDE_DIRECTORIES "${FREEIMAGE_INCLUDE_DIR}")
+# FFmpeg's libraries (Debian's libavformat-dev, libavcodec-dev, libswscale-dev):
+# videos decoded in process (video/video_reader).
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(LIBAV REQUIRED IMPORTED_TARGET libavformat libavcodec libswscale libavutil)
 add_library(VLFeat::VLFeat UNKNOWN IMPORTED)
 set_target_properties(VLFeat::VLFeat PROPERTIES IMPORTED_LOCATION "${VLFEAT_LIBRARY}"
                       INTERFACE_INCLUDE_DIRECTORIES "${VLFEAT_INCLUDE_DIR}")

@@ -1,6 +1,7 @@
 add_subdirectory(util)
 add_subdirectory(geometry)
 add_subdirectory(image)
+add_subdirectory(video)
 add_subdirectory(scene)
 add_subdirectory(synthetic)
 add_subdirectory(anchors)

@@ -10,6 +10,7 @@ packages=(
   libgoogle-glog-dev libgflags-dev libgtest-dev libpng-dev
   libnanoflann-dev libcairo2-dev libtorch-dev
   libvlfeat-dev libfreeimage-dev  # SIFT and pixels as colmap's CPU extraction has them
+  libavformat-dev libavcodec-dev libswscale-dev libavutil-dev  # videos decoded in process
   clang-14 libclang-rt-14-dev  # sanitizer and libFuzzer builds (.ci/run, scripts/fuzz.sh)
   clang-format-14  # scripts/format.sh (checked by .ci/run)
   ffmpeg  # videos: localize_images.sh --video_path, the batch test encodes H.264

@@ -1,0 +1,1 @@
+anchorloc_add_layer(video DEPS anchorloc_image PkgConfig::LIBAV)

@@ -1,0 +1,1 @@
+anchorloc_add_tests(video DEPS anchorloc_video)
