@@ -107,8 +107,19 @@ namespace {
 
 constexpr const char* kCommand = "anchor_register";
 
-// "name: why; name: why; ..." for the first anchors that failed (the log
-// lists them all).
+constexpr const char* kUsage =
+    "anchor_register --database_path D --reference_path REF --anchor_list_path A\n"
+    "                --output_path OUT [--place_image_list_path PLACE] [--overwrite 1]\n"
+    "                [--AnchorRegistration.<option> ...]\n"
+    "Registers anchor frames (A: 'anchor_name [reference_name ...]' a line) to the reference\n"
+    "model REF and writes the augmented model (COLMAP binary) to OUT. The reference images\n"
+    "an anchor is matched with: those on its line, else PLACE (the reference images of the\n"
+    "anchors' known place), else its verified partners in D.";
+
+}  // namespace
+
+namespace internal {
+
 std::string FailureReasons(const AnchorRegistrationSummary& summary) {
   constexpr size_t kMaxListed = 3;
   std::string reasons;
@@ -122,14 +133,6 @@ std::string FailureReasons(const AnchorRegistrationSummary& summary) {
   if (num_failed > kMaxListed) reasons += StrCat("; and ", num_failed - kMaxListed, " more");
   return reasons;
 }
-constexpr const char* kUsage =
-    "anchor_register --database_path D --reference_path REF --anchor_list_path A\n"
-    "                --output_path OUT [--place_image_list_path PLACE] [--overwrite 1]\n"
-    "                [--AnchorRegistration.<option> ...]\n"
-    "Registers anchor frames (A: 'anchor_name [reference_name ...]' a line) to the reference\n"
-    "model REF and writes the augmented model (COLMAP binary) to OUT. The reference images\n"
-    "an anchor is matched with: those on its line, else PLACE (the reference images of the\n"
-    "anchors' known place), else its verified partners in D.";
 
 void WriteAnchorLog(const AnchorRegistrationSummary& summary, const std::filesystem::path& path) {
   std::ofstream stream(path);
@@ -147,7 +150,50 @@ void WriteAnchorLog(const AnchorRegistrationSummary& summary, const std::filesys
   if (!stream) ThrowError(path.string(), ": write failed");
 }
 
-}  // namespace
+
+void AddAnchorRegistrationOptions(AnchorRegistrationOptions* options, RegistrationCliExtras* extras,
+                                  OptionManager* manager) {
+  AnchorRegistrationOptions& o = *options;
+  OptionManager& m = *manager;
+  const std::string s = "AnchorRegistration";
+  m.AddDefault(s + ".max_num_candidates", &o.max_num_candidates,
+                     "anchors without listed images: verified partners tried, best first");
+  m.AddDefault(s + ".max_correspondences_per_keypoint",
+                     &o.max_correspondences_per_keypoint,
+                     "3D points kept per keypoint (by votes) for RANSAC");
+  internal::AddMatchingOptions(s, &o.matching, manager);
+  internal::AddPoseOptions(s, &o.pose, extras, manager);
+  m.AddDefault(s + ".triangulate", &o.triangulate,
+                     "triangulate new points among anchors and reference images");
+  internal::AddTriangulationOptions(s, &o.triangulation, manager);
+  m.AddDefault(s + ".bundle_adjust", &o.bundle_adjust,
+                     "bundle-adjust anchors and new points (reference frozen)");
+  m.AddDefault(s + ".ba_max_num_iterations", &o.bundle.solver.max_num_iterations,
+                     "bundle adjustment iterations");
+  internal::AddBundleOptions(s, &o.bundle, extras, manager);
+  m.AddDefault(s + ".intrinsics_from_reference", &o.intrinsics_from_reference,
+                     "an anchor camera missing from REF takes the intrinsics of the reference "
+                     "camera of its model and size");
+  m.AddDefault(s + ".refine_intrinsics", &o.refine_intrinsics,
+                     "refine intrinsics of anchor cameras that no reference image uses");
+  m.AddDefault(s + ".feature_cache_size", &o.feature_cache_size,
+                     "images whose features stay in memory");
+  m.AddDefault(s + ".reject_inconsistent", &o.reject_inconsistent,
+                     "reject anchors whose pose disagrees with a better supported group of "
+                     "anchors near them in time (a repeated part elsewhere)");
+  m.AddDefault(s + ".consistency_max_frame_gap", &o.consistency.max_frame_gap,
+                     "anchors at most this many frames apart (name order) are compared");
+  m.AddDefault(s + ".consistency_max_rotation_deg", &o.consistency.max_rotation_deg,
+                     "consistent anchors: rotations within this angle (degrees)");
+  m.AddDefault(s + ".consistency_max_distance_depth_ratio",
+                     &o.consistency.max_distance_depth_ratio,
+                     "consistent anchors: centres within this fraction of the scene depth");
+  m.AddDefault(s + ".consistency_min_support_ratio", &o.consistency.min_support_ratio,
+                     "a group rejects an anchor only with this many times its group's inliers");
+  m.AddCheck(s, [&] { return o.Check(); });
+}
+
+}  // namespace internal
 
 int RunAnchorRegister(int argc, char** argv) {
   return RunGuarded(kCommand, [&]() -> int {
@@ -159,7 +205,6 @@ int RunAnchorRegister(int argc, char** argv) {
     bool overwrite = false;
     AnchorRegistrationOptions options;
     internal::RegistrationCliExtras extras;
-    const std::string s = "AnchorRegistration";
 
     OptionManager manager(kCommand, kUsage);
     manager.AddRequired("database_path", &database_path, "COLMAP database.db (read only)");
@@ -172,41 +217,7 @@ int RunAnchorRegister(int argc, char** argv) {
                        "optional image list: reference images that see the anchors' known place "
                        "(e.g. those annotated as seeing the insert point); matched with every "
                        "anchor whose line lists none, instead of its database partners");
-    manager.AddDefault(s + ".max_num_candidates", &options.max_num_candidates,
-                       "anchors without listed images: verified partners tried, best first");
-    manager.AddDefault(s + ".max_correspondences_per_keypoint",
-                       &options.max_correspondences_per_keypoint,
-                       "3D points kept per keypoint (by votes) for RANSAC");
-    internal::AddMatchingOptions(s, &options.matching, &manager);
-    internal::AddPoseOptions(s, &options.pose, &extras, &manager);
-    manager.AddDefault(s + ".triangulate", &options.triangulate,
-                       "triangulate new points among anchors and reference images");
-    internal::AddTriangulationOptions(s, &options.triangulation, &manager);
-    manager.AddDefault(s + ".bundle_adjust", &options.bundle_adjust,
-                       "bundle-adjust anchors and new points (reference frozen)");
-    manager.AddDefault(s + ".ba_max_num_iterations", &options.bundle.solver.max_num_iterations,
-                       "bundle adjustment iterations");
-    internal::AddBundleOptions(s, &options.bundle, &extras, &manager);
-    manager.AddDefault(s + ".intrinsics_from_reference", &options.intrinsics_from_reference,
-                       "an anchor camera missing from REF takes the intrinsics of the reference "
-                       "camera of its model and size");
-    manager.AddDefault(s + ".refine_intrinsics", &options.refine_intrinsics,
-                       "refine intrinsics of anchor cameras that no reference image uses");
-    manager.AddDefault(s + ".feature_cache_size", &options.feature_cache_size,
-                       "images whose features stay in memory");
-    manager.AddDefault(s + ".reject_inconsistent", &options.reject_inconsistent,
-                       "reject anchors whose pose disagrees with a better supported group of "
-                       "anchors near them in time (a repeated part elsewhere)");
-    manager.AddDefault(s + ".consistency_max_frame_gap", &options.consistency.max_frame_gap,
-                       "anchors at most this many frames apart (name order) are compared");
-    manager.AddDefault(s + ".consistency_max_rotation_deg", &options.consistency.max_rotation_deg,
-                       "consistent anchors: rotations within this angle (degrees)");
-    manager.AddDefault(s + ".consistency_max_distance_depth_ratio",
-                       &options.consistency.max_distance_depth_ratio,
-                       "consistent anchors: centres within this fraction of the scene depth");
-    manager.AddDefault(s + ".consistency_min_support_ratio", &options.consistency.min_support_ratio,
-                       "a group rejects an anchor only with this many times its group's inliers");
-    manager.AddCheck(s, [&] { return options.Check(); });
+    internal::AddAnchorRegistrationOptions(&options, &extras, &manager);
     const ParseStatus status = manager.Parse(argc, argv);
     if (status == ParseStatus::kHelpPrinted) return EXIT_SUCCESS;
     if (status == ParseStatus::kError) return EXIT_FAILURE;
@@ -233,10 +244,10 @@ int RunAnchorRegister(int argc, char** argv) {
     const AnchorRegistrationSummary summary = RegisterAnchors(database, anchors, options, &model);
     if (summary.num_registered == 0) {
       ThrowError("none of the ", anchors.size(),
-                 " anchors could be registered: ", FailureReasons(summary));
+                 " anchors could be registered: ", internal::FailureReasons(summary));
     }
     WriteReconstructionBinary(model, output.path());
-    WriteAnchorLog(summary, output.path() / "anchor_log.csv");
+    internal::WriteAnchorLog(summary, output.path() / "anchor_log.csv");
     // The registered anchors, for sequential_register without --image_list_path.
     std::ofstream names(output.path() / "anchors.txt");
     for (const AnchorResult& anchor : summary.anchors) {

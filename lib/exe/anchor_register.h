@@ -3,8 +3,10 @@
 // with sequential_register are registered by the helpers below.
 #pragma once
 
+#include <filesystem>
 #include <string>
 
+#include "sfm/anchor_registration.h"
 #include "sfm/candidate_matching.h"
 #include "sfm/frame_pose.h"
 #include "sfm/frame_triangulation.h"
@@ -37,6 +39,16 @@ void AddTriangulationOptions(const std::string& section, FrameTriangulationOptio
                              OptionManager* manager);
 void AddBundleOptions(const std::string& section, RegistrationBundleOptions* options,
                       RegistrationCliExtras* extras, OptionManager* manager);
+// Registers the AnchorRegistration.* options of anchor_register (and their
+// check).
+void AddAnchorRegistrationOptions(AnchorRegistrationOptions* options, RegistrationCliExtras* extras,
+                                  OptionManager* manager);
+// "name: why; name: why; ..." for the first anchors that failed (the log
+// lists them all).
+std::string FailureReasons(const AnchorRegistrationSummary& summary);
+// Writes anchor_log.csv: per anchor its candidates, matches, inliers, error
+// and why it failed.
+void WriteAnchorLog(const AnchorRegistrationSummary& summary, const std::filesystem::path& path);
 // Copies the extras into the groups.
 void ApplyExtras(const RegistrationCliExtras& extras, FramePoseOptions* pose,
                  RegistrationBundleOptions* bundle);

@@ -74,6 +74,132 @@ size_t WriteMatchesToDatabase(
 
 }  // namespace
 
+namespace internal {
+
+void AddSequentialRegistrationOptions(SequentialRegistrationOptions* options,
+                                      RegistrationCliExtras* extras, OptionManager* manager) {
+  SequentialRegistrationOptions& o = *options;
+  OptionManager& m = *manager;
+  const std::string s = "SequentialRegistration.";
+  m.AddDefault(s + "use_spatial_candidates", &o.use_spatial_candidates,
+               "match reference images nearest the predicted pose");
+  m.AddDefault(s + "num_spatial_neighbors", &o.num_spatial_neighbors, "spatial candidates");
+  m.AddDefault(s + "spatial_max_angle_deg", &o.spatial_max_angle_deg,
+               "spatial candidates: largest angle between optical axes, degrees");
+  m.AddDefault(s + "spatial_num_searched", &o.spatial_num_searched,
+               "spatial candidates: nearest camera centres examined");
+  m.AddDefault(s + "use_retrieval_candidates", &o.use_retrieval_candidates,
+               "match the best retrieved reference images");
+  m.AddDefault(s + "num_retrieval_candidates", &o.num_retrieval_candidates,
+               "retrieval candidates (paper: 20)");
+  m.AddDefault(s + "use_temporal_candidates", &o.use_temporal_candidates,
+               "match the registered frames nearest in time");
+  m.AddDefault(s + "num_temporal_neighbors", &o.num_temporal_neighbors,
+               "temporal candidates (paper: 25)");
+  m.AddDefault(s + "max_temporal_gap", &o.max_temporal_gap,
+               "registered frames farther away (frames) are no temporal candidates or priors");
+  m.AddDefault(s + "max_velocity_gap", &o.max_velocity_gap,
+               "largest gap (frames) between the two frames giving the velocity");
+  m.AddDefault(s + "max_correspondences_per_keypoint", &o.max_correspondences_per_keypoint,
+               "3D points kept per keypoint (by votes) for RANSAC");
+  internal::AddMatchingOptions("SequentialRegistration", &o.matching, &m);
+  internal::AddPoseOptions("SequentialRegistration", &o.pose, extras, &m);
+  m.AddDefault(s + "max_rotation_change_deg", &o.motion.max_rotation_change_deg,
+               "motion check: rotation allowed beyond the prediction, degrees");
+  m.AddDefault(s + "rotation_speed_factor", &o.motion.rotation_speed_factor,
+               "motion check: plus this times the recent rotation per frame times the gap");
+  m.AddDefault(s + "max_translation_change_depth_ratio",
+               &o.motion.max_translation_change_depth_ratio,
+               "motion check: translation allowed, as a fraction of the scene depth");
+  m.AddDefault(s + "translation_speed_factor", &o.motion.translation_speed_factor,
+               "motion check: plus this times the recent speed times the gap");
+  m.AddDefault(s + "rotation_bound_cap_deg", &o.motion.rotation_bound_cap_deg,
+               "motion check: the rotation bound never exceeds this (or the speed factor "
+               "times one step's recent rotation, if larger), degrees");
+  m.AddDefault(s + "translation_bound_cap_depth_ratio",
+               &o.motion.translation_bound_cap_depth_ratio,
+               "motion check: the translation bound never exceeds this times the scene depth "
+               "(or the speed factor times one step's recent motion, if larger)");
+  m.AddDefault(s + "prior_gate_radius_px", &o.prior_gate_radius_px,
+               "implausible pose: retry with correspondences this close to the prediction, px");
+  m.AddDefault(s + "min_gated_inlier_share", &o.min_gated_inlier_share,
+               "a prior-gated pose with inliers for under half of the keypoints with "
+               "correspondences needs this share of the inliers of the best pose over all");
+  m.AddDefault(s + "min_num_reference_inliers", &o.min_num_reference_inliers,
+               "a pose with this many inliers among the reference's points is refined on "
+               "them alone and kept constant in the adjustments (0: off)");
+  m.AddDefault(s + "triangulate", &o.triangulate, "triangulate new points with temporal frames");
+  internal::AddTriangulationOptions("SequentialRegistration", &o.triangulation, &m);
+  m.AddDefault(s + "max_num_computed_triangulation_pairs",
+               &o.max_num_computed_triangulation_pairs,
+               "temporal frames without database matches matched epipolar-guided until a frame "
+               "has this many temporal partners with matches (database pairs count first)");
+  m.AddDefault(s + "local_ba_interval", &o.local_ba_interval,
+               "windowed bundle adjustment every this many registered frames (paper: 10)");
+  m.AddDefault(s + "local_ba_window", &o.local_ba_window, "frames of the windowed adjustment");
+  m.AddDefault(s + "local_ba_max_iterations", &o.local_ba_max_iterations,
+               "iterations of the windowed adjustment");
+  m.AddDefault(s + "local_ba_max_outside_observations", &o.local_ba_max_outside_observations,
+               "windowed adjustment: a free point's observations outside the window, at "
+               "most (-1 = all)");
+  m.AddDefault(s + "final_ba", &o.final_ba, "final adjustment over all frames and new points");
+  m.AddDefault(s + "final_ba_max_iterations", &o.final_ba_max_iterations,
+               "iterations of the final adjustment");
+  internal::AddBundleOptions("SequentialRegistration", &o.bundle, extras, &m);
+  m.AddDefault(s + "anchors_yield_to_tracking", &o.anchors_yield_to_tracking,
+               "an anchor far from the pose tracking finds for it gives way to tracking, "
+               "if tracking comes from an anchor that agreed with it");
+  m.AddDefault(s + "anchor_yield_rotation_deg", &o.anchor_yield_rotation_deg,
+               "... far: rotation beyond this, degrees");
+  m.AddDefault(s + "anchor_yield_distance_depth_ratio", &o.anchor_yield_distance_depth_ratio,
+               "... or centre distance beyond this fraction of the median scene depth");
+  m.AddDefault(s + "backward_pass", &o.backward_pass,
+               "register frames before the earliest anchor backwards");
+  m.AddDefault(s + "retry_failed", &o.retry_failed, "retry each failed frame once");
+  m.AddDefault(s + "retry_delay", &o.retry_delay, "... after this many later frames");
+  m.AddDefault(s + "relocalize", &o.relocalize,
+               "after consecutive failures, register by retrieval alone");
+  m.AddDefault(s + "max_consecutive_failures", &o.max_consecutive_failures,
+               "failures before relocalisation");
+  m.AddDefault(s + "relocalization_min_num_inliers", &o.relocalization_min_num_inliers,
+               "pose inliers a relocalised frame needs");
+  m.AddDefault(s + "bounded_relocalization", &o.bounded_relocalization,
+               "relocalise only within a radius of the motion before the gap, to the one "
+               "retrieved place that clearly beats the others");
+  m.AddDefault(s + "relocalization_floor_depth_ratio", &o.relocalization_bound.floor_depth_ratio,
+               "radius: this fraction of the scene depth ...");
+  m.AddDefault(s + "relocalization_speed_factor", &o.relocalization_bound.speed_factor,
+               "... plus this times the recent speed times the frames since the last pose");
+  m.AddDefault(s + "relocalization_rotation_floor_deg",
+               &o.relocalization_bound.rotation_floor_deg,
+               "rotation from the prediction allowed: this (degrees) plus the speed factor times "
+               "the recent rotation per frame times the frames");
+  m.AddDefault(s + "relocalization_same_place_depth_ratio",
+               &o.relocalization_bound.same_place_depth_ratio,
+               "poses closer than this fraction of the scene depth are one place");
+  m.AddDefault(s + "relocalization_min_inlier_ratio", &o.relocalization_bound.min_inlier_ratio,
+               "the place taken needs this many times the inliers of any other in the radius");
+  m.AddDefault(s + "revise_contradicted_tracks", &o.revise_contradicted_tracks,
+               "a frame the motion cannot reach from an unconfirmed track beside it puts that "
+               "track on trial: registered again from the frame, kept so if as many frames "
+               "register observing more reference points, else restored");
+  m.AddDefault(s + "revision_min_support_ratio", &o.revision_min_support_ratio,
+               "the re-registered track needs more than this times the reference observations "
+               "it had");
+  m.AddDefault(s + "intrinsics_from_reference", &o.intrinsics_from_reference,
+               "a frame camera missing from the model takes the intrinsics of the reference "
+               "camera of its model and size");
+  m.AddDefault(s + "refine_intrinsics", &o.refine_intrinsics,
+               "final adjustment: refine intrinsics of frame cameras no reference image uses");
+  m.AddDefault(s + "feature_cache_size", &o.feature_cache_size,
+               "images whose features stay in memory");
+  m.AddDefault(s + "checkpoint_interval", &o.checkpoint_interval,
+               "write OUT.checkpoint (model + state) every this many frames; 0: never");
+  m.AddCheck("SequentialRegistration", [&] { return o.Check(); });
+}
+
+}  // namespace internal
+
 int RunSequentialRegister(int argc, char** argv) {
   return RunGuarded(kCommand, [&]() -> int {
     RegistrationPaths paths;
@@ -82,7 +208,6 @@ int RunSequentialRegister(int argc, char** argv) {
     bool resume = false;
     SequentialRegistrationOptions o;
     internal::RegistrationCliExtras extras;
-    const std::string s = "SequentialRegistration.";
 
     OptionManager m(kCommand, kUsage);
     AddRegistrationPathOptions(
@@ -97,121 +222,7 @@ int RunSequentialRegister(int argc, char** argv) {
                  "write the matches computed here to OUT/matches.txt (matches_importer format)");
     m.AddDefault("write_matches_to_database", &write_matches_to_database,
                  "store the computed matches in the database (opens it read-write)");
-    m.AddDefault(s + "use_spatial_candidates", &o.use_spatial_candidates,
-                 "match reference images nearest the predicted pose");
-    m.AddDefault(s + "num_spatial_neighbors", &o.num_spatial_neighbors, "spatial candidates");
-    m.AddDefault(s + "spatial_max_angle_deg", &o.spatial_max_angle_deg,
-                 "spatial candidates: largest angle between optical axes, degrees");
-    m.AddDefault(s + "spatial_num_searched", &o.spatial_num_searched,
-                 "spatial candidates: nearest camera centres examined");
-    m.AddDefault(s + "use_retrieval_candidates", &o.use_retrieval_candidates,
-                 "match the best retrieved reference images");
-    m.AddDefault(s + "num_retrieval_candidates", &o.num_retrieval_candidates,
-                 "retrieval candidates (paper: 20)");
-    m.AddDefault(s + "use_temporal_candidates", &o.use_temporal_candidates,
-                 "match the registered frames nearest in time");
-    m.AddDefault(s + "num_temporal_neighbors", &o.num_temporal_neighbors,
-                 "temporal candidates (paper: 25)");
-    m.AddDefault(s + "max_temporal_gap", &o.max_temporal_gap,
-                 "registered frames farther away (frames) are no temporal candidates or priors");
-    m.AddDefault(s + "max_velocity_gap", &o.max_velocity_gap,
-                 "largest gap (frames) between the two frames giving the velocity");
-    m.AddDefault(s + "max_correspondences_per_keypoint", &o.max_correspondences_per_keypoint,
-                 "3D points kept per keypoint (by votes) for RANSAC");
-    internal::AddMatchingOptions("SequentialRegistration", &o.matching, &m);
-    internal::AddPoseOptions("SequentialRegistration", &o.pose, &extras, &m);
-    m.AddDefault(s + "max_rotation_change_deg", &o.motion.max_rotation_change_deg,
-                 "motion check: rotation allowed beyond the prediction, degrees");
-    m.AddDefault(s + "rotation_speed_factor", &o.motion.rotation_speed_factor,
-                 "motion check: plus this times the recent rotation per frame times the gap");
-    m.AddDefault(s + "max_translation_change_depth_ratio",
-                 &o.motion.max_translation_change_depth_ratio,
-                 "motion check: translation allowed, as a fraction of the scene depth");
-    m.AddDefault(s + "translation_speed_factor", &o.motion.translation_speed_factor,
-                 "motion check: plus this times the recent speed times the gap");
-    m.AddDefault(s + "rotation_bound_cap_deg", &o.motion.rotation_bound_cap_deg,
-                 "motion check: the rotation bound never exceeds this (or the speed factor "
-                 "times one step's recent rotation, if larger), degrees");
-    m.AddDefault(s + "translation_bound_cap_depth_ratio",
-                 &o.motion.translation_bound_cap_depth_ratio,
-                 "motion check: the translation bound never exceeds this times the scene depth "
-                 "(or the speed factor times one step's recent motion, if larger)");
-    m.AddDefault(s + "prior_gate_radius_px", &o.prior_gate_radius_px,
-                 "implausible pose: retry with correspondences this close to the prediction, px");
-    m.AddDefault(s + "min_gated_inlier_share", &o.min_gated_inlier_share,
-                 "a prior-gated pose with inliers for under half of the keypoints with "
-                 "correspondences needs this share of the inliers of the best pose over all");
-    m.AddDefault(s + "min_num_reference_inliers", &o.min_num_reference_inliers,
-                 "a pose with this many inliers among the reference's points is refined on "
-                 "them alone and kept constant in the adjustments (0: off)");
-    m.AddDefault(s + "triangulate", &o.triangulate, "triangulate new points with temporal frames");
-    internal::AddTriangulationOptions("SequentialRegistration", &o.triangulation, &m);
-    m.AddDefault(s + "max_num_computed_triangulation_pairs",
-                 &o.max_num_computed_triangulation_pairs,
-                 "temporal frames without database matches matched epipolar-guided until a frame "
-                 "has this many temporal partners with matches (database pairs count first)");
-    m.AddDefault(s + "local_ba_interval", &o.local_ba_interval,
-                 "windowed bundle adjustment every this many registered frames (paper: 10)");
-    m.AddDefault(s + "local_ba_window", &o.local_ba_window, "frames of the windowed adjustment");
-    m.AddDefault(s + "local_ba_max_iterations", &o.local_ba_max_iterations,
-                 "iterations of the windowed adjustment");
-    m.AddDefault(s + "local_ba_max_outside_observations", &o.local_ba_max_outside_observations,
-                 "windowed adjustment: a free point's observations outside the window, at "
-                 "most (-1 = all)");
-    m.AddDefault(s + "final_ba", &o.final_ba, "final adjustment over all frames and new points");
-    m.AddDefault(s + "final_ba_max_iterations", &o.final_ba_max_iterations,
-                 "iterations of the final adjustment");
-    internal::AddBundleOptions("SequentialRegistration", &o.bundle, &extras, &m);
-    m.AddDefault(s + "anchors_yield_to_tracking", &o.anchors_yield_to_tracking,
-                 "an anchor far from the pose tracking finds for it gives way to tracking, "
-                 "if tracking comes from an anchor that agreed with it");
-    m.AddDefault(s + "anchor_yield_rotation_deg", &o.anchor_yield_rotation_deg,
-                 "... far: rotation beyond this, degrees");
-    m.AddDefault(s + "anchor_yield_distance_depth_ratio", &o.anchor_yield_distance_depth_ratio,
-                 "... or centre distance beyond this fraction of the median scene depth");
-    m.AddDefault(s + "backward_pass", &o.backward_pass,
-                 "register frames before the earliest anchor backwards");
-    m.AddDefault(s + "retry_failed", &o.retry_failed, "retry each failed frame once");
-    m.AddDefault(s + "retry_delay", &o.retry_delay, "... after this many later frames");
-    m.AddDefault(s + "relocalize", &o.relocalize,
-                 "after consecutive failures, register by retrieval alone");
-    m.AddDefault(s + "max_consecutive_failures", &o.max_consecutive_failures,
-                 "failures before relocalisation");
-    m.AddDefault(s + "relocalization_min_num_inliers", &o.relocalization_min_num_inliers,
-                 "pose inliers a relocalised frame needs");
-    m.AddDefault(s + "bounded_relocalization", &o.bounded_relocalization,
-                 "relocalise only within a radius of the motion before the gap, to the one "
-                 "retrieved place that clearly beats the others");
-    m.AddDefault(s + "relocalization_floor_depth_ratio", &o.relocalization_bound.floor_depth_ratio,
-                 "radius: this fraction of the scene depth ...");
-    m.AddDefault(s + "relocalization_speed_factor", &o.relocalization_bound.speed_factor,
-                 "... plus this times the recent speed times the frames since the last pose");
-    m.AddDefault(s + "relocalization_rotation_floor_deg",
-                 &o.relocalization_bound.rotation_floor_deg,
-                 "rotation from the prediction allowed: this (degrees) plus the speed factor times "
-                 "the recent rotation per frame times the frames");
-    m.AddDefault(s + "relocalization_same_place_depth_ratio",
-                 &o.relocalization_bound.same_place_depth_ratio,
-                 "poses closer than this fraction of the scene depth are one place");
-    m.AddDefault(s + "relocalization_min_inlier_ratio", &o.relocalization_bound.min_inlier_ratio,
-                 "the place taken needs this many times the inliers of any other in the radius");
-    m.AddDefault(s + "revise_contradicted_tracks", &o.revise_contradicted_tracks,
-                 "a frame the motion cannot reach from an unconfirmed track beside it puts that "
-                 "track on trial: registered again from the frame, kept so if as many frames "
-                 "register observing more reference points, else restored");
-    m.AddDefault(s + "revision_min_support_ratio", &o.revision_min_support_ratio,
-                 "the re-registered track needs more than this times the reference observations "
-                 "it had");
-    m.AddDefault(s + "intrinsics_from_reference", &o.intrinsics_from_reference,
-                 "a frame camera missing from the model takes the intrinsics of the reference "
-                 "camera of its model and size");
-    m.AddDefault(s + "refine_intrinsics", &o.refine_intrinsics,
-                 "final adjustment: refine intrinsics of frame cameras no reference image uses");
-    m.AddDefault(s + "feature_cache_size", &o.feature_cache_size,
-                 "images whose features stay in memory");
-    m.AddDefault(s + "checkpoint_interval", &o.checkpoint_interval,
-                 "write OUT.checkpoint (model + state) every this many frames; 0: never");
-    m.AddCheck("SequentialRegistration", [&] { return o.Check(); });
+    internal::AddSequentialRegistrationOptions(&o, &extras, &m);
     const ParseStatus status = m.Parse(argc, argv);
     if (status == ParseStatus::kHelpPrinted) return EXIT_SUCCESS;
     if (status == ParseStatus::kError) return EXIT_FAILURE;

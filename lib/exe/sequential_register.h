@@ -3,6 +3,9 @@
 // writes the model, the trajectory (TUM) and a per-frame log.
 #pragma once
 
+#include "exe/anchor_register.h"
+#include "sfm/sequential_registration.h"
+
 namespace anchorloc {
 
 // sequential_register --database_path D --input_path AUGMENTED --output_path
@@ -10,4 +13,12 @@ namespace anchorloc {
 // Returns 0 on success (or after -h), non-zero on error.
 int RunSequentialRegister(int argc, char** argv);
 
+namespace internal {
+
+// Registers the SequentialRegistration.* options of sequential_register (and
+// their check).
+void AddSequentialRegistrationOptions(SequentialRegistrationOptions* options,
+                                      RegistrationCliExtras* extras, OptionManager* manager);
+
+}  // namespace internal
 }  // namespace anchorloc
