@@ -150,46 +150,43 @@ void WriteAnchorLog(const AnchorRegistrationSummary& summary, const std::filesys
   if (!stream) ThrowError(path.string(), ": write failed");
 }
 
-
 void AddAnchorRegistrationOptions(AnchorRegistrationOptions* options, RegistrationCliExtras* extras,
                                   OptionManager* manager) {
   AnchorRegistrationOptions& o = *options;
   OptionManager& m = *manager;
   const std::string s = "AnchorRegistration";
   m.AddDefault(s + ".max_num_candidates", &o.max_num_candidates,
-                     "anchors without listed images: verified partners tried, best first");
-  m.AddDefault(s + ".max_correspondences_per_keypoint",
-                     &o.max_correspondences_per_keypoint,
-                     "3D points kept per keypoint (by votes) for RANSAC");
+               "anchors without listed images: verified partners tried, best first");
+  m.AddDefault(s + ".max_correspondences_per_keypoint", &o.max_correspondences_per_keypoint,
+               "3D points kept per keypoint (by votes) for RANSAC");
   internal::AddMatchingOptions(s, &o.matching, manager);
   internal::AddPoseOptions(s, &o.pose, extras, manager);
   m.AddDefault(s + ".triangulate", &o.triangulate,
-                     "triangulate new points among anchors and reference images");
+               "triangulate new points among anchors and reference images");
   internal::AddTriangulationOptions(s, &o.triangulation, manager);
   m.AddDefault(s + ".bundle_adjust", &o.bundle_adjust,
-                     "bundle-adjust anchors and new points (reference frozen)");
+               "bundle-adjust anchors and new points (reference frozen)");
   m.AddDefault(s + ".ba_max_num_iterations", &o.bundle.solver.max_num_iterations,
-                     "bundle adjustment iterations");
+               "bundle adjustment iterations");
   internal::AddBundleOptions(s, &o.bundle, extras, manager);
   m.AddDefault(s + ".intrinsics_from_reference", &o.intrinsics_from_reference,
-                     "an anchor camera missing from REF takes the intrinsics of the reference "
-                     "camera of its model and size");
+               "an anchor camera missing from REF takes the intrinsics of the reference "
+               "camera of its model and size");
   m.AddDefault(s + ".refine_intrinsics", &o.refine_intrinsics,
-                     "refine intrinsics of anchor cameras that no reference image uses");
+               "refine intrinsics of anchor cameras that no reference image uses");
   m.AddDefault(s + ".feature_cache_size", &o.feature_cache_size,
-                     "images whose features stay in memory");
+               "images whose features stay in memory");
   m.AddDefault(s + ".reject_inconsistent", &o.reject_inconsistent,
-                     "reject anchors whose pose disagrees with a better supported group of "
-                     "anchors near them in time (a repeated part elsewhere)");
+               "reject anchors whose pose disagrees with a better supported group of "
+               "anchors near them in time (a repeated part elsewhere)");
   m.AddDefault(s + ".consistency_max_frame_gap", &o.consistency.max_frame_gap,
-                     "anchors at most this many frames apart (name order) are compared");
+               "anchors at most this many frames apart (name order) are compared");
   m.AddDefault(s + ".consistency_max_rotation_deg", &o.consistency.max_rotation_deg,
-                     "consistent anchors: rotations within this angle (degrees)");
-  m.AddDefault(s + ".consistency_max_distance_depth_ratio",
-                     &o.consistency.max_distance_depth_ratio,
-                     "consistent anchors: centres within this fraction of the scene depth");
+               "consistent anchors: rotations within this angle (degrees)");
+  m.AddDefault(s + ".consistency_max_distance_depth_ratio", &o.consistency.max_distance_depth_ratio,
+               "consistent anchors: centres within this fraction of the scene depth");
   m.AddDefault(s + ".consistency_min_support_ratio", &o.consistency.min_support_ratio,
-                     "a group rejects an anchor only with this many times its group's inliers");
+               "a group rejects an anchor only with this many times its group's inliers");
   m.AddCheck(s, [&] { return o.Check(); });
 }
 

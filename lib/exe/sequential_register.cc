@@ -116,8 +116,7 @@ void AddSequentialRegistrationOptions(SequentialRegistrationOptions* options,
   m.AddDefault(s + "rotation_bound_cap_deg", &o.motion.rotation_bound_cap_deg,
                "motion check: the rotation bound never exceeds this (or the speed factor "
                "times one step's recent rotation, if larger), degrees");
-  m.AddDefault(s + "translation_bound_cap_depth_ratio",
-               &o.motion.translation_bound_cap_depth_ratio,
+  m.AddDefault(s + "translation_bound_cap_depth_ratio", &o.motion.translation_bound_cap_depth_ratio,
                "motion check: the translation bound never exceeds this times the scene depth "
                "(or the speed factor times one step's recent motion, if larger)");
   m.AddDefault(s + "prior_gate_radius_px", &o.prior_gate_radius_px,
@@ -130,8 +129,7 @@ void AddSequentialRegistrationOptions(SequentialRegistrationOptions* options,
                "them alone and kept constant in the adjustments (0: off)");
   m.AddDefault(s + "triangulate", &o.triangulate, "triangulate new points with temporal frames");
   internal::AddTriangulationOptions("SequentialRegistration", &o.triangulation, &m);
-  m.AddDefault(s + "max_num_computed_triangulation_pairs",
-               &o.max_num_computed_triangulation_pairs,
+  m.AddDefault(s + "max_num_computed_triangulation_pairs", &o.max_num_computed_triangulation_pairs,
                "temporal frames without database matches matched epipolar-guided until a frame "
                "has this many temporal partners with matches (database pairs count first)");
   m.AddDefault(s + "local_ba_interval", &o.local_ba_interval,
@@ -170,8 +168,7 @@ void AddSequentialRegistrationOptions(SequentialRegistrationOptions* options,
                "radius: this fraction of the scene depth ...");
   m.AddDefault(s + "relocalization_speed_factor", &o.relocalization_bound.speed_factor,
                "... plus this times the recent speed times the frames since the last pose");
-  m.AddDefault(s + "relocalization_rotation_floor_deg",
-               &o.relocalization_bound.rotation_floor_deg,
+  m.AddDefault(s + "relocalization_rotation_floor_deg", &o.relocalization_bound.rotation_floor_deg,
                "rotation from the prediction allowed: this (degrees) plus the speed factor times "
                "the recent rotation per frame times the frames");
   m.AddDefault(s + "relocalization_same_place_depth_ratio",

@@ -89,4 +89,23 @@ Bitmap ResizeBilinear(const Bitmap& bitmap, int width, int height) {
   return FromFreeImage(resized.get());
 }
 
+Bitmap ReadGreyImage(const std::filesystem::path& path) {
+  const std::string name = path.string();
+  FREE_IMAGE_FORMAT format = FreeImage_GetFileType(name.c_str(), 0);
+  if (format == FIF_UNKNOWN) format = FreeImage_GetFIFFromFilename(name.c_str());
+  if (format == FIF_UNKNOWN || !FreeImage_FIFSupportsReading(format)) {
+    ThrowError(name, ": not an image file FreeImage can read");
+  }
+  const FreeImagePtr image(FreeImage_Load(format, name.c_str(), 0), &FreeImage_Unload);
+  if (!image) ThrowError(name, ": cannot read the image");
+  const bool grey =
+      FreeImage_GetBPP(image.get()) == 8 && FreeImage_GetColorType(image.get()) == FIC_MINISBLACK;
+  if (grey) return FromFreeImage(image.get());
+  const FreeImagePtr converted(FreeImage_ConvertToGreyscale(image.get()), &FreeImage_Unload);
+  if (!converted || FreeImage_GetBPP(converted.get()) != 8) {
+    ThrowError(name, ": cannot convert the image to 8-bit grey");
+  }
+  return FromFreeImage(converted.get());
+}
+
 }  // namespace anchorloc

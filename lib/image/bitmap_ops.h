@@ -4,6 +4,8 @@
 // result match colmap's bit for bit.
 #pragma once
 
+#include <filesystem>
+
 #include "image/bitmap.h"
 
 namespace anchorloc {
@@ -18,5 +20,11 @@ Bitmap ToGreyBitmap(const Bitmap& bitmap);
 // shrinking), as colmap's Bitmap::Rescale. Throws anchorloc::Error for an
 // empty bitmap or size.
 Bitmap ResizeBilinear(const Bitmap& bitmap, int width, int height);
+
+// Reads an image file of any format FreeImage knows (PNG, JPEG, TIFF, BMP,
+// ...) in 8-bit grey, converted as colmap's reader converts it
+// (FreeImage_ConvertToGreyscale). Throws anchorloc::Error naming the file if
+// it cannot be read.
+Bitmap ReadGreyImage(const std::filesystem::path& path);
 
 }  // namespace anchorloc
