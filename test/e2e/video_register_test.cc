@@ -1,0 +1,182 @@
+// video_register on the test preset's query, as a user would run it: the
+// query encoded as an H.264 mp4 by the real ffmpeg (and as the PNG folder),
+// against the reference's own database (the query's rows removed), one
+// labelled anchor; checked against the ground truth and against the stock
+// chain (colmap's features and matches, anchor_register, sequential_register)
+// on the same frames; and bad inputs.
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "labelled_anchors.h"
+#include "scene/reconstruction_io.h"
+#include "support/reconstruction_checks.h"
+#include "support/shared_inputs.h"
+#include "support/test_support.h"
+#include "util/file.h"
+#include "util/string.h"
+
+namespace anchorloc {
+namespace {
+namespace fs = std::filesystem;
+using test::Quote;
+
+class VideoRegister : public test::SharedInputsTest<VideoRegister> {
+ public:
+  static constexpr const char* kDirName = "video_register";
+
+  // The reference-only database, the place list, the query as query.mp4
+  // (10 frames/s, CRF 18) and the stock chain's registration.
+  static bool BuildInputs() {
+    data_ = test::TestPresetDataset();
+    const fs::path database = Dir() / "reference.db";
+    fs::copy_file(data_ / "database.db", database);
+    const std::string prune =
+        "create temp table q as select image_id from images where name like 'query/%'; "
+        "delete from keypoints where image_id in (select image_id from q); "
+        "delete from descriptors where image_id in (select image_id from q); "
+        "delete from matches where pair_id / 2147483647 in (select image_id from q) or "
+        "pair_id % 2147483647 in (select image_id from q); "
+        "delete from two_view_geometries where pair_id / 2147483647 in (select image_id from q) "
+        "or pair_id % 2147483647 in (select image_id from q); "
+        "delete from images where image_id in (select image_id from q); "
+        "delete from cameras where camera_id not in (select camera_id from images);";
+    return Run(StrCat("sqlite3 ", Quote(database), " ", test::ShellQuote(prune))) &&
+           Run(StrCat("ffmpeg -nostdin -v error -framerate 10 -i ",
+                      Quote(data_ / "images" / "query" / "%06d.png"),
+                      " -c:v libx264 -crf 18 -pix_fmt yuv420p ", Quote(Dir() / "query.mp4"))) &&
+           Run(test::TestPresetChainCommand(data_, Dir()));
+  }
+
+  static std::string Command(const std::string& input, const std::string& anchor,
+                             const fs::path& out) {
+    const fs::path anchors = out.string() + "_anchors.txt";
+    std::ofstream(anchors) << anchor << "\n";
+    return StrCat(Quote(test::CommandPath("video_register")), " --reference_path ",
+                  Quote(data_ / "reference"), " --database_path ", Quote(Dir() / "reference.db"),
+                  " --place_image_list_path ", Quote(Dir() / "place_images.txt"), " ", input,
+                  " --anchor_list_path ", Quote(anchors), " --output_path ", Quote(out),
+                  " --SiftExtraction.max_num_features 1024");
+  }
+
+  // Camera-centre errors (mm) of the registered frames, the truth's frame
+  // named by `truth_name` from the output's.
+  static std::vector<double> Errors(
+      const fs::path& out, const std::function<std::string(const std::string&)>& truth_name) {
+    const Reconstruction model = ReadReconstruction(out);
+    const Reconstruction truth = ReadReconstruction(data_ / "ground_truth");
+    std::vector<double> errors;
+    for (const image_t id : model.ImageIds()) {
+      const Image& image = model.GetImage(id);
+      const Image* true_image = truth.FindImageWithName(truth_name(image.name));
+      if (StringStartsWith(image.name, "db") || true_image == nullptr) continue;
+      errors.push_back(
+          (ProjectionCenter(image.cam_from_world) - ProjectionCenter(true_image->cam_from_world))
+              .norm());
+    }
+    std::sort(errors.begin(), errors.end());
+    return errors;
+  }
+
+  static inline fs::path data_;
+};
+
+std::string QueryName(const std::string& frame_name) {
+  return StrCat("query/", frame_name.substr(std::string("frame_").size()), ".png");
+}
+
+// The video: every frame registered (the issue asks 99%), none more than
+// 5 mm off, the median within 0.05 mm of the stock chain's (seen: 80 of 80,
+// 0.14 mm against 0.14 mm); REF_DB unchanged; OUT/database.db holds the
+// frames' features for stock colmap to continue from.
+TEST_F(VideoRegister, RegistersTheVideoAsTheStockChainDoes) {
+  const fs::path out = Dir() / "from_video";
+  const uint64_t database_hash = test::HashFile(Dir() / "reference.db");
+  const test::CommandResult result = test::RunCommand(
+      Command(StrCat("--video_path ", Quote(Dir() / "query.mp4")), "frame_000000", out));
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  EXPECT_EQ(test::HashFile(Dir() / "reference.db"), database_hash);
+  const std::vector<double> errors = Errors(out, QueryName);
+  ASSERT_GE(errors.size(), 79u);
+  EXPECT_LE(errors.back(), 5.0);
+  const std::vector<double> stock =
+      test::PositionErrors(ReadReconstruction(Dir() / "registered"),
+                           ReadReconstruction(data_ / "ground_truth"), "query/");
+  ASSERT_EQ(stock.size(), 80u);
+  EXPECT_NEAR(test::Median(errors), test::Median(stock), 0.05);
+  for (const std::string file : {"trajectory.txt", "registration_log.csv", "anchor_log.csv",
+                                 "anchors.txt", "frames.csv", "database.db"}) {
+    EXPECT_TRUE(fs::is_regular_file(out / file)) << file;
+  }
+  // frames.csv: a frame a line with its time (10 frames/s).
+  const std::vector<std::string> lines = ReadLines(out / "frames.csv");
+  ASSERT_EQ(lines.size(), 81u);
+  EXPECT_EQ(lines[1].substr(0, lines[1].find(',', 13)), "frame_000000,0");
+  EXPECT_TRUE(StringStartsWith(lines[11], "frame_000010,10,1,")) << lines[11];
+  // Stock colmap reads the output database: the frames are in it.
+  const test::CommandResult matched =
+      test::RunColmap(StrCat("sequential_matcher --database_path ", Quote(out / "database.db"),
+                             " --SiftMatching.use_gpu 0 --SequentialMatching.overlap 2"));
+  EXPECT_EQ(matched.exit_code, 0) << matched.output;
+}
+
+// The PNG folder: the frames take the files' names.
+TEST_F(VideoRegister, RegistersAnImageFolder) {
+  const fs::path out = Dir() / "from_folder";
+  const test::CommandResult result = test::RunCommand(
+      Command(StrCat("--image_path ", Quote(data_ / "images" / "query")), "000000.png", out));
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  const std::vector<double> errors =
+      Errors(out, [](const std::string& name) { return "query/" + name; });
+  ASSERT_GE(errors.size(), 79u);
+  EXPECT_LE(errors.back(), 5.0);
+}
+
+// Bad inputs: a clear error naming what is wrong, a non-zero exit, and no
+// output folder left behind.
+TEST_F(VideoRegister, BadInputsAreErrorsAndLeaveNothing) {
+  const fs::path not_video = Dir() / "not_video.mp4";
+  std::ofstream(not_video) << "this is no video\n";
+  const fs::path small = Dir() / "small.mp4";
+  ASSERT_TRUE(Run(StrCat("ffmpeg -nostdin -v error -i ", Quote(Dir() / "query.mp4"),
+                         " -vf scale=160:120 -c:v libx264 -pix_fmt yuv420p ", Quote(small))));
+  const fs::path truncated = Dir() / "truncated.mp4";
+  {
+    const std::string bytes = ReadFileContents(Dir() / "query.mp4");
+    std::ofstream(truncated, std::ios::binary) << bytes.substr(0, bytes.size() / 3);
+  }
+  struct Case {
+    std::string input, anchor, expected;
+  };
+  const std::vector<Case> cases = {
+      {StrCat("--video_path ", Quote(not_video)), "frame_000000", "cannot open the video"},
+      {StrCat("--video_path ", Quote(truncated)), "frame_000000", truncated.string()},
+      {StrCat("--video_path ", Quote(small)), "frame_000000", "no camera of the reference"},
+      {StrCat("--video_path ", Quote(Dir() / "query.mp4")), "frame_999999",
+       "anchor frame_999999 is not one of the frames"},
+      {StrCat("--image_path ", Quote(Dir() / "no_such_folder")), "000000.png",
+       "no such image folder"},
+  };
+  for (size_t k = 0; k < cases.size(); ++k) {
+    const fs::path out = Dir() / StrCat("bad_", k);
+    const test::CommandResult result =
+        test::RunCommand(Command(cases[k].input, cases[k].anchor, out));
+    EXPECT_NE(result.exit_code, 0) << cases[k].input;
+    EXPECT_NE(result.output.find(cases[k].expected), std::string::npos) << cases[k].input << ":\n"
+                                                                        << result.output;
+    EXPECT_FALSE(fs::exists(out)) << out;
+    for (const fs::directory_entry& entry : fs::directory_iterator(Dir())) {
+      EXPECT_EQ(entry.path().filename().string().find(StrCat("bad_", k, ".")), std::string::npos)
+          << "left behind: " << entry.path();
+    }
+  }
+}
+
+}  // namespace
+}  // namespace anchorloc
