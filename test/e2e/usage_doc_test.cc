@@ -53,8 +53,8 @@ void WriteReferencePositions(const fs::path& ground_truth, const fs::path& path)
 TEST(UsageDoc, ShellBlocksRunAsWritten) {
   const std::vector<std::string> blocks = ShellBlocks(test::SourceRoot() / "docs" / "usage.md");
   // Features and matches, the reference, anchors, anchor_register,
-  // sequential_register, evaluation.
-  ASSERT_GE(blocks.size(), 6u);
+  // sequential_register, evaluation, video_register.
+  ASSERT_GE(blocks.size(), 7u);
   test::TempDir dir("usage_doc");
   std::string log;
   ASSERT_TRUE(test::RunLogged(test::SmallInspectionCommand(dir / "DATA", "--num_frames 14"), &log))
@@ -79,6 +79,13 @@ TEST(UsageDoc, ShellBlocksRunAsWritten) {
   EXPECT_EQ(num_frames, 14u);
   EXPECT_GE(num_query * 10, num_frames * 8) << num_query << " of " << num_frames;
   EXPECT_TRUE(fs::is_regular_file(dir / "DATA" / "evaluation" / "metrics.json"));
+  // Section 8: video_register from the mp4, frames named frame_NNNNNN.
+  const Reconstruction from_video = ReadReconstruction(dir / "DATA" / "video_registered");
+  size_t num_video_frames = 0;
+  for (const image_t id : from_video.ImageIds()) {
+    num_video_frames += StringStartsWith(from_video.GetImage(id).name, "frame_") ? 1 : 0;
+  }
+  EXPECT_GE(num_video_frames * 10, num_frames * 8) << num_video_frames << " of " << num_frames;
   EXPECT_NE(result.output.find("Registered images: "), std::string::npos) << result.output;
 }
 

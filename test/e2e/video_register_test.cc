@@ -9,11 +9,13 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <set>
 #include <string>
 #include <vector>
 
 #include <gtest/gtest.h>
 
+#include "anchors/anchor_io.h"
 #include "labelled_anchors.h"
 #include "scene/reconstruction_io.h"
 #include "support/reconstruction_checks.h"
@@ -134,6 +136,48 @@ TEST_F(VideoRegister, RegistersAnImageFolder) {
   ASSERT_EQ(result.exit_code, 0) << result.output;
   const std::vector<double> errors =
       Errors(out, [](const std::string& name) { return "query/" + name; });
+  ASSERT_GE(errors.size(), 79u);
+  EXPECT_LE(errors.back(), 5.0);
+}
+
+// Anchors found by the network (anchor_detect train on the reference's
+// labels, small and short: 64 px, 4 epochs, about 10 s) as the frames are
+// extracted: the 3 best are frames labelled as seeing the place (seen: 75,
+// 76, 77 of the 25 labelled), and every frame registers.
+TEST_F(VideoRegister, DetectsItsAnchorsWithTheNetwork) {
+  const fs::path labels = Dir() / "reference_labels.txt";
+  std::set<std::string> labelled_frames;
+  {
+    std::ofstream reference_labels(labels);
+    for (const AnchorLabel& label : ReadAnchorLabels(data_ / "anchor_labels.txt")) {
+      if (StringStartsWith(label.name, "query/")) {
+        if (label.is_anchor) labelled_frames.insert(label.name);
+      } else {
+        reference_labels << label.name << ' ' << (label.is_anchor ? 1 : 0) << '\n';
+      }
+    }
+  }
+  const fs::path model = Dir() / "anchor_model.pt";
+  ASSERT_TRUE(
+      Run(StrCat(Quote(test::CommandPath("anchor_detect")), " train --image_path ",
+                 Quote(data_ / "images"), " --annotation_path ", Quote(labels), " --output_path ",
+                 Quote(model), " --AnchorDetector.epochs 4 --AnchorDetector.image_size 64")))
+      << *Log();
+  const fs::path out = Dir() / "detected";
+  std::string command =
+      Command(StrCat("--video_path ", Quote(Dir() / "query.mp4")), "frame_000000", out);
+  command = command.substr(0, command.find(" --anchor_list_path ")) +
+            command.substr(command.find(" --output_path "));
+  const test::CommandResult result = test::RunCommand(
+      StrCat(command, " --anchor_model_path ", Quote(model), " --AnchorDetector.num_anchors 3"));
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  const std::vector<std::string> anchors = ReadLines(out / "anchors.txt");
+  ASSERT_EQ(anchors.size(), 3u);
+  size_t num_labelled = 0;
+  for (const std::string& anchor : anchors)
+    num_labelled += labelled_frames.count(QueryName(anchor));
+  EXPECT_GE(num_labelled, 2u);
+  const std::vector<double> errors = Errors(out, QueryName);
   ASSERT_GE(errors.size(), 79u);
   EXPECT_LE(errors.back(), 5.0);
 }
