@@ -6,6 +6,7 @@
 #include <functional>
 #include <future>
 #include <iomanip>
+#include <optional>
 #include <thread>
 #include <unordered_set>
 
@@ -93,20 +94,19 @@ camera_t AddFrameCamera(const Reconstruction& reference, const fs::path& referen
 }
 
 // The highest-scoring frames as anchors, as anchor_detect predict keeps them.
-std::vector<std::string> DetectAnchors(const fs::path& model_path,
+std::vector<std::string> DetectAnchors(AnchorDetector* detector,
                                        const std::vector<ExtractedFrame>& frames,
-                                       std::vector<GreyImage> inputs,
+                                       const std::vector<GreyImage>& inputs,
                                        const AnchorDetectorOptions& options) {
-  AnchorDetector detector = AnchorDetector::Load(model_path);
   if (options.adapt_batch_norm_frames > 0 &&
       inputs.size() >= static_cast<size_t>(kMinBatchNormAdaptationFrames)) {
     const size_t count =
         std::min(inputs.size(), static_cast<size_t>(options.adapt_batch_norm_frames));
     std::vector<GreyImage> sample;
     for (size_t k = 0; k < count; ++k) sample.push_back(inputs[k * inputs.size() / count]);
-    detector.AdaptBatchNorm(sample, options.random_seed, options.num_threads);
+    detector->AdaptBatchNorm(sample, options.random_seed, options.num_threads);
   }
-  const std::vector<float> scores = detector.Score(inputs, options.num_threads);
+  const std::vector<float> scores = detector->Score(inputs, options.num_threads);
   std::vector<std::string> anchors;
   for (const size_t index :
        TopScoringIndices(scores, options.num_anchors, options.temporal_support_radius)) {
@@ -257,12 +257,15 @@ int RunVideoRegister(int argc, char** argv) {
         video.num_threads > 0 ? video.num_threads
                               : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
     std::vector<ExtractedFrame> frames;
+    // The detector, loaded before any frame is decoded (a bad model fails at
+    // once), scores the frames at its input size.
+    std::optional<AnchorDetector> network;
     std::vector<GreyImage> network_inputs;
     int network_width = 0, network_height = 0;
     if (!anchor_model_path.empty()) {
-      const AnchorDetector probe = AnchorDetector::Load(anchor_model_path);
-      network_width = probe.input_width();
-      network_height = probe.input_height();
+      network.emplace(AnchorDetector::Load(anchor_model_path));
+      network_width = network->input_width();
+      network_height = network->input_height();
     }
     const Timer extraction_timer;
     {
@@ -308,7 +311,8 @@ int RunVideoRegister(int argc, char** argv) {
     std::vector<std::string> anchor_names;
     const Timer anchor_timer;
     if (!anchor_model_path.empty()) {
-      anchor_names = DetectAnchors(anchor_model_path, frames, std::move(network_inputs), detector);
+      anchor_names = DetectAnchors(&*network, frames, network_inputs, detector);
+      network_inputs.clear();
     } else {
       for (const AnchorSpec& spec : ReadAnchorList(anchor_list_path))
         anchor_names.push_back(spec.name);

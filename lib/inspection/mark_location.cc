@@ -239,7 +239,6 @@ std::optional<double> MeetPlane(const Plane& plane, const Eigen::Vector3d& eye,
 
 // The convex hull of points on a plane, in its own coordinates.
 struct PlaneHull {
-  PlaneHull() = default;
   PlaneHull(const Plane& plane, const std::vector<Eigen::Vector3d>& points)
       : u_axis(plane.normal.unitOrthogonal()), v_axis(plane.normal.cross(u_axis)) {
     std::vector<Eigen::Vector2d> in_plane;
@@ -254,7 +253,7 @@ struct PlaneHull {
     return InConvexPolygon(hull, InPlane(point));
   }
 
-  Eigen::Vector3d u_axis = Eigen::Vector3d::UnitX(), v_axis = Eigen::Vector3d::UnitY();
+  Eigen::Vector3d u_axis, v_axis;
   std::vector<Eigen::Vector2d> hull;
 };
 
