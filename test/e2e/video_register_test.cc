@@ -67,23 +67,13 @@ class VideoRegister : public test::SharedInputsTest<VideoRegister> {
                   " --SiftExtraction.max_num_features 1024");
   }
 
-  // Camera-centre errors (mm) of the registered frames, the truth's frame
-  // named by `truth_name` from the output's.
+  // Camera-centre errors (mm) of the frames registered in `out` whose names
+  // start with `prefix`, the truth's frame named by `truth_name`.
   static std::vector<double> Errors(
-      const fs::path& out, const std::function<std::string(const std::string&)>& truth_name) {
-    const Reconstruction model = ReadReconstruction(out);
-    const Reconstruction truth = ReadReconstruction(data_ / "ground_truth");
-    std::vector<double> errors;
-    for (const image_t id : model.ImageIds()) {
-      const Image& image = model.GetImage(id);
-      const Image* true_image = truth.FindImageWithName(truth_name(image.name));
-      if (StringStartsWith(image.name, "db") || true_image == nullptr) continue;
-      errors.push_back(
-          (ProjectionCenter(image.cam_from_world) - ProjectionCenter(true_image->cam_from_world))
-              .norm());
-    }
-    std::sort(errors.begin(), errors.end());
-    return errors;
+      const fs::path& out, const std::string& prefix,
+      const std::function<std::string(const std::string&)>& truth_name) {
+    return test::PositionErrors(ReadReconstruction(out), ReadReconstruction(data_ / "ground_truth"),
+                                prefix, truth_name);
   }
 
   static inline fs::path data_;
@@ -104,7 +94,7 @@ TEST_F(VideoRegister, RegistersTheVideoAsTheStockChainDoes) {
       Command(StrCat("--video_path ", Quote(Dir() / "query.mp4")), "frame_000000", out));
   ASSERT_EQ(result.exit_code, 0) << result.output;
   EXPECT_EQ(test::HashFile(Dir() / "reference.db"), database_hash);
-  const std::vector<double> errors = Errors(out, QueryName);
+  const std::vector<double> errors = Errors(out, "frame_", QueryName);
   ASSERT_GE(errors.size(), 79u);
   EXPECT_LE(errors.back(), 5.0);
   const std::vector<double> stock =
@@ -135,7 +125,7 @@ TEST_F(VideoRegister, RegistersAnImageFolder) {
       Command(StrCat("--image_path ", Quote(data_ / "images" / "query")), "000000.png", out));
   ASSERT_EQ(result.exit_code, 0) << result.output;
   const std::vector<double> errors =
-      Errors(out, [](const std::string& name) { return "query/" + name; });
+      Errors(out, "0", [](const std::string& name) { return "query/" + name; });
   ASSERT_GE(errors.size(), 79u);
   EXPECT_LE(errors.back(), 5.0);
 }
@@ -177,7 +167,7 @@ TEST_F(VideoRegister, DetectsItsAnchorsWithTheNetwork) {
   for (const std::string& anchor : anchors)
     num_labelled += labelled_frames.count(QueryName(anchor));
   EXPECT_GE(num_labelled, 2u);
-  const std::vector<double> errors = Errors(out, QueryName);
+  const std::vector<double> errors = Errors(out, "frame_", QueryName);
   ASSERT_GE(errors.size(), 79u);
   EXPECT_LE(errors.back(), 5.0);
 }

@@ -3,6 +3,7 @@
 
 #include <algorithm>
 #include <cstring>
+#include <functional>
 #include <string>
 #include <vector>
 
@@ -15,14 +16,17 @@
 namespace anchorloc::test {
 
 // Camera-centre distances to the truth of the images of `model` whose name
-// starts with `prefix` (and that `truth` holds), ascending.
-inline std::vector<double> PositionErrors(const Reconstruction& model, const Reconstruction& truth,
-                                          const std::string& prefix) {
+// starts with `prefix` (and that `truth` holds under the name `truth_name`
+// gives, by default their own), ascending.
+inline std::vector<double> PositionErrors(
+    const Reconstruction& model, const Reconstruction& truth, const std::string& prefix,
+    const std::function<std::string(const std::string&)>& truth_name = {}) {
   std::vector<double> errors;
   for (const image_t id : model.ImageIds()) {
     const Image& image = model.GetImage(id);
     if (!StringStartsWith(image.name, prefix)) continue;
-    const Image* true_image = truth.FindImageWithName(image.name);
+    const Image* true_image =
+        truth.FindImageWithName(truth_name ? truth_name(image.name) : image.name);
     if (true_image == nullptr) continue;
     errors.push_back(
         (ProjectionCenter(image.cam_from_world) - ProjectionCenter(true_image->cam_from_world))
