@@ -239,6 +239,13 @@ int RunVideoRegister(int argc, char** argv) {
     Reconstruction model = ReadReconstruction(reference_path);
     const std::vector<std::string> place_names = ReadImageList(place_image_list_path);
     if (place_names.empty()) ThrowError(place_image_list_path, ": the image list is empty");
+    // The anchor list is read first: a bad one fails before any frame is decoded.
+    std::vector<std::string> anchor_names;
+    if (!anchor_list_path.empty()) {
+      for (const AnchorSpec& spec : ReadAnchorList(anchor_list_path)) {
+        anchor_names.push_back(spec.name);
+      }
+    }
     const fs::path output_database = output.path() / "database.db";
     fs::copy_file(database_path, output_database);
 
@@ -308,14 +315,10 @@ int RunVideoRegister(int argc, char** argv) {
               << " threads)";
 
     // Anchors.
-    std::vector<std::string> anchor_names;
     const Timer anchor_timer;
-    if (!anchor_model_path.empty()) {
+    if (network) {
       anchor_names = DetectAnchors(&*network, frames, network_inputs, detector);
       network_inputs.clear();
-    } else {
-      for (const AnchorSpec& spec : ReadAnchorList(anchor_list_path))
-        anchor_names.push_back(spec.name);
     }
     std::vector<AnchorSpec> anchors;
     {
