@@ -20,7 +20,7 @@ struct SiftExtractionOptions {
   // the count (of keypoints before orientations) past this; that level is
   // kept too (colmap's rule, so a few more may be kept).
   int max_num_features = 8192;
-  // The first octave (-1: the image upsampled twice), the number of octaves
+  // The first octave (-1: the image upsampled to twice its size), the number of octaves
   // and the levels per octave of the scale space.
   int first_octave = -1;
   int num_octaves = 4;

@@ -1,6 +1,6 @@
 // Frames of a video file decoded in process (FFmpeg's libavformat and
 // libavcodec; any container and codec the Debian build reads, H.264 in mp4
-// among them), as 8-bit grey bitmaps in decoding order with their times.
+// among them), as 8-bit grey bitmaps in presentation order with their times.
 #pragma once
 
 #include <cstdint>
