@@ -208,8 +208,7 @@ std::map<std::string, std::string> WriteThumbnails(const ReportData& data,
   for (const std::string& name : names) {
     if (thumbs.count(name) > 0) continue;
     const fs::path source = image_path / name;
-    std::string extension = source.extension().string();
-    std::transform(extension.begin(), extension.end(), extension.begin(), ::tolower);
+    const std::string extension = StringToLower(source.extension().string());
     const std::string relative =
         StrCat("thumbs/", thumbs.size(), extension.empty() ? ".png" : extension);
     if (WriteThumbnail(source, extension, width, folder / relative, warnings)) {

@@ -58,6 +58,12 @@ bool StringEndsWith(std::string_view text, std::string_view suffix) {
   return text.size() >= suffix.size() && text.substr(text.size() - suffix.size()) == suffix;
 }
 
+std::string StringToLower(std::string_view text) {
+  std::string lower(text);
+  for (char& c : lower) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  return lower;
+}
+
 std::string JsonString(const std::string& text) {
   std::string quoted = "\"";
   for (const unsigned char c : text) {

@@ -19,6 +19,9 @@ std::string StringTrim(std::string_view text);
 bool StringStartsWith(std::string_view text, std::string_view prefix);
 bool StringEndsWith(std::string_view text, std::string_view suffix);
 
+// The text with ASCII letters in lower case (".PNG" -> ".png").
+std::string StringToLower(std::string_view text);
+
 // A JSON string literal: quotes, backslashes and control characters escaped.
 std::string JsonString(const std::string& text);
 

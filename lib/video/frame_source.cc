@@ -1,11 +1,11 @@
 #include "video/frame_source.h"
 
 #include <algorithm>
-#include <cctype>
 #include <cstdio>
 
 #include "image/bitmap_ops.h"
 #include "util/error.h"
+#include "util/string.h"
 
 namespace anchorloc {
 namespace {
@@ -43,9 +43,7 @@ class FolderFrames : public FrameSource {
 };
 
 bool IsImageFile(const fs::path& path) {
-  std::string extension = path.extension().string();
-  std::transform(extension.begin(), extension.end(), extension.begin(),
-                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  const std::string extension = StringToLower(path.extension().string());
   return extension == ".png" || extension == ".jpg" || extension == ".jpeg" ||
          extension == ".tif" || extension == ".tiff" || extension == ".bmp";
 }

@@ -93,6 +93,8 @@ TEST(String, SplitAndTrim) {
   EXPECT_TRUE(StringStartsWith("query/000001.png", "query/"));
   EXPECT_TRUE(StringEndsWith("images.bin", ".bin"));
   EXPECT_FALSE(StringEndsWith("a", "images.bin"));
+  EXPECT_EQ(StringToLower(".PNG"), ".png");
+  EXPECT_EQ(StringToLower("Frame_01.JpEg"), "frame_01.jpeg");
 }
 
 }  // namespace
