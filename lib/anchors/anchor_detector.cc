@@ -20,6 +20,18 @@
 
 namespace anchorloc {
 namespace fs = std::filesystem;
+
+std::vector<size_t> BatchNormAdaptationFrames(size_t num_frames,
+                                              const AnchorDetectorOptions& options) {
+  if (options.adapt_batch_norm_frames <= 0 ||
+      num_frames < static_cast<size_t>(kMinBatchNormAdaptationFrames)) {
+    return {};
+  }
+  const size_t count = std::min(num_frames, static_cast<size_t>(options.adapt_batch_norm_frames));
+  std::vector<size_t> frames;
+  for (size_t k = 0; k < count; ++k) frames.push_back(k * num_frames / count);
+  return frames;
+}
 namespace {
 
 // Identifies our model files (and their layout version) inside the archive.

@@ -91,6 +91,12 @@ struct AnchorDetectorOptions {
   bool Check() const;
 };
 
+// The frames batch-norm adaptation runs on, as indices among num_frames:
+// options.adapt_batch_norm_frames of them evenly spaced (all if fewer); none
+// if adaptation is off or there are fewer than kMinBatchNormAdaptationFrames.
+std::vector<size_t> BatchNormAdaptationFrames(size_t num_frames,
+                                              const AnchorDetectorOptions& options);
+
 // Figures of one training epoch.
 struct AnchorEpochReport {
   int epoch = 0;                      // 1-based

@@ -254,20 +254,18 @@ int RunPredict(int argc, char** argv) {
   AnchorDetector detector = AnchorDetector::Load(model_path);
   const std::vector<std::string> names = ReadImageList(image_list_path);
   if (names.empty()) ThrowError(image_list_path, ": the image list is empty");
-  constexpr size_t kMinAdaptationFrames = kMinBatchNormAdaptationFrames;
-  if (options.adapt_batch_norm_frames > 0 && names.size() < kMinAdaptationFrames) {
+  const std::vector<size_t> adaptation = BatchNormAdaptationFrames(names.size(), options);
+  if (options.adapt_batch_norm_frames > 0 && adaptation.empty()) {
     LOG(WARNING) << "only " << names.size() << " frames: the batch-norm statistics of training "
-                 << "are kept (adaptation needs " << kMinAdaptationFrames << ")";
-  } else if (options.adapt_batch_norm_frames > 0) {
-    const size_t count =
-        std::min(names.size(), static_cast<size_t>(options.adapt_batch_norm_frames));
+                 << "are kept (adaptation needs " << kMinBatchNormAdaptationFrames << ")";
+  } else if (!adaptation.empty()) {
     std::vector<std::string> sample;
-    for (size_t k = 0; k < count; ++k) sample.push_back(names[k * names.size() / count]);
+    for (const size_t k : adaptation) sample.push_back(names[k]);
     const Timer adapt_timer;
     detector.AdaptBatchNorm(LoadNetworkInputs(image_path, sample, detector.input_width(),
                                               detector.input_height(), options.num_threads),
                             options.random_seed, options.num_threads);
-    LOG(INFO) << "batch-norm statistics re-estimated on " << count << " frames in "
+    LOG(INFO) << "batch-norm statistics re-estimated on " << sample.size() << " frames in "
               << adapt_timer.ElapsedSeconds() << " s";
   }
   std::vector<AnchorLabel> labels;

@@ -5,7 +5,6 @@
 #include <fstream>
 #include <functional>
 #include <future>
-#include <iomanip>
 #include <optional>
 #include <thread>
 #include <unordered_set>
@@ -98,12 +97,10 @@ std::vector<std::string> DetectAnchors(AnchorDetector* detector,
                                        const std::vector<ExtractedFrame>& frames,
                                        const std::vector<GreyImage>& inputs,
                                        const AnchorDetectorOptions& options) {
-  if (options.adapt_batch_norm_frames > 0 &&
-      inputs.size() >= static_cast<size_t>(kMinBatchNormAdaptationFrames)) {
-    const size_t count =
-        std::min(inputs.size(), static_cast<size_t>(options.adapt_batch_norm_frames));
+  const std::vector<size_t> adaptation = BatchNormAdaptationFrames(inputs.size(), options);
+  if (!adaptation.empty()) {
     std::vector<GreyImage> sample;
-    for (size_t k = 0; k < count; ++k) sample.push_back(inputs[k * inputs.size() / count]);
+    for (const size_t k : adaptation) sample.push_back(inputs[k]);
     detector->AdaptBatchNorm(sample, options.random_seed, options.num_threads);
   }
   const std::vector<float> scores = detector->Score(inputs, options.num_threads);
@@ -147,16 +144,13 @@ void ExtractInOrder(FrameSource* source, const SiftExtractionOptions& sift, int 
 }
 
 void WriteFrameTable(const std::vector<ExtractedFrame>& frames, const fs::path& path) {
-  std::ofstream stream(path);
-  if (!stream) ThrowError(path.string(), ": cannot open for writing");
-  stream << "name,source_index,time_s,features\n" << std::setprecision(9);
+  std::ofstream stream = OpenCsv(path, "name,source_index,time_s,features");
   for (const ExtractedFrame& frame : frames) {
     stream << frame.name << ',' << frame.index << ',';
     if (frame.time_s >= 0.0) stream << frame.time_s;
     stream << ',' << frame.num_features << '\n';
   }
-  stream.close();
-  if (!stream) ThrowError(path.string(), ": write failed");
+  CloseCsv(&stream, path);
 }
 
 }  // namespace
@@ -334,8 +328,10 @@ int RunVideoRegister(int argc, char** argv) {
     }
     WriteAnchorList(anchor_names, output.path() / "anchors.txt");
     const std::vector<std::string> missing = ListPlaceImages(model, place_names, &anchors);
-    if (missing.size() == place_names.size()) {
-      ThrowError(place_image_list_path, ": none of its images is in the reference");
+    if (!missing.empty()) {
+      LOG(INFO) << "place images " << place_image_list_path << ": " << missing.size() << " of "
+                << place_names.size() << " not in the reference (skipped, first: " << missing[0]
+                << ")";
     }
     const std::vector<std::string> frame_names = [&] {
       std::vector<std::string> names;
