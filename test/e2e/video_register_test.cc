@@ -56,15 +56,23 @@ class VideoRegister : public test::SharedInputsTest<VideoRegister> {
            Run(test::TestPresetChainCommand(data_, Dir()));
   }
 
+  // video_register on `input` with the anchors of `anchors` (the options
+  // naming them), writing `out`.
+  static std::string CommandWithAnchors(const std::string& input, const std::string& anchors,
+                                        const fs::path& out) {
+    return StrCat(Quote(test::CommandPath("video_register")), " --reference_path ",
+                  Quote(data_ / "reference"), " --database_path ", Quote(Dir() / "reference.db"),
+                  " --place_image_list_path ", Quote(Dir() / "place_images.txt"), " ", input, " ",
+                  anchors, " --output_path ", Quote(out),
+                  " --SiftExtraction.max_num_features 1024");
+  }
+
+  // The same with one listed anchor, written beside `out`.
   static std::string Command(const std::string& input, const std::string& anchor,
                              const fs::path& out) {
     const fs::path anchors = out.string() + "_anchors.txt";
     std::ofstream(anchors) << anchor << "\n";
-    return StrCat(Quote(test::CommandPath("video_register")), " --reference_path ",
-                  Quote(data_ / "reference"), " --database_path ", Quote(Dir() / "reference.db"),
-                  " --place_image_list_path ", Quote(Dir() / "place_images.txt"), " ", input,
-                  " --anchor_list_path ", Quote(anchors), " --output_path ", Quote(out),
-                  " --SiftExtraction.max_num_features 1024");
+    return CommandWithAnchors(input, StrCat("--anchor_list_path ", Quote(anchors)), out);
   }
 
   // Camera-centre errors (mm) of the frames registered in `out` whose names
@@ -154,12 +162,9 @@ TEST_F(VideoRegister, DetectsItsAnchorsWithTheNetwork) {
                  Quote(model), " --AnchorDetector.epochs 4 --AnchorDetector.image_size 64")))
       << *Log();
   const fs::path out = Dir() / "detected";
-  std::string command =
-      Command(StrCat("--video_path ", Quote(Dir() / "query.mp4")), "frame_000000", out);
-  command = command.substr(0, command.find(" --anchor_list_path ")) +
-            command.substr(command.find(" --output_path "));
-  const test::CommandResult result = test::RunCommand(
-      StrCat(command, " --anchor_model_path ", Quote(model), " --AnchorDetector.num_anchors 3"));
+  const test::CommandResult result = test::RunCommand(CommandWithAnchors(
+      StrCat("--video_path ", Quote(Dir() / "query.mp4")),
+      StrCat("--anchor_model_path ", Quote(model), " --AnchorDetector.num_anchors 3"), out));
   ASSERT_EQ(result.exit_code, 0) << result.output;
   const std::vector<std::string> anchors = ReadLines(out / "anchors.txt");
   ASSERT_EQ(anchors.size(), 3u);
