@@ -183,6 +183,10 @@ void AddSequentialRegistrationOptions(SequentialRegistrationOptions* options,
   m.AddDefault(s + "revision_min_support_ratio", &o.revision_min_support_ratio,
                "the re-registered track needs more than this times the reference observations "
                "it had");
+  m.AddDefault(s + "drop_contradicted_retries", &o.drop_contradicted_retries,
+               "retried frames, two or more in a row, whose motion reaches neither registered "
+               "frame beside them (beyond the translation bound) are taken out again, and "
+               "their gap is not retried");
   m.AddDefault(s + "intrinsics_from_reference", &o.intrinsics_from_reference,
                "a frame camera missing from the model takes the intrinsics of the reference "
                "camera of its model and size");

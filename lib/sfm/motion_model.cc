@@ -154,4 +154,14 @@ MotionCheckResult CheckMotion(const MotionPrior& prior, const Rigid3d& estimated
   return result;
 }
 
+bool PieceContradictsBothSides(const MotionPrior& before_from_piece, const Rigid3d& before,
+                               const MotionPrior& after_from_piece, const Rigid3d& after,
+                               const MotionCheckOptions& options) {
+  const auto beyond = [&options](const MotionPrior& prior, const Rigid3d& side) {
+    const MotionCheckResult check = CheckMotion(prior, side, options);
+    return check.translation_change > check.translation_bound;
+  };
+  return beyond(before_from_piece, before) && beyond(after_from_piece, after);
+}
+
 }  // namespace anchorloc

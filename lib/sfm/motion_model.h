@@ -87,6 +87,16 @@ struct MotionCheckResult {
 MotionCheckResult CheckMotion(const MotionPrior& prior, const Rigid3d& estimated,
                               const MotionCheckOptions& options);
 
+// Whether a piece of frames placed inside a gap moves against both of its
+// sides: each side's pose lies beyond the translation bound of its prior from
+// the piece (predicted from the piece's end next to it, with the piece's
+// velocity there). On translation alone: a copy along a pipe or round a ring
+// is displaced, while a short piece's turn rate, extrapolated over a gap,
+// says little.
+bool PieceContradictsBothSides(const MotionPrior& before_from_piece, const Rigid3d& before,
+                               const MotionPrior& after_from_piece, const Rigid3d& after,
+                               const MotionCheckOptions& options);
+
 // Relocalisation after a gap: the probe cannot be anywhere. Its centre lies
 // within a radius of the constant-velocity prediction from before the gap,
 // and its orientation within an angle of it, both growing with the frames

@@ -230,8 +230,10 @@ void SequentialRegistrar::RunPass(int direction) {
   }
 }
 
-bool SequentialRegistrar::RegisterFrame(size_t index, Mode mode, RegistrationMethod method) {
+bool SequentialRegistrar::RegisterFrame(size_t index, Mode mode, RegistrationMethod method,
+                                        bool* dropped) {
   Timer timer;
+  if (dropped != nullptr) *dropped = false;
   Attempt attempt = EstimatePose(index, mode);
   FrameRecord& record = state_.frames[index].record;
   if (attempt.success) {
@@ -240,7 +242,13 @@ bool SequentialRegistrar::RegisterFrame(size_t index, Mode mode, RegistrationMet
     state_.frames[index].track_root = root;
     record.registered = true;
     record.method = method;
-    if (options_.revise_contradicted_tracks) ReviseContradictedPieces(index);
+    if (mode == Mode::kRetry && options_.drop_contradicted_retries &&
+        DropPieceContradictingBothSides(index)) {
+      attempt.success = false;
+      if (dropped != nullptr) *dropped = true;
+    } else if (options_.revise_contradicted_tracks) {
+      ReviseContradictedPieces(index);
+    }
   }
   record.time_ms = timer.ElapsedMilliseconds();
   VLOG(1) << record.name << ": " << (attempt.success ? RegistrationMethodName(method) : "failed")
@@ -261,9 +269,11 @@ void SequentialRegistrar::RetryPending(size_t current, bool all) {
       continue;
     }
     state_.frames[index].retried = true;
-    if (RegisterFrame(index, Mode::kRetry, RegistrationMethod::kRetry)) continue;
-    // Still failing: relocalisation by retrieval alone is the last resort.
-    if (options_.relocalize) {
+    bool dropped = false;
+    if (RegisterFrame(index, Mode::kRetry, RegistrationMethod::kRetry, &dropped)) continue;
+    // Still failing: relocalisation by retrieval alone is the last resort
+    // (not for a frame whose pose was taken out as contradicted).
+    if (options_.relocalize && !dropped) {
       RegisterFrame(index, Mode::kRelocalize, RegistrationMethod::kRelocalized);
     }
   }

@@ -47,7 +47,10 @@ class SequentialRegistrar {
   void ResumeFrom(const RegistrationState& state);
   void RunPass(int direction);
   void MaybeCheckpoint();
-  bool RegisterFrame(size_t index, Mode mode, RegistrationMethod method);
+  // Estimates and commits one frame's pose; true if it stays registered.
+  // `dropped` (may be null) tells a retried frame whose piece was dropped
+  // (DropPieceContradictingBothSides) from one that found no pose.
+  bool RegisterFrame(size_t index, Mode mode, RegistrationMethod method, bool* dropped = nullptr);
   void RetryPending(size_t current, bool all);
   void Commit(size_t index, Attempt* attempt);
   // True for a point of the reference (not one anchor_register or this run
@@ -87,6 +90,16 @@ class SequentialRegistrar {
   // register, observing more than revision_min_support_ratio times the
   // reference points they did; else restored as it was.
   void ReviseContradictedPieces(size_t index);
+  // After a retry registers `index`: its piece (the registered frames around
+  // it at most max_velocity_gap apart), if retries registered all of it and
+  // it has two frames or more, is taken out again when the motion at each of
+  // its ends reaches neither registered frame beside it. A retry in a gap is
+  // predicted by interpolating the two sides, which assumes the probe went
+  // straight; where it went out and back, a repeated part can sit at the
+  // interpolation, and frames placed there move against both sides. A true
+  // piece may turn back on one side, rarely on both. True if taken out (its
+  // frames are then not retried again).
+  bool DropPieceContradictingBothSides(size_t index);
   // Observations of reference points by the registered frames among `frames`.
   size_t ReferenceSupport(const std::vector<size_t>& frames) const;
 

@@ -198,6 +198,49 @@ void SequentialRegistrar::ReviseContradictedPieces(size_t index) {
   revising_ = false;
 }
 
+bool SequentialRegistrar::DropPieceContradictingBothSides(size_t index) {
+  if (revising_) return false;
+  const int max_gap = options_.max_velocity_gap;
+  size_t first = index;
+  size_t last = index;
+  for (std::optional<size_t> k; (k = NearestRegistered(first, -1, max_gap));) first = *k;
+  for (std::optional<size_t> k; (k = NearestRegistered(last, +1, max_gap));) last = *k;
+  std::vector<size_t> piece;
+  for (size_t k = first; k <= last; ++k) {
+    if (!state_.frames[k].registered) continue;
+    if (state_.frames[k].record.method != RegistrationMethod::kRetry) return false;
+    piece.push_back(k);
+  }
+  if (piece.size() < 2) return false;  // no motion of its own
+  const std::optional<size_t> before = NearestRegistered(first, -1, options_.max_temporal_gap);
+  const std::optional<size_t> after = NearestRegistered(last, +1, options_.max_temporal_gap);
+  if (!before || !after) return false;
+  // Each side predicted from the piece's end next to it.
+  const MotionPrior before_from_piece = PriorFromSide(*before, first);
+  const MotionPrior after_from_piece = PriorFromSide(*after, last);
+  if (!PieceContradictsBothSides(before_from_piece, Pose(*before), after_from_piece, Pose(*after),
+                                 options_.motion)) {
+    return false;
+  }
+  const MotionCheckResult at_first = CheckMotion(before_from_piece, Pose(*before), options_.motion);
+  const MotionCheckResult at_last = CheckMotion(after_from_piece, Pose(*after), options_.motion);
+  LOG(WARNING) << "the " << piece.size() << " retried frames " << state_.frames[first].record.name
+               << " to " << state_.frames[last].record.name
+               << " reach neither side: " << state_.frames[*before].record.name << " is "
+               << at_first.translation_change << " (model units) and "
+               << at_first.rotation_change_deg << " deg from where they predict it (at most "
+               << at_first.translation_bound << " model units), "
+               << state_.frames[*after].record.name << " " << at_last.translation_change << " and "
+               << at_last.rotation_change_deg << " deg (at most " << at_last.translation_bound
+               << "); taken out, and the gap's frames are not retried again";
+  for (const size_t k : piece) Deregister(k);
+  // The gap's interpolation is not to be trusted: none of its frames is
+  // retried again.
+  for (size_t k = *before + 1; k < *after; ++k) state_.frames[k].retried = true;
+  summary_.num_retried_frames_dropped += piece.size();
+  return true;
+}
+
 void SequentialRegistrar::Deregister(size_t index) {
   FrameState& frame = state_.frames[index];
   UnlinkImage(model_, images_[index].image_id, [](point3D_t) { return false; });

@@ -132,6 +132,12 @@ struct SequentialRegistrationOptions {
   // they are restored.
   bool revise_contradicted_tracks = true;
   double revision_min_support_ratio = 1.0;
+  // Retried frames that a gap's interpolated prediction placed, two or more
+  // in a row, are taken out again if the motion at the piece's ends misses
+  // both registered frames beside it by more than the translation bound (out
+  // and back unseen on both sides: a repeated part at the interpolation); the
+  // gap's frames are then not retried again.
+  bool drop_contradicted_retries = true;
 
   // A frame camera missing from the model takes the intrinsics of the
   // reference camera of its model and size (see AddCameraIfMissing).
@@ -162,6 +168,8 @@ struct SequentialRegistrationSummary {
   // that left them as they were (ReviseContradictedPieces).
   size_t num_revisions = 0;
   size_t num_revision_trials_lost = 0;
+  // Retried frames taken out again (DropPieceContradictingBothSides).
+  size_t num_retried_frames_dropped = 0;
   // Computed matches (if recorded): (frame, other) -> matches from frame.
   std::map<std::pair<image_t, image_t>, std::vector<FeatureMatch>> computed_matches;
 };

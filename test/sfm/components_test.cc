@@ -297,6 +297,57 @@ TEST(MotionModel, RelocalizationTakesTheOnePlaceWithinTheBoundThatClearlyWins) {
   EXPECT_FALSE(invalid.Check());
 }
 
+// A side of a gap predicted from a piece of frames inside it: from the
+// piece's end beside it, with the piece's velocity there (as
+// DropPieceContradictingBothSides does); the wall 50 mm away.
+MotionPrior PriorFromPiece(const Rigid3d& piece_inner, const Rigid3d& piece_end, double num_steps) {
+  MotionPrior prior;
+  prior.predicted_cam_from_world = ExtrapolatePose(piece_inner, piece_end, num_steps);
+  prior.speed = CenterDistance(piece_inner, piece_end);
+  prior.angular_speed_deg = RotationDifferenceDeg(piece_inner, piece_end);
+  prior.num_steps = num_steps;
+  prior.scene_depth = 50.0;
+  return prior;
+}
+
+TEST(MotionModel, APieceAtACopyInAnOutAndBackGapContradictsBothSides) {
+  // On the ring (150 mm radius, a copy every 18 degrees) the probe rests at
+  // 0 degrees until frame 10, dashes out to 30 degrees by frame 20 and back
+  // to 0 by frame 30, 3 degrees (7.9 mm) a frame; of frames 11 to 29 only 24
+  // and 25 (at 18 and 15 degrees) found a pose. Interpolating frames 10 and
+  // 30 predicts them at 0 degrees, where the copy of their view one swirler
+  // back sits: 0 and -3 degrees.
+  const auto ring = [](double deg) { return test::RingCameraPose(deg, 150.0, 0.0); };
+  const Rigid3d frame10 = ring(0.0);
+  const Rigid3d frame30 = ring(0.0);
+  const MotionCheckOptions options;
+  // The true piece comes back towards frame 30 and reaches it; frame 10, 14
+  // frames back, it does not (the dash turned unseen): one side only.
+  const MotionPrior true_to_30 = PriorFromPiece(ring(18.0), ring(15.0), 5.0);
+  const MotionPrior true_to_10 = PriorFromPiece(ring(15.0), ring(18.0), 14.0);
+  EXPECT_TRUE(CheckMotion(true_to_30, frame30, options).plausible);
+  EXPECT_FALSE(CheckMotion(true_to_10, frame10, options).plausible);
+  EXPECT_FALSE(PieceContradictsBothSides(true_to_10, frame10, true_to_30, frame30, options));
+  // The piece at the copy moves the same way 18 degrees back: it misses frame
+  // 30 by a swirler (47 mm, the bound is 30 mm) and frame 10 by far more.
+  const MotionPrior copy_to_30 = PriorFromPiece(ring(0.0), ring(-3.0), 5.0);
+  const MotionPrior copy_to_10 = PriorFromPiece(ring(-3.0), ring(0.0), 14.0);
+  const MotionCheckResult at_30 = CheckMotion(copy_to_30, frame30, options);
+  // (The centre is extrapolated along the chord: 0.2 mm off the circle.)
+  EXPECT_NEAR(at_30.translation_change, 2.0 * 150.0 * std::sin(9.0 * M_PI / 180.0), 0.5);
+  EXPECT_DOUBLE_EQ(at_30.translation_bound, 30.0);
+  EXPECT_TRUE(PieceContradictsBothSides(copy_to_10, frame10, copy_to_30, frame30, options));
+  // A side it turned away from by rotation alone is no contradiction: the
+  // probe turning on the spot at frame 30 (40 degrees about its axis).
+  const Rigid3d turned(
+      Eigen::Quaterniond(Eigen::AngleAxisd(40.0 * M_PI / 180.0, Eigen::Vector3d::UnitZ())) *
+          frame30.rotation,
+      Eigen::Vector3d::Zero());
+  const Rigid3d frame30_turned(turned.rotation, turned.rotation * -ProjectionCenter(frame30));
+  EXPECT_FALSE(CheckMotion(true_to_30, frame30_turned, options).plausible);
+  EXPECT_FALSE(PieceContradictsBothSides(true_to_10, frame10, true_to_30, frame30_turned, options));
+}
+
 TEST(MotionModel, MedianStepOfASequenceIgnoresOneJump) {
   // Steps of 3 degrees round the ring, one jump of 60 (a second pass).
   std::vector<Rigid3d> poses;
