@@ -33,22 +33,7 @@ SequentialRegistrar::SequentialRegistrar(const Database& database,
     if (it == by_name.end()) {
       ThrowError("frame '", name, "' is not an image of ", database_.path().string());
     }
-    if (!frame_of_image_.emplace(it->second.image_id, state_.frames.size()).second) {
-      ThrowError("frame '", name, "' is listed twice");
-    }
-    const DatabaseImage& image = it->second;
-    FrameState frame;
-    frame.anchor = model_->ExistsImage(image.image_id);
-    frame.registered = frame.anchor;
-    frame.record.name = name;
-    frame.record.image_id = image.image_id;
-    if (frame.anchor) {
-      frame.record.registered = true;
-      frame.record.method = RegistrationMethod::kAnchor;
-      frame.scene_depth = MedianPointDepth(*model_, image.image_id);
-    }
-    images_.push_back(image);
-    state_.frames.push_back(std::move(frame));
+    AddFrame(it->second);
   }
   std::vector<image_t> reference;
   for (const image_t image_id : model_->ImageIds()) {
@@ -81,6 +66,64 @@ SequentialRegistrar::SequentialRegistrar(const Database& database,
             << " deg";
 }
 
+void SequentialRegistrar::AddFrame(const DatabaseImage& image) {
+  if (!frame_of_image_.emplace(image.image_id, state_.frames.size()).second) {
+    ThrowError("frame '", image.name, "' is listed twice");
+  }
+  FrameState frame;
+  frame.anchor = model_->ExistsImage(image.image_id);
+  frame.registered = frame.anchor;
+  frame.record.name = image.name;
+  frame.record.image_id = image.image_id;
+  if (frame.anchor) {
+    frame.record.registered = true;
+    frame.record.method = RegistrationMethod::kAnchor;
+    frame.scene_depth = MedianPointDepth(*model_, image.image_id);
+  }
+  images_.push_back(image);
+  state_.frames.push_back(std::move(frame));
+}
+
+void SequentialRegistrar::StartLive() {
+  if (live_started_) ThrowError("the live registration was started before");
+  live_started_ = true;
+  timer_.Restart();
+  StartFromAnchors();
+  direction_ = 1;
+  RunPass(+1);
+  // The backward pass now; the forward one goes on as frames arrive.
+  const long forward_next = state_.next_index;
+  const int forward_failures = state_.consecutive_failures;
+  state_.stage = RegistrationState::Stage::kBackward;
+  state_.next_index = static_cast<long>(earliest_anchor_) - 1;
+  state_.consecutive_failures = 0;
+  direction_ = -1;
+  if (options_.backward_pass) RunPass(-1);
+  state_.stage = RegistrationState::Stage::kForward;
+  state_.next_index = forward_next;
+  state_.consecutive_failures = forward_failures;
+  direction_ = 1;
+}
+
+void SequentialRegistrar::AppendLive(const std::string& name) {
+  if (!live_started_ || state_.stage != RegistrationState::Stage::kForward) {
+    ThrowError("frame '", name, "' added ",
+               live_started_ ? "after the live registration finished" : "before it started");
+  }
+  const std::optional<DatabaseImage> image = database_.ReadImageWithName(name);
+  if (!image) ThrowError("frame '", name, "' is not an image of ", database_.path().string());
+  if (reference_ids_.count(image->image_id) > 0) {
+    ThrowError("frame '", name, "' is an image of the reference");
+  }
+  AddFrame(*image);
+  RunPass(+1);
+}
+
+SequentialRegistrationSummary SequentialRegistrar::FinishLive() {
+  state_.stage = RegistrationState::Stage::kRetries;
+  return Finish();
+}
+
 SequentialRegistrationSummary SequentialRegistrar::Run() {
   timer_.Restart();
   using Stage = RegistrationState::Stage;
@@ -101,6 +144,11 @@ SequentialRegistrationSummary SequentialRegistrar::Run() {
     if (options_.backward_pass) RunPass(-1);
     state_.stage = Stage::kRetries;
   }
+  return Finish();
+}
+
+SequentialRegistrationSummary SequentialRegistrar::Finish() {
+  using Stage = RegistrationState::Stage;
   if (state_.stage == Stage::kRetries) {
     if (options_.retry_failed) RetryPending(0, /*all=*/true);
     state_.stage = Stage::kDone;

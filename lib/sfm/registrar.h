@@ -30,6 +30,17 @@ class SequentialRegistrar {
 
   SequentialRegistrationSummary Run();
 
+  // Live (LiveSequenceRegistration): the frames so far, forward from the
+  // earliest anchor and then backward before it; one more frame at the end,
+  // registered as the forward pass would; the retries left and the final
+  // adjustment.
+  void StartLive();
+  void AppendLive(const std::string& name);
+  SequentialRegistrationSummary FinishLive();
+  bool IsRegistered(size_t index) const { return state_.frames[index].registered; }
+  size_t NumFrames() const { return state_.frames.size(); }
+  const Rigid3d& Pose(size_t index) const;
+
  private:
   // What a frame attempt may use.
   enum class Mode { kTrack, kRetry, kRelocalize, kAnchorCheck };
@@ -43,6 +54,10 @@ class SequentialRegistrar {
   };
 
   // Passes and adjustments (registrar.cc).
+  // A frame at the end of the sequence (an anchor if the model has it).
+  void AddFrame(const DatabaseImage& image);
+  // The retries left, the final adjustment and the summary.
+  SequentialRegistrationSummary Finish();
   void StartFromAnchors();
   void ResumeFrom(const RegistrationState& state);
   void RunPass(int direction);
@@ -126,7 +141,6 @@ class SequentialRegistrar {
                                                          Attempt* attempt);
   void Triangulate(size_t index, Attempt* attempt);
   void RecordComputedMatches(size_t index, const std::vector<CandidateMatches>& matches);
-  const Rigid3d& Pose(size_t index) const;
   // Nearest registered frame before (step -1) or after (+1) `index` within
   // max_temporal_gap, if any.
   std::optional<size_t> NearestRegistered(size_t index, int step, int max_gap) const;
@@ -156,6 +170,7 @@ class SequentialRegistrar {
   size_t earliest_anchor_ = 0;
   int num_since_checkpoint_ = 0;
   bool revising_ = false;  // inside ReviseContradictedPieces
+  bool live_started_ = false;
   Timer timer_;
   SequentialRegistrationSummary summary_;
 };

@@ -50,4 +50,39 @@ SequentialRegistrationSummary RegisterSequence(
   return registrar.Run();
 }
 
+LiveSequenceRegistration::LiveSequenceRegistration(const Database& database,
+                                                   const std::vector<std::string>& frame_names,
+                                                   const SequentialRegistrationOptions& options,
+                                                   Reconstruction* model)
+    : registrar_(std::make_unique<internal::SequentialRegistrar>(
+          database, frame_names, options, model, no_retrieval_, SequentialRegistrationHooks())) {}
+
+LiveSequenceRegistration::~LiveSequenceRegistration() = default;
+
+void LiveSequenceRegistration::Start() { registrar_->StartLive(); }
+
+void LiveSequenceRegistration::Add(const std::string& frame_name) {
+  registrar_->AppendLive(frame_name);
+}
+
+std::vector<size_t> LiveSequenceRegistration::TakeNewlyRegistered() {
+  reported_.resize(registrar_->NumFrames(), 0);
+  std::vector<size_t> newly;
+  for (size_t i = 0; i < reported_.size(); ++i) {
+    if (!reported_[i] && registrar_->IsRegistered(i)) {
+      reported_[i] = 1;
+      newly.push_back(i);
+    }
+  }
+  return newly;
+}
+
+const Rigid3d& LiveSequenceRegistration::CamFromWorld(size_t index) const {
+  return registrar_->Pose(index);
+}
+
+SequentialRegistrationSummary LiveSequenceRegistration::Finish() {
+  return registrar_->FinishLive();
+}
+
 }  // namespace anchorloc

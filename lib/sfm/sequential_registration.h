@@ -15,6 +15,7 @@
 
 #include <functional>
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <utility>
@@ -200,5 +201,40 @@ SequentialRegistrationSummary RegisterSequence(
     const SequentialRegistrationOptions& options, Reconstruction* model,
     const std::map<image_t, std::vector<image_t>>& retrieval = {},
     const SequentialRegistrationHooks& hooks = SequentialRegistrationHooks());
+
+namespace internal {
+class SequentialRegistrar;
+}
+
+// Sequential registration of frames that arrive one at a time (a live video):
+// Start registers the frames so far, forward from the earliest anchor in the
+// model and then backward before it; Add registers one more frame as the
+// forward pass would (and the retries due by then); Finish runs the retries
+// left and the final adjustment. What RegisterSequence does, but the forward
+// pass waits for its frames. The database must hold each frame before it is
+// added, and outlive this object, as the model must.
+class LiveSequenceRegistration {
+ public:
+  // Throws as RegisterSequence does.
+  LiveSequenceRegistration(const Database& database, const std::vector<std::string>& frame_names,
+                           const SequentialRegistrationOptions& options, Reconstruction* model);
+  ~LiveSequenceRegistration();
+
+  void Start();
+  // Throws if the frame is not in the database, is a reference image or was
+  // added before, or after Finish.
+  void Add(const std::string& frame_name);
+  // The frames (indices, in the order given and added) registered since the
+  // last call, in frame order.
+  std::vector<size_t> TakeNewlyRegistered();
+  // A registered frame's current pose.
+  const Rigid3d& CamFromWorld(size_t index) const;
+  SequentialRegistrationSummary Finish();
+
+ private:
+  const std::map<image_t, std::vector<image_t>> no_retrieval_;
+  std::unique_ptr<internal::SequentialRegistrar> registrar_;
+  std::vector<char> reported_;  // per frame: returned by TakeNewlyRegistered
+};
 
 }  // namespace anchorloc

@@ -171,6 +171,45 @@ TEST_F(RingRegistration, SequentialRegistersForwardBackwardAndChecksDrift) {
   EXPECT_EQ(summary.num_local_bundle_adjustments, 0u);
 }
 
+// Frames arriving one at a time: the anchor at frame 10 arrives with the
+// frames before it, which are registered backward at once; every later frame
+// is registered when added, as accurately as RegisterSequence registers it.
+TEST_F(RingRegistration, LiveRegistrationRegistersEachFrameAsItArrives) {
+  const Database database = Database::Open(*dir_ / "database.db");
+  Reconstruction model = WithAnchors(database, {10});
+  const std::vector<std::string>& names = scene_->query_names;
+  LiveSequenceRegistration live(database, {names.begin(), names.begin() + 11},
+                                SequentialRegistrationOptions(), &model);
+  EXPECT_THROW(live.Add(names[11]), Error);  // before Start
+  live.Start();
+  std::vector<size_t> newly = live.TakeNewlyRegistered();
+  EXPECT_GE(newly.size(), 10u) << "the anchor and the frames before it";
+  EXPECT_TRUE(live.TakeNewlyRegistered().empty());
+  size_t num_at_arrival = 0;
+  for (size_t i = 11; i < names.size(); ++i) {
+    live.Add(names[i]);
+    newly = live.TakeNewlyRegistered();
+    num_at_arrival += std::count(newly.begin(), newly.end(), i);
+    for (const size_t k : newly) {
+      EXPECT_LE(k, i);
+      const Rigid3d& truth = scene_->truth.at(names[k]);
+      EXPECT_LT(CenterDistance(live.CamFromWorld(k), truth), 1.0) << names[k];  // mm
+    }
+  }
+  EXPECT_GE(num_at_arrival, (names.size() - 11) * 95 / 100);
+  EXPECT_THROW(live.Add(names[5]), Error);  // added before
+  EXPECT_THROW(live.Add(scene_->reference.GetImage(scene_->reference_ids[0]).name), Error);
+  EXPECT_THROW(live.Add("no_such_frame.png"), Error);
+  const SequentialRegistrationSummary summary = live.Finish();
+  const Errors errors = PositionErrors(*scene_, model, names);
+  EXPECT_GE(errors.num_registered, names.size() * 95 / 100);
+  EXPECT_EQ(summary.num_registered, errors.num_registered);
+  EXPECT_LT(errors.median, 0.2);  // mm, as RegisterSequence's
+  EXPECT_LT(errors.max, 1.0);
+  ExpectReferenceBitIdentical(scene_->reference, model);
+  EXPECT_THROW(live.Add(names.back()), Error);  // after Finish
+}
+
 // With min_num_reference_inliers 0 every frame is adjusted as the paper
 // does (every 10 frames, the last 10): the schedule runs, and the frames end
 // within the same bounds as when the reference holds them.
