@@ -75,32 +75,46 @@ Trajectory ReadTumTrajectory(const fs::path& path) {
   return trajectory;
 }
 
-void WriteTumTrajectory(const Trajectory& trajectory, const fs::path& path,
-                        const std::vector<std::string>& comments) {
-  std::ofstream file(path);
-  if (!file) ThrowError(path.string(), ": cannot open for writing");
-  file << "# TUM trajectory written by anchorloc\n"
-       << "# name tx ty tz qx qy qz qw (camera centre in world, world_from_cam rotation)\n";
+TumTrajectoryWriter::TumTrajectoryWriter(const fs::path& path,
+                                         const std::vector<std::string>& comments,
+                                         bool flush_each_line)
+    : path_(path), file_(path), flush_each_line_(flush_each_line) {
+  if (!file_) ThrowError(path.string(), ": cannot open for writing");
+  file_ << "# TUM trajectory written by anchorloc\n"
+        << "# name tx ty tz qx qy qz qw (camera centre in world, world_from_cam rotation)\n";
   for (const std::string& comment : comments) {
     if (comment.find('\n') != std::string::npos) {
       ThrowError(path.string(), ": a comment line holds a line break");
     }
-    file << "# " << comment << '\n';
+    file_ << "# " << comment << '\n';
   }
-  file << std::setprecision(std::numeric_limits<double>::max_digits10);
-  for (const std::string& name : trajectory.Names()) {
-    if (name.empty() || HasWhitespace(name) || name[0] == '#') {
-      ThrowError(path.string(), ": frame name '", name,
-                 "' is empty, starts with '#' or contains whitespace; TUM cannot store it");
-    }
-    const Rigid3d world_from_cam = trajectory.Find(name)->Inverse();
-    const Eigen::Vector3d& center = world_from_cam.translation;
-    const Eigen::Quaterniond& q = world_from_cam.rotation;
-    file << name << ' ' << center.x() << ' ' << center.y() << ' ' << center.z() << ' ' << q.x()
-         << ' ' << q.y() << ' ' << q.z() << ' ' << q.w() << '\n';
+  file_ << std::setprecision(std::numeric_limits<double>::max_digits10);
+  if (flush_each_line_) Flush();
+}
+
+void TumTrajectoryWriter::Append(const std::string& name, const Rigid3d& cam_from_world) {
+  if (name.empty() || HasWhitespace(name) || name[0] == '#') {
+    ThrowError(path_.string(), ": frame name '", name,
+               "' is empty, starts with '#' or contains whitespace; TUM cannot store it");
   }
-  file.flush();
-  if (!file) ThrowError(path.string(), ": write error");
+  const Rigid3d world_from_cam = cam_from_world.Inverse();
+  const Eigen::Vector3d& center = world_from_cam.translation;
+  const Eigen::Quaterniond& q = world_from_cam.rotation;
+  file_ << name << ' ' << center.x() << ' ' << center.y() << ' ' << center.z() << ' ' << q.x()
+        << ' ' << q.y() << ' ' << q.z() << ' ' << q.w() << '\n';
+  if (flush_each_line_) Flush();
+}
+
+void TumTrajectoryWriter::Flush() {
+  file_.flush();
+  if (!file_) ThrowError(path_.string(), ": write error");
+}
+
+void WriteTumTrajectory(const Trajectory& trajectory, const fs::path& path,
+                        const std::vector<std::string>& comments) {
+  TumTrajectoryWriter writer(path, comments);
+  for (const std::string& name : trajectory.Names()) writer.Append(name, *trajectory.Find(name));
+  writer.Flush();
 }
 
 std::vector<std::string> ReadImageList(const fs::path& path) {

@@ -8,6 +8,7 @@
 #pragma once
 
 #include <filesystem>
+#include <fstream>
 #include <string>
 #include <vector>
 
@@ -27,6 +28,22 @@ Trajectory ReadTumTrajectory(const std::filesystem::path& path);
 // Throws if a name is empty or contains whitespace, or the file cannot be written.
 void WriteTumTrajectory(const Trajectory& trajectory, const std::filesystem::path& path,
                         const std::vector<std::string>& comments = {});
+
+// A TUM file written a frame at a time, as WriteTumTrajectory writes it; with
+// flush_each_line every line reaches the file at once (a live run's poses).
+// Throws as WriteTumTrajectory does.
+class TumTrajectoryWriter {
+ public:
+  TumTrajectoryWriter(const std::filesystem::path& path,
+                      const std::vector<std::string>& comments = {}, bool flush_each_line = false);
+  void Append(const std::string& name, const Rigid3d& cam_from_world);
+  void Flush();
+
+ private:
+  std::filesystem::path path_;
+  std::ofstream file_;
+  bool flush_each_line_;
+};
 
 // Reads a trajectory from a COLMAP model folder (binary or text; registered
 // images only) or, if `path` is a regular file, from a TUM file.

@@ -32,10 +32,11 @@ std::vector<std::string> UnknownModelFolderFiles(const fs::path& folder,
   for (const char* stem : kModelStems) known.insert(std::string(stem) + extension);
   // colmap 3.8's mapper writes its options beside every model it saves; our
   // commands write their logs, lists and trajectory beside theirs (and a
-  // checkpoint its state; video_register its frame table and database).
-  for (const char* name :
-       {"project.ini", "anchor_log.csv", "anchors.txt", "registration_log.csv", "trajectory.txt",
-        "matches.txt", "state.txt", "frames.csv", "database.db"}) {
+  // checkpoint its state; video_register its frame table and database, and
+  // live its latency table and streamed poses).
+  for (const char* name : {"project.ini", "anchor_log.csv", "anchors.txt", "registration_log.csv",
+                           "trajectory.txt", "matches.txt", "state.txt", "frames.csv",
+                           "database.db", "latency.csv", "live_trajectory.txt"}) {
     known.insert(name);
   }
   std::set<std::string> unknown;  // sorted, so the warnings are reproducible

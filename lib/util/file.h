@@ -50,6 +50,9 @@ class AtomicOutputDir {
   // Renames the temporary folder to the final path (replacing an existing
   // one only if overwrite was given).
   void Commit();
+  // Commit replaces what is at the final path: a folder this run made there
+  // (a live run's poses, streamed while it ran).
+  void ReplaceOnCommit() { overwrite_ = true; }
 
  private:
   std::filesystem::path final_path_;

@@ -1,11 +1,18 @@
 #include "video/frame_source.h"
 
 #include <algorithm>
+#include <chrono>
 #include <cstdio>
+#include <set>
+#include <thread>
+
+#include <glog/logging.h>
 
 #include "image/bitmap_ops.h"
 #include "util/error.h"
+#include "util/option_check.h"
 #include "util/string.h"
+#include "util/timer.h"
 
 namespace anchorloc {
 namespace {
@@ -48,7 +55,90 @@ bool IsImageFile(const fs::path& path) {
          extension == ".tif" || extension == ".tiff" || extension == ".bmp";
 }
 
+class WatchedFolderFrames : public FrameSource {
+ public:
+  WatchedFolderFrames(fs::path folder, const FolderWatchOptions& options)
+      : folder_(std::move(folder)), options_(options) {}
+
+  std::optional<SourceFrame> Next() override {
+    Timer idle;
+    while (true) {
+      std::optional<std::string> name = NextName();
+      if (name) {
+        // Taken or skipped by the frame step, counted either way.
+        const int64_t index = num_seen_++;
+        last_name_ = *name;
+        if (index % options_.frame_step != 0) continue;
+        return SourceFrame{*name, index, -1.0, ReadWhenComplete(folder_ / *name)};
+      }
+      if (idle.ElapsedSeconds() >= options_.idle_timeout_s) return std::nullopt;
+      Sleep();
+    }
+  }
+
+ private:
+  // The first image file named after the last one taken, if any.
+  std::optional<std::string> NextName() {
+    std::optional<std::string> next;
+    std::error_code error;
+    for (fs::directory_iterator it(folder_, error), end; !error && it != end; it.increment(error)) {
+      const std::string name = it->path().filename().string();
+      if (name.empty() || name[0] == '.' || !IsImageFile(it->path())) continue;
+      if (!last_name_.empty() && name <= last_name_) {
+        if (name < last_name_ && warned_.insert(name).second) {
+          LOG(WARNING) << folder_.string() << ": " << name << " appeared after " << last_name_
+                       << " (frames are read in name order): skipped";
+        }
+        continue;
+      }
+      if (!next || name < *next) next = name;
+    }
+    if (error && !fs::is_directory(folder_)) {
+      ThrowError(folder_.string(), ": the watched folder is gone");
+    }
+    return next;
+  }
+
+  // The image, read again until it can be (a file still being written) or
+  // the idle timeout passes; then the read's error is thrown.
+  Bitmap ReadWhenComplete(const fs::path& path) {
+    Timer waiting;
+    while (true) {
+      try {
+        return ReadGreyImage(path);
+      } catch (const Error&) {
+        if (waiting.ElapsedSeconds() >= options_.idle_timeout_s) throw;
+      }
+      Sleep();
+    }
+  }
+
+  void Sleep() const {
+    std::this_thread::sleep_for(std::chrono::duration<double>(options_.poll_interval_s));
+  }
+
+  fs::path folder_;
+  FolderWatchOptions options_;
+  std::string last_name_;
+  int64_t num_seen_ = 0;
+  std::set<std::string> warned_;
+};
+
 }  // namespace
+
+bool FolderWatchOptions::Check() const {
+  CHECK_OPTION_GE(frame_step, 1);
+  CHECK_OPTION_GT(idle_timeout_s, 0.0);
+  CHECK_OPTION_GT(poll_interval_s, 0.0);
+  return true;
+}
+
+std::unique_ptr<FrameSource> WatchFolderFrames(const fs::path& folder,
+                                               const FolderWatchOptions& options) {
+  ThrowIfInvalid(options, "folder watch options");
+  if (!fs::is_directory(folder)) ThrowError(folder.string(), ": no such image folder");
+  return std::make_unique<WatchedFolderFrames>(folder, options);
+}
 
 std::string VideoFrameName(int64_t index) {
   char name[32];

@@ -41,6 +41,23 @@ std::unique_ptr<FrameSource> OpenVideoFrames(const std::filesystem::path& path,
 // folder if it does not exist or holds no image.
 std::unique_ptr<FrameSource> OpenFolderFrames(const std::filesystem::path& folder, int frame_step);
 
+// A folder that grows while it is read (a camera writing frames): Next waits
+// for the next image file, in name order after the last one returned, and
+// returns nullopt once none has appeared for idle_timeout_s. Files whose
+// names start with '.' are ignored: write each frame under such a name and
+// rename it into place. A file that cannot be read yet (still being written)
+// is read again every poll_interval_s until idle_timeout_s has passed; a
+// file named before the last one returned is skipped with a warning. Throws
+// naming the folder if it does not exist.
+struct FolderWatchOptions {
+  int frame_step = 1;             // every this many new files
+  double idle_timeout_s = 5.0;    // s without a new file: the end
+  double poll_interval_s = 0.02;  // s between looks at the folder
+  bool Check() const;
+};
+std::unique_ptr<FrameSource> WatchFolderFrames(const std::filesystem::path& folder,
+                                               const FolderWatchOptions& options);
+
 // A video frame's name: "frame_" and its number in 6 digits.
 std::string VideoFrameName(int64_t index);
 

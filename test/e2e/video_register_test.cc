@@ -9,8 +9,11 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <future>
+#include <iostream>
 #include <set>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -86,6 +89,8 @@ class VideoRegister : public test::SharedInputsTest<VideoRegister> {
 
   static inline fs::path data_;
 };
+
+constexpr const char* kFastLive = " --live 1 --VideoRegistration.live_fps 1000";
 
 std::string QueryName(const std::string& frame_name) {
   return StrCat("query/", frame_name.substr(std::string("frame_").size()), ".png");
@@ -175,6 +180,109 @@ TEST_F(VideoRegister, DetectsItsAnchorsWithTheNetwork) {
   const std::vector<double> errors = Errors(out, "frame_", QueryName);
   ASSERT_GE(errors.size(), 79u);
   EXPECT_LE(errors.back(), 5.0);
+
+  // Live: the frames scored as they arrive (batch-norm statistics from the
+  // first 32); the first scoring above 0 that registers against the place
+  // is the anchor.
+  const fs::path live_out = Dir() / "detected_live";
+  const test::CommandResult live = test::RunCommand(
+      CommandWithAnchors(StrCat("--video_path ", Quote(Dir() / "query.mp4"), kFastLive),
+                         StrCat("--anchor_model_path ", Quote(model)), live_out));
+  ASSERT_EQ(live.exit_code, 0) << live.output;
+  const std::vector<std::string> live_anchors = ReadLines(live_out / "anchors.txt");
+  ASSERT_EQ(live_anchors.size(), 1u);
+  std::cout << "live anchor: " << live_anchors[0] << "\n";
+  const std::vector<double> live_errors = Errors(live_out, "frame_", QueryName);
+  ASSERT_GE(live_errors.size(), 79u);
+  EXPECT_LE(live_errors.back(), 5.0);
+}
+
+// Seconds (or milliseconds) in a column of latency.csv, a row per frame.
+std::vector<double> LatencyColumn(const fs::path& out, size_t column) {
+  std::vector<double> values;
+  const std::vector<std::string> lines = ReadLines(out / "latency.csv");
+  for (size_t k = 1; k < lines.size(); ++k) {
+    const std::vector<std::string> fields = StringSplit(lines[k], ",");
+    values.push_back(column < fields.size() && !fields[column].empty() ? std::stod(fields[column])
+                                                                       : -1.0);
+  }
+  return values;
+}
+
+// Poses (not comment lines) in a TUM file.
+size_t NumPoses(const fs::path& path) {
+  size_t num = 0;
+  for (const std::string& line : ReadLines(path)) num += !line.empty() && line[0] != '#' ? 1 : 0;
+  return num;
+}
+
+// Live, the video's frames arriving at 10 frames/s: each frame's pose after
+// its arrival, as accurate as offline; latency.csv a row per frame (seen:
+// p50 174 ms, p95 244 ms, SIFT of the upsampled frame taking about 120 ms),
+// live_trajectory.txt the poses as first given.
+TEST_F(VideoRegister, LiveRegistersTheVideoAsItArrives) {
+  const fs::path out = Dir() / "live_video";
+  const test::CommandResult result =
+      test::RunCommand(Command(StrCat("--video_path ", Quote(Dir() / "query.mp4"),
+                                      " --live 1 --VideoRegistration.live_fps 10"),
+                               "frame_000000", out));
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  const std::vector<double> errors = Errors(out, "frame_", QueryName);
+  ASSERT_GE(errors.size(), 79u);
+  EXPECT_LE(errors.back(), 5.0);
+  EXPECT_LT(test::Median(errors), 0.3);  // mm (offline: 0.14)
+  const std::vector<double> arrival = LatencyColumn(out, 1);
+  const std::vector<double> pose = LatencyColumn(out, 2);
+  ASSERT_EQ(arrival.size(), 80u);
+  // Frame k arrives k / 10 s after the start (the first frame's decoding
+  // and a scheduler's delay: 50 ms).
+  for (size_t k = 0; k < arrival.size(); ++k) {
+    EXPECT_NEAR(arrival[k], 0.1 * static_cast<double>(k), 0.05) << k;
+    if (pose[k] >= 0.0) {
+      EXPECT_GT(pose[k], arrival[k]) << k;
+    }
+  }
+  EXPECT_EQ(NumPoses(out / "live_trajectory.txt"), errors.size());
+  EXPECT_EQ(NumPoses(out / "trajectory.txt"), errors.size());
+  EXPECT_NE(result.output.find("latency p50"), std::string::npos) << result.output;
+}
+
+// Live from a folder that a camera fills (here 20 frames/s, each written
+// under a '.' name and renamed): poses are in OUT/trajectory.txt while
+// frames are still coming, and the run ends when none has come for 2 s.
+TEST_F(VideoRegister, LiveFollowsAGrowingFolder) {
+  const fs::path folder = Dir() / "camera";
+  fs::create_directories(folder);
+  const fs::path out = Dir() / "live_folder";
+  std::vector<fs::path> frames;
+  for (const fs::directory_entry& entry : fs::directory_iterator(data_ / "images" / "query")) {
+    frames.push_back(entry.path());
+  }
+  std::sort(frames.begin(), frames.end());
+  ASSERT_EQ(frames.size(), 80u);
+  std::future<test::CommandResult> run = std::async(std::launch::async, [&] {
+    return test::RunCommand(Command(StrCat("--image_path ", Quote(folder),
+                                           " --live 1 --VideoRegistration.live_idle_timeout_s 2"),
+                                    "000000.png", out));
+  });
+  size_t num_streamed_before_the_end = 0;
+  for (size_t k = 0; k < frames.size(); ++k) {
+    fs::copy_file(frames[k], folder / ".arriving.png", fs::copy_options::overwrite_existing);
+    fs::rename(folder / ".arriving.png", folder / frames[k].filename());
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
+    if (k == 60 && fs::exists(out / "trajectory.txt")) {
+      num_streamed_before_the_end = NumPoses(out / "trajectory.txt");
+    }
+  }
+  const test::CommandResult result = run.get();
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  // Frame 60 was written 3 s after frame 0; 20 poses out by then is a lag
+  // of 2 s at most.
+  EXPECT_GE(num_streamed_before_the_end, 20u);
+  const std::vector<double> errors =
+      Errors(out, "0", [](const std::string& name) { return "query/" + name; });
+  ASSERT_GE(errors.size(), 79u);
+  EXPECT_LE(errors.back(), 5.0);
 }
 
 // Bad inputs: a clear error naming what is wrong, a non-zero exit, and no
@@ -201,6 +309,15 @@ TEST_F(VideoRegister, BadInputsAreErrorsAndLeaveNothing) {
        "anchor frame_999999 is not one of the frames"},
       {StrCat("--image_path ", Quote(Dir() / "no_such_folder")), "000000.png",
        "no such image folder"},
+      // Live: the video fails after poses were streamed into OUT, which goes.
+      // (At 1000 frames/s, not the video's 10.)
+      {StrCat("--video_path ", Quote(truncated), kFastLive), "frame_000000", truncated.string()},
+      {StrCat("--video_path ", Quote(not_video), kFastLive), "frame_000000",
+       "cannot open the video"},
+      {StrCat("--image_path ", Quote(Dir() / "no_such_folder"), kFastLive), "000000.png",
+       "no such image folder"},
+      {StrCat("--video_path ", Quote(Dir() / "query.mp4"), kFastLive), "frame_999999",
+       "no anchor was registered among the 80 frames (0 tried)"},
   };
   for (size_t k = 0; k < cases.size(); ++k) {
     const fs::path out = Dir() / StrCat("bad_", k);
