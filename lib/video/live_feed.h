@@ -35,8 +35,8 @@ class LiveFeed {
 
   // The next arrived frame, in source order: waits for one if `wait`, else
   // nullopt if none has arrived yet. nullopt once the source has ended and
-  // every frame was taken (Ended() then). Rethrows the source's error in
-  // place of the frame that failed.
+  // every frame was taken (Ended() then). Rethrows the source's error, once,
+  // in place of the frame that failed; the feed has then ended.
   std::optional<ArrivedFrame> Next(bool wait);
   bool Ended() const;
   // Seconds since the feed started (the clock of arrival_s).
