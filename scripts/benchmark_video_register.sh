@@ -10,7 +10,8 @@
 #      --anchor_list_path), the same for both chains.
 #   2. The query encoded as an H.264 mp4 (ffmpeg, CRF 18, 30 frames/s; timed
 #      apart: the inspector's video exists already).
-#   3. video_register on the mp4, timed.
+#   3. video_register on the mp4, timed; then again live (--live 1), its
+#      frames arriving at --live_fps, for its latency figures.
 #   4. The stock chain on a copy of REF_DB, each step timed: colmap
 #      feature_extractor (the query PNGs, the reference's extraction options),
 #      sequential_matcher (--overlap, the query's pairs: the reference's are in
@@ -25,10 +26,11 @@
 # Usage: scripts/benchmark_video_register.sh DATA_DIR [--output_path DIR]
 #          [--num_anchors N] [--anchor_list_path LIST] [--overlap N]
 #          [--num_images N] [--max_num_trials N] [--num_threads N]
-#          [--build_dir DIR]
+#          [--live_fps F] [--build_dir DIR]
 # Defaults: --output_path ./benchmark_video_register, 5 anchors, overlap 25 and
 # 20 images (10 and 10 for the test preset, as build_reference.sh), 200
-# verification trials, 2 threads, build/. DATA_DIR is only read.
+# verification trials, 2 threads, live at 10 frames/s (0: no live run),
+# build/. DATA_DIR is only read.
 set -euo pipefail
 
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -46,6 +48,7 @@ num_images=20
 if [[ "$preset" == "test" ]]; then overlap=10; num_images=10; fi
 max_num_trials=200
 num_threads=2
+live_fps=10
 build_dir="$root/build"
 while [[ $# -gt 0 ]]; do
   case "$1" in
@@ -56,6 +59,7 @@ while [[ $# -gt 0 ]]; do
     --num_images) num_images="$2"; shift 2 ;;
     --max_num_trials) max_num_trials="$2"; shift 2 ;;
     --num_threads) num_threads="$2"; shift 2 ;;
+    --live_fps) live_fps="$2"; shift 2 ;;
     --build_dir) build_dir="$(cd "$2" && pwd)"; shift 2 ;;
     *) echo "benchmark_video_register.sh: unknown option $1 (see -h)" >&2; exit 2 ;;
   esac
@@ -134,6 +138,18 @@ step video_register "$bin/video_register" --reference_path "$data/reference" \
   "${sift_options[@]}"
 sed -E 's#^frame_([0-9]+)#query/\1.png#' "$output/video_register/trajectory.txt" \
   > "$output/video_register_trajectory.txt"
+# 3b. Live: the video's frames arriving at --live_fps (a camera), each pose
+# given as the frames come; its latency figures are the log's last line.
+if [[ "$live_fps" != 0 ]]; then
+  rm -rf "$output/video_register_live"
+  step video_register_live "$bin/video_register" --reference_path "$data/reference" \
+    --database_path "$reference_db" --place_image_list_path "$output/place_images.txt" \
+    --video_path "$output/query.mp4" --anchor_list_path "$output/video_anchors.txt" \
+    --output_path "$output/video_register_live" --VideoRegistration.num_threads "$num_threads" \
+    --live 1 --VideoRegistration.live_fps "$live_fps" "${sift_options[@]}"
+  sed -E 's#^frame_([0-9]+)#query/\1.png#' "$output/video_register_live/live_trajectory.txt" \
+    > "$output/video_register_live_trajectory.txt"
+fi
 
 # 4. The stock chain.
 stock_db="$output/stock.db"
@@ -162,10 +178,15 @@ step sequential_register "$bin/sequential_register" --database_path "$stock_db" 
   --retrieval_list_path "$output/retrieval.txt" --output_path "$output/stock_chain"
 
 # 5. Evaluation and report.
+live_estimate=()
+if [[ "$live_fps" != 0 ]]; then
+  live_estimate=(--estimate_path "$output/video_register_live_trajectory.txt"
+                 --label "video_register live (poses as given)")
+fi
 "$bin/evaluate_trajectory" --ground_truth_path "$data/ground_truth" \
   --estimate_path "$output/video_register_trajectory.txt" --estimate_path "$output/stock_chain" \
-  --label video_register --label stock_chain --image_list_path "$output/frames.txt" \
-  --output_path "$output/evaluation" >> "$log" 2>&1
+  --label video_register --label stock_chain "${live_estimate[@]}" \
+  --image_list_path "$output/frames.txt" --output_path "$output/evaluation" >> "$log" 2>&1
 num_frames=$(wc -l < "$output/frames.txt")
 stock_s=0
 for name in feature_extractor sequential_matcher vocab_tree_retriever matches_importer \
@@ -189,5 +210,9 @@ ours_s="$(seconds video_register)"
     "$ours_s" "$(echo "$num_frames / $ours_s" | bc -l)"
   printf 'stock chain: %.1f s, %.1f frames/s; video_register is %.1fx faster.\n' \
     "$stock_s" "$(echo "$num_frames / $stock_s" | bc -l)" "$(echo "$stock_s / $ours_s" | bc -l)"
+  if [[ "$live_fps" != 0 ]]; then
+    echo
+    echo "Live at $live_fps frames/s:$(grep -o ' latency p50.*(every [0-9.]* ms)' "$log" | tail -1)."
+  fi
 } > "$output/benchmark_video_register.md"
 cat "$output/benchmark_video_register.md"
