@@ -86,6 +86,12 @@ TEST(UsageDoc, ShellBlocksRunAsWritten) {
     num_video_frames += StringStartsWith(from_video.GetImage(id).name, "frame_") ? 1 : 0;
   }
   EXPECT_GE(num_video_frames * 10, num_frames * 8) << num_video_frames << " of " << num_frames;
+  // Live: the poses as first given, a frame a line after the header.
+  size_t num_live = 0;
+  for (const std::string& line : ReadLines(dir / "DATA" / "video_live" / "live_trajectory.txt")) {
+    num_live += StringStartsWith(line, "frame_") ? 1 : 0;
+  }
+  EXPECT_GE(num_live * 10, num_frames * 8) << num_live << " of " << num_frames;
   EXPECT_NE(result.output.find("Registered images: "), std::string::npos) << result.output;
 }
 
