@@ -19,3 +19,7 @@ if(benchmark_FOUND)
   target_link_libraries(features_matching_benchmark PRIVATE anchorloc_features
                                                             benchmark::benchmark)
 endif()
+
+# Recall of our retrieval against colmap's (scripts/benchmark_retrieval.sh).
+add_executable(features_retrieval_recall retrieval_recall.cc)
+target_link_libraries(features_retrieval_recall PRIVATE anchorloc_sfm anchorloc_eval)
