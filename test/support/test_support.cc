@@ -4,8 +4,11 @@
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <iostream>
 #include <iterator>
+#include <limits>
 #include <random>
+#include <utility>
 #include <vector>
 
 #include <fcntl.h>
@@ -94,6 +97,45 @@ class FileLock {
   int fd_;
 };
 
+// The 90th percentile of the camera-centre errors (mm) of the reference
+// images of a built dataset against its truth (evaluate_trajectory, no
+// alignment: build_reference.sh put the reference in the truth's frame), and
+// the share of them registered; throws if the evaluation fails.
+std::pair<double, double> ReferenceErrorP90(const fs::path& dataset) {
+  const fs::path evaluation = dataset / "build_reference_work" / "reference_check";
+  fs::remove_all(evaluation);
+  std::vector<std::string> names;
+  for (const char* pass : {"db1", "db2"}) {
+    if (!fs::is_directory(dataset / "images" / pass)) continue;
+    for (const auto& entry : fs::directory_iterator(dataset / "images" / pass)) {
+      names.push_back(StrCat(pass, "/", entry.path().filename().string()));
+    }
+  }
+  const fs::path list = dataset / "build_reference_work" / "reference_check_images.txt";
+  {
+    std::ofstream stream(list);
+    for (const std::string& name : names) stream << name << '\n';
+  }
+  const CommandResult result = RunCommand(
+      StrCat(ShellQuote(CommandPath("evaluate_trajectory").string()), " --ground_truth_path ",
+             ShellQuote((dataset / "ground_truth").string()), " --estimate_path ",
+             ShellQuote((dataset / "reference").string()), " --image_list_path ",
+             ShellQuote(list.string()), " --alignment none --output_path ",
+             ShellQuote(evaluation.string()), " 2>&1"));
+  if (result.exit_code != 0) ThrowError("evaluating the reference failed:\n", result.output);
+  // errors.csv: ...,registered,alignment_inlier,position_error_mm,...
+  std::vector<double> errors;
+  const std::vector<std::string> lines = ReadLines(evaluation / "errors.csv");
+  for (size_t k = 1; k < lines.size(); ++k) {
+    const std::vector<std::string> fields = StringSplit(lines[k], ",");
+    if (fields.size() > 6 && fields[4] == "1") errors.push_back(std::stod(fields[6]));
+  }
+  if (errors.empty() || names.empty()) return {std::numeric_limits<double>::infinity(), 0.0};
+  std::sort(errors.begin(), errors.end());
+  return {errors[errors.size() * 9 / 10],
+          static_cast<double>(errors.size()) / static_cast<double>(names.size())};
+}
+
 }  // namespace
 
 fs::path TestPresetDataset() { return RenderedDataset("test", "--Marks.num_labels 40"); }
@@ -112,14 +154,30 @@ fs::path RenderedDataset(const std::string& preset, const std::string& arguments
   const fs::path dataset = fixtures / StrCat(stem, "_", std::hex, version);
   const FileLock lock(fixtures / StrCat(stem, ".lock"));
   if (fs::exists(dataset / "COMPLETE")) return dataset;
-  fs::remove_all(dataset);
-  const CommandResult render =
-      RunCommand(StrCat(ShellQuote(generator.string()), " --preset ", preset, " ", arguments,
-                        " --output_path ", ShellQuote(dataset.string())));
-  if (render.exit_code != 0) ThrowError("synthesize_inspection failed:\n", render.output);
-  const CommandResult build =
-      RunCommand(StrCat("bash ", ShellQuote(script.string()), " ", ShellQuote(dataset.string())));
-  if (build.exit_code != 0) ThrowError("build_reference.sh failed:\n", build.output);
+  // colmap's mapper is not deterministic, and on these rows of identical
+  // parts it now and then folds a pass of the reference onto the wrong copy
+  // (seen: a test-preset build with 77 of 160 reference images 8 to 50 mm
+  // off, one build in five on one machine). The tests need a sound
+  // reference: a build whose reference images are not 90% within 5 mm of the
+  // truth is made again, up to 3 times; the last one stays, and
+  // e2e/registration_test's reference check reports it.
+  constexpr int kMaxBuilds = 3;
+  for (int build_number = 1;; ++build_number) {
+    fs::remove_all(dataset);
+    const CommandResult render =
+        RunCommand(StrCat(ShellQuote(generator.string()), " --preset ", preset, " ", arguments,
+                          " --output_path ", ShellQuote(dataset.string())));
+    if (render.exit_code != 0) ThrowError("synthesize_inspection failed:\n", render.output);
+    const CommandResult build =
+        RunCommand(StrCat("bash ", ShellQuote(script.string()), " ", ShellQuote(dataset.string())));
+    if (build.exit_code != 0) ThrowError("build_reference.sh failed:\n", build.output);
+    const auto [p90_mm, registered] = ReferenceErrorP90(dataset);
+    if ((p90_mm < 5.0 && registered >= 0.9) || build_number == kMaxBuilds) break;
+    std::cerr << "fixture " << dataset.filename().string() << ": colmap's reference has "
+              << 100.0 * registered << "% of the reference images, the 90th percentile " << p90_mm
+              << " mm from the truth; building it again (" << build_number << " of " << kMaxBuilds
+              << ")\n";
+  }
   std::ofstream(dataset / "COMPLETE") << "built\n";
   return dataset;
 }
