@@ -22,6 +22,7 @@
 #include "exe/registration_io.h"
 #include "exe/sequential_register.h"
 #include "features/sift_extraction.h"
+#include "features/visual_vocabulary.h"
 #include "scene/reconstruction_io.h"
 #include "sfm/sequential_registration.h"
 #include "util/error.h"
@@ -79,6 +80,12 @@ struct VideoRegistrationOptions {
   // first this many frames, which wait to be scored (0: the training
   // frames' statistics; else at least kMinBatchNormAdaptationFrames).
   int live_adaptation_frames = kMinBatchNormAdaptationFrames;
+  // Retrieval in process: a vocabulary tree of the reference's descriptors
+  // (branching^depth words at most) ranks the reference images for every
+  // frame, the lists relocalisation matches against.
+  bool retrieval = true;
+  int vocabulary_branching = 10;
+  int vocabulary_depth = 4;
   bool Check() const {
     CHECK_OPTION_GE(frame_step, 1);
     CHECK_OPTION_GE(start_time_s, 0.0);
@@ -86,6 +93,9 @@ struct VideoRegistrationOptions {
     CHECK_OPTION_GE(live_fps, 0.0);
     CHECK_OPTION_GT(live_idle_timeout_s, 0.0);
     CHECK_OPTION_GE(live_max_anchor_attempts, 1);
+    CHECK_OPTION_GE(vocabulary_branching, 2);
+    CHECK_OPTION_GE(vocabulary_depth, 1);
+    CHECK_OPTION_LE(vocabulary_depth, 7);
     if (live_adaptation_frames != 0) {
       CHECK_OPTION_GE(live_adaptation_frames, kMinBatchNormAdaptationFrames);
     }
@@ -95,6 +105,7 @@ struct VideoRegistrationOptions {
 
 // A frame whose features are in the output database.
 struct ExtractedFrame {
+  image_t image_id = kInvalidImageId;
   std::string name;
   int64_t index = 0;
   double time_s = -1.0;
@@ -152,7 +163,7 @@ class FrameDatabaseWriter {
     const image_t image_id = database_->WriteImage(image);
     database_->WriteKeypoints(image_id, features.keypoints);
     database_->WriteDescriptors(image_id, features.descriptors);
-    return {frame.name, frame.index, frame.time_s, features.keypoints.size()};
+    return {image_id, frame.name, frame.index, frame.time_s, features.keypoints.size()};
   }
 
  private:
@@ -163,6 +174,42 @@ class FrameDatabaseWriter {
   camera_t camera_id_ = kInvalidCameraId;
   int width_ = 0;
   int height_ = 0;
+};
+
+// The reference images ranked for a frame by a vocabulary tree of the
+// reference's own descriptors (features/visual_vocabulary.h), trained when
+// made.
+class ReferenceRetrieval {
+ public:
+  ReferenceRetrieval(const Database& database, const Reconstruction& reference,
+                     const VisualVocabularyOptions& options) {
+    const Timer timer;
+    std::vector<image_t> ids = reference.ImageIds();
+    std::sort(ids.begin(), ids.end());
+    std::vector<FeatureDescriptors> descriptors;
+    for (const image_t id : ids) descriptors.push_back(database.ReadDescriptors(id));
+    std::vector<const FeatureDescriptors*> pointers;
+    for (const FeatureDescriptors& d : descriptors) pointers.push_back(&d);
+    vocabulary_ = VisualVocabulary::Train(pointers, options);
+    for (size_t i = 0; i < ids.size(); ++i) {
+      retrieval_.Add(ids[i], vocabulary_.Quantize(descriptors[i]));
+    }
+    retrieval_.Finalize();
+    LOG(INFO) << "retrieval: " << vocabulary_.num_words() << " words from the " << ids.size()
+              << " reference images' descriptors in " << timer.ElapsedSeconds() << " s";
+  }
+
+  std::vector<image_t> Rank(const FeatureDescriptors& descriptors, size_t max_num) const {
+    std::vector<image_t> ranked;
+    for (const auto& [id, score] : retrieval_.Query(vocabulary_.Quantize(descriptors), max_num)) {
+      ranked.push_back(id);
+    }
+    return ranked;
+  }
+
+ private:
+  VisualVocabulary vocabulary_;
+  ImageRetrieval retrieval_;
 };
 
 // The highest-scoring frames as anchors, as anchor_detect predict keeps them.
@@ -238,8 +285,9 @@ struct LiveSetup {
   int num_threads = 1;
   Reconstruction* model = nullptr;
   std::vector<std::string> place_names;
-  std::vector<std::string> anchor_names;  // listed; empty with a network
-  AnchorDetector* network = nullptr;      // or null
+  std::vector<std::string> anchor_names;          // listed; empty with a network
+  AnchorDetector* network = nullptr;              // or null
+  const ReferenceRetrieval* retrieval = nullptr;  // or null
   std::unique_ptr<FrameSource> source;
   AtomicOutputDir* output = nullptr;
 };
@@ -309,6 +357,8 @@ int RunLive(LiveSetup setup) {
                                                setup.anchor_names.end());
   AnchorRegistrationSummary anchor_log;
   std::vector<std::string> anchors;  // registered
+  // The frames' retrieval lists until the registration starts.
+  std::map<image_t, std::vector<image_t>> retrieval_so_far;
   std::deque<size_t> candidates;
   int num_attempts = 0;
   // With a network: frames waiting for the batch-norm adaptation.
@@ -356,7 +406,7 @@ int RunLive(LiveSetup setup) {
       anchors.push_back(frames[k].name);
       std::vector<std::string> names;
       for (const ExtractedFrame& frame : frames) names.push_back(frame.name);
-      live.emplace(database, names, *setup.sequential, setup.model);
+      live.emplace(database, names, *setup.sequential, setup.model, retrieval_so_far);
       live->Start();
       stream_new();
       LOG(INFO) << "anchor " << frames[k].name << " registered at " << feed.Now() << " s; "
@@ -368,11 +418,17 @@ int RunLive(LiveSetup setup) {
     frames.push_back(writer.Write(arrived.frame, features));
     arrival_s.push_back(arrived.arrival_s);
     pose_s.push_back(std::numeric_limits<double>::quiet_NaN());
+    std::vector<image_t> ranked;
+    if (setup.retrieval != nullptr) {
+      ranked = setup.retrieval->Rank(
+          features.descriptors, static_cast<size_t>(setup.sequential->num_retrieval_candidates));
+    }
     if (live) {
-      live->Add(arrived.frame.name);
+      live->Add(arrived.frame.name, ranked);
       stream_new();
       return;
     }
+    if (!ranked.empty()) retrieval_so_far[frames.back().image_id] = std::move(ranked);
     if (setup.network == nullptr) {
       if (listed.count(arrived.frame.name) > 0) candidates.push_back(k);
     } else {
@@ -511,6 +567,14 @@ int RunVideoRegister(int argc, char** argv) {
     m.AddDefault(v + "live_adaptation_frames", &video.live_adaptation_frames,
                  "live, with a detector: batch-norm statistics from the first this many frames "
                  "(0: the training frames')");
+    m.AddDefault(v + "retrieval", &video.retrieval,
+                 "rank the reference images for every frame with a vocabulary tree of the "
+                 "reference's descriptors (relocalisation matches the first "
+                 "SequentialRegistration.num_retrieval_candidates)");
+    m.AddDefault(v + "vocabulary_branching", &video.vocabulary_branching,
+                 "retrieval: children of each vocabulary tree node");
+    m.AddDefault(v + "vocabulary_depth", &video.vocabulary_depth,
+                 "retrieval: levels of the vocabulary tree");
     m.AddCheck("VideoRegistration", [&] { return video.Check(); });
     const std::string e = "SiftExtraction.";
     m.AddDefault(e + "max_image_size", &sift.max_image_size,
@@ -535,6 +599,9 @@ int RunVideoRegister(int argc, char** argv) {
                  "CPU threads for the network (0 = every core)");
     m.AddCheck("AnchorDetector", [&] { return detector.Check(); });
     internal::AddAnchorRegistrationOptions(&anchor_options, &anchor_extras, &m);
+    // The retrieval lists serve relocalisation: as candidates of every frame
+    // each would be matched in process (the stock chain imports their matches).
+    sequential.use_retrieval_candidates = false;
     internal::AddSequentialRegistrationOptions(&sequential, &sequential_extras, &m);
     const ParseStatus status = m.Parse(argc, argv);
     if (status == ParseStatus::kHelpPrinted) return EXIT_SUCCESS;
@@ -586,6 +653,7 @@ int RunVideoRegister(int argc, char** argv) {
         video.num_threads > 0 ? video.num_threads
                               : std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
     std::vector<ExtractedFrame> frames;
+    std::map<image_t, std::vector<image_t>> frame_retrieval;
     // The detector, loaded before any frame is decoded (a bad model fails at
     // once), scores the frames at its input size.
     std::optional<AnchorDetector> network;
@@ -595,6 +663,13 @@ int RunVideoRegister(int argc, char** argv) {
       network.emplace(AnchorDetector::Load(anchor_model_path));
       network_width = network->input_width();
       network_height = network->input_height();
+    }
+    std::optional<ReferenceRetrieval> retrieval;
+    if (video.retrieval) {
+      VisualVocabularyOptions vocabulary;
+      vocabulary.branching = video.vocabulary_branching;
+      vocabulary.depth = video.vocabulary_depth;
+      retrieval.emplace(Database::Open(database_path), model, vocabulary);
     }
     if (live) {
       LiveSetup setup;
@@ -610,6 +685,7 @@ int RunVideoRegister(int argc, char** argv) {
       setup.place_names = place_names;
       setup.anchor_names = anchor_names;
       setup.network = network ? &*network : nullptr;
+      setup.retrieval = retrieval ? &*retrieval : nullptr;
       setup.source = std::move(source);
       setup.output = &output;
       return RunLive(std::move(setup));
@@ -620,6 +696,10 @@ int RunVideoRegister(int argc, char** argv) {
       FrameDatabaseWriter writer(model, reference_path, database_path, &database);
       const auto consume = [&](SourceFrame frame, SiftFeatures extracted) {
         frames.push_back(writer.Write(frame, extracted));
+        if (retrieval) {
+          frame_retrieval[frames.back().image_id] = retrieval->Rank(
+              extracted.descriptors, static_cast<size_t>(sequential.num_retrieval_candidates));
+        }
         if (network_width > 0) {
           network_inputs.push_back(ResizeArea(ToGrey(frame.grey), network_width, network_height));
         }
@@ -682,7 +762,7 @@ int RunVideoRegister(int argc, char** argv) {
       ProgressLine progress(kCommand);
       SequentialRegistrationHooks hooks;
       hooks.progress = [&](const RegistrationProgress& p) { progress.Update(p); };
-      summary = RegisterSequence(database, frame_names, sequential, &model, {}, hooks);
+      summary = RegisterSequence(database, frame_names, sequential, &model, frame_retrieval, hooks);
       sequential_s = sequential_timer.ElapsedSeconds();
     }
     WriteRegistrationOutputs(model, summary.frames, output.path());

@@ -50,18 +50,25 @@ SequentialRegistrationSummary RegisterSequence(
   return registrar.Run();
 }
 
-LiveSequenceRegistration::LiveSequenceRegistration(const Database& database,
-                                                   const std::vector<std::string>& frame_names,
-                                                   const SequentialRegistrationOptions& options,
-                                                   Reconstruction* model)
-    : registrar_(std::make_unique<internal::SequentialRegistrar>(
-          database, frame_names, options, model, no_retrieval_, SequentialRegistrationHooks())) {}
+LiveSequenceRegistration::LiveSequenceRegistration(
+    const Database& database, const std::vector<std::string>& frame_names,
+    const SequentialRegistrationOptions& options, Reconstruction* model,
+    std::map<image_t, std::vector<image_t>> retrieval)
+    : retrieval_(std::move(retrieval)),
+      registrar_(std::make_unique<internal::SequentialRegistrar>(
+          database, frame_names, options, model, retrieval_, SequentialRegistrationHooks())),
+      database_(&database) {}
 
 LiveSequenceRegistration::~LiveSequenceRegistration() = default;
 
 void LiveSequenceRegistration::Start() { registrar_->StartLive(); }
 
-void LiveSequenceRegistration::Add(const std::string& frame_name) {
+void LiveSequenceRegistration::Add(const std::string& frame_name,
+                                   const std::vector<image_t>& retrieval) {
+  if (!retrieval.empty()) {
+    const std::optional<DatabaseImage> image = database_->ReadImageWithName(frame_name);
+    if (image) retrieval_[image->image_id] = retrieval;
+  }
   registrar_->AppendLive(frame_name);
 }
 

@@ -215,15 +215,18 @@ class SequentialRegistrar;
 // added, and outlive this object, as the model must.
 class LiveSequenceRegistration {
  public:
-  // Throws as RegisterSequence does.
+  // Throws as RegisterSequence does. `retrieval` as RegisterSequence's, for
+  // the frames so far.
   LiveSequenceRegistration(const Database& database, const std::vector<std::string>& frame_names,
-                           const SequentialRegistrationOptions& options, Reconstruction* model);
+                           const SequentialRegistrationOptions& options, Reconstruction* model,
+                           std::map<image_t, std::vector<image_t>> retrieval = {});
   ~LiveSequenceRegistration();
 
   void Start();
   // Throws if the frame is not in the database, is a reference image or was
-  // added before, or after Finish.
-  void Add(const std::string& frame_name);
+  // added before, or after Finish. `retrieval`: the frame's retrieval list
+  // (image ids, best first; empty: the database's ranking).
+  void Add(const std::string& frame_name, const std::vector<image_t>& retrieval = {});
   // The frames (indices, in the order given and added) registered since the
   // last call, in frame order.
   std::vector<size_t> TakeNewlyRegistered();
@@ -232,8 +235,10 @@ class LiveSequenceRegistration {
   SequentialRegistrationSummary Finish();
 
  private:
-  const std::map<image_t, std::vector<image_t>> no_retrieval_;
+  // The frames' lists, grown by Add (the registrar reads it as it goes).
+  std::map<image_t, std::vector<image_t>> retrieval_;
   std::unique_ptr<internal::SequentialRegistrar> registrar_;
+  const Database* database_;
   std::vector<char> reported_;  // per frame: returned by TakeNewlyRegistered
 };
 

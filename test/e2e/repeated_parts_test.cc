@@ -10,6 +10,7 @@
 // asks the outcome, not the failure: no frame off, and no fewer frames.
 #include <algorithm>
 #include <filesystem>
+#include <fstream>
 #include <iostream>
 #include <string>
 #include <vector>
@@ -22,6 +23,7 @@
 #include "support/shared_inputs.h"
 #include "support/test_support.h"
 #include "util/error.h"
+#include "util/file.h"
 #include "util/string.h"
 
 namespace anchorloc {
@@ -85,6 +87,46 @@ TEST_F(RepeatedParts, NoFrameIsLeftOnAWrongCopy) {
   std::cout << "faint dash: before " << errors_before.size() << " registered, "
             << NumWrong(errors_before) << " wrong; after " << errors.size() << " registered, "
             << NumWrong(errors) << " wrong, median " << test::Median(errors) << " mm\n";
+}
+
+// video_register on the same frames (the PNG folder, its names without
+// "query/"), which computes its retrieval in process: relocalisation after
+// the dash then has candidates, as sequential_register's has the
+// database's. Seen on two reference builds: 41 and 44 of 80 with retrieval,
+// 27 and 30 without (the stock chain 44); none wrong.
+TEST_F(RepeatedParts, VideoRegisterRelocalisesWithItsOwnRetrieval) {
+  {
+    std::ofstream anchors(Dir() / "folder_anchors.txt");
+    for (const std::string& name : ReadLines(Dir() / "anchors.txt")) {
+      anchors << name.substr(std::string("query/").size()) << '\n';
+    }
+  }
+  const auto run = [&](const std::string& name, const std::string& options) {
+    return test::RunCommand(StrCat(Quote(test::CommandPath("video_register")), " --reference_path ",
+                                   Quote(data_ / "reference"), " --database_path ",
+                                   Quote(data_ / "database.db"), " --place_image_list_path ",
+                                   Quote(Dir() / "place_images.txt"), " --image_path ",
+                                   Quote(data_ / "images" / "query"), " --anchor_list_path ",
+                                   Quote(Dir() / "folder_anchors.txt"), " --output_path ",
+                                   Quote(Dir() / name), " ", options, " 2>&1"));
+  };
+  const auto errors = [&](const std::string& name) {
+    return test::PositionErrors(ReadReconstruction(Dir() / name),
+                                ReadReconstruction(data_ / "ground_truth"), "0",
+                                [](const std::string& frame) { return "query/" + frame; });
+  };
+  const test::CommandResult without = run("video_without", "--VideoRegistration.retrieval 0");
+  ASSERT_EQ(without.exit_code, 0) << without.output;
+  const test::CommandResult with = run("video_with", "");
+  ASSERT_EQ(with.exit_code, 0) << with.output;
+  const std::vector<double> errors_without = errors("video_without");
+  const std::vector<double> errors_with = errors("video_with");
+  EXPECT_EQ(NumWrong(errors_with), 0u) << "worst " << errors_with.back() << " mm";
+  EXPECT_EQ(NumWrong(errors_without), 0u);
+  EXPECT_GE(errors_with.size(), errors_without.size() + 8) << errors_without.size();
+  EXPECT_GE(errors_with.size(), 38u) << "of 80";
+  std::cout << "video_register on the faint dash: " << errors_with.size()
+            << " registered with retrieval, " << errors_without.size() << " without\n";
 }
 
 }  // namespace
