@@ -76,6 +76,10 @@ struct VideoRegistrationOptions {
   // live_max_anchor_attempts frames are tried.
   double live_min_anchor_score = 0.0;
   int live_max_anchor_attempts = 32;
+  // Live: once registering, a later candidate is tried as an anchor (a
+  // drift check) only this many frames or more after the last one tried: an
+  // anchor registration costs a frame's time several times over.
+  int live_anchor_spacing = 50;
   // Live, with a detector: batch-norm statistics re-estimated once on the
   // first this many frames, which wait to be scored (0: the training
   // frames' statistics; else at least kMinBatchNormAdaptationFrames).
@@ -93,6 +97,7 @@ struct VideoRegistrationOptions {
     CHECK_OPTION_GE(live_fps, 0.0);
     CHECK_OPTION_GT(live_idle_timeout_s, 0.0);
     CHECK_OPTION_GE(live_max_anchor_attempts, 1);
+    CHECK_OPTION_GE(live_anchor_spacing, 1);
     CHECK_OPTION_GE(vocabulary_branching, 2);
     CHECK_OPTION_GE(vocabulary_depth, 1);
     CHECK_OPTION_LE(vocabulary_depth, 7);
@@ -361,6 +366,7 @@ int RunLive(LiveSetup setup) {
   std::map<image_t, std::vector<image_t>> retrieval_so_far;
   std::deque<size_t> candidates;
   int num_attempts = 0;
+  std::optional<size_t> last_attempt;  // frame
   // With a network: frames waiting for the batch-norm adaptation.
   const AnchorDetectorOptions& detector = *setup.detector_options;
   bool adapted = setup.network == nullptr || video.live_adaptation_frames == 0;
@@ -388,22 +394,28 @@ int RunLive(LiveSetup setup) {
     waiting_inputs.clear();
     waiting_frames.clear();
   };
-  // Tries the candidates in arrival order until one registers; then the
-  // frames so far are registered from it.
+  // Registers frame k against PLACE into the model, as anchor_register
+  // does; true if it registered.
+  const auto register_anchor = [&](size_t k) {
+    ++num_attempts;
+    last_attempt = k;
+    std::vector<AnchorSpec> spec = {{frames[k].name, {}}};
+    ListPlaceImages(*setup.model, setup.place_names, &spec);
+    const AnchorRegistrationSummary result =
+        RegisterAnchors(database, spec, *setup.anchor_options, setup.model);
+    anchor_log.anchors.insert(anchor_log.anchors.end(), result.anchors.begin(),
+                              result.anchors.end());
+    anchor_log.num_registered += result.num_registered;
+    if (result.num_registered > 0) anchors.push_back(frames[k].name);
+    return result.num_registered > 0;
+  };
+  // Before the registration starts: tries the candidates in arrival order
+  // until one registers; then the frames so far are registered from it.
   const auto try_candidates = [&] {
     while (!live && !candidates.empty() && num_attempts < video.live_max_anchor_attempts) {
       const size_t k = candidates.front();
       candidates.pop_front();
-      ++num_attempts;
-      std::vector<AnchorSpec> spec = {{frames[k].name, {}}};
-      ListPlaceImages(*setup.model, setup.place_names, &spec);
-      const AnchorRegistrationSummary result =
-          RegisterAnchors(database, spec, *setup.anchor_options, setup.model);
-      anchor_log.anchors.insert(anchor_log.anchors.end(), result.anchors.begin(),
-                                result.anchors.end());
-      anchor_log.num_registered += result.num_registered;
-      if (result.num_registered == 0) continue;
-      anchors.push_back(frames[k].name);
+      if (!register_anchor(k)) continue;
       std::vector<std::string> names;
       for (const ExtractedFrame& frame : frames) names.push_back(frame.name);
       live.emplace(database, names, *setup.sequential, setup.model, retrieval_so_far);
@@ -423,12 +435,8 @@ int RunLive(LiveSetup setup) {
       ranked = setup.retrieval->Rank(
           features.descriptors, static_cast<size_t>(setup.sequential->num_retrieval_candidates));
     }
-    if (live) {
-      live->Add(arrived.frame.name, ranked);
-      stream_new();
-      return;
-    }
-    if (!ranked.empty()) retrieval_so_far[frames.back().image_id] = std::move(ranked);
+    // Candidates: listed, or scored (once the statistics are adapted).
+    const size_t num_candidates = candidates.size();
     if (setup.network == nullptr) {
       if (listed.count(arrived.frame.name) > 0) candidates.push_back(k);
     } else {
@@ -444,6 +452,22 @@ int RunLive(LiveSetup setup) {
         }
       }
     }
+    if (live) {
+      // A later anchor joins the model before the pass meets it, which then
+      // checks it against tracking (sequential_register's drift check).
+      if (candidates.size() > num_candidates) {
+        candidates.clear();
+        if (num_attempts < video.live_max_anchor_attempts &&
+            (!last_attempt ||
+             k >= *last_attempt + static_cast<size_t>(video.live_anchor_spacing))) {
+          register_anchor(k);
+        }
+      }
+      live->Add(arrived.frame.name, ranked);
+      stream_new();
+      return;
+    }
+    if (!ranked.empty()) retrieval_so_far[frames.back().image_id] = std::move(ranked);
     try_candidates();
   };
 
@@ -563,7 +587,10 @@ int RunVideoRegister(int argc, char** argv) {
     m.AddDefault(v + "live_min_anchor_score", &video.live_min_anchor_score,
                  "live, with a detector: frames scoring at least this are tried as the anchor");
     m.AddDefault(v + "live_max_anchor_attempts", &video.live_max_anchor_attempts,
-                 "live: frames tried as the anchor, at most");
+                 "live: frames tried as anchors, at most");
+    m.AddDefault(v + "live_anchor_spacing", &video.live_anchor_spacing,
+                 "live: once registering, a later anchor candidate is tried only this many "
+                 "frames after the last one tried");
     m.AddDefault(v + "live_adaptation_frames", &video.live_adaptation_frames,
                  "live, with a detector: batch-norm statistics from the first this many frames "
                  "(0: the training frames')");

@@ -116,6 +116,14 @@ void SequentialRegistrar::AppendLive(const std::string& name) {
     ThrowError("frame '", name, "' is an image of the reference");
   }
   AddFrame(*image);
+  const size_t index = state_.frames.size() - 1;
+  if (state_.frames[index].anchor) {
+    // As StartFromAnchors counts an anchor; the pass checks it against
+    // tracking when it gets there.
+    state_.frames[index].track_root = static_cast<long>(index);
+    state_.registration_order.push_back(index);
+    ++state_.num_registered;
+  }
   RunPass(+1);
 }
 

@@ -395,6 +395,7 @@ TEST(RegistrationCommands, HelpListsEveryOptionWithItsDefault) {
                            "relocalization_min_inlier_ratio",
                            "revise_contradicted_tracks",
                            "revision_min_support_ratio",
+                           "drop_contradicted_retries",
                            "checkpoint_interval"}) {
     sequential.push_back(name);
   }

@@ -173,7 +173,8 @@ TEST_F(RingRegistration, SequentialRegistersForwardBackwardAndChecksDrift) {
 
 // Frames arriving one at a time: the anchor at frame 10 arrives with the
 // frames before it, which are registered backward at once; every later frame
-// is registered when added, as accurately as RegisterSequence registers it.
+// is registered when added, as accurately as RegisterSequence registers it,
+// and a later anchor (frame 60) is checked against tracking.
 TEST_F(RingRegistration, LiveRegistrationRegistersEachFrameAsItArrives) {
   const Database database = Database::Open(*dir_ / "database.db");
   Reconstruction model = WithAnchors(database, {10});
@@ -187,6 +188,19 @@ TEST_F(RingRegistration, LiveRegistrationRegistersEachFrameAsItArrives) {
   EXPECT_TRUE(live.TakeNewlyRegistered().empty());
   size_t num_at_arrival = 0;
   for (size_t i = 11; i < names.size(); ++i) {
+    if (i == 60) {
+      // A later anchor, registered into the model before it is added: the
+      // pass checks it against tracking.
+      AnchorSpec spec;
+      spec.name = names[i];
+      for (const image_t id :
+           test::NearestReferenceImages(*scene_, scene_->truth.at(names[i]), 2)) {
+        spec.reference_names.push_back(scene_->reference.GetImage(id).name);
+      }
+      ASSERT_EQ(
+          RegisterAnchors(database, {spec}, AnchorRegistrationOptions(), &model).num_registered,
+          1u);
+    }
     live.Add(names[i]);
     newly = live.TakeNewlyRegistered();
     num_at_arrival += std::count(newly.begin(), newly.end(), i);
@@ -208,6 +222,8 @@ TEST_F(RingRegistration, LiveRegistrationRegistersEachFrameAsItArrives) {
   EXPECT_LT(errors.max, 1.0);
   ExpectReferenceBitIdentical(scene_->reference, model);
   EXPECT_THROW(live.Add(names.back()), Error);  // after Finish
+  EXPECT_EQ(summary.frames[60].method, RegistrationMethod::kAnchor);
+  EXPECT_EQ(summary.frames[60].anchor_check, AnchorCheck::kAgreed);
 }
 
 // With min_num_reference_inliers 0 every frame is adjusted as the paper
