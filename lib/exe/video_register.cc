@@ -76,10 +76,6 @@ struct VideoRegistrationOptions {
   // live_max_anchor_attempts frames are tried.
   double live_min_anchor_score = 0.0;
   int live_max_anchor_attempts = 32;
-  // Live: once registering, a later candidate is tried as an anchor (a
-  // drift check) only this many frames or more after the last one tried: an
-  // anchor registration costs a frame's time several times over.
-  int live_anchor_spacing = 50;
   // Live, with a detector: batch-norm statistics re-estimated once on the
   // first this many frames, which wait to be scored (0: the training
   // frames' statistics; else at least kMinBatchNormAdaptationFrames).
@@ -97,7 +93,6 @@ struct VideoRegistrationOptions {
     CHECK_OPTION_GE(live_fps, 0.0);
     CHECK_OPTION_GT(live_idle_timeout_s, 0.0);
     CHECK_OPTION_GE(live_max_anchor_attempts, 1);
-    CHECK_OPTION_GE(live_anchor_spacing, 1);
     CHECK_OPTION_GE(vocabulary_branching, 2);
     CHECK_OPTION_GE(vocabulary_depth, 1);
     CHECK_OPTION_LE(vocabulary_depth, 7);
@@ -366,7 +361,6 @@ int RunLive(LiveSetup setup) {
   std::map<image_t, std::vector<image_t>> retrieval_so_far;
   std::deque<size_t> candidates;
   int num_attempts = 0;
-  std::optional<size_t> last_attempt;  // frame
   // With a network: frames waiting for the batch-norm adaptation.
   const AnchorDetectorOptions& detector = *setup.detector_options;
   bool adapted = setup.network == nullptr || video.live_adaptation_frames == 0;
@@ -398,7 +392,6 @@ int RunLive(LiveSetup setup) {
   // does; true if it registered.
   const auto register_anchor = [&](size_t k) {
     ++num_attempts;
-    last_attempt = k;
     std::vector<AnchorSpec> spec = {{frames[k].name, {}}};
     ListPlaceImages(*setup.model, setup.place_names, &spec);
     const AnchorRegistrationSummary result =
@@ -435,8 +428,16 @@ int RunLive(LiveSetup setup) {
       ranked = setup.retrieval->Rank(
           features.descriptors, static_cast<size_t>(setup.sequential->num_retrieval_candidates));
     }
+    if (live) {
+      // Later anchors are not tried live: one registered alone, with no other
+      // anchor to agree with, may sit on a repeated part and then has the
+      // unconfirmed tracking redone from it (seen on the default preset:
+      // frame 574, 80 mm off, took every frame along).
+      live->Add(arrived.frame.name, ranked);
+      stream_new();
+      return;
+    }
     // Candidates: listed, or scored (once the statistics are adapted).
-    const size_t num_candidates = candidates.size();
     if (setup.network == nullptr) {
       if (listed.count(arrived.frame.name) > 0) candidates.push_back(k);
     } else {
@@ -451,21 +452,6 @@ int RunLive(LiveSetup setup) {
           adapt_and_score();
         }
       }
-    }
-    if (live) {
-      // A later anchor joins the model before the pass meets it, which then
-      // checks it against tracking (sequential_register's drift check).
-      if (candidates.size() > num_candidates) {
-        candidates.clear();
-        if (num_attempts < video.live_max_anchor_attempts &&
-            (!last_attempt ||
-             k >= *last_attempt + static_cast<size_t>(video.live_anchor_spacing))) {
-          register_anchor(k);
-        }
-      }
-      live->Add(arrived.frame.name, ranked);
-      stream_new();
-      return;
     }
     if (!ranked.empty()) retrieval_so_far[frames.back().image_id] = std::move(ranked);
     try_candidates();
@@ -587,10 +573,7 @@ int RunVideoRegister(int argc, char** argv) {
     m.AddDefault(v + "live_min_anchor_score", &video.live_min_anchor_score,
                  "live, with a detector: frames scoring at least this are tried as the anchor");
     m.AddDefault(v + "live_max_anchor_attempts", &video.live_max_anchor_attempts,
-                 "live: frames tried as anchors, at most");
-    m.AddDefault(v + "live_anchor_spacing", &video.live_anchor_spacing,
-                 "live: once registering, a later anchor candidate is tried only this many "
-                 "frames after the last one tried");
+                 "live: frames tried as the anchor, at most");
     m.AddDefault(v + "live_adaptation_frames", &video.live_adaptation_frames,
                  "live, with a detector: batch-norm statistics from the first this many frames "
                  "(0: the training frames')");

@@ -183,17 +183,15 @@ TEST_F(VideoRegister, DetectsItsAnchorsWithTheNetwork) {
 
   // Live: the frames scored as they arrive (batch-norm statistics from the
   // first 32); the first scoring above 0 that registers against the place
-  // is the anchor, and a later one, 50 frames on at least, a drift check.
+  // is the anchor (later ones are not tried live).
   const fs::path live_out = Dir() / "detected_live";
   const test::CommandResult live = test::RunCommand(
       CommandWithAnchors(StrCat("--video_path ", Quote(Dir() / "query.mp4"), kFastLive),
                          StrCat("--anchor_model_path ", Quote(model)), live_out));
   ASSERT_EQ(live.exit_code, 0) << live.output;
   const std::vector<std::string> live_anchors = ReadLines(live_out / "anchors.txt");
-  ASSERT_GE(live_anchors.size(), 1u);
-  EXPECT_LE(live_anchors.size(), 2u);
-  std::cout << "live anchors: " << live_anchors[0]
-            << (live_anchors.size() > 1 ? ", " + live_anchors[1] : "") << "\n";
+  ASSERT_EQ(live_anchors.size(), 1u);
+  std::cout << "live anchor: " << live_anchors[0] << "\n";
   const std::vector<double> live_errors = Errors(live_out, "frame_", QueryName);
   ASSERT_GE(live_errors.size(), 79u);
   EXPECT_LE(live_errors.back(), 5.0);
