@@ -49,7 +49,10 @@ void WriteMatchList(const Reconstruction& model,
   if (!stream) ThrowError(path.string(), ": write failed");
 }
 
-// Stores computed pairs the database lacks, as matches and inlier matches.
+}  // namespace
+
+namespace internal {
+
 size_t WriteMatchesToDatabase(
     const fs::path& database_path,
     const std::map<std::pair<image_t, image_t>, std::vector<FeatureMatch>>& matches) {
@@ -71,10 +74,6 @@ size_t WriteMatchesToDatabase(
   transaction.Commit();
   return num_written;
 }
-
-}  // namespace
-
-namespace internal {
 
 void AddSequentialRegistrationOptions(SequentialRegistrationOptions* options,
                                       RegistrationCliExtras* extras, OptionManager* manager) {
@@ -263,7 +262,8 @@ int RunSequentialRegister(int argc, char** argv) {
       WriteMatchList(model, summary.computed_matches, output.path() / "matches.txt");
     }
     if (write_matches_to_database) {
-      const size_t num = WriteMatchesToDatabase(paths.database_path, summary.computed_matches);
+      const size_t num =
+          internal::WriteMatchesToDatabase(paths.database_path, summary.computed_matches);
       LOG(INFO) << "wrote " << num << " computed pairs to " << paths.database_path;
     }
     output.Commit();

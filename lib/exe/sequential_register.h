@@ -3,6 +3,11 @@
 // writes the model, the trajectory (TUM) and a per-frame log.
 #pragma once
 
+#include <filesystem>
+#include <map>
+#include <utility>
+#include <vector>
+
 #include "exe/anchor_register.h"
 #include "sfm/sequential_registration.h"
 
@@ -19,6 +24,13 @@ namespace internal {
 // their check).
 void AddSequentialRegistrationOptions(SequentialRegistrationOptions* options,
                                       RegistrationCliExtras* extras, OptionManager* manager);
+
+// Stores the computed pairs the database at `database_path` lacks, as
+// matches and inlier matches (a calibrated two-view geometry); the number
+// written.
+size_t WriteMatchesToDatabase(
+    const std::filesystem::path& database_path,
+    const std::map<std::pair<image_t, image_t>, std::vector<FeatureMatch>>& matches);
 
 }  // namespace internal
 }  // namespace anchorloc

@@ -84,6 +84,9 @@ struct VideoRegistrationOptions {
   // (branching^depth words at most) ranks the reference images for every
   // frame, the lists relocalisation matches against.
   bool retrieval = true;
+  // OUT/database.db gets the matches computed for the frames (the pairs it
+  // lacks), as sequential_register --write_matches_to_database writes them.
+  bool write_matches = true;
   int vocabulary_branching = 10;
   int vocabulary_depth = 4;
   bool Check() const {
@@ -496,6 +499,11 @@ int RunLive(LiveSetup setup) {
   transaction.reset();
   live.reset();
   open_database.reset();
+  if (video.write_matches) {
+    const size_t num =
+        internal::WriteMatchesToDatabase(output.path() / "database.db", summary.computed_matches);
+    LOG(INFO) << num << " computed image pairs stored in the output database";
+  }
 
   WriteRegistrationOutputs(*setup.model, summary.frames, output.path());
   WriteFrameTable(frames, output.path() / "frames.csv");
@@ -581,6 +589,8 @@ int RunVideoRegister(int argc, char** argv) {
                  "rank the reference images for every frame with a vocabulary tree of the "
                  "reference's descriptors (relocalisation matches the first "
                  "SequentialRegistration.num_retrieval_candidates)");
+    m.AddDefault(v + "write_matches", &video.write_matches,
+                 "store the matches computed for the frames in OUT/database.db");
     m.AddDefault(v + "vocabulary_branching", &video.vocabulary_branching,
                  "retrieval: children of each vocabulary tree node");
     m.AddDefault(v + "vocabulary_depth", &video.vocabulary_depth,
@@ -618,6 +628,7 @@ int RunVideoRegister(int argc, char** argv) {
     if (status == ParseStatus::kError) return EXIT_FAILURE;
     internal::ApplyExtras(anchor_extras, &anchor_options.pose, &anchor_options.bundle);
     internal::ApplyExtras(sequential_extras, &sequential.pose, &sequential.bundle);
+    sequential.record_computed_matches = video.write_matches;
     if (video_path.empty() == image_path.empty()) {
       ThrowError("give one of --video_path and --image_path");
     }
@@ -774,6 +785,11 @@ int RunVideoRegister(int argc, char** argv) {
       hooks.progress = [&](const RegistrationProgress& p) { progress.Update(p); };
       summary = RegisterSequence(database, frame_names, sequential, &model, frame_retrieval, hooks);
       sequential_s = sequential_timer.ElapsedSeconds();
+    }
+    if (video.write_matches) {
+      const size_t num =
+          internal::WriteMatchesToDatabase(output_database, summary.computed_matches);
+      LOG(INFO) << num << " computed image pairs stored in " << output_database.string();
     }
     WriteRegistrationOutputs(model, summary.frames, output.path());
     output.Commit();
