@@ -98,13 +98,14 @@ class FileLock {
 };
 
 // The 90th percentile of the camera-centre errors (mm) of the reference
-// images of a built dataset against its truth (evaluate_trajectory, no
-// alignment: build_reference.sh put the reference in the truth's frame), and
-// the share of them registered; throws if the evaluation fails.
-std::pair<double, double> ReferenceErrorP90(const fs::path& dataset) {
+// images the mapper registered in a built dataset, against its truth
+// (evaluate_trajectory, no alignment: build_reference.sh put the reference
+// in the truth's frame), and how many it registered; throws if the
+// evaluation fails.
+std::pair<double, size_t> ReferenceErrorP90(const fs::path& dataset) {
   const fs::path evaluation = dataset / "build_reference_work" / "reference_check";
   fs::remove_all(evaluation);
-  std::vector<std::string> names;
+  std::vector<std::string> names;  // the reference images
   for (const char* pass : {"db1", "db2"}) {
     if (!fs::is_directory(dataset / "images" / pass)) continue;
     for (const auto& entry : fs::directory_iterator(dataset / "images" / pass)) {
@@ -130,10 +131,9 @@ std::pair<double, double> ReferenceErrorP90(const fs::path& dataset) {
     const std::vector<std::string> fields = StringSplit(lines[k], ",");
     if (fields.size() > 6 && fields[4] == "1") errors.push_back(std::stod(fields[6]));
   }
-  if (errors.empty() || names.empty()) return {std::numeric_limits<double>::infinity(), 0.0};
+  if (errors.empty()) return {std::numeric_limits<double>::infinity(), 0};
   std::sort(errors.begin(), errors.end());
-  return {errors[errors.size() * 9 / 10],
-          static_cast<double>(errors.size()) / static_cast<double>(names.size())};
+  return {errors[errors.size() * 9 / 10], errors.size()};
 }
 
 }  // namespace
@@ -158,9 +158,11 @@ fs::path RenderedDataset(const std::string& preset, const std::string& arguments
   // parts it now and then folds a pass of the reference onto the wrong copy
   // (seen: a test-preset build with 77 of 160 reference images 8 to 50 mm
   // off, one build in five on one machine). The tests need a sound
-  // reference: a build whose reference images are not 90% within 5 mm of the
-  // truth is made again, up to 3 times; the last one stays, and
-  // e2e/registration_test's reference check reports it.
+  // reference: a build whose registered reference images are not 90% within
+  // 5 mm of the truth is made again, up to 3 times; the last one stays, and
+  // e2e/registration_test's reference check reports it. (How many register
+  // is the preset's: the faint dash's texture-poor stretch keeps 43% of its
+  // reference out.)
   constexpr int kMaxBuilds = 3;
   for (int build_number = 1;; ++build_number) {
     fs::remove_all(dataset);
@@ -171,10 +173,10 @@ fs::path RenderedDataset(const std::string& preset, const std::string& arguments
     const CommandResult build =
         RunCommand(StrCat("bash ", ShellQuote(script.string()), " ", ShellQuote(dataset.string())));
     if (build.exit_code != 0) ThrowError("build_reference.sh failed:\n", build.output);
-    const auto [p90_mm, registered] = ReferenceErrorP90(dataset);
-    if ((p90_mm < 5.0 && registered >= 0.9) || build_number == kMaxBuilds) break;
+    const auto [p90_mm, num_registered] = ReferenceErrorP90(dataset);
+    if (p90_mm < 5.0 || build_number == kMaxBuilds) break;
     std::cerr << "fixture " << dataset.filename().string() << ": colmap's reference has "
-              << 100.0 * registered << "% of the reference images, the 90th percentile " << p90_mm
+              << num_registered << " reference images, their 90th percentile " << p90_mm
               << " mm from the truth; building it again (" << build_number << " of " << kMaxBuilds
               << ")\n";
   }
