@@ -211,8 +211,9 @@ class SequentialRegistrar;
 // model and then backward before it; Add registers one more frame as the
 // forward pass would (and the retries due by then); Finish runs the retries
 // left and the final adjustment. What RegisterSequence does, but the forward
-// pass waits for its frames. The database must hold each frame before it is
-// added, and outlive this object, as the model must.
+// pass waits for its frames. A frame the model holds when added is an anchor,
+// checked against tracking as later anchors are. The database must hold each
+// frame before it is added, and outlive this object, as the model must.
 class LiveSequenceRegistration {
  public:
   // Throws as RegisterSequence does. `retrieval` as RegisterSequence's, for
