@@ -105,17 +105,15 @@ void SequentialRegistrar::StartLive() {
   direction_ = 1;
 }
 
-void SequentialRegistrar::AppendLive(const std::string& name) {
+void SequentialRegistrar::AppendLive(const DatabaseImage& image) {
   if (!live_started_ || state_.stage != RegistrationState::Stage::kForward) {
-    ThrowError("frame '", name, "' added ",
+    ThrowError("frame '", image.name, "' added ",
                live_started_ ? "after the live registration finished" : "before it started");
   }
-  const std::optional<DatabaseImage> image = database_.ReadImageWithName(name);
-  if (!image) ThrowError("frame '", name, "' is not an image of ", database_.path().string());
-  if (reference_ids_.count(image->image_id) > 0) {
-    ThrowError("frame '", name, "' is an image of the reference");
+  if (reference_ids_.count(image.image_id) > 0) {
+    ThrowError("frame '", image.name, "' is an image of the reference");
   }
-  AddFrame(*image);
+  AddFrame(image);
   const size_t index = state_.frames.size() - 1;
   if (state_.frames[index].anchor) {
     // As StartFromAnchors counts an anchor; the pass checks it against

@@ -35,7 +35,7 @@ class SequentialRegistrar {
   // registered as the forward pass would; the retries left and the final
   // adjustment.
   void StartLive();
-  void AppendLive(const std::string& name);
+  void AppendLive(const DatabaseImage& image);
   SequentialRegistrationSummary FinishLive();
   bool IsRegistered(size_t index) const { return state_.frames[index].registered; }
   size_t NumFrames() const { return state_.frames.size(); }

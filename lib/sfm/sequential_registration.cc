@@ -1,6 +1,7 @@
 #include "sfm/sequential_registration.h"
 
 #include "sfm/registrar.h"
+#include "util/error.h"
 #include "util/option_check.h"
 
 namespace anchorloc {
@@ -65,11 +66,12 @@ void LiveSequenceRegistration::Start() { registrar_->StartLive(); }
 
 void LiveSequenceRegistration::Add(const std::string& frame_name,
                                    const std::vector<image_t>& retrieval) {
-  if (!retrieval.empty()) {
-    const std::optional<DatabaseImage> image = database_->ReadImageWithName(frame_name);
-    if (image) retrieval_[image->image_id] = retrieval;
+  const std::optional<DatabaseImage> image = database_->ReadImageWithName(frame_name);
+  if (!image) {
+    ThrowError("frame '", frame_name, "' is not an image of ", database_->path().string());
   }
-  registrar_->AppendLive(frame_name);
+  if (!retrieval.empty()) retrieval_[image->image_id] = retrieval;
+  registrar_->AppendLive(*image);
 }
 
 std::vector<size_t> LiveSequenceRegistration::TakeNewlyRegistered() {
