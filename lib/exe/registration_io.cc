@@ -1,6 +1,8 @@
 #include "exe/registration_io.h"
 
 #include <algorithm>
+#include <map>
+#include <optional>
 #include <unordered_set>
 
 #include <glog/logging.h>
@@ -91,44 +93,90 @@ std::vector<std::string> ReadFrameList(const std::filesystem::path& list_path,
   return names;
 }
 
+namespace {
+
+// The '#' comments of trajectory.txt: frames per track and per place state,
+// and each stretch of uncertain frames with its confidence and, where its
+// first frame found another place, how strong and how far that place is.
+std::vector<std::string> PlaceComments(const std::vector<FrameRecord>& frames,
+                                       const Reconstruction& model) {
+  size_t num_trusted = 0, num_unconfirmed = 0;
+  std::map<PlaceState, size_t> num_per_state;
+  for (const FrameRecord& frame : frames) {
+    if (!frame.registered) continue;
+    num_trusted += frame.confidence == TrackConfidence::kTrusted ? 1 : 0;
+    num_unconfirmed += frame.confidence == TrackConfidence::kUnconfirmed ? 1 : 0;
+    if (frame.state != PlaceState::kNone) ++num_per_state[frame.state];
+  }
+  std::vector<std::string> comments;
+  if (num_trusted + num_unconfirmed == 0) return comments;
+  comments.push_back(StrCat("track: ", num_trusted, " frames trusted (tracked from an anchor or ",
+                            "confirmed by one), ", num_unconfirmed,
+                            " unconfirmed (from a relocalised frame no anchor confirmed; maybe "
+                            "on a repeated part)"));
+  std::vector<std::string> counts;
+  for (const auto& [state, count] : num_per_state) {
+    counts.push_back(StrCat(count, " ", PlaceStateName(state)));
+  }
+  comments.push_back(StrCat("state: ", StringJoin(counts, ", "),
+                            " (registration_log.csv: state, confidence, rival_ratio, alt_t*)"));
+  // Stretches: consecutive registered uncertain frames with one alternative
+  // (unregistered frames between them do not end one).
+  std::vector<const FrameRecord*> stretch;
+  const auto close_stretch = [&] {
+    if (stretch.empty()) return;
+    double low = 1.0, high = 0.0;
+    std::vector<double> offsets;
+    std::optional<double> ratio;
+    for (const FrameRecord* frame : stretch) {
+      low = std::min(low, frame->place_confidence);
+      high = std::max(high, frame->place_confidence);
+      if (frame->alternative_center) {
+        const Eigen::Vector3d center =
+            ProjectionCenter(model.GetImage(frame->image_id).cam_from_world);
+        offsets.push_back((*frame->alternative_center - center).norm());
+        ratio = frame->rival_ratio;
+      }
+    }
+    const std::string names = stretch.size() == 1
+                                  ? stretch.front()->name
+                                  : StrCat(stretch.front()->name, " to ", stretch.back()->name);
+    std::string line = StrCat("uncertain: ", names, ", confidence ", FormatFixed(low, 2));
+    if (high > low) line += StrCat(" to ", FormatFixed(high, 2));
+    if (ratio && !offsets.empty()) {
+      std::nth_element(offsets.begin(), offsets.begin() + offsets.size() / 2, offsets.end());
+      line += StrCat("; another place fits with ", FormatFixed(*ratio, 2),
+                     " of its support (rival_ratio): the stretch would lie ",
+                     FormatFixed(offsets[offsets.size() / 2], 3),
+                     " units away there (median; alt_tx, alt_ty, alt_tz)");
+    }
+    comments.push_back(line);
+    stretch.clear();
+  };
+  for (const FrameRecord& frame : frames) {
+    if (!frame.registered) continue;
+    if (frame.state != PlaceState::kUncertain) {
+      close_stretch();
+      continue;
+    }
+    // Another alternative (another track's, or a lost trial's) starts another.
+    if (!stretch.empty() && stretch.back()->rival_ratio != frame.rival_ratio) close_stretch();
+    stretch.push_back(&frame);
+  }
+  close_stretch();
+  return comments;
+}
+
+}  // namespace
+
 void WriteRegistrationOutputs(const Reconstruction& model, const std::vector<FrameRecord>& frames,
                               const std::filesystem::path& folder) {
   WriteReconstructionBinary(model, folder);
   Trajectory trajectory;
-  // The stretches of frames tracked from a relocalised frame no anchor
-  // confirmed (registration_log.csv's track column), "first to last".
-  size_t num_trusted = 0, num_unconfirmed = 0;
-  std::vector<std::string> stretches;
-  const FrameRecord* first = nullptr;
-  const FrameRecord* last = nullptr;
-  const auto close_stretch = [&] {
-    if (first != nullptr) {
-      stretches.push_back(first == last ? first->name : StrCat(first->name, " to ", last->name));
-    }
-    first = last = nullptr;
-  };
   for (const FrameRecord& frame : frames) {
-    if (!frame.registered) continue;
-    trajectory.Add(frame.name, model.GetImage(frame.image_id).cam_from_world);
-    num_trusted += frame.confidence == TrackConfidence::kTrusted ? 1 : 0;
-    if (frame.confidence != TrackConfidence::kUnconfirmed) {
-      close_stretch();
-      continue;
-    }
-    ++num_unconfirmed;
-    if (first == nullptr) first = &frame;
-    last = &frame;
+    if (frame.registered) trajectory.Add(frame.name, model.GetImage(frame.image_id).cam_from_world);
   }
-  close_stretch();
-  std::vector<std::string> comments;
-  if (num_trusted + num_unconfirmed > 0) {
-    comments.push_back(StrCat("track: ", num_trusted, " frames trusted (tracked from an anchor or ",
-                              "confirmed by one), ", num_unconfirmed,
-                              " unconfirmed (from a relocalised frame no anchor confirmed; maybe "
-                              "on a repeated part)"));
-    for (const std::string& stretch : stretches) comments.push_back("unconfirmed: " + stretch);
-  }
-  WriteTumTrajectory(trajectory, folder / "trajectory.txt", comments);
+  WriteTumTrajectory(trajectory, folder / "trajectory.txt", PlaceComments(frames, model));
   WriteRegistrationLog(frames, folder / "registration_log.csv");
 }
 

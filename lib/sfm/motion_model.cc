@@ -164,4 +164,14 @@ bool PieceContradictsBothSides(const MotionPrior& before_from_piece, const Rigid
   return beyond(before_from_piece, before) && beyond(after_from_piece, after);
 }
 
+double PlaceConfidence(size_t num_inliers, size_t min_num_inliers, bool anchor, bool trusted,
+                       double rival_ratio) {
+  const double support =
+      anchor ? 1.0
+             : std::min(1.0, static_cast<double>(num_inliers) /
+                                 (2.0 * static_cast<double>(std::max<size_t>(min_num_inliers, 1))));
+  const double certainty = trusted ? 1.0 : 0.5 * std::clamp(1.0 - rival_ratio, 0.0, 1.0);
+  return support * certainty;
+}
+
 }  // namespace anchorloc

@@ -154,4 +154,14 @@ RelocalizationChoice ChooseRelocalization(const MotionPrior& gap_prior,
                                           const std::vector<PoseHypothesis>& hypotheses,
                                           const RelocalizationBoundOptions& options);
 
+// The confidence (0 to 1) in a registered frame's place: its pose support
+// times the certainty of its track's place. Support: num_inliers over twice
+// min_num_inliers (0.5 at the acceptance threshold), at most 1; 1 for an
+// anchor (anchor_register verified it). Certainty: 1 on a trusted track; on an
+// unconfirmed one, half of one minus rival_ratio, the inliers of the strongest
+// other place its first frame found over its own (at most 0.5: no anchor
+// confirmed the place; 0 where another place is as strong).
+double PlaceConfidence(size_t num_inliers, size_t min_num_inliers, bool anchor, bool trusted,
+                       double rival_ratio);
+
 }  // namespace anchorloc

@@ -161,12 +161,9 @@ SequentialRegistrationSummary SequentialRegistrar::Finish() {
   }
   summary_.registration_time_s = state_.elapsed_s + timer_.ElapsedSeconds();
   if (options_.final_ba) FinalBundleAdjustment();
-  for (const FrameState& frame : state_.frames) {
-    summary_.frames.push_back(frame.record);
-    if (frame.registered && frame.track_root >= 0) {
-      summary_.frames.back().confidence =
-          Trusted(frame.track_root) ? TrackConfidence::kTrusted : TrackConfidence::kUnconfirmed;
-    }
+  for (size_t i = 0; i < state_.frames.size(); ++i) {
+    summary_.frames.push_back(state_.frames[i].record);
+    if (state_.frames[i].registered) DescribePlace(i, &summary_.frames.back());
   }
   summary_.num_registered = state_.num_registered;
   summary_.num_local_bundle_adjustments = state_.num_local_bundle_adjustments;
@@ -174,6 +171,36 @@ SequentialRegistrationSummary SequentialRegistrar::Finish() {
     summary_.num_new_points += id > state_.max_input_point3D_id ? 1 : 0;
   }
   return std::move(summary_);
+}
+
+void SequentialRegistrar::DescribePlace(size_t index, FrameRecord* record) const {
+  const FrameState& frame = state_.frames[index];
+  if (frame.track_root < 0) return;
+  const bool trusted = Trusted(frame.track_root);
+  record->confidence = trusted ? TrackConfidence::kTrusted : TrackConfidence::kUnconfirmed;
+  const bool anchor = record->method == RegistrationMethod::kAnchor;
+  if (anchor) {
+    record->state = PlaceState::kAnchor;
+  } else if (!trusted) {
+    record->state = PlaceState::kUncertain;
+  } else if (record->method == RegistrationMethod::kRelocalized) {
+    record->state = PlaceState::kRelocalized;
+  } else if (record->method == RegistrationMethod::kRetry) {
+    record->state = PlaceState::kRetried;
+  } else {
+    record->state = PlaceState::kTracked;
+  }
+  // The frame's own alternative (a lost trial), else its track root's.
+  const FrameState& root = state_.frames[static_cast<size_t>(frame.track_root)];
+  const FrameState& source = frame.rival_ratio > 0.0 ? frame : root;
+  double rival_ratio = 0.0;
+  if (!trusted && source.rival_ratio > 0.0) {
+    rival_ratio = source.rival_ratio;
+    record->rival_ratio = rival_ratio;
+    record->alternative_center = source.rival_from_world * ProjectionCenter(Pose(index));
+  }
+  record->place_confidence = PlaceConfidence(record->num_inliers, options_.pose.min_num_inliers,
+                                             anchor, trusted, rival_ratio);
 }
 
 void SequentialRegistrar::StartFromAnchors() {

@@ -58,6 +58,10 @@ class SequentialRegistrar {
   void AddFrame(const DatabaseImage& image);
   // The retries left, the final adjustment and the summary.
   SequentialRegistrationSummary Finish();
+  // A registered frame's track confidence, place state, confidence and, on
+  // an unconfirmed track whose first frame had a rival place, the rival
+  // ratio and alternative centre.
+  void DescribePlace(size_t index, FrameRecord* record) const;
   void StartFromAnchors();
   void ResumeFrom(const RegistrationState& state);
   void RunPass(int direction);
@@ -139,6 +143,23 @@ class SequentialRegistrar {
                                                          const FramePoseOptions& pose_options,
                                                          const MotionPrior* gap_prior,
                                                          Attempt* attempt);
+  // Candidates grouped into places: centres within `same_place` (model units)
+  // of a group's first are one place.
+  std::vector<std::vector<const CandidateMatches*>> GroupByPlace(
+      const std::vector<CandidateMatches>& matches, double same_place) const;
+  std::vector<Correspondence2D3D> PlaceCorrespondences(
+      const std::vector<const CandidateMatches*>& place) const;
+  // The strongest pose (most inliers) from one place of the candidates whose
+  // centre lies farther than same_place_depth_ratio times the chosen pose's
+  // median inlier depth from it: another copy of a repeated part, say.
+  // `points3D` are those of the chosen pose's correspondences (its inlier
+  // mask's order). nullopt if no other place gives a pose.
+  std::optional<PoseHypothesis> PlaceRival(const Camera& camera,
+                                           const KeypointPositionList& keypoints,
+                                           const FramePoseOptions& pose_options,
+                                           const std::vector<CandidateMatches>& matches,
+                                           const FramePoseEstimate& chosen,
+                                           const std::vector<Eigen::Vector3d>& points3D) const;
   void Triangulate(size_t index, Attempt* attempt);
   void RecordComputedMatches(size_t index, const std::vector<CandidateMatches>& matches);
   // Nearest registered frame before (step -1) or after (+1) `index` within

@@ -186,10 +186,22 @@ void SequentialRegistrar::ReviseContradictedPieces(size_t index) {
       ++summary_.num_revisions;
       continue;
     }
+    // Where the trial put the piece's frames: their alternative, reported.
+    std::vector<std::optional<Rigid3d>> trial_poses;
+    for (const size_t k : piece) {
+      trial_poses.push_back(state_.frames[k].registered ? std::optional(Pose(k)) : std::nullopt);
+    }
     *model_ = std::move(saved_model);
     // Assigned, not moved: the frames' storage stays where callers' references
     // into it point (the frame count never changes).
     state_ = saved_state;
+    for (size_t p = 0; p < piece.size(); ++p) {
+      if (!trial_poses[p]) continue;
+      FrameState& frame = state_.frames[piece[p]];
+      frame.rival_ratio =
+          static_cast<double>(new_support) / static_cast<double>(std::max<size_t>(old_support, 1));
+      frame.rival_from_world = trial_poses[p]->Inverse() * Pose(piece[p]);
+    }
     summary_.computed_matches = std::move(saved_matches);
     VLOG(1) << contradiction << " stay: registered again from it, " << num_again << " of them had "
             << new_support << " reference observations";

@@ -268,9 +268,91 @@ SequentialRegistrar::Attempt SequentialRegistrar::EstimatePose(size_t index, Mod
   }
   record.num_inliers = estimate->num_inliers;
   record.mean_reproj_error_px = estimate->mean_reproj_error_px;
+  frame.rival_ratio = 0.0;
+  if (mode == Mode::kRelocalize) {
+    // How clearly the place was chosen: the strongest pose elsewhere (at the
+    // acceptance threshold of tracking, not of relocalisation).
+    if (const std::optional<PoseHypothesis> rival =
+            PlaceRival(camera, *keypoints, options_.pose, attempt.matches, *estimate, points3D)) {
+      frame.rival_ratio = static_cast<double>(rival->num_inliers) /
+                          static_cast<double>(std::max<size_t>(estimate->num_inliers, 1));
+      // rival_from_world maps a world point X seen at x = chosen * X to the
+      // point the rival pose sees at x.
+      frame.rival_from_world = rival->cam_from_world.Inverse() * estimate->cam_from_world;
+      VLOG(1) << record.name << ": another place has " << rival->num_inliers << " inliers (chosen "
+              << estimate->num_inliers << "), "
+              << (ProjectionCenter(rival->cam_from_world) -
+                  ProjectionCenter(estimate->cam_from_world))
+                     .norm()
+              << " away";
+    }
+  }
   attempt.estimate = std::move(*estimate);
   attempt.success = true;
   return attempt;
+}
+
+std::vector<std::vector<const CandidateMatches*>> SequentialRegistrar::GroupByPlace(
+    const std::vector<CandidateMatches>& matches, double same_place) const {
+  // Greedily, in candidate order (nearest the prediction, then best
+  // retrieved), by the distance of their centres to each group's first.
+  std::vector<std::vector<const CandidateMatches*>> places;
+  std::vector<Eigen::Vector3d> place_centers;
+  for (const CandidateMatches& candidate : matches) {
+    const Eigen::Vector3d center =
+        ProjectionCenter(model_->GetImage(candidate.image_id).cam_from_world);
+    size_t p = 0;
+    while (p < places.size() && (place_centers[p] - center).norm() > same_place) ++p;
+    if (p == places.size()) {
+      places.emplace_back();
+      place_centers.push_back(center);
+    }
+    places[p].push_back(&candidate);
+  }
+  return places;
+}
+
+std::vector<Correspondence2D3D> SequentialRegistrar::PlaceCorrespondences(
+    const std::vector<const CandidateMatches*>& place) const {
+  CorrespondenceCollector collector;
+  for (const CandidateMatches* candidate : place) {
+    collector.AddMatches(*model_, candidate->image_id, candidate->matches);
+  }
+  return collector.Resolve(static_cast<size_t>(options_.max_correspondences_per_keypoint));
+}
+
+std::optional<PoseHypothesis> SequentialRegistrar::PlaceRival(
+    const Camera& camera, const KeypointPositionList& keypoints,
+    const FramePoseOptions& pose_options, const std::vector<CandidateMatches>& matches,
+    const FramePoseEstimate& chosen, const std::vector<Eigen::Vector3d>& points3D) const {
+  // The scene depth under the chosen pose: the median camera z of its inliers.
+  std::vector<double> depths;
+  for (size_t i = 0; i < points3D.size(); ++i) {
+    if (chosen.inlier_mask[i]) depths.push_back((chosen.cam_from_world * points3D[i]).z());
+  }
+  if (depths.empty()) return std::nullopt;
+  std::nth_element(depths.begin(), depths.begin() + depths.size() / 2, depths.end());
+  const double same_place =
+      options_.relocalization_bound.same_place_depth_ratio * depths[depths.size() / 2];
+  const Eigen::Vector3d chosen_center = ProjectionCenter(chosen.cam_from_world);
+  std::optional<PoseHypothesis> rival;
+  for (const std::vector<const CandidateMatches*>& place : GroupByPlace(matches, same_place)) {
+    const std::vector<Correspondence2D3D> correspondences = PlaceCorrespondences(place);
+    std::vector<Eigen::Vector2d> place2D;
+    std::vector<Eigen::Vector3d> place3D;
+    CorrespondencePoints(*model_, keypoints, correspondences, &place2D, &place3D);
+    if (place2D.size() < pose_options.min_num_inliers) continue;
+    const std::optional<FramePoseEstimate> estimate =
+        EstimateFramePose(camera, place2D, place3D, pose_options);
+    if (!estimate ||
+        (ProjectionCenter(estimate->cam_from_world) - chosen_center).norm() <= same_place) {
+      continue;
+    }
+    if (!rival || estimate->num_inliers > rival->num_inliers) {
+      rival = PoseHypothesis{estimate->cam_from_world, estimate->num_inliers};
+    }
+  }
+  return rival;
 }
 
 std::optional<FramePoseEstimate> SequentialRegistrar::RelocalizeWithinBound(
@@ -301,32 +383,12 @@ std::optional<FramePoseEstimate> SequentialRegistrar::RelocalizeWithinBound(
     attempt->correspondences = std::move(hypotheses[0].correspondences);
     return std::move(hypotheses[0].estimate);
   }
-  // Places: candidates grouped greedily, in candidate order (nearest the
-  // prediction, then best retrieved), by the distance of their centres to
-  // each group's first.
-  const double same_place =
-      options_.relocalization_bound.same_place_depth_ratio * gap_prior->scene_depth;
-  std::vector<std::vector<const CandidateMatches*>> places;
-  std::vector<Eigen::Vector3d> place_centers;
-  for (const CandidateMatches& candidate : attempt->matches) {
-    const Eigen::Vector3d center =
-        ProjectionCenter(model_->GetImage(candidate.image_id).cam_from_world);
-    size_t p = 0;
-    while (p < places.size() && (place_centers[p] - center).norm() > same_place) ++p;
-    if (p == places.size()) {
-      places.emplace_back();
-      place_centers.push_back(center);
-    }
-    places[p].push_back(&candidate);
-  }
+  const std::vector<std::vector<const CandidateMatches*>> places =
+      GroupByPlace(attempt->matches,
+                   options_.relocalization_bound.same_place_depth_ratio * gap_prior->scene_depth);
   if (places.size() > 1) {
     for (const std::vector<const CandidateMatches*>& place : places) {
-      CorrespondenceCollector collector;
-      for (const CandidateMatches* candidate : place) {
-        collector.AddMatches(*model_, candidate->image_id, candidate->matches);
-      }
-      estimate_from(
-          collector.Resolve(static_cast<size_t>(options_.max_correspondences_per_keypoint)));
+      estimate_from(PlaceCorrespondences(place));
     }
   }
   std::vector<PoseHypothesis> poses;

@@ -1,5 +1,6 @@
 #include "sfm/registration_checkpoint.h"
 
+#include <cmath>
 #include <fstream>
 #include <iomanip>
 #include <sstream>
@@ -14,7 +15,7 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr const char* kHeaderPrefix = "# anchorloc sequential registration state ";
-constexpr const char* kHeader = "# anchorloc sequential registration state v3";
+constexpr const char* kHeader = "# anchorloc sequential registration state v4";
 
 template <typename T>
 void WriteList(std::ostream& stream, const char* key, const std::vector<T>& values) {
@@ -130,7 +131,14 @@ void WriteRegistrationState(const RegistrationState& state, const fs::path& path
     WriteOptional(stream, r.anchor_jump);
     WriteOptional(stream, r.anchor_jump_deg);
     stream << ' ' << static_cast<int>(r.anchor_check) << ' ' << frame.track_root << ' '
-           << frame.confirmed << '\n';
+           << frame.confirmed << ' ' << frame.rival_ratio;
+    if (frame.rival_ratio > 0.0) {
+      const Rigid3d& rival = frame.rival_from_world;
+      stream << ' ' << rival.rotation.w() << ' ' << rival.rotation.x() << ' ' << rival.rotation.y()
+             << ' ' << rival.rotation.z() << ' ' << rival.translation.x() << ' '
+             << rival.translation.y() << ' ' << rival.translation.z();
+    }
+    stream << '\n';
   }
   stream.close();
   if (!stream) ThrowError(path.string(), ": write failed");
@@ -169,6 +177,17 @@ RegistrationState ReadRegistrationState(const fs::path& path) {
         method < 0 || method > static_cast<int>(RegistrationMethod::kSingleImage) ||
         anchor_check < 0 || anchor_check > static_cast<int>(AnchorCheck::kDropped)) {
       reader.Fail(reader.line(), "malformed frame line");
+    }
+    if (!(stream >> frame.rival_ratio) || frame.rival_ratio < 0.0) {
+      reader.Fail(reader.line(), "malformed rival ratio");
+    }
+    if (frame.rival_ratio > 0.0) {
+      Eigen::Quaterniond& q = frame.rival_from_world.rotation;
+      Eigen::Vector3d& t = frame.rival_from_world.translation;
+      if (!(stream >> q.w() >> q.x() >> q.y() >> q.z() >> t.x() >> t.y() >> t.z()) ||
+          std::abs(q.norm() - 1.0) > 1e-6) {
+        reader.Fail(reader.line(), "malformed rival pose");
+      }
     }
     r.method = static_cast<RegistrationMethod>(method);
     r.anchor_check = static_cast<AnchorCheck>(anchor_check);

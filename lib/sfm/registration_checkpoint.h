@@ -22,6 +22,14 @@ struct FrameState {
   // anchor reached by that tracking agreed with it.
   long track_root = -1;
   bool confirmed = false;
+  // Another place this frame (or the track it roots) could be at: how strong
+  // it is against the chosen one (0: none measured), and the rigid motion of
+  // the world that takes the chosen pose there. Set by a relocalisation (the
+  // strongest pose elsewhere, PlaceRival: inliers over the chosen pose's) and
+  // by a lost trial (the pose it found: its reference observations over the
+  // kept track's).
+  double rival_ratio = 0.0;
+  Rigid3d rival_from_world;
   FrameRecord record;
 };
 

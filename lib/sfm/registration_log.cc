@@ -45,13 +45,25 @@ const char* TrackConfidenceName(TrackConfidence confidence) {
   return "unknown";
 }
 
+const char* PlaceStateName(PlaceState state) {
+  switch (state) {
+    case PlaceState::kNone: return "";
+    case PlaceState::kAnchor: return "anchor";
+    case PlaceState::kTracked: return "tracked";
+    case PlaceState::kRetried: return "retried";
+    case PlaceState::kRelocalized: return "relocalised";
+    case PlaceState::kUncertain: return "uncertain";
+  }
+  return "unknown";
+}
+
 void WriteRegistrationLog(const std::vector<FrameRecord>& frames,
                           const std::filesystem::path& path) {
   std::ofstream stream(path);
   if (!stream) ThrowError(path.string(), ": cannot open for writing");
   stream << "name,registered,how,spatial_candidates,retrieval_candidates,temporal_candidates,"
             "matches_2d3d,inliers,mean_reproj_error_px,ms,prior_gated,anchor_jump,anchor_jump_deg,"
-            "anchor_check,track\n";
+            "anchor_check,track,state,confidence,rival_ratio,alt_tx,alt_ty,alt_tz\n";
   stream << std::setprecision(6);
   for (const FrameRecord& frame : frames) {
     stream << frame.name << ',' << (frame.registered ? 1 : 0) << ','
@@ -63,7 +75,14 @@ void WriteRegistrationLog(const std::vector<FrameRecord>& frames,
     stream << ',';
     if (frame.anchor_jump_deg) stream << *frame.anchor_jump_deg;
     stream << ',' << AnchorCheckName(frame.anchor_check) << ','
-           << TrackConfidenceName(frame.confidence) << '\n';
+           << TrackConfidenceName(frame.confidence) << ',' << PlaceStateName(frame.state) << ','
+           << frame.place_confidence << ',';
+    if (frame.rival_ratio) stream << *frame.rival_ratio;
+    for (int k = 0; k < 3; ++k) {
+      stream << ',';
+      if (frame.alternative_center) stream << (*frame.alternative_center)[k];
+    }
+    stream << '\n';
   }
   stream.close();
   if (!stream) ThrowError(path.string(), ": write failed");
@@ -160,6 +179,25 @@ std::vector<FrameRecord> ReadRegistrationLog(const std::filesystem::path& path) 
           EnumFromName(*track, TrackConfidence::kUnconfirmed, &TrackConfidenceName);
       if (!value) ThrowError(path.string(), ":", line, ": unknown track '", *track, "'");
       frame.confidence = *value;
+    }
+    if (const std::string* state = field("state"); state != nullptr) {
+      const std::optional<PlaceState> value =
+          EnumFromName(*state, PlaceState::kUncertain, &PlaceStateName);
+      if (!value) ThrowError(path.string(), ":", line, ": unknown state '", *state, "'");
+      frame.state = *value;
+    }
+    number("confidence", &frame.place_confidence);
+    if (const std::string* ratio = field("rival_ratio"); ratio != nullptr && !ratio->empty()) {
+      double value = 0.0;
+      number("rival_ratio", &value);
+      frame.rival_ratio = value;
+    }
+    if (const std::string* x = field("alt_tx"); x != nullptr && !x->empty()) {
+      Eigen::Vector3d center;
+      number("alt_tx", &center.x());
+      number("alt_ty", &center.y());
+      number("alt_tz", &center.z());
+      frame.alternative_center = center;
     }
     frames.push_back(std::move(frame));
   }

@@ -8,6 +8,8 @@
 #include <string>
 #include <vector>
 
+#include <Eigen/Core>
+
 #include "util/types.h"
 
 namespace anchorloc {
@@ -40,6 +42,15 @@ const char* AnchorCheckName(AnchorCheck check);  // "" for kNotChecked
 enum class TrackConfidence { kNone, kTrusted, kUnconfirmed };
 const char* TrackConfidenceName(TrackConfidence confidence);  // "" for kNone
 
+// What a registered frame's place rests on, for an inspector: an anchor; tracking
+// from a trusted track's last frames (forward or backward); a retry in a gap,
+// placed between registered frames on both sides or from one; a relocalisation
+// (retrieval alone) on a track an anchor later confirmed; or kUncertain: any
+// frame of a track no anchor confirmed, which may lie on a repeated part.
+// kNone: not registered, or not tracked (single_image_register).
+enum class PlaceState { kNone, kAnchor, kTracked, kRetried, kRelocalized, kUncertain };
+const char* PlaceStateName(PlaceState state);  // "" for kNone
+
 // One row of registration_log.csv.
 struct FrameRecord {
   std::string name;
@@ -63,6 +74,15 @@ struct FrameRecord {
   std::optional<double> anchor_jump_deg;
   AnchorCheck anchor_check = AnchorCheck::kNotChecked;
   TrackConfidence confidence = TrackConfidence::kNone;  // set when the run ends
+  // Set when the run ends (PlaceConfidence, sfm/motion_model.h): the state,
+  // a confidence in [0, 1] (0 unregistered), and for a frame of an unconfirmed
+  // track whose first frame found another place nearly as strong, that
+  // place's inliers over the chosen place's (rival_ratio) and where this frame
+  // would be had the track started there (alternative_center, world).
+  PlaceState state = PlaceState::kNone;
+  double place_confidence = 0.0;
+  std::optional<double> rival_ratio;
+  std::optional<Eigen::Vector3d> alternative_center;
 };
 
 // Progress after each frame.

@@ -29,6 +29,12 @@ std::string JsonString(const std::string& text);
 // null for NaN and infinities.
 std::string JsonNumber(double value, int precision = 17);
 
+// `value` with `decimals` digits after the point ("0.50").
+std::string FormatFixed(double value, int decimals);
+
+// The parts with `separator` between them.
+std::string StringJoin(const std::vector<std::string>& parts, std::string_view separator);
+
 // A CSV field, quoted (quotes doubled) if it holds a comma, quote or newline.
 std::string CsvField(const std::string& text);
 

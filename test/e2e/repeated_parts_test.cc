@@ -19,6 +19,7 @@
 
 #include "e2e/labelled_anchors.h"
 #include "scene/reconstruction_io.h"
+#include "sfm/registration_log.h"
 #include "support/reconstruction_checks.h"
 #include "support/shared_inputs.h"
 #include "support/test_support.h"
@@ -63,6 +64,50 @@ class RepeatedParts : public test::SharedInputsTest<RepeatedParts> {
   static inline fs::path data_;
 };
 
+// What registration_log.csv and trajectory.txt of DIR/name say of each
+// registered frame's place, checked against the truth: every registered
+// frame has a state and a confidence in [0, 1]; a frame more than 5 mm off is
+// never reported on a trusted track (it is "uncertain", confidence at most
+// 0.5); the trajectory's "uncertain:" comments are there if and only if some
+// frame is uncertain. Returns the number of uncertain frames.
+size_t CheckPlaceReport(const fs::path& folder, const Reconstruction& truth) {
+  const Reconstruction model = ReadReconstruction(folder);
+  size_t num_uncertain = 0;
+  for (const FrameRecord& frame : ReadRegistrationLog(folder / "registration_log.csv")) {
+    if (!frame.registered) {
+      EXPECT_EQ(frame.state, PlaceState::kNone) << frame.name;
+      continue;
+    }
+    EXPECT_NE(frame.state, PlaceState::kNone) << frame.name;
+    EXPECT_GE(frame.place_confidence, 0.0) << frame.name;
+    EXPECT_LE(frame.place_confidence, 1.0) << frame.name;
+    const Image* image = model.FindImageWithName(frame.name);
+    const Image* true_image = truth.FindImageWithName(frame.name);
+    if (image == nullptr || true_image == nullptr) {
+      ADD_FAILURE() << frame.name << " is registered in the log, not in both models";
+      continue;
+    }
+    const double error =
+        (ProjectionCenter(image->cam_from_world) - ProjectionCenter(true_image->cam_from_world))
+            .norm();
+    if (frame.state == PlaceState::kUncertain) {
+      ++num_uncertain;
+      EXPECT_LE(frame.place_confidence, 0.5) << frame.name;
+    }
+    if (error > 5.0) {
+      EXPECT_EQ(frame.state, PlaceState::kUncertain)
+          << frame.name << " is " << error << " mm off, reported " << PlaceStateName(frame.state);
+    }
+  }
+  std::ifstream trajectory(folder / "trajectory.txt");
+  size_t num_stretch_lines = 0;
+  for (std::string line; std::getline(trajectory, line);) {
+    num_stretch_lines += StringStartsWith(line, "# uncertain: ") ? 1 : 0;
+  }
+  EXPECT_EQ(num_stretch_lines > 0, num_uncertain > 0) << folder;
+  return num_uncertain;
+}
+
 size_t NumWrong(const std::vector<double>& errors) {
   return static_cast<size_t>(
       std::count_if(errors.begin(), errors.end(), [](double error) { return error > 5.0; }));
@@ -84,9 +129,14 @@ TEST_F(RepeatedParts, NoFrameIsLeftOnAWrongCopy) {
   EXPECT_GE(errors.size(), errors_before.size());
   EXPECT_GE(errors.size(), 40u) << "of 80";
   EXPECT_LT(test::Median(errors), 0.5) << "median error (mm)";
+  // Where the trial is off and a copy was taken, those frames are uncertain.
+  const Reconstruction truth = ReadReconstruction(data_ / "ground_truth");
+  const size_t uncertain_before = CheckPlaceReport(Dir() / "before", truth);
+  const size_t uncertain_after = CheckPlaceReport(Dir() / "after", truth);
   std::cout << "faint dash: before " << errors_before.size() << " registered, "
-            << NumWrong(errors_before) << " wrong; after " << errors.size() << " registered, "
-            << NumWrong(errors) << " wrong, median " << test::Median(errors) << " mm\n";
+            << NumWrong(errors_before) << " wrong, " << uncertain_before << " uncertain; after "
+            << errors.size() << " registered, " << NumWrong(errors) << " wrong, " << uncertain_after
+            << " uncertain, median " << test::Median(errors) << " mm\n";
 }
 
 // video_register on the same frames (the PNG folder, its names without

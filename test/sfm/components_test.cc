@@ -348,6 +348,21 @@ TEST(MotionModel, APieceAtACopyInAnOutAndBackGapContradictsBothSides) {
   EXPECT_FALSE(PieceContradictsBothSides(true_to_10, frame10, true_to_30, frame30_turned, options));
 }
 
+TEST(MotionModel, PlaceConfidenceIsSupportTimesTheCertaintyOfTheTrack) {
+  // Support: inliers over twice the minimum (30), at most 1; an anchor's is 1.
+  EXPECT_DOUBLE_EQ(PlaceConfidence(30, 30, false, true, 0.0), 0.5);
+  EXPECT_DOUBLE_EQ(PlaceConfidence(45, 30, false, true, 0.0), 0.75);
+  EXPECT_DOUBLE_EQ(PlaceConfidence(400, 30, false, true, 0.0), 1.0);
+  EXPECT_DOUBLE_EQ(PlaceConfidence(0, 30, true, true, 0.0), 1.0);
+  // A trusted track ignores a rival; an unconfirmed one is at most 0.5, less
+  // by the rival's share, 0 where the rival is as strong or stronger.
+  EXPECT_DOUBLE_EQ(PlaceConfidence(400, 30, false, true, 0.9), 1.0);
+  EXPECT_DOUBLE_EQ(PlaceConfidence(400, 30, false, false, 0.0), 0.5);
+  EXPECT_DOUBLE_EQ(PlaceConfidence(400, 30, false, false, 0.5), 0.25);
+  EXPECT_DOUBLE_EQ(PlaceConfidence(45, 30, false, false, 0.5), 0.1875);
+  EXPECT_DOUBLE_EQ(PlaceConfidence(400, 30, false, false, 1.2), 0.0);
+}
+
 TEST(MotionModel, MedianStepOfASequenceIgnoresOneJump) {
   // Steps of 3 degrees round the ring, one jump of 60 (a second pass).
   std::vector<Rigid3d> poses;
@@ -571,18 +586,41 @@ TEST(RegistrationLog, OneRowPerFrameWithTheDocumentedColumns) {
   anchor.anchor_jump_deg = 0.5;
   anchor.anchor_check = AnchorCheck::kAgreed;
   anchor.confidence = TrackConfidence::kTrusted;
+  anchor.state = PlaceState::kAnchor;
+  anchor.place_confidence = 1.0;
+  FrameRecord copy;
+  copy.name = "q/2.png";
+  copy.registered = true;
+  copy.method = RegistrationMethod::kForward;
+  copy.num_inliers = 45;
+  copy.confidence = TrackConfidence::kUnconfirmed;
+  copy.state = PlaceState::kUncertain;
+  copy.place_confidence = 0.125;
+  copy.rival_ratio = 0.5;
+  copy.alternative_center = Eigen::Vector3d(41.5, -1, 0.25);
   FrameRecord failed;
   failed.name = "q/1.png";
   failed.num_spatial = 3;
-  WriteRegistrationLog({anchor, failed}, dir / "log.csv");
+  WriteRegistrationLog({anchor, failed, copy}, dir / "log.csv");
   const std::vector<std::string> lines = ReadLines(dir / "log.csv");
-  ASSERT_EQ(lines.size(), 3u);
+  ASSERT_EQ(lines.size(), 4u);
   EXPECT_EQ(lines[0],
             "name,registered,how,spatial_candidates,retrieval_candidates,temporal_candidates,"
             "matches_2d3d,inliers,mean_reproj_error_px,ms,prior_gated,anchor_jump,"
-            "anchor_jump_deg,anchor_check,track");
-  EXPECT_EQ(lines[1], "q/0.png,1,anchor,0,0,0,0,0,0,0,0,0.25,0.5,agreed,trusted");
-  EXPECT_EQ(lines[2], "q/1.png,0,none,3,0,0,0,0,0,0,0,,,,");
+            "anchor_jump_deg,anchor_check,track,state,confidence,rival_ratio,alt_tx,alt_ty,alt_tz");
+  EXPECT_EQ(lines[1], "q/0.png,1,anchor,0,0,0,0,0,0,0,0,0.25,0.5,agreed,trusted,anchor,1,,,,");
+  EXPECT_EQ(lines[2], "q/1.png,0,none,3,0,0,0,0,0,0,0,,,,,,0,,,,");
+  EXPECT_EQ(lines[3],
+            "q/2.png,1,forward,0,0,0,0,45,0,0,0,,,,unconfirmed,uncertain,0.125,0.5,41.5,-1,0.25");
+  const std::vector<FrameRecord> read = ReadRegistrationLog(dir / "log.csv");
+  ASSERT_EQ(read.size(), 3u);
+  EXPECT_EQ(read[0].state, PlaceState::kAnchor);
+  EXPECT_EQ(read[1].state, PlaceState::kNone);
+  EXPECT_FALSE(read[1].rival_ratio.has_value());
+  EXPECT_EQ(read[2].state, PlaceState::kUncertain);
+  EXPECT_EQ(read[2].place_confidence, 0.125);
+  EXPECT_EQ(read[2].rival_ratio, 0.5);
+  EXPECT_EQ(read[2].alternative_center, copy.alternative_center);
 }
 
 }  // namespace

@@ -424,6 +424,35 @@ TEST(RingRegistrationRecovery, RelocalisesByRetrievalAfterABlindStretch) {
   const Errors errors = PositionErrors(scene, model, scene.query_names);
   EXPECT_EQ(errors.num_registered, 24u);
   EXPECT_LT(errors.max, 0.5);
+  // Before the stretch: tracked from the anchor. From frame 16 on: retrieval
+  // alone placed the track and no anchor confirmed it, so every frame is
+  // uncertain (confidence at most 0.5). Frame 16's retrieval partners one and
+  // two copies round the ring gave a rival place: each frame's alternative
+  // lies on the true camera circle (radius and height within 1 mm), 18 or
+  // 36 degrees (within 1.5) round the axis from the truth.
+  EXPECT_EQ(summary.frames[0].state, PlaceState::kAnchor);
+  for (int i = 1; i < 10; ++i) {
+    EXPECT_EQ(summary.frames[i].state, PlaceState::kTracked) << i;
+    EXPECT_GT(summary.frames[i].place_confidence, 0.5) << i;
+  }
+  for (int i = 16; i < 30; ++i) {
+    const FrameRecord& frame = summary.frames[i];
+    EXPECT_EQ(frame.state, PlaceState::kUncertain) << i;
+    EXPECT_LE(frame.place_confidence, 0.5) << i;
+    ASSERT_TRUE(frame.alternative_center.has_value()) << i;
+    ASSERT_TRUE(frame.rival_ratio.has_value()) << i;
+    EXPECT_GT(*frame.rival_ratio, 0.0) << i;
+    const Eigen::Vector3d truth = ProjectionCenter(scene.truth.at(frame.name));
+    const Eigen::Vector3d& alternative = *frame.alternative_center;
+    EXPECT_NEAR(alternative.head<2>().norm(), truth.head<2>().norm(), 1.0) << i;
+    EXPECT_NEAR(alternative.z(), truth.z(), 1.0) << i;
+    const double turn_deg = std::abs(std::remainder(std::atan2(alternative.y(), alternative.x()) -
+                                                        std::atan2(truth.y(), truth.x()),
+                                                    2.0 * M_PI)) *
+                            180.0 / M_PI;
+    EXPECT_LT(std::min(std::abs(turn_deg - 18.0), std::abs(turn_deg - 36.0)), 1.5)
+        << i << ": " << turn_deg << " deg";
+  }
   // Without relocalisation nothing after the stretch registers.
   options.relocalize = false;
   Reconstruction stuck = AnchorFirstFrame(scene, database);
@@ -478,7 +507,13 @@ TEST(RegistrationState, RoundTripsThroughTextAndRejectsCorruption) {
   frame.record.method = RegistrationMethod::kAnchor;
   frame.record.anchor_jump = 2.0 / 3.0;
   frame.record.anchor_check = AnchorCheck::kKept;
-  state.frames = {frame};
+  FrameState relocalised;
+  relocalised.registered = true;
+  relocalised.record.name = "query/000004.png";
+  relocalised.rival_ratio = 0.75;
+  relocalised.rival_from_world = Rigid3d(
+      Eigen::Quaterniond(Eigen::AngleAxisd(0.3, Eigen::Vector3d(0, 0, 1))), {41.0, -2.0, 0.5});
+  state.frames = {frame, relocalised};
   WriteRegistrationState(state, dir / "state.txt");
   const RegistrationState read = ReadRegistrationState(dir / "state.txt");
   EXPECT_EQ(read.stage, state.stage);
@@ -487,8 +522,13 @@ TEST(RegistrationState, RoundTripsThroughTextAndRejectsCorruption) {
   EXPECT_EQ(read.max_reference_point3D_id, 12000u);
   EXPECT_EQ(read.elapsed_s, state.elapsed_s);  // 17 digits: exact
   EXPECT_EQ(read.registration_order, state.registration_order);
-  ASSERT_EQ(read.frames.size(), 1u);
+  ASSERT_EQ(read.frames.size(), 2u);
   EXPECT_EQ(read.frames[0].scene_depth, 0.1);
+  EXPECT_EQ(read.frames[0].rival_ratio, 0.0);
+  EXPECT_EQ(read.frames[1].rival_ratio, 0.75);
+  EXPECT_TRUE(read.frames[1].rival_from_world.rotation.isApprox(
+      relocalised.rival_from_world.rotation, 1e-15));
+  EXPECT_EQ(read.frames[1].rival_from_world.translation, relocalised.rival_from_world.translation);
   EXPECT_EQ(read.frames[0].record.anchor_jump, state.frames[0].record.anchor_jump);
   EXPECT_FALSE(read.frames[0].record.anchor_jump_deg.has_value());
   EXPECT_EQ(read.frames[0].record.anchor_check, AnchorCheck::kKept);
@@ -515,7 +555,7 @@ TEST(RegistrationState, RoundTripsThroughTextAndRejectsCorruption) {
   } catch (const Error& error) {
     EXPECT_NE(std::string(error.what())
                   .find("old.txt:1: a registration state of another version "
-                        "(v1; this build reads v3): run again without --resume"),
+                        "(v1; this build reads v4): run again without --resume"),
               std::string::npos)
         << error.what();
   }
