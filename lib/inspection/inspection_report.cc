@@ -281,10 +281,14 @@ void WriteDataScript(const ReportData& data, const InspectionReportInputs& input
        << ", \"how\": " << JsonString(RegistrationMethodName(frame.record.method))
        << ", \"color\": " << JsonString(MethodColor(frame.record))
        << ", \"track\": " << JsonString(TrackConfidenceName(frame.record.confidence))
+       << ", \"state\": " << JsonString(PlaceStateName(frame.record.state))
+       << ", \"confidence\": " << JsonNumber(frame.record.place_confidence, 3)
        << ", \"inliers\": " << frame.record.num_inliers
        << ", \"matches\": " << frame.record.num_correspondences
        << ", \"error_px\": " << JsonNumber(frame.record.mean_reproj_error_px, 4)
        << ", \"thumb\": " << ThumbOf(thumbs, frame.record.name);
+    if (frame.record.rival_ratio)
+      js << ", \"rival_ratio\": " << JsonNumber(*frame.record.rival_ratio, 3);
     if (frame.image_id != kInvalidImageId) {
       js << ", \"c\": " << Vec3(frame.center) << ", \"d\": " << Vec3(frame.direction, 5)
          << ", \"u\": " << Vec3(frame.up, 5) << ", \"views\": [";

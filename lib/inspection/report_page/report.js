@@ -243,7 +243,11 @@
     selected = i;
     const f = R.frames[i];
     $('frame-title').textContent = (i + 1) + ': ' + f.name;
-    const track = f.track ? ', ' + escapeHtml(f.track) : '';
+    const track = (f.track ? ', ' + escapeHtml(f.track) : '') +
+        (f.state ? ', ' + escapeHtml(f.state) + ', confidence ' + f.confidence.toFixed(2) : '') +
+        (f.rival_ratio !== undefined
+            ? ', another place fits with ' + f.rival_ratio.toFixed(2) + ' of its support'
+            : '');
     // An anchor's pose is anchor_register's: the log holds no matches for it.
     const counts = f.how === 'anchor' && f.matches === 0
         ? 'placed by anchor_register'
