@@ -148,20 +148,6 @@ struct PosedAnchor {
   AnchorPose pose;
 };
 
-// Median depth in the camera of the inlier correspondences' points.
-double MedianInlierDepth(const Reconstruction& model, const FramePoseEstimate& estimate,
-                         const std::vector<Correspondence2D3D>& correspondences) {
-  std::vector<double> depths;
-  for (size_t i = 0; i < correspondences.size(); ++i) {
-    if (!estimate.inlier_mask[i]) continue;
-    depths.push_back(
-        (estimate.cam_from_world * model.GetPoint3D(correspondences[i].point3D_id).xyz).z());
-  }
-  if (depths.empty()) return 0.0;
-  std::nth_element(depths.begin(), depths.begin() + depths.size() / 2, depths.end());
-  return depths[depths.size() / 2];
-}
-
 // Computed (not database) matches of a registered pair that satisfy the
 // epipolar constraint of the two poses.
 std::vector<FeatureMatch> EpipolarInliers(const Reconstruction& model, FeatureCache* features,

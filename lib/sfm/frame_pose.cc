@@ -195,4 +195,18 @@ double MedianPointDepth(const Reconstruction& reconstruction, image_t image_id) 
   return depths[depths.size() / 2];
 }
 
+double MedianInlierDepth(const Reconstruction& reconstruction, const FramePoseEstimate& estimate,
+                         const std::vector<Correspondence2D3D>& correspondences) {
+  std::vector<double> depths;
+  for (size_t i = 0; i < correspondences.size(); ++i) {
+    if (!estimate.inlier_mask[i]) continue;
+    depths.push_back(
+        (estimate.cam_from_world * reconstruction.GetPoint3D(correspondences[i].point3D_id).xyz)
+            .z());
+  }
+  if (depths.empty()) return 0.0;
+  std::nth_element(depths.begin(), depths.begin() + depths.size() / 2, depths.end());
+  return depths[depths.size() / 2];
+}
+
 }  // namespace anchorloc

@@ -152,14 +152,13 @@ class SequentialRegistrar {
   // The strongest pose (most inliers) from one place of the candidates whose
   // centre lies farther than same_place_depth_ratio times the chosen pose's
   // median inlier depth from it: another copy of a repeated part, say.
-  // `points3D` are those of the chosen pose's correspondences (its inlier
-  // mask's order). nullopt if no other place gives a pose.
-  std::optional<PoseHypothesis> PlaceRival(const Camera& camera,
-                                           const KeypointPositionList& keypoints,
-                                           const FramePoseOptions& pose_options,
-                                           const std::vector<CandidateMatches>& matches,
-                                           const FramePoseEstimate& chosen,
-                                           const std::vector<Eigen::Vector3d>& points3D) const;
+  // `chosen_correspondences` are the chosen pose's (its inlier mask's
+  // order). nullopt if no other place gives a pose.
+  std::optional<PoseHypothesis> PlaceRival(
+      const Camera& camera, const KeypointPositionList& keypoints,
+      const FramePoseOptions& pose_options, const std::vector<CandidateMatches>& matches,
+      const FramePoseEstimate& chosen,
+      const std::vector<Correspondence2D3D>& chosen_correspondences) const;
   void Triangulate(size_t index, Attempt* attempt);
   void RecordComputedMatches(size_t index, const std::vector<CandidateMatches>& matches);
   // Nearest registered frame before (step -1) or after (+1) `index` within

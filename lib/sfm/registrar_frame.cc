@@ -273,7 +273,8 @@ SequentialRegistrar::Attempt SequentialRegistrar::EstimatePose(size_t index, Mod
     // How clearly the place was chosen: the strongest pose elsewhere (at the
     // acceptance threshold of tracking, not of relocalisation).
     if (const std::optional<PoseHypothesis> rival =
-            PlaceRival(camera, *keypoints, options_.pose, attempt.matches, *estimate, points3D)) {
+            PlaceRival(camera, *keypoints, options_.pose, attempt.matches, *estimate,
+                       attempt.correspondences)) {
       frame.rival_ratio = static_cast<double>(rival->num_inliers) /
                           static_cast<double>(std::max<size_t>(estimate->num_inliers, 1));
       // rival_from_world maps a world point X seen at x = chosen * X to the
@@ -324,16 +325,11 @@ std::vector<Correspondence2D3D> SequentialRegistrar::PlaceCorrespondences(
 std::optional<PoseHypothesis> SequentialRegistrar::PlaceRival(
     const Camera& camera, const KeypointPositionList& keypoints,
     const FramePoseOptions& pose_options, const std::vector<CandidateMatches>& matches,
-    const FramePoseEstimate& chosen, const std::vector<Eigen::Vector3d>& points3D) const {
-  // The scene depth under the chosen pose: the median camera z of its inliers.
-  std::vector<double> depths;
-  for (size_t i = 0; i < points3D.size(); ++i) {
-    if (chosen.inlier_mask[i]) depths.push_back((chosen.cam_from_world * points3D[i]).z());
-  }
-  if (depths.empty()) return std::nullopt;
-  std::nth_element(depths.begin(), depths.begin() + depths.size() / 2, depths.end());
-  const double same_place =
-      options_.relocalization_bound.same_place_depth_ratio * depths[depths.size() / 2];
+    const FramePoseEstimate& chosen,
+    const std::vector<Correspondence2D3D>& chosen_correspondences) const {
+  const double depth = MedianInlierDepth(*model_, chosen, chosen_correspondences);
+  if (depth <= 0.0) return std::nullopt;
+  const double same_place = options_.relocalization_bound.same_place_depth_ratio * depth;
   const Eigen::Vector3d chosen_center = ProjectionCenter(chosen.cam_from_world);
   std::optional<PoseHypothesis> rival;
   for (const std::vector<const CandidateMatches*>& place : GroupByPlace(matches, same_place)) {
