@@ -19,23 +19,26 @@
 namespace anchorloc {
 namespace {
 
-// Pixel residual of one fixed 3D point under a variable pose. Parameter
-// blocks: rotation (4, Eigen x, y, z, w) and translation (3). Intrinsics are
-// copied into the functor, so they cannot change.
+// Pixel residual of one fixed 3D point under a variable pose, times a 2x2
+// square-root information matrix. Parameter blocks: rotation (4, Eigen x, y,
+// z, w) and translation (3). Intrinsics are copied into the functor, so they
+// cannot change.
 template <typename CameraModel>
 class PoseReprojectionCostFunctor {
  public:
   PoseReprojectionCostFunctor(const Eigen::Vector2d& point2D, const Eigen::Vector3d& point3D,
-                              const std::vector<double>& camera_params)
-      : point2D_(point2D), point3D_(point3D) {
+                              const std::vector<double>& camera_params,
+                              const Eigen::Matrix2d& sqrt_information)
+      : point2D_(point2D), point3D_(point3D), sqrt_information_(sqrt_information) {
     CHECK_EQ(camera_params.size(), CameraModel::kNumParams);
     std::copy(camera_params.begin(), camera_params.end(), camera_params_.begin());
   }
 
   static ceres::CostFunction* Create(const Eigen::Vector2d& point2D, const Eigen::Vector3d& point3D,
-                                     const std::vector<double>& camera_params) {
+                                     const std::vector<double>& camera_params,
+                                     const Eigen::Matrix2d& sqrt_information) {
     return new ceres::AutoDiffCostFunction<PoseReprojectionCostFunctor, 2, 4, 3>(
-        new PoseReprojectionCostFunctor(point2D, point3D, camera_params));
+        new PoseReprojectionCostFunctor(point2D, point3D, camera_params, sqrt_information));
   }
 
   template <typename T>
@@ -47,16 +50,20 @@ class PoseReprojectionCostFunctor {
     for (size_t i = 0; i < CameraModel::kNumParams; ++i) {
       params[i] = T(camera_params_[i]);
     }
+    T projected[2];
     CameraModel::ImgFromCam(params.data(), point_in_cam[0], point_in_cam[1], point_in_cam[2],
-                            &residuals[0], &residuals[1]);
-    residuals[0] -= T(point2D_.x());
-    residuals[1] -= T(point2D_.y());
+                            &projected[0], &projected[1]);
+    const T error_x = projected[0] - T(point2D_.x());
+    const T error_y = projected[1] - T(point2D_.y());
+    residuals[0] = T(sqrt_information_(0, 0)) * error_x + T(sqrt_information_(0, 1)) * error_y;
+    residuals[1] = T(sqrt_information_(1, 0)) * error_x + T(sqrt_information_(1, 1)) * error_y;
     return true;
   }
 
  private:
   const Eigen::Vector2d point2D_;
   const Eigen::Vector3d point3D_;
+  const Eigen::Matrix2d sqrt_information_;
   std::array<double, CameraModel::kNumParams> camera_params_;
 };
 
@@ -88,10 +95,14 @@ bool RefineAbsolutePose(const AbsolutePoseRefinementOptions& options,
                         const std::vector<char>& inlier_mask,
                         const std::vector<Eigen::Vector2d>& points2D,
                         const std::vector<Eigen::Vector3d>& points3D, const Camera& camera,
-                        Rigid3d* cam_from_world) {
-  if (points2D.size() != points3D.size() || inlier_mask.size() != points2D.size()) {
+                        Rigid3d* cam_from_world,
+                        const std::vector<Eigen::Matrix2d>* sqrt_information) {
+  if (points2D.size() != points3D.size() || inlier_mask.size() != points2D.size() ||
+      (sqrt_information != nullptr && sqrt_information->size() != points2D.size())) {
     ThrowError("RefineAbsolutePose: ", points2D.size(), " points2D, ", points3D.size(),
-               " points3D and ", inlier_mask.size(), " inlier mask entries differ");
+               " points3D, ", inlier_mask.size(), " inlier mask entries and ",
+               sqrt_information == nullptr ? points2D.size() : sqrt_information->size(),
+               " information matrices differ");
   }
   ThrowIfInvalid(options, "AbsolutePoseRefinementOptions (RefineAbsolutePose)");
   if (!camera.HasValidParams()) {
@@ -114,9 +125,11 @@ bool RefineAbsolutePose(const AbsolutePoseRefinementOptions& options,
     using CameraModel = decltype(model);
     for (size_t i = 0; i < points2D.size(); ++i) {
       if (!inlier_mask[i]) continue;
-      problem.AddResidualBlock(
-          PoseReprojectionCostFunctor<CameraModel>::Create(points2D[i], points3D[i], camera.params),
-          loss_function, rotation.coeffs().data(), translation.data());
+      const Eigen::Matrix2d weight =
+          sqrt_information == nullptr ? Eigen::Matrix2d::Identity() : (*sqrt_information)[i];
+      problem.AddResidualBlock(PoseReprojectionCostFunctor<CameraModel>::Create(
+                                   points2D[i], points3D[i], camera.params, weight),
+                               loss_function, rotation.coeffs().data(), translation.data());
     }
   });
   problem.SetManifold(rotation.coeffs().data(), new ceres::EigenQuaternionManifold);

@@ -38,12 +38,18 @@ struct AbsolutePoseRefinementOptions {
 // points stay fixed. The rotation lives on the unit-quaternion manifold
 // (Eigen's x, y, z, w storage). Throws anchorloc::Error if the sizes differ,
 // the options are invalid or the camera model is unsupported.
+// With `sqrt_information` (one 2x2 matrix a pair, or null), pair i's residual
+// is sqrt_information[i] times its pixel error before the loss: the
+// Mahalanobis form of a weighted least-squares pose (Hartley & Zisserman,
+// "Multiple View Geometry", 2nd ed., Sec. 4.2.5 and A6.4); the identity gives
+// the unweighted refinement.
 // @return false (leaving *cam_from_world unchanged) for fewer than 3 inliers
 //         or if Ceres reports no usable solution.
 bool RefineAbsolutePose(const AbsolutePoseRefinementOptions& options,
                         const std::vector<char>& inlier_mask,
                         const std::vector<Eigen::Vector2d>& points2D,
                         const std::vector<Eigen::Vector3d>& points3D, const Camera& camera,
-                        Rigid3d* cam_from_world);
+                        Rigid3d* cam_from_world,
+                        const std::vector<Eigen::Matrix2d>* sqrt_information = nullptr);
 
 }  // namespace anchorloc

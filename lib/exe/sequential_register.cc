@@ -126,6 +126,12 @@ void AddSequentialRegistrationOptions(SequentialRegistrationOptions* options,
   m.AddDefault(s + "min_num_reference_inliers", &o.min_num_reference_inliers,
                "a pose with this many inliers among the reference's points is refined on "
                "them alone and kept constant in the adjustments (0: off)");
+  m.AddDefault(s + "weight_by_point_uncertainty", &o.weight_by_point_uncertainty,
+               "weight each inlier of a held pose's refinement by its point's uncertainty "
+               "from the point's track");
+  m.AddDefault(s + "held_pose_uses_video_points", &o.held_pose_uses_video_points,
+               "a held pose's refinement uses the video's points too (weighted by their "
+               "uncertainty; needs weight_by_point_uncertainty)");
   m.AddDefault(s + "triangulate", &o.triangulate, "triangulate new points with temporal frames");
   internal::AddTriangulationOptions("SequentialRegistration", &o.triangulation, &m);
   m.AddDefault(s + "max_num_computed_triangulation_pairs", &o.max_num_computed_triangulation_pairs,

@@ -1,9 +1,12 @@
 #include "sfm/frame_pose.h"
 
 #include <algorithm>
+#include <cmath>
+#include <optional>
 #include <unordered_map>
 
 #include <glog/logging.h>
+#include <Eigen/Eigenvalues>
 
 #include "estimators/absolute_pose.h"
 #include "estimators/pose_refinement.h"
@@ -91,9 +94,11 @@ void CountInliers(const Camera& camera, const std::vector<Eigen::Vector2d>& poin
 bool RefineOnTrustedInliers(const Camera& camera, const std::vector<Eigen::Vector2d>& points2D,
                             const std::vector<Eigen::Vector3d>& points3D,
                             const std::vector<char>& trusted, size_t min_num_trusted,
-                            const FramePoseOptions& options, FramePoseEstimate* estimate) {
+                            const FramePoseOptions& options, FramePoseEstimate* estimate,
+                            const std::vector<Eigen::Matrix2d>* sqrt_information) {
   if (points2D.size() != points3D.size() || trusted.size() != points2D.size() ||
-      estimate->inlier_mask.size() != points2D.size()) {
+      estimate->inlier_mask.size() != points2D.size() ||
+      (sqrt_information != nullptr && sqrt_information->size() != points2D.size())) {
     ThrowError("RefineOnTrustedInliers: ", points2D.size(), " points2D, ", points3D.size(),
                " points3D, ", trusted.size(), " trust flags, ", estimate->inlier_mask.size(),
                " inlier flags");
@@ -106,13 +111,15 @@ bool RefineOnTrustedInliers(const Camera& camera, const std::vector<Eigen::Vecto
   for (int round = 0; round < 2; ++round) {
     size_t num_trusted = 0;
     for (size_t i = 0; i < mask.size(); ++i) {
-      mask[i] = static_cast<char>(estimate->inlier_mask[i] && trusted[i]);
-      num_trusted += mask[i] ? 1 : 0;
+      const bool trusted_inlier = estimate->inlier_mask[i] && trusted[i];
+      num_trusted += trusted_inlier ? 1 : 0;
+      mask[i] = static_cast<char>(sqrt_information != nullptr ? estimate->inlier_mask[i] != 0
+                                                              : trusted_inlier);
     }
     if (num_trusted < std::max<size_t>(min_num_trusted, 3)) break;
     Rigid3d cam_from_world = estimate->cam_from_world;
     if (!RefineAbsolutePose(RefinementOptions(options), mask, points2D, points3D, camera,
-                            &cam_from_world)) {
+                            &cam_from_world, sqrt_information)) {
       break;
     }
     estimate->cam_from_world = cam_from_world;
@@ -179,6 +186,63 @@ size_t LinkPoseInliers(Reconstruction* reconstruction, image_t image_id,
     ++num_links;
   }
   return num_links;
+}
+
+namespace {
+
+// Jacobian (2x3) of the pixel of world point X under cam_from_world, by
+// central differences in camera coordinates (the camera's own model,
+// distortion included).
+Eigen::Matrix<double, 2, 3> ProjectionJacobian(const Camera& camera, const Rigid3d& cam_from_world,
+                                               const Eigen::Vector3d& point3D) {
+  const Eigen::Vector3d in_cam = cam_from_world * point3D;
+  const double step = 1e-6 * std::max(std::abs(in_cam.z()), 1e-3);
+  Eigen::Matrix<double, 2, 3> jacobian_cam;
+  for (int k = 0; k < 3; ++k) {
+    Eigen::Vector3d plus = in_cam;
+    Eigen::Vector3d minus = in_cam;
+    plus[k] += step;
+    minus[k] -= step;
+    jacobian_cam.col(k) = (camera.ImgFromCam(plus) - camera.ImgFromCam(minus)) / (2.0 * step);
+  }
+  return jacobian_cam * cam_from_world.rotation.toRotationMatrix();
+}
+
+}  // namespace
+
+std::optional<Eigen::Matrix3d> PointCovariance(const Reconstruction& model, const Point3D& point3D,
+                                               const std::unordered_set<image_t>* images) {
+  Eigen::Matrix3d information = Eigen::Matrix3d::Zero();
+  int num_observations = 0;
+  for (const TrackElement& element : point3D.track) {
+    if (images != nullptr && images->count(element.image_id) == 0) continue;
+    const Image& image = model.GetImage(element.image_id);
+    if ((image.cam_from_world * point3D.xyz).z() <= 0) continue;
+    const Eigen::Matrix<double, 2, 3> jacobian =
+        ProjectionJacobian(model.GetCamera(image.camera_id), image.cam_from_world, point3D.xyz);
+    information += jacobian.transpose() * jacobian;
+    ++num_observations;
+  }
+  if (num_observations < 2) return std::nullopt;
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(information);
+  const Eigen::Vector3d eigenvalues = solver.eigenvalues();  // increasing
+  if (!(eigenvalues[0] > 1e-12 * eigenvalues[2])) return std::nullopt;
+  return solver.eigenvectors() * eigenvalues.cwiseInverse().asDiagonal() *
+         solver.eigenvectors().transpose();
+}
+
+Eigen::Matrix2d ReprojectionSqrtInformation(const Camera& camera, const Rigid3d& cam_from_world,
+                                            const Eigen::Vector3d& point3D,
+                                            const std::optional<Eigen::Matrix3d>& covariance) {
+  if (!covariance) return Eigen::Matrix2d::Zero();
+  // Over the pixel noise's: the keypoint's and the point's (both scale with
+  // the noise, which so cancels).
+  const Eigen::Matrix<double, 2, 3> jacobian = ProjectionJacobian(camera, cam_from_world, point3D);
+  const Eigen::Matrix2d residual_covariance =
+      Eigen::Matrix2d::Identity() + jacobian * *covariance * jacobian.transpose();
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> solver(residual_covariance);
+  return solver.eigenvectors() * solver.eigenvalues().cwiseSqrt().cwiseInverse().asDiagonal() *
+         solver.eigenvectors().transpose();
 }
 
 double MedianPointDepth(const Reconstruction& reconstruction, image_t image_id) {

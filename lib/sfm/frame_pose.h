@@ -5,6 +5,7 @@
 #pragma once
 
 #include <optional>
+#include <unordered_set>
 #include <vector>
 
 #include <Eigen/Core>
@@ -56,13 +57,36 @@ std::optional<FramePoseEstimate> EstimateFramePose(const Camera& camera,
 // a second round refines on the trusted inliers of the refined pose.
 // Points triangulated from the video carry the errors of the poses they came
 // from; where the reference alone holds the frame, they must not pull it.
+// With `sqrt_information` (one 2x2 matrix a correspondence, or null), every
+// inlier refines, each weighted by its matrix (a zero matrix: not at all);
+// the trusted inliers still decide whether the pose is held.
 // Returns false (estimate unchanged) if the first round finds fewer than
 // min_num_trusted trusted inliers or its refinement fails. Throws
 // anchorloc::Error on differing sizes.
 bool RefineOnTrustedInliers(const Camera& camera, const std::vector<Eigen::Vector2d>& points2D,
                             const std::vector<Eigen::Vector3d>& points3D,
                             const std::vector<char>& trusted, size_t min_num_trusted,
-                            const FramePoseOptions& options, FramePoseEstimate* estimate);
+                            const FramePoseOptions& options, FramePoseEstimate* estimate,
+                            const std::vector<Eigen::Matrix2d>* sqrt_information = nullptr);
+
+// Covariance of a 3D point triangulated from its track, relative to the
+// keypoints' pixel noise: every observation with the same noise, its image's
+// pose taken as exact, to first order (Hartley & Zisserman, "Multiple View
+// Geometry", 2nd ed., Sec. 5.2). nullopt if fewer than two observations lie
+// in front of their cameras or they leave the point's depth unknown. With
+// `images`, only the observations in those images count.
+std::optional<Eigen::Matrix3d> PointCovariance(const Reconstruction& model, const Point3D& point3D,
+                                               const std::unordered_set<image_t>* images = nullptr);
+
+// Square-root information of the reprojection error of point3D (with that
+// covariance; nullopt: unknown) in `camera` at cam_from_world, relative to
+// the pixel noise: the keypoint's noise plus the point's, projected. A well
+// triangulated point gets nearly the identity, one seen along a short
+// baseline little weight along its depth's image, an unknown one zero. The
+// weighted residual stays in pixels.
+Eigen::Matrix2d ReprojectionSqrtInformation(const Camera& camera, const Rigid3d& cam_from_world,
+                                            const Eigen::Vector3d& point3D,
+                                            const std::optional<Eigen::Matrix3d>& covariance);
 
 // Sets the inlier mask, count and mean error of `estimate` from its pose:
 // the correspondences reprojecting within max_error_px.

@@ -160,6 +160,11 @@ class SequentialRegistrar {
       const FramePoseEstimate& chosen,
       const std::vector<Correspondence2D3D>& chosen_correspondences) const;
   void Triangulate(size_t index, Attempt* attempt);
+  // ReprojectionSqrtInformation of each correspondence at cam_from_world; the
+  // video's points only if held_pose_uses_video_points (else zero).
+  std::vector<Eigen::Matrix2d> InlierWeights(const Camera& camera, const Rigid3d& cam_from_world,
+                                             const std::vector<Correspondence2D3D>& correspondences,
+                                             const std::vector<char>& trusted);
   void RecordComputedMatches(size_t index, const std::vector<CandidateMatches>& matches);
   // Nearest registered frame before (step -1) or after (+1) `index` within
   // max_temporal_gap, if any.
@@ -182,6 +187,9 @@ class SequentialRegistrar {
   FeatureCache features_;
   std::unique_ptr<ReferenceCameraIndex> reference_index_;
   std::unique_ptr<CandidateMatcher> matcher_;
+  // PointCovariance of reference points from the reference images' views
+  // (the reference never changes), filled as they are first used.
+  std::unordered_map<point3D_t, std::optional<Eigen::Matrix3d>> reference_covariances_;
 
   // Everything a checkpoint saves; elapsed_s is that of the run a resume
   // continues (timer_ adds this run's).

@@ -259,9 +259,14 @@ SequentialRegistrar::Attempt SequentialRegistrar::EstimatePose(size_t index, Mod
       trusted[i] = static_cast<char>(c.from_reference_image && IsReferencePoint(c.point3D_id));
     }
     FramePoseEstimate held = *estimate;
+    std::vector<Eigen::Matrix2d> weights;
+    if (options_.weight_by_point_uncertainty) {
+      weights = InlierWeights(camera, estimate->cam_from_world, attempt.correspondences, trusted);
+    }
     if (RefineOnTrustedInliers(camera, points2D, points3D, trusted,
                                static_cast<size_t>(options_.min_num_reference_inliers),
-                               pose_options, &held) &&
+                               pose_options, &held,
+                               options_.weight_by_point_uncertainty ? &weights : nullptr) &&
         held.num_inliers >= pose_options.min_num_inliers && plausible(held)) {
       estimate = std::move(held);
     }
@@ -291,6 +296,32 @@ SequentialRegistrar::Attempt SequentialRegistrar::EstimatePose(size_t index, Mod
   attempt.estimate = std::move(*estimate);
   attempt.success = true;
   return attempt;
+}
+
+std::vector<Eigen::Matrix2d> SequentialRegistrar::InlierWeights(
+    const Camera& camera, const Rigid3d& cam_from_world,
+    const std::vector<Correspondence2D3D>& correspondences, const std::vector<char>& trusted) {
+  std::vector<Eigen::Matrix2d> weights(correspondences.size(), Eigen::Matrix2d::Zero());
+  for (size_t i = 0; i < correspondences.size(); ++i) {
+    const point3D_t point3D_id = correspondences[i].point3D_id;
+    const Point3D& point3D = model_->GetPoint3D(point3D_id);
+    std::optional<Eigen::Matrix3d> covariance;
+    if (trusted[i]) {
+      auto it = reference_covariances_.find(point3D_id);
+      if (it == reference_covariances_.end()) {
+        it = reference_covariances_
+                 .emplace(point3D_id, PointCovariance(*model_, point3D, &reference_ids_))
+                 .first;
+      }
+      covariance = it->second;
+    } else if (options_.held_pose_uses_video_points) {
+      covariance = PointCovariance(*model_, point3D);
+    } else {
+      continue;
+    }
+    weights[i] = ReprojectionSqrtInformation(camera, cam_from_world, point3D.xyz, covariance);
+  }
+  return weights;
 }
 
 std::vector<std::vector<const CandidateMatches*>> SequentialRegistrar::GroupByPlace(

@@ -8,6 +8,8 @@ namespace anchorloc {
 
 bool SequentialRegistrationOptions::Check() const {
   CHECK_OPTION_GE(num_spatial_neighbors, 0);
+  CHECK_OPTION(weight_by_point_uncertainty || !held_pose_uses_video_points,
+               held_pose_uses_video_points, "be off unless weight_by_point_uncertainty is on");
   CHECK_OPTION_GT(spatial_max_angle_deg, 0);
   CHECK_OPTION_LE(spatial_max_angle_deg, 180);
   CHECK_OPTION_GE(spatial_num_searched, 0);

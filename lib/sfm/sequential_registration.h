@@ -73,6 +73,15 @@ struct SequentialRegistrationOptions {
   // and stays constant in the bundle adjustments; points triangulated from the video only count and
   // link its inliers. 0: all inliers refine every pose and every frame is adjusted.
   int min_num_reference_inliers = 50;
+  // The refinement of a held pose weights each inlier by its 3D point's
+  // uncertainty, propagated from the point's track (ReprojectionSqrtInformation):
+  // a reference point seen by two nearby images counts less than one that
+  // many images fix. With held_pose_uses_video_points, the video's points
+  // (and the anchors') refine a held pose too, weighted alike; their poses'
+  // errors are not in the weight (docs/benchmark.md section 4: this helps
+  // the wide-baseline photo series and costs the drive).
+  bool weight_by_point_uncertainty = false;
+  bool held_pose_uses_video_points = false;
 
   // New points from matches with the temporal frames (angle >= 1.5 deg,
   // reprojection <= 4 px).

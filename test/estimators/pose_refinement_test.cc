@@ -95,6 +95,43 @@ TEST(RefineAbsolutePose, TooFewInliersLeavePoseUnchanged) {
   EXPECT_EQ(pose.rotation.coeffs(), start.rotation.coeffs());
 }
 
+// Half of 400 observations carry a 3 px error along x (a point uncertain
+// along that image direction). Unweighted, the pose follows them; with their
+// x residuals weighted 0.01 (square-root information diag(0.01, 1)) it stays
+// within the noise of the truth. Identity matrices give the unweighted pose.
+TEST(RefineAbsolutePose, SqrtInformationDiscountsErrorsAlongItsWeakDirection) {
+  PoseScene scene = MakePoseScene(400, 0.0, 0.3, 11);
+  std::vector<Eigen::Matrix2d> weights(scene.points2D.size(), Eigen::Matrix2d::Identity());
+  for (size_t i = 0; i < scene.points2D.size(); i += 2) {
+    scene.points2D[i].x() += 3.0;
+    weights[i] = Eigen::Vector2d(0.01, 1.0).asDiagonal();
+  }
+  AbsolutePoseRefinementOptions options;
+  options.loss_function_type = AbsolutePoseRefinementOptions::LossFunctionType::kTrivial;
+  Rigid3d unweighted = Perturbed(scene.cam_from_world);
+  ASSERT_TRUE(RefineAbsolutePose(options, scene.is_inlier, scene.points2D, scene.points3D,
+                                 scene.camera, &unweighted));
+  Rigid3d weighted = Perturbed(scene.cam_from_world);
+  ASSERT_TRUE(RefineAbsolutePose(options, scene.is_inlier, scene.points2D, scene.points3D,
+                                 scene.camera, &weighted, &weights));
+  // A shift along x is mostly a turn: 1.5 px of mean bias at f = 1000 px is
+  // ~0.09 degrees, against the noise's ~0.005.
+  const double unweighted_error = RotationErrorDeg(unweighted, scene.cam_from_world);
+  const double weighted_error = RotationErrorDeg(weighted, scene.cam_from_world);
+  EXPECT_GT(unweighted_error, 0.05);
+  EXPECT_LT(weighted_error, 0.02);  // OnePixelNoise's bound
+
+  Rigid3d identity = Perturbed(scene.cam_from_world);
+  const std::vector<Eigen::Matrix2d> ones(scene.points2D.size(), Eigen::Matrix2d::Identity());
+  ASSERT_TRUE(RefineAbsolutePose(options, scene.is_inlier, scene.points2D, scene.points3D,
+                                 scene.camera, &identity, &ones));
+  EXPECT_LT(CenterError(identity, unweighted), 1e-9 * scene.scene_size);
+  const std::vector<Eigen::Matrix2d> too_few(3, Eigen::Matrix2d::Identity());
+  EXPECT_THROW(RefineAbsolutePose(options, scene.is_inlier, scene.points2D, scene.points3D,
+                                  scene.camera, &identity, &too_few),
+               Error);
+}
+
 TEST(RefineAbsolutePose, BrokenPreconditionsThrow) {
   const PoseScene scene = MakePoseScene(10, 0.0, 0.0, 7);
   Rigid3d pose = scene.cam_from_world;

@@ -4,8 +4,10 @@
 #include <filesystem>
 #include <fstream>
 #include <random>
+#include <unordered_set>
 
 #include <gtest/gtest.h>
+#include <Eigen/Eigenvalues>
 
 #include "sfm/anchor_registration.h"
 #include "sfm/correspondences.h"
@@ -492,6 +494,79 @@ TEST(FramePose, TrustedInliersAloneHoldThePoseWhereVideoPointsDrifted) {
   EXPECT_THROW(RefineOnTrustedInliers(camera, points2D, points3D, std::vector<char>(3, 1), 3,
                                       options, &*estimate),
                Error);
+}
+
+// A camera at `center` whose rows of cam_from_world's rotation (its axes in
+// world coordinates) are x_axis, y_axis and their cross product.
+Rigid3d CameraAt(const Eigen::Vector3d& center, const Eigen::Vector3d& x_axis,
+                 const Eigen::Vector3d& y_axis) {
+  Eigen::Matrix3d rotation;
+  rotation.row(0) = x_axis.normalized();
+  rotation.row(1) = y_axis.normalized();
+  rotation.row(2) = x_axis.normalized().cross(y_axis.normalized());
+  return Rigid3d(Eigen::Quaterniond(rotation), -rotation * center);
+}
+
+TEST(PointUncertainty, AShortBaselineLeavesDepthUnknownAndItsImageIsDiscounted) {
+  // Units: f = 500 px, the point 10 units ahead. Two views 0.1 apart see it
+  // at 0.57 degrees: its depth is ~100 times less certain than its side
+  // position. Seen from the side, that depth runs along image x.
+  Reconstruction model;
+  const Camera camera = Camera::Create(1, CameraModelId::kSimplePinhole, 500.0, 640, 480);
+  model.AddCamera(camera);
+  const Eigen::Vector3d point(0.0, 0.0, 10.0);
+  const Eigen::Vector3d x(1, 0, 0), y(0, 1, 0), z(0, 0, 1);
+  std::vector<TrackElement> pair_track;
+  std::vector<TrackElement> ring_track;
+  for (image_t image_id = 1; image_id <= 10; ++image_id) {
+    Image image;
+    image.image_id = image_id;
+    image.camera_id = 1;
+    image.name = std::to_string(image_id) + ".png";
+    image.points2D.resize(2);
+    if (image_id <= 2) {
+      image.cam_from_world = CameraAt(Eigen::Vector3d(image_id == 1 ? -0.05 : 0.05, 0, 0), x, y);
+      pair_track.push_back({image_id, 0});
+    } else {
+      // Eight views round the point at 10 units, 45 degrees apart.
+      const double angle = M_PI / 4.0 * static_cast<double>(image_id - 3);
+      const Eigen::Vector3d offset(std::sin(angle), 0.0, -std::cos(angle));
+      image.cam_from_world = CameraAt(point + 10.0 * offset, y.cross(-offset), y);
+    }
+    if (image_id >= 3) ring_track.push_back({image_id, 1});
+    model.AddImage(image);
+  }
+  const point3D_t pair_id = model.AddPoint3D(point, pair_track);
+  const point3D_t ring_id = model.AddPoint3D(point, ring_track);
+
+  const std::optional<Eigen::Matrix3d> pair = PointCovariance(model, model.GetPoint3D(pair_id));
+  ASSERT_TRUE(pair.has_value());
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> solver(*pair);
+  EXPECT_GT(std::abs(solver.eigenvectors().col(2).dot(z)), 0.99);  // the depth
+  EXPECT_GT(std::sqrt(solver.eigenvalues()[2] / solver.eigenvalues()[0]), 50.0);
+
+  // From the side (camera x along world z): x residuals weighted under 0.05
+  // (the depth's image spans ~70 px a pixel of noise), y ones nearly 1.
+  const Rigid3d side = CameraAt(Eigen::Vector3d(10, 0, 10), z, y);
+  const Eigen::Matrix2d from_side = ReprojectionSqrtInformation(camera, side, point, pair);
+  EXPECT_LT(from_side(0, 0), 0.05);
+  EXPECT_GT(from_side(1, 1), 0.8);
+  EXPECT_LT(std::abs(from_side(0, 1)), 0.01);
+
+  // Eight views round it fix it to ~0.01 units: nearly the identity (the
+  // point's own noise adds ~0.5 px to the keypoint's 1 px), in any direction.
+  const std::optional<Eigen::Matrix3d> ring = PointCovariance(model, model.GetPoint3D(ring_id));
+  ASSERT_TRUE(ring.has_value());
+  const Eigen::Matrix2d well = ReprojectionSqrtInformation(camera, side, point, ring);
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> well_solver(well);
+  EXPECT_GT(well_solver.eigenvalues()[0], 0.8);
+  EXPECT_LE(well_solver.eigenvalues()[1], 1.0 + 1e-9);
+
+  // One observation (or one left by the image filter): unknown, zero weight.
+  const std::unordered_set<image_t> first_only = {1};
+  EXPECT_FALSE(PointCovariance(model, model.GetPoint3D(pair_id), &first_only).has_value());
+  EXPECT_EQ(ReprojectionSqrtInformation(camera, side, point, std::nullopt),
+            Eigen::Matrix2d::Zero());
 }
 
 }  // namespace
