@@ -8,8 +8,8 @@
 #include <ceres/problem.h>
 #include <ceres/solver.h>
 #include <ceres/sphere_manifold.h>
-#include <Eigen/Geometry>
 #include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
 #include <Eigen/SVD>
 
 #include "estimators/triangulation.h"
@@ -58,8 +58,7 @@ class SampsonCostFunctor {
     const Eigen::Matrix<T, 3, 1> ex1 = essential * x1_.cast<T>();
     const Eigen::Matrix<T, 3, 1> etx2 = essential.transpose() * x2_.cast<T>();
     const T algebraic = x2_.cast<T>().dot(ex1);
-    const T denominator =
-        ex1[0] * ex1[0] + ex1[1] * ex1[1] + etx2[0] * etx2[0] + etx2[1] * etx2[1];
+    const T denominator = ex1[0] * ex1[0] + ex1[1] * ex1[1] + etx2[0] * etx2[0] + etx2[1] * etx2[1];
     residual[0] = algebraic / ceres::sqrt(denominator + T(1e-30));
     return true;
   }
@@ -81,10 +80,9 @@ bool RefineRelativePose(const std::vector<Eigen::Vector2d>& points1,
   ceres::LossFunction* loss = new ceres::CauchyLoss(loss_scale);
   for (size_t i = 0; i < points1.size(); ++i) {
     if (!mask[i]) continue;
-    problem.AddResidualBlock(
-        new ceres::AutoDiffCostFunction<SampsonCostFunctor, 1, 4, 3>(
-            new SampsonCostFunctor(points1[i], points2[i])),
-        loss, rotation.coeffs().data(), translation.data());
+    problem.AddResidualBlock(new ceres::AutoDiffCostFunction<SampsonCostFunctor, 1, 4, 3>(
+                                 new SampsonCostFunctor(points1[i], points2[i])),
+                             loss, rotation.coeffs().data(), translation.data());
   }
   if (problem.NumResidualBlocks() < 5) return false;
   problem.SetManifold(rotation.coeffs().data(), new ceres::EigenQuaternionManifold);
@@ -232,11 +230,9 @@ bool RelativePoseOptions::Check() const {
   return true;
 }
 
-std::optional<RelativePoseResult> EstimateRelativePose(const RelativePoseOptions& options,
-                                                       const Camera& camera1,
-                                                       const Camera& camera2,
-                                                       const std::vector<Eigen::Vector2d>& points1,
-                                                       const std::vector<Eigen::Vector2d>& points2) {
+std::optional<RelativePoseResult> EstimateRelativePose(
+    const RelativePoseOptions& options, const Camera& camera1, const Camera& camera2,
+    const std::vector<Eigen::Vector2d>& points1, const std::vector<Eigen::Vector2d>& points2) {
   if (points1.size() != points2.size()) {
     ThrowError("EstimateRelativePose: ", points1.size(), " points in view 1 but ", points2.size(),
                " in view 2");
@@ -264,9 +260,8 @@ std::optional<RelativePoseResult> EstimateRelativePose(const RelativePoseOptions
     return std::nullopt;
   }
   size_t num_in_front = 0;
-  const std::optional<Rigid3d> pose =
-      PoseFromEssentialMatrix(report.model, normalized1, normalized2, report.inlier_mask,
-                              &num_in_front);
+  const std::optional<Rigid3d> pose = PoseFromEssentialMatrix(
+      report.model, normalized1, normalized2, report.inlier_mask, &num_in_front);
   if (!pose || num_in_front < options.min_num_inliers) return std::nullopt;
   // The pose refined on the inliers' Sampson errors (the eight-point
   // estimate is algebraic), then the inliers in front of both cameras under

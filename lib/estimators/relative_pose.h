@@ -75,8 +75,7 @@ struct RelativePoseResult {
 // than min_num_inliers inliers lie in front of both cameras. Throws
 // anchorloc::Error on differing sizes or invalid options.
 std::optional<RelativePoseResult> EstimateRelativePose(const RelativePoseOptions& options,
-                                                       const Camera& camera1,
-                                                       const Camera& camera2,
+                                                       const Camera& camera1, const Camera& camera2,
                                                        const std::vector<Eigen::Vector2d>& points1,
                                                        const std::vector<Eigen::Vector2d>& points2);
 

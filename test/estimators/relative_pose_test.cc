@@ -61,12 +61,14 @@ TwoViewScene MakeTwoViewScene(const Rigid3d& cam2_from_cam1, size_t num_points,
 
 // A sideways step and a forward one, each with a few degrees of turn.
 Rigid3d Sideways() {
-  return Rigid3d(Eigen::Quaterniond(Eigen::AngleAxisd(0.08, Eigen::Vector3d(0.2, 1, 0.1).normalized())),
-                 Eigen::Vector3d(-0.6, 0.1, 0.05));
+  return Rigid3d(
+      Eigen::Quaterniond(Eigen::AngleAxisd(0.08, Eigen::Vector3d(0.2, 1, 0.1).normalized())),
+      Eigen::Vector3d(-0.6, 0.1, 0.05));
 }
 Rigid3d Forward() {
-  return Rigid3d(Eigen::Quaterniond(Eigen::AngleAxisd(0.03, Eigen::Vector3d(1, 0.3, 0).normalized())),
-                 Eigen::Vector3d(0.02, -0.03, -0.5));
+  return Rigid3d(
+      Eigen::Quaterniond(Eigen::AngleAxisd(0.03, Eigen::Vector3d(1, 0.3, 0).normalized())),
+      Eigen::Vector3d(0.02, -0.03, -0.5));
 }
 
 double TranslationAngleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
@@ -78,9 +80,8 @@ double TranslationAngleDeg(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
 TEST(EstimateRelativePose, ExactOnNoiseFreePairs) {
   for (const Rigid3d& truth : {Sideways(), Forward()}) {
     const TwoViewScene scene = MakeTwoViewScene(truth, 60, 0.0, 0.0, 3);
-    const std::optional<RelativePoseResult> result =
-        EstimateRelativePose(RelativePoseOptions(), scene.camera, scene.camera, scene.points1,
-                             scene.points2);
+    const std::optional<RelativePoseResult> result = EstimateRelativePose(
+        RelativePoseOptions(), scene.camera, scene.camera, scene.points1, scene.points2);
     ASSERT_TRUE(result.has_value());
     EXPECT_EQ(result->num_inliers, 60u);
     EXPECT_LT(RotationErrorDeg(result->cam2_from_cam1, truth), 1e-6);
@@ -96,9 +97,8 @@ TEST(EstimateRelativePose, RobustToNoiseAndOutliers) {
   for (const uint64_t seed : {1, 2, 3}) {
     for (const Rigid3d& truth : {Sideways(), Forward()}) {
       const TwoViewScene scene = MakeTwoViewScene(truth, 400, 0.4, 1.0, seed);
-      const std::optional<RelativePoseResult> result =
-          EstimateRelativePose(RelativePoseOptions(), scene.camera, scene.camera, scene.points1,
-                               scene.points2);
+      const std::optional<RelativePoseResult> result = EstimateRelativePose(
+          RelativePoseOptions(), scene.camera, scene.camera, scene.points1, scene.points2);
       ASSERT_TRUE(result.has_value());
       EXPECT_LT(RotationErrorDeg(result->cam2_from_cam1, truth), 0.1);
       EXPECT_LT(TranslationAngleDeg(result->cam2_from_cam1.translation, truth.translation), 1.0);
@@ -160,8 +160,8 @@ TEST(EstimateRelativePose, TooFewPairsAndBadInputs) {
   RelativePoseOptions bad = options;
   bad.min_num_inliers = 7;
   EXPECT_FALSE(bad.Check());
-  EXPECT_THROW(
-      EstimateRelativePose(bad, scene.camera, scene.camera, scene.points1, scene.points2), Error);
+  EXPECT_THROW(EstimateRelativePose(bad, scene.camera, scene.camera, scene.points1, scene.points2),
+               Error);
   // Eight-point on fewer than 8 pairs: no model.
   std::vector<Eigen::Matrix3d> models;
   EssentialMatrixEightPointEstimator::Estimate(
