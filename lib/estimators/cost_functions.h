@@ -11,6 +11,7 @@
 
 #include <ceres/autodiff_cost_function.h>
 #include <ceres/cost_function.h>
+#include <ceres/solver.h>
 #include <Eigen/Core>
 #include <Eigen/Geometry>
 
@@ -18,6 +19,18 @@
 #include "scene/camera_models_impl.h"
 
 namespace anchorloc {
+
+// Ceres options for a small dense problem (one pose, one transform): dense QR
+// on one thread, silent, at most max_num_iterations.
+inline ceres::Solver::Options SmallProblemSolverOptions(int max_num_iterations) {
+  ceres::Solver::Options options;
+  options.linear_solver_type = ceres::DENSE_QR;
+  options.max_num_iterations = max_num_iterations;
+  options.minimizer_progress_to_stdout = false;
+  options.logging_type = ceres::SILENT;
+  options.num_threads = 1;
+  return options;
+}
 
 // Pixel projection of a point in camera coordinates with a templated model.
 template <typename CameraModel, typename T>

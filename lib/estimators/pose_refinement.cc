@@ -12,6 +12,7 @@
 #include <glog/logging.h>
 #include <Eigen/Geometry>
 
+#include "estimators/cost_functions.h"
 #include "scene/camera_models_impl.h"
 #include "util/error.h"
 #include "util/option_check.h"
@@ -134,13 +135,8 @@ bool RefineAbsolutePose(const AbsolutePoseRefinementOptions& options,
   });
   problem.SetManifold(rotation.coeffs().data(), new ceres::EigenQuaternionManifold);
 
-  ceres::Solver::Options solver_options;
-  solver_options.linear_solver_type = ceres::DENSE_QR;
-  solver_options.max_num_iterations = options.max_num_iterations;
+  ceres::Solver::Options solver_options = SmallProblemSolverOptions(options.max_num_iterations);
   solver_options.function_tolerance = options.function_tolerance;
-  solver_options.minimizer_progress_to_stdout = false;
-  solver_options.logging_type = ceres::SILENT;
-  solver_options.num_threads = 1;
   ceres::Solver::Summary summary;
   ceres::Solve(solver_options, &problem, &summary);
   if (options.print_summary) LOG(INFO) << summary.BriefReport();

@@ -12,6 +12,7 @@
 #include <Eigen/Geometry>
 #include <Eigen/SVD>
 
+#include "estimators/cost_functions.h"
 #include "estimators/triangulation.h"
 #include "geometry/epipolar.h"
 #include "util/error.h"
@@ -87,11 +88,7 @@ bool RefineRelativePose(const std::vector<Eigen::Vector2d>& points1,
   if (problem.NumResidualBlocks() < 5) return false;
   problem.SetManifold(rotation.coeffs().data(), new ceres::EigenQuaternionManifold);
   problem.SetManifold(translation.data(), new ceres::SphereManifold<3>);
-  ceres::Solver::Options solver_options;
-  solver_options.linear_solver_type = ceres::DENSE_QR;
-  solver_options.max_num_iterations = 50;
-  solver_options.logging_type = ceres::SILENT;
-  solver_options.num_threads = 1;
+  const ceres::Solver::Options solver_options = SmallProblemSolverOptions(50);
   ceres::Solver::Summary summary;
   ceres::Solve(solver_options, &problem, &summary);
   if (!summary.IsSolutionUsable() || !rotation.coeffs().allFinite() || !translation.allFinite()) {

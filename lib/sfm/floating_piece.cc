@@ -173,8 +173,8 @@ class PieceBuilder {
       piece.points.push_back(*points_[t]);
       piece.tracks.emplace_back();
       for (const TrackElement& element : tracks_[t]) {
-        if (poses_[element.image_id]) piece.tracks.back().emplace_back(element.image_id,
-                                                                       element.point2D_idx);
+        if (poses_[element.image_id])
+          piece.tracks.back().emplace_back(element.image_id, element.point2D_idx);
       }
     }
     return piece;
@@ -211,7 +211,8 @@ class PieceBuilder {
         observation.point2D = frames_[element.image_id].keypoints[element.point2D_idx];
         observations.push_back(observation);
       }
-      if (observations.size() >= 2) points_[t] = TriangulatePoint(observations, options_.triangulation);
+      if (observations.size() >= 2)
+        points_[t] = TriangulatePoint(observations, options_.triangulation);
     }
   }
 
@@ -299,8 +300,8 @@ class PlacementReprojectionFunctor {
         pixel_(pixel) {}
 
   template <typename T>
-  bool operator()(const T* const rotation_coeffs, const T* const translation, const T* const log_scale,
-                  T* residuals) const {
+  bool operator()(const T* const rotation_coeffs, const T* const translation,
+                  const T* const log_scale, T* residuals) const {
     const Eigen::Map<const Eigen::Quaternion<T>> rotation(rotation_coeffs);
     const Eigen::Map<const Eigen::Matrix<T, 3, 1>> t(translation);
     // The world point in the piece: R^T (X - t) / s.
@@ -351,11 +352,7 @@ void RefinePlacement(const FloatingPiece& piece, const std::vector<PieceFrame>& 
   }
   if (problem.NumResidualBlocks() < 4) return;
   problem.SetManifold(rotation.coeffs().data(), new ceres::EigenQuaternionManifold);
-  ceres::Solver::Options solver_options;
-  solver_options.linear_solver_type = ceres::DENSE_QR;
-  solver_options.max_num_iterations = 50;
-  solver_options.logging_type = ceres::SILENT;
-  solver_options.num_threads = 1;
+  const ceres::Solver::Options solver_options = SmallProblemSolverOptions(50);
   ceres::Solver::Summary summary;
   ceres::Solve(solver_options, &problem, &summary);
   if (!summary.IsSolutionUsable() || !rotation.coeffs().allFinite() || !translation.allFinite() ||
@@ -391,7 +388,8 @@ std::optional<FloatingPiece> BuildFloatingPiece(const std::vector<PieceFrame>& f
     if (frames[f].camera == nullptr) ThrowError("BuildFloatingPiece: frame ", f, " has no camera");
   }
   for (const PieceMatches& pair : matches) {
-    if (pair.frame1 >= frames.size() || pair.frame2 >= frames.size() || pair.frame1 == pair.frame2) {
+    if (pair.frame1 >= frames.size() || pair.frame2 >= frames.size() ||
+        pair.frame1 == pair.frame2) {
       ThrowError("BuildFloatingPiece: a match pair (", pair.frame1, ", ", pair.frame2,
                  ") is not two of the ", frames.size(), " frames");
     }
@@ -436,10 +434,10 @@ Rigid3d CamFromWorld(const Rigid3d& cam_from_piece, const Sim3d& world_from_piec
                                (rotation * world_from_piece.translation));
 }
 
-std::optional<PiecePlacement> PlacePiece(const FloatingPiece& piece,
-                                         const std::vector<PieceFrame>& frames,
-                                         const std::vector<PieceWorldCorrespondence>& correspondences,
-                                         const PiecePlacementOptions& options) {
+std::optional<PiecePlacement> PlacePiece(
+    const FloatingPiece& piece, const std::vector<PieceFrame>& frames,
+    const std::vector<PieceWorldCorrespondence>& correspondences,
+    const PiecePlacementOptions& options) {
   ThrowIfInvalid(options, "PiecePlacementOptions (PlacePiece)");
   if (piece.cams_from_piece.size() != frames.size()) {
     ThrowError("PlacePiece: the piece has ", piece.cams_from_piece.size(), " frames, not ",
@@ -459,7 +457,8 @@ std::optional<PiecePlacement> PlacePiece(const FloatingPiece& piece,
     if (c.frame >= frames.size() || !piece.cams_from_piece[c.frame]) continue;
     const auto it = point_of.find(ObservationKey(c.frame, c.point2D_idx));
     if (it == point_of.end() || c.point2D_idx >= frames[c.frame].keypoints.size()) continue;
-    observations.push_back({piece.points[it->second], c.frame, frames[c.frame].keypoints[c.point2D_idx]});
+    observations.push_back(
+        {piece.points[it->second], c.frame, frames[c.frame].keypoints[c.point2D_idx]});
     world_points.push_back(c.world_point);
     used.push_back(i);
   }

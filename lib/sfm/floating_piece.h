@@ -102,10 +102,10 @@ struct PiecePlacement {
 // The similarity that puts the piece where its correspondences' world points
 // reproject best; nullopt below min_num_inliers. Correspondences of frames
 // outside the piece or of keypoints with no piece point are ignored.
-std::optional<PiecePlacement> PlacePiece(const FloatingPiece& piece,
-                                         const std::vector<PieceFrame>& frames,
-                                         const std::vector<PieceWorldCorrespondence>& correspondences,
-                                         const PiecePlacementOptions& options);
+std::optional<PiecePlacement> PlacePiece(
+    const FloatingPiece& piece, const std::vector<PieceFrame>& frames,
+    const std::vector<PieceWorldCorrespondence>& correspondences,
+    const PiecePlacementOptions& options);
 
 // cam_from_world of a camera at cam_from_piece once the piece is placed by
 // world_from_piece (the similarity's scale leaves the rotation and the image

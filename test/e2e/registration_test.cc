@@ -371,6 +371,8 @@ TEST(RegistrationCommands, HelpListsEveryOptionWithItsDefault) {
                            "prior_gate_radius_px",
                            "min_gated_inlier_share",
                            "min_num_reference_inliers",
+                           "weight_by_point_uncertainty",
+                           "held_pose_uses_video_points",
                            "max_num_computed_triangulation_pairs",
                            "local_ba_interval",
                            "local_ba_window",

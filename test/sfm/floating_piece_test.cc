@@ -62,7 +62,8 @@ PieceScene MakePieceScene() {
       const bool real = num_true < 12;
       if (!real && num_copy >= 8) break;
       scene.correspondences.push_back(
-          {static_cast<size_t>(f), k, points[seen[k]] + (real ? Eigen::Vector3d::Zero() : kCopyOffset)});
+          {static_cast<size_t>(f), k,
+           points[seen[k]] + (real ? Eigen::Vector3d::Zero() : kCopyOffset)});
       scene.is_true.push_back(real ? 1 : 0);
       (real ? num_true : num_copy) += 1;
     }
@@ -131,7 +132,8 @@ TEST(FloatingPiece, FramesTooWeakAloneArePlacedTogetherOnTheTrueCopy) {
   // Below the piece's threshold (the true ones of two frames): no placement.
   std::vector<PieceWorldCorrespondence> few;
   for (size_t i = 0; i < scene.correspondences.size(); ++i) {
-    if (scene.is_true[i] && scene.correspondences[i].frame < 2) few.push_back(scene.correspondences[i]);
+    if (scene.is_true[i] && scene.correspondences[i].frame < 2)
+      few.push_back(scene.correspondences[i]);
   }
   EXPECT_FALSE(PlacePiece(*piece, scene.frames, few, PiecePlacementOptions()));
 }
