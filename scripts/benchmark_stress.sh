@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The repeated-parts stress of issue #16 (synthesize_inspection --preset
-# test_dash or test_faint_dash): the test preset's chamber with a dash in the
+# test_dash, test_faint_dash or test_blurred_dash): the test preset's chamber with a dash in the
 # query (from 2 s the probe moves three times as fast with a 0.08 s shutter,
 # and colmap finds no feature in most of those frames), then
 # scripts/benchmark.sh on it with one anchor (query frame 0) and the
@@ -10,7 +10,10 @@
 #               swirler copies apart
 #   faint_dash  1.5 s; no deposits or streaks, soot 0.03, texture contrast
 #               0.08: the copies differ only by faint noise
-# Usage: scripts/benchmark_stress.sh [--variant dash|faint_dash] [--output_path OUT]
+#   blurred_dash  as dash at twice the speed with a 0.04 s shutter: the
+#               frames keep a few features, matched with each other but
+#               hardly with the reference (bridging's stress)
+# Usage: scripts/benchmark_stress.sh [--variant dash|faint_dash|blurred_dash] [--output_path OUT]
 #          [--build_dir DIR] [benchmark.sh options ...]
 #   OUT defaults to ./stress_<variant>; OUT/data (the rendered dataset and its
 #   reference) is kept between runs, the rest replaced.
@@ -29,7 +32,7 @@ while [[ $# -gt 0 ]]; do
     *) extra+=("$1"); shift ;;
   esac
 done
-case "$variant" in dash|faint_dash) ;; *) echo "benchmark_stress.sh: --variant dash|faint_dash" >&2; exit 2 ;; esac
+case "$variant" in dash|faint_dash|blurred_dash) ;; *) echo "benchmark_stress.sh: --variant dash|faint_dash|blurred_dash" >&2; exit 2 ;; esac
 [[ -n "$output" ]] || output="$PWD/stress_$variant"
 mkdir -p "$output"
 output="$(cd "$output" && pwd)"

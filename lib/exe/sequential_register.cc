@@ -166,6 +166,15 @@ void AddSequentialRegistrationOptions(SequentialRegistrationOptions* options,
                "failures before relocalisation");
   m.AddDefault(s + "relocalization_min_num_inliers", &o.relocalization_min_num_inliers,
                "pose inliers a relocalised frame needs");
+  m.AddDefault(s + "bridge_gaps", &o.bridge_gaps,
+               "register the latest frames that failed tracking against each other as a "
+               "floating piece, placed as a whole by their reference correspondences");
+  m.AddDefault(s + "bridge_min_frames", &o.bridge_min_frames,
+               "consecutive failures before a bridge is tried");
+  m.AddDefault(s + "bridge_window_frames", &o.bridge_window_frames,
+               "latest failed frames a bridge is built from, at most");
+  m.AddDefault(s + "bridge_min_num_inliers", &o.bridge_placement.min_num_inliers,
+               "reference correspondences over the whole piece for its placement");
   m.AddDefault(s + "bounded_relocalization", &o.bounded_relocalization,
                "relocalise only within a radius of the motion before the gap, to the one "
                "retrieved place that clearly beats the others");

@@ -68,8 +68,9 @@ int RunSynthesizeInspection(int argc, char** argv) {
     OptionManager manager(kCommand, kUsage);
     manager.AddRequired("output_path", &output_path, "dataset folder to write");
     manager.AddDefault("preset", &preset,
-                       "default | test | test_dash | test_faint_dash (the test preset with issue "
-                       "#16's dash stress): the base of every other option");
+                       "default | test | test_dash | test_faint_dash | test_blurred_dash (the "
+                       "test preset with issue #16's dash stresses): the base of every other "
+                       "option");
     manager.AddDefault("scene_path", &scene_path,
                        "scene.txt of an earlier run: its parameters are the base instead");
     manager.AddDefault("overwrite", &overwrite, "replace an existing --output_path");

@@ -22,6 +22,7 @@ const char* MethodColor(const FrameRecord& frame) {
     case RegistrationMethod::kRetry: return "#bcbd22";
     case RegistrationMethod::kRelocalized: return "#ff7f0e";
     case RegistrationMethod::kSingleImage: return "#9467bd";
+    case RegistrationMethod::kBridged: return "#8c564b";
     case RegistrationMethod::kNone: break;
   }
   return "#7f7f7f";
@@ -167,7 +168,7 @@ void WriteTimelineFigure(const ReportData& data, const std::filesystem::path& pa
   std::vector<Color> colors;
   for (const RegistrationMethod method :
        {RegistrationMethod::kAnchor, RegistrationMethod::kForward, RegistrationMethod::kBackward,
-        RegistrationMethod::kRetry, RegistrationMethod::kRelocalized,
+        RegistrationMethod::kRetry, RegistrationMethod::kRelocalized, RegistrationMethod::kBridged,
         RegistrationMethod::kSingleImage}) {
     FrameRecord record;
     record.registered = true;

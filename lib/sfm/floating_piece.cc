@@ -406,14 +406,20 @@ std::optional<FloatingPiece> BuildFloatingPiece(const std::vector<PieceFrame>& f
   std::stable_sort(pairs.begin(), pairs.end(), [](const PieceMatches* a, const PieceMatches* b) {
     return a->matches.size() > b->matches.size();
   });
-  PieceBuilder builder(frames, matches, options);
+  // The largest piece from any of the first pairs (a pair inside a turn on
+  // the spot starts nothing; one at a stretch's end may start a piece that
+  // cannot reach the rest).
+  std::optional<FloatingPiece> best;
   const size_t num_tried = std::min(pairs.size(), static_cast<size_t>(options.max_initial_pairs));
   for (size_t p = 0; p < num_tried; ++p) {
+    PieceBuilder builder(frames, matches, options);
     if (!builder.Start(*pairs[p])) continue;
     builder.Grow();
-    return builder.Result();
+    FloatingPiece piece = builder.Result();
+    if (!best || piece.num_frames > best->num_frames) best = std::move(piece);
+    if (best->num_frames == frames.size()) break;
   }
-  return std::nullopt;
+  return best;
 }
 
 bool PiecePlacementOptions::Check() const {

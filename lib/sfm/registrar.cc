@@ -187,6 +187,8 @@ void SequentialRegistrar::DescribePlace(size_t index, FrameRecord* record) const
     record->state = PlaceState::kRelocalized;
   } else if (record->method == RegistrationMethod::kRetry) {
     record->state = PlaceState::kRetried;
+  } else if (record->method == RegistrationMethod::kBridged) {
+    record->state = PlaceState::kBridged;
   } else {
     record->state = PlaceState::kTracked;
   }
@@ -295,7 +297,11 @@ void SequentialRegistrar::RunPass(int direction) {
     bool registered = RegisterFrame(index, Mode::kTrack, method);
     if (!registered) {
       ++state_.consecutive_failures;
-      if (options_.relocalize && state_.consecutive_failures >= options_.max_consecutive_failures) {
+      if (options_.bridge_gaps && state_.consecutive_failures >= options_.bridge_min_frames) {
+        registered = BridgeGap(index);
+      }
+      if (!registered && options_.relocalize &&
+          state_.consecutive_failures >= options_.max_consecutive_failures) {
         registered = RegisterFrame(index, Mode::kRelocalize, RegistrationMethod::kRelocalized);
       }
     }

@@ -122,6 +122,19 @@ class SequentialRegistrar {
   // Observations of reference points by the registered frames among `frames`.
   size_t ReferenceSupport(const std::vector<size_t>& frames) const;
 
+  // Bridging (registrar_bridge.cc): the latest failed frames of the pass,
+  // up to `index` (at most bridge_window_frames), as a floating piece
+  // (BuildFloatingPiece on the database's verified matches among them),
+  // placed by their keypoints' reference points (PlacePiece, through the
+  // database's verified matches with reference images). Kept if the place
+  // has at least relocalization_bound.min_inlier_ratio times the inliers of
+  // the strongest other place (a second placement without the first's
+  // inliers): each placed frame is registered (kBridged) on a new,
+  // unconfirmed track rooted at the piece's first frame, which keeps that
+  // other place as its rival; the piece's points join the model. True if
+  // `index` was registered so.
+  bool BridgeGap(size_t index);
+
   // One frame (registrar_frame.cc).
   std::optional<MotionPrior> MakePrior(size_t index, Mode mode) const;
   MotionPrior PriorFromSide(size_t index, size_t last) const;

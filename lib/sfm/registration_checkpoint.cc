@@ -174,8 +174,8 @@ RegistrationState ReadRegistrationState(const fs::path& path) {
           r.num_temporal >> r.num_correspondences >> r.num_inliers >> r.mean_reproj_error_px >>
           r.time_ms >> r.prior_gated >> jump >> jump_deg >> anchor_check >> frame.track_root >>
           frame.confirmed) ||
-        method < 0 || method > static_cast<int>(RegistrationMethod::kSingleImage) ||
-        anchor_check < 0 || anchor_check > static_cast<int>(AnchorCheck::kDropped)) {
+        method < 0 || method > static_cast<int>(RegistrationMethod::kBridged) || anchor_check < 0 ||
+        anchor_check > static_cast<int>(AnchorCheck::kDropped)) {
       reader.Fail(reader.line(), "malformed frame line");
     }
     if (!(stream >> frame.rival_ratio) || frame.rival_ratio < 0.0) {

@@ -20,6 +20,7 @@ const char* RegistrationMethodName(RegistrationMethod method) {
     case RegistrationMethod::kRetry: return "retry";
     case RegistrationMethod::kRelocalized: return "relocalised";
     case RegistrationMethod::kSingleImage: return "single_image";
+    case RegistrationMethod::kBridged: return "bridged";
   }
   return "unknown";
 }
@@ -53,6 +54,7 @@ const char* PlaceStateName(PlaceState state) {
     case PlaceState::kRetried: return "retried";
     case PlaceState::kRelocalized: return "relocalised";
     case PlaceState::kUncertain: return "uncertain";
+    case PlaceState::kBridged: return "bridged";
   }
   return "unknown";
 }
@@ -147,7 +149,7 @@ std::vector<FrameRecord> ReadRegistrationLog(const std::filesystem::path& path) 
     number("registered", &registered);
     frame.registered = registered != 0.0;
     const std::optional<RegistrationMethod> method =
-        EnumFromName(*field("how"), RegistrationMethod::kSingleImage, &RegistrationMethodName);
+        EnumFromName(*field("how"), RegistrationMethod::kBridged, &RegistrationMethodName);
     if (!method) ThrowError(path.string(), ":", line, ": unknown method '", *field("how"), "'");
     frame.method = *method;
     count("spatial_candidates", &frame.num_spatial);
@@ -182,7 +184,7 @@ std::vector<FrameRecord> ReadRegistrationLog(const std::filesystem::path& path) 
     }
     if (const std::string* state = field("state"); state != nullptr) {
       const std::optional<PlaceState> value =
-          EnumFromName(*state, PlaceState::kUncertain, &PlaceStateName);
+          EnumFromName(*state, PlaceState::kBridged, &PlaceStateName);
       if (!value) ThrowError(path.string(), ":", line, ": unknown state '", *state, "'");
       frame.state = *value;
     }

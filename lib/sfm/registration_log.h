@@ -23,7 +23,8 @@ enum class RegistrationMethod {
   kBackward,
   kRetry,
   kRelocalized,
-  kSingleImage
+  kSingleImage,
+  kBridged  // in a floating piece with the frame before a gap (FloatingPiece)
 };
 const char* RegistrationMethodName(RegistrationMethod method);
 
@@ -48,7 +49,7 @@ const char* TrackConfidenceName(TrackConfidence confidence);  // "" for kNone
 // (retrieval alone) on a track an anchor later confirmed; or kUncertain: any
 // frame of a track no anchor confirmed, which may lie on a repeated part.
 // kNone: not registered, or not tracked (single_image_register).
-enum class PlaceState { kNone, kAnchor, kTracked, kRetried, kRelocalized, kUncertain };
+enum class PlaceState { kNone, kAnchor, kTracked, kRetried, kRelocalized, kUncertain, kBridged };
 const char* PlaceStateName(PlaceState state);  // "" for kNone
 
 // One row of registration_log.csv.

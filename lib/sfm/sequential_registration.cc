@@ -8,6 +8,10 @@ namespace anchorloc {
 
 bool SequentialRegistrationOptions::Check() const {
   CHECK_OPTION_GE(num_spatial_neighbors, 0);
+  CHECK_OPTION_GE(bridge_min_frames, 3);
+  CHECK_OPTION_GE(bridge_window_frames, bridge_min_frames);
+  CHECK_OPTION_NESTED(bridge_piece);
+  CHECK_OPTION_NESTED(bridge_placement);
   CHECK_OPTION(weight_by_point_uncertainty || !held_pose_uses_video_points,
                held_pose_uses_video_points, "be off unless weight_by_point_uncertainty is on");
   CHECK_OPTION_GT(spatial_max_angle_deg, 0);

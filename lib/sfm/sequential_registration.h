@@ -24,6 +24,7 @@
 #include "scene/database.h"
 #include "scene/reconstruction.h"
 #include "sfm/candidate_matching.h"
+#include "sfm/floating_piece.h"
 #include "sfm/frame_pose.h"
 #include "sfm/frame_triangulation.h"
 #include "sfm/motion_model.h"
@@ -133,6 +134,18 @@ struct SequentialRegistrationOptions {
   // dash stress (docs/benchmark.md section 6) the true place, beyond a
   // prediction the dash outran, is never among the candidates.
   bool bounded_relocalization = false;
+  // Bridging (issue #16; BridgeGap): from bridge_min_frames consecutive
+  // failures of the pass, the latest failed frames (at most
+  // bridge_window_frames) as a floating piece placed as a whole by their
+  // reference correspondences (at least bridge_placement.min_num_inliers
+  // over the piece, and relocalization_bound.min_inlier_ratio times those of
+  // any other place); its frames are registered as "bridged", on a track of
+  // their own (unconfirmed, as a relocalisation's).
+  bool bridge_gaps = true;
+  int bridge_min_frames = 5;
+  int bridge_window_frames = 10;
+  FloatingPieceOptions bridge_piece;
+  PiecePlacementOptions bridge_placement;
   RelocalizationBoundOptions relocalization_bound;
   // A registered frame (or anchor) that the motion from the registered frame
   // beside it cannot reach, where that frame's track no anchor confirmed,

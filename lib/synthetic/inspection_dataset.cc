@@ -158,7 +158,8 @@ InspectionDatasetOptions InspectionPreset(const std::string& name) {
     SetHardQuery(&options.query);
     return options;
   }
-  if (name == "test" || name == "test_dash" || name == "test_faint_dash") {
+  if (name == "test" || name == "test_dash" || name == "test_faint_dash" ||
+      name == "test_blurred_dash") {
     options.width = 320;
     options.height = 240;
     options.combustor.texel_mm = 0.15;
@@ -175,11 +176,20 @@ InspectionDatasetOptions InspectionPreset(const std::string& name) {
     options.query.pause_duration_s = 1.5;
     options.db2.initial_turn_s = 1.5;
     if (name == "test") return options;
-    SetDash(name == "test_dash" ? 1.2 : 1.5, &options.query);
+    SetDash(name == "test_faint_dash" ? 1.5 : 1.2, &options.query);
     if (name == "test_faint_dash") SetFaintTexture(&options.combustor);
+    if (name == "test_blurred_dash") {
+      // A stretch that tracking cannot hold but that still has features
+      // (bridging's stress): 23 to 90 a frame, 15 to 40 verified matches
+      // between neighbours, 0 to 30 with any reference image.
+      options.query.dash_speed_factor = 2.0;
+      options.query.dash_exposure_s = 0.04;
+      options.query.dash_exposure_samples = 6;
+    }
     return options;
   }
-  ThrowError("unknown preset '", name, "' (known: test, test_dash, test_faint_dash, default)");
+  ThrowError("unknown preset '", name,
+             "' (known: test, test_dash, test_faint_dash, test_blurred_dash, default)");
 }
 
 const std::vector<std::string>& InspectionPassNames() {

@@ -45,8 +45,11 @@ struct InspectionDatasetOptions {
 // for unit and CI tests), "default" (about 600 frames a pass at 640 x 480,
 // the benchmark), or issue #16's stresses on the test preset: "test_dash"
 // (from 2 s a 1.2 s dash in the query: three times the speed, a 0.08 s
-// shutter) and "test_faint_dash" (a 1.5 s dash among swirlers that differ
-// only by faint noise). Throws anchorloc::Error for another name.
+// shutter), "test_faint_dash" (a 1.5 s dash among swirlers that differ
+// only by faint noise) and "test_blurred_dash" (test_dash at twice the speed
+// with a 0.04 s shutter: blurred frames that keep a few features, matched
+// with each other but hardly with the reference). Throws anchorloc::Error
+// for another name.
 InspectionDatasetOptions InspectionPreset(const std::string& name);
 
 // The pass folder names, in image-id and camera-id order.

@@ -1,4 +1,4 @@
-// Issue #16's stress, end to end: synthesize_inspection --preset
+// Issue #16's stresses, end to end: synthesize_inspection --preset
 // test_faint_dash (a 1.5 s dash, three times as fast with a 0.08 s shutter,
 // among swirlers that differ only by faint noise), its colmap reference, the
 // first 5 labelled query frames as anchors and sequential_register, with
@@ -180,6 +180,77 @@ TEST_F(RepeatedParts, VideoRegisterRelocalisesWithItsOwnRetrieval) {
   std::cout << "video_register on the faint dash: " << errors_with.size()
             << " registered with retrieval (" << NumWrong(errors_with) << " wrong), "
             << errors_without.size() << " without (" << NumWrong(errors_without) << " wrong)\n";
+}
+
+// Bridging's stress, end to end: synthesize_inspection --preset
+// test_blurred_dash (test_dash at twice the speed with a 0.04 s shutter: a
+// stretch whose frames keep a few features, matched with each other and
+// hardly with the reference), its colmap reference, the first labelled query
+// frame as the anchor, sequential_register with bridging (the default) and
+// without. Seen on one reference build: 41 of 80 without, 48 with (frames 61
+// to 66 bridged as one piece), none wrong. colmap's reference differs from
+// build to build, so the test asks: none wrong with bridging, every bridged
+// frame within 5 mm, and no fewer frames right.
+class BlurredDash : public test::SharedInputsTest<BlurredDash> {
+ public:
+  static constexpr const char* kDirName = "blurred_dash";
+
+  static bool BuildInputs() {
+    data_ = test::RenderedDataset("test_blurred_dash", "");
+    test::WriteLabelledAnchors(data_ / "anchor_labels.txt", 1, Dir());
+    test::WriteQueryFrameList(data_, Dir() / "frames.txt");
+    return Run(
+        StrCat(Quote(test::CommandPath("anchor_register")), " --database_path ",
+               Quote(data_ / "database.db"), " --reference_path ", Quote(data_ / "reference"),
+               " --anchor_list_path ", Quote(Dir() / "anchors.txt"), " --place_image_list_path ",
+               Quote(Dir() / "place_images.txt"), " --output_path ", Quote(Dir() / "augmented")));
+  }
+
+  static inline fs::path data_;
+};
+
+TEST_F(BlurredDash, BridgedFramesLandOnTheRightCopy) {
+  const auto run = [&](const std::string& name, const std::string& options) {
+    return test::RunCommand(StrCat(Quote(test::CommandPath("sequential_register")),
+                                   " --database_path ", Quote(data_ / "database.db"),
+                                   " --input_path ", Quote(Dir() / "augmented"),
+                                   " --image_list_path ", Quote(Dir() / "frames.txt"),
+                                   " --output_path ", Quote(Dir() / name), " ", options, " 2>&1"));
+  };
+  const test::CommandResult without = run("without", "--SequentialRegistration.bridge_gaps 0");
+  ASSERT_EQ(without.exit_code, 0) << without.output;
+  const test::CommandResult with = run("with", "");
+  ASSERT_EQ(with.exit_code, 0) << with.output;
+  const Reconstruction truth = ReadReconstruction(data_ / "ground_truth");
+  const auto errors = [&](const std::string& name) {
+    return test::PositionErrors(ReadReconstruction(Dir() / name), truth, "query/");
+  };
+  const std::vector<double> errors_without = errors("without");
+  const std::vector<double> errors_with = errors("with");
+  ASSERT_FALSE(errors_with.empty());
+  EXPECT_EQ(NumWrong(errors_with), 0u) << "worst " << errors_with.back() << " mm";
+  EXPECT_GE(errors_with.size() - NumWrong(errors_with),
+            errors_without.size() - NumWrong(errors_without));
+  // Each bridged frame: on the right copy, and uncertain (no anchor after it).
+  const Reconstruction model = ReadReconstruction(Dir() / "with");
+  size_t num_bridged = 0;
+  for (const FrameRecord& frame : ReadRegistrationLog(Dir() / "with" / "registration_log.csv")) {
+    if (frame.method != RegistrationMethod::kBridged) continue;
+    ++num_bridged;
+    const Image* image = model.FindImageWithName(frame.name);
+    const Image* true_image = truth.FindImageWithName(frame.name);
+    ASSERT_TRUE(image != nullptr && true_image != nullptr) << frame.name;
+    EXPECT_LT(
+        (ProjectionCenter(image->cam_from_world) - ProjectionCenter(true_image->cam_from_world))
+            .norm(),
+        5.0)
+        << frame.name;
+    EXPECT_EQ(frame.state, PlaceState::kUncertain) << frame.name;
+  }
+  CheckPlaceReport(Dir() / "with", truth);
+  std::cout << "blurred dash: without bridging " << errors_without.size() << " registered ("
+            << NumWrong(errors_without) << " wrong), with " << errors_with.size() << " ("
+            << NumWrong(errors_with) << " wrong, " << num_bridged << " bridged)\n";
 }
 
 }  // namespace

@@ -41,6 +41,16 @@ struct RingSceneOptions {
   int blank_end = -1;
   // A query frame whose database pairs are only with later query frames.
   int isolated_query = -1;
+  // Query frames [weak_begin, weak_end) are weak (a texture-poor stretch):
+  // their database pairs are with each other (the next two frames, all
+  // matches) and with weak_num_true_partners reference images and
+  // weak_num_wrong_partners one copy round the ring, weak_max_matches
+  // matches each (spread over the matches); none with the other frames.
+  int weak_begin = -1;
+  int weak_end = -1;
+  int weak_num_true_partners = 1;
+  int weak_num_wrong_partners = 0;
+  int weak_max_matches = 20;
   uint32_t seed = 7;
 };
 

@@ -83,34 +83,52 @@ inline void WriteRingDatabase(const RingScene& scene, const std::filesystem::pat
   for (size_t i = 0; i < scene.query_ids.size(); ++i) {
     write_image(scene.query_ids[i], scene.query_names[i]);
   }
-  auto write_pair = [&](image_t image_id1, image_t image_id2, bool by_pattern) {
+  auto write_pair = [&](image_t image_id1, image_t image_id2, bool by_pattern,
+                        int max_matches = -1) {
     if (database.ExistsTwoViewGeometry(image_id1, image_id2)) return;
     TwoViewGeometry geometry;
     geometry.config = TwoViewGeometryConfig::kCalibrated;
     geometry.inlier_matches = RingMatches(scene, image_id1, image_id2, by_pattern);
+    if (max_matches >= 0 && geometry.inlier_matches.rows() > max_matches) {
+      // Every k-th match, so that the few left still cover the image.
+      const FeatureMatches all = geometry.inlier_matches;
+      geometry.inlier_matches.resize(max_matches, 2);
+      for (int r = 0; r < max_matches; ++r) {
+        geometry.inlier_matches.row(r) = all.row(r * all.rows() / max_matches);
+      }
+    }
     if (geometry.inlier_matches.rows() < 15) return;
     database.WriteMatches(image_id1, image_id2, geometry.inlier_matches);
     database.WriteTwoViewGeometry(image_id1, image_id2, geometry);
   };
   const size_t num_query = scene.query_ids.size();
   const size_t isolated = static_cast<size_t>(scene.options.isolated_query);
+  const auto weak = [&](size_t i) {
+    return static_cast<int>(i) >= scene.options.weak_begin &&
+           static_cast<int>(i) < scene.options.weak_end;
+  };
   for (size_t i = 0; i < num_query; ++i) {
     for (size_t j = i + 1; j < std::min(num_query, i + 26); ++j) {
       if (j == isolated) continue;  // isolated: pairs with later frames only
+      if (weak(i) != weak(j) || (weak(i) && j > i + 2)) continue;
       write_pair(scene.query_ids[i], scene.query_ids[j], /*by_pattern=*/false);
     }
     if (i == isolated) continue;
     const Rigid3d& pose = scene.truth.at(scene.query_names[i]);
-    for (const image_t ref :
-         NearestReferenceImages(scene, pose, scene.options.num_true_retrieval)) {
-      write_pair(scene.query_ids[i], ref, /*by_pattern=*/true);
+    const int max_matches = weak(i) ? scene.options.weak_max_matches : -1;
+    for (const image_t ref : NearestReferenceImages(
+             scene, pose,
+             weak(i) ? scene.options.weak_num_true_partners : scene.options.num_true_retrieval)) {
+      write_pair(scene.query_ids[i], ref, /*by_pattern=*/true, max_matches);
     }
     const double copy_deg = 360.0 / scene.options.num_copies;
     const double offsets[] = {copy_deg, -copy_deg, 2 * copy_deg};
-    for (int k = 0; k < scene.options.num_wrong_retrieval; ++k) {
+    const int num_wrong =
+        weak(i) ? scene.options.weak_num_wrong_partners : scene.options.num_wrong_retrieval;
+    for (int k = 0; k < num_wrong; ++k) {
       const Rigid3d moved = pose * RingRotation(offsets[k % 3]).Inverse();
       const std::vector<image_t> near = NearestReferenceImages(scene, moved, 1 + k / 3);
-      write_pair(scene.query_ids[i], near.back(), /*by_pattern=*/true);
+      write_pair(scene.query_ids[i], near.back(), /*by_pattern=*/true, max_matches);
     }
   }
   transaction.Commit();

@@ -1,0 +1,213 @@
+// Bridging a gap of tracking with a floating piece (issue #16).
+#include <algorithm>
+
+#include <glog/logging.h>
+
+#include "sfm/correspondences.h"
+#include "sfm/floating_piece.h"
+#include "sfm/registrar.h"
+#include "sfm/registration_common.h"
+
+namespace anchorloc::internal {
+namespace {
+
+std::vector<FeatureMatch> InlierMatches(const Database& database, image_t image_id1,
+                                        image_t image_id2) {
+  const TwoViewGeometry geometry = database.ReadTwoViewGeometry(image_id1, image_id2);
+  std::vector<FeatureMatch> matches;
+  matches.reserve(static_cast<size_t>(geometry.inlier_matches.rows()));
+  for (Eigen::Index r = 0; r < geometry.inlier_matches.rows(); ++r) {
+    matches.push_back({geometry.inlier_matches(r, 0), geometry.inlier_matches(r, 1)});
+  }
+  return matches;
+}
+
+}  // namespace
+
+bool SequentialRegistrar::BridgeGap(size_t index) {
+  // The latest failed frames, in pass order.
+  std::vector<size_t> members;
+  for (long j = static_cast<long>(index);
+       j >= 0 && j < static_cast<long>(state_.frames.size()) &&
+       members.size() < static_cast<size_t>(options_.bridge_window_frames) &&
+       !state_.frames[static_cast<size_t>(j)].registered;
+       j -= direction_) {
+    members.push_back(static_cast<size_t>(j));
+  }
+  if (members.size() < static_cast<size_t>(options_.bridge_min_frames)) return false;
+  std::reverse(members.begin(), members.end());
+
+  std::vector<PieceFrame> frames(members.size());
+  for (size_t m = 0; m < members.size(); ++m) {
+    const DatabaseImage& image = images_[members[m]];
+    AddCameraIfMissing(database_, image.camera_id, model_,
+                       options_.intrinsics_from_reference ? &reference_list_ : nullptr);
+    frames[m].camera = &model_->GetCamera(image.camera_id);
+    frames[m].keypoints = *features_.Keypoints(image.image_id);
+  }
+  // Matches with the next two frames: longer spans merge the few, blurred
+  // tracks of a weak stretch into inconsistent ones.
+  std::vector<PieceMatches> matches;
+  for (size_t a = 0; a < members.size(); ++a) {
+    for (size_t b = a + 1; b < std::min(members.size(), a + 3); ++b) {
+      const image_t id_a = images_[members[a]].image_id;
+      const image_t id_b = images_[members[b]].image_id;
+      if (pairs_.HasPair(id_a, id_b)) {
+        matches.push_back({a, b, InlierMatches(database_, id_a, id_b)});
+      }
+    }
+  }
+  const std::optional<FloatingPiece> piece =
+      BuildFloatingPiece(frames, matches, options_.bridge_piece);
+  const std::string& name = state_.frames[index].record.name;
+  if (!piece || piece->num_frames < static_cast<size_t>(options_.bridge_min_frames)) {
+    VLOG(1) << name << ": no piece of the last " << members.size() << " failed frames ("
+            << (piece ? piece->num_frames : 0) << " joined)";
+    return false;
+  }
+
+  // Reference correspondences through every verified pair with a reference
+  // image (the failed attempts' candidates were a prediction's few).
+  std::vector<PieceWorldCorrespondence> correspondences;
+  std::vector<std::vector<Correspondence2D3D>> frame_correspondences(members.size());
+  for (size_t m = 0; m < members.size(); ++m) {
+    if (!piece->cams_from_piece[m]) continue;
+    const image_t image_id = images_[members[m]].image_id;
+    CorrespondenceCollector collector;
+    for (const PairPartner& partner : pairs_.Partners(image_id)) {
+      if (reference_ids_.count(partner.image_id) == 0) continue;
+      collector.AddMatches(*model_, partner.image_id,
+                           InlierMatches(database_, image_id, partner.image_id));
+    }
+    frame_correspondences[m] =
+        collector.Resolve(static_cast<size_t>(options_.max_correspondences_per_keypoint));
+    for (const Correspondence2D3D& c : frame_correspondences[m]) {
+      correspondences.push_back({m, c.point2D_idx, model_->GetPoint3D(c.point3D_id).xyz});
+    }
+  }
+  const std::optional<PiecePlacement> placement =
+      PlacePiece(*piece, frames, correspondences, options_.bridge_placement);
+  if (!placement) {
+    VLOG(1) << name << ": a piece of " << piece->num_frames << " frames not placed ("
+            << correspondences.size() << " reference correspondences)";
+    return false;
+  }
+  // The strongest other place: a placement without the chosen one's inliers.
+  std::vector<PieceWorldCorrespondence> others;
+  for (size_t i = 0; i < correspondences.size(); ++i) {
+    if (!placement->inlier_mask[i]) others.push_back(correspondences[i]);
+  }
+  PiecePlacementOptions rival_options = options_.bridge_placement;
+  rival_options.min_num_inliers = std::max<size_t>(
+      3, static_cast<size_t>(static_cast<double>(placement->num_inliers) /
+                             options_.relocalization_bound.min_inlier_ratio / 2.0));
+  const std::optional<PiecePlacement> rival = PlacePiece(*piece, frames, others, rival_options);
+  const size_t first = static_cast<size_t>(
+      std::find_if(placement->cams_from_world.begin(), placement->cams_from_world.end(),
+                   [](const std::optional<Rigid3d>& pose) { return pose.has_value(); }) -
+      placement->cams_from_world.begin());
+  // The rival is another place only if its first frame lies farther than
+  // same_place_depth_ratio times the piece's depth there (world units).
+  std::vector<double> depths;
+  for (const Eigen::Vector3d& point : piece->points) {
+    const double z =
+        (*placement->cams_from_world[first] * (placement->world_from_piece * point)).z();
+    if (z > 0) depths.push_back(z);
+  }
+  std::nth_element(depths.begin(), depths.begin() + depths.size() / 2, depths.end());
+  const double depth = depths.empty() ? 0.0 : depths[depths.size() / 2];
+  const bool elsewhere =
+      rival && rival->cams_from_world[first] &&
+      CenterDistance(*rival->cams_from_world[first], *placement->cams_from_world[first]) >
+          options_.relocalization_bound.same_place_depth_ratio * depth;
+  const double rival_ratio = elsewhere ? static_cast<double>(rival->num_inliers) /
+                                             static_cast<double>(placement->num_inliers)
+                                       : 0.0;
+  if (VLOG_IS_ON(1)) {
+    const std::optional<MotionPrior> gap_prior = GapPrior(members[first]);
+    if (gap_prior) {
+      const Eigen::Vector3d predicted = ProjectionCenter(gap_prior->predicted_cam_from_world);
+      VLOG(1)
+          << name << ": the piece's first frame is "
+          << (ProjectionCenter(*placement->cams_from_world[first]) - predicted).norm()
+          << " from the prediction over " << gap_prior->num_steps << " frames"
+          << (elsewhere
+                  ? ", the other place " +
+                        std::to_string(
+                            (ProjectionCenter(*rival->cams_from_world[first]) - predicted).norm())
+                  : std::string());
+    }
+  }
+  if (elsewhere && rival_ratio * options_.relocalization_bound.min_inlier_ratio > 1.0) {
+    VLOG(1) << name << ": a piece of " << piece->num_frames << " frames fits two places ("
+            << placement->num_inliers << " and " << rival->num_inliers << " inliers)";
+    return false;
+  }
+
+  // Each placed frame registered on the piece's own track.
+  const long root = static_cast<long>(members[first]);
+  for (size_t m = first; m < members.size(); ++m) {
+    if (!placement->cams_from_world[m]) continue;
+    const size_t frame_index = members[m];
+    // Its reference correspondences that reproject under the placed pose are
+    // linked, as a tracked frame's inliers.
+    Attempt attempt;
+    attempt.estimate.cam_from_world = *placement->cams_from_world[m];
+    attempt.correspondences = frame_correspondences[m];
+    std::vector<Eigen::Vector2d> points2D;
+    std::vector<Eigen::Vector3d> points3D;
+    CorrespondencePoints(*model_, frames[m].keypoints, attempt.correspondences, &points2D,
+                         &points3D);
+    CountInliers(*frames[m].camera, points2D, points3D, options_.pose.max_error_px,
+                 &attempt.estimate);
+    Commit(frame_index, &attempt);
+    FrameState& frame = state_.frames[frame_index];
+    frame.track_root = root;
+    frame.record.registered = true;
+    frame.record.method = RegistrationMethod::kBridged;
+    frame.record.num_correspondences = attempt.correspondences.size();
+    frame.record.num_inliers = attempt.estimate.num_inliers;
+    frame.record.mean_reproj_error_px = attempt.estimate.mean_reproj_error_px;
+  }
+  FrameState& root_frame = state_.frames[static_cast<size_t>(root)];
+  root_frame.rival_ratio = rival_ratio;
+  if (elsewhere) {
+    root_frame.rival_from_world =
+        rival->cams_from_world[first]->Inverse() * *placement->cams_from_world[first];
+  }
+  // The piece's points, seen by two or more of its frames where those
+  // keypoints have none yet: what tracking continues from after the gap.
+  size_t num_points = 0;
+  for (size_t p = 0; p < piece->points.size(); ++p) {
+    std::vector<TrackElement> track;
+    for (const auto& [m, point2D_idx] : piece->tracks[p]) {
+      const image_t image_id = images_[members[m]].image_id;
+      if (!state_.frames[members[m]].registered ||
+          model_->GetImage(image_id).points2D[point2D_idx].HasPoint3D()) {
+        continue;
+      }
+      track.push_back({image_id, point2D_idx});
+    }
+    if (track.size() < 2) continue;
+    model_->AddPoint3D(placement->world_from_piece * piece->points[p], track);
+    ++num_points;
+  }
+  for (const size_t member : members) {
+    if (state_.frames[member].registered) {
+      state_.frames[member].scene_depth = MedianPointDepth(*model_, images_[member].image_id);
+    }
+  }
+  // A piece that the track before it cannot reach puts that track on trial,
+  // as a relocalised frame would.
+  if (options_.revise_contradicted_tracks && state_.frames[static_cast<size_t>(root)].registered) {
+    ReviseContradictedPieces(static_cast<size_t>(root));
+  }
+  LOG(INFO) << name << ": bridged " << piece->num_frames << " of the last " << members.size()
+            << " failed frames from " << state_.frames[static_cast<size_t>(root)].record.name
+            << " (" << placement->num_inliers << " reference correspondences"
+            << (elsewhere ? ", another place " + std::to_string(rival->num_inliers) : std::string())
+            << "; " << num_points << " new points)";
+  return state_.frames[index].registered;
+}
+
+}  // namespace anchorloc::internal
