@@ -165,6 +165,7 @@ bool SequentialRegistrar::BridgeGap(size_t index) {
     frame.track_root = root;
     frame.record.registered = true;
     frame.record.method = RegistrationMethod::kBridged;
+    frame.record.prior_gated = false;
     frame.record.num_correspondences = attempt.correspondences.size();
     frame.record.num_inliers = attempt.estimate.num_inliers;
     frame.record.mean_reproj_error_px = attempt.estimate.mean_reproj_error_px;

@@ -32,6 +32,27 @@ namespace {
 namespace fs = std::filesystem;
 using test::Quote;
 
+// The anchor_register command of a stress: the anchors (anchors.txt,
+// place_images.txt in `dir`) against the rendered dataset's reference, into
+// dir/augmented.
+std::string AnchorRegisterCommand(const fs::path& data, const fs::path& dir) {
+  return StrCat(Quote(test::CommandPath("anchor_register")), " --database_path ",
+                Quote(data / "database.db"), " --reference_path ", Quote(data / "reference"),
+                " --anchor_list_path ", Quote(dir / "anchors.txt"), " --place_image_list_path ",
+                Quote(dir / "place_images.txt"), " --output_path ", Quote(dir / "augmented"));
+}
+
+// sequential_register of dir/frames.txt from dir/augmented into dir/name
+// with `options`; its output.
+test::CommandResult RegisterStress(const fs::path& data, const fs::path& dir,
+                                   const std::string& name, const std::string& options) {
+  return test::RunCommand(StrCat(Quote(test::CommandPath("sequential_register")),
+                                 " --database_path ", Quote(data / "database.db"), " --input_path ",
+                                 Quote(dir / "augmented"), " --image_list_path ",
+                                 Quote(dir / "frames.txt"), " --output_path ", Quote(dir / name),
+                                 " ", options, " 2>&1"));
+}
+
 class RepeatedParts : public test::SharedInputsTest<RepeatedParts> {
  public:
   static constexpr const char* kDirName = "repeated_parts";
@@ -40,20 +61,11 @@ class RepeatedParts : public test::SharedInputsTest<RepeatedParts> {
     data_ = test::RenderedDataset("test_faint_dash", "");
     test::WriteLabelledAnchors(data_ / "anchor_labels.txt", 5, Dir());
     test::WriteQueryFrameList(data_, Dir() / "frames.txt");
-    return Run(
-        StrCat(Quote(test::CommandPath("anchor_register")), " --database_path ",
-               Quote(data_ / "database.db"), " --reference_path ", Quote(data_ / "reference"),
-               " --anchor_list_path ", Quote(Dir() / "anchors.txt"), " --place_image_list_path ",
-               Quote(Dir() / "place_images.txt"), " --output_path ", Quote(Dir() / "augmented")));
+    return Run(AnchorRegisterCommand(data_, Dir()));
   }
 
-  // sequential_register into DIR/name with `options`; its output.
   static test::CommandResult Register(const std::string& name, const std::string& options) {
-    return test::RunCommand(StrCat(Quote(test::CommandPath("sequential_register")),
-                                   " --database_path ", Quote(data_ / "database.db"),
-                                   " --input_path ", Quote(Dir() / "augmented"),
-                                   " --image_list_path ", Quote(Dir() / "frames.txt"),
-                                   " --output_path ", Quote(Dir() / name), " ", options, " 2>&1"));
+    return RegisterStress(data_, Dir(), name, options);
   }
 
   static std::vector<double> Errors(const std::string& name) {
@@ -199,27 +211,17 @@ class BlurredDash : public test::SharedInputsTest<BlurredDash> {
     data_ = test::RenderedDataset("test_blurred_dash", "");
     test::WriteLabelledAnchors(data_ / "anchor_labels.txt", 1, Dir());
     test::WriteQueryFrameList(data_, Dir() / "frames.txt");
-    return Run(
-        StrCat(Quote(test::CommandPath("anchor_register")), " --database_path ",
-               Quote(data_ / "database.db"), " --reference_path ", Quote(data_ / "reference"),
-               " --anchor_list_path ", Quote(Dir() / "anchors.txt"), " --place_image_list_path ",
-               Quote(Dir() / "place_images.txt"), " --output_path ", Quote(Dir() / "augmented")));
+    return Run(AnchorRegisterCommand(data_, Dir()));
   }
 
   static inline fs::path data_;
 };
 
 TEST_F(BlurredDash, BridgedFramesLandOnTheRightCopy) {
-  const auto run = [&](const std::string& name, const std::string& options) {
-    return test::RunCommand(StrCat(Quote(test::CommandPath("sequential_register")),
-                                   " --database_path ", Quote(data_ / "database.db"),
-                                   " --input_path ", Quote(Dir() / "augmented"),
-                                   " --image_list_path ", Quote(Dir() / "frames.txt"),
-                                   " --output_path ", Quote(Dir() / name), " ", options, " 2>&1"));
-  };
-  const test::CommandResult without = run("without", "--SequentialRegistration.bridge_gaps 0");
+  const test::CommandResult without =
+      RegisterStress(data_, Dir(), "without", "--SequentialRegistration.bridge_gaps 0");
   ASSERT_EQ(without.exit_code, 0) << without.output;
-  const test::CommandResult with = run("with", "");
+  const test::CommandResult with = RegisterStress(data_, Dir(), "with", "");
   ASSERT_EQ(with.exit_code, 0) << with.output;
   const Reconstruction truth = ReadReconstruction(data_ / "ground_truth");
   const auto errors = [&](const std::string& name) {
