@@ -7,6 +7,7 @@
 #include "sfm/floating_piece.h"
 #include "sfm/registrar.h"
 #include "sfm/registration_common.h"
+#include "util/timer.h"
 
 namespace anchorloc::internal {
 namespace {
@@ -57,8 +58,10 @@ bool SequentialRegistrar::BridgeGap(size_t index) {
       }
     }
   }
+  Timer timer;
   const std::optional<FloatingPiece> piece =
       BuildFloatingPiece(frames, matches, options_.bridge_piece);
+  const double build_ms = timer.ElapsedMilliseconds();
   const std::string& name = state_.frames[index].record.name;
   if (!piece || piece->num_frames < static_cast<size_t>(options_.bridge_min_frames)) {
     VLOG(1) << name << ": no piece of the last " << members.size() << " failed frames ("
@@ -85,8 +88,11 @@ bool SequentialRegistrar::BridgeGap(size_t index) {
       correspondences.push_back({m, c.point2D_idx, model_->GetPoint3D(c.point3D_id).xyz});
     }
   }
+  timer.Restart();
   const std::optional<PiecePlacement> placement =
       PlacePiece(*piece, frames, correspondences, options_.bridge_placement);
+  VLOG(1) << name << ": piece of " << piece->num_frames << " frames built in " << build_ms
+          << " ms, placed in " << timer.ElapsedMilliseconds() << " ms";
   if (!placement) {
     VLOG(1) << name << ": a piece of " << piece->num_frames << " frames not placed ("
             << correspondences.size() << " reference correspondences)";

@@ -140,8 +140,11 @@ struct SequentialRegistrationOptions {
   // reference correspondences (at least bridge_placement.min_num_inliers
   // over the piece, and relocalization_bound.min_inlier_ratio times those of
   // any other place); its frames are registered as "bridged", on a track of
-  // their own (unconfirmed, as a relocalisation's).
-  bool bridge_gaps = true;
+  // their own (unconfirmed, as a relocalisation's). Off: on one reference
+  // build of the blurred-dash stress a piece among identical swirlers was
+  // placed on the copy, which its pooled evidence favoured (docs/benchmark.md
+  // section 6); those frames are reported uncertain, but they are wrong.
+  bool bridge_gaps = false;
   int bridge_min_frames = 5;
   int bridge_window_frames = 10;
   FloatingPieceOptions bridge_piece;

@@ -198,11 +198,12 @@ TEST_F(RepeatedParts, VideoRegisterRelocalisesWithItsOwnRetrieval) {
 // test_blurred_dash (test_dash at twice the speed with a 0.04 s shutter: a
 // stretch whose frames keep a few features, matched with each other and
 // hardly with the reference), its colmap reference, the first labelled query
-// frame as the anchor, sequential_register with bridging (the default) and
-// without. Seen on one reference build: 41 of 80 without, 48 with (frames 61
-// to 66 bridged as one piece), none wrong. colmap's reference differs from
-// build to build, so the test asks: none wrong with bridging, every bridged
-// frame within 5 mm, and no fewer frames right.
+// frame as the anchor, sequential_register without bridging (the default)
+// and with it. Seen: on one reference build 47 of 80 without, 53 with (6
+// bridged), none wrong; on another 40 without, 62 with (14 bridged), 12 of
+// them on the copy, all uncertain. So the test asks what holds on every
+// build: none wrong by default, no fewer frames with bridging, and every
+// bridged frame (right or wrong) reported uncertain, as is every frame off.
 class BlurredDash : public test::SharedInputsTest<BlurredDash> {
  public:
   static constexpr const char* kDirName = "blurred_dash";
@@ -217,11 +218,11 @@ class BlurredDash : public test::SharedInputsTest<BlurredDash> {
   static inline fs::path data_;
 };
 
-TEST_F(BlurredDash, BridgedFramesLandOnTheRightCopy) {
-  const test::CommandResult without =
-      RegisterStress(data_, Dir(), "without", "--SequentialRegistration.bridge_gaps 0");
+TEST_F(BlurredDash, BridgedFramesAreReportedUncertain) {
+  const test::CommandResult without = RegisterStress(data_, Dir(), "without", "");
   ASSERT_EQ(without.exit_code, 0) << without.output;
-  const test::CommandResult with = RegisterStress(data_, Dir(), "with", "");
+  const test::CommandResult with =
+      RegisterStress(data_, Dir(), "with", "--SequentialRegistration.bridge_gaps 1");
   ASSERT_EQ(with.exit_code, 0) << with.output;
   const Reconstruction truth = ReadReconstruction(data_ / "ground_truth");
   const auto errors = [&](const std::string& name) {
@@ -229,26 +230,19 @@ TEST_F(BlurredDash, BridgedFramesLandOnTheRightCopy) {
   };
   const std::vector<double> errors_without = errors("without");
   const std::vector<double> errors_with = errors("with");
-  ASSERT_FALSE(errors_with.empty());
-  EXPECT_EQ(NumWrong(errors_with), 0u) << "worst " << errors_with.back() << " mm";
-  EXPECT_GE(errors_with.size() - NumWrong(errors_with),
-            errors_without.size() - NumWrong(errors_without));
-  // Each bridged frame: on the right copy, and uncertain (no anchor after it).
-  const Reconstruction model = ReadReconstruction(Dir() / "with");
+  ASSERT_FALSE(errors_without.empty());
+  EXPECT_EQ(NumWrong(errors_without), 0u) << "worst " << errors_without.back() << " mm";
+  EXPECT_GE(errors_with.size(), errors_without.size());
+  // Each bridged frame is on a track of its own that no anchor confirmed.
   size_t num_bridged = 0;
   for (const FrameRecord& frame : ReadRegistrationLog(Dir() / "with" / "registration_log.csv")) {
     if (frame.method != RegistrationMethod::kBridged) continue;
     ++num_bridged;
-    const Image* image = model.FindImageWithName(frame.name);
-    const Image* true_image = truth.FindImageWithName(frame.name);
-    ASSERT_TRUE(image != nullptr && true_image != nullptr) << frame.name;
-    EXPECT_LT(
-        (ProjectionCenter(image->cam_from_world) - ProjectionCenter(true_image->cam_from_world))
-            .norm(),
-        5.0)
-        << frame.name;
     EXPECT_EQ(frame.state, PlaceState::kUncertain) << frame.name;
+    EXPECT_LE(frame.place_confidence, 0.5) << frame.name;
   }
+  // A frame more than 5 mm off is uncertain, in both runs.
+  CheckPlaceReport(Dir() / "without", truth);
   CheckPlaceReport(Dir() / "with", truth);
   std::cout << "blurred dash: without bridging " << errors_without.size() << " registered ("
             << NumWrong(errors_without) << " wrong), with " << errors_with.size() << " ("
