@@ -160,6 +160,9 @@ void AddSequentialRegistrationOptions(SequentialRegistrationOptions* options,
                "register frames before the earliest anchor backwards");
   m.AddDefault(s + "retry_failed", &o.retry_failed, "retry each failed frame once");
   m.AddDefault(s + "retry_delay", &o.retry_delay, "... after this many later frames");
+  m.AddDefault(s + "retry_max_near_steps", &o.retry_max_near_steps,
+               "a retry farther from both sides (frames) needs a relocalisation's inliers and "
+               "starts its own track");
   m.AddDefault(s + "relocalize", &o.relocalize,
                "after consecutive failures, register by retrieval alone");
   m.AddDefault(s + "max_consecutive_failures", &o.max_consecutive_failures,
@@ -173,6 +176,12 @@ void AddSequentialRegistrationOptions(SequentialRegistrationOptions* options,
                "consecutive failures before a bridge is tried");
   m.AddDefault(s + "bridge_window_frames", &o.bridge_window_frames,
                "latest failed frames a bridge is built from, at most");
+  m.AddDefault(s + "bridge_max_side_gap", &o.bridge_max_side_gap,
+               "frames from its registered side a piece may start, at most");
+  m.AddDefault(s + "bridge_min_end_inliers", &o.bridge_min_end_inliers,
+               "a piece is registered up to its farthest frame with this many own inliers");
+  m.AddDefault(s + "bridge_through_trusted_frames", &o.bridge_through_trusted_frames,
+               "place a piece by its matches with frames of a trusted track too");
   m.AddDefault(s + "bridge_min_num_inliers", &o.bridge_placement.min_num_inliers,
                "reference correspondences over the whole piece for its placement");
   m.AddDefault(s + "bounded_relocalization", &o.bounded_relocalization,

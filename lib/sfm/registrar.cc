@@ -284,21 +284,38 @@ void SequentialRegistrar::MaybeCheckpoint() {
 void SequentialRegistrar::RunPass(int direction) {
   const RegistrationMethod method =
       direction > 0 ? RegistrationMethod::kForward : RegistrationMethod::kBackward;
+  // A registered frame that ends a gap of failures: a piece backwards from it.
+  const auto bridge_back = [&](size_t index) {
+    if (options_.bridge_gaps && state_.consecutive_failures >= options_.bridge_min_frames &&
+        state_.frames[index].registered) {
+      BridgeGap(index, -direction, static_cast<size_t>(options_.bridge_window_frames));
+    }
+  };
   for (; state_.next_index >= 0 && state_.next_index < static_cast<long>(state_.frames.size());) {
     const size_t index = static_cast<size_t>(state_.next_index);
     state_.next_index += direction;
     if (state_.frames[index].anchor) {
       CheckAnchor(index);
+      bridge_back(index);
       state_.consecutive_failures = 0;
       MaybeCheckpoint();
       continue;
     }
     if (state_.frames[index].registered) continue;
     bool registered = RegisterFrame(index, Mode::kTrack, method);
+    bool bridged = false;
     if (!registered) {
       ++state_.consecutive_failures;
-      if (options_.bridge_gaps && state_.consecutive_failures >= options_.bridge_min_frames) {
-        registered = BridgeGap(index);
+      // A piece from the frame before the failures, while they fill a window.
+      const long side = static_cast<long>(index) - direction * state_.consecutive_failures;
+      if (options_.bridge_gaps && state_.consecutive_failures >= options_.bridge_min_frames &&
+          state_.consecutive_failures <= options_.bridge_window_frames && side >= 0 &&
+          side < static_cast<long>(state_.frames.size()) &&
+          state_.frames[static_cast<size_t>(side)].registered) {
+        bridged = BridgeGap(static_cast<size_t>(side), direction,
+                            static_cast<size_t>(state_.consecutive_failures)) &&
+                  state_.frames[index].registered;
+        registered = bridged;
       }
       if (!registered && options_.relocalize &&
           state_.consecutive_failures >= options_.max_consecutive_failures) {
@@ -307,6 +324,7 @@ void SequentialRegistrar::RunPass(int direction) {
     }
     ++state_.num_done;
     if (registered) {
+      if (!bridged) bridge_back(index);
       state_.consecutive_failures = 0;
       if (options_.retry_failed) RetryPending(index, /*all=*/false);
     } else if (options_.retry_failed) {
@@ -321,10 +339,14 @@ bool SequentialRegistrar::RegisterFrame(size_t index, Mode mode, RegistrationMet
                                         bool* dropped) {
   Timer timer;
   if (dropped != nullptr) *dropped = false;
+  // A far retry starts a track of its own, as a relocalisation.
+  const std::optional<MotionPrior> retry_prior =
+      mode == Mode::kRetry ? MakePrior(index, mode) : std::nullopt;
+  const bool own_track = mode == Mode::kRelocalize || (retry_prior && FarRetry(*retry_prior));
   Attempt attempt = EstimatePose(index, mode);
   FrameRecord& record = state_.frames[index].record;
   if (attempt.success) {
-    const long root = mode == Mode::kRelocalize ? static_cast<long>(index) : PriorRoot(index, mode);
+    const long root = own_track ? static_cast<long>(index) : PriorRoot(index, mode);
     Commit(index, &attempt);
     state_.frames[index].track_root = root;
     record.registered = true;

@@ -122,18 +122,22 @@ class SequentialRegistrar {
   // Observations of reference points by the registered frames among `frames`.
   size_t ReferenceSupport(const std::vector<size_t>& frames) const;
 
-  // Bridging (registrar_bridge.cc): the latest failed frames of the pass,
-  // up to `index` (at most bridge_window_frames), as a floating piece
-  // (BuildFloatingPiece on the database's verified matches among them),
-  // placed by their keypoints' reference points (PlacePiece, through the
-  // database's verified matches with reference images). Kept if the place
-  // has at least relocalization_bound.min_inlier_ratio times the inliers of
-  // the strongest other place (a second placement without the first's
-  // inliers): each placed frame is registered (kBridged) on a new,
-  // unconfirmed track rooted at the piece's first frame, which keeps that
-  // other place as its rival; the piece's points join the model. True if
-  // `index` was registered so.
-  bool BridgeGap(size_t index);
+  // Bridging (registrar_bridge.cc): the failed frames next to the
+  // registered frame `side`, walking `outward` (+1 or -1; at most max_frames
+  // and bridge_window_frames), as a floating piece (BuildFloatingPiece on
+  // the database's verified matches among them), placed by their keypoints'
+  // reference points and those of frames on trusted tracks (PlacePiece,
+  // through the database's verified matches). Kept if it starts within
+  // bridge_max_side_gap frames of `side`, the motion from `side` reaches it
+  // (CheckMotion), and its place has at least
+  // relocalization_bound.min_inlier_ratio times the inliers of the strongest
+  // other place (a second placement without the first's inliers): each
+  // placed frame is then registered (kBridged) on a new, unconfirmed track
+  // rooted at the piece's frame nearest `side`, which keeps that other place
+  // as its rival; the piece's points join the model. True if kept.
+  bool BridgeGap(size_t side, int outward, size_t max_frames);
+  // True if `image_id` is a frame registered on a trusted track.
+  bool OnTrustedTrack(image_t image_id) const;
 
   // One frame (registrar_frame.cc).
   std::optional<MotionPrior> MakePrior(size_t index, Mode mode) const;
@@ -142,6 +146,9 @@ class SequentialRegistrar {
   // nearest its prediction, so that every place within the bound competes.
   std::vector<FrameCandidate> SelectCandidates(size_t index, const MotionPrior* prior, Mode mode,
                                                const MotionPrior* gap_prior);
+  // True if a retry with this prior lies more than retry_max_near_steps
+  // from the registered frames on both sides.
+  bool FarRetry(const MotionPrior& retry_prior) const;
   // The prior from the last registered frame before `index` in pass order
   // (else after it), however far: the prediction a relocalisation is bounded by.
   std::optional<MotionPrior> GapPrior(size_t index) const;

@@ -5,6 +5,7 @@
 
 #include "sfm/correspondences.h"
 #include "sfm/floating_piece.h"
+#include "sfm/motion_model.h"
 #include "sfm/registrar.h"
 #include "sfm/registration_common.h"
 #include "util/timer.h"
@@ -25,18 +26,24 @@ std::vector<FeatureMatch> InlierMatches(const Database& database, image_t image_
 
 }  // namespace
 
-bool SequentialRegistrar::BridgeGap(size_t index) {
-  // The latest failed frames, in pass order.
+bool SequentialRegistrar::OnTrustedTrack(image_t image_id) const {
+  const auto it = frame_of_image_.find(image_id);
+  if (it == frame_of_image_.end()) return false;
+  const FrameState& frame = state_.frames[it->second];
+  return frame.registered && Trusted(frame.track_root);
+}
+
+bool SequentialRegistrar::BridgeGap(size_t side, int outward, size_t max_frames) {
+  // The failed frames next to `side`, nearest first.
   std::vector<size_t> members;
-  for (long j = static_cast<long>(index);
-       j >= 0 && j < static_cast<long>(state_.frames.size()) &&
-       members.size() < static_cast<size_t>(options_.bridge_window_frames) &&
+  const size_t window = std::min(max_frames, static_cast<size_t>(options_.bridge_window_frames));
+  for (long j = static_cast<long>(side) + outward;
+       j >= 0 && j < static_cast<long>(state_.frames.size()) && members.size() < window &&
        !state_.frames[static_cast<size_t>(j)].registered;
-       j -= direction_) {
+       j += outward) {
     members.push_back(static_cast<size_t>(j));
   }
   if (members.size() < static_cast<size_t>(options_.bridge_min_frames)) return false;
-  std::reverse(members.begin(), members.end());
 
   std::vector<PieceFrame> frames(members.size());
   for (size_t m = 0; m < members.size(); ++m) {
@@ -62,15 +69,18 @@ bool SequentialRegistrar::BridgeGap(size_t index) {
   const std::optional<FloatingPiece> piece =
       BuildFloatingPiece(frames, matches, options_.bridge_piece);
   const double build_ms = timer.ElapsedMilliseconds();
-  const std::string& name = state_.frames[index].record.name;
+  const std::string& name = state_.frames[members.back()].record.name;
+  const std::string& side_name = state_.frames[side].record.name;
   if (!piece || piece->num_frames < static_cast<size_t>(options_.bridge_min_frames)) {
-    VLOG(1) << name << ": no piece of the last " << members.size() << " failed frames ("
-            << (piece ? piece->num_frames : 0) << " joined)";
+    VLOG(1) << name << ": no piece of the " << members.size() << " failed frames beside "
+            << side_name << " (" << (piece ? piece->num_frames : 0) << " joined)";
     return false;
   }
 
-  // Reference correspondences through every verified pair with a reference
-  // image (the failed attempts' candidates were a prediction's few).
+  // Correspondences through every verified pair with a reference image (the
+  // failed attempts' candidates were a prediction's few) and, if
+  // bridge_through_trusted_frames, with a registered frame of a trusted
+  // track: the frames beside the gap, whose points hold the true place.
   std::vector<PieceWorldCorrespondence> correspondences;
   std::vector<std::vector<Correspondence2D3D>> frame_correspondences(members.size());
   for (size_t m = 0; m < members.size(); ++m) {
@@ -78,9 +88,13 @@ bool SequentialRegistrar::BridgeGap(size_t index) {
     const image_t image_id = images_[members[m]].image_id;
     CorrespondenceCollector collector;
     for (const PairPartner& partner : pairs_.Partners(image_id)) {
-      if (reference_ids_.count(partner.image_id) == 0) continue;
+      const bool reference = reference_ids_.count(partner.image_id) > 0;
+      if (!reference &&
+          !(options_.bridge_through_trusted_frames && OnTrustedTrack(partner.image_id))) {
+        continue;
+      }
       collector.AddMatches(*model_, partner.image_id,
-                           InlierMatches(database_, image_id, partner.image_id));
+                           InlierMatches(database_, image_id, partner.image_id), reference);
     }
     frame_correspondences[m] =
         collector.Resolve(static_cast<size_t>(options_.max_correspondences_per_keypoint));
@@ -129,20 +143,28 @@ bool SequentialRegistrar::BridgeGap(size_t index) {
   const double rival_ratio = elsewhere ? static_cast<double>(rival->num_inliers) /
                                              static_cast<double>(placement->num_inliers)
                                        : 0.0;
-  if (VLOG_IS_ON(1)) {
-    const std::optional<MotionPrior> gap_prior = GapPrior(members[first]);
-    if (gap_prior) {
-      const Eigen::Vector3d predicted = ProjectionCenter(gap_prior->predicted_cam_from_world);
-      VLOG(1)
-          << name << ": the piece's first frame is "
-          << (ProjectionCenter(*placement->cams_from_world[first]) - predicted).norm()
-          << " from the prediction over " << gap_prior->num_steps << " frames"
-          << (elsewhere
-                  ? ", the other place " +
-                        std::to_string(
-                            (ProjectionCenter(*rival->cams_from_world[first]) - predicted).norm())
-                  : std::string());
-    }
+  // The piece must start at its side: its frame nearest `side` within
+  // bridge_max_side_gap frames of it, where the motion from the side reaches
+  // (CheckMotion). A copy that the pooled evidence favours lies one part away.
+  const double side_gap = std::abs(static_cast<double>(members[first]) - static_cast<double>(side));
+  if (side_gap > options_.bridge_max_side_gap) {
+    VLOG(1) << name << ": a piece of " << piece->num_frames << " frames starts " << side_gap
+            << " frames from " << side_name;
+    return false;
+  }
+  const MotionPrior side_prior = PriorFromSide(members[first], side);
+  const MotionCheckResult check =
+      CheckMotion(side_prior, *placement->cams_from_world[first], options_.motion);
+  if (!check.plausible) {
+    VLOG(1) << name << ": a piece of " << piece->num_frames << " frames moved "
+            << check.translation_change << " of " << check.translation_bound << ", turned "
+            << check.rotation_change_deg << " of " << check.rotation_bound_deg << " deg from "
+            << side_name
+            << (elsewhere ? ", the other place " +
+                                std::to_string(CenterDistance(side_prior.predicted_cam_from_world,
+                                                              *rival->cams_from_world[first]))
+                          : std::string());
+    return false;
   }
   if (elsewhere && rival_ratio * options_.relocalization_bound.min_inlier_ratio > 1.0) {
     VLOG(1) << name << ": a piece of " << piece->num_frames << " frames fits two places ("
@@ -150,14 +172,13 @@ bool SequentialRegistrar::BridgeGap(size_t index) {
     return false;
   }
 
-  // Each placed frame registered on the piece's own track.
-  const long root = static_cast<long>(members[first]);
+  // Each placed frame's correspondences that reproject under its placed pose
+  // are its inliers, linked as a tracked frame's.
+  std::vector<std::optional<Attempt>> attempts(members.size());
+  size_t last = members.size();  // the farthest frame from the side with support
   for (size_t m = first; m < members.size(); ++m) {
     if (!placement->cams_from_world[m]) continue;
-    const size_t frame_index = members[m];
-    // Its reference correspondences that reproject under the placed pose are
-    // linked, as a tracked frame's inliers.
-    Attempt attempt;
+    Attempt& attempt = attempts[m].emplace();
     attempt.estimate.cam_from_world = *placement->cams_from_world[m];
     attempt.correspondences = frame_correspondences[m];
     std::vector<Eigen::Vector2d> points2D;
@@ -166,6 +187,23 @@ bool SequentialRegistrar::BridgeGap(size_t index) {
                          &points3D);
     CountInliers(*frames[m].camera, points2D, points3D, options_.pose.max_error_px,
                  &attempt.estimate);
+    if (attempt.estimate.num_inliers >= static_cast<size_t>(options_.bridge_min_end_inliers)) {
+      last = m;
+    }
+  }
+  if (last == members.size()) {
+    VLOG(1) << name << ": no frame of the piece has " << options_.bridge_min_end_inliers
+            << " inliers of its own";
+    return false;
+  }
+  // Registered from the side up to that frame: beyond it the piece's shape
+  // is extrapolated, and bends (on the faint dash, 12 and 16 mm off at two
+  // frames without a correspondence of their own).
+  const long root = static_cast<long>(members[first]);
+  for (size_t m = first; m <= last; ++m) {
+    if (!attempts[m]) continue;
+    Attempt& attempt = *attempts[m];
+    const size_t frame_index = members[m];
     Commit(frame_index, &attempt);
     FrameState& frame = state_.frames[frame_index];
     frame.track_root = root;
@@ -209,12 +247,12 @@ bool SequentialRegistrar::BridgeGap(size_t index) {
   if (options_.revise_contradicted_tracks && state_.frames[static_cast<size_t>(root)].registered) {
     ReviseContradictedPieces(static_cast<size_t>(root));
   }
-  LOG(INFO) << name << ": bridged " << piece->num_frames << " of the last " << members.size()
-            << " failed frames from " << state_.frames[static_cast<size_t>(root)].record.name
-            << " (" << placement->num_inliers << " reference correspondences"
+  LOG(INFO) << name << ": bridged " << last + 1 - first << " of the " << members.size()
+            << " failed frames beside " << side_name << " (a piece of " << piece->num_frames << ")"
+            << " (" << placement->num_inliers << " correspondences"
             << (elsewhere ? ", another place " + std::to_string(rival->num_inliers) : std::string())
             << "; " << num_points << " new points)";
-  return state_.frames[index].registered;
+  return true;
 }
 
 }  // namespace anchorloc::internal

@@ -86,6 +86,10 @@ std::optional<MotionPrior> SequentialRegistrar::MakePrior(size_t index, Mode mod
   return std::nullopt;
 }
 
+bool SequentialRegistrar::FarRetry(const MotionPrior& retry_prior) const {
+  return retry_prior.num_steps > static_cast<double>(options_.retry_max_near_steps);
+}
+
 std::optional<MotionPrior> SequentialRegistrar::GapPrior(size_t index) const {
   const int num_frames = static_cast<int>(state_.frames.size());
   std::optional<size_t> last = NearestRegistered(index, -direction_, num_frames);
@@ -183,6 +187,9 @@ SequentialRegistrar::Attempt SequentialRegistrar::EstimatePose(size_t index, Mod
   const std::shared_ptr<const KeypointPositionList> keypoints = features_.Keypoints(image.image_id);
   FramePoseOptions pose_options = options_.pose;
   std::optional<FramePoseEstimate> estimate;
+  if (mode == Mode::kRetry && FarRetry(*prior)) {
+    pose_options.min_num_inliers = static_cast<size_t>(options_.relocalization_min_num_inliers);
+  }
   if (mode == Mode::kRelocalize) {
     pose_options.min_num_inliers = static_cast<size_t>(options_.relocalization_min_num_inliers);
     if (options_.bounded_relocalization) {

@@ -10,6 +10,9 @@ bool SequentialRegistrationOptions::Check() const {
   CHECK_OPTION_GE(num_spatial_neighbors, 0);
   CHECK_OPTION_GE(bridge_min_frames, 3);
   CHECK_OPTION_GE(bridge_window_frames, bridge_min_frames);
+  CHECK_OPTION_GE(bridge_max_side_gap, 1.0);
+  CHECK_OPTION_GE(bridge_min_end_inliers, 0);
+  CHECK_OPTION_GE(retry_max_near_steps, 1);
   CHECK_OPTION_NESTED(bridge_piece);
   CHECK_OPTION_NESTED(bridge_placement);
   CHECK_OPTION(weight_by_point_uncertainty || !held_pose_uses_video_points,

@@ -122,7 +122,13 @@ struct SequentialRegistrationOptions {
   bool backward_pass = true;  // frames before the earliest anchor
   bool retry_failed = true;   // retry a failed frame once
   int retry_delay = 5;        // ... after this many later frames
-  bool relocalize = true;     // retrieval alone after failures
+  // A retry farther than this from the registered frames on both sides
+  // (frames) rests on an interpolation over a long gap, which a dash or a
+  // turn breaks, and a repeated part can sit there: it needs
+  // relocalization_min_num_inliers and starts a track of its own, as a
+  // relocalisation does (nearer, it joins the nearer side's track).
+  int retry_max_near_steps = 5;
+  bool relocalize = true;  // retrieval alone after failures
   int max_consecutive_failures = 5;
   int relocalization_min_num_inliers = 60;
   // Relocalisation bounded by the motion before the gap (ChooseRelocalization):
@@ -134,19 +140,29 @@ struct SequentialRegistrationOptions {
   // dash stress (docs/benchmark.md section 6) the true place, beyond a
   // prediction the dash outran, is never among the candidates.
   bool bounded_relocalization = false;
-  // Bridging (issue #16; BridgeGap): from bridge_min_frames consecutive
-  // failures of the pass, the latest failed frames (at most
-  // bridge_window_frames) as a floating piece placed as a whole by their
-  // reference correspondences (at least bridge_placement.min_num_inliers
-  // over the piece, and relocalization_bound.min_inlier_ratio times those of
-  // any other place); its frames are registered as "bridged", on a track of
-  // their own (unconfirmed, as a relocalisation's). Off: on one reference
-  // build of the blurred-dash stress a piece among identical swirlers was
-  // placed on the copy, which its pooled evidence favoured (docs/benchmark.md
-  // section 6); those frames are reported uncertain, but they are wrong.
-  bool bridge_gaps = false;
+  // Bridging (issue #16; BridgeGap): a weak stretch's failed frames, at least
+  // bridge_min_frames and at most bridge_window_frames of them, next to a
+  // registered frame (its side), as a floating piece placed as a whole by
+  // their correspondences (at least bridge_placement.min_num_inliers over
+  // the piece, and relocalization_bound.min_inlier_ratio times those of any
+  // other place), kept only if it starts within bridge_max_side_gap frames
+  // of its side and the motion from the side reaches it (`motion`'s bounds).
+  // Tried on the pass from the 5th to the 10th consecutive failure (the
+  // side: the frame before them) and, when a frame registers after 5 or
+  // more failures, backwards from it. Its frames are registered as
+  // "bridged", on a track of their own (unconfirmed, as a relocalisation's).
+  bool bridge_gaps = true;
   int bridge_min_frames = 5;
   int bridge_window_frames = 10;
+  double bridge_max_side_gap = 2.0;  // frames
+  // The piece's frames are registered from the side up to its farthest frame
+  // with this many inliers of its own (beyond, its shape is extrapolated).
+  int bridge_min_end_inliers = 5;
+  // A piece is placed by its verified matches with registered frames of a
+  // trusted track too (their points, reference or the video's), not only
+  // with reference images: the frames beside the gap fix its true place
+  // where the reference's evidence is faint and a copy's nearly as strong.
+  bool bridge_through_trusted_frames = true;
   FloatingPieceOptions bridge_piece;
   PiecePlacementOptions bridge_placement;
   RelocalizationBoundOptions relocalization_bound;

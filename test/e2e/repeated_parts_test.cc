@@ -198,12 +198,15 @@ TEST_F(RepeatedParts, VideoRegisterRelocalisesWithItsOwnRetrieval) {
 // test_blurred_dash (test_dash at twice the speed with a 0.04 s shutter: a
 // stretch whose frames keep a few features, matched with each other and
 // hardly with the reference), its colmap reference, the first labelled query
-// frame as the anchor, sequential_register without bridging (the default)
-// and with it. Seen: on one reference build 47 of 80 without, 53 with (6
-// bridged), none wrong; on another 40 without, 62 with (14 bridged), 12 of
-// them on the copy, all uncertain. So the test asks what holds on every
-// build: none wrong by default, no fewer frames with bridging, and every
-// bridged frame (right or wrong) reported uncertain, as is every frame off.
+// frame as the anchor, sequential_register with bridging (the default) and
+// without. Seen on six local reference builds: 39 to 48 of 80 without, 45 to
+// 55 with, none wrong. Before pieces had to start beside a registered frame
+// that the motion reaches, CI's build put one on the copy (12 frames); before
+// far retries needed a relocalisation's inliers, one build of the six had 8
+// retried frames on the copy, reported on the anchor's track. So the test
+// asks: none wrong with bridging, no fewer right frames than without, every
+// frame off reported uncertain, and every bridged frame uncertain (its own
+// track, which no anchor confirmed).
 class BlurredDash : public test::SharedInputsTest<BlurredDash> {
  public:
   static constexpr const char* kDirName = "blurred_dash";
@@ -218,11 +221,11 @@ class BlurredDash : public test::SharedInputsTest<BlurredDash> {
   static inline fs::path data_;
 };
 
-TEST_F(BlurredDash, BridgedFramesAreReportedUncertain) {
-  const test::CommandResult without = RegisterStress(data_, Dir(), "without", "");
+TEST_F(BlurredDash, BridgesTheWeakStretchWithNoFrameOnACopy) {
+  const test::CommandResult without =
+      RegisterStress(data_, Dir(), "without", "--SequentialRegistration.bridge_gaps 0");
   ASSERT_EQ(without.exit_code, 0) << without.output;
-  const test::CommandResult with =
-      RegisterStress(data_, Dir(), "with", "--SequentialRegistration.bridge_gaps 1");
+  const test::CommandResult with = RegisterStress(data_, Dir(), "with", "");
   ASSERT_EQ(with.exit_code, 0) << with.output;
   const Reconstruction truth = ReadReconstruction(data_ / "ground_truth");
   const auto errors = [&](const std::string& name) {
@@ -230,9 +233,10 @@ TEST_F(BlurredDash, BridgedFramesAreReportedUncertain) {
   };
   const std::vector<double> errors_without = errors("without");
   const std::vector<double> errors_with = errors("with");
-  ASSERT_FALSE(errors_without.empty());
-  EXPECT_EQ(NumWrong(errors_without), 0u) << "worst " << errors_without.back() << " mm";
-  EXPECT_GE(errors_with.size(), errors_without.size());
+  ASSERT_FALSE(errors_with.empty());
+  EXPECT_EQ(NumWrong(errors_with), 0u) << "worst " << errors_with.back() << " mm";
+  EXPECT_GE(errors_with.size() - NumWrong(errors_with),
+            errors_without.size() - NumWrong(errors_without));
   // Each bridged frame is on a track of its own that no anchor confirmed.
   size_t num_bridged = 0;
   for (const FrameRecord& frame : ReadRegistrationLog(Dir() / "with" / "registration_log.csv")) {

@@ -516,6 +516,56 @@ TEST(RingRegistrationRecovery, BridgesAWeakStretchAsOnePieceAndRefusesOneTwoCopi
   EXPECT_LT(errors.max, 0.5);  // nothing on the copy
 }
 
+TEST(RingRegistrationRecovery, RefusesAPieceThatTheMotionFromItsSideCannotReach) {
+  // The weak stretch of the test above, each weak frame matched with its
+  // true reference image and with four one or two copies round the ring,
+  // two of them at the same copy (18 degrees on): that copy has twice the
+  // truth's support, so the piece's best placement is there. The motion
+  // from the frame before the stretch cannot reach it (seen: 47 model units
+  // and 18 degrees against bounds of 24 and 12), and the piece stays out;
+  // with bounds that reach a copy, it is placed there.
+  test::RingSceneOptions scene_options;
+  scene_options.num_query = 30;
+  scene_options.weak_begin = 10;
+  scene_options.weak_end = 18;
+  scene_options.weak_num_wrong_partners = 4;
+  const test::RingScene scene = test::MakeRingScene(scene_options);
+  test::TempDir dir("ring_bridge_copy");
+  test::WriteRingDatabase(scene, dir / "database.db");
+  const Database database = Database::Open(dir / "database.db");
+  SequentialRegistrationOptions options;
+  options.use_spatial_candidates = false;
+  options.matching.compute_missing_matches = false;
+  options.retry_failed = false;
+  options.relocalize = false;
+  ASSERT_TRUE(options.bridge_gaps);  // the default
+  Reconstruction model = AnchorFirstFrame(scene, database);
+  const SequentialRegistrationSummary summary =
+      RegisterSequence(database, scene.query_names, options, &model);
+  for (int i = 10; i < 18; ++i) EXPECT_FALSE(summary.frames[i].registered) << i;
+  EXPECT_LT(PositionErrors(scene, model, scene.query_names).max, 0.5);  // mm
+
+  // Bounds wide enough for a copy, and a margin over the other places (0.7
+  // of the copy's support) of 1.2: the piece lands on the copy.
+  options.relocalization_bound.min_inlier_ratio = 1.2;
+  options.motion.max_translation_change_depth_ratio = 10.0;
+  options.motion.translation_bound_cap_depth_ratio = 10.0;
+  options.motion.max_rotation_change_deg = 90.0;
+  options.motion.rotation_bound_cap_deg = 90.0;
+  Reconstruction loose = AnchorFirstFrame(scene, database);
+  const SequentialRegistrationSummary placed =
+      RegisterSequence(database, scene.query_names, options, &loose);
+  size_t num_on_copy = 0;
+  for (int i = 10; i < 18; ++i) {
+    if (placed.frames[i].method != RegistrationMethod::kBridged) continue;
+    const Rigid3d& truth = scene.truth.at(scene.query_names[i]);
+    const Rigid3d& pose =
+        loose.GetImage(loose.FindImageWithName(scene.query_names[i])->image_id).cam_from_world;
+    num_on_copy += CenterDistance(pose, truth) > 5.0 ? 1 : 0;
+  }
+  EXPECT_GE(num_on_copy, 5u);
+}
+
 TEST_F(RingRegistration, ResumedFromACheckpointEndsAsTheUninterruptedRun) {
   const Database database = Database::Open(*dir_ / "database.db");
   SequentialRegistrationOptions options;
