@@ -566,6 +566,36 @@ TEST(RingRegistrationRecovery, RefusesAPieceThatTheMotionFromItsSideCannotReach)
   EXPECT_GE(num_on_copy, 5u);
 }
 
+TEST(RingRegistrationRecovery, RegistersAPieceOnlyUpToItsFarthestFrameWithSupport) {
+  // The weak stretch again, its frames from 13 on without any reference
+  // pair: the piece of frames 10 to 14 is placed by frames 10 to 12 alone,
+  // and frames 13 and 14, whose poses the piece extrapolates, stay out.
+  test::RingSceneOptions scene_options;
+  scene_options.num_query = 30;
+  scene_options.weak_begin = 10;
+  scene_options.weak_end = 18;
+  scene_options.weak_unmatched_begin = 13;
+  const test::RingScene scene = test::MakeRingScene(scene_options);
+  test::TempDir dir("ring_bridge_end");
+  test::WriteRingDatabase(scene, dir / "database.db");
+  const Database database = Database::Open(dir / "database.db");
+  SequentialRegistrationOptions options;
+  options.use_spatial_candidates = false;
+  options.matching.compute_missing_matches = false;
+  options.retry_failed = false;
+  options.relocalize = false;
+  Reconstruction model = AnchorFirstFrame(scene, database);
+  const SequentialRegistrationSummary summary =
+      RegisterSequence(database, scene.query_names, options, &model);
+  for (int i = 10; i < 13; ++i) {
+    EXPECT_EQ(summary.frames[i].method, RegistrationMethod::kBridged) << i;
+    EXPECT_GE(summary.frames[i].num_inliers, 5u) << i;
+  }
+  for (int i = 13; i < 18; ++i) EXPECT_FALSE(summary.frames[i].registered) << i;
+  for (int i = 18; i < 30; ++i) EXPECT_TRUE(summary.frames[i].registered) << i;
+  EXPECT_LT(PositionErrors(scene, model, scene.query_names).max, 0.5);  // mm
+}
+
 TEST_F(RingRegistration, ResumedFromACheckpointEndsAsTheUninterruptedRun) {
   const Database database = Database::Open(*dir_ / "database.db");
   SequentialRegistrationOptions options;

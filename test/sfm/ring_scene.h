@@ -51,6 +51,8 @@ struct RingSceneOptions {
   int weak_num_true_partners = 1;
   int weak_num_wrong_partners = 0;
   int weak_max_matches = 20;
+  // Weak frames from this one on have no pairs with reference images.
+  int weak_unmatched_begin = -1;
   uint32_t seed = 7;
 };
 

@@ -114,6 +114,10 @@ inline void WriteRingDatabase(const RingScene& scene, const std::filesystem::pat
       write_pair(scene.query_ids[i], scene.query_ids[j], /*by_pattern=*/false);
     }
     if (i == isolated) continue;
+    if (weak(i) && scene.options.weak_unmatched_begin >= 0 &&
+        static_cast<int>(i) >= scene.options.weak_unmatched_begin) {
+      continue;
+    }
     const Rigid3d& pose = scene.truth.at(scene.query_names[i]);
     const int max_matches = weak(i) ? scene.options.weak_max_matches : -1;
     for (const image_t ref : NearestReferenceImages(
