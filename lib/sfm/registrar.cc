@@ -284,11 +284,20 @@ void SequentialRegistrar::MaybeCheckpoint() {
 void SequentialRegistrar::RunPass(int direction) {
   const RegistrationMethod method =
       direction > 0 ? RegistrationMethod::kForward : RegistrationMethod::kBackward;
-  // A registered frame that ends a gap of failures: a piece backwards from it.
+  // A registered frame that ends a gap of failures: pieces backwards from it,
+  // each from the far end of the one before, while they hold.
   const auto bridge_back = [&](size_t index) {
-    if (options_.bridge_gaps && state_.consecutive_failures >= options_.bridge_min_frames &&
-        state_.frames[index].registered) {
-      BridgeGap(index, -direction, static_cast<size_t>(options_.bridge_window_frames));
+    if (!options_.bridge_gaps || state_.consecutive_failures < options_.bridge_min_frames ||
+        !state_.frames[index].registered) {
+      return;
+    }
+    long side = static_cast<long>(index);
+    while (BridgeGap(static_cast<size_t>(side), -direction,
+                     static_cast<size_t>(options_.bridge_window_frames))) {
+      while (side - direction >= 0 && side - direction < static_cast<long>(state_.frames.size()) &&
+             state_.frames[static_cast<size_t>(side - direction)].registered) {
+        side -= direction;
+      }
     }
   };
   for (; state_.next_index >= 0 && state_.next_index < static_cast<long>(state_.frames.size());) {
