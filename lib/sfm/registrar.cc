@@ -292,8 +292,9 @@ void SequentialRegistrar::RunPass(int direction) {
       return;
     }
     long side = static_cast<long>(index);
-    while (BridgeGap(static_cast<size_t>(side), -direction,
-                     static_cast<size_t>(options_.bridge_window_frames))) {
+    const size_t window = static_cast<size_t>(options_.bridge_window_frames);
+    while (BridgeGap(static_cast<size_t>(side), -direction, window) ||
+           (options_.bridge_turns && BridgeTurn(static_cast<size_t>(side), -direction, window))) {
       while (side - direction >= 0 && side - direction < static_cast<long>(state_.frames.size()) &&
              state_.frames[static_cast<size_t>(side - direction)].registered) {
         side -= direction;
@@ -315,14 +316,17 @@ void SequentialRegistrar::RunPass(int direction) {
     bool bridged = false;
     if (!registered) {
       ++state_.consecutive_failures;
-      // A piece from the frame before the failures, while they fill a window.
-      const long side = static_cast<long>(index) - direction * state_.consecutive_failures;
-      if (options_.bridge_gaps && state_.consecutive_failures >= options_.bridge_min_frames &&
-          state_.consecutive_failures <= options_.bridge_window_frames && side >= 0 &&
-          side < static_cast<long>(state_.frames.size()) &&
-          state_.frames[static_cast<size_t>(side)].registered) {
-        bridged = BridgeGap(static_cast<size_t>(side), direction,
-                            static_cast<size_t>(state_.consecutive_failures)) &&
+      // A piece or a turn from the last registered frame, while the frames
+      // failed since it (5 to 10) fill a window.
+      const std::optional<size_t> side =
+          NearestRegistered(index, -direction, options_.bridge_window_frames);
+      const size_t num_failed =
+          side ? static_cast<size_t>(std::labs(static_cast<long>(index) - static_cast<long>(*side)))
+               : 0;
+      if (options_.bridge_gaps && side &&
+          num_failed >= static_cast<size_t>(options_.bridge_min_frames)) {
+        bridged = (BridgeGap(*side, direction, num_failed) ||
+                   (options_.bridge_turns && BridgeTurn(*side, direction, num_failed))) &&
                   state_.frames[index].registered;
         registered = bridged;
       }
@@ -443,7 +447,7 @@ void SequentialRegistrar::LocalBundleAdjustment() {
        ++it) {
     if (!seen.insert(*it).second) continue;
     const image_t image_id = images_[*it].image_id;
-    if (!HeldByReference(image_id)) window.push_back(image_id);
+    if (!HeldByReference(image_id) && !state_.frames[*it].held) window.push_back(image_id);
   }
   if (window.empty()) return;
   RegistrationBundleOptions bundle = options_.bundle;
@@ -461,7 +465,9 @@ void SequentialRegistrar::FinalBundleAdjustment() {
   std::vector<image_t> registered;
   for (size_t i = 0; i < images_.size(); ++i) {
     const image_t image_id = images_[i].image_id;
-    if (state_.frames[i].registered && !HeldByReference(image_id)) registered.push_back(image_id);
+    if (state_.frames[i].registered && !state_.frames[i].held && !HeldByReference(image_id)) {
+      registered.push_back(image_id);
+    }
   }
   if (registered.empty()) return;
   RegistrationBundleOptions bundle = options_.bundle;

@@ -136,6 +136,18 @@ class SequentialRegistrar {
   // rooted at the piece's frame nearest `side`, which keeps that other place
   // as its rival; the piece's points join the model. True if kept.
   bool BridgeGap(size_t side, int outward, size_t max_frames);
+  // A look round on the spot (BridgeTurn): the failed frames next to `side`,
+  // walking `outward` (at most max_frames and bridge_window_frames), where
+  // `side` was about still (its recent speed at most
+  // turn_max_speed_depth_ratio of its scene depth a frame): each frame's
+  // rotation from its matches with one of the last two frames of the chain
+  // (EstimatePureRotation, which parallax from a move fails), its centre the
+  // side's. At least turn_min_frames such frames are registered (kBridged)
+  // on the side's track; true if so.
+  bool BridgeTurn(size_t side, int outward, size_t max_frames);
+  // A frame's correspondences through its verified pairs with reference
+  // images and (bridge_through_trusted_frames) frames on trusted tracks.
+  std::vector<Correspondence2D3D> PooledCorrespondences(size_t index) const;
   // True if `image_id` is a frame registered on a trusted track.
   bool OnTrustedTrack(image_t image_id) const;
 

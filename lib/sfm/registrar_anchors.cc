@@ -263,6 +263,7 @@ void SequentialRegistrar::Deregister(size_t index) {
   frame.scene_depth = 0.0;
   frame.track_root = -1;
   frame.confirmed = false;
+  frame.held = false;
   frame.record.registered = false;
   frame.record.method = RegistrationMethod::kNone;
   --state_.num_registered;

@@ -3,6 +3,7 @@
 
 #include <glog/logging.h>
 
+#include "estimators/pure_rotation.h"
 #include "sfm/correspondences.h"
 #include "sfm/floating_piece.h"
 #include "sfm/motion_model.h"
@@ -25,6 +26,21 @@ std::vector<FeatureMatch> InlierMatches(const Database& database, image_t image_
 }
 
 }  // namespace
+
+std::vector<Correspondence2D3D> SequentialRegistrar::PooledCorrespondences(size_t index) const {
+  const image_t image_id = images_[index].image_id;
+  CorrespondenceCollector collector;
+  for (const PairPartner& partner : pairs_.Partners(image_id)) {
+    const bool reference = reference_ids_.count(partner.image_id) > 0;
+    if (!reference &&
+        !(options_.bridge_through_trusted_frames && OnTrustedTrack(partner.image_id))) {
+      continue;
+    }
+    collector.AddMatches(*model_, partner.image_id,
+                         InlierMatches(database_, image_id, partner.image_id), reference);
+  }
+  return collector.Resolve(static_cast<size_t>(options_.max_correspondences_per_keypoint));
+}
 
 bool SequentialRegistrar::OnTrustedTrack(image_t image_id) const {
   const auto it = frame_of_image_.find(image_id);
@@ -85,19 +101,7 @@ bool SequentialRegistrar::BridgeGap(size_t side, int outward, size_t max_frames)
   std::vector<std::vector<Correspondence2D3D>> frame_correspondences(members.size());
   for (size_t m = 0; m < members.size(); ++m) {
     if (!piece->cams_from_piece[m]) continue;
-    const image_t image_id = images_[members[m]].image_id;
-    CorrespondenceCollector collector;
-    for (const PairPartner& partner : pairs_.Partners(image_id)) {
-      const bool reference = reference_ids_.count(partner.image_id) > 0;
-      if (!reference &&
-          !(options_.bridge_through_trusted_frames && OnTrustedTrack(partner.image_id))) {
-        continue;
-      }
-      collector.AddMatches(*model_, partner.image_id,
-                           InlierMatches(database_, image_id, partner.image_id), reference);
-    }
-    frame_correspondences[m] =
-        collector.Resolve(static_cast<size_t>(options_.max_correspondences_per_keypoint));
+    frame_correspondences[m] = PooledCorrespondences(members[m]);
     for (const Correspondence2D3D& c : frame_correspondences[m]) {
       correspondences.push_back({m, c.point2D_idx, model_->GetPoint3D(c.point3D_id).xyz});
     }
@@ -252,6 +256,134 @@ bool SequentialRegistrar::BridgeGap(size_t side, int outward, size_t max_frames)
             << " (" << placement->num_inliers << " correspondences"
             << (elsewhere ? ", another place " + std::to_string(rival->num_inliers) : std::string())
             << "; " << num_points << " new points)";
+  return true;
+}
+
+bool SequentialRegistrar::BridgeTurn(size_t side, int outward, size_t max_frames) {
+  const long first = static_cast<long>(side) + outward;
+  if (first < 0 || first >= static_cast<long>(state_.frames.size()) ||
+      state_.frames[static_cast<size_t>(first)].registered) {
+    return false;
+  }
+  // Only from a side that was about still: a look round on the spot. Its
+  // speed over the farthest registered frame behind it within
+  // max_velocity_gap frames (a step of 0.2 mm between poses 0.5 mm off
+  // looks like 1 mm), else the prior's.
+  const MotionPrior prior = PriorFromSide(static_cast<size_t>(first), side);
+  double speed = prior.speed;
+  for (int d = options_.max_velocity_gap; d >= 2; --d) {
+    const long back = static_cast<long>(side) - outward * d;
+    if (back < 0 || back >= static_cast<long>(state_.frames.size()) ||
+        !state_.frames[static_cast<size_t>(back)].registered) {
+      continue;
+    }
+    speed = CenterDistance(Pose(side), Pose(static_cast<size_t>(back))) / d;
+    break;
+  }
+  if (speed > options_.turn_max_speed_depth_ratio * prior.scene_depth) {
+    VLOG(2) << state_.frames[side].record.name << ": no turn on the spot (speed " << speed
+            << ", depth " << prior.scene_depth << ")";
+    return false;
+  }
+  const Eigen::Vector3d center = ProjectionCenter(Pose(side));
+  const size_t window = std::min(max_frames, static_cast<size_t>(options_.bridge_window_frames));
+
+  // Each frame's rotation from its matches with one of the last two frames
+  // of the chain or the side, the centre held at the side's. A frame with no
+  // rotation is passed over (it stays failed), two in a row end the chain.
+  std::vector<std::pair<size_t, Rigid3d>> chain;
+  int num_passed = 0;
+  for (long j = first; j >= 0 && j < static_cast<long>(state_.frames.size()) &&
+                       j != first + outward * static_cast<long>(window) &&
+                       !state_.frames[static_cast<size_t>(j)].registered && num_passed < 2;
+       j += outward) {
+    const size_t index = static_cast<size_t>(j);
+    const DatabaseImage& image = images_[index];
+    AddCameraIfMissing(database_, image.camera_id, model_,
+                       options_.intrinsics_from_reference ? &reference_list_ : nullptr);
+    const Camera& camera = model_->GetCamera(image.camera_id);
+    const std::shared_ptr<const KeypointPositionList> keypoints =
+        features_.Keypoints(image.image_id);
+    std::vector<std::pair<size_t, Rigid3d>> bases;
+    for (auto it = chain.rbegin(); it != chain.rend() && bases.size() < 2; ++it) {
+      bases.push_back(*it);
+    }
+    if (bases.size() < 3) bases.push_back({side, Pose(side)});
+    std::optional<Rigid3d> pose;
+    for (const auto& [base, base_pose] : bases) {
+      const image_t base_id = images_[base].image_id;
+      if (!pairs_.HasPair(base_id, image.image_id)) continue;
+      const std::shared_ptr<const KeypointPositionList> base_keypoints =
+          features_.Keypoints(base_id);
+      std::vector<Eigen::Vector2d> points1, points2;
+      for (const FeatureMatch& match : InlierMatches(database_, base_id, image.image_id)) {
+        points1.push_back((*base_keypoints)[match.point2D_idx1]);
+        points2.push_back((*keypoints)[match.point2D_idx2]);
+      }
+      const std::optional<PureRotationResult> turn =
+          EstimatePureRotation(options_.turn_rotation, model_->GetCamera(images_[base].camera_id),
+                               camera, points1, points2);
+      if (!turn) continue;
+      const Eigen::Matrix3d rotation = turn->cam2_from_cam1 * base_pose.rotation.toRotationMatrix();
+      pose = Rigid3d(Eigen::Quaterniond(rotation), -rotation * center);
+      break;
+    }
+    if (!pose) {
+      ++num_passed;
+      continue;
+    }
+    num_passed = 0;
+    chain.push_back({index, *pose});
+  }
+  // Registered in order on the side's track (a turn cannot move the place),
+  // each frame's pooled correspondences (through the frames before it too)
+  // that reproject linked. Its correspondences say whether the centre
+  // stayed: where turn_min_correspondences of them fit the held pose worse
+  // than turn_max_mean_error_px on average, the probe has set off and the
+  // chain ends there. (Not the share that fits: a keypoint keeps several
+  // candidate points, the wrong ones among repeated parts.)
+  const long root = state_.frames[side].track_root;
+  size_t num_registered = 0;
+  for (const auto& [index, pose] : chain) {
+    Attempt attempt;
+    attempt.estimate.cam_from_world = pose;
+    attempt.correspondences = PooledCorrespondences(index);
+    std::vector<Eigen::Vector2d> points2D;
+    std::vector<Eigen::Vector3d> points3D;
+    CorrespondencePoints(*model_, *features_.Keypoints(images_[index].image_id),
+                         attempt.correspondences, &points2D, &points3D);
+    CountInliers(model_->GetCamera(images_[index].camera_id), points2D, points3D,
+                 options_.pose.max_error_px, &attempt.estimate);
+    if (points2D.size() >= static_cast<size_t>(options_.turn_min_correspondences) &&
+        attempt.estimate.mean_reproj_error_px > options_.turn_max_mean_error_px) {
+      VLOG(1) << state_.frames[index].record.name << ": the turn on the spot at "
+              << state_.frames[side].record.name << " ends (" << attempt.estimate.num_inliers
+              << " of " << points2D.size() << " correspondences fit, "
+              << attempt.estimate.mean_reproj_error_px << " px)";
+      break;
+    }
+    Commit(index, &attempt);
+    FrameState& frame = state_.frames[index];
+    frame.track_root = root;
+    frame.held = true;
+    frame.record.registered = true;
+    frame.record.method = RegistrationMethod::kBridged;
+    frame.record.prior_gated = false;
+    frame.record.num_correspondences = attempt.correspondences.size();
+    frame.record.num_inliers = attempt.estimate.num_inliers;
+    frame.record.mean_reproj_error_px = attempt.estimate.mean_reproj_error_px;
+    ++num_registered;
+  }
+  if (num_registered < static_cast<size_t>(options_.turn_min_frames)) {
+    VLOG(1) << state_.frames[side].record.name << ": a turn of " << num_registered << " of "
+            << chain.size() << " frames on the spot (speed " << speed << ", depth "
+            << prior.scene_depth << ")";
+    for (size_t k = 0; k < num_registered; ++k) Deregister(chain[k].first);
+    return false;
+  }
+  LOG(INFO) << state_.frames[chain[num_registered - 1].first].record.name << ": bridged "
+            << num_registered << " frames turning on the spot at "
+            << state_.frames[side].record.name;
   return true;
 }
 

@@ -15,7 +15,7 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr const char* kHeaderPrefix = "# anchorloc sequential registration state ";
-constexpr const char* kHeader = "# anchorloc sequential registration state v4";
+constexpr const char* kHeader = "# anchorloc sequential registration state v5";
 
 template <typename T>
 void WriteList(std::ostream& stream, const char* key, const std::vector<T>& values) {
@@ -131,7 +131,7 @@ void WriteRegistrationState(const RegistrationState& state, const fs::path& path
     WriteOptional(stream, r.anchor_jump);
     WriteOptional(stream, r.anchor_jump_deg);
     stream << ' ' << static_cast<int>(r.anchor_check) << ' ' << frame.track_root << ' '
-           << frame.confirmed << ' ' << frame.rival_ratio;
+           << frame.confirmed << ' ' << frame.held << ' ' << frame.rival_ratio;
     if (frame.rival_ratio > 0.0) {
       const Rigid3d& rival = frame.rival_from_world;
       stream << ' ' << rival.rotation.w() << ' ' << rival.rotation.x() << ' ' << rival.rotation.y()
@@ -173,7 +173,7 @@ RegistrationState ReadRegistrationState(const fs::path& path) {
           frame.scene_depth >> r.registered >> method >> r.num_spatial >> r.num_retrieval >>
           r.num_temporal >> r.num_correspondences >> r.num_inliers >> r.mean_reproj_error_px >>
           r.time_ms >> r.prior_gated >> jump >> jump_deg >> anchor_check >> frame.track_root >>
-          frame.confirmed) ||
+          frame.confirmed >> frame.held) ||
         method < 0 || method > static_cast<int>(RegistrationMethod::kBridged) || anchor_check < 0 ||
         anchor_check > static_cast<int>(AnchorCheck::kDropped)) {
       reader.Fail(reader.line(), "malformed frame line");

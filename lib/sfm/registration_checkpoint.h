@@ -22,6 +22,9 @@ struct FrameState {
   // anchor reached by that tracking agreed with it.
   long track_root = -1;
   bool confirmed = false;
+  // Kept as placed in every adjustment: a frame of a turn on the spot, whose
+  // centre is its side's and whose few observations cannot fix one.
+  bool held = false;
   // Another place this frame (or the track it roots) could be at: how strong
   // it is against the chosen one (0: none measured), and the rigid motion of
   // the world that takes the chosen pose there. Set by a relocalisation (the

@@ -12,6 +12,11 @@ bool SequentialRegistrationOptions::Check() const {
   CHECK_OPTION_GE(bridge_window_frames, bridge_min_frames);
   CHECK_OPTION_GE(bridge_max_side_gap, 1.0);
   CHECK_OPTION_GE(bridge_min_end_inliers, 0);
+  CHECK_OPTION_GE(turn_max_speed_depth_ratio, 0.0);
+  CHECK_OPTION_GE(turn_min_frames, 1);
+  CHECK_OPTION_GE(turn_min_correspondences, 0);
+  CHECK_OPTION_GT(turn_max_mean_error_px, 0.0);
+  CHECK_OPTION_NESTED(turn_rotation);
   CHECK_OPTION_GE(retry_max_near_steps, 1);
   CHECK_OPTION_NESTED(bridge_piece);
   CHECK_OPTION_NESTED(bridge_placement);

@@ -21,6 +21,7 @@
 #include <utility>
 #include <vector>
 
+#include "estimators/pure_rotation.h"
 #include "scene/database.h"
 #include "scene/reconstruction.h"
 #include "sfm/candidate_matching.h"
@@ -163,6 +164,20 @@ struct SequentialRegistrationOptions {
   // with reference images: the frames beside the gap fix its true place
   // where the reference's evidence is faint and a copy's nearly as strong.
   bool bridge_through_trusted_frames = true;
+  // Where a piece cannot start because the probe only turned (no baseline),
+  // the failed frames after a frame that was about still (recent speed at
+  // most turn_max_speed_depth_ratio of the scene depth a frame) are chained
+  // by their rotations (turn_rotation), the centre held; at least
+  // turn_min_frames of them (BridgeTurn).
+  bool bridge_turns = true;
+  double turn_max_speed_depth_ratio = 0.02;
+  int turn_min_frames = 3;
+  // A frame with turn_min_correspondences or more ends the turn where its
+  // inliers fit the held pose worse than turn_max_mean_error_px on average
+  // (pixels): the probe has set off.
+  int turn_min_correspondences = 10;
+  double turn_max_mean_error_px = 2.5;
+  PureRotationOptions turn_rotation;
   FloatingPieceOptions bridge_piece;
   PiecePlacementOptions bridge_placement;
   RelocalizationBoundOptions relocalization_bound;

@@ -620,7 +620,7 @@ TEST_F(BadInput, FramesWithoutAnchors) {
 
 TEST_F(BadInput, CorruptCheckpoint) {
   const fs::path checkpoint = CopyOf(Dir() / "augmented", "out.checkpoint");
-  WriteText(checkpoint / "state.txt", "# anchorloc sequential registration state v4\nstage 7\n");
+  WriteText(checkpoint / "state.txt", "# anchorloc sequential registration state v5\nstage 7\n");
   ExpectSequentialRegisterRefused((checkpoint / "state.txt").string() + ":2: stage must be 0..3",
                                   DatabasePath(), Dir() / "augmented", Dir() / "frames.txt",
                                   " --resume 1");

@@ -196,17 +196,18 @@ TEST_F(RepeatedParts, VideoRegisterRelocalisesWithItsOwnRetrieval) {
 
 // Bridging's stress, end to end: synthesize_inspection --preset
 // test_blurred_dash (test_dash at twice the speed with a 0.04 s shutter: a
-// stretch whose frames keep a few features, matched with each other and
-// hardly with the reference), its colmap reference, the first labelled query
-// frame as the anchor, sequential_register with bridging (the default) and
-// without. Seen on six local reference builds: 39 to 48 of 80 without, 45 to
-// 55 with, none wrong. Before pieces had to start beside a registered frame
-// that the motion reaches, CI's build put one on the copy (12 frames); before
-// far retries needed a relocalisation's inliers, one build of the six had 8
+// look round on the spot, then a dash, whose frames keep a few features,
+// matched with each other and hardly with the reference), its colmap
+// reference, the first labelled query frame as the anchor, sequential_register
+// with bridging (the default: pieces and turns on the spot) and without.
+// Seen on six local reference builds: 39 to 48 of 80 without, 65 to 77 with,
+// none wrong. Before pieces had to start beside a registered frame that the
+// motion reaches, CI's build put one on the copy (12 frames); before far
+// retries needed a relocalisation's inliers, one build of the six had 8
 // retried frames on the copy, reported on the anchor's track. So the test
 // asks: none wrong with bridging, no fewer right frames than without, every
-// frame off reported uncertain, and every bridged frame uncertain (its own
-// track, which no anchor confirmed).
+// frame off reported uncertain, a piece's frames uncertain and a turn's on
+// its side's trusted track.
 class BlurredDash : public test::SharedInputsTest<BlurredDash> {
  public:
   static constexpr const char* kDirName = "blurred_dash";
@@ -237,20 +238,28 @@ TEST_F(BlurredDash, BridgesTheWeakStretchWithNoFrameOnACopy) {
   EXPECT_EQ(NumWrong(errors_with), 0u) << "worst " << errors_with.back() << " mm";
   EXPECT_GE(errors_with.size() - NumWrong(errors_with),
             errors_without.size() - NumWrong(errors_without));
-  // Each bridged frame is on a track of its own that no anchor confirmed.
-  size_t num_bridged = 0;
+  // A bridged frame is a piece's, on a track of its own that no anchor
+  // confirmed (uncertain), or a turn's on the spot, on its side's track
+  // (bridged where that is trusted).
+  size_t num_pieces = 0, num_turns = 0;
   for (const FrameRecord& frame : ReadRegistrationLog(Dir() / "with" / "registration_log.csv")) {
     if (frame.method != RegistrationMethod::kBridged) continue;
-    ++num_bridged;
-    EXPECT_EQ(frame.state, PlaceState::kUncertain) << frame.name;
-    EXPECT_LE(frame.place_confidence, 0.5) << frame.name;
+    if (frame.state == PlaceState::kUncertain) {
+      ++num_pieces;
+      EXPECT_LE(frame.place_confidence, 0.5) << frame.name;
+    } else {
+      ++num_turns;
+      EXPECT_EQ(frame.state, PlaceState::kBridged) << frame.name;
+      EXPECT_EQ(frame.confidence, TrackConfidence::kTrusted) << frame.name;
+    }
   }
   // A frame more than 5 mm off is uncertain, in both runs.
   CheckPlaceReport(Dir() / "without", truth);
   CheckPlaceReport(Dir() / "with", truth);
   std::cout << "blurred dash: without bridging " << errors_without.size() << " registered ("
             << NumWrong(errors_without) << " wrong), with " << errors_with.size() << " ("
-            << NumWrong(errors_with) << " wrong, " << num_bridged << " bridged)\n";
+            << NumWrong(errors_with) << " wrong; bridged: " << num_pieces << " in pieces, "
+            << num_turns << " turning on the spot)\n";
 }
 
 }  // namespace

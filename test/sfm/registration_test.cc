@@ -647,6 +647,7 @@ TEST(RegistrationState, RoundTripsThroughTextAndRejectsCorruption) {
   FrameState relocalised;
   relocalised.registered = true;
   relocalised.record.name = "query/000004.png";
+  relocalised.held = true;
   relocalised.rival_ratio = 0.75;
   relocalised.rival_from_world = Rigid3d(
       Eigen::Quaterniond(Eigen::AngleAxisd(0.3, Eigen::Vector3d(0, 0, 1))), {41.0, -2.0, 0.5});
@@ -663,6 +664,8 @@ TEST(RegistrationState, RoundTripsThroughTextAndRejectsCorruption) {
   EXPECT_EQ(read.frames[0].scene_depth, 0.1);
   EXPECT_EQ(read.frames[0].rival_ratio, 0.0);
   EXPECT_EQ(read.frames[1].rival_ratio, 0.75);
+  EXPECT_FALSE(read.frames[0].held);
+  EXPECT_TRUE(read.frames[1].held);
   EXPECT_TRUE(read.frames[1].rival_from_world.rotation.isApprox(
       relocalised.rival_from_world.rotation, 1e-15));
   EXPECT_EQ(read.frames[1].rival_from_world.translation, relocalised.rival_from_world.translation);
@@ -692,7 +695,7 @@ TEST(RegistrationState, RoundTripsThroughTextAndRejectsCorruption) {
   } catch (const Error& error) {
     EXPECT_NE(std::string(error.what())
                   .find("old.txt:1: a registration state of another version "
-                        "(v1; this build reads v4): run again without --resume"),
+                        "(v1; this build reads v5): run again without --resume"),
               std::string::npos)
         << error.what();
   }
