@@ -170,8 +170,9 @@ void AddSequentialRegistrationOptions(SequentialRegistrationOptions* options,
   m.AddDefault(s + "relocalization_min_num_inliers", &o.relocalization_min_num_inliers,
                "pose inliers a relocalised frame needs");
   m.AddDefault(s + "bridge_gaps", &o.bridge_gaps,
-               "register the latest frames that failed tracking against each other as a "
-               "floating piece, placed as a whole by their reference correspondences");
+               "register the frames that failed tracking beside a registered frame against "
+               "each other as a floating piece, placed as a whole where that frame's motion "
+               "reaches");
   m.AddDefault(s + "bridge_min_frames", &o.bridge_min_frames,
                "consecutive failures before a bridge is tried");
   m.AddDefault(s + "bridge_window_frames", &o.bridge_window_frames,
@@ -182,6 +183,16 @@ void AddSequentialRegistrationOptions(SequentialRegistrationOptions* options,
                "a piece is registered up to its farthest frame with this many own inliers");
   m.AddDefault(s + "bridge_through_trusted_frames", &o.bridge_through_trusted_frames,
                "place a piece by its matches with frames of a trusted track too");
+  m.AddDefault(s + "bridge_turns", &o.bridge_turns,
+               "chain the failed frames after a frame that was about still by their rotations "
+               "(a look round on the spot), the centre held");
+  m.AddDefault(s + "turn_max_speed_depth_ratio", &o.turn_max_speed_depth_ratio,
+               "a turn starts where the recent speed is at most this fraction of the scene depth "
+               "a frame");
+  m.AddDefault(s + "turn_max_error_px", &o.turn_rotation.max_error_px,
+               "rotation inlier threshold (pixels): parallax beyond it is a move");
+  m.AddDefault(s + "turn_max_mean_error_px", &o.turn_max_mean_error_px,
+               "a turn ends at a frame whose own correspondences fit the held pose worse (pixels)");
   m.AddDefault(s + "bridge_min_num_inliers", &o.bridge_placement.min_num_inliers,
                "reference correspondences over the whole piece for its placement");
   m.AddDefault(s + "bounded_relocalization", &o.bounded_relocalization,

@@ -93,8 +93,7 @@ TEST(EstimatePureRotation, FindsATurnAmongOutliersAndRefusesAMove) {
   // depths 1 to 3 shift against each other by tens of pixels, and no rotation
   // fits the share.
   const TurnScene move = MakeTurnScene(Turn(), Eigen::Vector3d(0.1, 0.0, 0.0), 200, 3);
-  EXPECT_FALSE(
-      EstimatePureRotation(options, move.camera, move.camera, move.points1, move.points2));
+  EXPECT_FALSE(EstimatePureRotation(options, move.camera, move.camera, move.points1, move.points2));
 
   // Too few pairs, and pairs of differing counts.
   const std::vector<Eigen::Vector2d> few(turn.points1.begin(), turn.points1.begin() + 11);
