@@ -70,15 +70,26 @@ bool SequentialRegistrar::BridgeGap(size_t side, int outward, size_t max_frames)
     frames[m].keypoints = *features_.Keypoints(image.image_id);
   }
   // Matches with the next two frames: longer spans merge the few, blurred
-  // tracks of a weak stretch into inconsistent ones.
+  // tracks of a weak stretch into inconsistent ones. At most
+  // bridge_max_matches_per_pair of a pair, spread over its matches: a piece
+  // of well-textured frames (a jump in a photo series) needs no more to be
+  // placed, or refused.
   std::vector<PieceMatches> matches;
+  const size_t max_matches = static_cast<size_t>(options_.bridge_max_matches_per_pair);
   for (size_t a = 0; a < members.size(); ++a) {
     for (size_t b = a + 1; b < std::min(members.size(), a + 3); ++b) {
       const image_t id_a = images_[members[a]].image_id;
       const image_t id_b = images_[members[b]].image_id;
-      if (pairs_.HasPair(id_a, id_b)) {
-        matches.push_back({a, b, InlierMatches(database_, id_a, id_b)});
+      if (!pairs_.HasPair(id_a, id_b)) continue;
+      std::vector<FeatureMatch> pair_matches = InlierMatches(database_, id_a, id_b);
+      if (pair_matches.size() > max_matches) {
+        std::vector<FeatureMatch> spread(max_matches);
+        for (size_t k = 0; k < max_matches; ++k) {
+          spread[k] = pair_matches[k * pair_matches.size() / max_matches];
+        }
+        pair_matches = std::move(spread);
       }
+      matches.push_back({a, b, std::move(pair_matches)});
     }
   }
   Timer timer;

@@ -156,6 +156,8 @@ struct SequentialRegistrationOptions {
   int bridge_min_frames = 5;
   int bridge_window_frames = 10;
   double bridge_max_side_gap = 2.0;  // frames
+  // Matches of a pair of the piece's frames it is built from, at most.
+  int bridge_max_matches_per_pair = 500;
   // The piece's frames are registered from the side up to its farthest frame
   // with this many inliers of its own (beyond, its shape is extrapolated).
   int bridge_min_end_inliers = 5;
