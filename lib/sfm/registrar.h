@@ -145,6 +145,9 @@ class SequentialRegistrar {
   // side's. At least turn_min_frames such frames are registered (kBridged)
   // on the side's track; true if so.
   bool BridgeTurn(size_t side, int outward, size_t max_frames);
+  // Commits a bridged frame's attempt (kBridged) on the track `root`, held
+  // in adjustments if `held`.
+  void CommitBridged(size_t index, long root, bool held, Attempt* attempt);
   // A frame's correspondences through its verified pairs with reference
   // images and (bridge_through_trusted_frames) frames on trusted tracks.
   std::vector<Correspondence2D3D> PooledCorrespondences(size_t index) const;

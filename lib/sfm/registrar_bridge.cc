@@ -42,6 +42,19 @@ std::vector<Correspondence2D3D> SequentialRegistrar::PooledCorrespondences(size_
   return collector.Resolve(static_cast<size_t>(options_.max_correspondences_per_keypoint));
 }
 
+void SequentialRegistrar::CommitBridged(size_t index, long root, bool held, Attempt* attempt) {
+  Commit(index, attempt);
+  FrameState& frame = state_.frames[index];
+  frame.track_root = root;
+  frame.held = held;
+  frame.record.registered = true;
+  frame.record.method = RegistrationMethod::kBridged;
+  frame.record.prior_gated = false;
+  frame.record.num_correspondences = attempt->correspondences.size();
+  frame.record.num_inliers = attempt->estimate.num_inliers;
+  frame.record.mean_reproj_error_px = attempt->estimate.mean_reproj_error_px;
+}
+
 bool SequentialRegistrar::OnTrustedTrack(image_t image_id) const {
   const auto it = frame_of_image_.find(image_id);
   if (it == frame_of_image_.end()) return false;
@@ -219,15 +232,7 @@ bool SequentialRegistrar::BridgeGap(size_t side, int outward, size_t max_frames)
     if (!attempts[m]) continue;
     Attempt& attempt = *attempts[m];
     const size_t frame_index = members[m];
-    Commit(frame_index, &attempt);
-    FrameState& frame = state_.frames[frame_index];
-    frame.track_root = root;
-    frame.record.registered = true;
-    frame.record.method = RegistrationMethod::kBridged;
-    frame.record.prior_gated = false;
-    frame.record.num_correspondences = attempt.correspondences.size();
-    frame.record.num_inliers = attempt.estimate.num_inliers;
-    frame.record.mean_reproj_error_px = attempt.estimate.mean_reproj_error_px;
+    CommitBridged(frame_index, root, /*held=*/false, &attempt);
   }
   FrameState& root_frame = state_.frames[static_cast<size_t>(root)];
   root_frame.rival_ratio = rival_ratio;
@@ -373,16 +378,7 @@ bool SequentialRegistrar::BridgeTurn(size_t side, int outward, size_t max_frames
               << attempt.estimate.mean_reproj_error_px << " px)";
       break;
     }
-    Commit(index, &attempt);
-    FrameState& frame = state_.frames[index];
-    frame.track_root = root;
-    frame.held = true;
-    frame.record.registered = true;
-    frame.record.method = RegistrationMethod::kBridged;
-    frame.record.prior_gated = false;
-    frame.record.num_correspondences = attempt.correspondences.size();
-    frame.record.num_inliers = attempt.estimate.num_inliers;
-    frame.record.mean_reproj_error_px = attempt.estimate.mean_reproj_error_px;
+    CommitBridged(index, root, /*held=*/true, &attempt);
     ++num_registered;
   }
   if (num_registered < static_cast<size_t>(options_.turn_min_frames)) {

@@ -516,6 +516,39 @@ TEST(RingRegistrationRecovery, BridgesAWeakStretchAsOnePieceAndRefusesOneTwoCopi
   EXPECT_LT(errors.max, 0.5);  // nothing on the copy
 }
 
+// The ring of the weak-stretch tests (30 query frames, frames 10 to 17
+// weak), its database, and options that leave the stretch to bridging: no
+// spatial candidates, computed matches, retries or relocalisation.
+struct WeakStretch {
+  WeakStretch(const test::RingSceneOptions& scene_options, const std::string& name)
+      : scene(test::MakeRingScene(scene_options)), dir(name), database(Write(scene, dir)) {
+    options.use_spatial_candidates = false;
+    options.matching.compute_missing_matches = false;
+    options.retry_failed = false;
+    options.relocalize = false;
+  }
+  static test::RingSceneOptions SceneOptions() {
+    test::RingSceneOptions scene_options;
+    scene_options.num_query = 30;
+    scene_options.weak_begin = 10;
+    scene_options.weak_end = 18;
+    return scene_options;
+  }
+  static Database Write(const test::RingScene& scene, const test::TempDir& dir) {
+    test::WriteRingDatabase(scene, dir / "database.db");
+    return Database::Open(dir / "database.db");
+  }
+  SequentialRegistrationSummary Register(Reconstruction* model) const {
+    *model = AnchorFirstFrame(scene, database);
+    return RegisterSequence(database, scene.query_names, options, model);
+  }
+
+  const test::RingScene scene;
+  const test::TempDir dir;
+  const Database database;
+  SequentialRegistrationOptions options;
+};
+
 TEST(RingRegistrationRecovery, RefusesAPieceThatTheMotionFromItsSideCannotReach) {
   // The weak stretch of the test above, each weak frame matched with its
   // true reference image and with four one or two copies round the ring,
@@ -524,43 +557,30 @@ TEST(RingRegistrationRecovery, RefusesAPieceThatTheMotionFromItsSideCannotReach)
   // from the frame before the stretch cannot reach it (seen: 47 model units
   // and 18 degrees against bounds of 24 and 12), and the piece stays out;
   // with bounds that reach a copy, it is placed there.
-  test::RingSceneOptions scene_options;
-  scene_options.num_query = 30;
-  scene_options.weak_begin = 10;
-  scene_options.weak_end = 18;
+  test::RingSceneOptions scene_options = WeakStretch::SceneOptions();
   scene_options.weak_num_wrong_partners = 4;
-  const test::RingScene scene = test::MakeRingScene(scene_options);
-  test::TempDir dir("ring_bridge_copy");
-  test::WriteRingDatabase(scene, dir / "database.db");
-  const Database database = Database::Open(dir / "database.db");
-  SequentialRegistrationOptions options;
-  options.use_spatial_candidates = false;
-  options.matching.compute_missing_matches = false;
-  options.retry_failed = false;
-  options.relocalize = false;
-  ASSERT_TRUE(options.bridge_gaps);  // the default
-  Reconstruction model = AnchorFirstFrame(scene, database);
-  const SequentialRegistrationSummary summary =
-      RegisterSequence(database, scene.query_names, options, &model);
+  WeakStretch ring(scene_options, "ring_bridge_copy");
+  ASSERT_TRUE(ring.options.bridge_gaps);  // the default
+  Reconstruction model;
+  const SequentialRegistrationSummary summary = ring.Register(&model);
   for (int i = 10; i < 18; ++i) EXPECT_FALSE(summary.frames[i].registered) << i;
-  EXPECT_LT(PositionErrors(scene, model, scene.query_names).max, 0.5);  // mm
+  EXPECT_LT(PositionErrors(ring.scene, model, ring.scene.query_names).max, 0.5);  // mm
 
   // Bounds wide enough for a copy, and a margin over the other places (0.7
   // of the copy's support) of 1.2: the piece lands on the copy.
-  options.relocalization_bound.min_inlier_ratio = 1.2;
-  options.motion.max_translation_change_depth_ratio = 10.0;
-  options.motion.translation_bound_cap_depth_ratio = 10.0;
-  options.motion.max_rotation_change_deg = 90.0;
-  options.motion.rotation_bound_cap_deg = 90.0;
-  Reconstruction loose = AnchorFirstFrame(scene, database);
-  const SequentialRegistrationSummary placed =
-      RegisterSequence(database, scene.query_names, options, &loose);
+  ring.options.relocalization_bound.min_inlier_ratio = 1.2;
+  ring.options.motion.max_translation_change_depth_ratio = 10.0;
+  ring.options.motion.translation_bound_cap_depth_ratio = 10.0;
+  ring.options.motion.max_rotation_change_deg = 90.0;
+  ring.options.motion.rotation_bound_cap_deg = 90.0;
+  Reconstruction loose;
+  const SequentialRegistrationSummary placed = ring.Register(&loose);
   size_t num_on_copy = 0;
   for (int i = 10; i < 18; ++i) {
     if (placed.frames[i].method != RegistrationMethod::kBridged) continue;
-    const Rigid3d& truth = scene.truth.at(scene.query_names[i]);
-    const Rigid3d& pose =
-        loose.GetImage(loose.FindImageWithName(scene.query_names[i])->image_id).cam_from_world;
+    const std::string& name = ring.scene.query_names[i];
+    const Rigid3d& truth = ring.scene.truth.at(name);
+    const Rigid3d& pose = loose.GetImage(loose.FindImageWithName(name)->image_id).cam_from_world;
     num_on_copy += CenterDistance(pose, truth) > 5.0 ? 1 : 0;
   }
   EXPECT_GE(num_on_copy, 5u);
@@ -570,30 +590,18 @@ TEST(RingRegistrationRecovery, RegistersAPieceOnlyUpToItsFarthestFrameWithSuppor
   // The weak stretch again, its frames from 13 on without any reference
   // pair: the piece of frames 10 to 14 is placed by frames 10 to 12 alone,
   // and frames 13 and 14, whose poses the piece extrapolates, stay out.
-  test::RingSceneOptions scene_options;
-  scene_options.num_query = 30;
-  scene_options.weak_begin = 10;
-  scene_options.weak_end = 18;
+  test::RingSceneOptions scene_options = WeakStretch::SceneOptions();
   scene_options.weak_unmatched_begin = 13;
-  const test::RingScene scene = test::MakeRingScene(scene_options);
-  test::TempDir dir("ring_bridge_end");
-  test::WriteRingDatabase(scene, dir / "database.db");
-  const Database database = Database::Open(dir / "database.db");
-  SequentialRegistrationOptions options;
-  options.use_spatial_candidates = false;
-  options.matching.compute_missing_matches = false;
-  options.retry_failed = false;
-  options.relocalize = false;
-  Reconstruction model = AnchorFirstFrame(scene, database);
-  const SequentialRegistrationSummary summary =
-      RegisterSequence(database, scene.query_names, options, &model);
+  const WeakStretch ring(scene_options, "ring_bridge_end");
+  Reconstruction model;
+  const SequentialRegistrationSummary summary = ring.Register(&model);
   for (int i = 10; i < 13; ++i) {
     EXPECT_EQ(summary.frames[i].method, RegistrationMethod::kBridged) << i;
     EXPECT_GE(summary.frames[i].num_inliers, 5u) << i;
   }
   for (int i = 13; i < 18; ++i) EXPECT_FALSE(summary.frames[i].registered) << i;
   for (int i = 18; i < 30; ++i) EXPECT_TRUE(summary.frames[i].registered) << i;
-  EXPECT_LT(PositionErrors(scene, model, scene.query_names).max, 0.5);  // mm
+  EXPECT_LT(PositionErrors(ring.scene, model, ring.scene.query_names).max, 0.5);  // mm
 }
 
 TEST_F(RingRegistration, ResumedFromACheckpointEndsAsTheUninterruptedRun) {
