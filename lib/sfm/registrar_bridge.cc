@@ -1,4 +1,5 @@
-// Bridging a gap of tracking with a floating piece (issue #16).
+// Bridging a gap of tracking (issue #16): a floating piece placed from a
+// side, or a turn on the spot chained by rotations.
 #include <algorithm>
 
 #include <glog/logging.h>

@@ -148,10 +148,11 @@ struct SequentialRegistrationOptions {
   // the piece, and relocalization_bound.min_inlier_ratio times those of any
   // other place), kept only if it starts within bridge_max_side_gap frames
   // of its side and the motion from the side reaches it (`motion`'s bounds).
-  // Tried on the pass from the 5th to the 10th consecutive failure (the
-  // side: the frame before them) and, when a frame registers after 5 or
-  // more failures, backwards from it. Its frames are registered as
-  // "bridged", on a track of their own (unconfirmed, as a relocalisation's).
+  // Tried on the pass while 5 to 10 frames have failed since the last
+  // registered frame (the side), and backwards from a frame that registers
+  // after 5 or more failures, again from the far end of each piece kept. Its
+  // frames are registered as "bridged", on a track of their own
+  // (unconfirmed, as a relocalisation's).
   bool bridge_gaps = true;
   int bridge_min_frames = 5;
   int bridge_window_frames = 10;
