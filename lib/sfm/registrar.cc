@@ -352,14 +352,12 @@ bool SequentialRegistrar::RegisterFrame(size_t index, Mode mode, RegistrationMet
                                         bool* dropped) {
   Timer timer;
   if (dropped != nullptr) *dropped = false;
-  // A far retry starts a track of its own, as a relocalisation.
-  const std::optional<MotionPrior> retry_prior =
-      mode == Mode::kRetry ? MakePrior(index, mode) : std::nullopt;
-  const bool own_track = mode == Mode::kRelocalize || (retry_prior && FarRetry(*retry_prior));
   Attempt attempt = EstimatePose(index, mode);
   FrameRecord& record = state_.frames[index].record;
   if (attempt.success) {
-    const long root = own_track ? static_cast<long>(index) : PriorRoot(index, mode);
+    // A far retry starts a track of its own, as a relocalisation.
+    const long root = mode == Mode::kRelocalize || attempt.far_retry ? static_cast<long>(index)
+                                                                     : PriorRoot(index, mode);
     Commit(index, &attempt);
     state_.frames[index].track_root = root;
     record.registered = true;

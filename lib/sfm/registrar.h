@@ -51,6 +51,8 @@ class SequentialRegistrar {
     FramePoseEstimate estimate;
     std::vector<Correspondence2D3D> correspondences;
     std::vector<CandidateMatches> matches;
+    // A retry farther than retry_max_near_steps from both sides (FarRetry).
+    bool far_retry = false;
   };
 
   // Passes and adjustments (registrar.cc).
@@ -145,6 +147,10 @@ class SequentialRegistrar {
   // side's. At least turn_min_frames such frames are registered (kBridged)
   // on the side's track; true if so.
   bool BridgeTurn(size_t side, int outward, size_t max_frames);
+  // The attempt of frame `index` at `cam_from_world` with `correspondences`:
+  // those that reproject within pose.max_error_px are its inliers.
+  Attempt AttemptAtPose(size_t index, const Rigid3d& cam_from_world,
+                        std::vector<Correspondence2D3D> correspondences);
   // Commits a bridged frame's attempt (kBridged) on the track `root`, held
   // in adjustments if `held`.
   void CommitBridged(size_t index, long root, bool held, Attempt* attempt);

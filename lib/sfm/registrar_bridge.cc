@@ -17,13 +17,7 @@ namespace {
 
 std::vector<FeatureMatch> InlierMatches(const Database& database, image_t image_id1,
                                         image_t image_id2) {
-  const TwoViewGeometry geometry = database.ReadTwoViewGeometry(image_id1, image_id2);
-  std::vector<FeatureMatch> matches;
-  matches.reserve(static_cast<size_t>(geometry.inlier_matches.rows()));
-  for (Eigen::Index r = 0; r < geometry.inlier_matches.rows(); ++r) {
-    matches.push_back({geometry.inlier_matches(r, 0), geometry.inlier_matches(r, 1)});
-  }
-  return matches;
+  return FromMatchMatrix(database.ReadTwoViewGeometry(image_id1, image_id2).inlier_matches);
 }
 
 }  // namespace
@@ -41,6 +35,20 @@ std::vector<Correspondence2D3D> SequentialRegistrar::PooledCorrespondences(size_
                          InlierMatches(database_, image_id, partner.image_id), reference);
   }
   return collector.Resolve(static_cast<size_t>(options_.max_correspondences_per_keypoint));
+}
+
+SequentialRegistrar::Attempt SequentialRegistrar::AttemptAtPose(
+    size_t index, const Rigid3d& cam_from_world, std::vector<Correspondence2D3D> correspondences) {
+  Attempt attempt;
+  attempt.estimate.cam_from_world = cam_from_world;
+  attempt.correspondences = std::move(correspondences);
+  std::vector<Eigen::Vector2d> points2D;
+  std::vector<Eigen::Vector3d> points3D;
+  CorrespondencePoints(*model_, *features_.Keypoints(images_[index].image_id),
+                       attempt.correspondences, &points2D, &points3D);
+  CountInliers(model_->GetCamera(images_[index].camera_id), points2D, points3D,
+               options_.pose.max_error_px, &attempt.estimate);
+  return attempt;
 }
 
 void SequentialRegistrar::CommitBridged(size_t index, long root, bool held, Attempt* attempt) {
@@ -207,15 +215,8 @@ bool SequentialRegistrar::BridgeGap(size_t side, int outward, size_t max_frames)
   size_t last = members.size();  // the farthest frame from the side with support
   for (size_t m = first; m < members.size(); ++m) {
     if (!placement->cams_from_world[m]) continue;
-    Attempt& attempt = attempts[m].emplace();
-    attempt.estimate.cam_from_world = *placement->cams_from_world[m];
-    attempt.correspondences = frame_correspondences[m];
-    std::vector<Eigen::Vector2d> points2D;
-    std::vector<Eigen::Vector3d> points3D;
-    CorrespondencePoints(*model_, frames[m].keypoints, attempt.correspondences, &points2D,
-                         &points3D);
-    CountInliers(*frames[m].camera, points2D, points3D, options_.pose.max_error_px,
-                 &attempt.estimate);
+    const Attempt& attempt = attempts[m].emplace(AttemptAtPose(
+        members[m], *placement->cams_from_world[m], std::move(frame_correspondences[m])));
     if (attempt.estimate.num_inliers >= static_cast<size_t>(options_.bridge_min_end_inliers)) {
       last = m;
     }
@@ -325,7 +326,7 @@ bool SequentialRegistrar::BridgeTurn(size_t side, int outward, size_t max_frames
     for (auto it = chain.rbegin(); it != chain.rend() && bases.size() < 2; ++it) {
       bases.push_back(*it);
     }
-    if (bases.size() < 3) bases.push_back({side, Pose(side)});
+    bases.push_back({side, Pose(side)});
     std::optional<Rigid3d> pose;
     for (const auto& [base, base_pose] : bases) {
       const image_t base_id = images_[base].image_id;
@@ -362,20 +363,12 @@ bool SequentialRegistrar::BridgeTurn(size_t side, int outward, size_t max_frames
   const long root = state_.frames[side].track_root;
   size_t num_registered = 0;
   for (const auto& [index, pose] : chain) {
-    Attempt attempt;
-    attempt.estimate.cam_from_world = pose;
-    attempt.correspondences = PooledCorrespondences(index);
-    std::vector<Eigen::Vector2d> points2D;
-    std::vector<Eigen::Vector3d> points3D;
-    CorrespondencePoints(*model_, *features_.Keypoints(images_[index].image_id),
-                         attempt.correspondences, &points2D, &points3D);
-    CountInliers(model_->GetCamera(images_[index].camera_id), points2D, points3D,
-                 options_.pose.max_error_px, &attempt.estimate);
-    if (points2D.size() >= static_cast<size_t>(options_.turn_min_correspondences) &&
+    Attempt attempt = AttemptAtPose(index, pose, PooledCorrespondences(index));
+    if (attempt.correspondences.size() >= static_cast<size_t>(options_.turn_min_correspondences) &&
         attempt.estimate.mean_reproj_error_px > options_.turn_max_mean_error_px) {
       VLOG(1) << state_.frames[index].record.name << ": the turn on the spot at "
               << state_.frames[side].record.name << " ends (" << attempt.estimate.num_inliers
-              << " of " << points2D.size() << " correspondences fit, "
+              << " of " << attempt.correspondences.size() << " correspondences fit, "
               << attempt.estimate.mean_reproj_error_px << " px)";
       break;
     }
