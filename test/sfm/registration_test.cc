@@ -459,63 +459,6 @@ TEST(RingRegistrationRecovery, RelocalisesByRetrievalAfterABlindStretch) {
   EXPECT_EQ(RegisterSequence(database, scene.query_names, options, &stuck).num_registered, 10u);
 }
 
-TEST(RingRegistrationRecovery, BridgesAWeakStretchAsOnePieceAndRefusesOneTwoCopiesFit) {
-  // Frames 10..17 are weak: 20 matches with one reference image each (about
-  // 14 reference points: no frame reaches 30 inliers, a relocalisation 60)
-  // and matches only with each other. Without spatial candidates or computed
-  // matches tracking fails there; bridging places the first 5 as one piece
-  // (some 70 reference correspondences), and tracking goes on through the
-  // piece's points.
-  test::RingSceneOptions scene_options;
-  scene_options.num_query = 30;
-  scene_options.weak_begin = 10;
-  scene_options.weak_end = 18;
-  SequentialRegistrationOptions options;
-  options.use_spatial_candidates = false;
-  options.matching.compute_missing_matches = false;
-  options.retry_failed = false;
-  {
-    const test::RingScene scene = test::MakeRingScene(scene_options);
-    test::TempDir dir("ring_bridge");
-    test::WriteRingDatabase(scene, dir / "database.db");
-    const Database database = Database::Open(dir / "database.db");
-    options.bridge_gaps = false;
-    Reconstruction unbridged = AnchorFirstFrame(scene, database);
-    const SequentialRegistrationSummary without =
-        RegisterSequence(database, scene.query_names, options, &unbridged);
-    for (int i = 10; i < 18; ++i) EXPECT_FALSE(without.frames[i].registered) << i;
-
-    options.bridge_gaps = true;
-    Reconstruction model = AnchorFirstFrame(scene, database);
-    const SequentialRegistrationSummary summary =
-        RegisterSequence(database, scene.query_names, options, &model);
-    for (int i = 10; i < 15; ++i) {
-      EXPECT_EQ(summary.frames[i].method, RegistrationMethod::kBridged) << i;
-      // A piece that no anchor confirmed: uncertain, as a relocalisation.
-      EXPECT_EQ(summary.frames[i].state, PlaceState::kUncertain) << i;
-    }
-    for (int i = 15; i < 30; ++i) EXPECT_TRUE(summary.frames[i].registered) << i;
-    const Errors errors = PositionErrors(scene, model, scene.query_names);
-    EXPECT_EQ(errors.num_registered, 30u);
-    EXPECT_LT(errors.max, 0.5);  // mm; tracked frames are within 0.1
-  }
-  // Each weak frame also has 20 matches with the image one copy round the
-  // ring: the piece fits the copy as well as the truth, and stays out.
-  scene_options.weak_num_wrong_partners = 1;
-  const test::RingScene scene = test::MakeRingScene(scene_options);
-  test::TempDir dir("ring_bridge_ambiguous");
-  test::WriteRingDatabase(scene, dir / "database.db");
-  const Database database = Database::Open(dir / "database.db");
-  Reconstruction model = AnchorFirstFrame(scene, database);
-  const SequentialRegistrationSummary summary =
-      RegisterSequence(database, scene.query_names, options, &model);
-  for (int i = 10; i < 18; ++i) {
-    EXPECT_NE(summary.frames[i].method, RegistrationMethod::kBridged) << i;
-  }
-  const Errors errors = PositionErrors(scene, model, scene.query_names);
-  EXPECT_LT(errors.max, 0.5);  // nothing on the copy
-}
-
 // The ring of the weak-stretch tests (30 query frames, frames 10 to 17
 // weak), its database, and options that leave the stretch to bridging: no
 // spatial candidates, computed matches, retries or relocalisation.
@@ -548,6 +491,49 @@ struct WeakStretch {
   const Database database;
   SequentialRegistrationOptions options;
 };
+
+TEST(RingRegistrationRecovery, BridgesAWeakStretchAsOnePieceAndRefusesOneTwoCopiesFit) {
+  // Frames 10..17 are weak: 20 matches with one reference image each (about
+  // 14 reference points: no frame reaches 30 inliers, a relocalisation 60)
+  // and matches only with each other. Without spatial candidates or computed
+  // matches tracking fails there; bridging places the first 5 as one piece
+  // (some 70 reference correspondences), and tracking goes on through the
+  // piece's points.
+  {
+    WeakStretch ring(WeakStretch::SceneOptions(), "ring_bridge");
+    ring.options.relocalize = true;
+    ring.options.bridge_gaps = false;
+    Reconstruction unbridged;
+    const SequentialRegistrationSummary without = ring.Register(&unbridged);
+    for (int i = 10; i < 18; ++i) EXPECT_FALSE(without.frames[i].registered) << i;
+
+    ring.options.bridge_gaps = true;
+    Reconstruction model;
+    const SequentialRegistrationSummary summary = ring.Register(&model);
+    for (int i = 10; i < 15; ++i) {
+      EXPECT_EQ(summary.frames[i].method, RegistrationMethod::kBridged) << i;
+      // A piece that no anchor confirmed: uncertain, as a relocalisation.
+      EXPECT_EQ(summary.frames[i].state, PlaceState::kUncertain) << i;
+    }
+    for (int i = 15; i < 30; ++i) EXPECT_TRUE(summary.frames[i].registered) << i;
+    const Errors errors = PositionErrors(ring.scene, model, ring.scene.query_names);
+    EXPECT_EQ(errors.num_registered, 30u);
+    EXPECT_LT(errors.max, 0.5);  // mm; tracked frames are within 0.1
+  }
+  // Each weak frame also has 20 matches with the image one copy round the
+  // ring: the piece fits the copy as well as the truth, and stays out.
+  test::RingSceneOptions scene_options = WeakStretch::SceneOptions();
+  scene_options.weak_num_wrong_partners = 1;
+  WeakStretch ring(scene_options, "ring_bridge_ambiguous");
+  ring.options.relocalize = true;
+  Reconstruction model;
+  const SequentialRegistrationSummary summary = ring.Register(&model);
+  for (int i = 10; i < 18; ++i) {
+    EXPECT_NE(summary.frames[i].method, RegistrationMethod::kBridged) << i;
+  }
+  const Errors errors = PositionErrors(ring.scene, model, ring.scene.query_names);
+  EXPECT_LT(errors.max, 0.5);  // nothing on the copy
+}
 
 TEST(RingRegistrationRecovery, RefusesAPieceThatTheMotionFromItsSideCannotReach) {
   // The weak stretch of the test above, each weak frame matched with its
