@@ -99,6 +99,15 @@ bool RefineRelativePose(const std::vector<Eigen::Vector2d>& points1,
   return true;
 }
 
+// True if the pair triangulates (DLT) in front of camera 1 at the origin and
+// of `cam2`.
+bool InFrontOfBoth(const Matrix3x4d& cam2, const Eigen::Vector2d& point1,
+                   const Eigen::Vector2d& point2) {
+  const Matrix3x4d cam1 = Matrix3x4d::Identity();
+  const std::optional<Eigen::Vector3d> point = TriangulateTwoViewDLT(cam1, cam2, point1, point2);
+  return point && HasPositiveDepth(cam1, *point) && HasPositiveDepth(cam2, *point);
+}
+
 // Marks the pairs within the squared Sampson threshold of E(pose) whose
 // point lies in front of both cameras; returns their number.
 size_t MarkInliersInFront(const Rigid3d& cam2_from_cam1,
@@ -106,15 +115,12 @@ size_t MarkInliersInFront(const Rigid3d& cam2_from_cam1,
                           const std::vector<Eigen::Vector2d>& points2, double max_squared_error,
                           std::vector<char>* mask) {
   const Eigen::Matrix3d essential = EssentialMatrixFromRelativePose(cam2_from_cam1);
-  const Matrix3x4d cam1 = Matrix3x4d::Identity();
   const Matrix3x4d cam2 = cam2_from_cam1.ToMatrix();
   mask->assign(points1.size(), 0);
   size_t count = 0;
   for (size_t i = 0; i < points1.size(); ++i) {
     if (SampsonSquaredError(essential, points1[i], points2[i]) > max_squared_error) continue;
-    const std::optional<Eigen::Vector3d> point =
-        TriangulateTwoViewDLT(cam1, cam2, points1[i], points2[i]);
-    if (point && HasPositiveDepth(cam1, *point) && HasPositiveDepth(cam2, *point)) {
+    if (InFrontOfBoth(cam2, points1[i], points2[i])) {
       (*mask)[i] = 1;
       ++count;
     }
@@ -193,7 +199,6 @@ std::optional<Rigid3d> PoseFromEssentialMatrix(const Eigen::Matrix3d& essential,
   Eigen::Matrix3d rotation1, rotation2;
   Eigen::Vector3d translation;
   DecomposeEssentialMatrix(essential, &rotation1, &rotation2, &translation);
-  const Matrix3x4d cam1 = Matrix3x4d::Identity();
   std::optional<Rigid3d> best;
   size_t best_count = 0;
   for (const Eigen::Matrix3d* rotation : {&rotation1, &rotation2}) {
@@ -202,10 +207,7 @@ std::optional<Rigid3d> PoseFromEssentialMatrix(const Eigen::Matrix3d& essential,
       const Matrix3x4d cam2 = pose.ToMatrix();
       size_t count = 0;
       for (size_t i = 0; i < points1.size(); ++i) {
-        if (!mask[i]) continue;
-        const std::optional<Eigen::Vector3d> point =
-            TriangulateTwoViewDLT(cam1, cam2, points1[i], points2[i]);
-        if (point && HasPositiveDepth(cam1, *point) && HasPositiveDepth(cam2, *point)) ++count;
+        if (mask[i] && InFrontOfBoth(cam2, points1[i], points2[i])) ++count;
       }
       if (count > best_count) {
         best_count = count;
