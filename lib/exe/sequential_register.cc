@@ -163,6 +163,16 @@ void AddSequentialRegistrationOptions(SequentialRegistrationOptions* options,
   m.AddDefault(s + "retry_max_near_steps", &o.retry_max_near_steps,
                "a retry farther from both sides (frames) needs a relocalisation's inliers and "
                "starts its own track");
+  m.AddDefault(s + "sandwich_max_span", &o.sandwich_max_span,
+               "a retry between two registered frames of one track at most this many frames "
+               "apart is bounded by both (the sandwich options below)");
+  m.AddDefault(s + "sandwich_min_num_inliers", &o.sandwich_min_num_inliers,
+               "pose inliers such a retry needs");
+  m.AddDefault(s + "sandwich_max_translation_change_depth_ratio",
+               &o.sandwich_max_translation_change_depth_ratio,
+               "its translation floor from the interpolation, as a fraction of the scene depth");
+  m.AddDefault(s + "sandwich_max_rotation_change_deg", &o.sandwich_max_rotation_change_deg,
+               "its rotation floor from the interpolation, degrees");
   m.AddDefault(s + "relocalize", &o.relocalize,
                "after consecutive failures, register by retrieval alone");
   m.AddDefault(s + "max_consecutive_failures", &o.max_consecutive_failures,

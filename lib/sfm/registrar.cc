@@ -156,7 +156,10 @@ SequentialRegistrationSummary SequentialRegistrar::Run() {
 SequentialRegistrationSummary SequentialRegistrar::Finish() {
   using Stage = RegistrationState::Stage;
   if (state_.stage == Stage::kRetries) {
-    if (options_.retry_failed) RetryPending(0, /*all=*/true);
+    if (options_.retry_failed) {
+      RetryPending(0, /*all=*/true);
+      RetrySandwiched();
+    }
     state_.stage = Stage::kDone;
   }
   summary_.registration_time_s = state_.elapsed_s + timer_.ElapsedSeconds();
@@ -405,6 +408,18 @@ void SequentialRegistrar::RetryPending(size_t current, bool all) {
     }
   }
   state_.pending_retries = std::move(keep);
+}
+
+void SequentialRegistrar::RetrySandwiched() {
+  std::vector<char> tried(state_.frames.size(), 0);
+  for (bool registered_any = true; registered_any;) {
+    registered_any = false;
+    for (size_t index = 0; index < state_.frames.size(); ++index) {
+      if (state_.frames[index].registered || tried[index] || !Sandwiched(index)) continue;
+      tried[index] = 1;
+      registered_any |= RegisterFrame(index, Mode::kRetry, RegistrationMethod::kRetry);
+    }
+  }
 }
 
 void SequentialRegistrar::Commit(size_t index, Attempt* attempt) {

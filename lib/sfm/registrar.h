@@ -73,6 +73,10 @@ class SequentialRegistrar {
   // (DropPieceContradictingBothSides) from one that found no pose.
   bool RegisterFrame(size_t index, Mode mode, RegistrationMethod method, bool* dropped = nullptr);
   void RetryPending(size_t current, bool all);
+  // At the end: each frame still unregistered that now lies between two
+  // frames of one track (Sandwiched) is retried once more, while any such
+  // retry registers (its own retry may have come before a neighbour did).
+  void RetrySandwiched();
   void Commit(size_t index, Attempt* attempt);
   // True for a point of the reference (not one anchor_register or this run
   // triangulated): ids up to max_reference_point3D_id.
@@ -170,6 +174,9 @@ class SequentialRegistrar {
   // True if a retry with this prior lies more than retry_max_near_steps
   // from the registered frames on both sides.
   bool FarRetry(const MotionPrior& retry_prior) const;
+  // True if `index` lies between two registered frames of one track at most
+  // sandwich_max_span frames apart: a retry there is bounded by both.
+  bool Sandwiched(size_t index) const;
   // The prior from the last registered frame before `index` in pass order
   // (else after it), however far: the prediction a relocalisation is bounded by.
   std::optional<MotionPrior> GapPrior(size_t index) const;

@@ -90,6 +90,16 @@ bool SequentialRegistrar::FarRetry(const MotionPrior& retry_prior) const {
   return retry_prior.num_steps > static_cast<double>(options_.retry_max_near_steps);
 }
 
+bool SequentialRegistrar::Sandwiched(size_t index) const {
+  const int span = options_.sandwich_max_span;
+  const std::optional<size_t> before = NearestRegistered(index, -1, span - 1);
+  if (!before) return false;
+  const std::optional<size_t> after =
+      NearestRegistered(index, +1, span - static_cast<int>(index - *before));
+  return after && state_.frames[*before].track_root >= 0 &&
+         state_.frames[*before].track_root == state_.frames[*after].track_root;
+}
+
 std::optional<MotionPrior> SequentialRegistrar::GapPrior(size_t index) const {
   const int num_frames = static_cast<int>(state_.frames.size());
   std::optional<size_t> last = NearestRegistered(index, -direction_, num_frames);
@@ -191,6 +201,17 @@ SequentialRegistrar::Attempt SequentialRegistrar::EstimatePose(size_t index, Mod
   if (attempt.far_retry) {
     pose_options.min_num_inliers = static_cast<size_t>(options_.relocalization_min_num_inliers);
   }
+  // A retry between two frames of one track: fewer inliers, and a pose near
+  // the interpolation between them.
+  std::optional<MotionCheckOptions> sandwich_motion;
+  if (mode == Mode::kRetry && Sandwiched(index)) {
+    pose_options.min_num_inliers = std::min(pose_options.min_num_inliers,
+                                            static_cast<size_t>(options_.sandwich_min_num_inliers));
+    sandwich_motion = options_.motion;
+    sandwich_motion->max_translation_change_depth_ratio =
+        options_.sandwich_max_translation_change_depth_ratio;
+    sandwich_motion->max_rotation_change_deg = options_.sandwich_max_rotation_change_deg;
+  }
   if (mode == Mode::kRelocalize) {
     pose_options.min_num_inliers = static_cast<size_t>(options_.relocalization_min_num_inliers);
     if (options_.bounded_relocalization) {
@@ -205,7 +226,8 @@ SequentialRegistrar::Attempt SequentialRegistrar::EstimatePose(size_t index, Mod
   CorrespondencePoints(*model_, *keypoints, attempt.correspondences, &points2D, &points3D);
   const auto plausible = [&](const std::optional<FramePoseEstimate>& pose) {
     if (!pose || !prior) return pose.has_value();
-    const MotionCheckResult check = CheckMotion(*prior, pose->cam_from_world, options_.motion);
+    const MotionCheckResult check = CheckMotion(
+        *prior, pose->cam_from_world, sandwich_motion ? *sandwich_motion : options_.motion);
     VLOG_IF(1, !check.plausible) << record.name << ": implausible pose (" << pose->num_inliers
                                  << " inliers): moved " << check.translation_change << " of "
                                  << check.translation_bound << ", turned "

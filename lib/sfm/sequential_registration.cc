@@ -19,6 +19,10 @@ bool SequentialRegistrationOptions::Check() const {
   CHECK_OPTION_GT(turn_max_mean_error_px, 0.0);
   CHECK_OPTION_NESTED(turn_rotation);
   CHECK_OPTION_GE(retry_max_near_steps, 1);
+  CHECK_OPTION_GE(sandwich_max_span, 2);
+  CHECK_OPTION_GE(sandwich_min_num_inliers, 6);
+  CHECK_OPTION_GE(sandwich_max_translation_change_depth_ratio, 0.0);
+  CHECK_OPTION_GE(sandwich_max_rotation_change_deg, 0.0);
   CHECK_OPTION_NESTED(bridge_piece);
   CHECK_OPTION_NESTED(bridge_placement);
   CHECK_OPTION(weight_by_point_uncertainty || !held_pose_uses_video_points,

@@ -129,6 +129,17 @@ struct SequentialRegistrationOptions {
   // relocalization_min_num_inliers and starts a track of its own, as a
   // relocalisation does (nearer, it joins the nearer side's track).
   int retry_max_near_steps = 5;
+  // A retry between two registered frames of one track at most
+  // sandwich_max_span frames apart (a frame or two passed over in a weak
+  // moment: a blurred frame, one whose matches reach only later frames) has
+  // both to bound it. It needs only sandwich_min_num_inliers, and its pose
+  // must also pass the motion check from their interpolation with the
+  // tighter floors below (`motion`'s speed factors and caps): a few inliers
+  // fix a pose loosely, and only a pose close to the interpolation is taken.
+  int sandwich_max_span = 4;  // frames from one side to the other
+  int sandwich_min_num_inliers = 12;
+  double sandwich_max_translation_change_depth_ratio = 0.05;
+  double sandwich_max_rotation_change_deg = 3.0;
   bool relocalize = true;  // retrieval alone after failures
   int max_consecutive_failures = 5;
   int relocalization_min_num_inliers = 60;

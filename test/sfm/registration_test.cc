@@ -590,6 +590,68 @@ TEST(RingRegistrationRecovery, RegistersAPieceOnlyUpToItsFarthestFrameWithSuppor
   EXPECT_LT(PositionErrors(ring.scene, model, ring.scene.query_names).max, 0.5);  // mm
 }
 
+TEST(RingRegistrationRecovery, RetriesFramesPassedOverBetweenTwoOfOneTrackOnFewerInliers) {
+  // Frames 12 and 13 are weak (20 matches with one reference image each,
+  // about 14 reference points; no pair with another frame): below the 30
+  // inliers of tracking, they fail. Frames 11 and 14 register on the
+  // anchor's track, so the retries lie between two frames of one track
+  // (span 3) and need 12 inliers, near the interpolation between them.
+  test::RingSceneOptions scene_options = WeakStretch::SceneOptions();
+  scene_options.weak_begin = 12;
+  scene_options.weak_end = 14;
+  WeakStretch ring(scene_options, "ring_sandwich");
+  ring.options.retry_failed = true;
+  Reconstruction model;
+  const SequentialRegistrationSummary summary = ring.Register(&model);
+  for (int i = 12; i < 14; ++i) {
+    EXPECT_EQ(summary.frames[i].method, RegistrationMethod::kRetry) << i;
+    EXPECT_EQ(summary.frames[i].state, PlaceState::kRetried) << i;
+    EXPECT_GE(summary.frames[i].num_inliers, 12u) << i;
+    EXPECT_LT(summary.frames[i].num_inliers, 30u) << i;
+  }
+  Errors errors = PositionErrors(ring.scene, model, ring.scene.query_names);
+  EXPECT_EQ(errors.num_registered, 30u);
+  EXPECT_LT(errors.max, 0.5);  // mm; tracked frames are within 0.1
+
+  // With a retry's usual 30 inliers they stay out.
+  ring.options.sandwich_min_num_inliers = 30;
+  Reconstruction strict;
+  const SequentialRegistrationSummary without = ring.Register(&strict);
+  for (int i = 12; i < 14; ++i) EXPECT_FALSE(without.frames[i].registered) << i;
+
+  // Each weak frame also matched with four images one or two copies round
+  // the ring, two at the copy 18 degrees on (twice the truth's support);
+  // RANSAC over all correspondences (the prior gate open) and `motion`'s
+  // bounds wide enough for a copy, as in the piece test above. The copy's
+  // pose (about 24 inliers) lies 47 model units and 18 degrees from the
+  // interpolation, beyond the sandwich bounds (seen: 14 and 8), and stays out.
+  scene_options.weak_num_wrong_partners = 4;
+  WeakStretch copies(scene_options, "ring_sandwich_copy");
+  copies.options.retry_failed = true;
+  copies.options.prior_gate_radius_px = 1e6;
+  copies.options.motion.max_translation_change_depth_ratio = 10.0;
+  copies.options.motion.translation_bound_cap_depth_ratio = 10.0;
+  copies.options.motion.max_rotation_change_deg = 90.0;
+  copies.options.motion.rotation_bound_cap_deg = 90.0;
+  const auto num_on_copy = [&copies](const Reconstruction& model) {
+    size_t num = 0;
+    for (int i = 12; i < 14; ++i) {
+      const std::string& name = copies.scene.query_names[i];
+      const Image* image = model.FindImageWithName(name);
+      if (image && CenterDistance(image->cam_from_world, copies.scene.truth.at(name)) > 5.0) ++num;
+    }
+    return num;
+  };
+  Reconstruction copy_model;
+  copies.Register(&copy_model);
+  EXPECT_EQ(num_on_copy(copy_model), 0u);
+  // The sandwich floors as wide: the copy's pose is taken.
+  copies.options.sandwich_max_translation_change_depth_ratio = 10.0;
+  copies.options.sandwich_max_rotation_change_deg = 90.0;
+  copies.Register(&copy_model);
+  EXPECT_GE(num_on_copy(copy_model), 1u);
+}
+
 TEST_F(RingRegistration, ResumedFromACheckpointEndsAsTheUninterruptedRun) {
   const Database database = Database::Open(*dir_ / "database.db");
   SequentialRegistrationOptions options;
