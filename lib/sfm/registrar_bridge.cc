@@ -149,37 +149,53 @@ bool SequentialRegistrar::BridgeGap(size_t side, int outward, size_t max_frames)
             << correspondences.size() << " reference correspondences)";
     return false;
   }
-  // The strongest other place: a placement without the chosen one's inliers.
-  std::vector<PieceWorldCorrespondence> others;
-  for (size_t i = 0; i < correspondences.size(); ++i) {
-    if (!placement->inlier_mask[i]) others.push_back(correspondences[i]);
-  }
-  PiecePlacementOptions rival_options = options_.bridge_placement;
-  rival_options.min_num_inliers = std::max<size_t>(
-      3, static_cast<size_t>(static_cast<double>(placement->num_inliers) /
-                             options_.relocalization_bound.min_inlier_ratio / 2.0));
-  const std::optional<PiecePlacement> rival = PlacePiece(*piece, frames, others, rival_options);
+  // The strongest other place: a placement without the chosen one's inliers;
+  // and, should the motion from the side not reach the strongest, a third
+  // without the inliers of either (each with at least half the inliers a
+  // place needs to count as a rival of the strongest).
+  const size_t strongest_inliers = placement->num_inliers;
+  const auto place_without = [&](const std::vector<char>& used) -> std::optional<PiecePlacement> {
+    std::vector<PieceWorldCorrespondence> others;
+    std::vector<size_t> others_index;
+    for (size_t i = 0; i < correspondences.size(); ++i) {
+      if (used[i]) continue;
+      others.push_back(correspondences[i]);
+      others_index.push_back(i);
+    }
+    PiecePlacementOptions rival_options = options_.bridge_placement;
+    rival_options.min_num_inliers = std::max<size_t>(
+        3, static_cast<size_t>(static_cast<double>(strongest_inliers) /
+                               options_.relocalization_bound.min_inlier_ratio / 2.0));
+    std::optional<PiecePlacement> other = PlacePiece(*piece, frames, others, rival_options);
+    if (other) {
+      // Its mask over all correspondences.
+      std::vector<char> mask(correspondences.size(), 0);
+      for (size_t k = 0; k < others.size(); ++k) mask[others_index[k]] = other->inlier_mask[k];
+      other->inlier_mask = std::move(mask);
+    }
+    return other;
+  };
+  std::optional<PiecePlacement> chosen = placement;
+  std::optional<PiecePlacement> rival = place_without(chosen->inlier_mask);
   const size_t first = static_cast<size_t>(
-      std::find_if(placement->cams_from_world.begin(), placement->cams_from_world.end(),
+      std::find_if(chosen->cams_from_world.begin(), chosen->cams_from_world.end(),
                    [](const std::optional<Rigid3d>& pose) { return pose.has_value(); }) -
-      placement->cams_from_world.begin());
-  // The rival is another place only if its first frame lies farther than
+      chosen->cams_from_world.begin());
+  // A rival is another place only if its first frame lies farther than
   // same_place_depth_ratio times the piece's depth there (world units).
   std::vector<double> depths;
   for (const Eigen::Vector3d& point : piece->points) {
-    const double z =
-        (*placement->cams_from_world[first] * (placement->world_from_piece * point)).z();
+    const double z = (*chosen->cams_from_world[first] * (chosen->world_from_piece * point)).z();
     if (z > 0) depths.push_back(z);
   }
   std::nth_element(depths.begin(), depths.begin() + depths.size() / 2, depths.end());
   const double depth = depths.empty() ? 0.0 : depths[depths.size() / 2];
-  const bool elsewhere =
-      rival && rival->cams_from_world[first] &&
-      CenterDistance(*rival->cams_from_world[first], *placement->cams_from_world[first]) >
-          options_.relocalization_bound.same_place_depth_ratio * depth;
-  const double rival_ratio = elsewhere ? static_cast<double>(rival->num_inliers) /
-                                             static_cast<double>(placement->num_inliers)
-                                       : 0.0;
+  const auto apart = [&](const std::optional<PiecePlacement>& a,
+                         const std::optional<PiecePlacement>& b) {
+    return a && b && a->cams_from_world[first] && b->cams_from_world[first] &&
+           CenterDistance(*a->cams_from_world[first], *b->cams_from_world[first]) >
+               options_.relocalization_bound.same_place_depth_ratio * depth;
+  };
   // The piece must start at its side: its frame nearest `side` within
   // bridge_max_side_gap frames of it, where the motion from the side reaches
   // (CheckMotion). A copy that the pooled evidence favours lies one part away.
@@ -190,22 +206,56 @@ bool SequentialRegistrar::BridgeGap(size_t side, int outward, size_t max_frames)
     return false;
   }
   const MotionPrior side_prior = PriorFromSide(members[first], side);
-  const MotionCheckResult check =
-      CheckMotion(side_prior, *placement->cams_from_world[first], options_.motion);
-  if (!check.plausible) {
+  const auto reached = [&](const std::optional<PiecePlacement>& p) {
+    return CheckMotion(side_prior, *p->cams_from_world[first], options_.motion);
+  };
+  const MotionCheckResult check = reached(chosen);
+  bool unreachable_rival = false;
+  if (!check.plausible && Trusted(state_.frames[side].track_root) && apart(chosen, rival) &&
+      rival->num_inliers >= options_.bridge_placement.min_num_inliers && reached(rival).plausible) {
+    // A side on a trusted track bounds where the piece can start, a frame or
+    // two on: the strongest placement beyond that bound is a repeated part
+    // (or a wrong piece), and the strongest within it is taken if no third
+    // place within it comes close. The one beyond stays its reported rival.
+    std::vector<char> used = chosen->inlier_mask;
+    for (size_t i = 0; i < used.size(); ++i) used[i] |= rival->inlier_mask[i];
+    const std::optional<PiecePlacement> third = place_without(used);
+    if (apart(rival, third) && third->cams_from_world[first] && reached(third).plausible &&
+        static_cast<double>(third->num_inliers) * options_.relocalization_bound.min_inlier_ratio >
+            static_cast<double>(rival->num_inliers)) {
+      VLOG(1) << name << ": a piece of " << piece->num_frames << " frames fits two places ("
+              << rival->num_inliers << " and " << third->num_inliers
+              << " inliers) that the motion from " << side_name << " reaches";
+      return false;
+    }
+    VLOG(1) << name << ": a piece of " << piece->num_frames << " frames placed within the motion "
+            << "from " << side_name << " (" << rival->num_inliers << " inliers), not where "
+            << chosen->num_inliers << " put it (" << check.translation_change << " of "
+            << check.translation_bound << " from the prediction)";
+    std::swap(chosen, rival);
+    unreachable_rival = true;
+  } else if (!check.plausible) {
     VLOG(1) << name << ": a piece of " << piece->num_frames << " frames moved "
             << check.translation_change << " of " << check.translation_bound << ", turned "
             << check.rotation_change_deg << " of " << check.rotation_bound_deg << " deg from "
             << side_name
-            << (elsewhere ? ", the other place " +
-                                std::to_string(CenterDistance(side_prior.predicted_cam_from_world,
-                                                              *rival->cams_from_world[first]))
-                          : std::string());
+            << (apart(chosen, rival)
+                    ? ", the other place (" + std::to_string(rival->num_inliers) + " of " +
+                          std::to_string(chosen->num_inliers) + " inliers) " +
+                          std::to_string(CenterDistance(side_prior.predicted_cam_from_world,
+                                                        *rival->cams_from_world[first])) +
+                          " from the prediction"
+                    : std::string());
     return false;
   }
-  if (elsewhere && rival_ratio * options_.relocalization_bound.min_inlier_ratio > 1.0) {
+  const bool elsewhere = apart(chosen, rival);
+  const double rival_ratio =
+      elsewhere ? static_cast<double>(rival->num_inliers) / static_cast<double>(chosen->num_inliers)
+                : 0.0;
+  if (elsewhere && !unreachable_rival &&
+      rival_ratio * options_.relocalization_bound.min_inlier_ratio > 1.0) {
     VLOG(1) << name << ": a piece of " << piece->num_frames << " frames fits two places ("
-            << placement->num_inliers << " and " << rival->num_inliers << " inliers)";
+            << chosen->num_inliers << " and " << rival->num_inliers << " inliers)";
     return false;
   }
 
@@ -214,9 +264,9 @@ bool SequentialRegistrar::BridgeGap(size_t side, int outward, size_t max_frames)
   std::vector<std::optional<Attempt>> attempts(members.size());
   size_t last = members.size();  // the farthest frame from the side with support
   for (size_t m = first; m < members.size(); ++m) {
-    if (!placement->cams_from_world[m]) continue;
+    if (!chosen->cams_from_world[m]) continue;
     const Attempt& attempt = attempts[m].emplace(AttemptAtPose(
-        members[m], *placement->cams_from_world[m], std::move(frame_correspondences[m])));
+        members[m], *chosen->cams_from_world[m], std::move(frame_correspondences[m])));
     if (attempt.estimate.num_inliers >= static_cast<size_t>(options_.bridge_min_end_inliers)) {
       last = m;
     }
@@ -240,7 +290,7 @@ bool SequentialRegistrar::BridgeGap(size_t side, int outward, size_t max_frames)
   root_frame.rival_ratio = rival_ratio;
   if (elsewhere) {
     root_frame.rival_from_world =
-        rival->cams_from_world[first]->Inverse() * *placement->cams_from_world[first];
+        rival->cams_from_world[first]->Inverse() * *chosen->cams_from_world[first];
   }
   // The piece's points, seen by two or more of its frames where those
   // keypoints have none yet: what tracking continues from after the gap.
@@ -256,7 +306,7 @@ bool SequentialRegistrar::BridgeGap(size_t side, int outward, size_t max_frames)
       track.push_back({image_id, point2D_idx});
     }
     if (track.size() < 2) continue;
-    model_->AddPoint3D(placement->world_from_piece * piece->points[p], track);
+    model_->AddPoint3D(chosen->world_from_piece * piece->points[p], track);
     ++num_points;
   }
   for (const size_t member : members) {
@@ -271,7 +321,7 @@ bool SequentialRegistrar::BridgeGap(size_t side, int outward, size_t max_frames)
   }
   LOG(INFO) << name << ": bridged " << last + 1 - first << " of the " << members.size()
             << " failed frames beside " << side_name << " (a piece of " << piece->num_frames << ")"
-            << " (" << placement->num_inliers << " correspondences"
+            << " (" << chosen->num_inliers << " correspondences"
             << (elsewhere ? ", another place " + std::to_string(rival->num_inliers) : std::string())
             << "; " << num_points << " new points)";
   return true;
@@ -373,6 +423,10 @@ bool SequentialRegistrar::BridgeTurn(size_t side, int outward, size_t max_frames
       break;
     }
     CommitBridged(index, root, /*held=*/true, &attempt);
+    // A turned frame that links no point keeps the side's scene depth (the
+    // scale of its motion bounds, and of a turn chained from it).
+    FrameState& frame = state_.frames[index];
+    if (frame.scene_depth <= 0.0) frame.scene_depth = state_.frames[side].scene_depth;
     ++num_registered;
   }
   if (num_registered < static_cast<size_t>(options_.turn_min_frames)) {

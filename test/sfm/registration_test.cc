@@ -492,7 +492,7 @@ struct WeakStretch {
   SequentialRegistrationOptions options;
 };
 
-TEST(RingRegistrationRecovery, BridgesAWeakStretchAsOnePieceAndRefusesOneTwoCopiesFit) {
+TEST(RingRegistrationRecovery, BridgesAWeakStretchAsOnePieceWhereTheMotionFromItsSideReaches) {
   // Frames 10..17 are weak: 20 matches with one reference image each (about
   // 14 reference points: no frame reaches 30 inliers, a relocalisation 60)
   // and matches only with each other. Without spatial candidates or computed
@@ -521,18 +521,38 @@ TEST(RingRegistrationRecovery, BridgesAWeakStretchAsOnePieceAndRefusesOneTwoCopi
     EXPECT_LT(errors.max, 0.5);  // mm; tracked frames are within 0.1
   }
   // Each weak frame also has 20 matches with the image one copy round the
-  // ring: the piece fits the copy as well as the truth, and stays out.
+  // ring: the piece fits the copy about as well as the truth (seen: 65 and
+  // 61 inliers). The copy lies beyond the motion from frame 9, on the
+  // anchor's track (47 model units from the prediction, bound 24): the piece
+  // is placed within it, on the truth, and reports the copy as the
+  // alternative of its unconfirmed track.
   test::RingSceneOptions scene_options = WeakStretch::SceneOptions();
   scene_options.weak_num_wrong_partners = 1;
   WeakStretch ring(scene_options, "ring_bridge_ambiguous");
   ring.options.relocalize = true;
   Reconstruction model;
   const SequentialRegistrationSummary summary = ring.Register(&model);
-  for (int i = 10; i < 18; ++i) {
-    EXPECT_NE(summary.frames[i].method, RegistrationMethod::kBridged) << i;
+  for (int i = 10; i < 15; ++i) {
+    const FrameRecord& frame = summary.frames[i];
+    EXPECT_EQ(frame.method, RegistrationMethod::kBridged) << i;
+    EXPECT_EQ(frame.state, PlaceState::kUncertain) << i;
+    ASSERT_TRUE(frame.alternative_center.has_value()) << i;
+    const Eigen::Vector3d truth = ProjectionCenter(ring.scene.truth.at(frame.name));
+    EXPECT_GT((*frame.alternative_center - truth).norm(), 40.0) << i;  // model units
   }
-  const Errors errors = PositionErrors(ring.scene, model, ring.scene.query_names);
-  EXPECT_LT(errors.max, 0.5);  // nothing on the copy
+  EXPECT_LT(PositionErrors(ring.scene, model, ring.scene.query_names).max, 0.5);  // mm
+
+  // With bounds that reach the copy too, two places within them fit: the
+  // piece stays out.
+  ring.options.motion.max_translation_change_depth_ratio = 10.0;
+  ring.options.motion.translation_bound_cap_depth_ratio = 10.0;
+  ring.options.motion.max_rotation_change_deg = 90.0;
+  ring.options.motion.rotation_bound_cap_deg = 90.0;
+  Reconstruction loose;
+  const SequentialRegistrationSummary refused = ring.Register(&loose);
+  for (int i = 10; i < 18; ++i) {
+    EXPECT_NE(refused.frames[i].method, RegistrationMethod::kBridged) << i;
+  }
 }
 
 TEST(RingRegistrationRecovery, RefusesAPieceThatTheMotionFromItsSideCannotReach) {
