@@ -200,9 +200,10 @@ TEST_F(RepeatedParts, VideoRegisterRelocalisesWithItsOwnRetrieval) {
 // matched with each other and hardly with the reference), its colmap
 // reference, the first labelled query frame as the anchor, sequential_register
 // with bridging (the default: pieces and turns on the spot) and without.
-// Seen on six local reference builds: 39 to 48 of 80 without, 65 to 77 with,
-// none wrong; on CI's, 48 and 78. Before pieces had to start beside a registered frame that the
-// motion reaches, CI's build put one on the copy (12 frames); before far
+// Seen on six local reference builds: 39 to 48 of 80 without, 68 to 80 with,
+// none wrong (session 19, before retries between two frames of one track
+// needed fewer inliers: 65 to 77; on CI's, 48 and 78). Before pieces had to start beside a
+// registered frame that the motion reaches, CI's build put one on the copy (12 frames); before far
 // retries needed a relocalisation's inliers, one build of the six had 8
 // retried frames on the copy, reported on the anchor's track. So the test
 // asks: none wrong with bridging, no fewer right frames than without, every
