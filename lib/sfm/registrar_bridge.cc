@@ -220,7 +220,7 @@ bool SequentialRegistrar::BridgeGap(size_t side, int outward, size_t max_frames)
     std::vector<char> used = chosen->inlier_mask;
     for (size_t i = 0; i < used.size(); ++i) used[i] |= rival->inlier_mask[i];
     const std::optional<PiecePlacement> third = place_without(used);
-    if (apart(rival, third) && third->cams_from_world[first] && reached(third).plausible &&
+    if (apart(rival, third) && reached(third).plausible &&
         static_cast<double>(third->num_inliers) * options_.relocalization_bound.min_inlier_ratio >
             static_cast<double>(rival->num_inliers)) {
       VLOG(1) << name << ": a piece of " << piece->num_frames << " frames fits two places ("
