@@ -492,6 +492,25 @@ struct WeakStretch {
   SequentialRegistrationOptions options;
 };
 
+// Motion bounds wide enough to reach a copy of the ring's pattern.
+void ReachCopies(MotionCheckOptions* motion) {
+  motion->max_translation_change_depth_ratio = 10.0;
+  motion->translation_bound_cap_depth_ratio = 10.0;
+  motion->max_rotation_change_deg = 90.0;
+  motion->rotation_bound_cap_deg = 90.0;
+}
+
+// Frames [begin, end) of the scene that `model` has more than 5 mm from the truth.
+size_t NumOffTruth(const test::RingScene& scene, const Reconstruction& model, int begin, int end) {
+  size_t num = 0;
+  for (int i = begin; i < end; ++i) {
+    const std::string& name = scene.query_names[i];
+    const Image* image = model.FindImageWithName(name);
+    num += image != nullptr && CenterDistance(image->cam_from_world, scene.truth.at(name)) > 5.0;
+  }
+  return num;
+}
+
 TEST(RingRegistrationRecovery, BridgesAWeakStretchAsOnePieceWhereTheMotionFromItsSideReaches) {
   // Frames 10..17 are weak: 20 matches with one reference image each (about
   // 14 reference points: no frame reaches 30 inliers, a relocalisation 60)
@@ -544,10 +563,7 @@ TEST(RingRegistrationRecovery, BridgesAWeakStretchAsOnePieceWhereTheMotionFromIt
 
   // With bounds that reach the copy too, two places within them fit: the
   // piece stays out.
-  ring.options.motion.max_translation_change_depth_ratio = 10.0;
-  ring.options.motion.translation_bound_cap_depth_ratio = 10.0;
-  ring.options.motion.max_rotation_change_deg = 90.0;
-  ring.options.motion.rotation_bound_cap_deg = 90.0;
+  ReachCopies(&ring.options.motion);
   Reconstruction loose;
   const SequentialRegistrationSummary refused = ring.Register(&loose);
   for (int i = 10; i < 18; ++i) {
@@ -575,21 +591,15 @@ TEST(RingRegistrationRecovery, RefusesAPieceThatTheMotionFromItsSideCannotReach)
   // Bounds wide enough for a copy, and a margin over the other places (0.7
   // of the copy's support) of 1.2: the piece lands on the copy.
   ring.options.relocalization_bound.min_inlier_ratio = 1.2;
-  ring.options.motion.max_translation_change_depth_ratio = 10.0;
-  ring.options.motion.translation_bound_cap_depth_ratio = 10.0;
-  ring.options.motion.max_rotation_change_deg = 90.0;
-  ring.options.motion.rotation_bound_cap_deg = 90.0;
+  ReachCopies(&ring.options.motion);
   Reconstruction loose;
   const SequentialRegistrationSummary placed = ring.Register(&loose);
-  size_t num_on_copy = 0;
+  size_t num_bridged = 0;
   for (int i = 10; i < 18; ++i) {
-    if (placed.frames[i].method != RegistrationMethod::kBridged) continue;
-    const std::string& name = ring.scene.query_names[i];
-    const Rigid3d& truth = ring.scene.truth.at(name);
-    const Rigid3d& pose = loose.GetImage(loose.FindImageWithName(name)->image_id).cam_from_world;
-    num_on_copy += CenterDistance(pose, truth) > 5.0 ? 1 : 0;
+    num_bridged += placed.frames[i].method == RegistrationMethod::kBridged;
   }
-  EXPECT_GE(num_on_copy, 5u);
+  EXPECT_GE(num_bridged, 5u);
+  EXPECT_GE(NumOffTruth(ring.scene, loose, 10, 18), 5u);
 }
 
 TEST(RingRegistrationRecovery, RegistersAPieceOnlyUpToItsFarthestFrameWithSupport) {
@@ -649,27 +659,15 @@ TEST(RingRegistrationRecovery, RetriesFramesPassedOverBetweenTwoOfOneTrackOnFewe
   WeakStretch copies(scene_options, "ring_sandwich_copy");
   copies.options.retry_failed = true;
   copies.options.prior_gate_radius_px = 1e6;
-  copies.options.motion.max_translation_change_depth_ratio = 10.0;
-  copies.options.motion.translation_bound_cap_depth_ratio = 10.0;
-  copies.options.motion.max_rotation_change_deg = 90.0;
-  copies.options.motion.rotation_bound_cap_deg = 90.0;
-  const auto num_on_copy = [&copies](const Reconstruction& model) {
-    size_t num = 0;
-    for (int i = 12; i < 14; ++i) {
-      const std::string& name = copies.scene.query_names[i];
-      const Image* image = model.FindImageWithName(name);
-      if (image && CenterDistance(image->cam_from_world, copies.scene.truth.at(name)) > 5.0) ++num;
-    }
-    return num;
-  };
+  ReachCopies(&copies.options.motion);
   Reconstruction copy_model;
   copies.Register(&copy_model);
-  EXPECT_EQ(num_on_copy(copy_model), 0u);
+  EXPECT_EQ(NumOffTruth(copies.scene, copy_model, 12, 14), 0u);
   // The sandwich floors as wide: the copy's pose is taken.
   copies.options.sandwich_max_translation_change_depth_ratio = 10.0;
   copies.options.sandwich_max_rotation_change_deg = 90.0;
   copies.Register(&copy_model);
-  EXPECT_GE(num_on_copy(copy_model), 1u);
+  EXPECT_GE(NumOffTruth(copies.scene, copy_model, 12, 14), 1u);
 }
 
 TEST_F(RingRegistration, ResumedFromACheckpointEndsAsTheUninterruptedRun) {
