@@ -18,7 +18,10 @@
 #      frame against its 20 best reference images.
 #   5. mapper on the reference images only (--image_list_path), intrinsics
 #      kept at the calibration.
-#   6. model_aligner: a similarity from the largest model to the true camera
+#   6. model_merger: the other models the mapper built are joined to the
+#      largest where they share images (then bundle_adjuster, intrinsics
+#      fixed), unless --merge_models 0.
+#   7. model_aligner: a similarity from that model to the true camera
 #      centres of the reference images (never the query's), robust (RANSAC).
 # Result: DATA_DIR/reference/ (COLMAP binary model, mm), DATA_DIR/database.db,
 # DATA_DIR/build_reference_timings.txt ("step wall_s cpu_s" lines),
@@ -29,7 +32,7 @@
 # Usage: scripts/build_reference.sh DATA_DIR [--num_threads N]
 #          [--max_num_features N] [--num_visual_words N] [--overlap N]
 #          [--num_images N] [--max_num_trials N] [--max_alignment_error_mm E]
-#          [--keep_work 1]
+#          [--merge_models 0] [--keep_work 1]
 # Defaults depend on DATA_DIR/scene.txt's preset (test: 1024 features from
 # the upsampled image, 256 words, overlap 10, 10 images per query; otherwise
 # 320 features from the full-size image, 4096 words, overlap 25, 20 images
@@ -47,6 +50,7 @@ overlap=25
 num_images=20
 vocab_max_num_images=300
 max_num_trials=200
+merge=1
 keep_work=0
 if [[ "$preset" == "test" ]]; then
   # Sized for CI (under 3 minutes with rendering on 2 cores): fewer pairs.
@@ -76,6 +80,7 @@ while [[ $# -gt 0 ]]; do
     --num_images) num_images="$2"; shift 2 ;;
     --max_num_trials) max_num_trials="$2"; shift 2 ;;
     --max_alignment_error_mm) max_alignment_error_mm="$2"; shift 2 ;;
+    --merge_models) merge="$2"; shift 2 ;;
     --keep_work) keep_work="$2"; shift 2 ;;
     *) echo "build_reference.sh: unknown option $1 (see -h)" >&2; exit 2 ;;
   esac
@@ -174,6 +179,23 @@ if [[ -z "$best_model" ]]; then
   exit 1
 fi
 echo "build_reference.sh: largest model $best_model: $best_count images" >&2
+num_models=$(find "$work/sparse" -mindepth 2 -maxdepth 2 -name images.bin | wc -l)
+if [[ "$merge" == "1" ]] && (( num_models > 1 )); then
+  # A pass the mapper could not continue through (a texture-poor stretch)
+  # becomes a second model that shares the images before the break with the
+  # first; joined, and adjusted once more as a whole, they give every pass.
+  step model_merger merge_models "$work/sparse" "$work/merged" "$log" "$work/merged.txt"
+  read -r merged_count num_merged < "$work/merged.txt"
+  if (( num_merged > 0 )); then
+    mkdir -p "$work/merged_adjusted"
+    step bundle_adjuster "$colmap_bin" bundle_adjuster --input_path "$work/merged" \
+      --output_path "$work/merged_adjusted" --BundleAdjustment.refine_focal_length 0 \
+      --BundleAdjustment.refine_principal_point 0 --BundleAdjustment.refine_extra_params 0
+    echo "build_reference.sh: joined $num_merged more of the mapper's $num_models models: $merged_count images" >&2
+    best_count=$merged_count
+    best_model="$work/merged_adjusted"
+  fi
+fi
 
 # True camera centres C = -R^T t of the reference images (COLMAP images.txt:
 # IMAGE_ID QW QX QY QZ TX TY TZ CAMERA_ID NAME, then a points line).

@@ -27,3 +27,49 @@ largest_model() {
   done
   echo "$best_count $best"
 }
+
+# merge_models SPARSE_DIR OUT_DIR LOG RESULT joins the models of SPARSE_DIR (a
+# mapper's output) that share registered images into one, with colmap's
+# model_merger (a similarity from the common images, tracks joined where
+# unambiguous): starting from the largest, each other model is tried in
+# turn, passes repeating until none joins. Writes the model to OUT_DIR,
+# colmap's output to LOG, and "COUNT MERGED" (registered images, how many
+# models were joined into the largest) to RESULT; "-1 0" if SPARSE_DIR has
+# no model. Models that share no image
+# (or whose common images disagree) stay out.
+merge_models() {
+  local sparse="$1" out="$2" log="$3" result="$4" model count merged=0 joined
+  local -a rest=()
+  read -r count model <<< "$(largest_model "$sparse")"
+  if [[ -z "$model" ]]; then echo "-1 0" > "$result"; return; fi
+  rm -rf "$out" "$out.try"
+  cp -r "$model" "$out"
+  for other in "$sparse"/*/; do
+    if [[ -f "$other/images.bin" && "${other%/}" != "${model%/}" ]]; then rest+=("$other"); fi
+  done
+  joined=1
+  while (( joined > 0 && ${#rest[@]} > 0 )); do
+    joined=0
+    local -a left=()
+    for other in "${rest[@]}"; do
+      mkdir -p "$out.try"
+      # model_merger writes its first input and exits 0 when the merge fails.
+      if "$colmap_bin" model_merger --input_path1 "$out" --input_path2 "$other" \
+           --output_path "$out.try" > "$out.try.log" 2>&1 &&
+         grep -q '=> Merge succeeded' "$out.try.log"; then
+        rm -rf "$out"
+        mv "$out.try" "$out"
+        merged=$((merged + 1))
+        joined=1
+      else
+        rm -rf "$out.try"
+        left+=("$other")
+      fi
+      cat "$out.try.log" >> "$log"
+      rm -f "$out.try.log"
+    done
+    rest=("${left[@]+"${left[@]}"}")
+  done
+  count=$("$colmap_bin" model_analyzer --path "$out" 2>&1 | sed -n 's/.*Registered images: *//p')
+  echo "$count $merged" > "$result"
+}

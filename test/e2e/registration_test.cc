@@ -14,6 +14,7 @@
 // colmap writes it with no points2D, as it does for any image without
 // correspondences; the reference must still be accepted.
 #include <algorithm>
+#include <cmath>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
@@ -182,6 +183,83 @@ TEST_F(RegistrationChain, ReferenceIsInTheTruthFrame) {
             << " mm, p90 " << errors[errors.size() * 9 / 10] << " mm; "
             << ReadLines(Data() / "build_reference_timings.txt").back()
             << " (step wall s, cpu s)\n";
+}
+
+// The images of `model` for which `keep` holds, with the points that two of
+// them still observe (a mapper's model of part of the reference).
+template <typename Keep>
+Reconstruction SubModel(Reconstruction model, Keep keep) {
+  const std::vector<image_t> image_ids = model.ImageIds();
+  for (const image_t image_id : image_ids) {
+    if (!keep(model.GetImage(image_id).name)) model.DeleteImage(image_id);
+  }
+  for (const point3D_t point3D_id : model.Point3DIds()) {
+    if (model.GetPoint3D(point3D_id).track.size() < 2) model.DeletePoint3D(point3D_id);
+  }
+  return model;
+}
+
+// scripts/colmap_functions.sh's merge_models, as build_reference.sh runs it
+// on a mapper's models: the reference cut into db1 but its frames 30 to 39,
+// with the first 21 frames of db2 (the larger part); all of db2 (sharing
+// those 21); and db1's frames 30 to 39 alone, which share no image with the
+// others (colmap's model_merger cannot place them, so they stay out). The
+// first two join into one model of 150 images, each within 0.01 mm and 0.01
+// degrees of the reference (both parts are in its frame: the similarity
+// between them is the identity).
+TEST_F(RegistrationChain, MapperModelsThatShareImagesAreJoined) {
+  const Reconstruction reference = ReadReconstruction(Data() / "reference");
+  ASSERT_EQ(reference.NumImages(), 160u) << "the test needs a whole reference";
+  const auto frame = [](const std::string& name) { return std::stoi(name.substr(4, 6)); };
+  const auto in_hole = [&](const std::string& name) {
+    return StringStartsWith(name, "db1/") && frame(name) >= 30 && frame(name) < 40;
+  };
+  const std::vector<Reconstruction> parts = {
+      SubModel(reference,
+               [&](const std::string& name) {
+                 return StringStartsWith(name, "db1/") ? !in_hole(name) : frame(name) <= 20;
+               }),
+      SubModel(reference, [](const std::string& name) { return StringStartsWith(name, "db2/"); }),
+      SubModel(reference, in_hole)};
+  ASSERT_EQ(parts[0].NumImages(), 91u);
+  ASSERT_EQ(parts[2].NumImages(), 10u);
+  const fs::path dir = Dir() / "merge_models";
+  fs::remove_all(dir);
+  for (size_t k = 0; k < parts.size(); ++k) {
+    fs::create_directories(dir / "sparse" / std::to_string(k));
+    WriteReconstructionBinary(parts[k], dir / "sparse" / std::to_string(k));
+  }
+  {
+    std::ofstream script(dir / "merge.sh");
+    script << "set -euo pipefail\ncolmap_bin=colmap\nsource "
+           << Quote(test::SourceRoot() / "scripts" / "colmap_functions.sh") << "\nmerge_models "
+           << Quote(dir / "sparse") << " " << Quote(dir / "merged") << " "
+           << Quote(dir / "colmap.log") << " " << Quote(dir / "result.txt") << "\n";
+  }
+  const test::CommandResult run = RunCommand(StrCat("bash ", Quote(dir / "merge.sh")));
+  ASSERT_EQ(run.exit_code, 0) << run.output;
+  EXPECT_EQ(ReadLines(dir / "result.txt"), std::vector<std::string>{"150 1"});
+  const Reconstruction merged = ReadReconstruction(dir / "merged");
+  EXPECT_EQ(merged.NumImages(), 150u);
+  for (const image_t image_id : reference.ImageIds()) {
+    const Image& image = reference.GetImage(image_id);
+    const Image* joined = merged.FindImageWithName(image.name);
+    if (in_hole(image.name)) {
+      EXPECT_EQ(joined, nullptr) << image.name;
+      continue;
+    }
+    ASSERT_NE(joined, nullptr) << image.name;
+    EXPECT_LT(
+        (ProjectionCenter(joined->cam_from_world) - ProjectionCenter(image.cam_from_world)).norm(),
+        0.01)
+        << image.name;
+    EXPECT_LT(joined->cam_from_world.rotation.angularDistance(image.cam_from_world.rotation),
+              0.01 * M_PI / 180.0)
+        << image.name;
+  }
+  // Points seen from both parts' common images are joined, not doubled.
+  EXPECT_LE(merged.NumPoints3D(), parts[0].NumPoints3D() + parts[1].NumPoints3D());
+  EXPECT_GT(merged.NumPoints3D(), std::max(parts[0].NumPoints3D(), parts[1].NumPoints3D()));
 }
 
 // A dataset folder that exists is refused without --overwrite and left as it was.
