@@ -200,15 +200,17 @@ TEST_F(RepeatedParts, VideoRegisterRelocalisesWithItsOwnRetrieval) {
 // matched with each other and hardly with the reference), its colmap
 // reference, the first labelled query frame as the anchor, sequential_register
 // with bridging (the default: pieces and turns on the spot) and without.
-// Seen on six local reference builds: 39 to 48 of 80 without, 68 to 80 with,
-// none wrong (session 19, before retries between two frames of one track
-// needed fewer inliers: 65 to 77; on CI's, 48 and 78). Before pieces had to start beside a
-// registered frame that the motion reaches, CI's build put one on the copy (12 frames); before far
-// retries needed a relocalisation's inliers, one build of the six had 8
-// retried frames on the copy, reported on the anchor's track. So the test
-// asks: none wrong with bridging, no fewer right frames than without, every
-// frame off reported uncertain, a piece's frames uncertain and a turn's on
-// its side's trusted track.
+// Seen on six local reference builds whose mapper kept 100 to 160 of the 160
+// reference images: 39 to 48 of 80 without, 68 to 80 with, none wrong (68 where
+// a pass was missing). Since build_reference.sh joins the mapper's models, six
+// more builds held all 160 and gave 79 or 80. Before pieces had to start
+// beside a registered frame that the motion reaches, CI's build put one on the
+// copy (12 frames); before far retries needed a relocalisation's inliers, one
+// build of the six had 8 retried frames on the copy, reported on the anchor's
+// track. So the test asks: none wrong with bridging, no fewer right frames
+// than without, 95% right on a whole reference, every frame off reported
+// uncertain, a piece's frames uncertain and a turn's on its side's trusted
+// track.
 class BlurredDash : public test::SharedInputsTest<BlurredDash> {
  public:
   static constexpr const char* kDirName = "blurred_dash";
@@ -237,8 +239,19 @@ TEST_F(BlurredDash, BridgesTheWeakStretchWithNoFrameOnACopy) {
   const std::vector<double> errors_with = errors("with");
   ASSERT_FALSE(errors_with.empty());
   EXPECT_EQ(NumWrong(errors_with), 0u) << "worst " << errors_with.back() << " mm";
-  EXPECT_GE(errors_with.size() - NumWrong(errors_with),
-            errors_without.size() - NumWrong(errors_without));
+  const size_t right_with = errors_with.size() - NumWrong(errors_with);
+  EXPECT_GE(right_with, errors_without.size() - NumWrong(errors_without));
+  // The 95% of the 80 frames, where colmap's reference holds the
+  // place: 152 or more of its 160 images (seen on every build since the
+  // mapper's models are joined; a reference without one of the passes loses
+  // the dash, and is reported instead).
+  const size_t num_reference_images = ReadReconstruction(data_ / "reference").NumImages();
+  if (num_reference_images >= 152) {
+    EXPECT_GE(right_with, 76u) << "of 80; the reference has " << num_reference_images;
+  } else {
+    std::cout << "blurred dash: the reference holds " << num_reference_images
+              << " of 160 images; the 95% is not asked of it\n";
+  }
   // A bridged frame is a piece's, on a track of its own that no anchor
   // confirmed (uncertain), or a turn's on the spot, on its side's track
   // (bridged where that is trusted).
