@@ -23,8 +23,9 @@
 #   4. mapper on the reference images. If it builds no model, once more with
 #      relaxed initialisation (--Mapper.init_min_num_inliers 30,
 #      --Mapper.init_max_error 8, --Mapper.abs_pose_min_num_inliers 15); of
-#      several models the largest is kept, with a warning naming how many
-#      reference images it drops.
+#      several models, those that share images with the largest are joined
+#      to it (model_merger, then bundle_adjuster), and a warning names how
+#      many reference images the result lacks.
 #   5. Anchors: --anchor_list_path, or the first query image (--anchors
 #      first, the default), registered against its verified partners; or
 #      (--anchors detected) the query images anchor_detect predict scores
@@ -439,8 +440,24 @@ if [[ -z "$reference_dir" ]]; then
   fi
   [[ -n "$model" ]] || fail "colmap mapper built no model of the $num_reference reference images (see $out/logs/mapper*.log): do they overlap?"
   num_models=$(find "$out/sparse" -mindepth 1 -maxdepth 1 -type d | wc -l)
+  if (( num_models > 1 )); then
+    # Models that share images (a pass broken in two) are joined, then
+    # adjusted once more as a whole.
+    step model_merger merge_models "$out/sparse" "$out/merged" "$out/logs/model_merger_runs.log" \
+      "$out/merged.txt"
+    read -r num_merged_images num_merged < "$out/merged.txt"
+    if (( num_merged > 0 )); then
+      mkdir -p "$out/sparse/merged_adjusted"
+      step bundle_adjuster "$colmap_bin" bundle_adjuster --input_path "$out/merged" \
+        --output_path "$out/sparse/merged_adjusted"
+      echo "localize_images.sh: joined $num_merged more of the mapper's $num_models models" >&2
+      num_in_model=$num_merged_images
+      model="$out/sparse/merged_adjusted"
+    fi
+    rm -rf "$out/merged" "$out/merged.txt"
+  fi
   if (( num_in_model < num_reference )); then
-    echo "localize_images.sh: WARNING: the reference model holds $num_in_model of the $num_reference reference images ($num_models models; the largest kept): the others are no reference" >&2
+    echo "localize_images.sh: WARNING: the reference model holds $num_in_model of the $num_reference reference images ($num_models models; the largest kept, with those sharing images joined to it): the others are no reference" >&2
   fi
   mv "$model" "$out/reference"
   rm -rf "$out/sparse"
