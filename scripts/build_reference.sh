@@ -21,10 +21,7 @@
 #   6. model_merger: the other models the mapper built are joined to the
 #      largest where they share images (then bundle_adjuster, intrinsics
 #      fixed), unless --merge_models 0.
-#   7. If reference images are still left out: the mapper once more,
-#      continuing that model (--input_path) and registering with 15 inliers
-#      (--continue_min_num_inliers; 0: not run) instead of 30.
-#   8. model_aligner: a similarity from that model to the true camera
+#   7. model_aligner: a similarity from that model to the true camera
 #      centres of the reference images (never the query's), robust (RANSAC).
 # Result: DATA_DIR/reference/ (COLMAP binary model, mm), DATA_DIR/database.db,
 # DATA_DIR/build_reference_timings.txt ("step wall_s cpu_s" lines),
@@ -35,7 +32,7 @@
 # Usage: scripts/build_reference.sh DATA_DIR [--num_threads N]
 #          [--max_num_features N] [--num_visual_words N] [--overlap N]
 #          [--num_images N] [--max_num_trials N] [--max_alignment_error_mm E]
-#          [--merge_models 0] [--continue_min_num_inliers N] [--keep_work 1]
+#          [--merge_models 0] [--keep_work 1]
 # Defaults depend on DATA_DIR/scene.txt's preset (test: 1024 features from
 # the upsampled image, 256 words, overlap 10, 10 images per query; otherwise
 # 320 features from the full-size image, 4096 words, overlap 25, 20 images
@@ -54,7 +51,6 @@ num_images=20
 vocab_max_num_images=300
 max_num_trials=200
 merge=1
-continue_min_num_inliers=15
 keep_work=0
 if [[ "$preset" == "test" ]]; then
   # Sized for CI (under 3 minutes with rendering on 2 cores): fewer pairs.
@@ -85,7 +81,6 @@ while [[ $# -gt 0 ]]; do
     --max_num_trials) max_num_trials="$2"; shift 2 ;;
     --max_alignment_error_mm) max_alignment_error_mm="$2"; shift 2 ;;
     --merge_models) merge="$2"; shift 2 ;;
-    --continue_min_num_inliers) continue_min_num_inliers="$2"; shift 2 ;;
     --keep_work) keep_work="$2"; shift 2 ;;
     *) echo "build_reference.sh: unknown option $1 (see -h)" >&2; exit 2 ;;
   esac
@@ -172,12 +167,11 @@ step query_matching "$colmap_bin" matches_importer --database_path "$database" \
   --match_list_path "$work/query_pairs.txt" --match_type pairs "${sift_matching[@]}"
 
 mkdir -p "$work/sparse"
-mapper_options=(--Mapper.num_threads "$num_threads" --Mapper.ba_refine_focal_length 0
-                --Mapper.ba_refine_extra_params 0 --Mapper.ba_global_images_ratio 1.2
-                --Mapper.ba_global_points_ratio 1.2)
 step mapper "$colmap_bin" mapper --database_path "$database" --image_path "$data_dir/images" \
   --image_list_path "$work/reference_images.txt" --output_path "$work/sparse" \
-  "${mapper_options[@]}"
+  --Mapper.num_threads "$num_threads" --Mapper.ba_refine_focal_length 0 \
+  --Mapper.ba_refine_extra_params 0 --Mapper.ba_global_images_ratio 1.2 \
+  --Mapper.ba_global_points_ratio 1.2
 
 read -r best_count best_model <<< "$(largest_model "$work/sparse")"
 if [[ -z "$best_model" ]]; then
@@ -200,25 +194,6 @@ if [[ "$merge" == "1" ]] && (( num_models > 1 )); then
     echo "build_reference.sh: joined $num_merged more of the mapper's $num_models models: $merged_count images" >&2
     best_count=$merged_count
     best_model="$work/merged_adjusted"
-  fi
-fi
-
-if (( continue_min_num_inliers > 0 && best_count < num_reference )); then
-  # Images still in no model (a pass whose rest found no initial pair, or a
-  # model that shares no image with the kept one) are tried once more against
-  # the kept model, colmap's mapper continuing it (--input_path) with
-  # continue_min_num_inliers 2D-3D inliers instead of its 30.
-  mkdir -p "$work/continued"
-  step mapper_continued "$colmap_bin" mapper --database_path "$database" \
-    --image_path "$data_dir/images" --image_list_path "$work/reference_images.txt" \
-    --input_path "$best_model" --output_path "$work/continued" "${mapper_options[@]}" \
-    --Mapper.abs_pose_min_num_inliers "$continue_min_num_inliers"
-  continued_count=$("$colmap_bin" model_analyzer --path "$work/continued" 2>&1 |
-    sed -n 's/.*Registered images: *//p')
-  echo "build_reference.sh: continued with $continue_min_num_inliers inliers: $continued_count images (from $best_count)" >&2
-  if [[ -n "$continued_count" ]] && (( continued_count > best_count )); then
-    best_count=$continued_count
-    best_model="$work/continued"
   fi
 fi
 

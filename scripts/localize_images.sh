@@ -24,10 +24,8 @@
 #      relaxed initialisation (--Mapper.init_min_num_inliers 30,
 #      --Mapper.init_max_error 8, --Mapper.abs_pose_min_num_inliers 15); of
 #      several models, those that share images with the largest are joined
-#      to it (model_merger, then bundle_adjuster); reference images still
-#      left out are tried once more by the mapper continuing that model with
-#      --Mapper.abs_pose_min_num_inliers 15; a warning names how many
-#      reference images the result lacks.
+#      to it (model_merger, then bundle_adjuster), and a warning names how
+#      many reference images the result lacks.
 #   5. Anchors: --anchor_list_path, or the first query image (--anchors
 #      first, the default), registered against its verified partners; or
 #      (--anchors detected) the query images anchor_detect predict scores
@@ -457,21 +455,6 @@ if [[ -z "$reference_dir" ]]; then
       model="$out/sparse/merged_adjusted"
     fi
     rm -rf "$out/merged" "$out/merged.txt"
-  fi
-  if (( num_in_model < num_reference )); then
-    # The images left out tried once more against the kept model: the mapper
-    # continuing it, registering with 15 inliers instead of 30.
-    mkdir -p "$out/sparse/continued"
-    step mapper_continued "$colmap_bin" mapper --database_path "$database" \
-      --image_path "$out/images" --image_list_path "$out/reference_images.txt" \
-      --input_path "$model" --output_path "$out/sparse/continued" \
-      --Mapper.num_threads "$num_threads" --Mapper.abs_pose_min_num_inliers 15
-    num_continued=$("$colmap_bin" model_analyzer --path "$out/sparse/continued" 2>&1 |
-      sed -n 's/.*Registered images: *//p')
-    if [[ -n "$num_continued" ]] && (( num_continued > num_in_model )); then
-      num_in_model=$num_continued
-      model="$out/sparse/continued"
-    fi
   fi
   if (( num_in_model < num_reference )); then
     echo "localize_images.sh: WARNING: the reference model holds $num_in_model of the $num_reference reference images ($num_models models; the largest kept, with those sharing images joined to it): the others are no reference" >&2
