@@ -133,7 +133,18 @@ void OptionManager::AddCheck(const std::string& what, std::function<bool()> chec
 ParseStatus OptionManager::Parse(int argc, const char* const* argv) {
   po::variables_map variables;
   try {
-    po::store(po::parse_command_line(argc, argv, impl_->description), variables);
+    const po::parsed_options parsed =
+        po::command_line_parser(argc, argv).options(impl_->description).run();
+    // boost keeps a word that follows no option as a positional one, which
+    // store() then drops: "--output_path out extra" would pass unnoticed.
+    for (const po::option& option : parsed.options) {
+      if (option.position_key < 0) continue;
+      std::cerr << impl_->command_name << ": unexpected argument '"
+                << (option.original_tokens.empty() ? "" : option.original_tokens.front())
+                << "': every option is --name value (see -h)" << std::endl;
+      return ParseStatus::kError;
+    }
+    po::store(parsed, variables);
     if (variables.count("help") > 0) {
       std::cout << impl_->usage << "\n\n" << impl_->description << std::endl;
       return ParseStatus::kHelpPrinted;

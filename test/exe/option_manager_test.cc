@@ -54,6 +54,13 @@ TEST(OptionManager, MissingRequiredUnknownAndFailedCheckAreErrors) {
   const char* not_a_number[] = {"example", "--database_path", "d",
                                 "--Example.num_temporal_neighbors", "x"};
   EXPECT_EQ(manager.Parse(5, not_a_number), ParseStatus::kError);
+  // A word that belongs to no option (a value given twice, a path without
+  // its key) is refused and named, not dropped.
+  const char* stray[] = {"example", "--database_path", "d", "extra"};
+  ::testing::internal::CaptureStderr();
+  EXPECT_EQ(manager.Parse(4, stray), ParseStatus::kError);
+  EXPECT_EQ(::testing::internal::GetCapturedStderr(),
+            "example: unexpected argument 'extra': every option is --name value (see -h)\n");
 }
 
 TEST(OptionManager, AFailedCheckNamesTheOptionKeyAndTheRule) {
