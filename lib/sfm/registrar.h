@@ -51,8 +51,7 @@ class SequentialRegistrar {
     FramePoseEstimate estimate;
     std::vector<Correspondence2D3D> correspondences;
     std::vector<CandidateMatches> matches;
-    // A retry farther than retry_max_near_steps from both sides, or tracking
-    // as far from the frame it predicts from (FarRetry).
+    // A retry farther than retry_max_near_steps from both sides (FarRetry).
     bool far_retry = false;
   };
 

@@ -197,8 +197,7 @@ SequentialRegistrar::Attempt SequentialRegistrar::EstimatePose(size_t index, Mod
   const std::shared_ptr<const KeypointPositionList> keypoints = features_.Keypoints(image.image_id);
   FramePoseOptions pose_options = options_.pose;
   std::optional<FramePoseEstimate> estimate;
-  // Tracking across a long gap rests on as weak a prediction as a far retry.
-  attempt.far_retry = (mode == Mode::kRetry || mode == Mode::kTrack) && FarRetry(*prior);
+  attempt.far_retry = mode == Mode::kRetry && FarRetry(*prior);
   if (attempt.far_retry) {
     pose_options.min_num_inliers = static_cast<size_t>(options_.relocalization_min_num_inliers);
   }

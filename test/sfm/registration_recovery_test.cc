@@ -162,50 +162,6 @@ TEST(RingRegistrationRecovery, FramesBesideARegisteredOneAreRetriedOnceMoreAtThe
   EXPECT_LT(errors.max, 0.5);  // mm
 }
 
-TEST(RingRegistrationRecovery, TrackingAcrossALongGapNeedsARelocalisationsInliers) {
-  // Frames 10..15 see nothing, no relocalisation, no retries: frame 16 is
-  // tracked from frame 9, 7 steps back, beyond retry_max_near_steps (5). Its
-  // prediction is as weak as a far retry's (on a rendered dash a frame so
-  // tracked 40 steps on took a copy 80 mm off with 34 inliers): it needs
-  // relocalization_min_num_inliers and starts a track of its own, which no
-  // anchor confirms (uncertain).
-  test::RingSceneOptions scene_options;
-  scene_options.num_query = 30;
-  scene_options.blank_begin = 10;
-  scene_options.blank_end = 16;
-  const test::RingScene scene = test::MakeRingScene(scene_options);
-  test::TempDir dir("ring_far_track");
-  test::WriteRingDatabase(scene, dir / "database.db");
-  const Database database = Database::Open(dir / "database.db");
-  SequentialRegistrationOptions options;
-  options.relocalize = false;
-  options.retry_failed = false;
-  Reconstruction model = AnchorFirstFrame(scene, database);
-  const SequentialRegistrationSummary summary =
-      RegisterSequence(database, scene.query_names, options, &model);
-  ASSERT_TRUE(summary.frames[16].registered);
-  EXPECT_EQ(summary.frames[16].method, RegistrationMethod::kForward);
-  EXPECT_GE(summary.frames[16].num_inliers, 60u);
-  for (int i = 16; i < 30; ++i) EXPECT_EQ(summary.frames[i].state, PlaceState::kUncertain) << i;
-  EXPECT_EQ(summary.frames[9].state, PlaceState::kTracked);
-  EXPECT_LT(PositionErrors(scene, model, scene.query_names).max, 0.5);  // mm
-
-  // More inliers than the frame has: it stays out, and so does every later
-  // frame (each predicted from frame 9).
-  options.relocalization_min_num_inliers = 100000;
-  Reconstruction strict = AnchorFirstFrame(scene, database);
-  const SequentialRegistrationSummary refused =
-      RegisterSequence(database, scene.query_names, options, &strict);
-  EXPECT_EQ(refused.num_registered, 10u);
-  // With 7 steps counted as near, tracking's 30 inliers do, on the anchor's track.
-  options.retry_max_near_steps = 7;
-  Reconstruction near = AnchorFirstFrame(scene, database);
-  const SequentialRegistrationSummary tracked =
-      RegisterSequence(database, scene.query_names, options, &near);
-  EXPECT_EQ(tracked.num_registered, 24u);
-  for (int i = 16; i < 30; ++i) EXPECT_EQ(tracked.frames[i].state, PlaceState::kTracked) << i;
-}
-
 TEST(RingRegistrationRecovery, RelocalisesByRetrievalAfterABlindStretch) {
   // Frames 10..15 see nothing; with priors only from frames <= 3 away,
   // frame 16 has none and is relocalised by retrieval (after 5 failures),
