@@ -161,8 +161,8 @@ void AddSequentialRegistrationOptions(SequentialRegistrationOptions* options,
   m.AddDefault(s + "retry_failed", &o.retry_failed, "retry each failed frame once");
   m.AddDefault(s + "retry_delay", &o.retry_delay, "... after this many later frames");
   m.AddDefault(s + "retry_max_near_steps", &o.retry_max_near_steps,
-               "a retry farther from both sides (frames), or tracking from a frame this far "
-               "back, needs a relocalisation's inliers and starts its own track");
+               "a retry farther from both sides (frames) needs a relocalisation's inliers and "
+               "starts its own track");
   m.AddDefault(s + "sandwich_max_span", &o.sandwich_max_span,
                "a retry between two registered frames of one track at most this many frames "
                "apart is bounded by both (the sandwich options below)");

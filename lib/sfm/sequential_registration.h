@@ -127,8 +127,7 @@ struct SequentialRegistrationOptions {
   // (frames) rests on an interpolation over a long gap, which a dash or a
   // turn breaks, and a repeated part can sit there: it needs
   // relocalization_min_num_inliers and starts a track of its own, as a
-  // relocalisation does (nearer, it joins the nearer side's track). So does
-  // tracking from a registered frame farther back than this.
+  // relocalisation does (nearer, it joins the nearer side's track).
   int retry_max_near_steps = 5;
   // A retry between two registered frames of one track at most
   // sandwich_max_span frames apart (a frame or two passed over in a weak
