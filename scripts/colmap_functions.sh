@@ -35,8 +35,8 @@ largest_model() {
 # turn, passes repeating until none joins. Writes the model to OUT_DIR,
 # colmap's output to LOG, and "COUNT MERGED" (registered images, how many
 # models were joined into the largest) to RESULT; "-1 0" if SPARSE_DIR has
-# no model. Models that share no image
-# (or whose common images disagree) stay out.
+# no model. Models that share no image (or whose common images disagree)
+# stay out.
 merge_models() {
   local sparse="$1" out="$2" log="$3" result="$4" model count merged=0 joined
   local -a rest=()

@@ -242,7 +242,7 @@ TEST_F(BlurredDash, BridgesTheWeakStretchWithNoFrameOnACopy) {
   const size_t right_with = errors_with.size() - NumWrong(errors_with);
   EXPECT_GE(right_with, errors_without.size() - NumWrong(errors_without));
   // The 95% of the 80 frames, where colmap's reference holds the
-  // place: 152 or more of its 160 images (seen on every build since the
+  // place: 152 or more of its 160 images (seen on six builds since the
   // mapper's models are joined; a reference without one of the passes loses
   // the dash, and is reported instead).
   const size_t num_reference_images = ReadReconstruction(data_ / "reference").NumImages();
