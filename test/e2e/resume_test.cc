@@ -37,6 +37,7 @@ namespace {
 namespace fs = std::filesystem;
 using test::CommandPath;
 using test::Quote;
+using test::ShellQuote;
 
 // Frames between checkpoints.
 constexpr int kCheckpointInterval = 3;
@@ -116,10 +117,12 @@ class ResumeTest : public test::SharedInputsTest<ResumeTest> {
       return false;
     }
     const auto start = std::chrono::steady_clock::now();
-    if (!Run(StrCat(Quote(CommandPath("sequential_register")), " ",
-                    Join(Arguments(Dir() / "full", 2), " ")))) {
-      return false;
+    // Arguments() starts with argv[0], the command itself.
+    std::vector<std::string> words;
+    for (const std::string& argument : Arguments(Dir() / "full", 2)) {
+      words.push_back(ShellQuote(argument));
     }
+    if (!Run(Join(words, " "))) return false;
     full_run_s_ = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     return true;
   }
