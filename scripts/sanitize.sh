@@ -30,10 +30,11 @@ build_dir="${1:-$root/build-sanitize}"
 "$root/scripts/install_dependencies.sh"
 if [[ "$scope" == "all" ]]; then
   # sfm/registration_recovery_test was split from registration_test (session
-  # 20) and is as long. Open since session 21: under ASan its first test
-  # reports a heap-buffer-overflow in Eigen's handmade_aligned_free, in the
-  # float product of ComputeSimilarityTile (features/matching_kernels.cc),
-  # called from RegisterAnchors; Release and every other test here are clean.
+  # 20) and is as long. Under ASan it found the matching kernels sharing
+  # Eigen's allocator functions with other files (fixed in session 21:
+  # matching_kernels.cc); since then it reports nothing, but 4 of its 10
+  # tests (the pieces and the retries between two of one track) end
+  # otherwise under clang -O1 than in the Release build: open.
   exclude='^(e2e/|anchors/|exe/|synthetic/(inspection_dataset|test_scene)_test|features/colmap_matching_test|sfm/(registration|registration_recovery|single_image_registration)_test)'
 else
   exclude='^(e2e/|anchors/|exe/|synthetic/|estimators/|sfm/|features/colmap_matching_test)'

@@ -1,9 +1,17 @@
 // This file may be compiled with -mavx2 -mfma (-mavx512f) while the rest of
-// the project is not. Capping Eigen's alignment at 16 bytes keeps every Eigen object's
-// layout and allocation identical to the other translation units (Eigen then
-// uses unaligned AVX loads), and the interface passes raw pointers only.
-// CMake enables the flags only if the build host runs them, since the linker
-// may share Eigen's instantiations from here with other files.
+// the project is not, and Eigen's inline functions and template
+// instantiations from here would then differ from the other translation
+// units' under the same names: with AVX-512, Eigen allocates heap blocks with
+// its own 64-byte aligned allocator (EIGEN_DEFAULT_ALIGN_BYTES follows the
+// instruction set whatever EIGEN_MAX_ALIGN_BYTES says), elsewhere with
+// malloc. The linker keeps one copy of each, so a block could be allocated by
+// one and freed by the other (AddressSanitizer caught such a free). Eigen's
+// namespace is therefore renamed here: nothing is shared, and the interface
+// passes raw pointers only. Capping the static alignment at 16 bytes keeps
+// this file's objects as the others lay theirs out (Eigen then uses
+// unaligned AVX loads). CMake enables the flags only if the build host runs
+// them.
+#define Eigen anchorloc_matching_kernels_eigen
 #define EIGEN_MAX_ALIGN_BYTES 16
 #define EIGEN_MAX_STATIC_ALIGN_BYTES 16
 
