@@ -32,7 +32,7 @@ if [[ "$scope" == "all" ]]; then
   # sfm/registration_recovery_test was split from registration_test (session
   # 20) and is as long. Under ASan it found the matching kernels sharing
   # Eigen's allocator functions with other files (fixed in session 21:
-  # matching_kernels.cc); since then it reports nothing, but 4 of its 10
+  # matching_kernels.cc); since then it reports nothing, but 4 of its 8
   # tests (the pieces and the retries between two of one track) end
   # otherwise under clang -O1 than in the Release build: open.
   exclude='^(e2e/|anchors/|exe/|synthetic/(inspection_dataset|test_scene)_test|features/colmap_matching_test|sfm/(registration|registration_recovery|single_image_registration)_test)'
