@@ -158,7 +158,7 @@ SequentialRegistrationSummary SequentialRegistrar::Finish() {
   if (state_.stage == Stage::kRetries) {
     if (options_.retry_failed) {
       RetryPending(0, /*all=*/true);
-      RetryBesideRegistered();
+      RetrySandwiched();
     }
     state_.stage = Stage::kDone;
   }
@@ -410,18 +410,12 @@ void SequentialRegistrar::RetryPending(size_t current, bool all) {
   state_.pending_retries = std::move(keep);
 }
 
-void SequentialRegistrar::RetryBesideRegistered() {
-  const size_t num_frames = state_.frames.size();
-  const auto beside_registered = [&](size_t index) {
-    return (index > 0 && state_.frames[index - 1].registered) ||
-           (index + 1 < num_frames && state_.frames[index + 1].registered);
-  };
-  std::vector<char> tried(num_frames, 0);
+void SequentialRegistrar::RetrySandwiched() {
+  std::vector<char> tried(state_.frames.size(), 0);
   for (bool registered_any = true; registered_any;) {
     registered_any = false;
-    for (size_t index = 0; index < num_frames; ++index) {
-      if (state_.frames[index].registered || tried[index]) continue;
-      if (!Sandwiched(index) && !beside_registered(index)) continue;
+    for (size_t index = 0; index < state_.frames.size(); ++index) {
+      if (state_.frames[index].registered || tried[index] || !Sandwiched(index)) continue;
       tried[index] = 1;
       registered_any |= RegisterFrame(index, Mode::kRetry, RegistrationMethod::kRetry);
     }

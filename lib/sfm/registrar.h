@@ -74,11 +74,9 @@ class SequentialRegistrar {
   bool RegisterFrame(size_t index, Mode mode, RegistrationMethod method, bool* dropped = nullptr);
   void RetryPending(size_t current, bool all);
   // At the end: each frame still unregistered that now lies between two
-  // frames of one track (Sandwiched) or next to a registered frame is retried
-  // once more, while any such retry registers (its own retry may have come
-  // before a neighbour registered, e.g. the first frame of a track that a
-  // later retry started).
-  void RetryBesideRegistered();
+  // frames of one track (Sandwiched) is retried once more, while any such
+  // retry registers (its own retry may have come before a neighbour did).
+  void RetrySandwiched();
   void Commit(size_t index, Attempt* attempt);
   // True for a point of the reference (not one anchor_register or this run
   // triangulated): ids up to max_reference_point3D_id.

@@ -1,10 +1,8 @@
 // Sequential registration on the synthetic ring (test/sfm/ring_scene.h)
 // where tracking breaks: wrong copies of the repeated pattern outvoting the
 // truth, a frame retried once later frames are in, relocalisation after a
-// blind stretch, frames retried beside a registered one at the end, a weak
-// stretch bridged as one floating piece (or refused
+// blind stretch, a weak stretch bridged as one floating piece (or refused
 // where a copy fits), and frames passed over between two of one track.
-#include <algorithm>
 #include <cmath>
 #include <string>
 #include <vector>
@@ -13,7 +11,6 @@
 
 #include "sfm/anchor_registration.h"
 #include "sfm/motion_model.h"
-#include "sfm/registration_checkpoint.h"
 #include "sfm/ring_registration_checks.h"
 #include "sfm/ring_scene.h"
 #include "sfm/sequential_registration.h"
@@ -103,63 +100,6 @@ TEST(RingRegistrationRecovery, FailedFrameIsRetriedOnceLaterFramesAreIn) {
   Reconstruction no_retry = AnchorFirstFrame(scene, database);
   EXPECT_FALSE(
       RegisterSequence(database, scene.query_names, options, &no_retry).frames[12].registered);
-}
-
-TEST(RingRegistrationRecovery, FramesBesideARegisteredOneAreRetriedOnceMoreAtTheEnd) {
-  // A run's last checkpoint, turned into the state before the end retries
-  // with frames 15 to 20 taken out and already retried: as when their retries
-  // came before the frame beside them registered (seen on a rendered dash:
-  // the frames before the first frame of a track that a later retry started).
-  // Six in a row lie between no two frames of one track within
-  // sandwich_max_span (4). The end pass retries frame 15, beside 14, and then
-  // each next frame beside the one before.
-  test::RingSceneOptions scene_options;
-  scene_options.num_query = 30;
-  const test::RingScene scene = test::MakeRingScene(scene_options);
-  test::TempDir dir("ring_retry_beside");
-  test::WriteRingDatabase(scene, dir / "database.db");
-  const Database database = Database::Open(dir / "database.db");
-  SequentialRegistrationOptions options;
-  options.checkpoint_interval = 1;
-  Reconstruction model;
-  RegistrationState state;
-  SequentialRegistrationHooks hooks;
-  hooks.checkpoint = [&](const Reconstruction& current, const RegistrationState& current_state) {
-    model = current;
-    state = current_state;
-  };
-  Reconstruction full = AnchorFirstFrame(scene, database);
-  RegisterSequence(database, scene.query_names, options, &full, {}, hooks);
-  ASSERT_EQ(state.frames.size(), 30u);
-  for (size_t i = 15; i <= 20; ++i) {
-    FrameState& frame = state.frames[i];
-    ASSERT_TRUE(frame.registered) << i;
-    model.DeleteImage(frame.record.image_id);
-    frame.registered = false;
-    frame.retried = true;
-    frame.track_root = -1;
-    frame.record.registered = false;
-    frame.record.method = RegistrationMethod::kNone;
-    --state.num_registered;
-    state.registration_order.erase(
-        std::find(state.registration_order.begin(), state.registration_order.end(), i));
-  }
-  for (const point3D_t point3D_id : model.Point3DIds()) {
-    if (model.GetPoint3D(point3D_id).track.empty()) model.DeletePoint3D(point3D_id);
-  }
-  state.stage = RegistrationState::Stage::kRetries;
-  state.pending_retries.clear();
-  SequentialRegistrationHooks resume;
-  resume.resume = &state;
-  const SequentialRegistrationSummary summary =
-      RegisterSequence(database, scene.query_names, options, &model, {}, resume);
-  for (size_t i = 15; i <= 20; ++i) {
-    EXPECT_TRUE(summary.frames[i].registered) << i;
-    EXPECT_EQ(summary.frames[i].method, RegistrationMethod::kRetry) << i;
-  }
-  const Errors errors = PositionErrors(scene, model, scene.query_names);
-  EXPECT_EQ(errors.num_registered, 30u);
-  EXPECT_LT(errors.max, 0.5);  // mm
 }
 
 TEST(RingRegistrationRecovery, RelocalisesByRetrievalAfterABlindStretch) {
