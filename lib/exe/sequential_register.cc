@@ -179,6 +179,9 @@ void AddSequentialRegistrationOptions(SequentialRegistrationOptions* options,
                "failures before relocalisation");
   m.AddDefault(s + "relocalization_min_num_inliers", &o.relocalization_min_num_inliers,
                "pose inliers a relocalised frame needs");
+  m.AddDefault(s + "relocalize_pieces", &o.relocalize_pieces,
+               "after bridge_window_frames failures, place the failed frames as a floating "
+               "piece within the motion bound from before the gap, if clearly at one place");
   m.AddDefault(s + "bridge_gaps", &o.bridge_gaps,
                "register the frames that failed tracking beside a registered frame against "
                "each other as a floating piece, placed as a whole where that frame's motion "

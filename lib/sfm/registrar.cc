@@ -337,6 +337,12 @@ void SequentialRegistrar::RunPass(int direction) {
           state_.consecutive_failures >= options_.max_consecutive_failures) {
         registered = RegisterFrame(index, Mode::kRelocalize, RegistrationMethod::kRelocalized);
       }
+      if (!registered && options_.relocalize && options_.relocalize_pieces &&
+          state_.consecutive_failures >= options_.bridge_window_frames &&
+          state_.consecutive_failures % options_.bridge_min_frames == 0 && RelocalizePiece(index)) {
+        bridged = true;  // no bridging back from the piece
+        registered = state_.frames[index].registered;
+      }
     }
     ++state_.num_done;
     if (registered) {

@@ -13,6 +13,7 @@
 #include <vector>
 
 #include "sfm/feature_cache.h"
+#include "sfm/floating_piece.h"
 #include "sfm/pair_index.h"
 #include "sfm/reference_index.h"
 #include "sfm/registration_checkpoint.h"
@@ -142,6 +143,47 @@ class SequentialRegistrar {
   // rooted at the piece's frame nearest `side`, which keeps that other place
   // as its rival; the piece's points join the model. True if kept.
   bool BridgeGap(size_t side, int outward, size_t max_frames);
+  // Relocalisation by a piece (relocalize_pieces): the bridge_window_frames
+  // failed frames up to `index` (walking back, none registered) as a floating
+  // piece placed by their pooled correspondences, kept if the placement has
+  // relocalization_min_num_inliers inliers and ChooseRelocalization takes it
+  // over the strongest other place, both judged at the piece's frame nearest
+  // the last registered frame before the gap (the prior's speed at least the
+  // reference's step: the probe may have set off in the gap). Its frames are
+  // registered as relocalised on a new, unconfirmed track rooted at its
+  // frame nearest `index`. True if kept.
+  bool RelocalizePiece(size_t index);
+  // A piece built from the failed frames `members` (the first where it
+  // starts) and placed as a whole; nullopt if none joins or it is not placed.
+  struct PieceTrial {
+    std::vector<size_t> members;
+    std::vector<PieceFrame> frames;
+    FloatingPiece piece;
+    // Pooled correspondences (PooledCorrespondences), over the piece and per
+    // member.
+    std::vector<PieceWorldCorrespondence> correspondences;
+    std::vector<std::vector<Correspondence2D3D>> frame_correspondences;
+    PiecePlacement placement;  // the strongest
+    size_t first = 0;          // the first member in the piece
+    double depth = 0.0;        // its median point depth once placed (world units)
+  };
+  std::optional<PieceTrial> BuildPieceTrial(std::vector<size_t> members,
+                                            const std::string& context);
+  // The strongest placement without the correspondences `used` marks (with
+  // at least half the inliers a rival of the strongest needs to count).
+  std::optional<PiecePlacement> PlacePieceWithout(const PieceTrial& trial,
+                                                  const std::vector<char>& used) const;
+  // True if both placements put the piece's first frame farther apart than
+  // same_place_depth_ratio times its depth.
+  bool PlacesApart(const PieceTrial& trial, const std::optional<PiecePlacement>& a,
+                   const std::optional<PiecePlacement>& b) const;
+  // Registers the placed frames from the first up to the last with
+  // bridge_min_end_inliers inliers (as `method`, on a new, unconfirmed track
+  // rooted at the first, which keeps `rival` if another place), and adds the
+  // piece's points; false if no frame has those inliers.
+  bool CommitPiece(PieceTrial* trial, const PiecePlacement& chosen,
+                   const std::optional<PiecePlacement>& rival, RegistrationMethod method,
+                   const std::string& context);
   // A look round on the spot (BridgeTurn): the failed frames next to `side`,
   // walking `outward` (at most max_frames and bridge_window_frames), where
   // `side` was about still (its recent speed at most

@@ -178,6 +178,15 @@ struct SequentialRegistrationOptions {
   // with reference images: the frames beside the gap fix its true place
   // where the reference's evidence is faint and a copy's nearly as strong.
   bool bridge_through_trusted_frames = true;
+  // Relocalisation by a piece (RelocalizePiece): once bridge_window_frames
+  // frames have failed in a row, tracking and relocalisation with them,
+  // every bridge_min_frames-th failure tries those frames as a floating
+  // piece with no side, placed by their correspondences; kept if it has
+  // relocalization_min_num_inliers inliers over the piece, beats every
+  // other place by relocalization_bound.min_inlier_ratio, and lies within
+  // the relocalisation bound of the motion before the gap (its speed at
+  // least the reference's step). Registered as relocalised, unconfirmed.
+  bool relocalize_pieces = true;
   // Where a piece cannot start because the probe only turned (no baseline),
   // the failed frames after a frame that was about still (recent speed at
   // most turn_max_speed_depth_ratio of the scene depth a frame) are chained
