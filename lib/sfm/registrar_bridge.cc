@@ -52,10 +52,11 @@ SequentialRegistrar::Attempt SequentialRegistrar::AttemptAtPose(
 }
 
 void SequentialRegistrar::CommitBridged(size_t index, long root, bool held, Attempt* attempt) {
-  Commit(index, attempt);
   FrameState& frame = state_.frames[index];
-  frame.track_root = root;
+  // Before Commit: a local adjustment it runs must keep a held frame.
   frame.held = held;
+  Commit(index, attempt);
+  frame.track_root = root;
   frame.record.registered = true;
   frame.record.method = RegistrationMethod::kBridged;
   frame.record.prior_gated = false;
