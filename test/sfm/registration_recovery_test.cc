@@ -2,7 +2,8 @@
 // where tracking breaks: wrong copies of the repeated pattern outvoting the
 // truth, a frame retried once later frames are in, relocalisation after a
 // blind stretch, a weak stretch bridged as one floating piece (or refused
-// where a copy fits), and frames passed over between two of one track.
+// where a copy fits), a piece relocalised in a gap, and frames passed over
+// between two of one track.
 #include <cmath>
 #include <string>
 #include <vector>
@@ -320,6 +321,69 @@ TEST(RingRegistrationRecovery, RegistersAPieceOnlyUpToItsFarthestFrameWithSuppor
   for (int i = 13; i < 18; ++i) EXPECT_FALSE(summary.frames[i].registered) << i;
   for (int i = 18; i < 30; ++i) EXPECT_TRUE(summary.frames[i].registered) << i;
   EXPECT_LT(PositionErrors(ring.scene, model, ring.scene.query_names).max, 0.5);  // mm
+}
+
+// Frames 10 to 14 see nothing and 15 to 26 are weak (the stretch of the
+// tests above): no frame beside the anchor's track starts a piece, so the
+// weak frames can only be placed by a piece with no side.
+test::RingSceneOptions GapThenWeakStretch() {
+  test::RingSceneOptions scene_options = WeakStretch::SceneOptions();
+  scene_options.blank_begin = 10;
+  scene_options.blank_end = 15;
+  scene_options.weak_begin = 15;
+  scene_options.weak_end = 27;
+  return scene_options;
+}
+
+TEST(RingRegistrationRecovery, RelocalisesAPieceInAGapWithinTheMotionBeforeIt) {
+  // A weak frame has about 14 reference points, below a relocalisation's
+  // 60: at the 10th failure in a row (frame 19) frames 15 to 19 join as a
+  // piece (seen: 62 inliers), 6 frames after frame 9 (a piece beside frame 9
+  // would start 6 frames from it, beyond bridge_max_side_gap), and are
+  // registered as relocalised on a track of their own; tracking goes on
+  // from them.
+  {
+    WeakStretch ring(GapThenWeakStretch(), "ring_piece_relocalised");
+    ring.options.relocalize = true;
+    ring.options.relocalize_pieces = false;
+    Reconstruction without;
+    const SequentialRegistrationSummary stuck = ring.Register(&without);
+    for (int i = 10; i < 27; ++i) EXPECT_FALSE(stuck.frames[i].registered) << i;
+
+    ring.options.relocalize_pieces = true;
+    Reconstruction model;
+    const SequentialRegistrationSummary summary = ring.Register(&model);
+    for (int i = 10; i < 15; ++i) EXPECT_FALSE(summary.frames[i].registered) << i;
+    for (int i = 15; i < 20; ++i) {
+      EXPECT_EQ(summary.frames[i].method, RegistrationMethod::kRelocalized) << i;
+      EXPECT_EQ(summary.frames[i].state, PlaceState::kUncertain) << i;
+    }
+    for (int i = 20; i < 30; ++i) EXPECT_TRUE(summary.frames[i].registered) << i;
+    EXPECT_LT(PositionErrors(ring.scene, model, ring.scene.query_names).max, 0.5);  // mm
+  }
+  // Each weak frame also matched with four images one or two copies round
+  // the ring, two at the copy 18 degrees on: the piece's best placement is
+  // there, inside the relocalisation bound 6 frames on (seen: 48 model units
+  // from the prediction, radius 72; 113 inliers against 75), but beyond the
+  // translation bound of frame 9 on the anchor's track (30): the piece stays
+  // out. With that bound wide enough for a copy and a margin over the other
+  // places of 1.2, the copy is taken.
+  test::RingSceneOptions scene_options = GapThenWeakStretch();
+  scene_options.weak_num_wrong_partners = 4;
+  WeakStretch copies(scene_options, "ring_piece_copy");
+  copies.options.relocalize = true;
+  Reconstruction model;
+  const SequentialRegistrationSummary summary = copies.Register(&model);
+  for (int i = 15; i < 25; ++i) {
+    EXPECT_NE(summary.frames[i].method, RegistrationMethod::kRelocalized) << i;
+  }
+  EXPECT_EQ(NumOffTruth(copies.scene, model, 0, 30), 0u);
+
+  ReachCopies(&copies.options.motion);
+  copies.options.relocalization_bound.min_inlier_ratio = 1.2;
+  Reconstruction loose;
+  copies.Register(&loose);
+  EXPECT_GE(NumOffTruth(copies.scene, loose, 15, 25), 5u);
 }
 
 TEST(RingRegistrationRecovery, RetriesFramesPassedOverBetweenTwoOfOneTrackOnFewerInliers) {
