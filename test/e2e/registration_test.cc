@@ -473,6 +473,7 @@ TEST(RegistrationCommands, HelpListsEveryOptionWithItsDefault) {
                            "max_consecutive_failures",
                            "relocalization_min_num_inliers",
                            "bounded_relocalization",
+                           "relocalize_pieces",
                            "bridge_gaps",
                            "bridge_min_frames",
                            "bridge_window_frames",
