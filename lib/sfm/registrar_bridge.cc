@@ -261,8 +261,10 @@ bool SequentialRegistrar::CommitPiece(PieceTrial* trial, const PiecePlacement& c
     ReviseContradictedPieces(static_cast<size_t>(root));
   }
   LOG(INFO) << name << ": " << RegistrationMethodName(method) << " " << last + 1 - trial->first
-            << " of the " << members.size() << " failed frames " << context << " (a piece of "
-            << piece.num_frames << ")"
+            << " of the " << members.size() << " failed frames " << context << ", "
+            << state_.frames[members[trial->first]].record.name << " to "
+            << state_.frames[members[last]].record.name << " (a piece of " << piece.num_frames
+            << ")"
             << " (" << chosen.num_inliers << " correspondences"
             << (elsewhere ? ", another place " + std::to_string(rival->num_inliers) : std::string())
             << "; " << num_points << " new points)";
