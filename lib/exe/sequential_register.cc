@@ -182,6 +182,9 @@ void AddSequentialRegistrationOptions(SequentialRegistrationOptions* options,
   m.AddDefault(s + "relocalize_pieces", &o.relocalize_pieces,
                "after bridge_window_frames failures, place the failed frames as a floating "
                "piece within the motion bound from before the gap, if clearly at one place");
+  m.AddDefault(s + "track_back_after_gaps", &o.track_back_after_gaps,
+               "a frame that registers after a gap of failures: track the failed frames behind "
+               "it from it, backwards, while they register");
   m.AddDefault(s + "bridge_gaps", &o.bridge_gaps,
                "register the frames that failed tracking beside a registered frame against "
                "each other as a floating piece, placed as a whole where that frame's motion "

@@ -290,8 +290,12 @@ void SequentialRegistrar::RunPass(int direction) {
   // A registered frame that ends a gap of failures: pieces backwards from it,
   // each from the far end of the one before, while they hold.
   const auto bridge_back = [&](size_t index) {
-    if (!options_.bridge_gaps || state_.consecutive_failures < options_.bridge_min_frames ||
+    if (state_.consecutive_failures < options_.bridge_min_frames ||
         !state_.frames[index].registered) {
+      return;
+    }
+    if (!options_.bridge_gaps) {
+      if (options_.track_back_after_gaps) TrackBack(index);
       return;
     }
     long side = static_cast<long>(index);
@@ -303,6 +307,7 @@ void SequentialRegistrar::RunPass(int direction) {
         side -= direction;
       }
     }
+    if (options_.track_back_after_gaps) TrackBack(static_cast<size_t>(side));
   };
   for (; state_.next_index >= 0 && state_.next_index < static_cast<long>(state_.frames.size());) {
     const size_t index = static_cast<size_t>(state_.next_index);
@@ -354,6 +359,32 @@ void SequentialRegistrar::RunPass(int direction) {
     }
     ReportProgress();
     MaybeCheckpoint();
+  }
+}
+
+void SequentialRegistrar::TrackBack(size_t index) {
+  // Behind the registered frames that `index` ends (bridged ones among them).
+  long side = static_cast<long>(index);
+  const long num_frames = static_cast<long>(state_.frames.size());
+  while (side - direction_ >= 0 && side - direction_ < num_frames &&
+         state_.frames[static_cast<size_t>(side - direction_)].registered) {
+    side -= direction_;
+  }
+  const int forward = direction_;
+  direction_ = -forward;
+  const RegistrationMethod method =
+      direction_ < 0 ? RegistrationMethod::kBackward : RegistrationMethod::kForward;
+  size_t num_registered = 0;
+  for (long k = side + direction_;
+       k >= 0 && k < num_frames && !state_.frames[static_cast<size_t>(k)].registered &&
+       RegisterFrame(static_cast<size_t>(k), Mode::kTrack, method);
+       k += direction_) {
+    ++num_registered;
+  }
+  direction_ = forward;
+  if (num_registered > 0) {
+    LOG(INFO) << num_registered << " frames tracked back from "
+              << state_.frames[static_cast<size_t>(side)].record.name;
   }
 }
 

@@ -69,6 +69,11 @@ class SequentialRegistrar {
   void ResumeFrom(const RegistrationState& state);
   void RunPass(int direction);
   void MaybeCheckpoint();
+  // A frame that registers after bridge_min_frames or more failures (and
+  // whatever bridging registered beside it): the failed frames behind it
+  // tracked from it, away from the pass, while they register
+  // (track_back_after_gaps).
+  void TrackBack(size_t index);
   // Estimates and commits one frame's pose; true if it stays registered.
   // `dropped` (may be null) tells a retried frame whose piece was dropped
   // (DropPieceContradictingBothSides) from one that found no pose.
@@ -119,9 +124,10 @@ class SequentialRegistrar {
   // After a retry registers `index`: its piece (the registered frames around
   // it at most max_velocity_gap apart), if retries registered all of it and
   // it has two frames or more, is taken out again when the motion at each of
-  // its ends reaches neither registered frame beside it. A retry in a gap is
-  // predicted by interpolating the two sides, which assumes the probe went
-  // straight; where it went out and back, a repeated part can sit at the
+  // its ends reaches neither registered frame beside it. A retry in a gap of
+  // up to twice retry_max_near_steps is predicted by interpolating the two
+  // sides, which assumes the probe went straight; where it went out and
+  // back, a repeated part can sit at the
   // interpolation, and frames placed there move against both sides. A true
   // piece may turn back on one side, rarely on both. True if taken out (its
   // frames are then not retried again).

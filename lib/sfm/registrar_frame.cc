@@ -66,6 +66,16 @@ std::optional<MotionPrior> SequentialRegistrar::MakePrior(size_t index, Mode mod
     case Mode::kRetry: {
       const std::optional<size_t> before = NearestRegistered(index, -1, gap);
       const std::optional<size_t> after = NearestRegistered(index, +1, gap);
+      // Between two sides more than twice retry_max_near_steps apart, the
+      // nearer one's own prediction: an interpolation across a long gap
+      // assumes the probe went straight, and where it went out and back a
+      // repeated part can sit on it (the faint dash's frame 57, 5 frames
+      // from a side that tracking back had just registered, 33 from the
+      // other: 35 inliers on a copy 41 mm off).
+      if (before && after &&
+          *after - *before > static_cast<size_t>(2 * options_.retry_max_near_steps)) {
+        return PriorFromSide(index, index - *before <= *after - index ? *before : *after);
+      }
       if (before && after) {
         MotionPrior prior;
         const double span = static_cast<double>(*after - *before);

@@ -187,6 +187,11 @@ struct SequentialRegistrationOptions {
   // the relocalisation bound of the motion before the gap (its speed at
   // least the reference's step). Registered as relocalised, unconfirmed.
   bool relocalize_pieces = true;
+  // A frame that registers after bridge_min_frames or more failures in a row
+  // (tracked, relocalised, an anchor, a piece): the failed frames behind it
+  // are tracked from it, backwards from the pass, while they register (a
+  // backward pass from the new point), after any bridging from it.
+  bool track_back_after_gaps = true;
   // Where a piece cannot start because the probe only turned (no baseline),
   // the failed frames after a frame that was about still (recent speed at
   // most turn_max_speed_depth_ratio of the scene depth a frame) are chained
