@@ -474,6 +474,7 @@ TEST(RegistrationCommands, HelpListsEveryOptionWithItsDefault) {
                            "relocalization_min_num_inliers",
                            "bounded_relocalization",
                            "relocalize_pieces",
+                           "track_back_after_gaps",
                            "bridge_gaps",
                            "bridge_min_frames",
                            "bridge_window_frames",

@@ -2,8 +2,8 @@
 // where tracking breaks: wrong copies of the repeated pattern outvoting the
 // truth, a frame retried once later frames are in, relocalisation after a
 // blind stretch, a weak stretch bridged as one floating piece (or refused
-// where a copy fits), a piece relocalised in a gap, and frames passed over
-// between two of one track.
+// where a copy fits), a piece relocalised in a gap, frames tracked back
+// from a frame after a gap, and frames passed over between two of one track.
 #include <cmath>
 #include <string>
 #include <vector>
@@ -160,6 +160,41 @@ TEST(RingRegistrationRecovery, RelocalisesByRetrievalAfterABlindStretch) {
   options.relocalize = false;
   Reconstruction stuck = AnchorFirstFrame(scene, database);
   EXPECT_EQ(RegisterSequence(database, scene.query_names, options, &stuck).num_registered, 10u);
+}
+
+TEST(RingRegistrationRecovery, TracksBackFromAFrameRelocalisedAfterAGap) {
+  // Frames 10 to 12 see nothing; with priors only from frames <= 3 away,
+  // frame 13 has none and fails too, and frame 14, the 5th failure, is
+  // relocalised by retrieval. Frame 13 is then tracked back from it, and
+  // frame 12 (blind) ends that. Without retries, nothing else would register
+  // frame 13.
+  test::RingSceneOptions scene_options;
+  scene_options.num_query = 30;
+  scene_options.blank_begin = 10;
+  scene_options.blank_end = 13;
+  const test::RingScene scene = test::MakeRingScene(scene_options);
+  test::TempDir dir("ring_track_back");
+  test::WriteRingDatabase(scene, dir / "database.db");
+  const Database database = Database::Open(dir / "database.db");
+  SequentialRegistrationOptions options;
+  options.max_temporal_gap = 3;
+  options.retry_failed = false;
+  Reconstruction model = AnchorFirstFrame(scene, database);
+  const SequentialRegistrationSummary summary =
+      RegisterSequence(database, scene.query_names, options, &model);
+  for (int i = 10; i < 13; ++i) EXPECT_FALSE(summary.frames[i].registered) << i;
+  EXPECT_EQ(summary.frames[14].method, RegistrationMethod::kRelocalized);
+  EXPECT_EQ(summary.frames[13].method, RegistrationMethod::kBackward);
+  // On the relocalised frame's unconfirmed track.
+  EXPECT_EQ(summary.frames[13].state, PlaceState::kUncertain);
+  const Errors errors = PositionErrors(scene, model, scene.query_names);
+  EXPECT_EQ(errors.num_registered, 27u);
+  EXPECT_LT(errors.max, 0.5);  // mm
+
+  options.track_back_after_gaps = false;
+  Reconstruction forward_only = AnchorFirstFrame(scene, database);
+  EXPECT_FALSE(
+      RegisterSequence(database, scene.query_names, options, &forward_only).frames[13].registered);
 }
 
 // The ring of the weak-stretch tests (30 query frames, frames 10 to 17
