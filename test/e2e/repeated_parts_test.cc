@@ -199,7 +199,8 @@ TEST_F(RepeatedParts, VideoRegisterRelocalisesWithItsOwnRetrieval) {
 // look round on the spot, then a dash, whose frames keep a few features,
 // matched with each other and hardly with the reference), its colmap
 // reference, the first labelled query frame as the anchor, sequential_register
-// with bridging (the default: pieces and turns on the spot) and without.
+// with bridging (the default: pieces beside a side and in a gap, turns on the
+// spot) and without (neither kind of piece).
 // Seen on six local reference builds whose mapper kept 100 to 160 of the 160
 // reference images: 39 to 48 of 80 without, 68 to 80 with, none wrong (68 where
 // a pass was missing). Since build_reference.sh joins the mapper's models, six
@@ -227,7 +228,9 @@ class BlurredDash : public test::SharedInputsTest<BlurredDash> {
 
 TEST_F(BlurredDash, BridgesTheWeakStretchWithNoFrameOnACopy) {
   const test::CommandResult without =
-      RegisterStress(data_, Dir(), "without", "--SequentialRegistration.bridge_gaps 0");
+      RegisterStress(data_, Dir(), "without",
+                     "--SequentialRegistration.bridge_gaps 0 "
+                     "--SequentialRegistration.relocalize_pieces 0");
   ASSERT_EQ(without.exit_code, 0) << without.output;
   const test::CommandResult with = RegisterStress(data_, Dir(), "with", "");
   ASSERT_EQ(with.exit_code, 0) << with.output;
