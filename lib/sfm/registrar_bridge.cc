@@ -375,6 +375,17 @@ bool SequentialRegistrar::RelocalizePiece(size_t index) {
   const std::optional<size_t> side =
       NearestRegistered(members.back(), -direction_, static_cast<int>(state_.frames.size()));
   if (!side) return false;
+  // Within bridge_window_frames of a trusted track, a piece is bridged from
+  // it (BridgeGap: within bridge_max_side_gap frames, where its motion
+  // reaches) or not at all. Its translation bound is capped at a share of the
+  // scene depth, which a copy can lie within (the faint dash of the seed-2
+  // render: a piece 4 frames on, on a copy 38 mm from the prediction, within
+  // it); a stale prediction (farther on) is what a piece in a gap is for.
+  if (Trusted(state_.frames[*side].track_root) &&
+      std::abs(static_cast<double>(members.back()) - static_cast<double>(*side)) <=
+          options_.bridge_window_frames) {
+    return false;
+  }
   // Cheap before a piece is built: its frames' correspondences must add up to
   // a relocalisation's inliers.
   size_t num_pooled = 0;

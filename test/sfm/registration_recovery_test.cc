@@ -359,16 +359,25 @@ TEST(RingRegistrationRecovery, RegistersAPieceOnlyUpToItsFarthestFrameWithSuppor
 }
 
 // Frames 10 to 14 see nothing and 15 to 26 are weak (the stretch of the
-// tests above): no frame beside the anchor's track starts a piece, so the
-// weak frames can only be placed by a piece with no side.
-test::RingSceneOptions GapThenWeakStretch() {
-  test::RingSceneOptions scene_options = WeakStretch::SceneOptions();
-  scene_options.blank_begin = 10;
-  scene_options.blank_end = 15;
-  scene_options.weak_begin = 15;
-  scene_options.weak_end = 27;
-  return scene_options;
-}
+// tests above), pieces of at most 5 frames (bridge_window_frames): no frame
+// beside the anchor's track starts a piece, so the weak frames can only be
+// placed by a piece with no side, 6 frames after frame 9.
+struct GapThenWeakStretch : WeakStretch {
+  GapThenWeakStretch(int blank_end, int num_wrong_partners, const std::string& name)
+      : WeakStretch(SceneOptions(blank_end, num_wrong_partners), name) {
+    options.relocalize = true;
+    options.bridge_window_frames = 5;
+  }
+  static test::RingSceneOptions SceneOptions(int blank_end, int num_wrong_partners) {
+    test::RingSceneOptions scene_options = WeakStretch::SceneOptions();
+    scene_options.blank_begin = 10;
+    scene_options.blank_end = blank_end;
+    scene_options.weak_begin = blank_end;
+    scene_options.weak_end = 27;
+    scene_options.weak_num_wrong_partners = num_wrong_partners;
+    return scene_options;
+  }
+};
 
 TEST(RingRegistrationRecovery, RelocalisesAPieceInAGapWithinTheMotionBeforeIt) {
   // A weak frame has about 14 reference points, below a relocalisation's
@@ -378,8 +387,7 @@ TEST(RingRegistrationRecovery, RelocalisesAPieceInAGapWithinTheMotionBeforeIt) {
   // registered as relocalised on a track of their own; tracking goes on
   // from them.
   {
-    WeakStretch ring(GapThenWeakStretch(), "ring_piece_relocalised");
-    ring.options.relocalize = true;
+    GapThenWeakStretch ring(15, 0, "ring_piece_relocalised");
     ring.options.relocalize_pieces = false;
     Reconstruction without;
     const SequentialRegistrationSummary stuck = ring.Register(&without);
@@ -398,22 +406,17 @@ TEST(RingRegistrationRecovery, RelocalisesAPieceInAGapWithinTheMotionBeforeIt) {
   }
   // Each weak frame also matched with four images one or two copies round
   // the ring, two at the copy 18 degrees on: the piece's best placement is
-  // there, inside the relocalisation bound 6 frames on (seen: 48 model units
-  // from the prediction, radius 72; 113 inliers against 75), but beyond the
-  // translation bound of frame 9 on the anchor's track (30): the piece stays
-  // out. With that bound wide enough for a copy and a margin over the other
-  // places of 1.2, the copy is taken.
-  test::RingSceneOptions scene_options = GapThenWeakStretch();
-  scene_options.weak_num_wrong_partners = 4;
-  WeakStretch copies(scene_options, "ring_piece_copy");
-  copies.options.relocalize = true;
+  // there, inside the relocalisation bound 6 frames on, but beyond the
+  // translation bound of frame 9 on the anchor's track: the piece stays out.
+  // With that bound wide enough for a copy and a margin over the other places
+  // of 1.2, the copy is taken.
+  GapThenWeakStretch copies(15, 4, "ring_piece_copy");
   Reconstruction model;
   const SequentialRegistrationSummary summary = copies.Register(&model);
-  for (int i = 15; i < 25; ++i) {
+  for (int i = 15; i < 27; ++i) {
     EXPECT_NE(summary.frames[i].method, RegistrationMethod::kRelocalized) << i;
   }
   EXPECT_EQ(NumOffTruth(copies.scene, model, 0, 30), 0u);
-
   ReachCopies(&copies.options.motion);
   copies.options.relocalization_bound.min_inlier_ratio = 1.2;
   Reconstruction loose;
