@@ -345,7 +345,11 @@ void SequentialRegistrar::RunPass(int direction) {
       if (!registered && options_.relocalize && options_.relocalize_pieces &&
           state_.consecutive_failures >= options_.bridge_window_frames &&
           state_.consecutive_failures % options_.bridge_min_frames == 0 && RelocalizePiece(index)) {
-        bridged = true;  // no bridging back from the piece
+        // No bridging or tracking back from the piece: it is unconfirmed, and
+        // frames added behind it would make a copy it landed on harder to
+        // revise (seed 5's second build: a piece on the copy, revised from
+        // frame 73 unless tracking back had added frames 56 to 62 to it).
+        bridged = true;
         registered = state_.frames[index].registered;
       }
     }

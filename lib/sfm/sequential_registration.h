@@ -188,9 +188,10 @@ struct SequentialRegistrationOptions {
   // least the reference's step). Registered as relocalised, unconfirmed.
   bool relocalize_pieces = true;
   // A frame that registers after bridge_min_frames or more failures in a row
-  // (tracked, relocalised, an anchor, a piece): the failed frames behind it
-  // are tracked from it, backwards from the pass, while they register (a
-  // backward pass from the new point), after any bridging from it.
+  // (tracked, relocalised, an anchor; not a piece in a gap): the failed
+  // frames behind it are tracked from it, backwards from the pass, while
+  // they register (a backward pass from the new point), after any bridging
+  // from it.
   bool track_back_after_gaps = true;
   // Where a piece cannot start because the probe only turned (no baseline),
   // the failed frames after a frame that was about still (recent speed at
