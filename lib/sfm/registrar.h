@@ -150,7 +150,8 @@ class SequentialRegistrar {
   // as its rival; the piece's points join the model. True if kept.
   bool BridgeGap(size_t side, int outward, size_t max_frames);
   // Relocalisation by a piece (relocalize_pieces): the bridge_window_frames
-  // failed frames up to `index` (walking back, none registered) as a floating
+  // failed frames up to `index` (walking back, none registered), unless they
+  // start within bridge_window_frames of a trusted track, as a floating
   // piece placed by their pooled correspondences, kept if the placement has
   // relocalization_min_num_inliers inliers and ChooseRelocalization takes it
   // over the strongest other place, both judged at the piece's frame nearest

@@ -181,11 +181,14 @@ struct SequentialRegistrationOptions {
   // Relocalisation by a piece (RelocalizePiece): once bridge_window_frames
   // frames have failed in a row, tracking and relocalisation with them,
   // every bridge_min_frames-th failure tries those frames as a floating
-  // piece with no side, placed by their correspondences; kept if it has
-  // relocalization_min_num_inliers inliers over the piece, beats every
-  // other place by relocalization_bound.min_inlier_ratio, and lies within
-  // the relocalisation bound of the motion before the gap (its speed at
-  // least the reference's step). Registered as relocalised, unconfirmed.
+  // piece with no side (not within bridge_window_frames of a trusted track,
+  // which bridges from its side or not at all), placed by their
+  // correspondences; kept if it has relocalization_min_num_inliers inliers
+  // over the piece, beats every other place by
+  // relocalization_bound.min_inlier_ratio, and lies within the
+  // relocalisation bound of the motion before the gap (its speed at least
+  // the reference's step) and, after a trusted track, within its translation
+  // bound. Registered as relocalised, unconfirmed.
   bool relocalize_pieces = true;
   // A frame that registers after bridge_min_frames or more failures in a row
   // (tracked, relocalised, an anchor; not a piece in a gap): the failed
