@@ -185,6 +185,9 @@ void AddSequentialRegistrationOptions(SequentialRegistrationOptions* options,
   m.AddDefault(s + "track_back_after_gaps", &o.track_back_after_gaps,
                "a frame that registers after a gap of failures: track the failed frames behind "
                "it from it, backwards, while they register");
+  m.AddDefault(s + "far_tracking_starts_track", &o.far_tracking_starts_track,
+               "tracking from a frame more than bridge_window_frames back needs a "
+               "relocalisation's inliers and starts an unconfirmed track of its own");
   m.AddDefault(s + "bridge_gaps", &o.bridge_gaps,
                "register the frames that failed tracking beside a registered frame against "
                "each other as a floating piece, placed as a whole where that frame's motion "

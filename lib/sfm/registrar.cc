@@ -399,9 +399,11 @@ bool SequentialRegistrar::RegisterFrame(size_t index, Mode mode, RegistrationMet
   Attempt attempt = EstimatePose(index, mode);
   FrameRecord& record = state_.frames[index].record;
   if (attempt.success) {
-    // A far retry starts a track of its own, as a relocalisation.
-    const long root = mode == Mode::kRelocalize || attempt.far_retry ? static_cast<long>(index)
-                                                                     : PriorRoot(index, mode);
+    // A far retry or far tracking starts a track of its own, as a
+    // relocalisation.
+    const long root = mode == Mode::kRelocalize || attempt.far_retry || attempt.far_track
+                          ? static_cast<long>(index)
+                          : PriorRoot(index, mode);
     Commit(index, &attempt);
     state_.frames[index].track_root = root;
     record.registered = true;

@@ -54,6 +54,9 @@ class SequentialRegistrar {
     std::vector<CandidateMatches> matches;
     // A retry farther than retry_max_near_steps from both sides (FarRetry).
     bool far_retry = false;
+    // Tracking from a frame more than bridge_window_frames back
+    // (far_tracking_starts_track).
+    bool far_track = false;
   };
 
   // Passes and adjustments (registrar.cc).

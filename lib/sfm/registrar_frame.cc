@@ -208,7 +208,9 @@ SequentialRegistrar::Attempt SequentialRegistrar::EstimatePose(size_t index, Mod
   FramePoseOptions pose_options = options_.pose;
   std::optional<FramePoseEstimate> estimate;
   attempt.far_retry = mode == Mode::kRetry && FarRetry(*prior);
-  if (attempt.far_retry) {
+  attempt.far_track = mode == Mode::kTrack && options_.far_tracking_starts_track &&
+                      prior->num_steps > static_cast<double>(options_.bridge_window_frames);
+  if (attempt.far_retry || attempt.far_track) {
     pose_options.min_num_inliers = static_cast<size_t>(options_.relocalization_min_num_inliers);
   }
   // A retry between two frames of one track: fewer inliers, and a pose near

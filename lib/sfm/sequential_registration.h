@@ -196,6 +196,11 @@ struct SequentialRegistrationOptions {
   // they register (a backward pass from the new point), after any bridging
   // from it.
   bool track_back_after_gaps = true;
+  // Tracking from a registered frame more than bridge_window_frames back
+  // needs relocalization_min_num_inliers and starts a track of its own
+  // (unconfirmed, as a far retry's): a prediction that old neither keeps a
+  // copy out nor carries its track's trust.
+  bool far_tracking_starts_track = true;
   // Where a piece cannot start because the probe only turned (no baseline),
   // the failed frames after a frame that was about still (recent speed at
   // most turn_max_speed_depth_ratio of the scene depth a frame) are chained

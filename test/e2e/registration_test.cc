@@ -475,6 +475,7 @@ TEST(RegistrationCommands, HelpListsEveryOptionWithItsDefault) {
                            "bounded_relocalization",
                            "relocalize_pieces",
                            "track_back_after_gaps",
+                           "far_tracking_starts_track",
                            "bridge_gaps",
                            "bridge_min_frames",
                            "bridge_window_frames",

@@ -2,8 +2,9 @@
 // where tracking breaks: wrong copies of the repeated pattern outvoting the
 // truth, a frame retried once later frames are in, relocalisation after a
 // blind stretch, a weak stretch bridged as one floating piece (or refused
-// where a copy fits), a piece relocalised in a gap, frames tracked back
-// from a frame after a gap, and frames passed over between two of one track.
+// where a copy fits), a piece relocalised in a gap, tracking across a long
+// gap, frames tracked back from a frame after a gap, and frames passed over
+// between two of one track.
 #include <cmath>
 #include <string>
 #include <vector>
@@ -160,6 +161,41 @@ TEST(RingRegistrationRecovery, RelocalisesByRetrievalAfterABlindStretch) {
   options.relocalize = false;
   Reconstruction stuck = AnchorFirstFrame(scene, database);
   EXPECT_EQ(RegisterSequence(database, scene.query_names, options, &stuck).num_registered, 10u);
+}
+
+TEST(RingRegistrationRecovery, TrackingAcrossALongGapStartsATrackOfItsOwn) {
+  // Frames 10 to 21 see nothing; frame 22 is tracked from frame 9, 13 frames
+  // back (beyond bridge_window_frames, 10): it needs a relocalisation's 60
+  // inliers (it has some 300) and starts an unconfirmed track of its own,
+  // which the frames after it follow (uncertain). Without the rule they stay
+  // on the anchor's track (tracked).
+  test::RingSceneOptions scene_options;
+  scene_options.num_query = 30;
+  scene_options.blank_begin = 10;
+  scene_options.blank_end = 22;
+  const test::RingScene scene = test::MakeRingScene(scene_options);
+  test::TempDir dir("ring_far_tracking");
+  test::WriteRingDatabase(scene, dir / "database.db");
+  const Database database = Database::Open(dir / "database.db");
+  SequentialRegistrationOptions options;
+  options.retry_failed = false;
+  options.relocalize = false;
+  Reconstruction model = AnchorFirstFrame(scene, database);
+  const SequentialRegistrationSummary summary =
+      RegisterSequence(database, scene.query_names, options, &model);
+  EXPECT_EQ(summary.frames[22].method, RegistrationMethod::kForward);
+  EXPECT_GE(summary.frames[22].num_inliers, 60u);
+  for (int i = 22; i < 30; ++i) {
+    EXPECT_EQ(summary.frames[i].state, PlaceState::kUncertain) << i;
+    EXPECT_EQ(summary.frames[i].confidence, TrackConfidence::kUnconfirmed) << i;
+  }
+  EXPECT_LT(PositionErrors(scene, model, scene.query_names).max, 0.5);  // mm
+
+  options.far_tracking_starts_track = false;
+  Reconstruction trusting = AnchorFirstFrame(scene, database);
+  const SequentialRegistrationSummary kept =
+      RegisterSequence(database, scene.query_names, options, &trusting);
+  for (int i = 22; i < 30; ++i) EXPECT_EQ(kept.frames[i].state, PlaceState::kTracked) << i;
 }
 
 TEST(RingRegistrationRecovery, TracksBackFromAFrameRelocalisedAfterAGap) {
