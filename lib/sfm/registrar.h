@@ -130,9 +130,9 @@ class SequentialRegistrar {
   // its ends reaches neither registered frame beside it. A retry in a gap of
   // up to twice retry_max_near_steps is predicted by interpolating the two
   // sides, which assumes the probe went straight; where it went out and
-  // back, a repeated part can sit at the
-  // interpolation, and frames placed there move against both sides. A true
-  // piece may turn back on one side, rarely on both. True if taken out (its
+  // back, a repeated part can sit at the interpolation, and frames placed
+  // there move against both sides. A true piece may turn back on one side,
+  // rarely on both. True if taken out (its
   // frames are then not retried again).
   bool DropPieceContradictingBothSides(size_t index);
   // Observations of reference points by the registered frames among `frames`.
