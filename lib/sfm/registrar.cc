@@ -294,20 +294,14 @@ void SequentialRegistrar::RunPass(int direction) {
         !state_.frames[index].registered) {
       return;
     }
-    if (!options_.bridge_gaps) {
-      if (options_.track_back_after_gaps) TrackBack(index);
-      return;
-    }
-    long side = static_cast<long>(index);
+    size_t side = index;
     const size_t window = static_cast<size_t>(options_.bridge_window_frames);
-    while (BridgeGap(static_cast<size_t>(side), -direction, window) ||
-           (options_.bridge_turns && BridgeTurn(static_cast<size_t>(side), -direction, window))) {
-      while (side - direction >= 0 && side - direction < static_cast<long>(state_.frames.size()) &&
-             state_.frames[static_cast<size_t>(side - direction)].registered) {
-        side -= direction;
-      }
+    while (options_.bridge_gaps &&
+           (BridgeGap(side, -direction, window) ||
+            (options_.bridge_turns && BridgeTurn(side, -direction, window)))) {
+      side = RegisteredRunEnd(side, -direction);
     }
-    if (options_.track_back_after_gaps) TrackBack(static_cast<size_t>(side));
+    if (options_.track_back_after_gaps) TrackBack(side);
   };
   for (; state_.next_index >= 0 && state_.next_index < static_cast<long>(state_.frames.size());) {
     const size_t index = static_cast<size_t>(state_.next_index);
@@ -366,14 +360,19 @@ void SequentialRegistrar::RunPass(int direction) {
   }
 }
 
+size_t SequentialRegistrar::RegisteredRunEnd(size_t index, int step) const {
+  long end = static_cast<long>(index);
+  while (end + step >= 0 && end + step < static_cast<long>(state_.frames.size()) &&
+         state_.frames[static_cast<size_t>(end + step)].registered) {
+    end += step;
+  }
+  return static_cast<size_t>(end);
+}
+
 void SequentialRegistrar::TrackBack(size_t index) {
   // Behind the registered frames that `index` ends (bridged ones among them).
-  long side = static_cast<long>(index);
+  const long side = static_cast<long>(RegisteredRunEnd(index, -direction_));
   const long num_frames = static_cast<long>(state_.frames.size());
-  while (side - direction_ >= 0 && side - direction_ < num_frames &&
-         state_.frames[static_cast<size_t>(side - direction_)].registered) {
-    side -= direction_;
-  }
   const int forward = direction_;
   direction_ = -forward;
   const RegistrationMethod method =

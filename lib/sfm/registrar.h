@@ -72,6 +72,9 @@ class SequentialRegistrar {
   void ResumeFrom(const RegistrationState& state);
   void RunPass(int direction);
   void MaybeCheckpoint();
+  // The farthest frame reached from the registered `index` walking `step`
+  // (+1 or -1) over registered frames; `index` if its neighbour is not.
+  size_t RegisteredRunEnd(size_t index, int step) const;
   // A frame that registers after bridge_min_frames or more failures (and
   // whatever bridging registered beside it): the failed frames behind it
   // tracked from it, away from the pass, while they register
@@ -177,8 +180,14 @@ class SequentialRegistrar {
     size_t first = 0;          // the first member in the piece
     double depth = 0.0;        // its median point depth once placed (world units)
   };
-  std::optional<PieceTrial> BuildPieceTrial(std::vector<size_t> members,
-                                            const std::string& context);
+  // `pooled`, if not empty, holds each member's PooledCorrespondences,
+  // computed by the caller (in the model's present state).
+  std::optional<PieceTrial> BuildPieceTrial(
+      std::vector<size_t> members, const std::string& context,
+      std::vector<std::vector<Correspondence2D3D>> pooled = {});
+  // The unregistered frames from `start` walking `step` (+1 or -1), at most
+  // max_frames, up to the first registered one.
+  std::vector<size_t> FailedRun(long start, int step, size_t max_frames) const;
   // The strongest placement without the correspondences `used` marks (with
   // at least half the inliers a rival of the strongest needs to count).
   std::optional<PiecePlacement> PlacePieceWithout(const PieceTrial& trial,

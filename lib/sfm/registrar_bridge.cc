@@ -72,8 +72,19 @@ bool SequentialRegistrar::OnTrustedTrack(image_t image_id) const {
   return frame.registered && Trusted(frame.track_root);
 }
 
+std::vector<size_t> SequentialRegistrar::FailedRun(long start, int step, size_t max_frames) const {
+  std::vector<size_t> run;
+  for (long j = start; j >= 0 && j < static_cast<long>(state_.frames.size()) &&
+                       run.size() < max_frames && !state_.frames[static_cast<size_t>(j)].registered;
+       j += step) {
+    run.push_back(static_cast<size_t>(j));
+  }
+  return run;
+}
+
 std::optional<SequentialRegistrar::PieceTrial> SequentialRegistrar::BuildPieceTrial(
-    std::vector<size_t> members, const std::string& context) {
+    std::vector<size_t> members, const std::string& context,
+    std::vector<std::vector<Correspondence2D3D>> pooled) {
   PieceTrial trial;
   trial.members = std::move(members);
   trial.frames.resize(trial.members.size());
@@ -126,7 +137,8 @@ std::optional<SequentialRegistrar::PieceTrial> SequentialRegistrar::BuildPieceTr
   trial.frame_correspondences.resize(trial.members.size());
   for (size_t m = 0; m < trial.members.size(); ++m) {
     if (!trial.piece.cams_from_piece[m]) continue;
-    trial.frame_correspondences[m] = PooledCorrespondences(trial.members[m]);
+    trial.frame_correspondences[m] =
+        pooled.empty() ? PooledCorrespondences(trial.members[m]) : std::move(pooled[m]);
     for (const Correspondence2D3D& c : trial.frame_correspondences[m]) {
       trial.correspondences.push_back({m, c.point2D_idx, model_->GetPoint3D(c.point3D_id).xyz});
     }
@@ -273,14 +285,9 @@ bool SequentialRegistrar::CommitPiece(PieceTrial* trial, const PiecePlacement& c
 
 bool SequentialRegistrar::BridgeGap(size_t side, int outward, size_t max_frames) {
   // The failed frames next to `side`, nearest first.
-  std::vector<size_t> members;
-  const size_t window = std::min(max_frames, static_cast<size_t>(options_.bridge_window_frames));
-  for (long j = static_cast<long>(side) + outward;
-       j >= 0 && j < static_cast<long>(state_.frames.size()) && members.size() < window &&
-       !state_.frames[static_cast<size_t>(j)].registered;
-       j += outward) {
-    members.push_back(static_cast<size_t>(j));
-  }
+  std::vector<size_t> members =
+      FailedRun(static_cast<long>(side) + outward, outward,
+                std::min(max_frames, static_cast<size_t>(options_.bridge_window_frames)));
   if (members.size() < static_cast<size_t>(options_.bridge_min_frames)) return false;
   const std::string& side_name = state_.frames[side].record.name;
   const std::string context = "beside " + side_name;
@@ -361,14 +368,8 @@ bool SequentialRegistrar::BridgeGap(size_t side, int outward, size_t max_frames)
 
 bool SequentialRegistrar::RelocalizePiece(size_t index) {
   // The failed frames up to `index`, it first, walking back.
-  std::vector<size_t> members;
   const size_t window = static_cast<size_t>(options_.bridge_window_frames);
-  for (long j = static_cast<long>(index);
-       j >= 0 && j < static_cast<long>(state_.frames.size()) && members.size() < window &&
-       !state_.frames[static_cast<size_t>(j)].registered;
-       j -= direction_) {
-    members.push_back(static_cast<size_t>(j));
-  }
+  std::vector<size_t> members = FailedRun(static_cast<long>(index), -direction_, window);
   if (members.size() < window) return false;
   // The motion before the gap bounds where the piece can be: from the last
   // registered frame before it, however far.
@@ -388,11 +389,15 @@ bool SequentialRegistrar::RelocalizePiece(size_t index) {
   }
   // Cheap before a piece is built: its frames' correspondences must add up to
   // a relocalisation's inliers.
+  std::vector<std::vector<Correspondence2D3D>> pooled;
   size_t num_pooled = 0;
-  for (const size_t member : members) num_pooled += PooledCorrespondences(member).size();
+  for (const size_t member : members) {
+    pooled.push_back(PooledCorrespondences(member));
+    num_pooled += pooled.back().size();
+  }
   if (num_pooled < static_cast<size_t>(options_.relocalization_min_num_inliers)) return false;
   const std::string context = "in the gap after " + state_.frames[*side].record.name;
-  std::optional<PieceTrial> trial = BuildPieceTrial(std::move(members), context);
+  std::optional<PieceTrial> trial = BuildPieceTrial(std::move(members), context, std::move(pooled));
   if (!trial) return false;
   const std::string& name = state_.frames[index].record.name;
   if (trial->placement.num_inliers < static_cast<size_t>(options_.relocalization_min_num_inliers)) {
@@ -410,7 +415,8 @@ bool SequentialRegistrar::RelocalizePiece(size_t index) {
   for (size_t m = trial->first; m < trial->members.size(); ++m) {
     if (trial->placement.cams_from_world[m]) near_side = m;
   }
-  MotionPrior gap_prior = PriorFromSide(trial->members[near_side], *side);
+  const MotionPrior side_prior = PriorFromSide(trial->members[near_side], *side);
+  MotionPrior gap_prior = side_prior;
   gap_prior.speed = std::max(gap_prior.speed, reference_step_.distance);
   gap_prior.angular_speed_deg = std::max(gap_prior.angular_speed_deg, reference_step_.rotation_deg);
   std::vector<PoseHypothesis> hypotheses = {
@@ -440,8 +446,8 @@ bool SequentialRegistrar::RelocalizePiece(size_t index) {
   // is for a place that only an unconfirmed track predicts. (Not its
   // rotation bound: a probe may turn round in a gap, and a copy is displaced.)
   if (Trusted(state_.frames[*side].track_root)) {
-    const MotionCheckResult check = CheckMotion(PriorFromSide(trial->members[near_side], *side),
-                                                hypotheses[0].cam_from_world, options_.motion);
+    const MotionCheckResult check =
+        CheckMotion(side_prior, hypotheses[0].cam_from_world, options_.motion);
     if (check.translation_change > check.translation_bound) {
       VLOG(1) << name << ": a piece of " << trial->piece.num_frames << " frames lies "
               << check.translation_change << " (at most " << check.translation_bound
