@@ -35,6 +35,37 @@ Reconstruction AnchorFirstFrame(const test::RingScene& scene, const Database& da
   return model;
 }
 
+// Writes the scene's database into `dir` and opens it.
+Database WriteRingDatabaseIn(const test::RingScene& scene, const test::TempDir& dir) {
+  test::WriteRingDatabase(scene, dir / "database.db");
+  return Database::Open(dir / "database.db");
+}
+
+// A 30-frame ring whose query frames [blank_begin, blank_end) see nothing
+// (200 clutter keypoints), its database, and its registration from anchor 0.
+struct BlindStretch {
+  BlindStretch(int blank_begin, int blank_end, const std::string& name)
+      : scene(test::MakeRingScene(SceneOptions(blank_begin, blank_end))),
+        dir(name),
+        database(WriteRingDatabaseIn(scene, dir)) {}
+  static test::RingSceneOptions SceneOptions(int blank_begin, int blank_end) {
+    test::RingSceneOptions scene_options;
+    scene_options.num_query = 30;
+    scene_options.blank_begin = blank_begin;
+    scene_options.blank_end = blank_end;
+    return scene_options;
+  }
+  SequentialRegistrationSummary Register(const SequentialRegistrationOptions& options,
+                                         Reconstruction* model) const {
+    *model = AnchorFirstFrame(scene, database);
+    return RegisterSequence(database, scene.query_names, options, model);
+  }
+
+  const test::RingScene scene;
+  const test::TempDir dir;
+  const Database database;
+};
+
 TEST(RingRegistrationRepeatedParts, WrongCopiesOutvotingTheTruthNeverWin) {
   // Retrieval alone, one true reference partner against six one or two
   // copies (18 / 36 degrees) round the ring: RANSAC over all correspondences
@@ -108,20 +139,13 @@ TEST(RingRegistrationRecovery, RelocalisesByRetrievalAfterABlindStretch) {
   // Frames 10..15 see nothing; with priors only from frames <= 3 away,
   // frame 16 has none and is relocalised by retrieval (after 5 failures),
   // tracking resumes from it.
-  test::RingSceneOptions scene_options;
-  scene_options.num_query = 30;
-  scene_options.blank_begin = 10;
-  scene_options.blank_end = 16;
-  const test::RingScene scene = test::MakeRingScene(scene_options);
-  test::TempDir dir("ring_relocalise");
-  test::WriteRingDatabase(scene, dir / "database.db");
-  const Database database = Database::Open(dir / "database.db");
-  Reconstruction model = AnchorFirstFrame(scene, database);
+  const BlindStretch ring(10, 16, "ring_relocalise");
+  const test::RingScene& scene = ring.scene;
   SequentialRegistrationOptions options;
   options.max_temporal_gap = 3;
   options.retry_failed = false;
-  const SequentialRegistrationSummary summary =
-      RegisterSequence(database, scene.query_names, options, &model);
+  Reconstruction model;
+  const SequentialRegistrationSummary summary = ring.Register(options, &model);
   for (int i = 10; i < 16; ++i) EXPECT_FALSE(summary.frames[i].registered) << i;
   EXPECT_EQ(summary.frames[16].method, RegistrationMethod::kRelocalized);
   EXPECT_EQ(summary.frames[17].method, RegistrationMethod::kForward);
@@ -159,8 +183,8 @@ TEST(RingRegistrationRecovery, RelocalisesByRetrievalAfterABlindStretch) {
   }
   // Without relocalisation nothing after the stretch registers.
   options.relocalize = false;
-  Reconstruction stuck = AnchorFirstFrame(scene, database);
-  EXPECT_EQ(RegisterSequence(database, scene.query_names, options, &stuck).num_registered, 10u);
+  Reconstruction stuck;
+  EXPECT_EQ(ring.Register(options, &stuck).num_registered, 10u);
 }
 
 TEST(RingRegistrationRecovery, TrackingAcrossALongGapStartsATrackOfItsOwn) {
@@ -169,32 +193,23 @@ TEST(RingRegistrationRecovery, TrackingAcrossALongGapStartsATrackOfItsOwn) {
   // inliers (it has some 300) and starts an unconfirmed track of its own,
   // which the frames after it follow (uncertain). Without the rule they stay
   // on the anchor's track (tracked).
-  test::RingSceneOptions scene_options;
-  scene_options.num_query = 30;
-  scene_options.blank_begin = 10;
-  scene_options.blank_end = 22;
-  const test::RingScene scene = test::MakeRingScene(scene_options);
-  test::TempDir dir("ring_far_tracking");
-  test::WriteRingDatabase(scene, dir / "database.db");
-  const Database database = Database::Open(dir / "database.db");
+  const BlindStretch ring(10, 22, "ring_far_tracking");
   SequentialRegistrationOptions options;
   options.retry_failed = false;
   options.relocalize = false;
-  Reconstruction model = AnchorFirstFrame(scene, database);
-  const SequentialRegistrationSummary summary =
-      RegisterSequence(database, scene.query_names, options, &model);
+  Reconstruction model;
+  const SequentialRegistrationSummary summary = ring.Register(options, &model);
   EXPECT_EQ(summary.frames[22].method, RegistrationMethod::kForward);
   EXPECT_GE(summary.frames[22].num_inliers, 60u);
   for (int i = 22; i < 30; ++i) {
     EXPECT_EQ(summary.frames[i].state, PlaceState::kUncertain) << i;
     EXPECT_EQ(summary.frames[i].confidence, TrackConfidence::kUnconfirmed) << i;
   }
-  EXPECT_LT(PositionErrors(scene, model, scene.query_names).max, 0.5);  // mm
+  EXPECT_LT(PositionErrors(ring.scene, model, ring.scene.query_names).max, 0.5);  // mm
 
   options.far_tracking_starts_track = false;
-  Reconstruction trusting = AnchorFirstFrame(scene, database);
-  const SequentialRegistrationSummary kept =
-      RegisterSequence(database, scene.query_names, options, &trusting);
+  Reconstruction trusting;
+  const SequentialRegistrationSummary kept = ring.Register(options, &trusting);
   for (int i = 22; i < 30; ++i) EXPECT_EQ(kept.frames[i].state, PlaceState::kTracked) << i;
 }
 
@@ -204,33 +219,24 @@ TEST(RingRegistrationRecovery, TracksBackFromAFrameRelocalisedAfterAGap) {
   // relocalised by retrieval. Frame 13 is then tracked back from it, and
   // frame 12 (blind) ends that. Without retries, nothing else would register
   // frame 13.
-  test::RingSceneOptions scene_options;
-  scene_options.num_query = 30;
-  scene_options.blank_begin = 10;
-  scene_options.blank_end = 13;
-  const test::RingScene scene = test::MakeRingScene(scene_options);
-  test::TempDir dir("ring_track_back");
-  test::WriteRingDatabase(scene, dir / "database.db");
-  const Database database = Database::Open(dir / "database.db");
+  const BlindStretch ring(10, 13, "ring_track_back");
   SequentialRegistrationOptions options;
   options.max_temporal_gap = 3;
   options.retry_failed = false;
-  Reconstruction model = AnchorFirstFrame(scene, database);
-  const SequentialRegistrationSummary summary =
-      RegisterSequence(database, scene.query_names, options, &model);
+  Reconstruction model;
+  const SequentialRegistrationSummary summary = ring.Register(options, &model);
   for (int i = 10; i < 13; ++i) EXPECT_FALSE(summary.frames[i].registered) << i;
   EXPECT_EQ(summary.frames[14].method, RegistrationMethod::kRelocalized);
   EXPECT_EQ(summary.frames[13].method, RegistrationMethod::kBackward);
   // On the relocalised frame's unconfirmed track.
   EXPECT_EQ(summary.frames[13].state, PlaceState::kUncertain);
-  const Errors errors = PositionErrors(scene, model, scene.query_names);
+  const Errors errors = PositionErrors(ring.scene, model, ring.scene.query_names);
   EXPECT_EQ(errors.num_registered, 27u);
   EXPECT_LT(errors.max, 0.5);  // mm
 
   options.track_back_after_gaps = false;
-  Reconstruction forward_only = AnchorFirstFrame(scene, database);
-  EXPECT_FALSE(
-      RegisterSequence(database, scene.query_names, options, &forward_only).frames[13].registered);
+  Reconstruction forward_only;
+  EXPECT_FALSE(ring.Register(options, &forward_only).frames[13].registered);
 }
 
 // The ring of the weak-stretch tests (30 query frames, frames 10 to 17
@@ -238,7 +244,9 @@ TEST(RingRegistrationRecovery, TracksBackFromAFrameRelocalisedAfterAGap) {
 // spatial candidates, computed matches, retries or relocalisation.
 struct WeakStretch {
   WeakStretch(const test::RingSceneOptions& scene_options, const std::string& name)
-      : scene(test::MakeRingScene(scene_options)), dir(name), database(Write(scene, dir)) {
+      : scene(test::MakeRingScene(scene_options)),
+        dir(name),
+        database(WriteRingDatabaseIn(scene, dir)) {
     options.use_spatial_candidates = false;
     options.matching.compute_missing_matches = false;
     options.retry_failed = false;
@@ -250,10 +258,6 @@ struct WeakStretch {
     scene_options.weak_begin = 10;
     scene_options.weak_end = 18;
     return scene_options;
-  }
-  static Database Write(const test::RingScene& scene, const test::TempDir& dir) {
-    test::WriteRingDatabase(scene, dir / "database.db");
-    return Database::Open(dir / "database.db");
   }
   SequentialRegistrationSummary Register(Reconstruction* model) const {
     *model = AnchorFirstFrame(scene, database);
