@@ -125,7 +125,7 @@ void AddSequentialRegistrationOptions(SequentialRegistrationOptions* options,
                "correspondences needs this share of the inliers of the best pose over all");
   m.AddDefault(s + "min_num_reference_inliers", &o.min_num_reference_inliers,
                "a pose with this many inliers among the reference's points is refined on "
-               "them alone and kept constant in the adjustments (0: off)");
+               "them alone and kept constant in the windowed adjustments (0: off)");
   m.AddDefault(s + "weight_by_point_uncertainty", &o.weight_by_point_uncertainty,
                "weight each inlier of a held pose's refinement by its point's uncertainty "
                "from the point's track");
@@ -133,6 +133,9 @@ void AddSequentialRegistrationOptions(SequentialRegistrationOptions* options,
                "a held pose's refinement uses the video's points too (weighted by their "
                "uncertainty; needs weight_by_point_uncertainty)");
   m.AddDefault(s + "triangulate", &o.triangulate, "triangulate new points with temporal frames");
+  m.AddDefault(s + "triangulate_with_reference", &o.triangulate_with_reference,
+               "new points also from matches with spatial reference candidates (their poses "
+               "and points constant)");
   internal::AddTriangulationOptions("SequentialRegistration", &o.triangulation, &m);
   m.AddDefault(s + "max_num_computed_triangulation_pairs", &o.max_num_computed_triangulation_pairs,
                "temporal frames without database matches matched epipolar-guided until a frame "
@@ -148,6 +151,8 @@ void AddSequentialRegistrationOptions(SequentialRegistrationOptions* options,
   m.AddDefault(s + "final_ba", &o.final_ba, "final adjustment over all frames and new points");
   m.AddDefault(s + "final_ba_max_iterations", &o.final_ba_max_iterations,
                "iterations of the final adjustment");
+  m.AddDefault(s + "final_ba_refines_held_poses", &o.final_ba_refines_held_poses,
+               "the final adjustment refines the poses held by the reference too");
   internal::AddBundleOptions("SequentialRegistration", &o.bundle, extras, &m);
   m.AddDefault(s + "anchors_yield_to_tracking", &o.anchors_yield_to_tracking,
                "an anchor far from the pose tracking finds for it gives way to tracking, "

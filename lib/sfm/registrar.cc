@@ -520,7 +520,8 @@ void SequentialRegistrar::FinalBundleAdjustment() {
   std::vector<image_t> registered;
   for (size_t i = 0; i < images_.size(); ++i) {
     const image_t image_id = images_[i].image_id;
-    if (state_.frames[i].registered && !state_.frames[i].held && !HeldByReference(image_id)) {
+    if (state_.frames[i].registered && !state_.frames[i].held &&
+        (options_.final_ba_refines_held_poses || !HeldByReference(image_id))) {
       registered.push_back(image_id);
     }
   }

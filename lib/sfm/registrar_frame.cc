@@ -491,7 +491,19 @@ void SequentialRegistrar::Triangulate(size_t index, Attempt* attempt) {
             : 0;
   }
   for (CandidateMatches& candidate : attempt->matches) {
-    if (candidate.kind != CandidateKind::kTemporal) continue;
+    if (candidate.kind != CandidateKind::kTemporal) {
+      // Spatial reference candidates only: they are near the predicted pose,
+      // where a retrieval candidate may show a repeated part elsewhere.
+      if (options_.triangulate_with_reference && candidate.kind == CandidateKind::kSpatial &&
+          candidate.source == MatchSource::kDatabase) {
+        TriangulationPartner partner;
+        partner.image_id = candidate.image_id;
+        partner.matches = candidate.matches;
+        partner.may_link_existing = false;
+        partners.push_back(std::move(partner));
+      }
+      continue;
+    }
     TriangulationPartner partner;
     partner.image_id = candidate.image_id;
     if (candidate.source == MatchSource::kDatabase ||

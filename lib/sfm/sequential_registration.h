@@ -72,7 +72,8 @@ struct SequentialRegistrationOptions {
   double min_gated_inlier_share = 0.25;
   // A pose with at least this many inliers among the reference's points
   // (not those anchor_register triangulated) is refined on those alone, as a single image would be,
-  // and stays constant in the bundle adjustments; points triangulated from the video only count and
+  // and stays constant in the windowed adjustments (the final one refines it with
+  // final_ba_refines_held_poses); points triangulated from the video only count and
   // link its inliers. 0: all inliers refine every pose and every frame is adjusted.
   int min_num_reference_inliers = 50;
   // The refinement of a held pose weights each inlier by its 3D point's
@@ -88,6 +89,12 @@ struct SequentialRegistrationOptions {
   // New points from matches with the temporal frames (angle >= 1.5 deg,
   // reprojection <= 4 px).
   bool triangulate = true;
+  // New points from the frame's database matches with its spatial reference
+  // candidates too: their keypoints without a point join
+  // new points, their poses and points staying as they are (as colmap's
+  // mapper does with fixed existing images). Ties the video's points to the
+  // reference's constant views (docs/benchmark.md section 4, session 23).
+  bool triangulate_with_reference = true;
   FrameTriangulationOptions triangulation;
   // Temporal frames without database matches get epipolar-guided matches for
   // triangulation while the frame has fewer than this many temporal partners
@@ -105,6 +112,9 @@ struct SequentialRegistrationOptions {
   int local_ba_max_outside_observations = 3;
   bool final_ba = true;
   int final_ba_max_iterations = 50;
+  // The final adjustment refines the poses held by the reference too (not
+  // the bridged or turned frames held by the gap logic).
+  bool final_ba_refines_held_poses = true;
   RegistrationBundleOptions bundle;
 
   // Beyond the paper.
