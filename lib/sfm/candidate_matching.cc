@@ -62,7 +62,7 @@ std::vector<CandidateMatches> CandidateMatcher::Match(const Reconstruction& reco
         result.source = MatchSource::kGuided;
         result.matches =
             MatchObservedPointsGuided(reconstruction, candidate.image_id, *candidate_descriptors,
-                                      frame, *prior, options_.guided);
+                                      frame, *prior, options_.guided, candidate.max_point3D_id);
       } else {
         result.source = MatchSource::kBruteForce;
         result.matches =

@@ -28,6 +28,8 @@ enum class MatchSource { kNone, kDatabase, kGuided, kBruteForce };
 struct FrameCandidate {
   image_t image_id = kInvalidImageId;
   CandidateKind kind = CandidateKind::kSpatial;
+  // Guided matching projects only the candidate's points up to this id.
+  point3D_t max_point3D_id = kInvalidPoint3DId;
 };
 
 // The matches of one candidate: point2D_idx1 indexes the frame's keypoints,

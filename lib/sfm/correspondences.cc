@@ -23,7 +23,7 @@ void CorrespondenceCollector::Add(point2D_t point2D_idx, point3D_t point3D_id,
 size_t CorrespondenceCollector::AddMatches(const Reconstruction& reconstruction,
                                            image_t candidate_image_id,
                                            const std::vector<FeatureMatch>& frame_to_candidate,
-                                           bool from_reference_image) {
+                                           bool from_reference_image, point3D_t max_point3D_id) {
   const Image& candidate = reconstruction.GetImage(candidate_image_id);
   size_t num_added = 0;
   for (const FeatureMatch& match : frame_to_candidate) {
@@ -33,7 +33,7 @@ size_t CorrespondenceCollector::AddMatches(const Reconstruction& reconstruction,
                  match.point2D_idx2, "; does the database belong to this model?");
     }
     const Point2D& point2D = candidate.points2D[match.point2D_idx2];
-    if (!point2D.HasPoint3D()) continue;
+    if (!point2D.HasPoint3D() || point2D.point3D_id > max_point3D_id) continue;
     Add(match.point2D_idx1, point2D.point3D_id, from_reference_image);
     ++num_added;
   }

@@ -44,11 +44,12 @@ class CorrespondenceCollector {
   void Add(point2D_t point2D_idx, point3D_t point3D_id, bool from_reference_image = true);
 
   // Adds a vote for every match (frame keypoint, candidate keypoint) whose
-  // candidate keypoint has a 3D point in `reconstruction`; returns how many.
-  // Throws anchorloc::Error if a candidate keypoint index is out of range.
+  // candidate keypoint has a 3D point in `reconstruction` with an id of at
+  // most max_point3D_id; returns how many. Throws anchorloc::Error if a
+  // candidate keypoint index is out of range.
   size_t AddMatches(const Reconstruction& reconstruction, image_t candidate_image_id,
                     const std::vector<FeatureMatch>& frame_to_candidate,
-                    bool from_reference_image = true);
+                    bool from_reference_image = true, point3D_t max_point3D_id = kInvalidPoint3DId);
 
   // Votes received so far (before resolving).
   size_t NumVotes() const { return num_votes_; }

@@ -6,12 +6,10 @@
 
 namespace anchorloc {
 
-std::vector<FeatureMatch> MatchObservedPointsGuided(const Reconstruction& reconstruction,
-                                                    image_t candidate_id,
-                                                    const FeatureDescriptors& candidate_descriptors,
-                                                    const FrameFeatures& frame,
-                                                    const Rigid3d& cam_from_world,
-                                                    const GuidedMatchingOptions& options) {
+std::vector<FeatureMatch> MatchObservedPointsGuided(
+    const Reconstruction& reconstruction, image_t candidate_id,
+    const FeatureDescriptors& candidate_descriptors, const FrameFeatures& frame,
+    const Rigid3d& cam_from_world, const GuidedMatchingOptions& options, point3D_t max_point3D_id) {
   CHECK(frame.camera && frame.keypoints && frame.grid && frame.descriptors);
   const Image& candidate = reconstruction.GetImage(candidate_id);
   if (static_cast<size_t>(candidate_descriptors.rows()) != candidate.points2D.size()) {
@@ -23,7 +21,7 @@ std::vector<FeatureMatch> MatchObservedPointsGuided(const Reconstruction& recons
   std::vector<Eigen::Vector3d> points3D;
   for (point2D_t idx = 0; idx < candidate.points2D.size(); ++idx) {
     const Point2D& point2D = candidate.points2D[idx];
-    if (!point2D.HasPoint3D()) continue;
+    if (!point2D.HasPoint3D() || point2D.point3D_id > max_point3D_id) continue;
     observing.push_back(idx);
     points3D.push_back(reconstruction.GetPoint3D(point2D.point3D_id).xyz);
   }

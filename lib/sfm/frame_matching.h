@@ -25,16 +25,18 @@ struct FrameFeatures {
   const FeatureDescriptors* descriptors = nullptr;
 };
 
-// Projects the 3D points `candidate_id` observes with `cam_from_world` (the
-// frame's prior) and matches each (with the candidate keypoint's descriptor)
-// to the frame's keypoints within options.search_radius. Returns matches
-// (frame keypoint, candidate keypoint), in increasing candidate keypoint.
+// Projects the 3D points `candidate_id` observes (those with ids up to
+// max_point3D_id) with `cam_from_world` (the frame's prior) and matches each
+// (with the candidate keypoint's descriptor) to the frame's keypoints within
+// options.search_radius. Returns matches (frame keypoint, candidate
+// keypoint), in increasing candidate keypoint.
 std::vector<FeatureMatch> MatchObservedPointsGuided(const Reconstruction& reconstruction,
                                                     image_t candidate_id,
                                                     const FeatureDescriptors& candidate_descriptors,
                                                     const FrameFeatures& frame,
                                                     const Rigid3d& cam_from_world,
-                                                    const GuidedMatchingOptions& options);
+                                                    const GuidedMatchingOptions& options,
+                                                    point3D_t max_point3D_id = kInvalidPoint3DId);
 
 // Brute-force matches (frame keypoint, candidate keypoint) of all
 // descriptors, COLMAP's CPU matcher semantics (features/matching.h).

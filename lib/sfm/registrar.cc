@@ -483,6 +483,10 @@ bool SequentialRegistrar::IsReferencePoint(point3D_t point3D_id) const {
   return point3D_id <= state_.max_reference_point3D_id;
 }
 
+point3D_t SequentialRegistrar::MaxProposedPoint3DId(image_t image_id) const {
+  return reference_ids_.count(image_id) > 0 ? state_.max_input_point3D_id : kInvalidPoint3DId;
+}
+
 bool SequentialRegistrar::HeldByReference(image_t image_id) const {
   if (options_.min_num_reference_inliers <= 0) return false;
   size_t num_reference = 0;

@@ -93,6 +93,12 @@ class SequentialRegistrar {
   // True for a point of the reference (not one anchor_register or this run
   // triangulated): ids up to max_reference_point3D_id.
   bool IsReferencePoint(point3D_t point3D_id) const;
+  // The largest point id a match with `image_id` may propose: a reference
+  // image proposes only the points the model had before the run, not the new
+  // ones it joined (triangulate_with_reference), which the frames that made
+  // them propose. Else a copy the video passed would offer more points than
+  // an unvisited true place to a relocalisation.
+  point3D_t MaxProposedPoint3DId(image_t image_id) const;
   // True if the frame observes at least min_num_reference_inliers reference
   // points: the reference holds its pose, which adjustments keep.
   bool HeldByReference(image_t image_id) const;

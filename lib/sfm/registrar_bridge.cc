@@ -32,7 +32,8 @@ std::vector<Correspondence2D3D> SequentialRegistrar::PooledCorrespondences(size_
       continue;
     }
     collector.AddMatches(*model_, partner.image_id,
-                         InlierMatches(database_, image_id, partner.image_id), reference);
+                         InlierMatches(database_, image_id, partner.image_id), reference,
+                         MaxProposedPoint3DId(partner.image_id));
   }
   return collector.Resolve(static_cast<size_t>(options_.max_correspondences_per_keypoint));
 }

@@ -125,7 +125,9 @@ std::vector<FrameCandidate> SequentialRegistrar::SelectCandidates(size_t index,
   std::vector<FrameCandidate> candidates;
   std::unordered_set<image_t> chosen;
   auto add = [&](image_t image_id, CandidateKind kind) {
-    if (chosen.insert(image_id).second) candidates.push_back({image_id, kind});
+    if (chosen.insert(image_id).second) {
+      candidates.push_back({image_id, kind, MaxProposedPoint3DId(image_id)});
+    }
   };
   const bool tracking = prior != nullptr && mode != Mode::kRelocalize;
   if (tracking && options_.use_spatial_candidates) {
@@ -199,7 +201,8 @@ SequentialRegistrar::Attempt SequentialRegistrar::EstimatePose(size_t index, Mod
       case CandidateKind::kListed: break;
     }
     collector.AddMatches(*model_, candidate.image_id, candidate.matches,
-                         candidate.kind != CandidateKind::kTemporal);
+                         candidate.kind != CandidateKind::kTemporal,
+                         MaxProposedPoint3DId(candidate.image_id));
   }
   attempt.correspondences =
       collector.Resolve(static_cast<size_t>(options_.max_correspondences_per_keypoint));
@@ -390,7 +393,8 @@ std::vector<Correspondence2D3D> SequentialRegistrar::PlaceCorrespondences(
     const std::vector<const CandidateMatches*>& place) const {
   CorrespondenceCollector collector;
   for (const CandidateMatches* candidate : place) {
-    collector.AddMatches(*model_, candidate->image_id, candidate->matches);
+    collector.AddMatches(*model_, candidate->image_id, candidate->matches, true,
+                         MaxProposedPoint3DId(candidate->image_id));
   }
   return collector.Resolve(static_cast<size_t>(options_.max_correspondences_per_keypoint));
 }

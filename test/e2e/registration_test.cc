@@ -458,6 +458,8 @@ TEST(RegistrationCommands, HelpListsEveryOptionWithItsDefault) {
                            "local_ba_max_outside_observations",
                            "final_ba",
                            "final_ba_max_iterations",
+                           "final_ba_refines_held_poses",
+                           "triangulate_with_reference",
                            "anchors_yield_to_tracking",
                            "anchor_yield_rotation_deg",
                            "anchor_yield_distance_depth_ratio",

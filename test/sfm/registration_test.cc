@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <fstream>
 #include <iostream>
+#include <random>
 
 #include <gtest/gtest.h>
 
@@ -41,8 +42,9 @@ class RingRegistration : public ::testing::Test {
   // Registers anchors at the given query indices (location knowledge: the
   // two true nearest reference images).
   static Reconstruction WithAnchors(const Database& database, const std::vector<int>& indices,
-                                    AnchorRegistrationSummary* summary = nullptr) {
-    Reconstruction model = scene_->reference;
+                                    AnchorRegistrationSummary* summary = nullptr,
+                                    const Reconstruction* reference = nullptr) {
+    Reconstruction model = reference != nullptr ? *reference : scene_->reference;
     std::vector<AnchorSpec> anchors;
     for (const int i : indices) {
       AnchorSpec spec;
@@ -244,6 +246,58 @@ TEST_F(RingRegistration, WithoutReferenceHoldWindowedAdjustmentsRun) {
   EXPECT_LT(errors.max, 1.0);     // mm
   EXPECT_GE(summary.num_local_bundle_adjustments, errors.num_registered / 10 - 1);
   ExpectReferenceBitIdentical(scene_->reference, model);
+}
+
+// New points (above max_id) with an observation in a reference image.
+size_t NumNewPointsSeenByTheReference(const Reconstruction& model, point3D_t max_id,
+                                      const Reconstruction& reference) {
+  size_t count = 0;
+  for (const point3D_t id : model.Point3DIds()) {
+    if (id <= max_id) continue;
+    const std::vector<TrackElement>& track = model.GetPoint3D(id).track;
+    count += std::any_of(track.begin(), track.end(),
+                         [&](const TrackElement& e) { return reference.ExistsImage(e.image_id); })
+                 ? 1
+                 : 0;
+  }
+  return count;
+}
+
+// A reference with exact poses and points off by about a pixel, as colmap's
+// point_triangulator makes from surveyed poses: the frames the reference
+// holds inherit the points' errors. The points the frames triangulate with
+// their reference views, whose poses are exact, let the final adjustment
+// take much of it out.
+TEST_F(RingRegistration, PointsWithTheReferenceViewsLetTheFinalAdjustmentRefineHeldPoses) {
+  const Database database = Database::Open(*dir_ / "database.db");
+  Reconstruction reference = scene_->reference;
+  std::mt19937 rng(11);
+  std::normal_distribution<double> noise(0.0, 0.2);  // mm: about 1 px at the wall
+  for (const point3D_t id : reference.Point3DIds()) {
+    reference.GetPoint3D(id).xyz += Eigen::Vector3d(noise(rng), noise(rng), noise(rng));
+  }
+  const Reconstruction anchored = WithAnchors(database, {10, 60}, nullptr, &reference);
+  point3D_t max_anchored = 0;
+  for (const point3D_t id : anchored.Point3DIds()) max_anchored = std::max(max_anchored, id);
+
+  SequentialRegistrationOptions paper;
+  paper.triangulate_with_reference = false;
+  paper.final_ba_refines_held_poses = false;
+  Reconstruction held = anchored;
+  RegisterSequence(database, scene_->query_names, paper, &held);
+  Reconstruction refined = anchored;
+  RegisterSequence(database, scene_->query_names, SequentialRegistrationOptions(), &refined);
+
+  EXPECT_EQ(NumNewPointsSeenByTheReference(held, max_anchored, reference), 0u);
+  EXPECT_GT(NumNewPointsSeenByTheReference(refined, max_anchored, reference), 100u);
+  const Errors held_errors = PositionErrors(*scene_, held, scene_->query_names);
+  const Errors refined_errors = PositionErrors(*scene_, refined, scene_->query_names);
+  std::cout << "median position error: held " << held_errors.median << " mm, refined "
+            << refined_errors.median << " mm\n";
+  EXPECT_EQ(refined_errors.num_registered, held_errors.num_registered);
+  EXPECT_LT(refined_errors.median, 0.8 * held_errors.median);  // 0.114 against 0.170 mm at seed 11
+  ExpectReferenceBitIdentical(reference, refined);
+  refined.CheckConsistency("refined model");
 }
 
 // The anchor's pose turned 18 deg about the ring axis (47 mm away): one
