@@ -153,6 +153,9 @@ void AddSequentialRegistrationOptions(SequentialRegistrationOptions* options,
                "iterations of the final adjustment");
   m.AddDefault(s + "final_ba_refines_held_poses", &o.final_ba_refines_held_poses,
                "the final adjustment refines the poses held by the reference too");
+  m.AddDefault(s + "final_ba_refines_reference_points", &o.final_ba_refines_reference_points,
+               "the final adjustment refines the input model's points too (its poses "
+               "constant; off: the reference frozen, as in the paper)");
   internal::AddBundleOptions("SequentialRegistration", &o.bundle, extras, &m);
   m.AddDefault(s + "anchors_yield_to_tracking", &o.anchors_yield_to_tracking,
                "an anchor far from the pose tracking finds for it gives way to tracking, "

@@ -548,8 +548,11 @@ void SequentialRegistrar::FinalBundleAdjustment() {
     }
   }
   summary_.final_bundle = AdjustRegisteredFrames(
-      model_, registered, [max_input](point3D_t id) { return id <= max_input; }, bundle,
-      variable_cameras);
+      model_, registered,
+      [max_input, this](point3D_t id) {
+        return !options_.final_ba_refines_reference_points && id <= max_input;
+      },
+      bundle, variable_cameras);
   summary_.final_ba_time_s = timer.ElapsedSeconds();
   LOG(INFO) << "final bundle adjustment over " << registered.size()
             << " frames: " << summary_.final_bundle.solve.BriefReport() << "; "

@@ -115,6 +115,11 @@ struct SequentialRegistrationOptions {
   // The final adjustment refines the poses held by the reference too (not
   // the bridged or turned frames held by the gap logic).
   bool final_ba_refines_held_poses = true;
+  // The final adjustment refines the points of the input model (the
+  // reference's and the anchors') too, its poses still constant, as colmap's
+  // mapper with fixed existing images does. Off: the paper's frozen reference
+  // (the output's reference points are the input's, bit for bit).
+  bool final_ba_refines_reference_points = false;
   RegistrationBundleOptions bundle;
 
   // Beyond the paper.

@@ -298,6 +298,31 @@ TEST_F(RingRegistration, PointsWithTheReferenceViewsLetTheFinalAdjustmentRefineH
   EXPECT_LT(refined_errors.median, 0.8 * held_errors.median);  // 0.114 against 0.170 mm at seed 11
   ExpectReferenceBitIdentical(reference, refined);
   refined.CheckConsistency("refined model");
+
+  // With the reference's points free as well (its poses constant), as
+  // colmap's mapper with fixed existing images: the points move towards the
+  // truth, and the frames with them.
+  SequentialRegistrationOptions free_points;
+  free_points.final_ba_refines_reference_points = true;
+  Reconstruction moved = anchored;
+  RegisterSequence(database, scene_->query_names, free_points, &moved);
+  const Errors moved_errors = PositionErrors(*scene_, moved, scene_->query_names);
+  std::cout << "with the reference's points free: " << moved_errors.median << " mm\n";
+  EXPECT_EQ(moved_errors.num_registered, held_errors.num_registered);
+  EXPECT_LT(moved_errors.median, refined_errors.median);
+  double error_before = 0.0;
+  double error_after = 0.0;
+  for (const point3D_t id : reference.Point3DIds()) {
+    const Eigen::Vector3d& truth = scene_->reference.GetPoint3D(id).xyz;
+    error_before += (reference.GetPoint3D(id).xyz - truth).norm();
+    error_after += (moved.GetPoint3D(id).xyz - truth).norm();
+  }
+  EXPECT_LT(error_after, 0.9 * error_before);  // summed over the reference's points
+  for (const image_t id : reference.ImageIds()) {
+    EXPECT_TRUE(reference.GetImage(id).cam_from_world.translation ==
+                moved.GetImage(id).cam_from_world.translation);
+  }
+  moved.CheckConsistency("model with the reference's points moved");
 }
 
 // The anchor's pose turned 18 deg about the ring axis (47 mm away): one
