@@ -495,21 +495,16 @@ void SequentialRegistrar::Triangulate(size_t index, Attempt* attempt) {
             : 0;
   }
   for (CandidateMatches& candidate : attempt->matches) {
-    if (candidate.kind != CandidateKind::kTemporal) {
-      // Spatial reference candidates only: they are near the predicted pose,
-      // where a retrieval candidate may show a repeated part elsewhere.
-      if (options_.triangulate_with_reference && candidate.kind == CandidateKind::kSpatial &&
-          candidate.source == MatchSource::kDatabase) {
-        TriangulationPartner partner;
-        partner.image_id = candidate.image_id;
-        partner.matches = candidate.matches;
-        partner.may_link_existing = false;
-        partners.push_back(std::move(partner));
-      }
-      continue;
-    }
+    // Reference images join with their database matches, spatial candidates
+    // only: they are near the predicted pose, where a retrieval candidate may
+    // show a repeated part elsewhere.
+    const bool reference = options_.triangulate_with_reference &&
+                           candidate.kind == CandidateKind::kSpatial &&
+                           candidate.source == MatchSource::kDatabase;
+    if (candidate.kind != CandidateKind::kTemporal && !reference) continue;
     TriangulationPartner partner;
     partner.image_id = candidate.image_id;
+    partner.may_link_existing = !reference;
     if (candidate.source == MatchSource::kDatabase ||
         num_computed >= options_.max_num_computed_triangulation_pairs) {
       partner.matches = candidate.matches;

@@ -90,10 +90,10 @@ struct SequentialRegistrationOptions {
   // reprojection <= 4 px).
   bool triangulate = true;
   // New points from the frame's database matches with its spatial reference
-  // candidates too: their keypoints without a point join
-  // new points, their poses and points staying as they are (as colmap's
-  // mapper does with fixed existing images). Ties the video's points to the
-  // reference's constant views (docs/benchmark.md section 4, session 23).
+  // candidates too: their keypoints without a point join new points, their
+  // poses and points staying as they are (as colmap's mapper does with fixed
+  // existing images). Ties the video's points to the reference's constant
+  // views (docs/benchmark.md section 4, session 23).
   bool triangulate_with_reference = true;
   FrameTriangulationOptions triangulation;
   // Temporal frames without database matches get epipolar-guided matches for
