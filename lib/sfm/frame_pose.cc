@@ -129,6 +129,40 @@ bool RefineOnTrustedInliers(const Camera& camera, const std::vector<Eigen::Vecto
   return refined;
 }
 
+std::optional<FramePoseEstimate> EstimateTrustedPose(const Camera& camera,
+                                                     const std::vector<Eigen::Vector2d>& points2D,
+                                                     const std::vector<Eigen::Vector3d>& points3D,
+                                                     const std::vector<char>& trusted,
+                                                     size_t min_num_trusted,
+                                                     const FramePoseOptions& options) {
+  if (points2D.size() != points3D.size() || trusted.size() != points2D.size()) {
+    ThrowError("EstimateTrustedPose: ", points2D.size(), " points2D, ", points3D.size(),
+               " points3D, ", trusted.size(), " trust flags");
+  }
+  std::vector<Eigen::Vector2d> trusted2D;
+  std::vector<Eigen::Vector3d> trusted3D;
+  for (size_t i = 0; i < trusted.size(); ++i) {
+    if (!trusted[i]) continue;
+    trusted2D.push_back(points2D[i]);
+    trusted3D.push_back(points3D[i]);
+  }
+  if (trusted2D.size() < std::max<size_t>(min_num_trusted, 3)) return std::nullopt;
+  std::optional<FramePoseEstimate> estimate =
+      EstimateFramePose(camera, trusted2D, trusted3D, options);
+  if (!estimate) return std::nullopt;
+  CountInliers(camera, points2D, points3D, options.max_error_px, &*estimate);
+  return estimate;
+}
+
+size_t CountTrustedInliers(const FramePoseEstimate& estimate, const std::vector<char>& trusted) {
+  CHECK_EQ(estimate.inlier_mask.size(), trusted.size());
+  size_t count = 0;
+  for (size_t i = 0; i < trusted.size(); ++i) {
+    count += estimate.inlier_mask[i] && trusted[i] ? 1 : 0;
+  }
+  return count;
+}
+
 std::vector<size_t> CorrespondencesNearPrior(const Camera& camera, const Rigid3d& cam_from_world,
                                              const std::vector<Eigen::Vector2d>& points2D,
                                              const std::vector<Eigen::Vector3d>& points3D,

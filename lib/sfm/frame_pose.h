@@ -94,6 +94,20 @@ void CountInliers(const Camera& camera, const std::vector<Eigen::Vector2d>& poin
                   const std::vector<Eigen::Vector3d>& points3D, double max_error_px,
                   FramePoseEstimate* estimate);
 
+// The pose RANSAC and refinement find on the correspondences `trusted` marks
+// alone, if they number at least min_num_trusted and the pose has
+// options.min_num_inliers inliers among them; its inlier mask, count and mean
+// error then cover all correspondences. Throws on differing sizes.
+std::optional<FramePoseEstimate> EstimateTrustedPose(const Camera& camera,
+                                                     const std::vector<Eigen::Vector2d>& points2D,
+                                                     const std::vector<Eigen::Vector3d>& points3D,
+                                                     const std::vector<char>& trusted,
+                                                     size_t min_num_trusted,
+                                                     const FramePoseOptions& options);
+
+// The inliers of `estimate` that `trusted` marks (sizes must agree).
+size_t CountTrustedInliers(const FramePoseEstimate& estimate, const std::vector<char>& trusted);
+
 // Indices of the correspondences whose 3D point projects (in front of the
 // camera) within radius_px of its keypoint under cam_from_world: the ones a
 // pose prior supports.

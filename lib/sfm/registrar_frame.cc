@@ -304,6 +304,24 @@ SequentialRegistrar::Attempt SequentialRegistrar::EstimatePose(size_t index, Mod
       trusted[i] = static_cast<char>(c.from_reference_image && IsReferencePoint(c.point3D_id));
     }
     FramePoseEstimate held = *estimate;
+    if (options_.held_pose_from_reference_ransac) {
+      // Near the pose found: a copy of a repeated part lies far from it, a
+      // misplaced anchor's pull a few pixels.
+      std::vector<char> near_trusted(trusted.size(), 0);
+      for (const size_t i : CorrespondencesNearPrior(camera, estimate->cam_from_world, points2D,
+                                                     points3D, options_.prior_gate_radius_px)) {
+        near_trusted[i] = trusted[i];
+      }
+      if (std::optional<FramePoseEstimate> start = EstimateTrustedPose(
+              camera, points2D, points3D, near_trusted,
+              static_cast<size_t>(options_.min_num_reference_inliers), pose_options);
+          start && CountTrustedInliers(*start, trusted) > CountTrustedInliers(held, trusted)) {
+        VLOG(1) << record.name << ": the reference alone gives a pose with "
+                << CountTrustedInliers(*start, trusted) << " reference inliers (against "
+                << CountTrustedInliers(held, trusted) << ")";
+        held = std::move(*start);
+      }
+    }
     std::vector<Eigen::Matrix2d> weights;
     if (options_.weight_by_point_uncertainty) {
       weights = InlierWeights(camera, estimate->cam_from_world, attempt.correspondences, trusted);

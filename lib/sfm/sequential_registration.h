@@ -85,6 +85,14 @@ struct SequentialRegistrationOptions {
   // the wide-baseline photo series and costs the drive).
   bool weight_by_point_uncertainty = false;
   bool held_pose_uses_video_points = false;
+  // A frame with at least min_num_reference_inliers correspondences to the
+  // reference's points within prior_gate_radius_px of its pose also gets a
+  // pose from RANSAC on those alone; the held pose is refined from whichever
+  // of it and the pose over all correspondences has more reference inliers.
+  // The latter can follow a misplaced anchor's points, and its reference
+  // inliers are then only those a wrong pose still explains
+  // (docs/benchmark.md section 4, session 24).
+  bool held_pose_from_reference_ransac = true;
 
   // New points from matches with the temporal frames (angle >= 1.5 deg,
   // reprojection <= 4 px).

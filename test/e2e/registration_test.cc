@@ -451,6 +451,7 @@ TEST(RegistrationCommands, HelpListsEveryOptionWithItsDefault) {
                            "min_num_reference_inliers",
                            "weight_by_point_uncertainty",
                            "held_pose_uses_video_points",
+                           "held_pose_from_reference_ransac",
                            "max_num_computed_triangulation_pairs",
                            "local_ba_interval",
                            "local_ba_window",

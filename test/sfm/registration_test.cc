@@ -401,6 +401,55 @@ TEST_F(RingRegistration, MisplacedEarliestAnchorIsDroppedNotFollowed) {
   EXPECT_GT(PositionErrors(*scene_, kept, {scene_->query_names[11]}).max, 10.0);
 }
 
+// Moves the anchor `name` and the points only it and the reference see (the
+// ones anchor_register triangulated) by `shift` in world coordinates: an
+// anchor that is off together with its points, so they agree with each other.
+void ShiftAnchorWithItsPoints(const std::string& name, const Eigen::Vector3d& shift,
+                              const Reconstruction& reference, Reconstruction* model) {
+  Image& anchor = model->GetImage(model->FindImageWithName(name)->image_id);
+  anchor.cam_from_world.translation -= anchor.cam_from_world.rotation * shift;
+  for (const Point2D& point2D : anchor.points2D) {
+    if (point2D.HasPoint3D() && !reference.ExistsPoint3D(point2D.point3D_id)) {
+      model->GetPoint3D(point2D.point3D_id).xyz += shift;
+    }
+  }
+}
+
+// A frame after such an anchor sees the anchor's points and the reference's.
+// RANSAC over all of them follows the anchor, and the reference's inliers
+// under that pose are only those a wrong pose still explains; refined on
+// them, the held pose stays near the anchor's. RANSAC on the reference's
+// correspondences near that pose (the sparse reference's copies of the part,
+// 18 deg away, lie outside the gate) does not.
+TEST_F(RingRegistration, FramesHeldByTheReferenceDoNotFollowAnAnchorThatIsOff) {
+  const Database database = Database::Open(*dir_ / "database.db");
+  // A sparse reference (1 point in 4 kept), so that the anchor's points
+  // outnumber the reference's in the frames after it, as on a drive.
+  Reconstruction reference = scene_->reference;
+  for (const point3D_t id : scene_->reference.Point3DIds()) {
+    if (id % 4 != 0) reference.DeletePoint3D(id);
+  }
+  const Eigen::Vector3d shift(0.0, 0.0, 2.0);  // mm: 10 px at the wall
+  const std::vector<std::string> after(scene_->query_names.begin() + 11,
+                                       scene_->query_names.begin() + 16);
+  Reconstruction model = WithAnchors(database, {10}, nullptr, &reference);
+  ShiftAnchorWithItsPoints(scene_->query_names[10], shift, reference, &model);
+  Reconstruction followed = model;
+  RegisterSequence(database, scene_->query_names, SequentialRegistrationOptions(), &model);
+  const Errors errors = PositionErrors(*scene_, model, after);
+
+  SequentialRegistrationOptions options;
+  options.held_pose_from_reference_ransac = false;
+  RegisterSequence(database, scene_->query_names, options, &followed);
+  const Errors followed_errors = PositionErrors(*scene_, followed, after);
+  std::cout << "frames 11 to 15, largest position error: " << errors.max << " mm; without the "
+            << "reference's own RANSAC " << followed_errors.max << " mm\n";
+  EXPECT_EQ(errors.num_registered, after.size());
+  EXPECT_LT(errors.max, 0.2);           // mm: 0.053 at this scene
+  EXPECT_GT(followed_errors.max, 1.0);  // mm: 2.05, the anchor's 2 mm
+  ExpectReferenceBitIdentical(reference, model);
+}
+
 TEST_F(RingRegistration, ResumedFromACheckpointEndsAsTheUninterruptedRun) {
   const Database database = Database::Open(*dir_ / "database.db");
   SequentialRegistrationOptions options;
