@@ -354,6 +354,24 @@ AnchorRegistrationSummary RegisterAnchors(const Database& database,
                                             variable_cameras);
     LOG(INFO) << "anchor bundle adjustment: " << summary.bundle.solve.BriefReport() << "; "
               << summary.bundle.num_filtered_observations << " observations filtered";
+    // A new point whose anchor observations the adjustment filtered is left
+    // to reference images alone, and would pass for one of the reference's
+    // points: sequential registration takes every point up to the largest id
+    // no frame sees for the reference's.
+    const std::unordered_set<image_t> anchor_ids(registered_ids.begin(), registered_ids.end());
+    size_t num_orphans = 0;
+    for (const point3D_t id : model->Point3DIds()) {
+      if (is_frozen_point(id)) continue;
+      const std::vector<TrackElement>& track = model->GetPoint3D(id).track;
+      if (std::none_of(track.begin(), track.end(), [&](const TrackElement& element) {
+            return anchor_ids.count(element.image_id) > 0;
+          })) {
+        model->DeletePoint3D(id);
+        ++num_orphans;
+      }
+    }
+    VLOG_IF(1, num_orphans > 0) << num_orphans
+                                << " new points no anchor sees after the adjustment deleted";
   }
   size_t num_new_points = 0;
   for (const point3D_t id : model->Point3DIds()) num_new_points += is_frozen_point(id) ? 0 : 1;

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <iostream>
 #include <random>
+#include <set>
 
 #include <gtest/gtest.h>
 
@@ -41,9 +42,10 @@ class RingRegistration : public ::testing::Test {
   }
   // Registers anchors at the given query indices (location knowledge: the
   // two true nearest reference images).
-  static Reconstruction WithAnchors(const Database& database, const std::vector<int>& indices,
-                                    AnchorRegistrationSummary* summary = nullptr,
-                                    const Reconstruction* reference = nullptr) {
+  static Reconstruction WithAnchors(
+      const Database& database, const std::vector<int>& indices,
+      AnchorRegistrationSummary* summary = nullptr, const Reconstruction* reference = nullptr,
+      const AnchorRegistrationOptions& options = AnchorRegistrationOptions()) {
     Reconstruction model = reference != nullptr ? *reference : scene_->reference;
     std::vector<AnchorSpec> anchors;
     for (const int i : indices) {
@@ -55,8 +57,7 @@ class RingRegistration : public ::testing::Test {
       }
       anchors.push_back(spec);
     }
-    const AnchorRegistrationSummary result =
-        RegisterAnchors(database, anchors, AnchorRegistrationOptions(), &model);
+    const AnchorRegistrationSummary result = RegisterAnchors(database, anchors, options, &model);
     if (summary != nullptr) *summary = result;
     return model;
   }
@@ -77,6 +78,34 @@ TEST_F(RingRegistration, AnchorsRegisterAccuratelyAndLeaveTheReferenceUnchanged)
       PositionErrors(*scene_, model, {scene_->query_names[10], scene_->query_names[60]});
   EXPECT_EQ(errors.num_registered, 2u);
   EXPECT_LT(errors.max, 0.1);  // mm; keypoint noise 0.3 px at 50 mm depth
+  ExpectReferenceBitIdentical(scene_->reference, model);
+  model.CheckConsistency("anchored model");
+}
+
+// Sequential registration takes the points up to the largest id no frame
+// sees for the reference's. A new point whose anchor observation the anchor
+// adjustment filtered must not survive on reference images alone.
+TEST_F(RingRegistration, EveryPointAnchorRegistrationAddsHasAnAnchorInItsTrack) {
+  const Database database = Database::Open(*dir_ / "database.db");
+  AnchorRegistrationOptions options;
+  options.bundle.max_reproj_error_px = 0.3;  // px: the keypoint noise, so many are filtered
+  AnchorRegistrationSummary summary;
+  const Reconstruction model = WithAnchors(database, {10, 60}, &summary, nullptr, options);
+  ASSERT_EQ(summary.num_registered, 2u);
+  EXPECT_GT(summary.bundle.num_filtered_observations, 50u);
+  EXPECT_GT(summary.num_new_points, 0u);
+  const std::set<image_t> anchors = {model.FindImageWithName(scene_->query_names[10])->image_id,
+                                     model.FindImageWithName(scene_->query_names[60])->image_id};
+  size_t num_new = 0;
+  for (const point3D_t id : model.Point3DIds()) {
+    if (scene_->reference.ExistsPoint3D(id)) continue;
+    ++num_new;
+    const std::vector<TrackElement>& track = model.GetPoint3D(id).track;
+    EXPECT_TRUE(std::any_of(track.begin(), track.end(),
+                            [&](const TrackElement& e) { return anchors.count(e.image_id) > 0; }))
+        << "point " << id;
+  }
+  EXPECT_EQ(num_new, summary.num_new_points);
   ExpectReferenceBitIdentical(scene_->reference, model);
   model.CheckConsistency("anchored model");
 }
