@@ -156,6 +156,9 @@ void AddSequentialRegistrationOptions(SequentialRegistrationOptions* options,
                "iterations of the final adjustment");
   m.AddDefault(s + "final_ba_refines_held_poses", &o.final_ba_refines_held_poses,
                "the final adjustment refines the poses held by the reference too");
+  m.AddDefault(s + "final_ba_refines_anchor_points", &o.final_ba_refines_anchor_points,
+               "the final adjustment refines the points anchor_register triangulated (the "
+               "reference's stay constant)");
   m.AddDefault(s + "final_ba_refines_reference_points", &o.final_ba_refines_reference_points,
                "the final adjustment refines the input model's points too (its poses "
                "constant; off: the reference frozen, as in the paper)");

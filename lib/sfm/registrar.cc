@@ -550,7 +550,8 @@ void SequentialRegistrar::FinalBundleAdjustment() {
   summary_.final_bundle = AdjustRegisteredFrames(
       model_, registered,
       [max_input, this](point3D_t id) {
-        return !options_.final_ba_refines_reference_points && id <= max_input;
+        if (options_.final_ba_refines_reference_points) return false;
+        return options_.final_ba_refines_anchor_points ? IsReferencePoint(id) : id <= max_input;
       },
       bundle, variable_cameras);
   summary_.final_ba_time_s = timer.ElapsedSeconds();

@@ -123,6 +123,11 @@ struct SequentialRegistrationOptions {
   // The final adjustment refines the poses held by the reference too (not
   // the bridged or turned frames held by the gap logic).
   bool final_ba_refines_held_poses = true;
+  // The final adjustment refines the points anchor_register triangulated,
+  // as it does the video's own: they carry the anchor's pose error, and
+  // frozen, they hold an anchor that is off where it is (the anchor's pose is
+  // free). The reference's points stay constant.
+  bool final_ba_refines_anchor_points = true;
   // The final adjustment refines the points of the input model (the
   // reference's and the anchors') too, its poses still constant, as colmap's
   // mapper with fixed existing images does. Off: the paper's frozen reference

@@ -460,6 +460,7 @@ TEST(RegistrationCommands, HelpListsEveryOptionWithItsDefault) {
                            "final_ba",
                            "final_ba_max_iterations",
                            "final_ba_refines_held_poses",
+                           "final_ba_refines_anchor_points",
                            "final_ba_refines_reference_points",
                            "triangulate_with_reference",
                            "anchors_yield_to_tracking",

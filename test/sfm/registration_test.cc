@@ -449,7 +449,8 @@ void ShiftAnchorWithItsPoints(const std::string& name, const Eigen::Vector3d& sh
 // under that pose are only those a wrong pose still explains; refined on
 // them, the held pose stays near the anchor's. RANSAC on the reference's
 // correspondences near that pose (the sparse reference's copies of the part,
-// 18 deg away, lie outside the gate) does not.
+// 18 deg away, lie outside the gate) does not. The anchor itself comes back
+// in the final adjustment once its points are free there.
 TEST_F(RingRegistration, FramesHeldByTheReferenceDoNotFollowAnAnchorThatIsOff) {
   const Database database = Database::Open(*dir_ / "database.db");
   // A sparse reference (1 point in 4 kept), so that the anchor's points
@@ -459,24 +460,41 @@ TEST_F(RingRegistration, FramesHeldByTheReferenceDoNotFollowAnAnchorThatIsOff) {
     if (id % 4 != 0) reference.DeletePoint3D(id);
   }
   const Eigen::Vector3d shift(0.0, 0.0, 2.0);  // mm: 10 px at the wall
+  const std::string& anchor = scene_->query_names[10];
   const std::vector<std::string> after(scene_->query_names.begin() + 11,
                                        scene_->query_names.begin() + 16);
-  Reconstruction model = WithAnchors(database, {10}, nullptr, &reference);
-  ShiftAnchorWithItsPoints(scene_->query_names[10], shift, reference, &model);
-  Reconstruction followed = model;
-  RegisterSequence(database, scene_->query_names, SequentialRegistrationOptions(), &model);
-  const Errors errors = PositionErrors(*scene_, model, after);
-
-  SequentialRegistrationOptions options;
-  options.held_pose_from_reference_ransac = false;
-  RegisterSequence(database, scene_->query_names, options, &followed);
-  const Errors followed_errors = PositionErrors(*scene_, followed, after);
-  std::cout << "frames 11 to 15, largest position error: " << errors.max << " mm; without the "
-            << "reference's own RANSAC " << followed_errors.max << " mm\n";
+  Reconstruction anchored = WithAnchors(database, {10}, nullptr, &reference);
+  ShiftAnchorWithItsPoints(anchor, shift, reference, &anchored);
+  const auto run = [&](const SequentialRegistrationOptions& options, Errors* anchor_errors) {
+    Reconstruction model = anchored;
+    RegisterSequence(database, scene_->query_names, options, &model);
+    ExpectReferenceBitIdentical(reference, model);
+    *anchor_errors = PositionErrors(*scene_, model, {anchor});
+    return PositionErrors(*scene_, model, after);
+  };
+  Errors anchor_errors;
+  const Errors errors = run(SequentialRegistrationOptions(), &anchor_errors);
   EXPECT_EQ(errors.num_registered, after.size());
-  EXPECT_LT(errors.max, 0.2);           // mm: 0.053 at this scene
+  EXPECT_LT(errors.max, 0.2);         // mm: 0.053 at this scene
+  EXPECT_LT(anchor_errors.max, 0.2);  // mm: 0.030
+
+  SequentialRegistrationOptions frozen;
+  frozen.final_ba_refines_anchor_points = false;
+  Errors frozen_anchor;
+  const Errors frozen_errors = run(frozen, &frozen_anchor);
+  EXPECT_LT(frozen_errors.max, 0.2);  // mm: the frames as before
+  EXPECT_GT(frozen_anchor.max, 1.5);  // mm: the anchor held where it was put
+
+  SequentialRegistrationOptions followed = frozen;
+  followed.held_pose_from_reference_ransac = false;
+  Errors followed_anchor;
+  const Errors followed_errors = run(followed, &followed_anchor);
+  std::cout << "frames 11 to 15, largest position error: " << errors.max << " mm (anchor "
+            << anchor_errors.max << " mm); the anchor's points frozen: " << frozen_errors.max
+            << " (" << frozen_anchor.max
+            << "); without the reference's own RANSAC too: " << followed_errors.max << " ("
+            << followed_anchor.max << ")\n";
   EXPECT_GT(followed_errors.max, 1.0);  // mm: 2.05, the anchor's 2 mm
-  ExpectReferenceBitIdentical(reference, model);
 }
 
 TEST_F(RingRegistration, ResumedFromACheckpointEndsAsTheUninterruptedRun) {
