@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <thread>
 #include <vector>
 
@@ -97,6 +98,60 @@ const char* TerminationName(BundleAdjustmentSummary::Termination termination) {
   return "unknown";
 }
 
+// Ends the solve once, for two iterations in a row, every watched pose has
+// moved its centre by at most tolerance x its scale and turned by at most
+// tolerance radians. The poses' storage must be kept current
+// (Solver::Options::update_state_every_iteration).
+class PoseChangeCallback : public ceres::IterationCallback {
+ public:
+  PoseChangeCallback(std::vector<const Rigid3d*> poses, std::vector<double> scales,
+                     double tolerance)
+      : poses_(std::move(poses)), scales_(std::move(scales)), tolerance_(tolerance) {
+    for (const Rigid3d* pose : poses_) last_.push_back(*pose);
+  }
+
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary& iteration) override {
+    if (!iteration.step_is_successful) return ceres::SOLVER_CONTINUE;
+    bool settled = true;
+    for (size_t i = 0; i < poses_.size(); ++i) {
+      const Rigid3d& pose = *poses_[i];
+      const double moved = (ProjectionCenter(pose) - ProjectionCenter(last_[i])).norm();
+      const double turned =
+          pose.rotation.normalized().angularDistance(last_[i].rotation.normalized());
+      settled = settled && moved <= tolerance_ * scales_[i] && turned <= tolerance_;
+      last_[i] = pose;
+    }
+    num_settled_ = settled ? num_settled_ + 1 : 0;
+    return num_settled_ >= 2 ? ceres::SOLVER_TERMINATE_SUCCESSFULLY : ceres::SOLVER_CONTINUE;
+  }
+
+ private:
+  const std::vector<const Rigid3d*> poses_;
+  const std::vector<double> scales_;  // per pose: median depth of its points
+  const double tolerance_;
+  std::vector<Rigid3d> last_;
+  int num_settled_ = 0;
+};
+
+// Median depth of the points `image` observes in `reconstruction` (at most
+// 200 of them, evenly spread); 0 if none lies in front of it.
+double MedianPointDepth(const Reconstruction& reconstruction, const Image& image) {
+  std::vector<double> depths;
+  size_t num_observed = 0;
+  for (const Point2D& point2D : image.points2D) num_observed += point2D.HasPoint3D() ? 1 : 0;
+  const size_t stride = std::max<size_t>(1, num_observed / 200);
+  size_t k = 0;
+  for (const Point2D& point2D : image.points2D) {
+    if (!point2D.HasPoint3D() || k++ % stride != 0) continue;
+    const double depth =
+        (image.cam_from_world * reconstruction.GetPoint3D(point2D.point3D_id).xyz).z();
+    if (depth > 0.0) depths.push_back(depth);
+  }
+  if (depths.empty()) return 0.0;
+  std::nth_element(depths.begin(), depths.begin() + depths.size() / 2, depths.end());
+  return depths[depths.size() / 2];
+}
+
 // Ceres' options for a problem with `num_variable_poses` free poses and
 // `num_residuals` residuals: the linear solver kAuto picks by the number of
 // poses (dense Schur, sparse Schur if Ceres has sparse algebra, else
@@ -174,6 +229,7 @@ bool BundleAdjustmentOptions::Check() const {
   CHECK_OPTION_GE(function_tolerance, 0.0);
   CHECK_OPTION_GE(gradient_tolerance, 0.0);
   CHECK_OPTION_GE(parameter_tolerance, 0.0);
+  CHECK_OPTION_GE(pose_change_tolerance, 0.0);
   CHECK_OPTION_GE(min_num_residuals_for_multi_threading, 0);
   return true;
 }
@@ -454,10 +510,24 @@ BundleAdjustmentSummary BundleAdjuster::Solve(Reconstruction* reconstruction) {
     summary.message = "no observation with a variable parameter";
     return summary;
   }
-  const ceres::Solver::Options solver_options =
+  ceres::Solver::Options solver_options =
       MakeSolverOptions(options_, summary.num_variable_poses, problem_->NumResiduals());
   summary.initial_rms_error_px = RmsReprojectionError(problem_.get());
   ceres::Solver::Summary ceres_summary;
+  std::unique_ptr<PoseChangeCallback> pose_change;
+  if (options_.pose_change_tolerance > 0.0 && !variable_poses_in_problem_.empty()) {
+    std::vector<const Rigid3d*> poses;
+    std::vector<double> scales;
+    for (const image_t image_id : variable_poses_in_problem_) {
+      const Image& image = reconstruction->GetImage(image_id);
+      poses.push_back(&image.cam_from_world);
+      scales.push_back(MedianPointDepth(*reconstruction, image));
+    }
+    pose_change = std::make_unique<PoseChangeCallback>(std::move(poses), std::move(scales),
+                                                       options_.pose_change_tolerance);
+    solver_options.callbacks.push_back(pose_change.get());
+    solver_options.update_state_every_iteration = true;
+  }
   ceres::Solve(solver_options, problem_.get(), &ceres_summary);
   summary.final_rms_error_px = RmsReprojectionError(problem_.get());
   for (const image_t image_id : variable_poses_in_problem_) {

@@ -58,6 +58,13 @@ struct BundleAdjustmentOptions {
   double function_tolerance = 1e-10;
   double gradient_tolerance = 1e-10;
   double parameter_tolerance = 1e-10;
+  // Stop once, for two iterations in a row, no variable pose has moved its
+  // centre by more than this fraction of the median depth of its points, nor
+  // turned by more than this many radians (0: off). Weakly constrained points
+  // drifting along their rays keep the cost changing long after the poses
+  // have settled; this watches the poses alone (1e-5: about 0.01 px of image
+  // motion at a focal length of 1,000 px).
+  double pose_change_tolerance = 0.0;
 
   // Threads for Jacobian evaluation and linear solves; <= 0 means all cores.
   // Problems below min_num_residuals_for_multi_threading scalar residuals use

@@ -31,6 +31,10 @@ struct RegistrationBundleOptions {
     // cost change of 1e-6 is far below the pixel noise (COLMAP's mapper uses
     // the same for its local adjustments).
     solver.function_tolerance = 1e-6;
+    // The poses settled (docs/benchmark.md section 4, session 24: the final
+    // adjustment of the drive went on for 20 iterations in which no pose moved
+    // more than 0.1 mm while its far points crept along their rays).
+    solver.pose_change_tolerance = 1e-5;
   }
   bool Check() const;
 };

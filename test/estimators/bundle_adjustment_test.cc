@@ -531,6 +531,34 @@ TEST(BundleAdjustmentTest, LinearSolversAgree) {
   }
 }
 
+// The solve stops once no pose moves: fewer iterations than running the cost
+// change down to 1e-10, and the poses where the full solve puts them.
+TEST(BundleAdjustmentTest, PoseChangeToleranceStopsOnceThePosesSettle) {
+  std::mt19937 rng(41);
+  const Reconstruction truth = MakeTruth(&rng);
+  const Reconstruction start = Perturb(truth, &rng);
+  // The robust loss makes the last iterations slow, as in registration.
+  BundleAdjustmentOptions full_options;
+  full_options.loss_function_type = BundleAdjustmentOptions::LossFunctionType::kCauchy;
+  Reconstruction full = start;
+  const BundleAdjustmentSummary full_summary =
+      BundleAdjust(full_options, FrozenReferenceConfig(full), &full);
+  BundleAdjustmentOptions options = full_options;
+  options.pose_change_tolerance = 1e-5;
+  Reconstruction watched = start;
+  const BundleAdjustmentSummary watched_summary =
+      BundleAdjust(options, FrozenReferenceConfig(watched), &watched);
+  ASSERT_TRUE(watched_summary.IsUsable()) << watched_summary.BriefReport();
+  EXPECT_EQ(watched_summary.termination, BundleAdjustmentSummary::Termination::kConvergence);
+  std::cout << "iterations: " << full_summary.num_iterations << " to a cost change of 1e-10, "
+            << watched_summary.num_iterations << " with the poses watched; largest centre "
+            << "difference " << MaxQueryCenterError(watched, full) << "\n";
+  EXPECT_LT(watched_summary.num_iterations, full_summary.num_iterations);
+  // The cameras are 8 units from the points: 2.1e-5 at this seed (26 and 8
+  // iterations).
+  EXPECT_LT(MaxQueryCenterError(watched, full), 1e-4);
+}
+
 TEST(BundleAdjustmentTest, Preconditions) {
   BundleAdjustmentOptions options;
   EXPECT_TRUE(options.Check());
