@@ -133,8 +133,8 @@ void AddSequentialRegistrationOptions(SequentialRegistrationOptions* options,
                "a held pose's refinement uses the video's points too (weighted by their "
                "uncertainty; needs weight_by_point_uncertainty)");
   m.AddDefault(s + "held_pose_from_reference_ransac", &o.held_pose_from_reference_ransac,
-               "a held pose also starts from RANSAC on the reference's correspondences alone "
-               "when that finds more reference inliers");
+               "a held pose also starts from RANSAC on the reference's correspondences near "
+               "the frame's pose when that finds more reference inliers");
   m.AddDefault(s + "triangulate", &o.triangulate, "triangulate new points with temporal frames");
   m.AddDefault(s + "triangulate_with_reference", &o.triangulate_with_reference,
                "new points also from matches with spatial reference candidates (their poses "

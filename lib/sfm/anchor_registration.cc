@@ -370,6 +370,7 @@ AnchorRegistrationSummary RegisterAnchors(const Database& database,
         ++num_orphans;
       }
     }
+    summary.bundle.num_deleted_points += num_orphans;
     VLOG_IF(1, num_orphans > 0) << num_orphans
                                 << " new points no anchor sees after the adjustment deleted";
   }
