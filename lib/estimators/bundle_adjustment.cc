@@ -133,25 +133,6 @@ class PoseChangeCallback : public ceres::IterationCallback {
   int num_settled_ = 0;
 };
 
-// Median depth of the points `image` observes in `reconstruction` (at most
-// 200 of them, evenly spread); 0 if none lies in front of it.
-double MedianPointDepth(const Reconstruction& reconstruction, const Image& image) {
-  std::vector<double> depths;
-  size_t num_observed = 0;
-  for (const Point2D& point2D : image.points2D) num_observed += point2D.HasPoint3D() ? 1 : 0;
-  const size_t stride = std::max<size_t>(1, num_observed / 200);
-  size_t k = 0;
-  for (const Point2D& point2D : image.points2D) {
-    if (!point2D.HasPoint3D() || k++ % stride != 0) continue;
-    const double depth =
-        (image.cam_from_world * reconstruction.GetPoint3D(point2D.point3D_id).xyz).z();
-    if (depth > 0.0) depths.push_back(depth);
-  }
-  if (depths.empty()) return 0.0;
-  std::nth_element(depths.begin(), depths.begin() + depths.size() / 2, depths.end());
-  return depths[depths.size() / 2];
-}
-
 // Ceres' options for a problem with `num_variable_poses` free poses and
 // `num_residuals` residuals: the linear solver kAuto picks by the number of
 // poses (dense Schur, sparse Schur if Ceres has sparse algebra, else
@@ -519,9 +500,8 @@ BundleAdjustmentSummary BundleAdjuster::Solve(Reconstruction* reconstruction) {
     std::vector<const Rigid3d*> poses;
     std::vector<double> scales;
     for (const image_t image_id : variable_poses_in_problem_) {
-      const Image& image = reconstruction->GetImage(image_id);
-      poses.push_back(&image.cam_from_world);
-      scales.push_back(MedianPointDepth(*reconstruction, image));
+      poses.push_back(&reconstruction->GetImage(image_id).cam_from_world);
+      scales.push_back(MedianPointDepth(*reconstruction, image_id));
     }
     pose_change = std::make_unique<PoseChangeCallback>(std::move(poses), std::move(scales),
                                                        options_.pose_change_tolerance);

@@ -300,4 +300,18 @@ void Reconstruction::CheckConsistency(const SourceNames& sources) const {
   LOG(FATAL) << "unreachable: link counts differ without a culprit";
 }
 
+double MedianPointDepth(const Reconstruction& reconstruction, image_t image_id) {
+  const Image& image = reconstruction.GetImage(image_id);
+  std::vector<double> depths;
+  for (const Point2D& point2D : image.points2D) {
+    if (!point2D.HasPoint3D()) continue;
+    const Eigen::Vector3d in_cam =
+        image.cam_from_world * reconstruction.GetPoint3D(point2D.point3D_id).xyz;
+    if (in_cam.z() > 0) depths.push_back(in_cam.z());
+  }
+  if (depths.empty()) return 0.0;
+  std::nth_element(depths.begin(), depths.begin() + depths.size() / 2, depths.end());
+  return depths[depths.size() / 2];
+}
+
 }  // namespace anchorloc

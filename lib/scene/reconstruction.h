@@ -96,4 +96,7 @@ class Reconstruction {
   void CompactPoint3DOrder();
 };
 
+// Median depth (camera z) of the image's observed 3D points; 0 if none.
+double MedianPointDepth(const Reconstruction& reconstruction, image_t image_id);
+
 }  // namespace anchorloc

@@ -123,9 +123,6 @@ size_t LinkPoseInliers(Reconstruction* reconstruction, image_t image_id,
                        const std::vector<Correspondence2D3D>& correspondences,
                        const std::vector<char>& inlier_mask);
 
-// Median depth (camera z) of the image's observed 3D points; 0 if none.
-double MedianPointDepth(const Reconstruction& reconstruction, image_t image_id);
-
 // Median depth under estimate's pose of the points of its inlier
 // correspondences (inlier_mask in the order of `correspondences`); 0 if none.
 double MedianInlierDepth(const Reconstruction& reconstruction, const FramePoseEstimate& estimate,
