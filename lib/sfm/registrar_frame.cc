@@ -312,13 +312,14 @@ SequentialRegistrar::Attempt SequentialRegistrar::EstimatePose(size_t index, Mod
                                                      points3D, options_.prior_gate_radius_px)) {
         near_trusted[i] = trusted[i];
       }
-      if (std::optional<FramePoseEstimate> start = EstimateTrustedPose(
-              camera, points2D, points3D, near_trusted,
-              static_cast<size_t>(options_.min_num_reference_inliers), pose_options);
-          start && CountTrustedInliers(*start, trusted) > CountTrustedInliers(held, trusted)) {
-        VLOG(1) << record.name << ": the reference alone gives a pose with "
-                << CountTrustedInliers(*start, trusted) << " reference inliers (against "
-                << CountTrustedInliers(held, trusted) << ")";
+      std::optional<FramePoseEstimate> start = EstimateTrustedPose(
+          camera, points2D, points3D, near_trusted,
+          static_cast<size_t>(options_.min_num_reference_inliers), pose_options);
+      const size_t num_start = start ? CountTrustedInliers(*start, trusted) : 0;
+      const size_t num_held = CountTrustedInliers(held, trusted);
+      if (num_start > num_held) {
+        VLOG(1) << record.name << ": the reference alone gives a pose with " << num_start
+                << " reference inliers (against " << num_held << ")";
         held = std::move(*start);
       }
     }
