@@ -16,6 +16,8 @@ namespace fs = std::filesystem;
 namespace {
 
 constexpr int kNumTumFields = 8;
+// Largest camera centre coordinate a TUM file may hold (file units).
+constexpr double kMaxCoordinate = 1e300;
 
 // Parses a whole field as a finite double; throws naming the location otherwise.
 double ParseFiniteDouble(const std::string& field, const std::string& location, const char* what) {
@@ -63,12 +65,23 @@ Trajectory ReadTumTrajectory(const fs::path& path) {
     for (int i = 1; i < kNumTumFields; ++i) {
       values[i] = ParseFiniteDouble(fields[i], location, kFieldNames[i]);
     }
+    for (int i = 1; i <= 3; ++i) {
+      // Beyond this the rotated centre, a sum of three products, can overflow.
+      if (std::abs(values[i]) > kMaxCoordinate) {
+        ThrowError(location, ": ", kFieldNames[i], " '", fields[i], "' exceeds ", kMaxCoordinate,
+                   " in magnitude");
+      }
+    }
     const Eigen::Vector3d world_center(values[1], values[2], values[3]);
     // Eigen's constructor takes (w, x, y, z); the file stores x y z w.
     Eigen::Quaterniond world_from_cam(values[7], values[4], values[5], values[6]);
-    const double norm = world_from_cam.norm();
-    if (norm < 1e-12) ThrowError(location, ": quaternion has zero norm");
-    world_from_cam.coeffs() /= norm;
+    // Scaled by its largest coefficient first: the squared norm of finite
+    // coefficients near 1e308 overflows, and dividing by that infinite norm
+    // gave a zero quaternion.
+    const double largest = world_from_cam.coeffs().cwiseAbs().maxCoeff();
+    if (largest < 1e-12) ThrowError(location, ": quaternion has zero norm");
+    world_from_cam.coeffs() /= largest;
+    world_from_cam.normalize();
     const Rigid3d cam_from_world = Rigid3d(world_from_cam, world_center).Inverse();
     trajectory.Add(fields[0], cam_from_world, location);
   }

@@ -82,6 +82,20 @@ TEST(TumTrajectory, NormalizesQuaternions) {
   EXPECT_NEAR(trajectory.Find("a")->rotation.norm(), 1.0, 1e-15);
 }
 
+// Found by fuzzing: coefficients whose squared norm overflows normalized to a
+// zero quaternion, which the file written back could not be read from.
+TEST(TumTrajectory, HugeQuaternionsNormalizeAndHugeCentresAreRefused) {
+  test::TempDir dir("tum");
+  WriteText(dir / "t.txt", "a 1 2 3 0 0 1e308 1e308\n");
+  const Trajectory trajectory = ReadTumTrajectory(dir / "t.txt");
+  const Eigen::Quaterniond expected(Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ()));
+  EXPECT_LT(trajectory.Find("a")->rotation.inverse().angularDistance(expected), 1e-12);
+  WriteTumTrajectory(trajectory, dir / "u.txt");
+  ExpectSamePoses(trajectory, ReadTumTrajectory(dir / "u.txt"), kRoundTripTolerance);
+  EXPECT_NE(ReadError(dir, "b 1e301 0 0 0 0 0 1\n").find("line 1: tx '1e301' exceeds 1e+300"),
+            std::string::npos);
+}
+
 TEST(TumTrajectory, MalformedLinesNameFileAndLine) {
   test::TempDir dir("tum");
   const std::string good = "a 0 0 0 0 0 0 1\n";
