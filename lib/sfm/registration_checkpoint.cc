@@ -58,10 +58,14 @@ class StateReader {
     std::istringstream stream = Next(key);
     size_t size = 0;
     if (!(stream >> size)) Fail(line_, StrCat("bad size of '", key, "'"));
-    std::vector<T> values(size);
-    for (T& value : values) {
-      if (!(stream >> value)) Fail(line_, StrCat("'", key, "' has fewer than ", size, " values"));
-    }
+    // Grown value by value: the size is the file's word, and a wrong one
+    // must not allocate.
+    std::vector<T> values;
+    T value{};
+    while (values.size() < size && stream >> value) values.push_back(value);
+    if (values.size() < size) Fail(line_, StrCat("'", key, "' has fewer than ", size, " values"));
+    std::string rest;
+    if (stream >> rest) Fail(line_, StrCat("'", key, "' has more than ", size, " values"));
     return values;
   }
   [[noreturn]] void Fail(size_t line, const std::string& what) const {

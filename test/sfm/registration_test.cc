@@ -21,6 +21,7 @@
 #include "support/test_support.h"
 #include "util/error.h"
 #include "util/file.h"
+#include "util/string.h"
 
 namespace anchorloc {
 namespace {
@@ -584,6 +585,29 @@ TEST(RegistrationState, RoundTripsThroughTextAndRejectsCorruption) {
   } catch (const Error& error) {
     EXPECT_NE(std::string(error.what()).find("corrupt.txt:3"), std::string::npos) << error.what();
   }
+  // A list's count is checked against its values, and a huge one allocates
+  // nothing (found by fuzzing: it was the size of a vector made up front).
+  const auto list_error = [&](const std::string& registration_order) {
+    std::vector<std::string> edited = ReadLines(dir / "state.txt");
+    for (std::string& line : edited) {
+      if (StringStartsWith(line, "registration_order ")) line = registration_order;
+    }
+    std::ofstream stream(dir / "list.txt");
+    for (const std::string& line : edited) stream << line << '\n';
+    stream.close();
+    try {
+      ReadRegistrationState(dir / "list.txt");
+    } catch (const Error& error) {
+      return std::string(error.what());
+    }
+    return std::string();
+  };
+  EXPECT_NE(list_error("registration_order 999999999999999999 0")
+                .find("list.txt:12: 'registration_order' has fewer than 999999999999999999 values"),
+            std::string::npos);
+  EXPECT_NE(list_error("registration_order 1 0 1").find("has more than 1 values"),
+            std::string::npos);
+  EXPECT_EQ(list_error("registration_order 2 1 0"), "");
   // A state an older build wrote is refused by name, not parsed.
   lines = ReadLines(dir / "state.txt");
   lines[0] = "# anchorloc sequential registration state v1";
