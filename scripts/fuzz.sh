@@ -52,6 +52,9 @@ seed anchor_lists 001 "$corpus/lists/anchor_labels.txt"
 seed anchor_lists 002 "$corpus/lists/scores.csv"
 seed anchor_lists 003 "$corpus/lists/retrieval.txt"
 seed anchor_lists 003 "$corpus/lists/pairs.txt"
+# The state.txt of a checkpoint sequential_register wrote (no selector byte).
+mkdir -p "$work/registration_state/corpus"
+cp "$corpus/state/state.txt" "$work/registration_state/corpus/"
 # Already in the harness's format (selector, rows, cols, ...; see its header).
 mkdir -p "$work/database_blobs/corpus"
 cp "$corpus"/database_blobs/* "$work/database_blobs/corpus/"

@@ -28,6 +28,7 @@ anchorloc_add_fuzzer(tum_trajectory DEPS anchorloc_scene
                              ${PROJECT_SOURCE_DIR}/lib/eval/trajectory.cc)
 anchorloc_add_fuzzer(anchor_lists DEPS anchorloc_sfm
                      SOURCES ${PROJECT_SOURCE_DIR}/lib/anchors/anchor_io.cc)
+anchorloc_add_fuzzer(registration_state DEPS anchorloc_sfm)
 
 get_property(fuzzers GLOBAL PROPERTY ANCHORLOC_FUZZERS)
 add_custom_target(anchorloc_fuzzers DEPENDS ${fuzzers})
