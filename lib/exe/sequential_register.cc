@@ -187,6 +187,11 @@ void AddSequentialRegistrationOptions(SequentialRegistrationOptions* options,
                "its translation floor from the interpolation, as a fraction of the scene depth");
   m.AddDefault(s + "sandwich_max_rotation_change_deg", &o.sandwich_max_rotation_change_deg,
                "its rotation floor from the interpolation, degrees");
+  m.AddDefault(s + "retry_weak_frames", &o.retry_weak_frames,
+               "at the end, register again a frame tracked across a gap (filled later by a "
+               "retry or relocalisation) with few inliers; more inliers replace its pose");
+  m.AddDefault(s + "weak_frame_max_inliers", &o.weak_frame_max_inliers,
+               "... few: below this many inliers");
   m.AddDefault(s + "relocalize", &o.relocalize,
                "after consecutive failures, register by retrieval alone");
   m.AddDefault(s + "max_consecutive_failures", &o.max_consecutive_failures,

@@ -160,6 +160,7 @@ SequentialRegistrationSummary SequentialRegistrar::Finish() {
       RetryPending(0, /*all=*/true);
       RetrySandwiched();
     }
+    if (options_.retry_weak_frames) RetryWeakFrames();
     state_.stage = Stage::kDone;
   }
   summary_.registration_time_s = state_.elapsed_s + timer_.ElapsedSeconds();
@@ -461,6 +462,56 @@ void SequentialRegistrar::RetrySandwiched() {
       tried[index] = 1;
       registered_any |= RegisterFrame(index, Mode::kRetry, RegistrationMethod::kRetry);
     }
+  }
+}
+
+void SequentialRegistrar::RetryWeakFrames() {
+  // The candidates, all chosen before any is registered again: a frame
+  // registered again is not a gap filled for its neighbour.
+  const auto& order = state_.registration_order;
+  const auto position = [&order](size_t k) {
+    return std::find(order.begin(), order.end(), k) - order.begin();
+  };
+  std::vector<size_t> weak;
+  for (size_t index = 0; index < state_.frames.size(); ++index) {
+    const FrameState& frame = state_.frames[index];
+    const RegistrationMethod method = frame.record.method;
+    if (!frame.registered || frame.anchor || frame.held ||
+        (method != RegistrationMethod::kForward && method != RegistrationMethod::kBackward) ||
+        frame.record.num_inliers >= static_cast<size_t>(options_.weak_frame_max_inliers)) {
+      continue;
+    }
+    // The frame it was tracked from would be this one, had it been registered
+    // then: forward the one before, backward the one after.
+    const long from = static_cast<long>(index) + (method == RegistrationMethod::kForward ? -1 : 1);
+    if (from < 0 || from >= static_cast<long>(state_.frames.size())) continue;
+    const FrameState& other = state_.frames[static_cast<size_t>(from)];
+    if (other.registered &&
+        (other.record.method == RegistrationMethod::kRetry ||
+         other.record.method == RegistrationMethod::kRelocalized) &&
+        position(static_cast<size_t>(from)) > position(index)) {
+      weak.push_back(index);
+    }
+  }
+  for (const size_t index : weak) {
+    const size_t old_inliers = state_.frames[index].record.num_inliers;
+    const std::string name = state_.frames[index].record.name;
+    Reconstruction saved_model = *model_;
+    RegistrationState saved_state = state_;
+    SequentialRegistrationSummary saved_summary = summary_;
+    Deregister(index);
+    if (RegisterFrame(index, Mode::kRetry, RegistrationMethod::kRetry) &&
+        state_.frames[index].record.num_inliers > old_inliers) {
+      LOG(INFO) << name << ": tracked across a gap with " << old_inliers
+                << " inliers, registered again with " << state_.frames[index].record.num_inliers
+                << " once the gap was filled";
+      ++summary_.num_weak_frames_replaced;
+      continue;
+    }
+    *model_ = std::move(saved_model);
+    // Assigned, not moved: references into the frames stay valid.
+    state_ = saved_state;
+    summary_ = std::move(saved_summary);
   }
 }
 

@@ -89,6 +89,10 @@ class SequentialRegistrar {
   // frames of one track (Sandwiched) is retried once more, while any such
   // retry registers (its own retry may have come before a neighbour did).
   void RetrySandwiched();
+  // Registers again, as retries, the weak frames tracked across a gap that
+  // was filled later (options retry_weak_frames); keeps the pose with more
+  // inliers.
+  void RetryWeakFrames();
   void Commit(size_t index, Attempt* attempt);
   // True for a point of the reference (not one anchor_register or this run
   // triangulated): ids up to max_reference_point3D_id.

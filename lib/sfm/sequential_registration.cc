@@ -23,6 +23,7 @@ bool SequentialRegistrationOptions::Check() const {
   CHECK_OPTION_GE(sandwich_min_num_inliers, 6);
   CHECK_OPTION_GE(sandwich_max_translation_change_depth_ratio, 0.0);
   CHECK_OPTION_GE(sandwich_max_rotation_change_deg, 0.0);
+  CHECK_OPTION_GE(weak_frame_max_inliers, 0);
   CHECK_OPTION_NESTED(bridge_piece);
   CHECK_OPTION_NESTED(bridge_placement);
   CHECK_OPTION(weight_by_point_uncertainty || !held_pose_uses_video_points,

@@ -168,6 +168,15 @@ struct SequentialRegistrationOptions {
   int sandwich_min_num_inliers = 12;
   double sandwich_max_translation_change_depth_ratio = 0.05;
   double sandwich_max_rotation_change_deg = 3.0;
+  // A frame tracked across a gap (forward or backward, the frame it would
+  // have been tracked from registered after it by a retry or a
+  // relocalisation) with fewer than weak_frame_max_inliers inliers is
+  // registered once more as a retry at the end; the new pose replaces it if
+  // it has more inliers. It had only the points of frames before the gap,
+  // and a few of those can fit a wrong pose within the gap's wide motion
+  // bound (docs/benchmark.md section 4, session 25).
+  bool retry_weak_frames = true;
+  int weak_frame_max_inliers = 60;
   bool relocalize = true;  // retrieval alone after failures
   int max_consecutive_failures = 5;
   int relocalization_min_num_inliers = 60;
@@ -292,6 +301,8 @@ struct SequentialRegistrationSummary {
   size_t num_revision_trials_lost = 0;
   // Retried frames taken out again (DropPieceContradictingBothSides).
   size_t num_retried_frames_dropped = 0;
+  // Weak tracked frames whose pose a retry at the end replaced (RetryWeakFrames).
+  size_t num_weak_frames_replaced = 0;
   // Computed matches (if recorded): (frame, other) -> matches from frame.
   std::map<std::pair<image_t, image_t>, std::vector<FeatureMatch>> computed_matches;
 };

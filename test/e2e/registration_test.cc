@@ -474,6 +474,8 @@ TEST(RegistrationCommands, HelpListsEveryOptionWithItsDefault) {
                            "sandwich_min_num_inliers",
                            "sandwich_max_translation_change_depth_ratio",
                            "sandwich_max_rotation_change_deg",
+                           "retry_weak_frames",
+                           "weak_frame_max_inliers",
                            "relocalize",
                            "max_consecutive_failures",
                            "relocalization_min_num_inliers",

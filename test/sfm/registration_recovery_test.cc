@@ -3,8 +3,9 @@
 // truth, a frame retried once later frames are in, relocalisation after a
 // blind stretch, a weak stretch bridged as one floating piece (or refused
 // where a copy fits), a piece relocalised in a gap, tracking across a long
-// gap, frames tracked back from a frame after a gap, and frames passed over
-// between two of one track.
+// gap, frames tracked back from a frame after a gap, frames passed over
+// between two of one track, and a weak frame tracked across a gap registered
+// again once the gap is filled.
 #include <cmath>
 #include <string>
 #include <vector>
@@ -133,6 +134,45 @@ TEST(RingRegistrationRecovery, FailedFrameIsRetriedOnceLaterFramesAreIn) {
   Reconstruction no_retry = AnchorFirstFrame(scene, database);
   EXPECT_FALSE(
       RegisterSequence(database, scene.query_names, options, &no_retry).frames[12].registered);
+}
+
+TEST(RingRegistrationRecovery, WeakFrameTrackedAcrossAGapIsRegisteredAgainOnceTheGapIsFilled) {
+  // As above: frame 12 fails when first reached and is retried at the end;
+  // frame 13 is tracked across that gap, from the points of frames up to 11.
+  // With every frame counting as weak, 13 is registered again next to the
+  // retried 12, with its points too, and that pose (more inliers) is kept.
+  test::RingSceneOptions scene_options;
+  scene_options.num_query = 30;
+  scene_options.isolated_query = 12;
+  const test::RingScene scene = test::MakeRingScene(scene_options);
+  test::TempDir dir("ring_weak_retry");
+  const Database database = WriteRingDatabaseIn(scene, dir);
+  SequentialRegistrationOptions options;
+  options.use_spatial_candidates = false;
+  options.matching.compute_missing_matches = false;
+  options.relocalize = false;
+  options.retry_weak_frames = false;
+  Reconstruction once = AnchorFirstFrame(scene, database);
+  const SequentialRegistrationSummary tracked =
+      RegisterSequence(database, scene.query_names, options, &once);
+  ASSERT_EQ(tracked.frames[12].method, RegistrationMethod::kRetry);
+  ASSERT_EQ(tracked.frames[13].method, RegistrationMethod::kForward);
+  EXPECT_EQ(tracked.num_weak_frames_replaced, 0u);
+
+  options.retry_weak_frames = true;
+  options.weak_frame_max_inliers = 1000000;
+  Reconstruction again = AnchorFirstFrame(scene, database);
+  const SequentialRegistrationSummary summary =
+      RegisterSequence(database, scene.query_names, options, &again);
+  EXPECT_EQ(summary.frames[13].method, RegistrationMethod::kRetry);
+  EXPECT_GT(summary.frames[13].num_inliers, tracked.frames[13].num_inliers);
+  // Only 13 was tracked across the gap; 14, tracked from 13, is not again.
+  EXPECT_EQ(summary.num_weak_frames_replaced, 1u);
+  EXPECT_EQ(summary.frames[11].method, RegistrationMethod::kForward);
+  EXPECT_EQ(summary.frames[14].method, RegistrationMethod::kForward);
+  const Errors errors = PositionErrors(scene, again, scene.query_names);
+  EXPECT_EQ(errors.num_registered, 30u);
+  EXPECT_LT(errors.max, 0.5);  // mm, as above
 }
 
 TEST(RingRegistrationRecovery, RelocalisesByRetrievalAfterABlindStretch) {
