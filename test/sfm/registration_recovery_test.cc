@@ -105,35 +105,63 @@ TEST(RingRegistrationRepeatedParts, WrongCopiesOutvotingTheTruthNeverWin) {
   EXPECT_GT(PositionErrors(scene, open_gate, scene.query_names).max, 10.0);
 }
 
-TEST(RingRegistrationRecovery, FailedFrameIsRetriedOnceLaterFramesAreIn) {
-  // Frame 12 has database matches only with later frames and none with the
-  // reference; without spatial candidates and computed matches it cannot
-  // register when first reached, but can once frames 13.. are registered.
+// A ring (by default that of the weak-stretch tests: 30 query frames, frames
+// 10 to 17 weak), its database, and options that leave what tracking cannot
+// place to bridging: no spatial candidates, computed matches, retries or
+// relocalisation.
+struct WeakStretch {
+  WeakStretch(const test::RingSceneOptions& scene_options, const std::string& name)
+      : scene(test::MakeRingScene(scene_options)),
+        dir(name),
+        database(WriteRingDatabaseIn(scene, dir)) {
+    options.use_spatial_candidates = false;
+    options.matching.compute_missing_matches = false;
+    options.retry_failed = false;
+    options.relocalize = false;
+  }
+  static test::RingSceneOptions SceneOptions() {
+    test::RingSceneOptions scene_options;
+    scene_options.num_query = 30;
+    scene_options.weak_begin = 10;
+    scene_options.weak_end = 18;
+    return scene_options;
+  }
+  SequentialRegistrationSummary Register(Reconstruction* model) const {
+    *model = AnchorFirstFrame(scene, database);
+    return RegisterSequence(database, scene.query_names, options, model);
+  }
+
+  const test::RingScene scene;
+  const test::TempDir dir;
+  const Database database;
+  SequentialRegistrationOptions options;
+};
+
+// Frame 12 of 30 with database matches only with later frames and none with
+// the reference: without spatial candidates and computed matches it cannot
+// register when first reached, but can once frames 13.. are registered.
+test::RingSceneOptions IsolatedFrameSceneOptions() {
   test::RingSceneOptions scene_options;
   scene_options.num_query = 30;
   scene_options.isolated_query = 12;
-  const test::RingScene scene = test::MakeRingScene(scene_options);
-  test::TempDir dir("ring_retry");
-  test::WriteRingDatabase(scene, dir / "database.db");
-  const Database database = Database::Open(dir / "database.db");
-  Reconstruction model = AnchorFirstFrame(scene, database);
-  SequentialRegistrationOptions options;
-  options.use_spatial_candidates = false;
-  options.matching.compute_missing_matches = false;
-  options.relocalize = false;
-  const SequentialRegistrationSummary summary =
-      RegisterSequence(database, scene.query_names, options, &model);
+  return scene_options;
+}
+
+TEST(RingRegistrationRecovery, FailedFrameIsRetriedOnceLaterFramesAreIn) {
+  WeakStretch ring(IsolatedFrameSceneOptions(), "ring_retry");
+  ring.options.retry_failed = true;
+  Reconstruction model;
+  const SequentialRegistrationSummary summary = ring.Register(&model);
   EXPECT_EQ(summary.frames[12].method, RegistrationMethod::kRetry);
   EXPECT_TRUE(summary.frames[12].registered);
   EXPECT_EQ(summary.frames[13].method, RegistrationMethod::kForward);
-  const Errors errors = PositionErrors(scene, model, scene.query_names);
+  const Errors errors = PositionErrors(ring.scene, model, ring.scene.query_names);
   EXPECT_EQ(errors.num_registered, 30u);
   EXPECT_LT(errors.max, 0.5);
   // Without retries the frame stays out.
-  options.retry_failed = false;
-  Reconstruction no_retry = AnchorFirstFrame(scene, database);
-  EXPECT_FALSE(
-      RegisterSequence(database, scene.query_names, options, &no_retry).frames[12].registered);
+  ring.options.retry_failed = false;
+  Reconstruction no_retry;
+  EXPECT_FALSE(ring.Register(&no_retry).frames[12].registered);
 }
 
 TEST(RingRegistrationRecovery, WeakFrameTrackedAcrossAGapIsRegisteredAgainOnceTheGapIsFilled) {
@@ -141,36 +169,26 @@ TEST(RingRegistrationRecovery, WeakFrameTrackedAcrossAGapIsRegisteredAgainOnceTh
   // frame 13 is tracked across that gap, from the points of frames up to 11.
   // With every frame counting as weak, 13 is registered again next to the
   // retried 12, with its points too, and that pose (more inliers) is kept.
-  test::RingSceneOptions scene_options;
-  scene_options.num_query = 30;
-  scene_options.isolated_query = 12;
-  const test::RingScene scene = test::MakeRingScene(scene_options);
-  test::TempDir dir("ring_weak_retry");
-  const Database database = WriteRingDatabaseIn(scene, dir);
-  SequentialRegistrationOptions options;
-  options.use_spatial_candidates = false;
-  options.matching.compute_missing_matches = false;
-  options.relocalize = false;
-  options.retry_weak_frames = false;
-  Reconstruction once = AnchorFirstFrame(scene, database);
-  const SequentialRegistrationSummary tracked =
-      RegisterSequence(database, scene.query_names, options, &once);
+  WeakStretch ring(IsolatedFrameSceneOptions(), "ring_weak_retry");
+  ring.options.retry_failed = true;
+  ring.options.retry_weak_frames = false;
+  Reconstruction once;
+  const SequentialRegistrationSummary tracked = ring.Register(&once);
   ASSERT_EQ(tracked.frames[12].method, RegistrationMethod::kRetry);
   ASSERT_EQ(tracked.frames[13].method, RegistrationMethod::kForward);
   EXPECT_EQ(tracked.num_weak_frames_replaced, 0u);
 
-  options.retry_weak_frames = true;
-  options.weak_frame_max_inliers = 1000000;
-  Reconstruction again = AnchorFirstFrame(scene, database);
-  const SequentialRegistrationSummary summary =
-      RegisterSequence(database, scene.query_names, options, &again);
+  ring.options.retry_weak_frames = true;
+  ring.options.weak_frame_max_inliers = 1000000;
+  Reconstruction again;
+  const SequentialRegistrationSummary summary = ring.Register(&again);
   EXPECT_EQ(summary.frames[13].method, RegistrationMethod::kRetry);
   EXPECT_GT(summary.frames[13].num_inliers, tracked.frames[13].num_inliers);
   // Only 13 was tracked across the gap; 14, tracked from 13, is not again.
   EXPECT_EQ(summary.num_weak_frames_replaced, 1u);
   EXPECT_EQ(summary.frames[11].method, RegistrationMethod::kForward);
   EXPECT_EQ(summary.frames[14].method, RegistrationMethod::kForward);
-  const Errors errors = PositionErrors(scene, again, scene.query_names);
+  const Errors errors = PositionErrors(ring.scene, again, ring.scene.query_names);
   EXPECT_EQ(errors.num_registered, 30u);
   EXPECT_LT(errors.max, 0.5);  // mm, as above
 }
@@ -278,37 +296,6 @@ TEST(RingRegistrationRecovery, TracksBackFromAFrameRelocalisedAfterAGap) {
   Reconstruction forward_only;
   EXPECT_FALSE(ring.Register(options, &forward_only).frames[13].registered);
 }
-
-// The ring of the weak-stretch tests (30 query frames, frames 10 to 17
-// weak), its database, and options that leave the stretch to bridging: no
-// spatial candidates, computed matches, retries or relocalisation.
-struct WeakStretch {
-  WeakStretch(const test::RingSceneOptions& scene_options, const std::string& name)
-      : scene(test::MakeRingScene(scene_options)),
-        dir(name),
-        database(WriteRingDatabaseIn(scene, dir)) {
-    options.use_spatial_candidates = false;
-    options.matching.compute_missing_matches = false;
-    options.retry_failed = false;
-    options.relocalize = false;
-  }
-  static test::RingSceneOptions SceneOptions() {
-    test::RingSceneOptions scene_options;
-    scene_options.num_query = 30;
-    scene_options.weak_begin = 10;
-    scene_options.weak_end = 18;
-    return scene_options;
-  }
-  SequentialRegistrationSummary Register(Reconstruction* model) const {
-    *model = AnchorFirstFrame(scene, database);
-    return RegisterSequence(database, scene.query_names, options, model);
-  }
-
-  const test::RingScene scene;
-  const test::TempDir dir;
-  const Database database;
-  SequentialRegistrationOptions options;
-};
 
 // Motion bounds wide enough to reach a copy of the ring's pattern.
 void ReachCopies(MotionCheckOptions* motion) {
