@@ -496,9 +496,7 @@ void SequentialRegistrar::RetryWeakFrames() {
   for (const size_t index : weak) {
     const size_t old_inliers = state_.frames[index].record.num_inliers;
     const std::string name = state_.frames[index].record.name;
-    Reconstruction saved_model = *model_;
-    RegistrationState saved_state = state_;
-    SequentialRegistrationSummary saved_summary = summary_;
+    Snapshot before = TakeSnapshot();
     Deregister(index);
     if (RegisterFrame(index, Mode::kRetry, RegistrationMethod::kRetry) &&
         state_.frames[index].record.num_inliers > old_inliers) {
@@ -508,11 +506,20 @@ void SequentialRegistrar::RetryWeakFrames() {
       ++summary_.num_weak_frames_replaced;
       continue;
     }
-    *model_ = std::move(saved_model);
-    // Assigned, not moved: references into the frames stay valid.
-    state_ = saved_state;
-    summary_ = std::move(saved_summary);
+    Restore(std::move(before));
   }
+}
+
+SequentialRegistrar::Snapshot SequentialRegistrar::TakeSnapshot() const {
+  return Snapshot{*model_, state_, summary_};
+}
+
+void SequentialRegistrar::Restore(Snapshot snapshot) {
+  *model_ = std::move(snapshot.model);
+  // Assigned, not moved: the frames' storage stays where callers' references
+  // into it point (the frame count never changes).
+  state_ = snapshot.state;
+  summary_ = std::move(snapshot.summary);
 }
 
 void SequentialRegistrar::Commit(size_t index, Attempt* attempt) {

@@ -93,6 +93,15 @@ class SequentialRegistrar {
   // was filled later (options retry_weak_frames); keeps the pose with more
   // inliers.
   void RetryWeakFrames();
+  // What a trial registration changes (the model, the state, the matches
+  // computed meanwhile), kept to undo it.
+  struct Snapshot {
+    Reconstruction model;
+    RegistrationState state;
+    SequentialRegistrationSummary summary;
+  };
+  Snapshot TakeSnapshot() const;
+  void Restore(Snapshot snapshot);
   void Commit(size_t index, Attempt* attempt);
   // True for a point of the reference (not one anchor_register or this run
   // triangulated): ids up to max_reference_point3D_id.

@@ -170,10 +170,9 @@ void SequentialRegistrar::ReviseContradictedPieces(size_t index) {
         " deg); the ", piece.size(), " frames tracked from ", state_.frames[root].record.name,
         " (no anchor confirmed them; ", old_support, " reference observations)");
     // The trial, undone unless it registers as many frames, observing more
-    // reference points.
-    Reconstruction saved_model = *model_;
-    RegistrationState saved_state = state_;
-    auto saved_matches = summary_.computed_matches;
+    // reference points. (Its registrations revise nothing and drop nothing:
+    // of the summary, only the computed matches change.)
+    Snapshot before = TakeSnapshot();
     RetrackFrom(index, root, side);
     size_t num_again = 0;
     for (const size_t k : piece) num_again += state_.frames[k].registered ? 1 : 0;
@@ -191,10 +190,7 @@ void SequentialRegistrar::ReviseContradictedPieces(size_t index) {
     for (const size_t k : piece) {
       trial_poses.push_back(state_.frames[k].registered ? std::optional(Pose(k)) : std::nullopt);
     }
-    *model_ = std::move(saved_model);
-    // Assigned, not moved: the frames' storage stays where callers' references
-    // into it point (the frame count never changes).
-    state_ = saved_state;
+    Restore(std::move(before));
     for (size_t p = 0; p < piece.size(); ++p) {
       if (!trial_poses[p]) continue;
       FrameState& frame = state_.frames[piece[p]];
@@ -202,7 +198,6 @@ void SequentialRegistrar::ReviseContradictedPieces(size_t index) {
           static_cast<double>(new_support) / static_cast<double>(std::max<size_t>(old_support, 1));
       frame.rival_from_world = trial_poses[p]->Inverse() * Pose(piece[p]);
     }
-    summary_.computed_matches = std::move(saved_matches);
     VLOG(1) << contradiction << " stay: registered again from it, " << num_again << " of them had "
             << new_support << " reference observations";
     ++summary_.num_revision_trials_lost;
