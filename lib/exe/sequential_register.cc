@@ -118,6 +118,13 @@ void AddSequentialRegistrationOptions(SequentialRegistrationOptions* options,
   m.AddDefault(s + "translation_bound_cap_depth_ratio", &o.motion.translation_bound_cap_depth_ratio,
                "motion check: the translation bound never exceeds this times the scene depth "
                "(or the speed factor times one step's recent motion, if larger)");
+  m.AddDefault(s + "verify_turns_by_tracking", &o.verify_turns_by_tracking,
+               "motion check: a pose beyond the rotation bound (within the translation bound) "
+               "stands if it fits the points its matches with the nearest registered frame reach");
+  m.AddDefault(s + "turn_check_min_num_points", &o.turn_check_min_num_points,
+               "... at least this many such points");
+  m.AddDefault(s + "turn_check_min_inlier_share", &o.turn_check_min_inlier_share,
+               "... and at least this share of them within the pose's inlier threshold");
   m.AddDefault(s + "prior_gate_radius_px", &o.prior_gate_radius_px,
                "implausible pose: retry with correspondences this close to the prediction, px");
   m.AddDefault(s + "min_gated_inlier_share", &o.min_gated_inlier_share,

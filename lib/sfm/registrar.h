@@ -262,6 +262,12 @@ class SequentialRegistrar {
   // (else after it), however far: the prediction a relocalisation is bounded by.
   std::optional<MotionPrior> GapPrior(size_t index) const;
   Attempt EstimatePose(size_t index, Mode mode);
+  // True if tracking shows the turn to `estimate`: of the 3D points that the
+  // frame's `matches` with its nearest registered temporal candidate reach
+  // (at least turn_check_min_num_points), at least turn_check_min_inlier_share
+  // reproject within max_error_px (verify_turns_by_tracking).
+  bool TurnSeenByTracking(size_t index, const FramePoseEstimate& estimate,
+                          const std::vector<CandidateMatches>& matches, double max_error_px);
   // Relocalisation bounded by the motion before the gap: a pose per place of
   // the candidates (and one over all of them), ChooseRelocalization between
   // them. The chosen pose, its correspondences put in `attempt`; or nullopt

@@ -172,6 +172,50 @@ std::vector<FrameCandidate> SequentialRegistrar::SelectCandidates(size_t index,
   return candidates;
 }
 
+bool SequentialRegistrar::TurnSeenByTracking(size_t index, const FramePoseEstimate& estimate,
+                                             const std::vector<CandidateMatches>& matches,
+                                             double max_error_px) {
+  const CandidateMatches* nearest = nullptr;
+  size_t nearest_index = 0;
+  const auto distance = [index](size_t other) {
+    return index > other ? index - other : other - index;
+  };
+  for (const CandidateMatches& candidate : matches) {
+    if (candidate.kind != CandidateKind::kTemporal) continue;
+    const auto it = frame_of_image_.find(candidate.image_id);
+    if (it == frame_of_image_.end() || !state_.frames[it->second].registered) continue;
+    if (!nearest || distance(it->second) < distance(nearest_index)) {
+      nearest = &candidate;
+      nearest_index = it->second;
+    }
+  }
+  if (nearest == nullptr) return false;
+  // The points the nearest frame sees through its matches with this one.
+  const Image& other = model_->GetImage(nearest->image_id);
+  const std::shared_ptr<const KeypointPositionList> keypoints =
+      features_.Keypoints(images_[index].image_id);
+  FramePoseEstimate trial{estimate.cam_from_world, {}, 0, 0.0};
+  std::vector<Eigen::Vector2d> points2D;
+  std::vector<Eigen::Vector3d> points3D;
+  for (const FeatureMatch& match : nearest->matches) {
+    if (match.point2D_idx1 >= keypoints->size() || match.point2D_idx2 >= other.points2D.size()) {
+      continue;
+    }
+    const Point2D& point2D = other.points2D[match.point2D_idx2];
+    if (!point2D.HasPoint3D()) continue;
+    points2D.push_back((*keypoints)[match.point2D_idx1]);
+    points3D.push_back(model_->GetPoint3D(point2D.point3D_id).xyz);
+  }
+  if (points2D.size() < static_cast<size_t>(options_.turn_check_min_num_points)) return false;
+  CountInliers(model_->GetCamera(images_[index].camera_id), points2D, points3D, max_error_px,
+               &trial);
+  const double share =
+      static_cast<double>(trial.num_inliers) / static_cast<double>(points2D.size());
+  VLOG(1) << images_[index].name << ": " << trial.num_inliers << " of the " << points2D.size()
+          << " points of " << other.name << " it matches fit the pose";
+  return share >= options_.turn_check_min_inlier_share;
+}
+
 SequentialRegistrar::Attempt SequentialRegistrar::EstimatePose(size_t index, Mode mode) {
   Attempt attempt;
   FrameState& frame = state_.frames[index];
@@ -243,6 +287,13 @@ SequentialRegistrar::Attempt SequentialRegistrar::EstimatePose(size_t index, Mod
     if (!pose || !prior) return pose.has_value();
     const MotionCheckResult check = CheckMotion(
         *prior, pose->cam_from_world, sandwich_motion ? *sandwich_motion : options_.motion);
+    if (!check.plausible && options_.verify_turns_by_tracking &&
+        check.translation_change <= check.translation_bound &&
+        TurnSeenByTracking(index, *pose, attempt.matches, pose_options.max_error_px)) {
+      VLOG(1) << record.name << ": turned " << check.rotation_change_deg << " of "
+              << check.rotation_bound_deg << " deg from the prediction, as tracking shows";
+      return true;
+    }
     VLOG_IF(1, !check.plausible) << record.name << ": implausible pose (" << pose->num_inliers
                                  << " inliers): moved " << check.translation_change << " of "
                                  << check.translation_bound << ", turned "

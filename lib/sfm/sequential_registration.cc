@@ -18,6 +18,9 @@ bool SequentialRegistrationOptions::Check() const {
   CHECK_OPTION_GE(turn_min_correspondences, 0);
   CHECK_OPTION_GT(turn_max_mean_error_px, 0.0);
   CHECK_OPTION_NESTED(turn_rotation);
+  CHECK_OPTION_GE(turn_check_min_num_points, 1);
+  CHECK_OPTION_GE(turn_check_min_inlier_share, 0.0);
+  CHECK_OPTION_LE(turn_check_min_inlier_share, 1.0);
   CHECK_OPTION_GE(retry_max_near_steps, 1);
   CHECK_OPTION_GE(sandwich_max_span, 2);
   CHECK_OPTION_GE(sandwich_min_num_inliers, 6);

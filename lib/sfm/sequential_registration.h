@@ -62,6 +62,17 @@ struct SequentialRegistrationOptions {
   // Motion plausibility bounds (degrees, fraction of scene depth, factors
   // on the recent speed).
   MotionCheckOptions motion;
+  // A pose that turned beyond the motion check's rotation bound, its centre
+  // within the translation bound, is taken where tracking shows that turn:
+  // of the 3D points that the frame's matches with its nearest registered
+  // temporal candidate reach (at least turn_check_min_num_points), at least
+  // turn_check_min_inlier_share reproject within the pose's inlier threshold.
+  // Sparsely sampled frames turn further a step than the bound allows (21 to
+  // 29 degrees on Herz-Jesus-P25 with 1 image in 5 as the reference); a pose
+  // at a copy round a ring fits none of the points the frame before it saw.
+  bool verify_turns_by_tracking = true;
+  int turn_check_min_num_points = 30;
+  double turn_check_min_inlier_share = 0.5;
   // RANSAC first on the correspondences within this radius (pixels) of the
   // prediction; on all of them if that gives no plausible pose.
   double prior_gate_radius_px = 60.0;

@@ -4,8 +4,8 @@
 // blind stretch, a weak stretch bridged as one floating piece (or refused
 // where a copy fits), a piece relocalised in a gap, tracking across a long
 // gap, frames tracked back from a frame after a gap, frames passed over
-// between two of one track, and a weak frame tracked across a gap registered
-// again once the gap is filled.
+// between two of one track, a weak frame tracked across a gap registered
+// again once the gap is filled, and a sudden turn beyond the motion bound.
 #include <cmath>
 #include <string>
 #include <vector>
@@ -191,6 +191,42 @@ TEST(RingRegistrationRecovery, WeakFrameTrackedAcrossAGapIsRegisteredAgainOnceTh
   const Errors errors = PositionErrors(ring.scene, again, ring.scene.query_names);
   EXPECT_EQ(errors.num_registered, 30u);
   EXPECT_LT(errors.max, 0.5);  // mm, as above
+}
+
+TEST(RingRegistrationRecovery,
+     ASuddenTurnBeyondTheRotationBoundIsTrackedWhereThePointsOfTheFrameBeforeFitIt) {
+  // At frame 15 of 30 the probe turns 20 degrees on its way round the ring:
+  // beyond the motion check's rotation bound (at most 12 degrees at this
+  // pace), its centre within the translation bound. The points its matches
+  // with frame 14 reach fit that turn, so it is tracked forward on the
+  // anchor's track.
+  test::RingSceneOptions scene_options;
+  scene_options.num_query = 30;
+  scene_options.turn_begin = 15;
+  scene_options.turn_yaw_deg = 20.0;
+  const test::RingScene scene = test::MakeRingScene(scene_options);
+  const test::TempDir dir("ring_sudden_turn");
+  const Database database = WriteRingDatabaseIn(scene, dir);
+  SequentialRegistrationOptions options;
+  ASSERT_GT(scene_options.turn_yaw_deg, options.motion.rotation_bound_cap_deg);
+  Reconstruction model = AnchorFirstFrame(scene, database);
+  const SequentialRegistrationSummary summary =
+      RegisterSequence(database, scene.query_names, options, &model);
+  for (const int i : {14, 15, 16}) {
+    EXPECT_EQ(summary.frames[i].method, RegistrationMethod::kForward) << i;
+    EXPECT_EQ(summary.frames[i].confidence, TrackConfidence::kTrusted) << i;
+  }
+  const Errors errors = PositionErrors(scene, model, scene.query_names);
+  EXPECT_EQ(errors.num_registered, 30u);
+  EXPECT_LT(errors.max, 0.5);  // mm
+  // Without that evidence the motion check refuses the turn: frame 15 is
+  // registered otherwise (a retry or a relocalisation) or not at all. (In
+  // this scene, frames 15 to 29 then end one copy away, 47 mm off: the
+  // relocalisation after the failures picks the copy.)
+  options.verify_turns_by_tracking = false;
+  Reconstruction refused = AnchorFirstFrame(scene, database);
+  EXPECT_NE(RegisterSequence(database, scene.query_names, options, &refused).frames[15].method,
+            RegistrationMethod::kForward);
 }
 
 TEST(RingRegistrationRecovery, RelocalisesByRetrievalAfterABlindStretch) {

@@ -53,6 +53,10 @@ struct RingSceneOptions {
   int weak_max_matches = 20;
   // Weak frames from this one on have no pairs with reference images.
   int weak_unmatched_begin = -1;
+  // Query frames from turn_begin on look turn_yaw_deg further along the ring
+  // (the probe turns suddenly between turn_begin - 1 and turn_begin).
+  int turn_begin = -1;
+  double turn_yaw_deg = 0.0;
   uint32_t seed = 7;
 };
 
@@ -212,8 +216,10 @@ inline RingScene MakeRingScene(const RingSceneOptions& options = RingSceneOption
   }
   for (int i = 0; i < options.num_query; ++i) {
     const double deg = options.query_start_deg + options.query_step_deg * i;
+    const double turn =
+        options.turn_begin >= 0 && i >= options.turn_begin ? options.turn_yaw_deg : 0.0;
     const Rigid3d pose = RingCameraPose(deg, options.camera_radius, 2.0 * std::sin(0.1 * i),
-                                        3.0 * std::sin(0.05 * i));
+                                        3.0 * std::sin(0.05 * i) + turn);
     const image_t image_id = next_id++;
     const std::string name = StrCat("query/", 2000 + i, ".png");
     const bool blank = i >= options.blank_begin && i < options.blank_end;
