@@ -20,6 +20,23 @@
 #     left camera, row-major), poses.txt (one row-major 3x4 [R|t] a line, in
 #     image name order, the world_from_cam pose of the left camera, metres).
 #     Sequences: KITTI_sequence_1, KITTI_sequence_2.
+#   * Middlebury multi-view stereo (Seitz et al., "A Comparison and
+#     Evaluation of Multi-View Stereo Reconstruction Algorithms", CVPR 2006),
+#     objects on a turntable-like gantry, 640x480 PNG, <prefix>_par.txt:
+#     a count, then "name k11..k33 r11..r33 t1 t2 t3" a line, the projection
+#     K [R | t] (R, t: cam_from_world, metres). templeRing (47 views of a
+#     plaster temple on a ring) from the GitHub repository
+#     sreeharipremkumar/Structure-From-Motion, folder templeRing/ (default
+#     git dir /work/.mirror/sreeharipremkumar+Structure-From-Motion/repo),
+#     whose images are turned a quarter counter-clockwise to 480x640 (pixel
+#     for pixel the 640x480 originals that ma-mehralian/EKFPnP_matlab_toolbox
+#     holds for views 13 to 31: portrait pixel (x, y) is original pixel
+#     (639 - y, x)); the calibration is turned with them (below);
+#     dino-ring48, the first 48 views of the full untextured dino set (one
+#     ring, 7.7 degrees apart; the par file lists all 363) from the GitHub
+#     repository ma-mehralian/EKFPnP_matlab_toolbox, folder data/dino/
+#     (default git dir /work/.mirror/ma-mehralian+EKFPnP_matlab_toolbox/repo).
+#     Sequences: templeRing, dino-ring48.
 #
 # Conventions of the sources (checked with stock colmap 3.8: SIFT features,
 # exhaustive matching, `colmap point_triangulator` at these poses and
@@ -31,6 +48,12 @@
 #     the camera centre in world coordinates (metres): x_cam = R^T (X - t),
 #     i.e. the projection is K [R^T | -R^T t]. (Read the other way round,
 #     x_cam = R (X - t), fountain-P11 triangulates 322 points at 1.9 px.)
+#   * Middlebury par file: R and t map world to camera coordinates
+#     (x_cam = R X + t), so the world_from_cam rotation is R^T and the camera
+#     centre -R^T t. Images turned a quarter counter-clockwise from width W:
+#     a point at (u, v) of the original (COLMAP's pixel convention) is at
+#     (v, W - u), so the turned camera has fx' = fy, fy' = fx, cx' = cy,
+#     cy' = W - cx and axes (y, -x, z) of the original's; the centre stays.
 #   * KITTI poses.txt: [R|t] maps camera to world coordinates, so R is the
 #     world_from_cam rotation and t the camera centre (metres), as for Strecha;
 #     the camera moves along its own +z (forward).
@@ -56,16 +79,19 @@
 #                      which `colmap feature_extractor` numbers them),
 #                      cam_from_world quaternion and translation.
 #   benchmark.txt      "reference_step = K", the reference split of
-#                      scripts/benchmark_real.sh (5 for KITTI, 3 for Strecha)
+#                      scripts/benchmark_real.sh (5 for KITTI, 3 for Strecha
+#                      and Middlebury)
 # Each sequence is written into DATA_DIR/.tmp.<seq>.<pid> and renamed into
 # place when complete; a sequence already present is skipped unless
 # --overwrite 1.
 #
 # Usage: scripts/prepare_real_data.sh --output_path DATA_DIR [SEQ ...]
 #          [--overwrite 0|1] [--strecha_git_dir DIR] [--kitti_git_dir DIR]
+#          [--temple_git_dir DIR] [--dino_git_dir DIR]
 # (default sequences: fountain-P11 Herz-Jesus-P25 entry-P10 Herz-Jesus-P8
-#  KITTI_sequence_2; castle-P30, castle-P19 and KITTI_sequence_1 are kept
-#  aside for an independent check and are produced only when named.)
+#  KITTI_sequence_2; castle-P30, castle-P19, KITTI_sequence_1, templeRing and
+#  dino-ring48 are kept aside for an independent check and are produced only
+#  when named.)
 set -euo pipefail
 
 usage() { sed -n '2,/^set -euo/p' "$0" | sed '$d' | sed 's/^# \{0,1\}//'; }
@@ -75,6 +101,8 @@ output_path=""
 overwrite=0
 strecha_git_dir=/work/.mirror/openMVG+SfM_quality_evaluation/repo
 kitti_git_dir=/work/.mirror/niconielsen32+ComputerVision/repo
+temple_git_dir=/work/.mirror/sreeharipremkumar+Structure-From-Motion/repo
+dino_git_dir=/work/.mirror/ma-mehralian+EKFPnP_matlab_toolbox/repo
 sequences=()
 while [[ $# -gt 0 ]]; do
   case "$1" in
@@ -83,6 +111,8 @@ while [[ $# -gt 0 ]]; do
     --overwrite) overwrite="$2"; shift 2 ;;
     --strecha_git_dir) strecha_git_dir="$2"; shift 2 ;;
     --kitti_git_dir) kitti_git_dir="$2"; shift 2 ;;
+    --temple_git_dir) temple_git_dir="$2"; shift 2 ;;
+    --dino_git_dir) dino_git_dir="$2"; shift 2 ;;
     -*) echo "prepare_real_data.sh: unknown option $1 (see -h)" >&2; exit 2 ;;
     *) sequences+=("$1"); shift ;;
   esac
@@ -324,6 +354,74 @@ prepare_kitti() {
   rm "$out/poses.tmp"
 }
 
+# ---------------------------------------------------------------- Middlebury
+
+# Writes Middlebury sequence $1 into folder $2: the images of tree $4 of git
+# dir $3 named by glob $5, posed by the par file $6 in that tree ($7: the
+# option naming the git dir); $8 is 1 if the images are the originals turned
+# a quarter counter-clockwise.
+prepare_middlebury() {
+  local seq="$1" out="$2" git_dir="$3" tree="$4" glob="$5" par="$6" option="$7" turned="$8"
+  require_tree "$git_dir" "$tree" "$option"
+  local names
+  names=$(list_files "$git_dir" "$tree" "$glob")
+  [[ -n "$names" ]] || die "$git_dir: no $glob in $tree"
+  show_file "$git_dir" "$tree/$par" > "$out.par.txt"
+  mkdir -p "$out/images"
+  local name size first_size=""
+  while read -r name; do
+    show_file "$git_dir" "$tree/$name" > "$out/images/$name"
+    size=$(png_size "$out/images/$name") || die "$tree/$name is not a PNG image (a Git LFS pointer?)"
+    [[ -z "$first_size" || "$size" == "$first_size" ]] || die "$seq: $name is $size pixels, the first image $first_size"
+    first_size="$size"
+  done <<< "$names"
+  # The par lines of the images present, in name order: the pose line
+  # (world_from_cam R^T, centre -R^T t) and one intrinsics line for all.
+  awk -v names="$names" -v size="$first_size" -v pixel_offset="$PIXEL_OFFSET" -v turned="$turned" \
+      -v camera_out="$out/camera.tmp" -v pose_out="$out/poses.tmp" -v file="$tree/$par" '
+    function fail(message) { print "prepare_real_data.sh: " file ":" FNR ": " message > "/dev/stderr"; failed = 1; exit 1 }
+    BEGIN { n = split(names, list, "\n"); for (i = 1; i <= n; i++) wanted[list[i]] = i }
+    FNR == 1 { if (NF != 1 || $1 !~ /^[0-9]+$/) fail("expected the number of views"); declared = $1; next }
+    NF == 0 { next }
+    {
+      if (NF != 22) fail("expected a name and 21 numbers, got " NF " fields")
+      ++num_lines
+      if (!($1 in wanted)) next
+      if ($1 in seen) fail($1 " is listed twice")
+      seen[$1] = 1
+      if ($3 != 0 || $5 != 0 || $8 != 0 || $9 != 0 || $10 != 1) fail("K of " $1 " has skew or is not normalized")
+      fx = $2; fy = $6; cx = $4 + pixel_offset; cy = $7 + pixel_offset
+      # R (cam_from_world), row-major from field 11; t from field 20.
+      for (r = 1; r <= 3; r++) { t[r] = $(19 + r); for (c = 1; c <= 3; c++) R[r,c] = $(11 + 3 * (r - 1) + c - 1) }
+      for (r = 1; r <= 3; r++) { centre[r] = 0; for (c = 1; c <= 3; c++) centre[r] -= R[c,r] * t[c] }
+      if (turned) {
+        split(size, wh, " ")  # the turned size: the original width is its height
+        swap = fx; fx = fy; fy = swap; swap = cx; cx = cy; cy = wh[2] - swap
+        for (c = 1; c <= 3; c++) { swap = R[1,c]; R[1,c] = R[2,c]; R[2,c] = -swap }
+      }
+      camera = sprintf("%s %.10g %.10g %.10g %.10g", size, fx, fy, cx, cy)
+      if (first_camera == "") first_camera = camera
+      else if (camera != first_camera) fail($1 " has other intrinsics (" camera ") than the first image (" first_camera ")")
+      line = $1
+      for (r = 1; r <= 3; r++) for (c = 1; c <= 3; c++) line = line " " R[c,r]
+      for (r = 1; r <= 3; r++) line = line " " sprintf("%.12g", centre[r])
+      pose[wanted[$1]] = line
+    }
+    END {
+      if (failed) exit 1
+      if (num_lines != declared) { print "prepare_real_data.sh: " file ": declares " declared " views, lists " num_lines > "/dev/stderr"; exit 1 }
+      for (i = 1; i <= n; i++) {
+        if (!(list[i] in seen)) { print "prepare_real_data.sh: " file ": no camera for " list[i] > "/dev/stderr"; exit 1 }
+        print pose[i] > pose_out
+      }
+      print first_camera > camera_out
+    }' "$out.par.txt" || die "cannot read $tree/$par"
+  rm "$out.par.txt"
+  write_model "$out" "$(cat "$out/camera.tmp")" "$out/poses.tmp" \
+    "source: Middlebury multi-view stereo (Seitz et al. CVPR 2006) via github $(basename "$(dirname "$git_dir")" | tr + /)@$(git --git-dir="$git_dir" rev-parse --short HEAD) $tree"
+  rm "$out/camera.tmp" "$out/poses.tmp"
+}
+
 # ---------------------------------------------------------------- main
 
 mkdir -p "$output_path" || die "cannot create $output_path"
@@ -337,7 +435,8 @@ for seq in "${sequences[@]}"; do
   case "$seq" in
     fountain-P11|Herz-Jesus-P25|entry-P10|Herz-Jesus-P8|castle-P30|castle-P19) kind=strecha ;;
     KITTI_sequence_1|KITTI_sequence_2) kind=kitti ;;
-    *) die "unknown sequence $seq (known: fountain-P11 Herz-Jesus-P25 entry-P10 Herz-Jesus-P8 castle-P30 castle-P19 KITTI_sequence_1 KITTI_sequence_2)" ;;
+    templeRing|dino-ring48) kind=middlebury ;;
+    *) die "unknown sequence $seq (known: fountain-P11 Herz-Jesus-P25 entry-P10 Herz-Jesus-P8 castle-P30 castle-P19 KITTI_sequence_1 KITTI_sequence_2 templeRing dino-ring48)" ;;
   esac
   final="$output_path/$seq"
   if [[ -e "$final" && "$overwrite" == 0 ]]; then
@@ -347,7 +446,11 @@ for seq in "${sequences[@]}"; do
   tmp="$output_path/.tmp.$seq.$$"
   rm -rf "$tmp"
   mkdir -p "$tmp"
-  "prepare_$kind" "$seq" "$tmp"
+  case "$seq" in
+    templeRing) prepare_middlebury "$seq" "$tmp" "$temple_git_dir" templeRing 'templeR[0-9]*.png' templeR_par.txt --temple_git_dir 1 ;;
+    dino-ring48) prepare_middlebury "$seq" "$tmp" "$dino_git_dir" data/dino 'dino00[0-4][0-9].png' dino_par.txt --dino_git_dir 0 ;;
+    *) "prepare_$kind" "$seq" "$tmp" ;;
+  esac
   # scripts/benchmark_real.sh's split: every 5th KITTI frame (about 5 m
   # apart), every 3rd Strecha image (wide baselines) is a reference image.
   if [[ "$kind" == kitti ]]; then step=5; else step=3; fi
