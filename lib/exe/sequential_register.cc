@@ -187,6 +187,8 @@ void AddSequentialRegistrationOptions(SequentialRegistrationOptions* options,
   m.AddDefault(s + "sandwich_max_span", &o.sandwich_max_span,
                "a retry between two registered frames of one track at most this many frames "
                "apart is bounded by both (the sandwich options below)");
+  m.AddDefault(s + "sandwich_across_agreeing_tracks", &o.sandwich_across_agreeing_tracks,
+               "... or of two tracks each of whose sides is a plausible motion from the other");
   m.AddDefault(s + "sandwich_min_num_inliers", &o.sandwich_min_num_inliers,
                "pose inliers such a retry needs");
   m.AddDefault(s + "sandwich_max_translation_change_depth_ratio",

@@ -106,8 +106,16 @@ bool SequentialRegistrar::Sandwiched(size_t index) const {
   if (!before) return false;
   const std::optional<size_t> after =
       NearestRegistered(index, +1, span - static_cast<int>(index - *before));
-  return after && state_.frames[*before].track_root >= 0 &&
-         state_.frames[*before].track_root == state_.frames[*after].track_root;
+  if (!after) return false;
+  const long before_root = state_.frames[*before].track_root;
+  const long after_root = state_.frames[*after].track_root;
+  if (before_root < 0 || after_root < 0) return false;
+  if (before_root == after_root) return true;
+  // Two tracks that agree across the gap: each side is a plausible motion
+  // from the other (a relocalisation back onto the path the track was on).
+  return options_.sandwich_across_agreeing_tracks &&
+         CheckMotion(PriorFromSide(*after, *before), Pose(*after), options_.motion).plausible &&
+         CheckMotion(PriorFromSide(*before, *after), Pose(*before), options_.motion).plausible;
 }
 
 std::optional<MotionPrior> SequentialRegistrar::GapPrior(size_t index) const {

@@ -176,6 +176,10 @@ struct SequentialRegistrationOptions {
   // tighter floors below (`motion`'s speed factors and caps): a few inliers
   // fix a pose loosely, and only a pose close to the interpolation is taken.
   int sandwich_max_span = 4;  // frames from one side to the other
+  // The two sides may be of two tracks that agree across the gap: each a
+  // plausible motion from the other (`motion`'s bounds), as where a
+  // relocalisation came back onto the path a track had left.
+  bool sandwich_across_agreeing_tracks = true;
   int sandwich_min_num_inliers = 12;
   double sandwich_max_translation_change_depth_ratio = 0.05;
   double sandwich_max_rotation_change_deg = 3.0;

@@ -474,6 +474,7 @@ TEST(RegistrationCommands, HelpListsEveryOptionWithItsDefault) {
                            "retry_delay",
                            "retry_max_near_steps",
                            "sandwich_max_span",
+                           "sandwich_across_agreeing_tracks",
                            "sandwich_min_num_inliers",
                            "sandwich_max_translation_change_depth_ratio",
                            "sandwich_max_rotation_change_deg",

@@ -5,7 +5,8 @@
 // where a copy fits), a piece relocalised in a gap, tracking across a long
 // gap, frames tracked back from a frame after a gap, frames passed over
 // between two of one track, a weak frame tracked across a gap registered
-// again once the gap is filled, and a sudden turn beyond the motion bound.
+// again once the gap is filled, frames passed over between two tracks that
+// agree, and a sudden turn beyond the motion bound.
 #include <cmath>
 #include <string>
 #include <vector>
@@ -305,6 +306,39 @@ TEST(RingRegistrationRecovery, TrackingAcrossALongGapStartsATrackOfItsOwn) {
   Reconstruction trusting;
   const SequentialRegistrationSummary kept = ring.Register(options, &trusting);
   for (int i = 22; i < 30; ++i) EXPECT_EQ(kept.frames[i].state, PlaceState::kTracked) << i;
+}
+
+TEST(RingRegistrationRecovery, RetriesFramesPassedOverBetweenTwoTracksThatAgree) {
+  // Frames 12 and 13 are weak, as above. With priors only from frames <= 2
+  // away, frame 14 has none; after the failures it is relocalised by
+  // retrieval, on a track of its own. That track and the anchor's agree
+  // across the gap (each side a plausible motion from the other), so the
+  // retries of 12 and 13 lie between two frames that bound them, and need
+  // 12 inliers.
+  test::RingSceneOptions scene_options = WeakStretch::SceneOptions();
+  scene_options.weak_begin = 12;
+  scene_options.weak_end = 14;
+  WeakStretch ring(scene_options, "ring_sandwich_tracks");
+  ring.options.retry_failed = true;
+  ring.options.relocalize = true;
+  ring.options.max_consecutive_failures = 2;
+  ring.options.max_temporal_gap = 2;
+  Reconstruction model;
+  const SequentialRegistrationSummary summary = ring.Register(&model);
+  ASSERT_EQ(summary.frames[14].method, RegistrationMethod::kRelocalized);
+  for (int i = 12; i < 14; ++i) {
+    EXPECT_EQ(summary.frames[i].method, RegistrationMethod::kRetry) << i;
+    EXPECT_LT(summary.frames[i].num_inliers, 30u) << i;
+  }
+  const Errors errors = PositionErrors(ring.scene, model, ring.scene.query_names);
+  EXPECT_EQ(errors.num_registered, 30u);
+  EXPECT_LT(errors.max, 0.5);  // mm, as above
+
+  // Sandwiched only between two frames of one track, they stay out.
+  ring.options.sandwich_across_agreeing_tracks = false;
+  Reconstruction one_track;
+  const SequentialRegistrationSummary without = ring.Register(&one_track);
+  for (int i = 12; i < 14; ++i) EXPECT_FALSE(without.frames[i].registered) << i;
 }
 
 TEST(RingRegistrationRecovery, TracksBackFromAFrameRelocalisedAfterAGap) {
