@@ -227,6 +227,7 @@ bool BundleAdjustmentConfig::HasImage(image_t image_id) const {
 void BundleAdjustmentConfig::RemoveImage(image_t image_id) {
   image_ids_.erase(image_id);
   constant_poses_.erase(image_id);
+  constant_translation_components_.erase(image_id);
 }
 
 void BundleAdjustmentConfig::SetConstantCamPose(image_t image_id) {
@@ -247,6 +248,29 @@ void BundleAdjustmentConfig::SetVariableCamPose(image_t image_id) {
 
 bool BundleAdjustmentConfig::HasConstantCamPose(image_t image_id) const {
   return constant_poses_.count(image_id) > 0;
+}
+
+void BundleAdjustmentConfig::SetConstantCamTranslationComponents(image_t image_id,
+                                                                 const std::vector<int>& indices) {
+  if (!HasImage(image_id)) {
+    ThrowError("BundleAdjustmentConfig: SetConstantCamTranslationComponents(", image_id,
+               ") before AddImage(", image_id, ")");
+  }
+  std::vector<int> sorted = indices;
+  std::sort(sorted.begin(), sorted.end());
+  sorted.erase(std::unique(sorted.begin(), sorted.end()), sorted.end());
+  for (const int index : sorted) {
+    if (index < 0 || index > 2) {
+      ThrowError("BundleAdjustmentConfig: translation component ", index, " of image ", image_id,
+                 " is not 0, 1 or 2");
+    }
+  }
+  constant_translation_components_[image_id] = std::move(sorted);
+}
+
+std::vector<int> BundleAdjustmentConfig::ConstantCamTranslationComponents(image_t image_id) const {
+  const auto it = constant_translation_components_.find(image_id);
+  return it == constant_translation_components_.end() ? std::vector<int>() : it->second;
 }
 
 void BundleAdjustmentConfig::SetVariableIntrinsics(camera_t camera_id) {
@@ -376,9 +400,16 @@ void BundleAdjuster::ParameterizeProblem(Reconstruction* reconstruction) {
   for (const image_t image_id : variable_poses_in_problem_) {
     // Eigen stores coeffs() as (x, y, z, w); ceres::QuaternionManifold would
     // read w first and perturb the wrong components.
-    problem_->SetManifold(
-        reconstruction->GetImage(image_id).cam_from_world.rotation.coeffs().data(),
-        new ceres::EigenQuaternionManifold);
+    Image& image = reconstruction->GetImage(image_id);
+    problem_->SetManifold(image.cam_from_world.rotation.coeffs().data(),
+                          new ceres::EigenQuaternionManifold);
+    const std::vector<int> held = config_.ConstantCamTranslationComponents(image_id);
+    if (held.size() == 3) {
+      problem_->SetParameterBlockConstant(image.cam_from_world.translation.data());
+    } else if (!held.empty()) {
+      problem_->SetManifold(image.cam_from_world.translation.data(),
+                            new ceres::SubsetManifold(3, held));
+    }
   }
   for (const camera_t camera_id : cameras_in_problem_) {
     Camera& camera = reconstruction->GetCamera(camera_id);

@@ -10,10 +10,12 @@
 // Algorithms 1999; problem setup after COLMAP 3.8 src/optim/bundle_adjustment.
 #pragma once
 
+#include <map>
 #include <memory>
 #include <set>
 #include <string>
 #include <unordered_map>
+#include <vector>
 
 #include "scene/reconstruction.h"
 #include "util/types.h"
@@ -104,6 +106,12 @@ class BundleAdjustmentConfig {
   void SetConstantCamPose(image_t image_id);
   void SetVariableCamPose(image_t image_id);
   bool HasConstantCamPose(image_t image_id) const;
+  // Holds components (0, 1, 2) of a variable pose's translation, as colmap
+  // does to fix the scale of a two-view start; throws anchorloc::Error if the
+  // image was not added or an index is not 0, 1 or 2.
+  void SetConstantCamTranslationComponents(image_t image_id, const std::vector<int>& indices);
+  // The held components of the image's translation (empty: none).
+  std::vector<int> ConstantCamTranslationComponents(image_t image_id) const;
 
   // Intrinsics are constant by default; a variable camera refines the groups
   // that BundleAdjustmentOptions::refine_* select.
@@ -130,6 +138,7 @@ class BundleAdjustmentConfig {
  private:
   std::set<image_t> image_ids_;
   std::set<image_t> constant_poses_;
+  std::map<image_t, std::vector<int>> constant_translation_components_;
   std::set<camera_t> variable_intrinsics_;
   std::set<point3D_t> variable_points_;
   std::set<point3D_t> constant_points_;

@@ -68,6 +68,7 @@ class PieceBuilder {
     poses_[pair.frame1] = Rigid3d();
     poses_[pair.frame2] = relative->cam2_from_cam1;
     first_frame_ = pair.frame1;
+    second_frame_ = pair.frame2;
     TriangulateNewTracks();
     std::vector<double> angles;
     const Eigen::Vector3d center1 = ProjectionCenter(*poses_[pair.frame1]);
@@ -119,7 +120,8 @@ class PieceBuilder {
   }
 
   // Bundle adjustment of the posed frames and the points (Cauchy loss at
-  // 1 px); the first frame's pose is held, the scale left to the damping.
+  // 1 px); the first frame's pose is held, and the second's largest
+  // translation component (the scale), as colmap holds a two-view start.
   void Adjust() {
     Reconstruction model;
     std::map<const Camera*, camera_t> camera_ids;
@@ -143,6 +145,11 @@ class PieceBuilder {
       model.AddImage(image);
       config.AddImage(image.image_id);
       if (f == first_frame_) config.SetConstantCamPose(image.image_id);
+      if (f == second_frame_) {
+        Eigen::Index largest = 0;
+        image.cam_from_world.translation.cwiseAbs().maxCoeff(&largest);
+        config.SetConstantCamTranslationComponents(image.image_id, {static_cast<int>(largest)});
+      }
     }
     std::vector<std::pair<size_t, point3D_t>> point_ids;
     for (size_t t = 0; t < tracks_.size(); ++t) {
@@ -156,6 +163,9 @@ class PieceBuilder {
     BundleAdjustmentOptions options;
     options.loss_function_type = BundleAdjustmentOptions::LossFunctionType::kCauchy;
     options.max_num_iterations = 50;
+    // Until the poses settle, as in the registration adjustments: with the
+    // gauge held, the last iterations move far points along their rays.
+    options.pose_change_tolerance = 1e-5;
     options.num_threads = 1;
     if (!BundleAdjust(options, config, &model).IsUsable()) return;
     for (size_t f = 0; f < frames_.size(); ++f) {
@@ -223,6 +233,7 @@ class PieceBuilder {
   std::vector<std::optional<Eigen::Vector3d>> points_;  // per track
   std::vector<std::optional<Rigid3d>> poses_;           // per frame
   size_t first_frame_ = 0;                              // held in the adjustments
+  size_t second_frame_ = 0;                             // its scale held (one component)
 };
 
 // A piece point seen in a frame at a pixel, and the world point its keypoint

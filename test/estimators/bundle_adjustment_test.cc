@@ -559,6 +559,42 @@ TEST(BundleAdjustmentTest, PoseChangeToleranceStopsOnceThePosesSettle) {
   EXPECT_LT(MaxQueryCenterError(watched, full), 1e-4);
 }
 
+TEST(BundleAdjustmentTest, HeldTranslationComponentsStayAndTheRestIsRefined) {
+  // Query 6 keeps its perturbed x and z translation; y and its rotation are
+  // refined with the rest. Without the hold, x and z move too.
+  std::mt19937 rng(43);
+  const Reconstruction truth = MakeTruth(&rng);
+  const Reconstruction start = Perturb(truth, &rng);
+  Reconstruction held = start;
+  BundleAdjustmentConfig config = FrozenReferenceConfig(held);
+  config.SetConstantCamTranslationComponents(6, {2, 0, 2});
+  EXPECT_EQ(config.ConstantCamTranslationComponents(6), (std::vector<int>{0, 2}));
+  ASSERT_TRUE(BundleAdjust(BundleAdjustmentOptions(), config, &held).IsUsable());
+  const Rigid3d& before = start.GetImage(6).cam_from_world;
+  const Rigid3d& after = held.GetImage(6).cam_from_world;
+  EXPECT_EQ(after.translation.x(), before.translation.x());
+  EXPECT_EQ(after.translation.z(), before.translation.z());
+  EXPECT_GT(std::abs(after.translation.y() - before.translation.y()), 1e-3);
+  EXPECT_GT(after.rotation.angularDistance(before.rotation), 1e-4);  // radians
+  Reconstruction free = start;
+  ASSERT_TRUE(
+      BundleAdjust(BundleAdjustmentOptions(), FrozenReferenceConfig(free), &free).IsUsable());
+  EXPECT_GT(std::abs(free.GetImage(6).cam_from_world.translation.x() - before.translation.x()),
+            1e-3);
+  // All three held: the translation stays, the rotation is still refined.
+  Reconstruction all = start;
+  BundleAdjustmentConfig all_config = FrozenReferenceConfig(all);
+  all_config.SetConstantCamTranslationComponents(6, {0, 1, 2});
+  ASSERT_TRUE(BundleAdjust(BundleAdjustmentOptions(), all_config, &all).IsUsable());
+  EXPECT_EQ(all.GetImage(6).cam_from_world.translation, before.translation);
+  EXPECT_GT(all.GetImage(6).cam_from_world.rotation.angularDistance(before.rotation), 1e-4);
+
+  EXPECT_THROW(config.SetConstantCamTranslationComponents(6, {3}), Error);
+  EXPECT_THROW(config.SetConstantCamTranslationComponents(99, {0}), Error);
+  config.RemoveImage(6);
+  EXPECT_TRUE(config.ConstantCamTranslationComponents(6).empty());
+}
+
 TEST(BundleAdjustmentTest, Preconditions) {
   BundleAdjustmentOptions options;
   EXPECT_TRUE(options.Check());
