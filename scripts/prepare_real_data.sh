@@ -162,6 +162,21 @@ png_size() {
   od -An -tu1 -j16 -N8 "$1" | awk '{ print ($1*16777216 + $2*65536 + $3*256 + $4), ($5*16777216 + $6*65536 + $7*256 + $8) }'
 }
 
+# Copies the PNG images $3 (names, one a line) of tree $2 of git dir $1 into
+# $4/images and prints their "width height"; fails (naming sequence $5) on a
+# file that is not a PNG image or a size other than the first image's.
+copy_png_images() {
+  local git_dir="$1" tree="$2" names="$3" out="$4" seq="$5" name size first_size=""
+  mkdir -p "$out/images"
+  while read -r name; do
+    show_file "$git_dir" "$tree/$name" > "$out/images/$name"
+    size=$(png_size "$out/images/$name") || die "$tree/$name is not a PNG image (a Git LFS pointer?)"
+    [[ -z "$first_size" || "$size" == "$first_size" ]] || die "$seq: $name is $size pixels, the first image $first_size"
+    first_size="$size"
+  done <<< "$names"
+  echo "$first_size"
+}
+
 # "width height" of a JPEG file (walks the segments to the first SOFn
 # marker), or fails.
 jpeg_size() {
@@ -321,14 +336,8 @@ prepare_kitti() {
   num_poses=$(awk 'NF > 0' "$out.poses.txt" | wc -l)
   [[ "$num_poses" == "$num_images" ]] || die "$tree: $num_images images but $num_poses poses"
 
-  mkdir -p "$out/images"
-  local name size first_size=""
-  while read -r name; do
-    show_file "$git_dir" "$tree/image_l/$name" > "$out/images/$name"
-    size=$(png_size "$out/images/$name") || die "$tree/image_l/$name is not a PNG image (a Git LFS pointer?)"
-    [[ -z "$first_size" || "$size" == "$first_size" ]] || die "$seq: $name is $size pixels, the first image $first_size"
-    first_size="$size"
-  done <<< "$names"
+  local first_size
+  first_size=$(copy_png_images "$git_dir" "$tree/image_l" "$names" "$out" "$seq") || exit 1
 
   # P0 = K [I | 0] for the rectified left camera: fx 0 cx 0 / 0 fy cy 0 / 0 0 1 0.
   local camera
@@ -367,14 +376,8 @@ prepare_middlebury() {
   names=$(list_files "$git_dir" "$tree" "$glob")
   [[ -n "$names" ]] || die "$git_dir: no $glob in $tree"
   show_file "$git_dir" "$tree/$par" > "$out.par.txt"
-  mkdir -p "$out/images"
-  local name size first_size=""
-  while read -r name; do
-    show_file "$git_dir" "$tree/$name" > "$out/images/$name"
-    size=$(png_size "$out/images/$name") || die "$tree/$name is not a PNG image (a Git LFS pointer?)"
-    [[ -z "$first_size" || "$size" == "$first_size" ]] || die "$seq: $name is $size pixels, the first image $first_size"
-    first_size="$size"
-  done <<< "$names"
+  local first_size
+  first_size=$(copy_png_images "$git_dir" "$tree" "$names" "$out" "$seq") || exit 1
   # The par lines of the images present, in name order: the pose line
   # (world_from_cam R^T, centre -R^T t) and one intrinsics line for all.
   awk -v names="$names" -v size="$first_size" -v pixel_offset="$PIXEL_OFFSET" -v turned="$turned" \

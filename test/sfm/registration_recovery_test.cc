@@ -138,6 +138,15 @@ struct WeakStretch {
   SequentialRegistrationOptions options;
 };
 
+// Frames 12 and 13 of 30 weak (20 matches with one reference image each,
+// about 14 reference points; no pair with another frame).
+test::RingSceneOptions WeakFramesTwelveAndThirteen() {
+  test::RingSceneOptions scene_options = WeakStretch::SceneOptions();
+  scene_options.weak_begin = 12;
+  scene_options.weak_end = 14;
+  return scene_options;
+}
+
 // Frame 12 of 30 with database matches only with later frames and none with
 // the reference: without spatial candidates and computed matches it cannot
 // register when first reached, but can once frames 13.. are registered.
@@ -315,10 +324,7 @@ TEST(RingRegistrationRecovery, RetriesFramesPassedOverBetweenTwoTracksThatAgree)
   // across the gap (each side a plausible motion from the other), so the
   // retries of 12 and 13 lie between two frames that bound them, and need
   // 12 inliers.
-  test::RingSceneOptions scene_options = WeakStretch::SceneOptions();
-  scene_options.weak_begin = 12;
-  scene_options.weak_end = 14;
-  WeakStretch ring(scene_options, "ring_sandwich_tracks");
+  WeakStretch ring(WeakFramesTwelveAndThirteen(), "ring_sandwich_tracks");
   ring.options.retry_failed = true;
   ring.options.relocalize = true;
   ring.options.max_consecutive_failures = 2;
@@ -567,9 +573,7 @@ TEST(RingRegistrationRecovery, RetriesFramesPassedOverBetweenTwoOfOneTrackOnFewe
   // inliers of tracking, they fail. Frames 11 and 14 register on the
   // anchor's track, so the retries lie between two frames of one track
   // (span 3) and need 12 inliers, near the interpolation between them.
-  test::RingSceneOptions scene_options = WeakStretch::SceneOptions();
-  scene_options.weak_begin = 12;
-  scene_options.weak_end = 14;
+  test::RingSceneOptions scene_options = WeakFramesTwelveAndThirteen();
   WeakStretch ring(scene_options, "ring_sandwich");
   ring.options.retry_failed = true;
   Reconstruction model;
