@@ -199,28 +199,21 @@ bool SequentialRegistrar::TurnSeenByTracking(size_t index, const FramePoseEstima
   }
   if (nearest == nullptr) return false;
   // The points the nearest frame sees through its matches with this one.
-  const Image& other = model_->GetImage(nearest->image_id);
-  const std::shared_ptr<const KeypointPositionList> keypoints =
-      features_.Keypoints(images_[index].image_id);
-  FramePoseEstimate trial{estimate.cam_from_world, {}, 0, 0.0};
+  CorrespondenceCollector collector;
+  collector.AddMatches(*model_, nearest->image_id, nearest->matches, false,
+                       MaxProposedPoint3DId(nearest->image_id));
   std::vector<Eigen::Vector2d> points2D;
   std::vector<Eigen::Vector3d> points3D;
-  for (const FeatureMatch& match : nearest->matches) {
-    if (match.point2D_idx1 >= keypoints->size() || match.point2D_idx2 >= other.points2D.size()) {
-      continue;
-    }
-    const Point2D& point2D = other.points2D[match.point2D_idx2];
-    if (!point2D.HasPoint3D()) continue;
-    points2D.push_back((*keypoints)[match.point2D_idx1]);
-    points3D.push_back(model_->GetPoint3D(point2D.point3D_id).xyz);
-  }
+  CorrespondencePoints(*model_, *features_.Keypoints(images_[index].image_id), collector.Resolve(1),
+                       &points2D, &points3D);
   if (points2D.size() < static_cast<size_t>(options_.turn_check_min_num_points)) return false;
+  FramePoseEstimate trial{estimate.cam_from_world, {}, 0, 0.0};
   CountInliers(model_->GetCamera(images_[index].camera_id), points2D, points3D, max_error_px,
                &trial);
   const double share =
       static_cast<double>(trial.num_inliers) / static_cast<double>(points2D.size());
   VLOG(1) << images_[index].name << ": " << trial.num_inliers << " of the " << points2D.size()
-          << " points of " << other.name << " it matches fit the pose";
+          << " points of " << images_[nearest_index].name << " it matches fit the pose";
   return share >= options_.turn_check_min_inlier_share;
 }
 
