@@ -264,10 +264,16 @@ void AddSequentialRegistrationOptions(SequentialRegistrationOptions* options,
   m.AddDefault(s + "revision_min_support_ratio", &o.revision_min_support_ratio,
                "the re-registered track needs more than this times the reference observations "
                "it had");
+  m.AddDefault(s + "revision_must_resolve_contradiction", &o.revision_must_resolve_contradiction,
+               "the re-registered track is kept only if the motion from it then reaches the "
+               "frame");
   m.AddDefault(s + "drop_contradicted_retries", &o.drop_contradicted_retries,
                "retried frames, two or more in a row, whose motion reaches neither registered "
                "frame beside them (beyond the translation bound) are taken out again, and "
                "their gap is not retried");
+  m.AddDefault(s + "drop_contradicted_weak_retries", &o.drop_contradicted_weak_retries,
+               "a retry with fewer than weak_frame_max_inliers inliers that the motion from a "
+               "registered frame beside it cannot reach is taken out again");
   m.AddDefault(s + "intrinsics_from_reference", &o.intrinsics_from_reference,
                "a frame camera missing from the model takes the intrinsics of the reference "
                "camera of its model and size");

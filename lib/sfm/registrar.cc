@@ -412,8 +412,13 @@ bool SequentialRegistrar::RegisterFrame(size_t index, Mode mode, RegistrationMet
         DropPieceContradictingBothSides(index)) {
       attempt.success = false;
       if (dropped != nullptr) *dropped = true;
-    } else if (options_.revise_contradicted_tracks) {
-      ReviseContradictedPieces(index);
+    } else {
+      if (options_.revise_contradicted_tracks) ReviseContradictedPieces(index);
+      if (mode == Mode::kRetry && options_.drop_contradicted_weak_retries &&
+          DropWeakRetryContradicted(index)) {
+        attempt.success = false;
+        if (dropped != nullptr) *dropped = true;
+      }
     }
   }
   record.time_ms = timer.ElapsedMilliseconds();

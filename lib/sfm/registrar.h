@@ -158,6 +158,15 @@ class SequentialRegistrar {
   // rarely on both. True if taken out (its
   // frames are then not retried again).
   bool DropPieceContradictingBothSides(size_t index);
+  // The nearest registered frame on `side` (-1 or +1) of `index`, if the
+  // motion from it cannot reach `index` (CheckMotion); else nothing.
+  std::optional<size_t> ContradictingNeighbor(size_t index, int side) const;
+  // After a retry registers `index` with fewer than weak_frame_max_inliers
+  // inliers, and the revisions left it: taken out again if a registered
+  // frame beside it still cannot reach it. A few inliers fit a wrong pose
+  // within a sparse sampling's wide bound from one side; the other side's
+  // frames stood when registered again from it. True if taken out.
+  bool DropWeakRetryContradicted(size_t index);
   // Observations of reference points by the registered frames among `frames`.
   size_t ReferenceSupport(const std::vector<size_t>& frames) const;
 

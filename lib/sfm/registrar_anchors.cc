@@ -148,14 +148,12 @@ void SequentialRegistrar::ReviseContradictedPieces(size_t index) {
   if (revising_) return;
   revising_ = true;
   for (const int side : {-direction_, direction_}) {
-    const std::optional<size_t> neighbor =
-        NearestRegistered(index, side, options_.max_temporal_gap);
+    const std::optional<size_t> neighbor = ContradictingNeighbor(index, side);
     if (!neighbor) continue;
     const long root = state_.frames[*neighbor].track_root;
     if (root == state_.frames[index].track_root || Trusted(root)) continue;
     const MotionCheckResult check =
         CheckMotion(PriorFromSide(index, *neighbor), Pose(index), options_.motion);
-    if (check.plausible) continue;
     std::vector<size_t> piece;
     for (size_t k = 0; k < state_.frames.size(); ++k) {
       if (k != index && state_.frames[k].registered && state_.frames[k].track_root == root) {
@@ -177,7 +175,11 @@ void SequentialRegistrar::ReviseContradictedPieces(size_t index) {
     size_t num_again = 0;
     for (const size_t k : piece) num_again += state_.frames[k].registered ? 1 : 0;
     const size_t new_support = ReferenceSupport(piece);
-    if (num_again >= piece.size() &&
+    // Registered again where they were, the piece still contradicts
+    // `index`: it stands on its own, and the trial proved nothing.
+    const bool resolved =
+        !options_.revision_must_resolve_contradiction || !ContradictingNeighbor(index, side);
+    if (num_again >= piece.size() && resolved &&
         static_cast<double>(new_support) >
             options_.revision_min_support_ratio * static_cast<double>(old_support)) {
       LOG(WARNING) << contradiction << " were registered again from it, " << num_again
@@ -203,6 +205,43 @@ void SequentialRegistrar::ReviseContradictedPieces(size_t index) {
     ++summary_.num_revision_trials_lost;
   }
   revising_ = false;
+}
+
+std::optional<size_t> SequentialRegistrar::ContradictingNeighbor(size_t index, int side) const {
+  const std::optional<size_t> neighbor = NearestRegistered(index, side, options_.max_temporal_gap);
+  if (!neighbor ||
+      CheckMotion(PriorFromSide(index, *neighbor), Pose(index), options_.motion).plausible) {
+    return std::nullopt;
+  }
+  return neighbor;
+}
+
+bool SequentialRegistrar::DropWeakRetryContradicted(size_t index) {
+  const FrameRecord& record = state_.frames[index].record;
+  if (record.num_inliers >= static_cast<size_t>(options_.weak_frame_max_inliers)) return false;
+  // A retry other frames were tracked from (a far retry's own track) stays:
+  // taking it out would leave them rooted nowhere.
+  for (size_t k = 0; k < state_.frames.size(); ++k) {
+    if (k != index && state_.frames[k].registered &&
+        state_.frames[k].track_root == static_cast<long>(index)) {
+      return false;
+    }
+  }
+  for (const int side : {-1, +1}) {
+    const std::optional<size_t> neighbor = ContradictingNeighbor(index, side);
+    if (!neighbor) continue;
+    const MotionCheckResult check =
+        CheckMotion(PriorFromSide(index, *neighbor), Pose(index), options_.motion);
+    LOG(WARNING) << record.name << " (a retry, " << record.num_inliers << " inliers) is "
+                 << check.translation_change << " (model units) and " << check.rotation_change_deg
+                 << " deg from where " << state_.frames[*neighbor].record.name
+                 << " predicts it (at most " << check.translation_bound << " and "
+                 << check.rotation_bound_deg << " deg); taken out";
+    Deregister(index);
+    ++summary_.num_retried_frames_dropped;
+    return true;
+  }
+  return false;
 }
 
 bool SequentialRegistrar::DropPieceContradictingBothSides(size_t index) {

@@ -278,6 +278,16 @@ struct SequentialRegistrationOptions {
   // they are restored.
   bool revise_contradicted_tracks = true;
   double revision_min_support_ratio = 1.0;
+  // ... and only if the motion from the piece's frame nearest `index` then
+  // reaches it: registered again where they were, the piece stands on its
+  // own, and `index` is what is off.
+  bool revision_must_resolve_contradiction = true;
+  // A retry with fewer than weak_frame_max_inliers inliers that the motion
+  // from a registered frame beside it cannot reach, once the revisions are
+  // done, is taken out (and not relocalised): with a sparse sampling a few
+  // inliers fit a wrong pose within the wide bound of the side it was
+  // retried from (docs/benchmark.md section 4, session 27).
+  bool drop_contradicted_weak_retries = true;
   // Retried frames that a gap's interpolated prediction placed, two or more
   // in a row, are taken out again if the motion at the piece's ends misses
   // both registered frames beside it by more than the translation bound (out

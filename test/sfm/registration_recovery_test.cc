@@ -6,7 +6,8 @@
 // gap, frames tracked back from a frame after a gap, frames passed over
 // between two of one track, a weak frame tracked across a gap registered
 // again once the gap is filled, frames passed over between two tracks that
-// agree, and a sudden turn beyond the motion bound.
+// agree, a sudden turn beyond the motion bound, and a weak retry that a
+// frame beside it cannot reach.
 #include <cmath>
 #include <string>
 #include <vector>
@@ -613,6 +614,44 @@ TEST(RingRegistrationRecovery, RetriesFramesPassedOverBetweenTwoOfOneTrackOnFewe
   copies.options.sandwich_max_rotation_change_deg = 90.0;
   copies.Register(&copy_model);
   EXPECT_GE(NumOffTruth(copies.scene, copy_model, 12, 14), 1u);
+}
+
+TEST(RingRegistrationRecovery, AWeakRetryThatARegisteredFrameBesideItCannotReachIsTakenOut) {
+  // The probe dashes 11 degrees a frame at frames 12 and 13 (1.5 elsewhere),
+  // which are weak and match only a reference image one copy on (45
+  // matches). Both fail when first reached; tracking comes back to 14 from a
+  // relocalisation after the gap. The retry of 12 then predicts it between
+  // 11 and 14, 7 degrees a step, a bound wide enough for the copy: 30
+  // inliers there, 47 mm off. Frame 11's own motion cannot reach that pose,
+  // so the weak retry is taken out.
+  test::RingSceneOptions scene_options = WeakFramesTwelveAndThirteen();
+  scene_options.dash_begin = 12;
+  scene_options.dash_end = 14;
+  scene_options.dash_step_deg = 11.0;
+  scene_options.weak_num_true_partners = 0;
+  scene_options.weak_num_wrong_partners = 1;
+  scene_options.weak_max_matches = 45;
+  scene_options.num_wrong_retrieval = 0;  // no copy for the other frames
+  WeakStretch ring(scene_options, "ring_weak_retry_contradicted");
+  ring.options.retry_failed = true;
+  ring.options.relocalize = true;
+  ring.options.sandwich_max_span = 2;       // 12 and 13 are no sandwich
+  ring.options.prior_gate_radius_px = 1e6;  // the copy's correspondences pass
+  Reconstruction model;
+  const SequentialRegistrationSummary summary = ring.Register(&model);
+  EXPECT_FALSE(summary.frames[12].registered);
+  EXPECT_EQ(NumOffTruth(ring.scene, model, 0, 30), 0u);
+  const Errors errors = PositionErrors(ring.scene, model, ring.scene.query_names);
+  EXPECT_GE(errors.num_registered, 28u);
+  EXPECT_LT(errors.max, 0.5);  // mm
+
+  // Kept, the retry stays on the copy.
+  ring.options.drop_contradicted_weak_retries = false;
+  Reconstruction kept;
+  const SequentialRegistrationSummary without = ring.Register(&kept);
+  ASSERT_EQ(without.frames[12].method, RegistrationMethod::kRetry);
+  EXPECT_LT(without.frames[12].num_inliers, 60u);
+  EXPECT_EQ(NumOffTruth(ring.scene, kept, 12, 13), 1u);
 }
 
 }  // namespace

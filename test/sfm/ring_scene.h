@@ -8,6 +8,7 @@
 // as well as true neighbours do, as repeated parts would).
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <random>
@@ -57,6 +58,12 @@ struct RingSceneOptions {
   // (the probe turns suddenly between turn_begin - 1 and turn_begin).
   int turn_begin = -1;
   double turn_yaw_deg = 0.0;
+  // Query frames [dash_begin, dash_end) are each dash_step_deg round the
+  // ring from the frame before (a dash between two stretches at the usual
+  // pace).
+  int dash_begin = -1;
+  int dash_end = -1;
+  double dash_step_deg = 0.0;
   uint32_t seed = 7;
 };
 
@@ -215,7 +222,12 @@ inline RingScene MakeRingScene(const RingSceneOptions& options = RingSceneOption
     scene.reference.GetPoint3D(id).error = 0.3;
   }
   for (int i = 0; i < options.num_query; ++i) {
-    const double deg = options.query_start_deg + options.query_step_deg * i;
+    const int num_dashed =
+        options.dash_begin < 0
+            ? 0
+            : std::clamp(i + 1, options.dash_begin, options.dash_end) - options.dash_begin;
+    const double deg = options.query_start_deg + options.query_step_deg * (i - num_dashed) +
+                       options.dash_step_deg * num_dashed;
     const double turn =
         options.turn_begin >= 0 && i >= options.turn_begin ? options.turn_yaw_deg : 0.0;
     const Rigid3d pose = RingCameraPose(deg, options.camera_radius, 2.0 * std::sin(0.1 * i),
