@@ -505,7 +505,9 @@ TEST(RegistrationCommands, HelpListsEveryOptionWithItsDefault) {
                            "relocalization_min_inlier_ratio",
                            "revise_contradicted_tracks",
                            "revision_min_support_ratio",
+                           "revision_must_resolve_contradiction",
                            "drop_contradicted_retries",
+                           "drop_contradicted_weak_retries",
                            "checkpoint_interval"}) {
     sequential.push_back(name);
   }
