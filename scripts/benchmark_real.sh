@@ -24,9 +24,11 @@
 #      verified partners), then sequential_register over the query;
 #      single_image_register; scripts/baseline_colmap.sh's image_registrator
 #      and mapper --Mapper.fix_existing_images 1;
-#   5. evaluate_trajectory --alignment none on the query frames; then ours
-#      again on every 2nd and 3rd query frame (the single-image methods are
-#      evaluated on the same frames).
+#   5. evaluate_trajectory --alignment none on the query frames (report in
+#      OUTPUT/SEQ/report), and each method's median over the frames every
+#      method registered; then ours again on every 2nd and 3rd query frame
+#      (the single-image methods are evaluated on the same frames;
+#      OUTPUT/SEQ/report_every_K).
 # Prints the tables and writes them to OUTPUT/benchmark_real.md. Frames/s of
 # ours is the query frames over sequential_register's wall time (registration
 # with the matches in the database; anchor_register apart).
@@ -144,6 +146,44 @@ truth_images_txt() {
 # The evaluate_trajectory table rows ('|' lines) of log $1.
 table_of() { grep '^|' "$1"; }
 
+# One line: each method's median position error over the frames that every
+# method registering any frame registered (from evaluate_trajectory's
+# errors.csv $1). A method that registers a hard frame the others leave out
+# has a higher median over its own frames; this compares like with like.
+common_medians() {
+  awk -F, 'NR > 1 {
+      n = NF
+      label = $1
+      for (i = 2; i <= n - 7; ++i) label = label "," $i
+      gsub(/^"|"$/, "", label)
+      if (!(label in seen)) { seen[label] = 1; order[++num_labels] = label }
+      if ($(n - 3) == 1) {
+        if (!((label, $(n - 5)) in error)) ++count[$(n - 5)]
+        error[label, $(n - 5)] = $(n - 1)
+        if (!(label in any)) { any[label] = 1; ++num_methods }
+      }
+    }
+    END {
+      num_common = 0
+      for (frame in count) if (count[frame] == num_methods) common[++num_common] = frame
+      line = "On the " num_common " frames every method that registered any registered, median error (mm):"
+      for (l = 1; l <= num_labels; ++l) {
+        label = order[l]
+        if (!(label in any)) { line = line " " label " none;"; continue }
+        for (c = 1; c <= num_common; ++c) {
+          v = error[label, common[c]] + 0
+          for (j = c - 1; j >= 1 && sorted[j] > v; --j) sorted[j + 1] = sorted[j]
+          sorted[j + 1] = v
+        }
+        if (num_common == 0) { line = line " " label " n/a;"; continue }
+        m = num_common % 2 ? sorted[(num_common + 1) / 2] \
+                           : (sorted[num_common / 2] + sorted[num_common / 2 + 1]) / 2
+        line = line sprintf(" %s %.2f;", label, m)
+      }
+      print line
+    }' "$1"
+}
+
 run_sequence() {
   local seq_dir="$data_dir/$sequence"
   for required in images camera.txt ground_truth.txt; do
@@ -245,7 +285,8 @@ run_sequence() {
                    "--estimate_path" "$work/colmap/image_registrator" "--label" "colmap image_registrator"
                    "--estimate_path" "$work/colmap/mapper_fix_existing" "--label" "colmap mapper, fixed reference")
   step evaluate "$bin/evaluate_trajectory" --ground_truth_path "$seq_dir/ground_truth.txt" \
-    --image_list_path "$work/query_images.txt" --alignment none --Evaluation.thresholds "$thresholds" "${evaluated[@]}" || return 1
+    --image_list_path "$work/query_images.txt" --alignment none --Evaluation.thresholds "$thresholds" \
+    --output_path "$work/report" --overwrite 1 "${evaluated[@]}" || return 1
   local seconds fps
   seconds=$(wall_of sequential_register)
   fps=$(awk -v n="$num_query" -v s="$seconds" 'BEGIN { printf "%.1f", n / s }')
@@ -257,6 +298,8 @@ run_sequence() {
     echo "$(wc -l < "$work/reference_images.txt") reference images (1 in ${k}, true poses, point_triangulator), $num_query query frames; features a frame (mean): $(sqlite3 "$database" "SELECT CAST(AVG(rows) AS INT) FROM keypoints;"); ours: sequential_register $seconds s wall ($(cpu_of sequential_register) s CPU), $fps frames/s (single_image_register $single_fps frames/s); anchor_register $(wall_of anchor_register) s."
     echo
     table_of "$work/logs/evaluate.log"
+    echo
+    common_medians "$work/report/errors.csv"
     echo
   } >> "$report"
   local stride
@@ -271,6 +314,7 @@ run_sequence() {
       --ground_truth_path "$seq_dir/ground_truth.txt" \
       --image_list_path "$work/query_every_$stride.txt" --alignment none \
       --Evaluation.thresholds "$thresholds" \
+      --output_path "$work/report_every_$stride" --overwrite 1 \
       --estimate_path "$work/ours_every_$stride" --label "Ours, 1 frame in ${stride}" \
       --estimate_path "$work/single_image" --label "single_image_register" \
       --estimate_path "$work/colmap/image_registrator" --label "colmap image_registrator" || return 1
@@ -278,6 +322,8 @@ run_sequence() {
       echo "One query frame in ${stride} ($(wc -l < "$work/query_every_$stride.txt") frames):"
       echo
       table_of "$work/logs/evaluate_every_$stride.log"
+      echo
+      common_medians "$work/report_every_$stride/errors.csv"
       echo
     } >> "$report"
   done
