@@ -14,6 +14,7 @@
 
 #include "sfm/feature_cache.h"
 #include "sfm/floating_piece.h"
+#include "sfm/motion_model.h"
 #include "sfm/pair_index.h"
 #include "sfm/reference_index.h"
 #include "sfm/registration_checkpoint.h"
@@ -158,9 +159,13 @@ class SequentialRegistrar {
   // rarely on both. True if taken out (its
   // frames are then not retried again).
   bool DropPieceContradictingBothSides(size_t index);
-  // The nearest registered frame on `side` (-1 or +1) of `index`, if the
-  // motion from it cannot reach `index` (CheckMotion); else nothing.
-  std::optional<size_t> ContradictingNeighbor(size_t index, int side) const;
+  // The nearest registered frame on `side` (-1 or +1) of `index` and its
+  // motion check of `index`, if that motion cannot reach it; else nothing.
+  struct Contradiction {
+    size_t neighbor = 0;
+    MotionCheckResult check;
+  };
+  std::optional<Contradiction> ContradictingNeighbor(size_t index, int side) const;
   // After a retry registers `index` with fewer than weak_frame_max_inliers
   // inliers, and the revisions left it: taken out again if a registered
   // frame beside it still cannot reach it. A few inliers fit a wrong pose

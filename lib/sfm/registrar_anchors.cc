@@ -148,12 +148,12 @@ void SequentialRegistrar::ReviseContradictedPieces(size_t index) {
   if (revising_) return;
   revising_ = true;
   for (const int side : {-direction_, direction_}) {
-    const std::optional<size_t> neighbor = ContradictingNeighbor(index, side);
-    if (!neighbor) continue;
-    const long root = state_.frames[*neighbor].track_root;
+    const std::optional<Contradiction> contradicted = ContradictingNeighbor(index, side);
+    if (!contradicted) continue;
+    const size_t neighbor = contradicted->neighbor;
+    const MotionCheckResult& check = contradicted->check;
+    const long root = state_.frames[neighbor].track_root;
     if (root == state_.frames[index].track_root || Trusted(root)) continue;
-    const MotionCheckResult check =
-        CheckMotion(PriorFromSide(index, *neighbor), Pose(index), options_.motion);
     std::vector<size_t> piece;
     for (size_t k = 0; k < state_.frames.size(); ++k) {
       if (k != index && state_.frames[k].registered && state_.frames[k].track_root == root) {
@@ -163,7 +163,7 @@ void SequentialRegistrar::ReviseContradictedPieces(size_t index) {
     const size_t old_support = ReferenceSupport(piece);
     const std::string contradiction = StrCat(
         state_.frames[index].record.name, " is ", check.translation_change, " (model units) and ",
-        check.rotation_change_deg, " deg from where ", state_.frames[*neighbor].record.name,
+        check.rotation_change_deg, " deg from where ", state_.frames[neighbor].record.name,
         " predicts it (at most ", check.translation_bound, " and ", check.rotation_bound_deg,
         " deg); the ", piece.size(), " frames tracked from ", state_.frames[root].record.name,
         " (no anchor confirmed them; ", old_support, " reference observations)");
@@ -207,13 +207,14 @@ void SequentialRegistrar::ReviseContradictedPieces(size_t index) {
   revising_ = false;
 }
 
-std::optional<size_t> SequentialRegistrar::ContradictingNeighbor(size_t index, int side) const {
+std::optional<SequentialRegistrar::Contradiction> SequentialRegistrar::ContradictingNeighbor(
+    size_t index, int side) const {
   const std::optional<size_t> neighbor = NearestRegistered(index, side, options_.max_temporal_gap);
-  if (!neighbor ||
-      CheckMotion(PriorFromSide(index, *neighbor), Pose(index), options_.motion).plausible) {
-    return std::nullopt;
-  }
-  return neighbor;
+  if (!neighbor) return std::nullopt;
+  const MotionCheckResult check =
+      CheckMotion(PriorFromSide(index, *neighbor), Pose(index), options_.motion);
+  if (check.plausible) return std::nullopt;
+  return Contradiction{*neighbor, check};
 }
 
 bool SequentialRegistrar::DropWeakRetryContradicted(size_t index) {
@@ -228,13 +229,12 @@ bool SequentialRegistrar::DropWeakRetryContradicted(size_t index) {
     }
   }
   for (const int side : {-1, +1}) {
-    const std::optional<size_t> neighbor = ContradictingNeighbor(index, side);
-    if (!neighbor) continue;
-    const MotionCheckResult check =
-        CheckMotion(PriorFromSide(index, *neighbor), Pose(index), options_.motion);
+    const std::optional<Contradiction> contradicted = ContradictingNeighbor(index, side);
+    if (!contradicted) continue;
+    const MotionCheckResult& check = contradicted->check;
     LOG(WARNING) << record.name << " (a retry, " << record.num_inliers << " inliers) is "
                  << check.translation_change << " (model units) and " << check.rotation_change_deg
-                 << " deg from where " << state_.frames[*neighbor].record.name
+                 << " deg from where " << state_.frames[contradicted->neighbor].record.name
                  << " predicts it (at most " << check.translation_bound << " and "
                  << check.rotation_bound_deg << " deg); taken out";
     Deregister(index);
