@@ -13,7 +13,9 @@
 # For each sequence, in OUTPUT/SEQ/:
 #   1. split: every K-th image (--reference_step, else SEQ/benchmark.txt,
 #      else 3; from the first) is the reference, the rest the query, in time
-#      order;
+#      order; with --reference_gap F1:F2 (fractions of the sequence's length)
+#      the images from F1 to F2 are all query frames, a stretch the
+#      reference does not cover (only points other reference images see);
 #   2. colmap feature_extractor (one camera, the given intrinsics) and
 #      matches_importer on the pairs: reference x reference, query x reference
 #      (each query frame with every reference image: retrieval is not what is
@@ -37,12 +39,12 @@
 #          [--sequences a,b,...] [--reference_step K] [--overlap N]
 #          [--max_num_features N] [--num_threads N] [--build_dir DIR]
 #          [--thresholds T1,T2,T3] [--ours_options "--SequentialRegistration.x v ..."]
-#          [--reuse 1]
+#          [--reference_gap F1:F2] [--reuse 1]
 # Defaults: every sequence folder of DATA_DIR, --output_path
 # ./benchmark_real, --overlap 10, colmap's 8192
 # features, 2 threads, --build_dir build, error thresholds 10,100,1000 mm.
 # DATA_DIR is only read. With --reuse 1 a sequence whose steps 1-3 completed
-# in OUTPUT (marked OUTPUT/SEQ/prepared) keeps its database and reference, and
+# in OUTPUT for the same split (marked OUTPUT/SEQ/prepared) keeps its database and reference, and
 # its baselines if they completed (OUTPUT/SEQ/baselines_done); ours and the
 # evaluation run again.
 set -euo pipefail
@@ -66,6 +68,7 @@ build_dir="$root/build"
 ours_options=""
 thresholds=10,100,1000
 reuse=0
+reference_gap=""
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --output_path) output="$2"; shift 2 ;;
@@ -78,9 +81,15 @@ while [[ $# -gt 0 ]]; do
     --ours_options) ours_options="$2"; shift 2 ;;
     --thresholds) thresholds="$2"; shift 2 ;;
     --reuse) reuse="$2"; shift 2 ;;
+    --reference_gap) reference_gap="$2"; shift 2 ;;
     *) echo "benchmark_real.sh: unknown option $1 (see -h)" >&2; exit 2 ;;
   esac
 done
+if [[ -n "$reference_gap" ]] &&
+   ! awk -v g="$reference_gap" 'BEGIN { n = split(g, f, ":"); exit !(n == 2 && f[1] ~ /^[0-9.]+$/ && f[2] ~ /^[0-9.]+$/ && f[1] + 0 < f[2] + 0 && f[2] + 0 <= 1) }'; then
+  echo "benchmark_real.sh: --reference_gap '$reference_gap' is not F1:F2 with 0 <= F1 < F2 <= 1" >&2
+  exit 2
+fi
 bin="$build_dir/commands"
 for command in anchor_register sequential_register single_image_register evaluate_trajectory; do
   if [[ ! -x "$bin/$command" ]]; then
@@ -193,24 +202,48 @@ run_sequence() {
     fi
   done
   work="$output/$sequence"
-  local reusing=0
-  if [[ "$reuse" == 1 && -f "$work/prepared" ]]; then
-    reusing=1
-    echo "benchmark_real.sh: $sequence: reusing the features, matches and reference in $work" >&2
-  else
-    rm -rf "$work"
-    mkdir -p "$work/logs"
-    : > "$work/timings.txt"
-    ln -s "$seq_dir/images" "$work/images"
-  fi
-  (cd "$seq_dir/images" && ls | sort) > "$work/all_images.txt"
+  local all_images reference_images query_images
+  all_images=$(cd "$seq_dir/images" && ls | sort)
   local k="$reference_step"
   if [[ -z "$k" ]]; then
     k=$(sed -n 's/^reference_step *= *//p' "$seq_dir/benchmark.txt" 2>/dev/null | head -1)
   fi
   k="${k:-3}"
-  awk -v k="$k" '(NR - 1) % k == 0' "$work/all_images.txt" > "$work/reference_images.txt"
-  awk -v k="$k" '(NR - 1) % k != 0' "$work/all_images.txt" > "$work/query_images.txt"
+  local gap_from=0 gap_to=0
+  if [[ -n "$reference_gap" ]]; then
+    gap_from="${reference_gap%%:*}"
+    gap_to="${reference_gap##*:}"
+  fi
+  # Every k-th image outside the gap is a reference image; the rest are the query.
+  local split='NR == FNR { n = NR; next }
+    {
+      i = FNR - 1
+      reference = i % k == 0 && !(i >= from * n && i < to * n)
+      if (reference == want) print
+    }'
+  reference_images=$(awk -v k="$k" -v from="$gap_from" -v to="$gap_to" -v want=1 "$split" \
+    <(echo "$all_images") <(echo "$all_images"))
+  query_images=$(awk -v k="$k" -v from="$gap_from" -v to="$gap_to" -v want=0 "$split" \
+    <(echo "$all_images") <(echo "$all_images"))
+  # The marker holds the reference list it was built from: another split
+  # needs other matches and another reference.
+  local reusing=0
+  if [[ "$reuse" == 1 && -f "$work/prepared" ]] &&
+     [[ "$(cat "$work/prepared")" == "$reference_images" ]]; then
+    reusing=1
+    echo "benchmark_real.sh: $sequence: reusing the features, matches and reference in $work" >&2
+  else
+    if [[ "$reuse" == 1 && -f "$work/prepared" ]]; then
+      echo "benchmark_real.sh: $sequence: $work was prepared for another split; preparing again" >&2
+    fi
+    rm -rf "$work"
+    mkdir -p "$work/logs"
+    : > "$work/timings.txt"
+    ln -s "$seq_dir/images" "$work/images"
+  fi
+  echo "$all_images" > "$work/all_images.txt"
+  echo "$reference_images" > "$work/reference_images.txt"
+  echo "$query_images" > "$work/query_images.txt"
   local num_query
   num_query=$(wc -l < "$work/query_images.txt")
   read -r model width height params <<< "$(grep -v '^#' "$seq_dir/camera.txt" | head -1)"
@@ -253,7 +286,7 @@ run_sequence() {
       --database_path "$work/reference_work/database.db" --image_path "$work/images" \
       --input_path "$work/truth_input" --output_path "$work/reference" || return 1
     rm -rf "$work/reference_work"
-    touch "$work/prepared"
+    cp "$work/reference_images.txt" "$work/prepared"
   fi
 
   # 4. The methods.
