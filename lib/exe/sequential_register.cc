@@ -158,6 +158,8 @@ void AddSequentialRegistrationOptions(SequentialRegistrationOptions* options,
   m.AddDefault(s + "local_ba_max_outside_observations", &o.local_ba_max_outside_observations,
                "windowed adjustment: a free point's observations outside the window, at "
                "most (-1 = all)");
+  m.AddDefault(s + "local_ba_refines_held_poses", &o.local_ba_refines_held_poses,
+               "the windowed adjustments refine the poses held by the reference too");
   m.AddDefault(s + "final_ba", &o.final_ba, "final adjustment over all frames and new points");
   m.AddDefault(s + "final_ba_max_iterations", &o.final_ba_max_iterations,
                "iterations of the final adjustment");

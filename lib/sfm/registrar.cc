@@ -569,7 +569,10 @@ void SequentialRegistrar::LocalBundleAdjustment() {
        ++it) {
     if (!seen.insert(*it).second) continue;
     const image_t image_id = images_[*it].image_id;
-    if (!HeldByReference(image_id) && !state_.frames[*it].held) window.push_back(image_id);
+    if (state_.frames[*it].held) continue;
+    if (options_.local_ba_refines_held_poses || !HeldByReference(image_id)) {
+      window.push_back(image_id);
+    }
   }
   if (window.empty()) return;
   RegistrationBundleOptions bundle = options_.bundle;

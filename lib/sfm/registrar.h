@@ -114,8 +114,8 @@ class SequentialRegistrar {
   // an unvisited true place to a relocalisation.
   point3D_t MaxProposedPoint3DId(image_t image_id) const;
   // True if the frame observes at least min_num_reference_inliers reference
-  // points: the reference holds its pose, which windowed adjustments keep
-  // (the final one refines it with final_ba_refines_held_poses).
+  // points: the reference holds its pose, which the adjustments refine only
+  // with local_ba_refines_held_poses and final_ba_refines_held_poses.
   bool HeldByReference(image_t image_id) const;
   void LocalBundleAdjustment();
   void FinalBundleAdjustment();

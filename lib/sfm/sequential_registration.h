@@ -83,9 +83,10 @@ struct SequentialRegistrationOptions {
   double min_gated_inlier_share = 0.25;
   // A pose with at least this many inliers among the reference's points
   // (not those anchor_register triangulated) is refined on those alone, as a single image would be,
-  // and stays constant in the windowed adjustments (the final one refines it with
-  // final_ba_refines_held_poses); points triangulated from the video only count and
-  // link its inliers. 0: all inliers refine every pose and every frame is adjusted.
+  // and stays constant while the frame is registered (the adjustments refine it with
+  // local_ba_refines_held_poses and final_ba_refines_held_poses); points triangulated from the
+  // video only count and link its inliers. 0: all inliers refine every pose and every frame is
+  // adjusted.
   int min_num_reference_inliers = 50;
   // The refinement of a held pose weights each inlier by its 3D point's
   // uncertainty, propagated from the point's track (ReprojectionSqrtInformation):
@@ -129,6 +130,13 @@ struct SequentialRegistrationOptions {
   // Constant-pose observations a free point brings in from frames outside the
   // window, at most (< 0: all); bounds the windowed adjustment's cost.
   int local_ba_max_outside_observations = 3;
+  // The windowed adjustments refine the poses held by the reference too (not
+  // the bridged or turned frames held by the gap logic), as the final one
+  // does. Off: on the real sequences the final output gains little (the drive
+  // 20.09 -> 18.38 mm median; with 19 frames and no reference image, mean 48.1
+  // -> 44.2 mm, median 19.3 -> 19.7), and the drive's registration takes
+  // twice as long (docs/benchmark.md section 4, session 28).
+  bool local_ba_refines_held_poses = false;
   bool final_ba = true;
   int final_ba_max_iterations = 50;
   // The final adjustment refines the poses held by the reference too (not

@@ -460,6 +460,7 @@ TEST(RegistrationCommands, HelpListsEveryOptionWithItsDefault) {
                            "local_ba_window",
                            "local_ba_max_iterations",
                            "local_ba_max_outside_observations",
+                           "local_ba_refines_held_poses",
                            "final_ba",
                            "final_ba_max_iterations",
                            "final_ba_refines_held_poses",

@@ -203,6 +203,20 @@ TEST_F(RingRegistration, SequentialRegistersForwardBackwardAndChecksDrift) {
   // Every frame sees at least 50 reference points of the ring: the
   // reference holds each pose, so no windowed adjustment has a pose to free.
   EXPECT_EQ(summary.num_local_bundle_adjustments, 0u);
+
+  // Unless the windowed adjustments refine the held poses too: one every 10
+  // frames of each pass, and the frames as accurate.
+  SequentialRegistrationOptions windowed;
+  windowed.local_ba_refines_held_poses = true;
+  Reconstruction adjusted = anchored;
+  const SequentialRegistrationSummary adjusted_summary =
+      RegisterSequence(database, scene_->query_names, windowed, &adjusted);
+  EXPECT_GE(adjusted_summary.num_local_bundle_adjustments, (num_frames - 1) / 10);
+  const Errors adjusted_errors = PositionErrors(*scene_, adjusted, scene_->query_names);
+  EXPECT_EQ(adjusted_errors.num_registered, errors.num_registered);
+  EXPECT_LT(adjusted_errors.median, 0.2);  // mm
+  EXPECT_LT(adjusted_errors.max, 1.0);
+  ExpectReferenceBitIdentical(scene_->reference, adjusted);
 }
 
 // Frames arriving one at a time: the anchor at frame 10 arrives with the
