@@ -225,6 +225,10 @@ run_sequence() {
     <(echo "$all_images") <(echo "$all_images"))
   query_images=$(awk -v k="$k" -v from="$gap_from" -v to="$gap_to" -v want=0 "$split" \
     <(echo "$all_images") <(echo "$all_images"))
+  if [[ $(grep -c . <<< "$reference_images") -lt 2 ]]; then
+    echo "benchmark_real.sh: $sequence: the split leaves $(grep -c . <<< "$reference_images") reference image(s); point_triangulator needs 2 (a smaller --reference_gap or --reference_step)" >&2
+    return 1
+  fi
   # The marker holds the reference list it was built from: another split
   # needs other matches and another reference.
   local reusing=0
