@@ -44,9 +44,9 @@
 # ./benchmark_real, --overlap 10, colmap's 8192
 # features, 2 threads, --build_dir build, error thresholds 10,100,1000 mm.
 # DATA_DIR is only read. With --reuse 1 a sequence whose steps 1-3 completed
-# in OUTPUT for the same split (marked OUTPUT/SEQ/prepared) keeps its database and reference, and
-# its baselines if they completed (OUTPUT/SEQ/baselines_done); ours and the
-# evaluation run again.
+# in OUTPUT for the same split (OUTPUT/SEQ/prepared holds its reference list)
+# keeps its database and reference, and its baselines if they completed
+# (OUTPUT/SEQ/baselines_done); ours and the evaluation run again.
 set -euo pipefail
 
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
