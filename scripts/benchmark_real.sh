@@ -215,18 +215,20 @@ run_sequence() {
     gap_to="${reference_gap##*:}"
   fi
   # Every k-th image outside the gap is a reference image; the rest are the query.
-  local split='NR == FNR { n = NR; next }
-    {
-      i = FNR - 1
+  local num_images num_reference
+  num_images=$(grep -c . <<< "$all_images")
+  local split='{
+      i = NR - 1
       reference = i % k == 0 && !(i >= from * n && i < to * n)
       if (reference == want) print
     }'
-  reference_images=$(awk -v k="$k" -v from="$gap_from" -v to="$gap_to" -v want=1 "$split" \
-    <(echo "$all_images") <(echo "$all_images"))
-  query_images=$(awk -v k="$k" -v from="$gap_from" -v to="$gap_to" -v want=0 "$split" \
-    <(echo "$all_images") <(echo "$all_images"))
-  if [[ $(grep -c . <<< "$reference_images") -lt 2 ]]; then
-    echo "benchmark_real.sh: $sequence: the split leaves $(grep -c . <<< "$reference_images") reference image(s); point_triangulator needs 2 (a smaller --reference_gap or --reference_step)" >&2
+  reference_images=$(awk -v k="$k" -v n="$num_images" -v from="$gap_from" -v to="$gap_to" \
+    -v want=1 "$split" <<< "$all_images")
+  query_images=$(awk -v k="$k" -v n="$num_images" -v from="$gap_from" -v to="$gap_to" \
+    -v want=0 "$split" <<< "$all_images")
+  num_reference=$(grep -c . <<< "$reference_images")
+  if [[ "$num_reference" -lt 2 ]]; then
+    echo "benchmark_real.sh: $sequence: the split leaves $num_reference reference image(s); point_triangulator needs 2 (a smaller --reference_gap or --reference_step)" >&2
     return 1
   fi
   # The marker holds the reference list it was built from: another split
