@@ -230,8 +230,9 @@ write_model() {
         s = 2 * sqrt(1 + m[3,3] - m[1,1] - m[2,2])
         q[0] = (m[2,1] - m[1,2]) / s; q[1] = (m[1,3] + m[3,1]) / s; q[2] = (m[2,3] + m[3,2]) / s; q[3] = s / 4
       }
-      n = sqrt(q[0]^2 + q[1]^2 + q[2]^2 + q[3]^2)
-      for (i = 0; i < 4; i++) q[i] = (q[0] < 0 ? -q[i] : q[i]) / n
+      # One sign for all four terms: q and -q are the same rotation.
+      n = (q[0] < 0 ? -1 : 1) * sqrt(q[0]^2 + q[1]^2 + q[2]^2 + q[3]^2)
+      for (i = 0; i < 4; i++) q[i] /= n
     }
     # Rotation matrix m of the unit quaternion q (w = q[0]).
     function quaternion_to_rotation(q, m,    w, x, y, z) {
@@ -264,6 +265,9 @@ write_model() {
       printf "%s %.6f %.6f %.6f %.12f %.12f %.12f %.12f\n", name, C[1], C[2], C[3], q[1], q[2], q[3], q[0] > gt
       # cam_from_world = inverse: q conjugate, t = -R^T C (R of the unit q).
       quaternion_to_rotation(q, U)
+      for (r = 1; r <= 3; r++) for (c = 1; c <= 3; c++) {
+        if (abs(U[r,c] - R[r,c]) > 1e-3) fail("the quaternion of " name " does not give back its rotation (element " r "," c ": " U[r,c] " against " R[r,c] ")")
+      }
       for (i = 1; i <= 3; i++) t[i] = -(U[1,i]*C[1] + U[2,i]*C[2] + U[3,i]*C[3])
       printf "%d %.12f %.12f %.12f %.12f %.6f %.6f %.6f 1 %s\n\n", NR, q[0], -q[1], -q[2], -q[3], t[1], t[2], t[3], name > model
     }
