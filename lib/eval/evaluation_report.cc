@@ -134,7 +134,23 @@ void WriteMetricsJson(const std::vector<EstimateEvaluation>& evaluations,
   for (size_t t = 0; t < options.thresholds_mm.size(); ++t) {
     json << (t > 0 ? ", " : "") << JsonNumber(options.thresholds_mm[t]);
   }
-  json << "],\n  \"estimates\": [";
+  json << "],\n";
+  if (inputs.truth_check) {
+    const TruthCheck& check = *inputs.truth_check;
+    json << "  \"truth_check\": {\"database_path\": " << JsonString(inputs.database_path)
+         << ", \"max_error_px\": " << JsonNumber(check.max_error_px)
+         << ", \"num_frames\": " << check.frames.size() << ", \"num_pairs\": " << check.num_pairs
+         << ", \"median_best_pair_error_px\": " << JsonNumber(check.MedianBestPairErrorPx())
+         << ", \"disagreeing_frames\": [";
+    const std::vector<const FrameTruthCheck*> disagreeing = check.Disagreeing();
+    for (size_t f = 0; f < disagreeing.size(); ++f) {
+      json << (f > 0 ? ", " : "") << "{\"name\": " << JsonString(disagreeing[f]->name)
+           << ", \"best_pair_error_px\": " << JsonNumber(disagreeing[f]->best_pair_error_px)
+           << ", \"num_pairs\": " << disagreeing[f]->num_pairs << "}";
+    }
+    json << "]},\n";
+  }
+  json << "  \"estimates\": [";
   for (size_t e = 0; e < evaluations.size(); ++e) {
     const EstimateEvaluation& evaluation = evaluations[e];
     const EstimateSummary& summary = evaluation.summary;
@@ -242,6 +258,30 @@ void WriteReportMarkdown(const std::vector<EstimateEvaluation>& evaluations,
        << " | " << (alignment.success ? "yes" : "no") << " | "
        << FormatCount(alignment.num_common_frames) << " | " << FormatCount(alignment.num_inliers)
        << " | " << FormatValue(alignment.truth_from_estimate_world.scale, 6) << " |\n";
+  }
+  if (inputs.truth_check) {
+    const TruthCheck& check = *inputs.truth_check;
+    const std::vector<const FrameTruthCheck*> disagreeing = check.Disagreeing();
+    md << "\n## Ground truth against the matches\n\n"
+       << "- Database: `" << inputs.database_path << "`; " << FormatCount(check.frames.size())
+       << " truth frames in " << FormatCount(check.num_pairs)
+       << " verified pairs; median over frames of the best pair's median Sampson error "
+       << FormatValue(check.MedianBestPairErrorPx(), 2) << " px\n"
+       << "- " << FormatCount(disagreeing.size())
+       << (disagreeing.size() == 1 ? " frame disagrees with its" : " frames disagree with their")
+       << " images (even the best pair above " << ThresholdText(check.max_error_px)
+       << " px): errors against their truth are not "
+       << "the estimates' own.\n";
+    if (!disagreeing.empty()) {
+      md << "\n| Frame | Best pair error [px] | Best partner | Median pair error [px] | Pairs |\n"
+         << "| --- | ---: | --- | ---: | ---: |\n";
+      for (const FrameTruthCheck* frame : disagreeing) {
+        md << "| " << EscapeMarkdownCell(frame->name) << " | "
+           << FormatValue(frame->best_pair_error_px, 2) << " | "
+           << EscapeMarkdownCell(frame->best_partner) << " | "
+           << FormatValue(frame->median_pair_error_px, 2) << " | " << frame->num_pairs << " |\n";
+      }
+    }
   }
   md << "\n## Plots\n\n";
   for (const std::string& file : plot_files) md << "![" << file << "](" << file << ")\n\n";

@@ -3,10 +3,12 @@
 #pragma once
 
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
 #include "eval/trajectory_evaluation.h"
+#include "eval/truth_check.h"
 
 namespace anchorloc {
 
@@ -18,6 +20,8 @@ struct EvaluationInputs {
   std::string reference_path;               // empty if not given
   size_t num_truth_frames = 0;
   size_t num_excluded_reference_frames = 0;  // frames dropped as reference images
+  std::string database_path;                 // empty if not given
+  std::optional<TruthCheck> truth_check;     // the truth against database_path's matches
 };
 
 // Formats a count with thousands separators: 2247 -> "2,247".
@@ -33,7 +37,8 @@ std::string FormatValue(double value, int decimals);
 std::string FormatResultsTable(const std::vector<EstimateEvaluation>& evaluations,
                                const EvaluationOptions& options);
 
-// Writes metrics.json: inputs, options and each estimate's alignment and summary.
+// Writes metrics.json: inputs, options, the truth check (if inputs hold one)
+// and each estimate's alignment and summary.
 void WriteMetricsJson(const std::vector<EstimateEvaluation>& evaluations,
                       const EvaluationOptions& options, const EvaluationInputs& inputs,
                       const std::filesystem::path& path);
@@ -43,7 +48,8 @@ void WriteMetricsJson(const std::vector<EstimateEvaluation>& evaluations,
 void WriteErrorsCsv(const std::vector<EstimateEvaluation>& evaluations,
                     const std::filesystem::path& path);
 
-// Writes report.md: inputs, the table, alignment details and the plots
+// Writes report.md: inputs, the table, alignment details, the truth check
+// (if inputs hold one) and the plots
 // (PNG files named in `plot_files`, relative to the report).
 void WriteReportMarkdown(const std::vector<EstimateEvaluation>& evaluations,
                          const EvaluationOptions& options, const EvaluationInputs& inputs,

@@ -2,12 +2,16 @@
 #pragma once
 
 #include <cmath>
+#include <filesystem>
 #include <random>
 #include <string>
+#include <vector>
 
 #include <Eigen/Geometry>
 
 #include "eval/trajectory.h"
+#include "scene/camera.h"
+#include "scene/database.h"
 #include "scene/reconstruction.h"
 #include "util/error.h"
 
@@ -80,6 +84,80 @@ inline Trajectory TransformTrajectory(const Trajectory& trajectory, double scale
     transformed.Add(name, Rigid3d(rotation * world_from_cam, new_center).Inverse());
   }
   return transformed;
+}
+
+// Camera i of an arc of radius 10 about the origin, 8 degrees apart, looking
+// at the origin (frames 0 to 7 span 56 degrees).
+inline Rigid3d ArcCamFromWorld(int i) {
+  const double angle = (8.0 * i - 28.0) * M_PI / 180.0;
+  const Eigen::Vector3d centre(10 * std::sin(angle), 0.5 * std::cos(3.0 * angle),
+                               -10 * std::cos(angle));
+  const Eigen::Vector3d z = -centre.normalized();
+  const Eigen::Vector3d x = Eigen::Vector3d::UnitY().cross(z).normalized();
+  Eigen::Matrix3d world_from_cam;
+  world_from_cam << x, z.cross(x), z;
+  const Eigen::Quaterniond rotation(world_from_cam.transpose());
+  return Rigid3d(rotation, -(rotation * centre));
+}
+
+// The first num_images arc cameras as truth, named FrameName(i).
+inline Trajectory ArcTrajectory(int num_images) {
+  Trajectory truth;
+  for (int i = 0; i < num_images; ++i) truth.Add(FrameName(i), ArcCamFromWorld(i));
+  return truth;
+}
+
+// A database of the arc's first num_images images (ids 1.., names prefix +
+// FrameName(i), one SIMPLE_RADIAL camera of focal length 400 px, 640x480):
+// 300 random points in [-2, 2]^3, seen by all, keypoints with 0.3 px noise
+// (seed 5); every pair stores the matches of its points as verified
+// inliers, 300 for pairs 1 or 2 apart, 100 for pairs further apart, 20 for
+// the pair (0, 7).
+inline void WriteArcDatabase(const std::filesystem::path& path, int num_images,
+                             const std::string& prefix = "") {
+  Database database = Database::Open(path, Database::Mode::kReadWrite);
+  database.WriteCamera(Camera::Create(1, CameraModelId::kSimpleRadial, 400, 640, 480), true);
+  const Camera camera = database.ReadCamera(1);
+  std::mt19937 rng(5);
+  std::uniform_real_distribution<double> coordinate(-2.0, 2.0);
+  std::normal_distribution<double> noise(0.0, 0.3);
+  std::vector<Eigen::Vector3d> points(300);
+  for (Eigen::Vector3d& point : points) point = {coordinate(rng), coordinate(rng), coordinate(rng)};
+  for (int i = 0; i < num_images; ++i) {
+    DatabaseImage image;
+    image.image_id = i + 1;
+    image.name = prefix + FrameName(i);
+    image.camera_id = 1;
+    database.WriteImage(image, true);
+    FeatureKeypoints keypoints;
+    keypoints.xy.resize(points.size(), 2);
+    for (size_t p = 0; p < points.size(); ++p) {
+      const Eigen::Vector2d pixel = camera.ImgFromCam(ArcCamFromWorld(i) * points[p]);
+      keypoints.xy(p, 0) = static_cast<float>(pixel.x() + noise(rng));
+      keypoints.xy(p, 1) = static_cast<float>(pixel.y() + noise(rng));
+    }
+    database.WriteKeypoints(i + 1, keypoints);
+  }
+  for (int i = 0; i < num_images; ++i) {
+    for (int j = i + 1; j < num_images; ++j) {
+      TwoViewGeometry geometry;
+      geometry.config = TwoViewGeometryConfig::kCalibrated;
+      const int num_matches = j - i >= 3 ? (i == 0 && j == 7 ? 20 : 100) : 300;
+      geometry.inlier_matches.resize(num_matches, 2);
+      for (int m = 0; m < num_matches; ++m) geometry.inlier_matches.row(m) << m, m;
+      database.WriteTwoViewGeometry(i + 1, j + 1, geometry);
+    }
+  }
+}
+
+// `cam_from_world` turned by `degrees` about `axis` (camera coordinates) about its own
+// centre, as a wrong rotation in a truth file is.
+inline Rigid3d TurnedAboutItsCentre(const Rigid3d& cam_from_world, double degrees,
+                                    const Eigen::Vector3d& axis) {
+  const Eigen::Vector3d centre = cam_from_world.Inverse().translation;
+  const Eigen::Quaterniond rotation =
+      Eigen::AngleAxisd(degrees * M_PI / 180.0, axis.normalized()) * cam_from_world.rotation;
+  return Rigid3d(rotation, -(rotation * centre));
 }
 
 }  // namespace anchorloc::test

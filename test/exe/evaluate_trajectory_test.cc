@@ -183,6 +183,53 @@ TEST(EvaluateTrajectory, RefusesAnExistingOutputUnlessOverwrite) {
   EXPECT_TRUE(fs::exists(report / "metrics.json"));
 }
 
+// The truth of an 8-image arc whose database the test writes
+// (eval_test_util.h), frame 5 turned 3 degrees about its centre; the
+// estimate is the arc's true poses.
+TEST(EvaluateTrajectory, ChecksTheTruthAgainstTheDatabase) {
+  test::TempDir dir("evaluate_truth_check");
+  test::WriteArcDatabase(dir / "database.db", 8);
+  const Trajectory estimate = test::ArcTrajectory(8);
+  Trajectory truth;
+  for (int i = 0; i < 8; ++i) {
+    const Rigid3d pose = *estimate.Find(test::FrameName(i));
+    truth.Add(test::FrameName(i),
+              i == 5 ? test::TurnedAboutItsCentre(pose, 3.0, Eigen::Vector3d(1, 2, 0)) : pose);
+  }
+  WriteTumTrajectory(truth, dir / "truth.txt");
+  WriteTumTrajectory(estimate, dir / "estimate.txt");
+  const auto report_of = [&](const std::string& name, const std::vector<std::string>& extra) {
+    std::vector<std::string> args = {"--ground_truth_path", (dir / "truth.txt").string(),
+                                     "--estimate_path",     (dir / "estimate.txt").string(),
+                                     "--output_path",       (dir / name).string()};
+    args.insert(args.end(), extra.begin(), extra.end());
+    int exit_code = -1;
+    RunCapturingStdout(args, &exit_code);
+    EXPECT_EQ(exit_code, 0) << name;
+    return ReadFileContents(dir / name / "report.md");
+  };
+  const uint64_t database_hash = test::HashFile(dir / "database.db");
+  const std::string report =
+      report_of("checked", {"--database_path", (dir / "database.db").string()});
+  EXPECT_EQ(test::HashFile(dir / "database.db"), database_hash);  // read only
+  const size_t section = report.find("## Ground truth against the matches");
+  ASSERT_NE(section, std::string::npos) << report;
+  EXPECT_NE(report.find("8 truth frames in 27 verified pairs", section), std::string::npos);
+  EXPECT_NE(report.find("- 1 frame disagrees", section), std::string::npos);
+  EXPECT_NE(report.find("| " + test::FrameName(5) + " | ", section), std::string::npos);
+  EXPECT_EQ(report.find("| " + test::FrameName(4) + " | ", section), std::string::npos);
+  const std::string json = ReadFileContents(dir / "checked" / "metrics.json");
+  EXPECT_NE(json.find("\"disagreeing_frames\": [{\"name\": \"" + test::FrameName(5) + "\""),
+            std::string::npos)
+      << json;
+  // A higher threshold lets it pass; without a database there is no check.
+  const std::string lenient = report_of(
+      "lenient",
+      {"--database_path", (dir / "database.db").string(), "--TruthCheck.max_error_px", "1000"});
+  EXPECT_NE(lenient.find("- 0 frames disagree"), std::string::npos);
+  EXPECT_EQ(report_of("unchecked", {}).find("## Ground truth against"), std::string::npos);
+}
+
 TEST(EvaluateTrajectory, BadArgumentsFail) {
   Scene scene;
   const std::vector<std::string> base = {"--ground_truth_path", (scene.dir / "truth").string(),
@@ -201,6 +248,8 @@ TEST(EvaluateTrajectory, BadArgumentsFail) {
   EXPECT_NE(with({"--label", "a", "--label", "b"}), 0);
   EXPECT_NE(with({"--Plot.top_view", "side"}), 0);
   EXPECT_NE(with({"--estimate_path", (scene.dir / "missing").string()}), 0);
+  EXPECT_NE(with({"--database_path", (scene.dir / "missing.db").string()}), 0);
+  EXPECT_NE(with({"--TruthCheck.max_error_px", "0"}), 0);
   int exit_code = -1;
   RunCapturingStdout({"-h"}, &exit_code);
   EXPECT_EQ(exit_code, 0);

@@ -1,0 +1,152 @@
+#include "eval/truth_check.h"
+
+#include <algorithm>
+#include <cmath>
+#include <unordered_map>
+
+#include "scene/camera.h"
+#include "scene/database.h"
+#include "util/option_check.h"
+
+namespace anchorloc {
+namespace {
+
+double Median(std::vector<double> values) {
+  if (values.empty()) return 0;
+  const size_t middle = values.size() / 2;
+  std::nth_element(values.begin(), values.begin() + middle, values.end());
+  if (values.size() % 2 == 1) return values[middle];
+  const double upper = values[middle];
+  return 0.5 * (upper + *std::max_element(values.begin(), values.begin() + middle));
+}
+
+Eigen::Matrix3d CrossMatrix(const Eigen::Vector3d& v) {
+  Eigen::Matrix3d m;
+  m << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
+  return m;
+}
+
+// A database image that is a truth frame, its keypoints in normalized
+// coordinates (read once, at its first pair).
+struct CheckedImage {
+  size_t frame = 0;  // index into the truth's names
+  const Rigid3d* cam_from_world = nullptr;
+  Camera camera;
+  std::vector<Eigen::Vector3d> rays;  // (x, y, 1)
+  bool rays_read = false;
+};
+
+}  // namespace
+
+bool TruthCheckOptions::Check() const {
+  CHECK_OPTION_GT(max_error_px, 0);
+  CHECK_OPTION_FINITE(max_error_px);
+  CHECK_OPTION_GE(min_num_matches, 1);
+  return true;
+}
+
+std::vector<const FrameTruthCheck*> TruthCheck::Disagreeing() const {
+  std::vector<const FrameTruthCheck*> disagreeing;
+  for (const FrameTruthCheck& frame : frames) {
+    if (frame.disagrees) disagreeing.push_back(&frame);
+  }
+  return disagreeing;
+}
+
+double TruthCheck::MedianBestPairErrorPx() const {
+  std::vector<double> errors;
+  for (const FrameTruthCheck& frame : frames) errors.push_back(frame.best_pair_error_px);
+  return Median(std::move(errors));
+}
+
+TruthCheck CheckTruthAgainstMatches(const Database& database, const Trajectory& truth,
+                                    const TruthCheckOptions& options, bool by_base_name) {
+  ThrowIfInvalid(options, "TruthCheckOptions");
+  std::unordered_map<std::string, size_t> frame_of_name;
+  for (size_t f = 0; f < truth.Names().size(); ++f) frame_of_name[truth.Names()[f]] = f;
+
+  std::unordered_map<camera_t, Camera> cameras;
+  for (Camera& camera : database.ReadAllCameras()) cameras[camera.camera_id] = std::move(camera);
+  std::unordered_map<image_t, CheckedImage> images;
+  for (const DatabaseImage& image : database.ReadAllImages()) {
+    const auto frame = frame_of_name.find(by_base_name ? BaseName(image.name) : image.name);
+    const auto camera = cameras.find(image.camera_id);
+    if (frame == frame_of_name.end() || camera == cameras.end()) continue;
+    CheckedImage& checked = images[image.image_id];
+    checked.frame = frame->second;
+    checked.cam_from_world = truth.Find(frame->first);
+    checked.camera = camera->second;
+  }
+  auto rays_of = [&](image_t image_id) -> const std::vector<Eigen::Vector3d>& {
+    CheckedImage& image = images.at(image_id);
+    if (!image.rays_read) {
+      const FeatureKeypoints keypoints = database.ReadKeypoints(image_id);
+      image.rays.reserve(keypoints.size());
+      for (size_t k = 0; k < keypoints.size(); ++k) {
+        const Eigen::Vector2d xy = image.camera.CamFromImg(keypoints.xy.row(k).cast<double>());
+        image.rays.emplace_back(xy.x(), xy.y(), 1.0);
+      }
+      image.rays_read = true;
+    }
+    return image.rays;
+  };
+
+  std::vector<std::vector<std::pair<double, size_t>>> pair_errors(truth.Size());
+  TruthCheck check;
+  check.max_error_px = options.max_error_px;
+  for (const ImagePairCount& pair : database.ReadVerifiedImagePairs()) {
+    if (pair.count < static_cast<size_t>(options.min_num_matches)) continue;
+    if (!images.count(pair.image_id1) || !images.count(pair.image_id2)) continue;
+    const CheckedImage& image1 = images.at(pair.image_id1);
+    const CheckedImage& image2 = images.at(pair.image_id2);
+    const Rigid3d cam2_from_cam1 = *image2.cam_from_world * image1.cam_from_world->Inverse();
+    const Eigen::Vector3d centre1 = image1.cam_from_world->Inverse().translation;
+    const Eigen::Vector3d centre2 = image2.cam_from_world->Inverse().translation;
+    const double baseline = (centre1 - centre2).norm();
+    if (!(baseline > 1e-9 * (centre1.norm() + centre2.norm() + 1.0))) continue;
+    const Eigen::Matrix3d essential =
+        CrossMatrix(cam2_from_cam1.translation.normalized()) *
+        cam2_from_cam1.rotation.toRotationMatrix();
+    const std::vector<Eigen::Vector3d>& rays1 = rays_of(pair.image_id1);
+    const std::vector<Eigen::Vector3d>& rays2 = rays_of(pair.image_id2);
+    const FeatureMatches matches =
+        database.ReadTwoViewGeometry(pair.image_id1, pair.image_id2).inlier_matches;
+    const double focal_px =
+        0.5 * (image1.camera.MeanFocalLength() + image2.camera.MeanFocalLength());
+    std::vector<double> errors;
+    errors.reserve(matches.rows());
+    for (Eigen::Index m = 0; m < matches.rows(); ++m) {
+      if (matches(m, 0) >= rays1.size() || matches(m, 1) >= rays2.size()) continue;
+      const Eigen::Vector3d& x1 = rays1[matches(m, 0)];
+      const Eigen::Vector3d& x2 = rays2[matches(m, 1)];
+      const Eigen::Vector3d line2 = essential * x1;
+      const Eigen::Vector3d line1 = essential.transpose() * x2;
+      const double denominator = line2.head<2>().squaredNorm() + line1.head<2>().squaredNorm();
+      if (!(denominator > 0)) continue;
+      errors.push_back(focal_px * std::abs(x2.dot(line2)) / std::sqrt(denominator));
+    }
+    if (errors.empty()) continue;
+    const double error = Median(std::move(errors));
+    pair_errors[image1.frame].push_back({error, image2.frame});
+    pair_errors[image2.frame].push_back({error, image1.frame});
+    ++check.num_pairs;
+  }
+
+  for (size_t f = 0; f < truth.Size(); ++f) {
+    if (pair_errors[f].empty()) continue;
+    FrameTruthCheck frame;
+    frame.name = truth.Names()[f];
+    frame.num_pairs = pair_errors[f].size();
+    const auto best = std::min_element(pair_errors[f].begin(), pair_errors[f].end());
+    frame.best_pair_error_px = best->first;
+    frame.best_partner = truth.Names()[best->second];
+    std::vector<double> errors;
+    for (const auto& [error, partner] : pair_errors[f]) errors.push_back(error);
+    frame.median_pair_error_px = Median(std::move(errors));
+    frame.disagrees = frame.best_pair_error_px > options.max_error_px;
+    check.frames.push_back(std::move(frame));
+  }
+  return check;
+}
+
+}  // namespace anchorloc

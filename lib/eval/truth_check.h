@@ -1,0 +1,59 @@
+// The ground truth checked against the images: a true pose must agree with the
+// verified matches of its image, or every error measured against it is off.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "eval/trajectory.h"
+
+namespace anchorloc {
+
+class Database;
+
+struct TruthCheckOptions {
+  // A frame disagrees with its images if even its best-agreeing verified pair
+  // has a median Sampson error above this, pixels (correct poses of real
+  // sequences give 0.1 to 0.3 px; a wrong rotation tens to thousands).
+  double max_error_px = 2.0;
+  // Pairs with fewer verified inlier matches are left out, matches.
+  int min_num_matches = 30;
+
+  bool Check() const;
+};
+
+// One truth frame's pairs with the other truth frames.
+struct FrameTruthCheck {
+  std::string name;
+  size_t num_pairs = 0;
+  // The lowest median Sampson error over the frame's pairs, px, and the
+  // partner frame of that pair.
+  double best_pair_error_px = 0;
+  std::string best_partner;
+  // The median over the frame's pairs of each pair's median, px.
+  double median_pair_error_px = 0;
+  bool disagrees = false;
+};
+
+struct TruthCheck {
+  // Truth frames with at least one usable pair, in the truth's order.
+  std::vector<FrameTruthCheck> frames;
+  size_t num_pairs = 0;
+  double max_error_px = 0;  // the options' threshold
+
+  std::vector<const FrameTruthCheck*> Disagreeing() const;
+  // The median over frames of best_pair_error_px; 0 without frames.
+  double MedianBestPairErrorPx() const;
+};
+
+// For every verified pair of `database` (at least min_num_matches inliers)
+// whose two images are truth frames: the median, over its inlier matches, of
+// the Sampson distance to the epipolar geometry of the truth's relative pose
+// (Hartley and Zisserman, Multiple View Geometry, 2nd ed., Sec. 11.4.3),
+// measured in normalized coordinates and scaled by the pair's mean focal
+// length. Images pair with truth frames by name (by_base_name: by the name
+// without folders). Pairs of coincident true centres are left out.
+TruthCheck CheckTruthAgainstMatches(const Database& database, const Trajectory& truth,
+                                    const TruthCheckOptions& options, bool by_base_name);
+
+}  // namespace anchorloc

@@ -1,0 +1,106 @@
+// CheckTruthAgainstMatches on a database written here (eval_test_util.h's
+// arc: 8 cameras around 300 points, keypoints with 0.3 px noise). The true
+// poses agree with its matches; one turned by a few degrees about its centre,
+// or its rotation inverted, does not.
+#include "eval/truth_check.h"
+
+#include <gtest/gtest.h>
+
+#include "eval/eval_test_util.h"
+#include "scene/database.h"
+#include "support/test_support.h"
+#include "util/error.h"
+
+namespace anchorloc {
+namespace {
+
+constexpr int kNumImages = 8;
+
+// The arc's truth with frame `changed` at `cam_from_world`.
+Trajectory TruthWith(int changed, const Rigid3d& cam_from_world) {
+  Trajectory truth;
+  for (int i = 0; i < kNumImages; ++i) {
+    truth.Add(test::FrameName(i), i == changed ? cam_from_world : test::ArcCamFromWorld(i));
+  }
+  return truth;
+}
+
+class TruthCheckTest : public ::testing::Test {
+ protected:
+  void SetUp() override { test::WriteArcDatabase(dir_ / "database.db", kNumImages); }
+  test::TempDir dir_{"truth_check"};
+};
+
+TEST_F(TruthCheckTest, TheTruePosesAgreeWithTheMatches) {
+  const Database database = Database::Open(dir_ / "database.db");
+  const TruthCheck check =
+      CheckTruthAgainstMatches(database, test::ArcTrajectory(kNumImages), {}, false);
+  ASSERT_EQ(check.frames.size(), static_cast<size_t>(kNumImages));
+  EXPECT_EQ(check.num_pairs, 27u);  // 28 pairs; (0, 7) has 20 matches of the 30 needed
+  EXPECT_EQ(check.frames.front().num_pairs, 6u);
+  EXPECT_TRUE(check.Disagreeing().empty());
+  // 0.3 px noise in each image: a match's Sampson distance is about 0.3 px
+  // (the medians came out 0.17 to 0.22); every pair's median within 0.4 px.
+  for (const FrameTruthCheck& frame : check.frames) {
+    EXPECT_LT(frame.best_pair_error_px, 0.4) << frame.name;
+    EXPECT_LT(frame.median_pair_error_px, 0.4) << frame.name;
+  }
+  EXPECT_GT(check.MedianBestPairErrorPx(), 0.05);
+  EXPECT_LT(check.MedianBestPairErrorPx(), 0.4);
+}
+
+TEST_F(TruthCheckTest, AFrameTurnedByAFewDegreesDisagrees) {
+  const Database database = Database::Open(dir_ / "database.db");
+  const Rigid3d turned =
+      test::TurnedAboutItsCentre(test::ArcCamFromWorld(3), 3.0, Eigen::Vector3d(1, 2, 0));
+  const TruthCheck check = CheckTruthAgainstMatches(database, TruthWith(3, turned), {}, false);
+  const std::vector<const FrameTruthCheck*> disagreeing = check.Disagreeing();
+  ASSERT_EQ(disagreeing.size(), 1u);
+  EXPECT_EQ(disagreeing[0]->name, test::FrameName(3));
+  // 3 degrees at 400 px focal length move points by about 21 px, the axis's
+  // part across the (horizontal) epipolar lines about 9 px.
+  EXPECT_GT(disagreeing[0]->best_pair_error_px, 2.0);
+  // Its partners keep a pair that agrees.
+  for (const FrameTruthCheck& frame : check.frames) {
+    if (frame.name != test::FrameName(3)) {
+      EXPECT_LT(frame.best_pair_error_px, 0.4) << frame.name;
+    }
+  }
+}
+
+TEST_F(TruthCheckTest, AnInvertedRotationDisagrees) {
+  const Database database = Database::Open(dir_ / "database.db");
+  const Rigid3d truth = test::ArcCamFromWorld(5);
+  const Eigen::Quaterniond inverse = truth.rotation.conjugate();
+  const Rigid3d inverted(inverse, -(inverse * truth.Inverse().translation));
+  const TruthCheck check = CheckTruthAgainstMatches(database, TruthWith(5, inverted), {}, false);
+  ASSERT_EQ(check.Disagreeing().size(), 1u);
+  EXPECT_EQ(check.Disagreeing()[0]->name, test::FrameName(5));
+}
+
+TEST_F(TruthCheckTest, PairsByBaseNameAndSkipsImagesWithoutTruth) {
+  test::TempDir dir("truth_check_base_names");
+  test::WriteArcDatabase(dir / "database.db", kNumImages, "video/");
+  const Database database = Database::Open(dir / "database.db");
+  EXPECT_TRUE(
+      CheckTruthAgainstMatches(database, test::ArcTrajectory(kNumImages), {}, false).frames.empty());
+  const TruthCheck check = CheckTruthAgainstMatches(database, test::ArcTrajectory(5), {}, true);
+  EXPECT_EQ(check.frames.size(), 5u);
+  EXPECT_EQ(check.num_pairs, 10u);
+  EXPECT_TRUE(check.Disagreeing().empty());
+}
+
+TEST_F(TruthCheckTest, RefusesInvalidOptions) {
+  const Database database = Database::Open(dir_ / "database.db");
+  TruthCheckOptions options;
+  options.max_error_px = 0;
+  EXPECT_THROW(CheckTruthAgainstMatches(database, test::ArcTrajectory(kNumImages), options, false),
+               Error);
+  options = {};
+  options.min_num_matches = 0;
+  EXPECT_THROW(CheckTruthAgainstMatches(database, test::ArcTrajectory(kNumImages), options, false),
+               Error);
+}
+
+}  // namespace
+}  // namespace anchorloc
