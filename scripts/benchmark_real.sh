@@ -27,7 +27,9 @@
 #      single_image_register; scripts/baseline_colmap.sh's image_registrator
 #      and mapper --Mapper.fix_existing_images 1;
 #   5. evaluate_trajectory --alignment none on the query frames (report in
-#      OUTPUT/SEQ/report), and each method's median over the frames every
+#      OUTPUT/SEQ/report; the truth checked against the database's verified
+#      matches: the frames whose true pose disagrees with their images are
+#      listed under the table), and each method's median over the frames every
 #      method registered; then ours again on every 2nd and 3rd query frame
 #      (the single-image methods are evaluated on the same frames;
 #      OUTPUT/SEQ/report_every_K).
@@ -193,6 +195,12 @@ common_medians() {
     }' "$1"
 }
 
+# The truth check of evaluate_trajectory's report.md $1: its section's lines
+# (a blank line after them).
+truth_check_of() {
+  awk '/^## Ground truth against the matches/ { on = 1; getline; next } /^## / { on = 0 } on' "$1"
+}
+
 run_sequence() {
   local seq_dir="$data_dir/$sequence"
   for required in images camera.txt ground_truth.txt; do
@@ -325,7 +333,7 @@ run_sequence() {
                    "--estimate_path" "$work/colmap/mapper_fix_existing" "--label" "colmap mapper, fixed reference")
   step evaluate "$bin/evaluate_trajectory" --ground_truth_path "$seq_dir/ground_truth.txt" \
     --image_list_path "$work/query_images.txt" --alignment none --Evaluation.thresholds "$thresholds" \
-    --output_path "$work/report" --overwrite 1 "${evaluated[@]}" || return 1
+    --output_path "$work/report" --overwrite 1 --database_path "$database" "${evaluated[@]}" || return 1
   local seconds fps
   seconds=$(wall_of sequential_register)
   fps=$(awk -v n="$num_query" -v s="$seconds" 'BEGIN { printf "%.1f", n / s }')
@@ -340,6 +348,7 @@ run_sequence() {
     echo
     common_medians "$work/report/errors.csv"
     echo
+    truth_check_of "$work/report/report.md"
   } >> "$report"
   local stride
   for stride in 2 3; do
