@@ -9,7 +9,9 @@
 
 #include "eval/evaluation_outputs.h"
 #include "eval/trajectory_io.h"
+#include "eval/truth_check.h"
 #include "exe/option_manager.h"
+#include "scene/database.h"
 #include "util/error.h"
 #include "util/file.h"
 #include "util/string.h"
@@ -24,10 +26,11 @@ constexpr const char* kUsage =
     "                    [--label NAME ...] [--image_list_path FRAMES] [--reference_path REF]\n"
     "                    [--alignment none|se3|sim3] [--name_match full|basename]\n"
     "                    [--output_path REPORT_DIR] [--Evaluation.thresholds 1,2,5]\n"
-    "                    [--Evaluation.mm_per_unit 1]\n"
+    "                    [--Evaluation.mm_per_unit 1] [--database_path DB]\n"
     "Models are COLMAP folders (binary or text) or TUM files; frames pair by image name.\n"
     "Errors are in mm, taking one model unit as --Evaluation.mm_per_unit mm (1000 for\n"
-    "models in metres). A model of its own world frame (colmap mapper) needs --alignment.";
+    "models in metres). A model of its own world frame (colmap mapper) needs --alignment.\n"
+    "With --database_path, the truth is checked against the verified matches of its images.";
 
 // "1,2,5" -> {1, 2, 5}; throws naming the option on anything else.
 std::vector<double> ParseThresholds(const std::string& text) {
@@ -95,7 +98,9 @@ int RunEvaluateTrajectory(int argc, char** argv) {
     std::string output_path;
     bool overwrite = false;
     std::string thresholds = "1,2,5";
+    std::string database_path;
     EvaluationOptions options;
+    TruthCheckOptions truth_check_options;
     PlotOptions plot_options;
 
     OptionManager manager(kCommand, kUsage);
@@ -135,6 +140,16 @@ int RunEvaluateTrajectory(int argc, char** argv) {
                        "se3/sim3: RANSAC confidence, in (0, 1)");
     manager.AddDefault("Evaluation.random_seed", &options.random_seed,
                        "se3/sim3: RANSAC sampler seed");
+    manager.AddDefault("database_path", &database_path,
+                       "COLMAP database of the truth's images: each true pose is checked "
+                       "against the verified matches of its image (report section \"Ground "
+                       "truth against the matches\", a warning per frame that disagrees)");
+    manager.AddDefault("TruthCheck.max_error_px", &truth_check_options.max_error_px,
+                       "a frame disagrees with its images if even its best verified pair has a "
+                       "median Sampson error above this, px");
+    manager.AddDefault("TruthCheck.min_num_matches", &truth_check_options.min_num_matches,
+                       "pairs with fewer verified inlier matches are left out of the check");
+    manager.AddCheck("TruthCheck", [&] { return truth_check_options.Check(); });
     manager.AddDefault("Plot.top_view", &plot_options.top_view,
                        "plane of the top-view plot: pca | xy | xz | yz");
     manager.AddDefault("Plot.panel_size_px", &plot_options.panel_size_px,
@@ -163,8 +178,26 @@ int RunEvaluateTrajectory(int argc, char** argv) {
     LOG(INFO) << "ground truth " << ground_truth_path << ": " << truth.Size()
               << " frames; errors in mm, one model unit taken as " << options.mm_per_unit
               << " mm (--Evaluation.mm_per_unit)";
-    std::unordered_set<std::string> excluded;
     EvaluationInputs inputs;
+    if (!database_path.empty()) {
+      inputs.database_path = database_path;
+      inputs.truth_check = CheckTruthAgainstMatches(Database::Open(database_path), truth,
+                                                    truth_check_options, by_base_name);
+      const std::vector<const FrameTruthCheck*> disagreeing = inputs.truth_check->Disagreeing();
+      LOG(INFO) << "ground truth against " << database_path << ": "
+                << inputs.truth_check->frames.size() << " frames in "
+                << inputs.truth_check->num_pairs << " verified pairs, median best-pair Sampson "
+                << "error " << inputs.truth_check->MedianBestPairErrorPx() << " px; "
+                << disagreeing.size() << " frames disagree with their images";
+      for (const FrameTruthCheck* frame : disagreeing) {
+        LOG(WARNING) << "the truth of " << frame->name << " disagrees with its images: even "
+                     << "its best pair (with " << frame->best_partner << ") has a median "
+                     << "Sampson error of " << frame->best_pair_error_px << " px (at most "
+                     << truth_check_options.max_error_px << "); errors against it are not the "
+                     << "estimates' own";
+      }
+    }
+    std::unordered_set<std::string> excluded;
     if (!reference_path.empty()) {
       const Trajectory reference = ReadTrajectory(reference_path);
       for (const std::string& name : reference.Names()) {
