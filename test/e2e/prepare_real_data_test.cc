@@ -8,8 +8,8 @@
 #include <string>
 #include <vector>
 
-#include <Eigen/Geometry>
 #include <gtest/gtest.h>
+#include <Eigen/Geometry>
 
 #include "eval/trajectory_io.h"
 #include "image/png_io.h"
@@ -39,17 +39,17 @@ struct SourcePose {
 // diagonal terms) each come with either sign of its w.
 std::vector<SourcePose> SourcePoses() {
   const std::vector<std::pair<Eigen::Vector3d, double>> axis_angles = {
-      {Eigen::Vector3d::UnitZ(), 0.0},         {Eigen::Vector3d(0, 1, 0), 150.0},
-      {Eigen::Vector3d(0, -1, 0), 150.0},      {Eigen::Vector3d(-1, 0, 0), 170.0},
-      {Eigen::Vector3d(1, 0, 0), 100.0},       {Eigen::Vector3d(0, 0, -1), 179.0},
-      {Eigen::Vector3d(-1, 1, -0.5), 130.0},   {Eigen::Vector3d(0.3, -0.2, 1), 20.0},
-      {Eigen::Vector3d(1, -1, 1), 175.0},      {Eigen::Vector3d(-0.2, -1, 0.4), 95.0}};
+      {Eigen::Vector3d::UnitZ(), 0.0},       {Eigen::Vector3d(0, 1, 0), 150.0},
+      {Eigen::Vector3d(0, -1, 0), 150.0},    {Eigen::Vector3d(-1, 0, 0), 170.0},
+      {Eigen::Vector3d(1, 0, 0), 100.0},     {Eigen::Vector3d(0, 0, -1), 179.0},
+      {Eigen::Vector3d(-1, 1, -0.5), 130.0}, {Eigen::Vector3d(0.3, -0.2, 1), 20.0},
+      {Eigen::Vector3d(1, -1, 1), 175.0},    {Eigen::Vector3d(-0.2, -1, 0.4), 95.0}};
   std::vector<SourcePose> poses;
   for (size_t i = 0; i < axis_angles.size(); ++i) {
     const Eigen::AngleAxisd rotation(axis_angles[i].second * M_PI / 180.0,
                                      axis_angles[i].first.normalized());
-    poses.push_back({rotation.toRotationMatrix(),
-                     Eigen::Vector3d(0.5 * i, -0.25 * i, 1.0 + 0.75 * i)});
+    poses.push_back(
+        {rotation.toRotationMatrix(), Eigen::Vector3d(0.5 * i, -0.25 * i, 1.0 + 0.75 * i)});
   }
   return poses;
 }
@@ -74,16 +74,16 @@ void WriteKittiMirror(const fs::path& repo, const std::vector<SourcePose>& poses
   }
   poses_file.close();
   std::ofstream(tree / "calib.txt") << "P0: 30 0 15.5 0 0 30 11.5 0 0 0 1 0\n";
-  const test::CommandResult git = test::RunCommand(StrCat(
-      "cd ", Quote(repo), " && git init -q && git add -A && git -c user.name=test -c ",
-      "user.email=test@localhost commit -qm data"));
+  const test::CommandResult git = test::RunCommand(
+      StrCat("cd ", Quote(repo), " && git init -q && git add -A && git -c user.name=test -c ",
+             "user.email=test@localhost commit -qm data"));
   ASSERT_EQ(git.exit_code, 0) << git.output;
 }
 
 test::CommandResult PrepareRealData(const fs::path& repo, const fs::path& output) {
-  return test::RunCommand(StrCat("bash ", Quote(test::SourceRoot() / "scripts" / "prepare_real_data.sh"),
-                                 " --output_path ", Quote(output), " --kitti_git_dir ",
-                                 Quote(repo / ".git"), " ", kSequence, " 2>&1"));
+  return test::RunCommand(StrCat(
+      "bash ", Quote(test::SourceRoot() / "scripts" / "prepare_real_data.sh"), " --output_path ",
+      Quote(output), " --kitti_git_dir ", Quote(repo / ".git"), " ", kSequence, " 2>&1"));
 }
 
 TEST(PrepareRealData, WritesEveryRotationAndCentreAsTheSourceGivesThem) {
