@@ -205,7 +205,8 @@ run_sequence() {
   local seq_dir="$data_dir/$sequence"
   for required in images camera.txt ground_truth.txt; do
     if [[ ! -e "$seq_dir/$required" ]]; then
-      echo "benchmark_real.sh: $seq_dir/$required is missing" >&2
+      early_failure="$seq_dir/$required is missing"
+      echo "benchmark_real.sh: $early_failure" >&2
       return 1
     fi
   done
@@ -236,7 +237,8 @@ run_sequence() {
     -v want=0 "$split" <<< "$all_images")
   num_reference=$(grep -c . <<< "$reference_images")
   if [[ "$num_reference" -lt 2 ]]; then
-    echo "benchmark_real.sh: $sequence: the split leaves $num_reference reference image(s); point_triangulator needs 2 (a smaller --reference_gap or --reference_step)" >&2
+    early_failure="the split leaves $num_reference reference image(s); point_triangulator needs 2 (a smaller --reference_gap or --reference_step)"
+    echo "benchmark_real.sh: $sequence: $early_failure" >&2
     return 1
   fi
   # The marker holds the reference list it was built from: another split
@@ -386,8 +388,15 @@ status=0
 IFS=',' read -r -a sequence_list <<< "$sequences"
 for sequence in "${sequence_list[@]}"; do
   echo "benchmark_real.sh: $sequence ..." >&2
+  # Set by run_sequence when it stops before the sequence's work folder is
+  # made (its logs, if any, are then another run's).
+  early_failure=""
   if ! run_sequence; then
-    echo "## $sequence: failed (see $output/$sequence/logs)" >> "$report"
+    if [[ -n "$early_failure" ]]; then
+      echo "## $sequence: failed: $early_failure" >> "$report"
+    else
+      echo "## $sequence: failed (see $output/$sequence/logs)" >> "$report"
+    fi
     status=1
   fi
 done
