@@ -269,9 +269,9 @@ void WriteReportMarkdown(const std::vector<EstimateEvaluation>& evaluations,
        << FormatValue(check.MedianBestPairErrorPx(), 2) << " px\n"
        << "- " << FormatCount(disagreeing.size())
        << (disagreeing.size() == 1 ? " frame disagrees with its" : " frames disagree with their")
-       << " images (even the best pair above " << ThresholdText(check.max_error_px)
-       << " px): errors against their truth are not "
-       << "the estimates' own.\n";
+       << " images (even the best pair above " << ThresholdText(check.max_error_px) << " px)"
+       << (disagreeing.empty() ? "" : ": errors against their truth are not the estimates' own")
+       << ".\n";
     if (!disagreeing.empty()) {
       md << "\n| Frame | Best pair error [px] | Best partner | Median pair error [px] | Pairs |\n"
          << "| --- | ---: | --- | ---: | ---: |\n";

@@ -104,9 +104,8 @@ TruthCheck CheckTruthAgainstMatches(const Database& database, const Trajectory& 
     const Eigen::Vector3d centre2 = image2.cam_from_world->Inverse().translation;
     const double baseline = (centre1 - centre2).norm();
     if (!(baseline > 1e-9 * (centre1.norm() + centre2.norm() + 1.0))) continue;
-    const Eigen::Matrix3d essential =
-        CrossMatrix(cam2_from_cam1.translation.normalized()) *
-        cam2_from_cam1.rotation.toRotationMatrix();
+    const Eigen::Matrix3d essential = CrossMatrix(cam2_from_cam1.translation.normalized()) *
+                                      cam2_from_cam1.rotation.toRotationMatrix();
     const std::vector<Eigen::Vector3d>& rays1 = rays_of(pair.image_id1);
     const std::vector<Eigen::Vector3d>& rays2 = rays_of(pair.image_id2);
     const FeatureMatches matches =

@@ -16,7 +16,7 @@ struct TruthCheckOptions {
   // has a median Sampson error above this, pixels (correct poses of real
   // sequences give 0.1 to 0.3 px; a wrong rotation tens to thousands).
   double max_error_px = 2.0;
-  // Pairs with fewer verified inlier matches are left out, matches.
+  // Pairs with fewer verified inlier matches than this are left out.
   int min_num_matches = 30;
 
   bool Check() const;

@@ -82,8 +82,8 @@ TEST_F(TruthCheckTest, PairsByBaseNameAndSkipsImagesWithoutTruth) {
   test::TempDir dir("truth_check_base_names");
   test::WriteArcDatabase(dir / "database.db", kNumImages, "video/");
   const Database database = Database::Open(dir / "database.db");
-  EXPECT_TRUE(
-      CheckTruthAgainstMatches(database, test::ArcTrajectory(kNumImages), {}, false).frames.empty());
+  EXPECT_TRUE(CheckTruthAgainstMatches(database, test::ArcTrajectory(kNumImages), {}, false)
+                  .frames.empty());
   const TruthCheck check = CheckTruthAgainstMatches(database, test::ArcTrajectory(5), {}, true);
   EXPECT_EQ(check.frames.size(), 5u);
   EXPECT_EQ(check.num_pairs, 10u);
