@@ -157,10 +157,12 @@ truth_images_txt() {
 # The evaluate_trajectory table rows ('|' lines) of log $1.
 table_of() { grep '^|' "$1"; }
 
-# One line: each method's median position error over the frames that every
+# Two lines: each method's median position error over the frames that every
 # method registering any frame registered (from evaluate_trajectory's
-# errors.csv $1). A method that registers a hard frame the others leave out
-# has a higher median over its own frames; this compares like with like.
+# errors.csv $1), then on how many of them the first method (ours) has the
+# lower error than each other, with both means. A method that registers a
+# hard frame the others leave out has a higher median over its own frames;
+# this compares like with like.
 common_medians() {
   awk -F, 'NR > 1 {
       n = NF
@@ -190,6 +192,23 @@ common_medians() {
         m = num_common % 2 ? sorted[(num_common + 1) / 2] \
                            : (sorted[num_common / 2] + sorted[num_common / 2 + 1]) / 2
         line = line sprintf(" %s %.2f;", label, m)
+      }
+      print line
+      # A median of a few frames can hide which method is better frame by
+      # frame: the first method (ours) against each other, on the same frames.
+      first = order[1]
+      if (num_common == 0 || !(first in any)) exit
+      line = "On those frames " first " has the lower error on:"
+      for (l = 2; l <= num_labels; ++l) {
+        label = order[l]
+        if (!(label in any)) continue
+        wins = 0; sum_first = 0; sum_other = 0
+        for (c = 1; c <= num_common; ++c) {
+          a = error[first, common[c]] + 0; b = error[label, common[c]] + 0
+          wins += a < b; sum_first += a; sum_other += b
+        }
+        line = line sprintf(" %d of %d against %s (mean %.2f against %.2f mm);", wins, num_common,
+                            label, sum_first / num_common, sum_other / num_common)
       }
       print line
     }' "$1"
