@@ -4,7 +4,6 @@
 #include <cmath>
 #include <unordered_map>
 
-#include "scene/camera.h"
 #include "scene/database.h"
 #include "util/option_check.h"
 
@@ -60,7 +59,8 @@ double TruthCheck::MedianBestPairErrorPx() const {
 }
 
 TruthCheck CheckTruthAgainstMatches(const Database& database, const Trajectory& truth,
-                                    const TruthCheckOptions& options, bool by_base_name) {
+                                    const TruthCheckOptions& options, bool by_base_name,
+                                    const std::unordered_map<std::string, Camera>* truth_cameras) {
   ThrowIfInvalid(options, "TruthCheckOptions");
   std::unordered_map<std::string, size_t> frame_of_name;
   for (size_t f = 0; f < truth.Names().size(); ++f) frame_of_name[truth.Names()[f]] = f;
@@ -76,6 +76,10 @@ TruthCheck CheckTruthAgainstMatches(const Database& database, const Trajectory& 
     checked.frame = frame->second;
     checked.cam_from_world = truth.Find(frame->first);
     checked.camera = camera->second;
+    if (truth_cameras != nullptr) {
+      const auto truth_camera = truth_cameras->find(frame->first);
+      if (truth_camera != truth_cameras->end()) checked.camera = truth_camera->second;
+    }
   }
   auto rays_of = [&](image_t image_id) -> const std::vector<Eigen::Vector3d>& {
     CheckedImage& image = images.at(image_id);

@@ -3,9 +3,11 @@
 #pragma once
 
 #include <string>
+#include <unordered_map>
 #include <vector>
 
 #include "eval/trajectory.h"
+#include "scene/camera.h"
 
 namespace anchorloc {
 
@@ -52,8 +54,11 @@ struct TruthCheck {
 // (Hartley and Zisserman, Multiple View Geometry, 2nd ed., Sec. 11.4.3),
 // measured in normalized coordinates and scaled by the pair's mean focal
 // length. Images pair with truth frames by name (by_base_name: by the name
-// without folders). Pairs of coincident true centres are left out.
-TruthCheck CheckTruthAgainstMatches(const Database& database, const Trajectory& truth,
-                                    const TruthCheckOptions& options, bool by_base_name);
+// without folders). Pairs of coincident true centres are left out. A frame
+// in `truth_cameras` (by its truth name) is measured with that camera (a
+// truth model's calibrated intrinsics), the others with the database's.
+TruthCheck CheckTruthAgainstMatches(
+    const Database& database, const Trajectory& truth, const TruthCheckOptions& options,
+    bool by_base_name, const std::unordered_map<std::string, Camera>* truth_cameras = nullptr);
 
 }  // namespace anchorloc

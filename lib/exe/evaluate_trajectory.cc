@@ -12,6 +12,7 @@
 #include "eval/truth_check.h"
 #include "exe/option_manager.h"
 #include "scene/database.h"
+#include "scene/reconstruction_io.h"
 #include "util/error.h"
 #include "util/file.h"
 #include "util/string.h"
@@ -143,7 +144,8 @@ int RunEvaluateTrajectory(int argc, char** argv) {
     manager.AddDefault("database_path", &database_path,
                        "COLMAP database of the truth's images: each true pose is checked "
                        "against the verified matches of its image (report section \"Ground "
-                       "truth against the matches\", a warning per frame that disagrees)");
+                       "truth against the matches\", a warning per frame that disagrees), "
+                       "with a truth model's cameras, else the database's");
     manager.AddDefault("TruthCheck.max_error_px", &truth_check_options.max_error_px,
                        "a frame disagrees with its images if even its best verified pair has a "
                        "median Sampson error above this, px");
@@ -181,8 +183,19 @@ int RunEvaluateTrajectory(int argc, char** argv) {
     EvaluationInputs inputs;
     if (!database_path.empty()) {
       inputs.database_path = database_path;
-      inputs.truth_check = CheckTruthAgainstMatches(Database::Open(database_path), truth,
-                                                    truth_check_options, by_base_name);
+      // A truth model's calibrated cameras, by the truth's names; a TUM truth
+      // has none, and the database's cameras are used.
+      std::unordered_map<std::string, Camera> truth_cameras;
+      if (fs::is_directory(ground_truth_path)) {
+        const Reconstruction model = ReadReconstruction(ground_truth_path);
+        for (const image_t image_id : model.ImageIds()) {
+          const Image& image = model.GetImage(image_id);
+          truth_cameras[by_base_name ? BaseName(image.name) : image.name] =
+              model.GetCamera(image.camera_id);
+        }
+      }
+      inputs.truth_check = CheckTruthAgainstMatches(
+          Database::Open(database_path), truth, truth_check_options, by_base_name, &truth_cameras);
       const std::vector<const FrameTruthCheck*> disagreeing = inputs.truth_check->Disagreeing();
       LOG(INFO) << "ground truth against " << database_path << ": "
                 << inputs.truth_check->frames.size() << " frames in "

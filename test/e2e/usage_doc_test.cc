@@ -79,6 +79,13 @@ TEST(UsageDoc, ShellBlocksRunAsWritten) {
   EXPECT_EQ(num_frames, 14u);
   EXPECT_GE(num_query * 10, num_frames * 8) << num_query << " of " << num_frames;
   EXPECT_TRUE(fs::is_regular_file(dir / "DATA" / "evaluation" / "metrics.json"));
+  // The rendered truth agrees with colmap's matches of its images (the
+  // truth model's cameras; 0.06 px median when written): every truth frame
+  // with a verified pair is checked, and none disagrees.
+  const std::string json = ReadFileContents(dir / "DATA" / "evaluation" / "metrics.json");
+  EXPECT_NE(json.find("\"truth_check\": {"), std::string::npos) << json;
+  EXPECT_NE(json.find("\"disagreeing_frames\": []"), std::string::npos) << json;
+  EXPECT_EQ(json.find("\"num_pairs\": 0,"), std::string::npos) << json;
   // Section 8: video_register from the mp4, frames named frame_NNNNNN.
   const Reconstruction from_video = ReadReconstruction(dir / "DATA" / "video_registered");
   size_t num_video_frames = 0;

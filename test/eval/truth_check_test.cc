@@ -1,8 +1,11 @@
 // CheckTruthAgainstMatches on a database written here (eval_test_util.h's
 // arc: 8 cameras around 300 points, keypoints with 0.3 px noise). The true
 // poses agree with its matches; one turned by a few degrees about its centre,
-// or its rotation inverted, does not.
+// its rotation inverted, or a wrong truth camera, does not.
 #include "eval/truth_check.h"
+
+#include <string>
+#include <unordered_map>
 
 #include <gtest/gtest.h>
 
@@ -76,6 +79,24 @@ TEST_F(TruthCheckTest, AnInvertedRotationDisagrees) {
   const TruthCheck check = CheckTruthAgainstMatches(database, TruthWith(5, inverted), {}, false);
   ASSERT_EQ(check.Disagreeing().size(), 1u);
   EXPECT_EQ(check.Disagreeing()[0]->name, test::FrameName(5));
+}
+
+TEST_F(TruthCheckTest, MeasuresAFrameWithItsTruthCamera) {
+  const Database database = Database::Open(dir_ / "database.db");
+  // Frame 3's truth camera has a focal length of 300 px where its keypoints
+  // were made with 400: its rays are then 33% wider off centre.
+  std::unordered_map<std::string, Camera> truth_cameras = {
+      {test::FrameName(3), Camera::Create(1, CameraModelId::kSimpleRadial, 300, 640, 480)}};
+  const TruthCheck check = CheckTruthAgainstMatches(database, test::ArcTrajectory(kNumImages), {},
+                                                    false, &truth_cameras);
+  ASSERT_EQ(check.Disagreeing().size(), 1u);
+  EXPECT_EQ(check.Disagreeing()[0]->name, test::FrameName(3));
+  // The database's own camera (400 px) for it: all agree.
+  truth_cameras[test::FrameName(3)] = database.ReadCamera(1);
+  EXPECT_TRUE(
+      CheckTruthAgainstMatches(database, test::ArcTrajectory(kNumImages), {}, false, &truth_cameras)
+          .Disagreeing()
+          .empty());
 }
 
 TEST_F(TruthCheckTest, PairsByBaseNameAndSkipsImagesWithoutTruth) {
