@@ -12,8 +12,6 @@
 #include "util/option_check.h"
 
 namespace anchorloc {
-namespace {
-
 double Median(std::vector<double> values) {
   if (values.empty()) return std::numeric_limits<double>::quiet_NaN();
   const size_t middle = values.size() / 2;
@@ -23,6 +21,8 @@ double Median(std::vector<double> values) {
   const double lower = *std::max_element(values.begin(), values.begin() + middle);
   return 0.5 * (lower + upper);
 }
+
+namespace {
 
 double Mean(const std::vector<double>& values) {
   if (values.empty()) return std::numeric_limits<double>::quiet_NaN();

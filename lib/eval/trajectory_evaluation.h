@@ -119,6 +119,10 @@ std::vector<std::string> SelectEvaluationFrames(const Trajectory& truth,
                                                 const std::vector<std::string>& image_list,
                                                 const std::unordered_set<std::string>& excluded);
 
+// The median (the mean of the two middle values for an even count); NaN if
+// `values` is empty.
+double Median(std::vector<double> values);
+
 // Angle in degrees of R_a^T R_b for two cam_from_world rotations.
 double RotationErrorDeg(const Eigen::Quaterniond& a, const Eigen::Quaterniond& b);
 

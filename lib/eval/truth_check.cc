@@ -4,26 +4,13 @@
 #include <cmath>
 #include <unordered_map>
 
+#include "eval/trajectory_evaluation.h"
+#include "geometry/epipolar.h"
 #include "scene/database.h"
 #include "util/option_check.h"
 
 namespace anchorloc {
 namespace {
-
-double Median(std::vector<double> values) {
-  if (values.empty()) return 0;
-  const size_t middle = values.size() / 2;
-  std::nth_element(values.begin(), values.begin() + middle, values.end());
-  if (values.size() % 2 == 1) return values[middle];
-  const double upper = values[middle];
-  return 0.5 * (upper + *std::max_element(values.begin(), values.begin() + middle));
-}
-
-Eigen::Matrix3d CrossMatrix(const Eigen::Vector3d& v) {
-  Eigen::Matrix3d m;
-  m << 0, -v.z(), v.y(), v.z(), 0, -v.x(), -v.y(), v.x(), 0;
-  return m;
-}
 
 // A database image that is a truth frame, its keypoints in normalized
 // coordinates (read once, at its first pair).
@@ -31,7 +18,7 @@ struct CheckedImage {
   size_t frame = 0;  // index into the truth's names
   const Rigid3d* cam_from_world = nullptr;
   Camera camera;
-  std::vector<Eigen::Vector3d> rays;  // (x, y, 1)
+  std::vector<Eigen::Vector2d> rays;  // normalized image coordinates
   bool rays_read = false;
 };
 
@@ -53,6 +40,7 @@ std::vector<const FrameTruthCheck*> TruthCheck::Disagreeing() const {
 }
 
 double TruthCheck::MedianBestPairErrorPx() const {
+  if (frames.empty()) return 0;
   std::vector<double> errors;
   for (const FrameTruthCheck& frame : frames) errors.push_back(frame.best_pair_error_px);
   return Median(std::move(errors));
@@ -81,14 +69,13 @@ TruthCheck CheckTruthAgainstMatches(const Database& database, const Trajectory& 
       if (truth_camera != truth_cameras->end()) checked.camera = truth_camera->second;
     }
   }
-  auto rays_of = [&](image_t image_id) -> const std::vector<Eigen::Vector3d>& {
+  auto rays_of = [&](image_t image_id) -> const std::vector<Eigen::Vector2d>& {
     CheckedImage& image = images.at(image_id);
     if (!image.rays_read) {
       const FeatureKeypoints keypoints = database.ReadKeypoints(image_id);
       image.rays.reserve(keypoints.size());
       for (size_t k = 0; k < keypoints.size(); ++k) {
-        const Eigen::Vector2d xy = image.camera.CamFromImg(keypoints.xy.row(k).cast<double>());
-        image.rays.emplace_back(xy.x(), xy.y(), 1.0);
+        image.rays.push_back(image.camera.CamFromImg(keypoints.xy.row(k).cast<double>()));
       }
       image.rays_read = true;
     }
@@ -103,15 +90,14 @@ TruthCheck CheckTruthAgainstMatches(const Database& database, const Trajectory& 
     if (!images.count(pair.image_id1) || !images.count(pair.image_id2)) continue;
     const CheckedImage& image1 = images.at(pair.image_id1);
     const CheckedImage& image2 = images.at(pair.image_id2);
-    const Rigid3d cam2_from_cam1 = *image2.cam_from_world * image1.cam_from_world->Inverse();
     const Eigen::Vector3d centre1 = image1.cam_from_world->Inverse().translation;
     const Eigen::Vector3d centre2 = image2.cam_from_world->Inverse().translation;
     const double baseline = (centre1 - centre2).norm();
     if (!(baseline > 1e-9 * (centre1.norm() + centre2.norm() + 1.0))) continue;
-    const Eigen::Matrix3d essential = CrossMatrix(cam2_from_cam1.translation.normalized()) *
-                                      cam2_from_cam1.rotation.toRotationMatrix();
-    const std::vector<Eigen::Vector3d>& rays1 = rays_of(pair.image_id1);
-    const std::vector<Eigen::Vector3d>& rays2 = rays_of(pair.image_id2);
+    const Eigen::Matrix3d essential =
+        EssentialMatrixFromPoses(*image1.cam_from_world, *image2.cam_from_world);
+    const std::vector<Eigen::Vector2d>& rays1 = rays_of(pair.image_id1);
+    const std::vector<Eigen::Vector2d>& rays2 = rays_of(pair.image_id2);
     const FeatureMatches matches =
         database.ReadTwoViewGeometry(pair.image_id1, pair.image_id2).inlier_matches;
     const double focal_px =
@@ -120,13 +106,11 @@ TruthCheck CheckTruthAgainstMatches(const Database& database, const Trajectory& 
     errors.reserve(matches.rows());
     for (Eigen::Index m = 0; m < matches.rows(); ++m) {
       if (matches(m, 0) >= rays1.size() || matches(m, 1) >= rays2.size()) continue;
-      const Eigen::Vector3d& x1 = rays1[matches(m, 0)];
-      const Eigen::Vector3d& x2 = rays2[matches(m, 1)];
-      const Eigen::Vector3d line2 = essential * x1;
-      const Eigen::Vector3d line1 = essential.transpose() * x2;
-      const double denominator = line2.head<2>().squaredNorm() + line1.head<2>().squaredNorm();
-      if (!(denominator > 0)) continue;
-      errors.push_back(focal_px * std::abs(x2.dot(line2)) / std::sqrt(denominator));
+      // A match at the epipoles of both images has no finite error.
+      const double squared =
+          SampsonSquaredError(essential, rays1[matches(m, 0)], rays2[matches(m, 1)]);
+      if (!std::isfinite(squared)) continue;
+      errors.push_back(focal_px * std::sqrt(squared));
     }
     if (errors.empty()) continue;
     const double error = Median(std::move(errors));

@@ -3,6 +3,7 @@
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <unordered_set>
 
 #include <glog/logging.h>
@@ -175,7 +176,15 @@ int RunEvaluateTrajectory(int argc, char** argv) {
     std::unique_ptr<AtomicOutputDir> output;
     if (!output_path.empty()) output = std::make_unique<AtomicOutputDir>(output_path, overwrite);
 
-    Trajectory truth = ReadTrajectory(ground_truth_path);
+    // A truth model folder is read once: its poses, and its calibrated cameras
+    // for the truth check.
+    std::optional<Reconstruction> truth_model;
+    std::error_code error;
+    if (fs::is_directory(ground_truth_path, error)) {
+      truth_model = ReadReconstruction(ground_truth_path);
+    }
+    Trajectory truth = truth_model ? TrajectoryFromReconstruction(*truth_model, ground_truth_path)
+                                   : ReadTrajectory(ground_truth_path);
     if (by_base_name) truth = WithBaseNames(truth, ground_truth_path);
     LOG(INFO) << "ground truth " << ground_truth_path << ": " << truth.Size()
               << " frames; errors in mm, one model unit taken as " << options.mm_per_unit
@@ -186,12 +195,11 @@ int RunEvaluateTrajectory(int argc, char** argv) {
       // A truth model's calibrated cameras, by the truth's names; a TUM truth
       // has none, and the database's cameras are used.
       std::unordered_map<std::string, Camera> truth_cameras;
-      if (fs::is_directory(ground_truth_path)) {
-        const Reconstruction model = ReadReconstruction(ground_truth_path);
-        for (const image_t image_id : model.ImageIds()) {
-          const Image& image = model.GetImage(image_id);
+      if (truth_model) {
+        for (const image_t image_id : truth_model->ImageIds()) {
+          const Image& image = truth_model->GetImage(image_id);
           truth_cameras[by_base_name ? BaseName(image.name) : image.name] =
-              model.GetCamera(image.camera_id);
+              truth_model->GetCamera(image.camera_id);
         }
       }
       inputs.truth_check = CheckTruthAgainstMatches(
