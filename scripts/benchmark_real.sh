@@ -32,7 +32,11 @@
 #      listed under the table), and each method's median over the frames every
 #      method registered; then ours again on every 2nd and 3rd query frame
 #      (the single-image methods are evaluated on the same frames;
-#      OUTPUT/SEQ/report_every_K).
+#      OUTPUT/SEQ/report_every_K), and on each of the K ways to take every
+#      K-th frame (from the 1st, 2nd, ... query frame; the anchor, the first
+#      query frame, leads each): each frame evaluated from the run that held
+#      it, so that every query frame counts once (OUTPUT/SEQ/report_phases_K;
+#      K times the frames of one subsampling, a steadier median).
 # Prints the tables and writes them to OUTPUT/benchmark_real.md. Frames/s of
 # ours is the query frames over sequential_register's wall time (registration
 # with the matches in the database; anchor_register apart).
@@ -326,7 +330,7 @@ run_sequence() {
 
   # 4. The methods.
   head -1 "$work/query_images.txt" > "$work/anchors.txt"
-  rm -rf "$work/augmented" "$work/ours" "$work"/ours_every_*
+  rm -rf "$work/augmented" "$work/ours" "$work"/ours_every_* "$work"/ours_phases_*
   step anchor_register "$bin/anchor_register" --database_path "$database" \
     --reference_path "$work/reference" --anchor_list_path "$work/anchors.txt" \
     --output_path "$work/augmented" --AnchorRegistration.num_threads "$num_threads" || return 1
@@ -393,6 +397,42 @@ run_sequence() {
       table_of "$work/logs/evaluate_every_$stride.log"
       echo
       common_medians "$work/report_every_$stride/errors.csv"
+      echo
+    } >> "$report"
+    # The other phases of the subsampling, each led by the anchor; the frames
+    # of phase p (query index mod stride) taken from its own run.
+    local phase pooled="$work/ours_phases_$stride.txt"
+    awk -v k="$stride" '(NR - 1) % k == 0 { print $1 }' "$work/query_images.txt" \
+      | awk 'NR == FNR { keep[$1] = 1; next } /^#/ || ($1 in keep)' - \
+        "$work/ours_every_$stride/trajectory.txt" > "$pooled"
+    for ((phase = 1; phase < stride; ++phase)); do
+      awk -v k="$stride" -v p="$phase" 'NR == 1 || (NR - 1) % k == p' "$work/query_images.txt" \
+        > "$work/query_every_${stride}_from_$phase.txt"
+      # shellcheck disable=SC2086
+      step "sequential_register_every_${stride}_from_$phase" "$bin/sequential_register" \
+        --database_path "$database" --input_path "$work/augmented" \
+        --image_list_path "$work/query_every_${stride}_from_$phase.txt" \
+        --output_path "$work/ours_every_${stride}_from_$phase" \
+        --SequentialRegistration.num_threads "$num_threads" $ours_options || return 1
+      awk -v k="$stride" -v p="$phase" 'NR > 1 && (NR - 1) % k == p { print $1 }' \
+          "$work/query_images.txt" \
+        | awk 'NR == FNR { keep[$1] = 1; next } !/^#/ && ($1 in keep)' - \
+          "$work/ours_every_${stride}_from_$phase/trajectory.txt" >> "$pooled"
+    done
+    step "evaluate_phases_$stride" "$bin/evaluate_trajectory" \
+      --ground_truth_path "$seq_dir/ground_truth.txt" \
+      --image_list_path "$work/query_images.txt" --alignment none \
+      --Evaluation.thresholds "$thresholds" \
+      --output_path "$work/report_phases_$stride" --overwrite 1 \
+      --estimate_path "$pooled" --label "Ours, 1 frame in ${stride}, every phase" \
+      --estimate_path "$work/single_image" --label "single_image_register" \
+      --estimate_path "$work/colmap/image_registrator" --label "colmap image_registrator" || return 1
+    {
+      echo "One query frame in ${stride}, each of the ${stride} phases ($num_query frames, each from the run of its phase):"
+      echo
+      table_of "$work/logs/evaluate_phases_$stride.log"
+      echo
+      common_medians "$work/report_phases_$stride/errors.csv"
       echo
     } >> "$report"
   done
