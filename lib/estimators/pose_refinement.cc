@@ -4,7 +4,6 @@
 #include <cmath>
 #include <memory>
 
-#include <ceres/autodiff_cost_function.h>
 #include <ceres/loss_function.h>
 #include <ceres/manifold.h>
 #include <ceres/problem.h>
@@ -21,43 +20,40 @@ namespace anchorloc {
 namespace {
 
 // Pixel residual of one fixed 3D point under a variable pose, times a 2x2
-// square-root information matrix. Parameter blocks: rotation (4, Eigen x, y,
-// z, w) and translation (3). Intrinsics are copied into the functor, so they
-// cannot change.
+// square-root information matrix, with analytic Jacobians. Parameter blocks:
+// rotation (4, Eigen x, y, z, w) and translation (3). Intrinsics are copied
+// into the cost function, so they cannot change.
 template <typename CameraModel>
-class PoseReprojectionCostFunctor {
+class PoseReprojectionCostFunction : public ceres::SizedCostFunction<2, 4, 3> {
  public:
-  PoseReprojectionCostFunctor(const Eigen::Vector2d& point2D, const Eigen::Vector3d& point3D,
-                              const std::vector<double>& camera_params,
-                              const Eigen::Matrix2d& sqrt_information)
+  PoseReprojectionCostFunction(const Eigen::Vector2d& point2D, const Eigen::Vector3d& point3D,
+                               const std::vector<double>& camera_params,
+                               const Eigen::Matrix2d& sqrt_information)
       : point2D_(point2D), point3D_(point3D), sqrt_information_(sqrt_information) {
     CHECK_EQ(camera_params.size(), CameraModel::kNumParams);
     std::copy(camera_params.begin(), camera_params.end(), camera_params_.begin());
   }
 
-  static ceres::CostFunction* Create(const Eigen::Vector2d& point2D, const Eigen::Vector3d& point3D,
-                                     const std::vector<double>& camera_params,
-                                     const Eigen::Matrix2d& sqrt_information) {
-    return new ceres::AutoDiffCostFunction<PoseReprojectionCostFunctor, 2, 4, 3>(
-        new PoseReprojectionCostFunctor(point2D, point3D, camera_params, sqrt_information));
-  }
-
-  template <typename T>
-  bool operator()(const T* const rotation_coeffs, const T* const translation, T* residuals) const {
-    const Eigen::Map<const Eigen::Quaternion<T>> rotation(rotation_coeffs);
-    const Eigen::Map<const Eigen::Matrix<T, 3, 1>> t(translation);
-    const Eigen::Matrix<T, 3, 1> point_in_cam = rotation * point3D_.cast<T>() + t;
-    std::array<T, CameraModel::kNumParams> params;
-    for (size_t i = 0; i < CameraModel::kNumParams; ++i) {
-      params[i] = T(camera_params_[i]);
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override {
+    const bool want_jacobians =
+        jacobians != nullptr && (jacobians[0] != nullptr || jacobians[1] != nullptr);
+    RowMajorMatrix34d d_coeffs;
+    const Eigen::Vector3d point_in_cam =
+        RotateAndDifferentiate(parameters[0], point3D_,
+                               want_jacobians && jacobians[0] != nullptr ? &d_coeffs : nullptr,
+                               nullptr) +
+        Eigen::Map<const Eigen::Vector3d>(parameters[1]);
+    RowMajorMatrix23d d_pixel;
+    const Eigen::Vector2d pixel = ProjectAndDifferentiate<CameraModel>(
+        camera_params_.data(), point_in_cam, want_jacobians ? &d_pixel : nullptr);
+    Eigen::Map<Eigen::Vector2d>{residuals} = sqrt_information_ * (pixel - point2D_);
+    if (!want_jacobians) return true;
+    const RowMajorMatrix23d weighted = sqrt_information_ * d_pixel;
+    if (jacobians[0] != nullptr) {
+      Eigen::Map<Eigen::Matrix<double, 2, 4, Eigen::RowMajor>>{jacobians[0]} = weighted * d_coeffs;
     }
-    T projected[2];
-    CameraModel::ImgFromCam(params.data(), point_in_cam[0], point_in_cam[1], point_in_cam[2],
-                            &projected[0], &projected[1]);
-    const T error_x = projected[0] - T(point2D_.x());
-    const T error_y = projected[1] - T(point2D_.y());
-    residuals[0] = T(sqrt_information_(0, 0)) * error_x + T(sqrt_information_(0, 1)) * error_y;
-    residuals[1] = T(sqrt_information_(1, 0)) * error_x + T(sqrt_information_(1, 1)) * error_y;
+    if (jacobians[1] != nullptr) Eigen::Map<RowMajorMatrix23d>{jacobians[1]} = weighted;
     return true;
   }
 
@@ -128,7 +124,7 @@ bool RefineAbsolutePose(const AbsolutePoseRefinementOptions& options,
       if (!inlier_mask[i]) continue;
       const Eigen::Matrix2d weight =
           sqrt_information == nullptr ? Eigen::Matrix2d::Identity() : (*sqrt_information)[i];
-      problem.AddResidualBlock(PoseReprojectionCostFunctor<CameraModel>::Create(
+      problem.AddResidualBlock(new PoseReprojectionCostFunction<CameraModel>(
                                    points2D[i], points3D[i], camera.params, weight),
                                loss_function, rotation.coeffs().data(), translation.data());
     }

@@ -4,14 +4,6 @@
 
 namespace anchorloc {
 
-Eigen::Matrix3d CrossProductMatrix(const Eigen::Vector3d& v) {
-  Eigen::Matrix3d matrix;
-  matrix << 0.0, -v.z(), v.y(),  //
-      v.z(), 0.0, -v.x(),        //
-      -v.y(), v.x(), 0.0;
-  return matrix;
-}
-
 Eigen::Matrix3d EssentialMatrixFromRelativePose(const Rigid3d& cam2_from_cam1) {
   return CrossProductMatrix(cam2_from_cam1.translation) *
          cam2_from_cam1.rotation.toRotationMatrix();

@@ -10,7 +10,13 @@
 namespace anchorloc {
 
 // The skew-symmetric matrix [v]_x with [v]_x * w = v.cross(w).
-Eigen::Matrix3d CrossProductMatrix(const Eigen::Vector3d& v);
+inline Eigen::Matrix3d CrossProductMatrix(const Eigen::Vector3d& v) {
+  Eigen::Matrix3d matrix;
+  matrix << 0.0, -v.z(), v.y(),  //
+      v.z(), 0.0, -v.x(),        //
+      -v.y(), v.x(), 0.0;
+  return matrix;
+}
 
 // E = [t]_x R for cam2_from_cam1 = (R, t), so that x2^T E x1 = 0 for the
 // normalized image points (x/z, y/z, 1) of one 3D point (H&Z eq. 9.12).

@@ -13,7 +13,130 @@
 namespace anchorloc {
 namespace {
 
-// Autodiff Jacobians of the variable-pose cost against central differences,
+// The reprojection error as an automatically differentiated functor over
+// every block: the reference the analytic Jacobians are checked against.
+template <typename CameraModel>
+struct AutoDiffReprojectionError {
+  template <typename T>
+  bool operator()(const T* const rotation_coeffs, const T* const translation,
+                  const T* const point3D, const T* const camera_params, T* residuals) const {
+    const Eigen::Map<const Eigen::Quaternion<T>> rotation(rotation_coeffs);
+    const Eigen::Matrix<T, 3, 1> point_in_cam =
+        rotation * Eigen::Map<const Eigen::Matrix<T, 3, 1>>(point3D) +
+        Eigen::Map<const Eigen::Matrix<T, 3, 1>>(translation);
+    CameraModel::ImgFromCam(camera_params, point_in_cam[0], point_in_cam[1], point_in_cam[2],
+                            &residuals[0], &residuals[1]);
+    residuals[0] -= T(observed.x());
+    residuals[1] -= T(observed.y());
+    return true;
+  }
+  Eigen::Vector2d observed;
+};
+
+// Parameters that project sensibly for any model: focal lengths 800 px,
+// principal point (320, 240), small distortion coefficients of both signs.
+template <typename CameraModel>
+std::vector<double> TestCameraParams() {
+  std::vector<double> params(CameraModel::kNumParams, 0.0);
+  for (size_t i = 0; i < CameraModel::kExtraParamsIdxs.size(); ++i) {
+    params[CameraModel::kExtraParamsIdxs[i]] = (i % 2 == 0 ? 0.02 : -0.01) / (1.0 + i);
+  }
+  for (const size_t idx : CameraModel::kFocalLengthIdxs) params[idx] = 800.0;
+  params[CameraModel::kPrincipalPointIdxs[0]] = 320.0;
+  params[CameraModel::kPrincipalPointIdxs[1]] = 240.0;
+  return params;
+}
+
+// For every templated model: residuals equal to the autodiff functor's, all
+// four Jacobians within 1e-9 relative of its, a Jacobian left out (a
+// constant block) changing nothing else, and the constant-pose cost agreeing
+// with the variable one on the point and intrinsics. The quaternion is a
+// little off the unit sphere, as between manifold steps the Jacobian is taken
+// of the expression as written.
+TEST(CostFunctionTest, AnalyticJacobiansMatchAutomaticDifferentiation) {
+  size_t num_models = 0;
+  for (const CameraModelId model_id :
+       {CameraModelId::kSimplePinhole, CameraModelId::kPinhole, CameraModelId::kSimpleRadial,
+        CameraModelId::kRadial, CameraModelId::kOpenCV, CameraModelId::kOpenCVFisheye,
+        CameraModelId::kFullOpenCV, CameraModelId::kSimpleRadialFisheye,
+        CameraModelId::kRadialFisheye}) {
+    VisitCameraModel(model_id, [&](auto model) {
+      using CameraModel = decltype(model);
+      constexpr int kNumParams = static_cast<int>(CameraModel::kNumParams);
+      SCOPED_TRACE(CameraModel::kName);
+      ++num_models;
+      const Eigen::Quaterniond rotation(
+          Eigen::AngleAxisd(0.4, Eigen::Vector3d(-1, 2, 0.5).normalized()));
+      std::vector<std::vector<double>> blocks = {
+          {1.001 * rotation.x(), 1.001 * rotation.y(), 1.001 * rotation.z(), 1.001 * rotation.w()},
+          {0.2, -0.1, 3.0},
+          {0.4, 0.3, 1.5},
+          TestCameraParams<CameraModel>()};
+      const Eigen::Vector2d observed(350.0, 260.0);
+      std::unique_ptr<ceres::CostFunction> analytic(
+          CreateReprojectionErrorCostFunction(model_id, observed));
+      ceres::AutoDiffCostFunction<AutoDiffReprojectionError<CameraModel>, 2, 4, 3, 3, kNumParams>
+          reference(new AutoDiffReprojectionError<CameraModel>{observed});
+      std::vector<double*> values;
+      for (auto& block : blocks) values.push_back(block.data());
+      auto jacobian_storage = [&] {
+        std::vector<std::vector<double>> storage;
+        for (const auto& block : blocks) storage.emplace_back(2 * block.size(), -7.0);
+        return storage;
+      };
+      auto pointers = [](std::vector<std::vector<double>>& storage) {
+        std::vector<double*> result;
+        for (auto& jacobian : storage) result.push_back(jacobian.data());
+        return result;
+      };
+      std::vector<std::vector<double>> expected = jacobian_storage();
+      std::vector<std::vector<double>> actual = jacobian_storage();
+      double expected_residuals[2], actual_residuals[2];
+      ASSERT_TRUE(reference.Evaluate(values.data(), expected_residuals, pointers(expected).data()));
+      ASSERT_TRUE(analytic->Evaluate(values.data(), actual_residuals, pointers(actual).data()));
+      for (int r = 0; r < 2; ++r) EXPECT_NEAR(actual_residuals[r], expected_residuals[r], 1e-9);
+      for (size_t b = 0; b < blocks.size(); ++b) {
+        for (size_t k = 0; k < expected[b].size(); ++k) {
+          EXPECT_NEAR(actual[b][k], expected[b][k], 1e-9 * std::max(1.0, std::abs(expected[b][k])))
+              << "block " << b << " entry " << k;
+        }
+      }
+
+      // Constant rotation and intrinsics: Ceres passes no Jacobian for them.
+      std::vector<std::vector<double>> partial = jacobian_storage();
+      std::vector<double*> partial_pointers = pointers(partial);
+      partial_pointers[0] = nullptr;
+      partial_pointers[3] = nullptr;
+      ASSERT_TRUE(analytic->Evaluate(values.data(), actual_residuals, partial_pointers.data()));
+      EXPECT_EQ(partial[1], actual[1]);
+      EXPECT_EQ(partial[2], actual[2]);
+      EXPECT_EQ(partial[0], std::vector<double>(8, -7.0));  // untouched
+
+      // The constant-pose cost at the same (normalized) pose.
+      const Eigen::Quaterniond unit =
+          Eigen::Map<const Eigen::Quaterniond>(blocks[0].data()).normalized();
+      blocks[0] = {unit.x(), unit.y(), unit.z(), unit.w()};
+      ASSERT_TRUE(reference.Evaluate(values.data(), expected_residuals, pointers(expected).data()));
+      const Rigid3d cam_from_world(unit, Eigen::Vector3d(0.2, -0.1, 3.0));
+      std::unique_ptr<ceres::CostFunction> constant_pose(
+          CreateReprojectionErrorConstantPoseCostFunction(model_id, cam_from_world, observed));
+      std::vector<double*> constant_values = {blocks[2].data(), blocks[3].data()};
+      std::vector<double*> constant_jacobians = {actual[2].data(), actual[3].data()};
+      ASSERT_TRUE(constant_pose->Evaluate(constant_values.data(), actual_residuals,
+                                          constant_jacobians.data()));
+      for (int r = 0; r < 2; ++r) EXPECT_NEAR(actual_residuals[r], expected_residuals[r], 1e-9);
+      for (size_t b = 2; b < 4; ++b) {
+        for (size_t k = 0; k < expected[b].size(); ++k) {
+          EXPECT_NEAR(actual[b][k], expected[b][k], 1e-9 * std::max(1.0, std::abs(expected[b][k])))
+              << "block " << b << " entry " << k;
+        }
+      }
+    });
+  }
+  EXPECT_EQ(num_models, 9u);
+}
+
+// Jacobians of the variable-pose cost against central differences,
 // and the constant-pose cost against the variable one, for OPENCV.
 TEST(CostFunctionTest, JacobiansMatchFiniteDifferences) {
   const Eigen::Quaterniond rotation =
