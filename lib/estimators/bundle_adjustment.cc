@@ -175,7 +175,8 @@ ceres::Solver::Options MakeSolverOptions(const BundleAdjustmentOptions& options,
   if (num_threads <= 0) {
     num_threads = std::max(1, static_cast<int>(std::thread::hardware_concurrency()));
   }
-  if (num_residuals < options.min_num_residuals_for_multi_threading) {
+  if (num_residuals < options.min_num_residuals_for_multi_threading ||
+      solver_options.linear_solver_type == ceres::DENSE_SCHUR) {
     num_threads = 1;
   }
   solver_options.num_threads = num_threads;

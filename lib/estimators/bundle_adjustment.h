@@ -70,7 +70,11 @@ struct BundleAdjustmentOptions {
 
   // Threads for Jacobian evaluation and linear solves; <= 0 means all cores.
   // Problems below min_num_residuals_for_multi_threading scalar residuals use
-  // one thread (threading overhead dominates small problems).
+  // one thread (threading overhead dominates small problems), and so do
+  // DENSE_SCHUR problems: Ceres locks a cell of the dense reduced camera
+  // matrix for every update, and with a few dozen poses the threads contend
+  // for the same cells (the final adjustment of 40 real frames took 20%
+  // longer on 2 threads than on 1, at twice the CPU time).
   int num_threads = -1;
   int min_num_residuals_for_multi_threading = 50000;
 
