@@ -91,7 +91,8 @@ void AddBundleOptions(const std::string& section, RegistrationBundleOptions* opt
   manager->AddDefault(s + "ba_refine_extra_params", &options->solver.refine_extra_params,
                       "with refine_intrinsics: refine the distortion");
   manager->AddDefault(s + "num_threads", &extras->num_threads,
-                      "threads of bundle adjustment (<= 0: all cores)");
+                      "threads of bundle adjustment over more than 50 frames (<= 0: all "
+                      "cores; smaller ones run on one)");
 }
 
 void ApplyExtras(const RegistrationCliExtras& extras, FramePoseOptions* pose,
