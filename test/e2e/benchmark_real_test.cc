@@ -1,0 +1,156 @@
+// scripts/benchmark_real.sh on a sequence made here from the test preset's
+// first 30 query frames, their true poses as its ground_truth.txt: with stock
+// colmap's features, matches and point_triangulator reference, every method
+// registers every query frame; the every-phase runs of 1 frame in 2 and in 3
+// give each query frame once, from the run of its phase; a sequence folder
+// without its camera is reported as failed and the run exits non-zero; the
+// data folder is only read.
+#include <algorithm>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <string>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+#include "eval/trajectory.h"
+#include "eval/trajectory_io.h"
+#include "scene/reconstruction.h"
+#include "scene/reconstruction_io.h"
+#include "support/test_support.h"
+#include "util/error.h"
+#include "util/file.h"
+
+namespace anchorloc {
+namespace {
+namespace fs = std::filesystem;
+using test::Quote;
+
+constexpr size_t kNumImages = 30;  // 10 reference images (1 in 3), 20 query frames
+
+// Camera-centre distance (mm) of two cam_from_world poses.
+double CentreDistance(const Rigid3d& a, const Rigid3d& b) {
+  return (a.Inverse().translation - b.Inverse().translation).norm();
+}
+
+double Median(std::vector<double> values) {
+  std::sort(values.begin(), values.end());
+  const size_t n = values.size();
+  return n % 2 == 1 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
+}
+
+// Hash of every file under `folder` with its relative path, sorted.
+std::vector<std::pair<std::string, uint64_t>> HashTree(const fs::path& folder) {
+  std::vector<std::pair<std::string, uint64_t>> hashes;
+  for (const auto& entry : fs::recursive_directory_iterator(folder)) {
+    if (entry.is_regular_file()) {
+      hashes.emplace_back(fs::relative(entry.path(), folder).string(),
+                          test::HashFile(entry.path()));
+    }
+  }
+  std::sort(hashes.begin(), hashes.end());
+  return hashes;
+}
+
+TEST(BenchmarkReal, RunsEveryMethodAndEveryPhaseOnASequenceWithTruth) {
+  const fs::path dataset = test::TestPresetDataset();
+  test::TempDir dir("benchmark_real_e2e");
+  const fs::path data = dir / "data";
+  const fs::path sequence = data / "chamber";
+  fs::create_directories(sequence / "images");
+
+  // The sequence: query/000000.png ... as 000000.png ..., the camera, the truth.
+  const Reconstruction truth_model = ReadReconstruction(dataset / "ground_truth");
+  const Trajectory truth_all = TrajectoryFromReconstruction(truth_model);
+  Trajectory truth;
+  std::vector<std::string> names;
+  for (size_t i = 0; i < kNumImages; ++i) {
+    const std::string name = StrCat(std::string(i < 10 ? "00000" : "0000"), i, ".png");
+    const Rigid3d* cam_from_world = truth_all.Find("query/" + name);
+    ASSERT_NE(cam_from_world, nullptr) << name;
+    truth.Add(name, *cam_from_world);
+    names.push_back(name);
+    fs::copy_file(dataset / "images" / "query" / name, sequence / "images" / name);
+  }
+  WriteTumTrajectory(truth, sequence / "ground_truth.txt");
+  const Image* first = truth_model.FindImageWithName("query/000000.png");
+  ASSERT_NE(first, nullptr);
+  const Camera& camera = truth_model.GetCamera(first->camera_id);
+  {
+    std::ofstream camera_file(sequence / "camera.txt");
+    camera_file.precision(17);
+    camera_file << CameraModelName(camera.model_id) << ' ' << camera.width << ' '
+                << camera.height;
+    for (const double param : camera.params) camera_file << ' ' << param;
+    camera_file << '\n';
+  }
+  // A second sequence without its camera.
+  fs::create_directories(data / "no_camera" / "images");
+  fs::copy_file(sequence / "ground_truth.txt", data / "no_camera" / "ground_truth.txt");
+  const auto data_before = HashTree(data);
+
+  const fs::path output = dir / "out";
+  const fs::path build_dir = test::CommandPath("sequential_register").parent_path().parent_path();
+  const test::CommandResult result = test::RunCommand(
+      StrCat("bash ", Quote(test::SourceRoot() / "scripts" / "benchmark_real.sh"), " ",
+             Quote(data), " --output_path ", Quote(output), " --build_dir ", Quote(build_dir),
+             " --sequences chamber,no_camera --max_num_features 1024 2>&1"));
+  EXPECT_EQ(result.exit_code, 1) << result.output;  // no_camera fails, chamber runs
+  EXPECT_EQ(HashTree(data), data_before);
+
+  std::ifstream report_file(output / "benchmark_real.md");
+  const std::string report((std::istreambuf_iterator<char>(report_file)),
+                           std::istreambuf_iterator<char>());
+  EXPECT_NE(report.find(StrCat("## no_camera: failed: ", (data / "no_camera" / "camera.txt").string(),
+                               " is missing")),
+            std::string::npos)
+      << report;
+  ASSERT_NE(report.find("## chamber"), std::string::npos) << result.output;
+  for (const char* section :
+       {"10 reference images (1 in 3, true poses, point_triangulator), 20 query frames",
+        "| colmap mapper, fixed reference", "One query frame in 2 (10 frames)",
+        "One query frame in 3 (7 frames)",
+        "One query frame in 2, each of the 2 phases (20 frames, each from the run of its phase)",
+        "One query frame in 3, each of the 3 phases (20 frames, each from the run of its phase)"}) {
+    EXPECT_NE(report.find(section), std::string::npos) << section << "\n" << report;
+  }
+
+  // Ours on all query frames and on every phase: each query frame once, all
+  // registered. Every estimate's median error is 0.03 to 0.04 mm on this
+  // reference at the true poses (seen); the bound is 0.2 mm.
+  const fs::path work = output / "chamber";
+  std::vector<std::string> query = ReadLines(work / "query_images.txt");
+  ASSERT_EQ(query.size(), 20u);
+  // single_image_register's model holds the reference images too.
+  for (const fs::path& estimate : {work / "ours" / "trajectory.txt", work / "ours_phases_2.txt",
+                                   work / "ours_phases_3.txt", work / "single_image"}) {
+    SCOPED_TRACE(estimate.string());
+    const Trajectory trajectory = ReadTrajectory(estimate);
+    std::vector<std::string> frames = trajectory.Names();
+    if (estimate.filename() == "single_image") {
+      frames.erase(std::remove_if(frames.begin(), frames.end(),
+                                  [&](const std::string& name) {
+                                    return std::find(query.begin(), query.end(), name) ==
+                                           query.end();
+                                  }),
+                   frames.end());
+    }
+    std::sort(frames.begin(), frames.end());
+    EXPECT_EQ(frames, query);
+    std::vector<double> errors;
+    for (const std::string& name : frames) {
+      errors.push_back(CentreDistance(*trajectory.Find(name), *truth.Find(name)));
+    }
+    EXPECT_LT(Median(errors), 0.2);
+  }
+  // Each phase's run leads with the anchor and holds its own frames.
+  const std::vector<std::string> phase = ReadLines(work / "query_every_3_from_2.txt");
+  ASSERT_EQ(phase.size(), 7u);  // the anchor and query frames 2, 5, ..., 17
+  EXPECT_EQ(phase[0], query[0]);
+  EXPECT_EQ(phase[1], query[2]);
+  EXPECT_EQ(phase[6], query[17]);
+}
+
+}  // namespace
+}  // namespace anchorloc
