@@ -80,8 +80,7 @@ TEST(BenchmarkReal, RunsEveryMethodAndEveryPhaseOnASequenceWithTruth) {
   {
     std::ofstream camera_file(sequence / "camera.txt");
     camera_file.precision(17);
-    camera_file << CameraModelName(camera.model_id) << ' ' << camera.width << ' '
-                << camera.height;
+    camera_file << CameraModelName(camera.model_id) << ' ' << camera.width << ' ' << camera.height;
     for (const double param : camera.params) camera_file << ' ' << param;
     camera_file << '\n';
   }
@@ -93,8 +92,8 @@ TEST(BenchmarkReal, RunsEveryMethodAndEveryPhaseOnASequenceWithTruth) {
   const fs::path output = dir / "out";
   const fs::path build_dir = test::CommandPath("sequential_register").parent_path().parent_path();
   const test::CommandResult result = test::RunCommand(
-      StrCat("bash ", Quote(test::SourceRoot() / "scripts" / "benchmark_real.sh"), " ",
-             Quote(data), " --output_path ", Quote(output), " --build_dir ", Quote(build_dir),
+      StrCat("bash ", Quote(test::SourceRoot() / "scripts" / "benchmark_real.sh"), " ", Quote(data),
+             " --output_path ", Quote(output), " --build_dir ", Quote(build_dir),
              " --sequences chamber,no_camera --max_num_features 1024 2>&1"));
   EXPECT_EQ(result.exit_code, 1) << result.output;  // no_camera fails, chamber runs
   EXPECT_EQ(HashTree(data), data_before);
@@ -102,8 +101,8 @@ TEST(BenchmarkReal, RunsEveryMethodAndEveryPhaseOnASequenceWithTruth) {
   std::ifstream report_file(output / "benchmark_real.md");
   const std::string report((std::istreambuf_iterator<char>(report_file)),
                            std::istreambuf_iterator<char>());
-  EXPECT_NE(report.find(StrCat("## no_camera: failed: ", (data / "no_camera" / "camera.txt").string(),
-                               " is missing")),
+  EXPECT_NE(report.find(StrCat("## no_camera: failed: ",
+                               (data / "no_camera" / "camera.txt").string(), " is missing")),
             std::string::npos)
       << report;
   ASSERT_NE(report.find("## chamber"), std::string::npos) << result.output;
