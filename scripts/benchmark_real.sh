@@ -224,6 +224,34 @@ truth_check_of() {
   awk '/^## Ground truth against the matches/ { on = 1; getline; next } /^## / { on = 0 } on' "$1"
 }
 
+# Ours (sequential_register from the anchor's model) on the frames of list $2
+# into $3, as step $1.
+ours_on() {
+  # shellcheck disable=SC2086  # ours_options is a list of options
+  step "$1" "$bin/sequential_register" --database_path "$work/database.db" \
+    --input_path "$work/augmented" --image_list_path "$2" --output_path "$3" \
+    --SequentialRegistration.num_threads "$num_threads" $ours_options
+}
+
+# Evaluates estimate $3 (labelled $4) and the single-image methods on the
+# frames of list $2 as step evaluate_$1 (report in $work/report_$1), and adds
+# the table, headed $5, to the report.
+evaluate_with_single_images() {
+  step "evaluate_$1" "$bin/evaluate_trajectory" --ground_truth_path "$seq_dir/ground_truth.txt" \
+    --image_list_path "$2" --alignment none --Evaluation.thresholds "$thresholds" \
+    --output_path "$work/report_$1" --overwrite 1 --estimate_path "$3" --label "$4" \
+    --estimate_path "$work/single_image" --label "single_image_register" \
+    --estimate_path "$work/colmap/image_registrator" --label "colmap image_registrator" || return 1
+  {
+    echo "$5"
+    echo
+    table_of "$work/logs/evaluate_$1.log"
+    echo
+    common_medians "$work/report_$1/errors.csv"
+    echo
+  } >> "$report"
+}
+
 run_sequence() {
   local seq_dir="$data_dir/$sequence"
   for required in images camera.txt ground_truth.txt; do
@@ -334,11 +362,7 @@ run_sequence() {
   step anchor_register "$bin/anchor_register" --database_path "$database" \
     --reference_path "$work/reference" --anchor_list_path "$work/anchors.txt" \
     --output_path "$work/augmented" --AnchorRegistration.num_threads "$num_threads" || return 1
-  # shellcheck disable=SC2086  # ours_options is a list of options
-  step sequential_register "$bin/sequential_register" --database_path "$database" \
-    --input_path "$work/augmented" --image_list_path "$work/query_images.txt" \
-    --output_path "$work/ours" --SequentialRegistration.num_threads "$num_threads" \
-    $ours_options || return 1
+  ours_on sequential_register "$work/query_images.txt" "$work/ours" || return 1
   if [[ "$reusing" == 0 || ! -f "$work/baselines_done" ]]; then
     rm -rf "$work/single_image" "$work/colmap"
     step single_image_register "$bin/single_image_register" --database_path "$database" \
@@ -378,27 +402,10 @@ run_sequence() {
   local stride
   for stride in 2 3; do
     awk -v k="$stride" '(NR - 1) % k == 0' "$work/query_images.txt" > "$work/query_every_$stride.txt"
-    # shellcheck disable=SC2086
-    step "sequential_register_every_$stride" "$bin/sequential_register" --database_path "$database" \
-      --input_path "$work/augmented" --image_list_path "$work/query_every_$stride.txt" \
-      --output_path "$work/ours_every_$stride" \
-      --SequentialRegistration.num_threads "$num_threads" $ours_options || return 1
-    step "evaluate_every_$stride" "$bin/evaluate_trajectory" \
-      --ground_truth_path "$seq_dir/ground_truth.txt" \
-      --image_list_path "$work/query_every_$stride.txt" --alignment none \
-      --Evaluation.thresholds "$thresholds" \
-      --output_path "$work/report_every_$stride" --overwrite 1 \
-      --estimate_path "$work/ours_every_$stride" --label "Ours, 1 frame in ${stride}" \
-      --estimate_path "$work/single_image" --label "single_image_register" \
-      --estimate_path "$work/colmap/image_registrator" --label "colmap image_registrator" || return 1
-    {
-      echo "One query frame in ${stride} ($(wc -l < "$work/query_every_$stride.txt") frames):"
-      echo
-      table_of "$work/logs/evaluate_every_$stride.log"
-      echo
-      common_medians "$work/report_every_$stride/errors.csv"
-      echo
-    } >> "$report"
+    ours_on "sequential_register_every_$stride" "$work/query_every_$stride.txt" "$work/ours_every_$stride" || return 1
+    evaluate_with_single_images "every_$stride" "$work/query_every_$stride.txt" \
+      "$work/ours_every_$stride" "Ours, 1 frame in ${stride}" \
+      "One query frame in ${stride} ($(wc -l < "$work/query_every_$stride.txt") frames):" || return 1
     # The other phases of the subsampling, each led by the anchor; the frames
     # of phase p (query index mod stride) taken from its own run.
     local phase pooled="$work/ours_phases_$stride.txt"
@@ -406,35 +413,20 @@ run_sequence() {
       | awk 'NR == FNR { keep[$1] = 1; next } /^#/ || ($1 in keep)' - \
         "$work/ours_every_$stride/trajectory.txt" > "$pooled"
     for ((phase = 1; phase < stride; ++phase)); do
+      local list="$work/query_every_${stride}_from_$phase.txt"
       awk -v k="$stride" -v p="$phase" 'NR == 1 || (NR - 1) % k == p' "$work/query_images.txt" \
-        > "$work/query_every_${stride}_from_$phase.txt"
-      # shellcheck disable=SC2086
-      step "sequential_register_every_${stride}_from_$phase" "$bin/sequential_register" \
-        --database_path "$database" --input_path "$work/augmented" \
-        --image_list_path "$work/query_every_${stride}_from_$phase.txt" \
-        --output_path "$work/ours_every_${stride}_from_$phase" \
-        --SequentialRegistration.num_threads "$num_threads" $ours_options || return 1
+        > "$list"
+      ours_on "sequential_register_every_${stride}_from_$phase" "$list" "$work/ours_every_${stride}_from_$phase" ||
+        return 1
       awk -v k="$stride" -v p="$phase" 'NR > 1 && (NR - 1) % k == p { print $1 }' \
           "$work/query_images.txt" \
         | awk 'NR == FNR { keep[$1] = 1; next } !/^#/ && ($1 in keep)' - \
           "$work/ours_every_${stride}_from_$phase/trajectory.txt" >> "$pooled"
     done
-    step "evaluate_phases_$stride" "$bin/evaluate_trajectory" \
-      --ground_truth_path "$seq_dir/ground_truth.txt" \
-      --image_list_path "$work/query_images.txt" --alignment none \
-      --Evaluation.thresholds "$thresholds" \
-      --output_path "$work/report_phases_$stride" --overwrite 1 \
-      --estimate_path "$pooled" --label "Ours, 1 frame in ${stride}, every phase" \
-      --estimate_path "$work/single_image" --label "single_image_register" \
-      --estimate_path "$work/colmap/image_registrator" --label "colmap image_registrator" || return 1
-    {
-      echo "One query frame in ${stride}, each of the ${stride} phases ($num_query frames, each from the run of its phase):"
-      echo
-      table_of "$work/logs/evaluate_phases_$stride.log"
-      echo
-      common_medians "$work/report_phases_$stride/errors.csv"
-      echo
-    } >> "$report"
+    evaluate_with_single_images "phases_$stride" "$work/query_images.txt" "$pooled" \
+      "Ours, 1 frame in ${stride}, every phase" \
+      "One query frame in ${stride}, each of the ${stride} phases ($num_query frames, each from the run of its phase):" ||
+      return 1
   done
   # The registration log's "how" column: how each frame of ours was placed.
   {
