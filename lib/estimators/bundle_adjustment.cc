@@ -204,6 +204,7 @@ void CopyCeresSummary(const ceres::Solver::Summary& ceres_summary,
 
 bool BundleAdjustmentOptions::Check() const {
   CHECK_OPTION_GT(loss_function_scale, 0.0);
+  CHECK_OPTION_GT(variable_point_weight, 0.0);
   CHECK_OPTION_GE(max_num_images_dense_schur, 0);
   CHECK_OPTION_GE(max_num_images_sparse_schur, max_num_images_dense_schur);
   CHECK_OPTION_GE(max_num_iterations, 1);
@@ -381,12 +382,17 @@ void BundleAdjuster::AddObservation(Image* image, bool constant_pose, const Poin
   if (constant_pose) {
     problem_->AddResidualBlock(CreateReprojectionErrorConstantPoseCostFunction(
                                    camera.model_id, image->cam_from_world, point2D.xy),
-                               loss_function_.get(), point3D.xyz.data(), camera.params.data());
+                               constant_point || variable_point_loss_ == nullptr
+                                   ? loss_function_.get()
+                                   : variable_point_loss_.get(),
+                               point3D.xyz.data(), camera.params.data());
   } else {
-    problem_->AddResidualBlock(CreateReprojectionErrorCostFunction(camera.model_id, point2D.xy),
-                               loss_function_.get(), image->cam_from_world.rotation.coeffs().data(),
-                               image->cam_from_world.translation.data(), point3D.xyz.data(),
-                               camera.params.data());
+    problem_->AddResidualBlock(
+        CreateReprojectionErrorCostFunction(camera.model_id, point2D.xy),
+        constant_point || variable_point_loss_ == nullptr ? loss_function_.get()
+                                                          : variable_point_loss_.get(),
+        image->cam_from_world.rotation.coeffs().data(), image->cam_from_world.translation.data(),
+        point3D.xyz.data(), camera.params.data());
     variable_poses_in_problem_.insert(image->image_id);
   }
   ++num_observations_;
@@ -437,6 +443,10 @@ void BundleAdjuster::BuildProblem(Reconstruction* reconstruction) {
   // The previous problem refers to the previous loss function: drop it first.
   problem_.reset();
   loss_function_ = CreateLossFunction(options_);
+  if (options_.variable_point_weight != 1.0) {
+    variable_point_loss_ = std::make_unique<ceres::ScaledLoss>(
+        loss_function_.get(), options_.variable_point_weight, ceres::DO_NOT_TAKE_OWNERSHIP);
+  }
   ceres::Problem::Options problem_options;
   problem_options.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   problem_ = std::make_unique<ceres::Problem>(problem_options);

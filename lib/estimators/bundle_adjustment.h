@@ -44,6 +44,10 @@ struct BundleAdjustmentOptions {
   int max_num_images_dense_schur = 50;     // variable poses
   int max_num_images_sparse_schur = 1000;  // variable poses
 
+  // Weight of the observations of variable points against those of constant
+  // points (a factor on their robustified squared residuals; 1: equal).
+  double variable_point_weight = 1.0;
+
   // Maximum Levenberg-Marquardt iterations.
   int max_num_iterations = 100;
   // Observations of an explicit point in images outside the config enter
@@ -224,6 +228,8 @@ class BundleAdjuster {
   const BundleAdjustmentOptions options_;
   const BundleAdjustmentConfig config_;
   std::unique_ptr<ceres::LossFunction> loss_function_;
+  // loss_function_ scaled by variable_point_weight (null when it is 1).
+  std::unique_ptr<ceres::LossFunction> variable_point_loss_;
   std::unique_ptr<ceres::Problem> problem_;
   // Per-solve state.
   std::unordered_map<point3D_t, bool> point_is_constant_;

@@ -84,6 +84,9 @@ void AddBundleOptions(const std::string& section, RegistrationBundleOptions* opt
                       "after bundle adjustment, observations above this error are unlinked, px");
   manager->AddDefault(s + "ba_loss_scale_px", &options->solver.loss_function_scale,
                       "Cauchy loss scale of bundle adjustment, pixels");
+  manager->AddDefault(s + "ba_video_point_weight", &options->solver.variable_point_weight,
+                      "weight of the observations of the points bundle adjustment refines "
+                      "against those of the points it holds");
   manager->AddDefault(s + "ba_refine_focal_length", &options->solver.refine_focal_length,
                       "with refine_intrinsics: refine the focal length");
   manager->AddDefault(s + "ba_refine_principal_point", &options->solver.refine_principal_point,

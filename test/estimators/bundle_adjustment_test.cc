@@ -505,6 +505,50 @@ TEST(BundleAdjustmentTest, RobustLossResistsOutliers) {
   EXPECT_GT(squared_error, 4.0 * robust_error);
 }
 
+TEST(BundleAdjustmentTest, VariablePointWeightTradesTheTwoKindsOfObservations) {
+  // The reference points (constant) shifted 0.03 units along x, off the
+  // poses of the reference images that see the new points too. With the new
+  // points' observations weighted 1/100 the query poses follow the shifted
+  // points; the more the new points weigh, the further they move from that
+  // (largest query centre distance from that: measured 0.0070, 0.0191 and
+  // 0.0266 units at weights 1, 10 and 100).
+  // Weight 1 is the default to the bit; weights must be positive.
+  std::mt19937 rng(38);
+  Reconstruction truth = MakeTruth(&rng);
+  Reconstruction start = Perturb(truth, &rng);
+  for (point3D_t point3D_id = 1; point3D_id <= kNumReferencePoints; ++point3D_id) {
+    start.GetPoint3D(point3D_id).xyz += Eigen::Vector3d(0.03, 0.0, 0.0);
+  }
+  auto adjust = [&](double weight) {
+    Reconstruction adjusted = start;
+    BundleAdjustmentOptions options;
+    options.variable_point_weight = weight;
+    EXPECT_TRUE(BundleAdjust(options, FrozenReferenceConfig(adjusted), &adjusted).IsUsable());
+    return adjusted;
+  };
+  const Reconstruction reference_led = adjust(0.01);
+  std::vector<double> distances;
+  for (const double weight : {1.0, 10.0, 100.0}) {
+    distances.push_back(MaxQueryCenterError(adjust(weight), reference_led));
+    std::cout << "weight " << weight << ": " << distances.back() << " from weight 0.01\n";
+  }
+  EXPECT_GT(distances[1], 2.0 * distances[0]);
+  EXPECT_GT(distances[2], 1.2 * distances[1]);
+
+  Reconstruction by_default = start;
+  ASSERT_TRUE(
+      BundleAdjust(BundleAdjustmentOptions(), FrozenReferenceConfig(by_default), &by_default)
+          .IsUsable());
+  const Reconstruction equal = adjust(1.0);
+  for (const image_t image_id : equal.ImageIds()) {
+    EXPECT_TRUE(PoseBitIdentical(equal.GetImage(image_id).cam_from_world,
+                                 by_default.GetImage(image_id).cam_from_world));
+  }
+  BundleAdjustmentOptions bad;
+  bad.variable_point_weight = 0.0;
+  EXPECT_FALSE(bad.Check());
+}
+
 TEST(BundleAdjustmentTest, LinearSolversAgree) {
   std::mt19937 rng(37);
   const Reconstruction truth = MakeTruth(&rng);
