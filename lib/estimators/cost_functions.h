@@ -1,9 +1,9 @@
 // Ceres reprojection-error cost functions, templated over the camera model
 // (scene/camera_models_impl.h concept), with analytic Jacobians for the pose
-// and the point (the camera model's own derivatives by forward-mode
-// automatic differentiation of its projection alone, 3 or kNumParams
-// partials instead of all 10 to 22 of the observation: a bundle adjustment
-// spends most of its time evaluating these).
+// and the point. The camera model's own derivatives come from forward-mode
+// automatic differentiation of its projection alone: 3 or kNumParams partials
+// instead of the 13 to 22 of the whole observation, whose evaluation led the
+// profile of a real sequence's registration.
 //
 // Pose parameterization: cam_from_world rotation as an Eigen::Quaterniond's
 // coeffs() block, stored (x, y, z, w), so a variable rotation block needs
