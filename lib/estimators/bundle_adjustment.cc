@@ -379,20 +379,18 @@ void BundleAdjuster::AddObservation(Image* image, bool constant_pose, const Poin
   ValidateCamera(camera);
   Point3D& point3D = reconstruction->GetPoint3D(point3D_id);
 
+  ceres::LossFunction* loss = constant_point || variable_point_loss_ == nullptr
+                                  ? loss_function_.get()
+                                  : variable_point_loss_.get();
   if (constant_pose) {
     problem_->AddResidualBlock(CreateReprojectionErrorConstantPoseCostFunction(
                                    camera.model_id, image->cam_from_world, point2D.xy),
-                               constant_point || variable_point_loss_ == nullptr
-                                   ? loss_function_.get()
-                                   : variable_point_loss_.get(),
-                               point3D.xyz.data(), camera.params.data());
+                               loss, point3D.xyz.data(), camera.params.data());
   } else {
-    problem_->AddResidualBlock(
-        CreateReprojectionErrorCostFunction(camera.model_id, point2D.xy),
-        constant_point || variable_point_loss_ == nullptr ? loss_function_.get()
-                                                          : variable_point_loss_.get(),
-        image->cam_from_world.rotation.coeffs().data(), image->cam_from_world.translation.data(),
-        point3D.xyz.data(), camera.params.data());
+    problem_->AddResidualBlock(CreateReprojectionErrorCostFunction(camera.model_id, point2D.xy),
+                               loss, image->cam_from_world.rotation.coeffs().data(),
+                               image->cam_from_world.translation.data(), point3D.xyz.data(),
+                               camera.params.data());
     variable_poses_in_problem_.insert(image->image_id);
   }
   ++num_observations_;

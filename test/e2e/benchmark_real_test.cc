@@ -15,7 +15,9 @@
 #include <gtest/gtest.h>
 
 #include "eval/trajectory.h"
+#include "eval/trajectory_evaluation.h"
 #include "eval/trajectory_io.h"
+#include "geometry/rigid3.h"
 #include "scene/reconstruction.h"
 #include "scene/reconstruction_io.h"
 #include "support/test_support.h"
@@ -28,17 +30,6 @@ namespace fs = std::filesystem;
 using test::Quote;
 
 constexpr size_t kNumImages = 30;  // 10 reference images (1 in 3), 20 query frames
-
-// Camera-centre distance (mm) of two cam_from_world poses.
-double CentreDistance(const Rigid3d& a, const Rigid3d& b) {
-  return (a.Inverse().translation - b.Inverse().translation).norm();
-}
-
-double Median(std::vector<double> values) {
-  std::sort(values.begin(), values.end());
-  const size_t n = values.size();
-  return n % 2 == 1 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
-}
 
 // Hash of every file under `folder` with its relative path, sorted.
 std::vector<std::pair<std::string, uint64_t>> HashTree(const fs::path& folder) {
@@ -139,7 +130,8 @@ TEST(BenchmarkReal, RunsEveryMethodAndEveryPhaseOnASequenceWithTruth) {
     EXPECT_EQ(frames, query);
     std::vector<double> errors;
     for (const std::string& name : frames) {
-      errors.push_back(CentreDistance(*trajectory.Find(name), *truth.Find(name)));
+      errors.push_back(
+          (ProjectionCenter(*trajectory.Find(name)) - ProjectionCenter(*truth.Find(name))).norm());
     }
     EXPECT_LT(Median(errors), 0.2);
   }
