@@ -367,8 +367,9 @@ bool BundleAdjuster::IsIntrinsicsConstant(const Camera& camera) const {
          FixedParamIndices(camera, options_).size() == camera.params.size();
 }
 
-void BundleAdjuster::AddObservation(Image* image, bool constant_pose, const Point2D& point2D,
+void BundleAdjuster::AddObservation(Image* image, bool constant_pose, point2D_t point2D_idx,
                                     Reconstruction* reconstruction) {
+  const Point2D& point2D = image->points2D[point2D_idx];
   const point3D_t point3D_id = point2D.point3D_id;
   const bool constant_point = IsPointConstant(point3D_id, *reconstruction);
   Camera& camera = reconstruction->GetCamera(image->camera_id);
@@ -382,15 +383,20 @@ void BundleAdjuster::AddObservation(Image* image, bool constant_pose, const Poin
   ceres::LossFunction* loss = constant_point || variable_point_loss_ == nullptr
                                   ? loss_function_.get()
                                   : variable_point_loss_.get();
+  double inverse_sigma = 1.0;
+  if (const auto& sigma = config_.GetObservationSigma()) {
+    inverse_sigma = 1.0 / sigma(image->image_id, point2D_idx);
+  }
   if (constant_pose) {
-    problem_->AddResidualBlock(CreateReprojectionErrorConstantPoseCostFunction(
-                                   camera.model_id, image->cam_from_world, point2D.xy),
-                               loss, point3D.xyz.data(), camera.params.data());
+    problem_->AddResidualBlock(
+        CreateReprojectionErrorConstantPoseCostFunction(camera.model_id, image->cam_from_world,
+                                                        point2D.xy, inverse_sigma),
+        loss, point3D.xyz.data(), camera.params.data());
   } else {
-    problem_->AddResidualBlock(CreateReprojectionErrorCostFunction(camera.model_id, point2D.xy),
-                               loss, image->cam_from_world.rotation.coeffs().data(),
-                               image->cam_from_world.translation.data(), point3D.xyz.data(),
-                               camera.params.data());
+    problem_->AddResidualBlock(
+        CreateReprojectionErrorCostFunction(camera.model_id, point2D.xy, inverse_sigma), loss,
+        image->cam_from_world.rotation.coeffs().data(), image->cam_from_world.translation.data(),
+        point3D.xyz.data(), camera.params.data());
     variable_poses_in_problem_.insert(image->image_id);
   }
   ++num_observations_;
@@ -462,9 +468,9 @@ void BundleAdjuster::AddImageObservations(Reconstruction* reconstruction) {
       // be touched.
       image.cam_from_world.rotation.normalize();
     }
-    for (const Point2D& point2D : image.points2D) {
-      if (point2D.HasPoint3D()) {
-        AddObservation(&image, constant_pose, point2D, reconstruction);
+    for (point2D_t point2D_idx = 0; point2D_idx < image.points2D.size(); ++point2D_idx) {
+      if (image.points2D[point2D_idx].HasPoint3D()) {
+        AddObservation(&image, constant_pose, point2D_idx, reconstruction);
       }
     }
   }
@@ -490,8 +496,7 @@ void BundleAdjuster::AddOutsideObservations(Reconstruction* reconstruction) {
                      element.point2D_idx, " of image ", element.image_id, ", which has ",
                      image.points2D.size());
         }
-        AddObservation(&image, /*constant_pose=*/true, image.points2D[element.point2D_idx],
-                       reconstruction);
+        AddObservation(&image, /*constant_pose=*/true, element.point2D_idx, reconstruction);
       }
     }
   }

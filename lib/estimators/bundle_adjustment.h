@@ -10,6 +10,7 @@
 // Algorithms 1999; problem setup after COLMAP 3.8 src/optim/bundle_adjustment.
 #pragma once
 
+#include <functional>
 #include <map>
 #include <memory>
 #include <set>
@@ -137,6 +138,13 @@ class BundleAdjustmentConfig {
   bool HasConstantPoint(point3D_t point3D_id) const;
   void RemovePoint(point3D_t point3D_id);
 
+  // Each observation's keypoint position noise, in units of the loss's
+  // pixels: its residual is divided by sigma(image_id, point2D_idx) (> 0).
+  // Unset: 1 for every observation.
+  using ObservationSigma = std::function<double(image_t image_id, point2D_t point2D_idx)>;
+  void SetObservationSigma(ObservationSigma sigma) { observation_sigma_ = std::move(sigma); }
+  const ObservationSigma& GetObservationSigma() const { return observation_sigma_; }
+
   const std::set<image_t>& Images() const { return image_ids_; }
   const std::set<image_t>& ConstantCamPoses() const { return constant_poses_; }
   const std::set<camera_t>& VariableIntrinsics() const { return variable_intrinsics_; }
@@ -150,6 +158,7 @@ class BundleAdjustmentConfig {
   std::set<camera_t> variable_intrinsics_;
   std::set<point3D_t> variable_points_;
   std::set<point3D_t> constant_points_;
+  ObservationSigma observation_sigma_;
 };
 
 // Outcome of one BundleAdjuster::Solve.
@@ -162,8 +171,9 @@ struct BundleAdjustmentSummary {
   double initial_cost = 0.0;
   double final_cost = 0.0;
 
-  // sqrt(mean over observations of the squared residual norm), in pixels,
-  // without the robust loss, over the observations in the problem.
+  // sqrt(mean over observations of the squared residual norm), in pixels
+  // (over the observation's sigma where the config sets them), without the
+  // robust loss, over the observations in the problem.
   double initial_rms_error_px = 0.0;
   double final_rms_error_px = 0.0;
 
@@ -212,7 +222,7 @@ class BundleAdjuster {
   // Whether a camera's intrinsics are constant in this solve.
   bool IsIntrinsicsConstant(const Camera& camera) const;
   // Adds one observation's residual unless all its blocks are constant.
-  void AddObservation(Image* image, bool constant_pose, const Point2D& point2D,
+  void AddObservation(Image* image, bool constant_pose, point2D_t point2D_idx,
                       Reconstruction* reconstruction);
   // Constant blocks and manifolds, after all residuals are in.
   void ParameterizeProblem(Reconstruction* reconstruction);

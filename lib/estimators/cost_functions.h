@@ -118,7 +118,10 @@ template <typename CameraModel>
 class ReprojectionErrorCostFunction
     : public ceres::SizedCostFunction<2, 4, 3, 3, CameraModel::kNumParams> {
  public:
-  explicit ReprojectionErrorCostFunction(const Eigen::Vector2d& point2D) : observed_(point2D) {}
+  // inverse_sigma: the residual's factor, 1 over the keypoint's position
+  // noise in units of the loss's pixels.
+  explicit ReprojectionErrorCostFunction(const Eigen::Vector2d& point2D, double inverse_sigma = 1.0)
+      : observed_(point2D), inverse_sigma_(inverse_sigma) {}
 
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override {
@@ -135,8 +138,9 @@ class ReprojectionErrorCostFunction
     RowMajorMatrix23d d_pixel;
     const Eigen::Vector2d pixel = ProjectAndDifferentiate<CameraModel>(
         parameters[3], point_in_cam, want_pose || want_point ? &d_pixel : nullptr);
-    Eigen::Map<Eigen::Vector2d>{residuals} = pixel - observed_;
+    Eigen::Map<Eigen::Vector2d>{residuals} = inverse_sigma_ * (pixel - observed_);
     if (jacobians == nullptr) return true;
+    d_pixel *= inverse_sigma_;
     if (jacobians[0] != nullptr) {
       Eigen::Map<Eigen::Matrix<double, 2, 4, Eigen::RowMajor>>{jacobians[0]} = d_pixel * d_coeffs;
     }
@@ -144,12 +148,14 @@ class ReprojectionErrorCostFunction
     if (jacobians[2] != nullptr) Eigen::Map<RowMajorMatrix23d>{jacobians[2]} = d_pixel * d_point;
     if (jacobians[3] != nullptr) {
       DifferentiateIntrinsics<CameraModel>(parameters[3], point_in_cam, jacobians[3]);
+      Eigen::Map<Eigen::VectorXd>(jacobians[3], 2 * CameraModel::kNumParams) *= inverse_sigma_;
     }
     return true;
   }
 
  private:
   const Eigen::Vector2d observed_;
+  const double inverse_sigma_;
 };
 
 // Residual of one observation whose pose is fixed: the pose is copied into
@@ -161,10 +167,12 @@ class ReprojectionErrorConstantPoseCostFunction
     : public ceres::SizedCostFunction<2, 3, CameraModel::kNumParams> {
  public:
   ReprojectionErrorConstantPoseCostFunction(const Rigid3d& cam_from_world,
-                                            const Eigen::Vector2d& point2D)
+                                            const Eigen::Vector2d& point2D,
+                                            double inverse_sigma = 1.0)
       : rotation_(cam_from_world.rotation.toRotationMatrix()),
         translation_(cam_from_world.translation),
-        observed_(point2D) {}
+        observed_(point2D),
+        inverse_sigma_(inverse_sigma) {}
 
   bool Evaluate(double const* const* parameters, double* residuals,
                 double** jacobians) const override {
@@ -174,10 +182,13 @@ class ReprojectionErrorConstantPoseCostFunction
     RowMajorMatrix23d d_pixel;
     const Eigen::Vector2d pixel = ProjectAndDifferentiate<CameraModel>(
         parameters[1], point_in_cam, want_point ? &d_pixel : nullptr);
-    Eigen::Map<Eigen::Vector2d>{residuals} = pixel - observed_;
-    if (want_point) Eigen::Map<RowMajorMatrix23d>{jacobians[0]} = d_pixel * rotation_;
+    Eigen::Map<Eigen::Vector2d>{residuals} = inverse_sigma_ * (pixel - observed_);
+    if (want_point) {
+      Eigen::Map<RowMajorMatrix23d>{jacobians[0]} = inverse_sigma_ * d_pixel * rotation_;
+    }
     if (jacobians != nullptr && jacobians[1] != nullptr) {
       DifferentiateIntrinsics<CameraModel>(parameters[1], point_in_cam, jacobians[1]);
+      Eigen::Map<Eigen::VectorXd>(jacobians[1], 2 * CameraModel::kNumParams) *= inverse_sigma_;
     }
     return true;
   }
@@ -186,23 +197,27 @@ class ReprojectionErrorConstantPoseCostFunction
   const Eigen::Matrix3d rotation_;
   const Eigen::Vector3d translation_;
   const Eigen::Vector2d observed_;
+  const double inverse_sigma_;
 };
 
 // ReprojectionErrorCostFunction for a runtime model id (the caller, usually
 // a ceres::Problem, owns it); throws anchorloc::Error for unsupported models.
 inline ceres::CostFunction* CreateReprojectionErrorCostFunction(CameraModelId model_id,
-                                                                const Eigen::Vector2d& point2D) {
+                                                                const Eigen::Vector2d& point2D,
+                                                                double inverse_sigma = 1.0) {
   return VisitCameraModel(model_id, [&](auto model) -> ceres::CostFunction* {
-    return new ReprojectionErrorCostFunction<decltype(model)>(point2D);
+    return new ReprojectionErrorCostFunction<decltype(model)>(point2D, inverse_sigma);
   });
 }
 
 // ReprojectionErrorConstantPoseCostFunction for a runtime model id (the
 // caller owns it); throws anchorloc::Error for unsupported models.
 inline ceres::CostFunction* CreateReprojectionErrorConstantPoseCostFunction(
-    CameraModelId model_id, const Rigid3d& cam_from_world, const Eigen::Vector2d& point2D) {
+    CameraModelId model_id, const Rigid3d& cam_from_world, const Eigen::Vector2d& point2D,
+    double inverse_sigma = 1.0) {
   return VisitCameraModel(model_id, [&](auto model) -> ceres::CostFunction* {
-    return new ReprojectionErrorConstantPoseCostFunction<decltype(model)>(cam_from_world, point2D);
+    return new ReprojectionErrorConstantPoseCostFunction<decltype(model)>(cam_from_world, point2D,
+                                                                          inverse_sigma);
   });
 }
 

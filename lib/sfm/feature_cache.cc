@@ -1,5 +1,8 @@
 #include "sfm/feature_cache.h"
 
+#include <algorithm>
+#include <cmath>
+
 #include <glog/logging.h>
 
 #include "features/types.h"
@@ -31,15 +34,42 @@ std::shared_ptr<const T> FeatureCache::Get(Lru<T>* lru, image_t image_id, const 
   return value;
 }
 
+FeatureKeypoints FeatureCache::ReadNonEmptyKeypoints(image_t image_id) const {
+  FeatureKeypoints keypoints = database_->ReadKeypoints(image_id);
+  if (keypoints.size() == 0) {
+    ThrowError(database_->path().string(), ": image ", image_id, " (",
+               database_->ReadImage(image_id).name,
+               ") has no keypoints (run colmap feature_extractor on it)");
+  }
+  return keypoints;
+}
+
 std::shared_ptr<const KeypointPositionList> FeatureCache::Keypoints(image_t image_id) {
   return Get(&keypoints_, image_id, [&] {
-    const FeatureKeypoints keypoints = database_->ReadKeypoints(image_id);
-    if (keypoints.size() == 0) {
-      ThrowError(database_->path().string(), ": image ", image_id, " (",
-                 database_->ReadImage(image_id).name,
-                 ") has no keypoints (run colmap feature_extractor on it)");
+    return std::make_shared<const KeypointPositionList>(
+        KeypointPositions(ReadNonEmptyKeypoints(image_id)));
+  });
+}
+
+std::shared_ptr<const std::vector<double>> FeatureCache::RelativeKeypointScales(image_t image_id) {
+  return Get(&relative_scales_, image_id, [&] {
+    const FeatureKeypoints keypoints = ReadNonEmptyKeypoints(image_id);
+    auto relative = std::make_shared<std::vector<double>>(keypoints.size(), 1.0);
+    if (!keypoints.HasAffineShape()) return std::shared_ptr<const std::vector<double>>(relative);
+    std::vector<double> scales(keypoints.size());
+    for (size_t i = 0; i < keypoints.size(); ++i) {
+      const auto& a = keypoints.affine.row(static_cast<Eigen::Index>(i));
+      scales[i] =
+          std::sqrt(std::abs(static_cast<double>(a[0]) * a[3] - static_cast<double>(a[1]) * a[2]));
     }
-    return std::make_shared<const KeypointPositionList>(KeypointPositions(keypoints));
+    std::vector<double> sorted = scales;
+    std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+    const double median = sorted[sorted.size() / 2];
+    if (!(median > 0.0)) return std::shared_ptr<const std::vector<double>>(relative);
+    for (size_t i = 0; i < scales.size(); ++i) {
+      (*relative)[i] = std::clamp(scales[i] / median, 0.25, 4.0);
+    }
+    return std::shared_ptr<const std::vector<double>>(relative);
   });
 }
 

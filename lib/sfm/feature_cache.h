@@ -29,6 +29,11 @@ class FeatureCache {
   // if the database stores none for it.
   std::shared_ptr<const KeypointPositionList> Keypoints(image_t image_id);
 
+  // Each keypoint's scale (the square root of its affine shape's
+  // determinant) over the median scale of the image's keypoints, clamped to
+  // [0.25, 4]; all 1 if the database holds no shapes. Throws like Keypoints.
+  std::shared_ptr<const std::vector<double>> RelativeKeypointScales(image_t image_id);
+
   // Descriptors of an image (one row per keypoint); throws like Keypoints,
   // and if their count differs from the keypoints'.
   std::shared_ptr<const FeatureDescriptors> Descriptors(image_t image_id);
@@ -54,12 +59,15 @@ class FeatureCache {
 
   template <typename T, typename Loader>
   std::shared_ptr<const T> Get(Lru<T>* lru, image_t image_id, const Loader& load);
+  // The database's keypoints of an image; throws if it has none.
+  FeatureKeypoints ReadNonEmptyKeypoints(image_t image_id) const;
 
   const Database* database_;
   size_t capacity_;
   size_t num_reads_ = 0;
   Lru<KeypointPositionList> keypoints_;
   Lru<FeatureDescriptors> descriptors_;
+  Lru<std::vector<double>> relative_scales_;
 };
 
 }  // namespace anchorloc

@@ -19,10 +19,12 @@ bool RegistrationBundleOptions::Check() const {
 RegistrationBundleSummary AdjustRegisteredFrames(
     Reconstruction* reconstruction, const std::vector<image_t>& image_ids,
     const std::function<bool(point3D_t)>& is_frozen_point, const RegistrationBundleOptions& options,
-    const std::vector<camera_t>& variable_cameras) {
+    const std::vector<camera_t>& variable_cameras,
+    const BundleAdjustmentConfig::ObservationSigma& observation_sigma) {
   ThrowIfInvalid(options, "RegistrationBundleOptions");
   RegistrationBundleSummary summary;
   BundleAdjustmentConfig config;
+  config.SetObservationSigma(observation_sigma);
   for (const camera_t camera_id : variable_cameras) config.SetVariableIntrinsics(camera_id);
   for (const image_t image_id : image_ids) {
     const Image& image = reconstruction->GetImage(image_id);

@@ -51,11 +51,13 @@ struct RegistrationBundleSummary {
 // Throws anchorloc::Error if an image is missing or the options are invalid.
 // Cameras in `variable_cameras` get refined intrinsics (the groups that
 // options.solver.refine_* select); the caller must not list a camera that a
-// reference image uses.
+// reference image uses. observation_sigma (if set) weighs each observation
+// (BundleAdjustmentConfig::SetObservationSigma).
 RegistrationBundleSummary AdjustRegisteredFrames(
     Reconstruction* reconstruction, const std::vector<image_t>& image_ids,
     const std::function<bool(point3D_t)>& is_frozen_point, const RegistrationBundleOptions& options,
-    const std::vector<camera_t>& variable_cameras = {});
+    const std::vector<camera_t>& variable_cameras = {},
+    const BundleAdjustmentConfig::ObservationSigma& observation_sigma = {});
 
 // Unlinks observations in `image_ids` whose reprojection error exceeds
 // max_error_px and deletes non-frozen points left with fewer than two

@@ -455,6 +455,8 @@ TEST(RegistrationCommands, HelpListsEveryOptionWithItsDefault) {
                            "min_num_reference_inliers",
                            "weight_by_point_uncertainty",
                            "held_pose_uses_video_points",
+                           "weight_by_keypoint_scale",
+                           "keypoint_sigma_floor",
                            "held_pose_from_reference_ransac",
                            "max_num_computed_triangulation_pairs",
                            "local_ba_interval",

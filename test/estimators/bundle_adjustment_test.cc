@@ -3,6 +3,7 @@
 #include <cmath>
 #include <cstring>
 #include <iostream>
+#include <map>
 #include <random>
 #include <vector>
 
@@ -549,6 +550,65 @@ TEST(BundleAdjustmentTest, VariablePointWeightTradesTheTwoKindsOfObservations) {
   BundleAdjustmentOptions bad;
   bad.variable_point_weight = 0.0;
   EXPECT_FALSE(bad.Check());
+}
+
+TEST(BundleAdjustmentTest, ObservationSigmasWeighTheObservationsByTheirNoise) {
+  // A third of the query observations get six times the pixel noise (extra
+  // Gaussian noise; the others keep kPixelNoise). Told each observation's
+  // sigma, the adjustment discounts the noisy ones and places the queries
+  // closer to the truth than unweighted (largest query centre error measured
+  // 0.0148 against 0.0404 units; asserted 1.5 times closer). The final cost is
+  // half the sum of the whitened squared residuals (1e-9 relative).
+  std::mt19937 rng(39);
+  Reconstruction truth = MakeTruth(&rng);
+  std::uniform_real_distribution<double> uniform(0.0, 1.0);
+  std::normal_distribution<double> extra(0.0, kPixelNoise * std::sqrt(35.0));
+  std::map<std::pair<image_t, point2D_t>, double> sigmas;
+  for (image_t image_id = kNumReferenceImages + 1;
+       image_id <= kNumReferenceImages + kNumQueryImages; ++image_id) {
+    std::vector<Point2D>& points2D = truth.GetImage(image_id).points2D;
+    for (point2D_t idx = 0; idx < points2D.size(); ++idx) {
+      if (uniform(rng) < 1.0 / 3.0) {
+        points2D[idx].xy += Eigen::Vector2d(extra(rng), extra(rng));
+        sigmas[{image_id, idx}] = 6.0;
+      }
+    }
+  }
+  const BundleAdjustmentConfig::ObservationSigma sigma = [&](image_t image_id, point2D_t idx) {
+    const auto it = sigmas.find({image_id, idx});
+    return it == sigmas.end() ? 1.0 : it->second;
+  };
+  const Reconstruction start = Perturb(truth, &rng);
+  Reconstruction unweighted = start;
+  ASSERT_TRUE(
+      BundleAdjust(BundleAdjustmentOptions(), FrozenReferenceConfig(unweighted), &unweighted)
+          .IsUsable());
+  Reconstruction weighted = start;
+  BundleAdjustmentConfig config = FrozenReferenceConfig(weighted);
+  config.SetObservationSigma(sigma);
+  const BundleAdjustmentSummary summary =
+      BundleAdjust(BundleAdjustmentOptions(), config, &weighted);
+  ASSERT_TRUE(summary.IsUsable());
+  const double unweighted_error = MaxQueryCenterError(unweighted, truth);
+  const double weighted_error = MaxQueryCenterError(weighted, truth);
+  std::cout << "largest query centre error: unweighted " << unweighted_error << ", weighted "
+            << weighted_error << "\n";
+  EXPECT_LT(1.5 * weighted_error, unweighted_error);
+
+  double cost = 0.0;
+  for (const image_t image_id : weighted.ImageIds()) {
+    const Image& image = weighted.GetImage(image_id);
+    const Camera& camera = weighted.GetCamera(image.camera_id);
+    for (point2D_t idx = 0; idx < image.points2D.size(); ++idx) {
+      const Point2D& point2D = image.points2D[idx];
+      if (IsReferenceImage(image_id) && IsReferencePoint(point2D.point3D_id)) continue;
+      const Eigen::Vector2d residual =
+          camera.ImgFromCam(image.cam_from_world * weighted.GetPoint3D(point2D.point3D_id).xyz) -
+          point2D.xy;
+      cost += 0.5 * residual.squaredNorm() / (sigma(image_id, idx) * sigma(image_id, idx));
+    }
+  }
+  EXPECT_NEAR(summary.final_cost, cost, 1e-9 * cost);
 }
 
 TEST(BundleAdjustmentTest, LinearSolversAgree) {

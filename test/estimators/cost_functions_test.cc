@@ -136,6 +136,58 @@ TEST(CostFunctionTest, AnalyticJacobiansMatchAutomaticDifferentiation) {
   EXPECT_EQ(num_models, 9u);
 }
 
+// A keypoint's inverse sigma multiplies the residual and every Jacobian of
+// both costs (to 1e-12 relative), the whitening the adjustments rely on.
+TEST(CostFunctionTest, InverseSigmaScalesTheResidualAndEveryJacobian) {
+  constexpr double kInverseSigma = 0.4;
+  const Eigen::Quaterniond rotation(Eigen::AngleAxisd(0.3, Eigen::Vector3d(1, -1, 2).normalized()));
+  const Rigid3d cam_from_world(rotation, Eigen::Vector3d(0.1, 0.2, 2.5));
+  std::vector<std::vector<double>> blocks = {
+      {rotation.x(), rotation.y(), rotation.z(), rotation.w()},
+      {0.1, 0.2, 2.5},
+      {0.3, -0.2, 1.2},
+      {800.0, 790.0, 320.0, 240.0, 0.02, -0.01, 0.001, -0.0005}};
+  const Eigen::Vector2d observed(400.0, 150.0);
+  // Residuals then Jacobians of `cost` at the given blocks, flattened.
+  auto evaluate = [](const ceres::CostFunction& cost, std::vector<std::vector<double>*> inputs) {
+    std::vector<double*> values;
+    std::vector<std::vector<double>> jacobians;
+    for (std::vector<double>* block : inputs) {
+      values.push_back(block->data());
+      jacobians.emplace_back(2 * block->size());
+    }
+    std::vector<double*> pointers;
+    for (auto& jacobian : jacobians) pointers.push_back(jacobian.data());
+    std::vector<double> result(2);
+    EXPECT_TRUE(cost.Evaluate(values.data(), result.data(), pointers.data()));
+    for (const auto& jacobian : jacobians)
+      result.insert(result.end(), jacobian.begin(), jacobian.end());
+    return result;
+  };
+  auto expect_scaled = [](const std::vector<double>& weighted, const std::vector<double>& plain) {
+    ASSERT_EQ(weighted.size(), plain.size());
+    for (size_t k = 0; k < plain.size(); ++k) {
+      EXPECT_NEAR(weighted[k], kInverseSigma * plain[k], 1e-12 * std::max(1.0, std::abs(plain[k])))
+          << "entry " << k;
+    }
+  };
+  std::vector<std::vector<double>*> all = {&blocks[0], &blocks[1], &blocks[2], &blocks[3]};
+  const std::unique_ptr<ceres::CostFunction> plain(
+      CreateReprojectionErrorCostFunction(CameraModelId::kOpenCV, observed));
+  const std::unique_ptr<ceres::CostFunction> weighted(
+      CreateReprojectionErrorCostFunction(CameraModelId::kOpenCV, observed, kInverseSigma));
+  expect_scaled(evaluate(*weighted, all), evaluate(*plain, all));
+  std::vector<std::vector<double>*> point_and_camera = {&blocks[2], &blocks[3]};
+  const std::unique_ptr<ceres::CostFunction> plain_constant(
+      CreateReprojectionErrorConstantPoseCostFunction(CameraModelId::kOpenCV, cam_from_world,
+                                                      observed));
+  const std::unique_ptr<ceres::CostFunction> weighted_constant(
+      CreateReprojectionErrorConstantPoseCostFunction(CameraModelId::kOpenCV, cam_from_world,
+                                                      observed, kInverseSigma));
+  expect_scaled(evaluate(*weighted_constant, point_and_camera),
+                evaluate(*plain_constant, point_and_camera));
+}
+
 // Jacobians of the variable-pose cost against central differences,
 // and the constant-pose cost against the variable one, for OPENCV.
 TEST(CostFunctionTest, JacobiansMatchFiniteDifferences) {

@@ -52,18 +52,27 @@ TEST(VerifiedPairIndex, RanksPartnersByInliersAndIgnoresEmptyPairs) {
   EXPECT_TRUE(index.Partners(99).empty());
 }
 
+// A new database at `path` with one camera and images 1 to num_images (no
+// features yet), open for writing.
+Database CreateDatabaseWithImages(const std::filesystem::path& path, image_t num_images) {
+  Database database = Database::Open(path, Database::Mode::kReadWrite);
+  database.WriteCamera(Camera::Create(1, CameraModelId::kSimplePinhole, 100, 64, 48), true);
+  for (image_t id = 1; id <= num_images; ++id) {
+    DatabaseImage image;
+    image.image_id = id;
+    image.name = StrCat("image", id);
+    image.camera_id = 1;
+    database.WriteImage(image, true);
+  }
+  return database;
+}
+
 TEST(FeatureCache, ReadsOnceAndEvictsLeastRecentlyUsed) {
   test::TempDir dir("feature_cache");
   {
-    Database database = Database::Open(dir / "database.db", Database::Mode::kReadWrite);
-    database.WriteCamera(Camera::Create(1, CameraModelId::kSimplePinhole, 100, 64, 48), true);
+    Database database = CreateDatabaseWithImages(dir / "database.db", 3);
     std::mt19937 rng(3);
     for (image_t id = 1; id <= 3; ++id) {
-      DatabaseImage image;
-      image.image_id = id;
-      image.name = StrCat("image", id);
-      image.camera_id = 1;
-      database.WriteImage(image, true);
       FeatureKeypoints keypoints;
       keypoints.xy.setConstant(10 + id, 2, static_cast<float>(id));
       database.WriteKeypoints(id, keypoints);
@@ -89,6 +98,40 @@ TEST(FeatureCache, ReadsOnceAndEvictsLeastRecentlyUsed) {
   EXPECT_EQ(first->size(), 11u);  // still valid after eviction
   EXPECT_EQ(cache.Descriptors(3)->rows(), 13);
   EXPECT_THROW(cache.Keypoints(7), Error);
+}
+
+TEST(FeatureCache, RelativeKeypointScalesAreOverTheImagesMedianAndClamped) {
+  test::TempDir dir("keypoint_scales");
+  // Image 1: scales 1, 2, 4, 40 and 0.1 (median 2), as colmap stores them
+  // (a rotated, scaled identity); image 2 without affine shapes.
+  const std::vector<double> scales = {1.0, 2.0, 4.0, 40.0, 0.1};
+  {
+    Database database = CreateDatabaseWithImages(dir / "database.db", 2);
+    for (image_t id = 1; id <= 2; ++id) {
+      FeatureKeypoints keypoints;
+      keypoints.xy.setConstant(static_cast<Eigen::Index>(scales.size()), 2, 5.0f);
+      if (id == 1) {
+        keypoints.affine.resize(static_cast<Eigen::Index>(scales.size()), 4);
+        for (size_t i = 0; i < scales.size(); ++i) {
+          const double angle = 0.3 * static_cast<double>(i);
+          const double c = scales[i] * std::cos(angle), s = scales[i] * std::sin(angle);
+          keypoints.affine.row(static_cast<Eigen::Index>(i)) << static_cast<float>(c),
+              static_cast<float>(-s), static_cast<float>(s), static_cast<float>(c);
+        }
+      }
+      database.WriteKeypoints(id, keypoints);
+    }
+  }
+  const Database database = Database::Open(dir / "database.db");
+  FeatureCache cache(&database, 2);
+  const auto relative = cache.RelativeKeypointScales(1);
+  ASSERT_EQ(relative->size(), scales.size());
+  const std::vector<double> expected = {0.5, 1.0, 2.0, 4.0, 0.25};  // clamped to [0.25, 4]
+  for (size_t i = 0; i < expected.size(); ++i) {
+    EXPECT_NEAR((*relative)[i], expected[i], 1e-6) << "keypoint " << i;
+  }
+  for (const double scale : *cache.RelativeKeypointScales(2)) EXPECT_EQ(scale, 1.0);
+  EXPECT_THROW(cache.RelativeKeypointScales(7), Error);
 }
 
 TEST(ReferenceCameraIndex, NearestCentresWithinViewingAngleAsBruteForce) {
