@@ -224,6 +224,16 @@ truth_check_of() {
   awk '/^## Ground truth against the matches/ { on = 1; getline; next } /^## / { on = 0 } on' "$1"
 }
 
+# The lines of TRAJECTORY for the query frames of one phase of 1 in STRIDE
+# (those whose index in QUERY_LIST is PHASE modulo STRIDE), and its comment
+# header if HEADER is 1.
+phase_poses() {
+  local query_list="$1" stride="$2" phase="$3" trajectory="$4" header="$5"
+  awk -v k="$stride" -v p="$phase" '(NR - 1) % k == p { print $1 }' "$query_list" \
+    | awk -v header="$header" 'NR == FNR { keep[$1] = 1; next }
+        /^#/ { if (header) print; next } ($1 in keep)' - "$trajectory"
+}
+
 # Ours (sequential_register from the anchor's model) on the frames of list $2
 # into $3, as step $1.
 ours_on() {
@@ -409,19 +419,16 @@ run_sequence() {
     # The other phases of the subsampling, each led by the anchor; the frames
     # of phase p (query index mod stride) taken from its own run.
     local phase pooled="$work/ours_phases_$stride.txt"
-    awk -v k="$stride" '(NR - 1) % k == 0 { print $1 }' "$work/query_images.txt" \
-      | awk 'NR == FNR { keep[$1] = 1; next } /^#/ || ($1 in keep)' - \
-        "$work/ours_every_$stride/trajectory.txt" > "$pooled"
+    phase_poses "$work/query_images.txt" "$stride" 0 "$work/ours_every_$stride/trajectory.txt" 1 \
+      > "$pooled"
     for ((phase = 1; phase < stride; ++phase)); do
       local list="$work/query_every_${stride}_from_$phase.txt"
       awk -v k="$stride" -v p="$phase" 'NR == 1 || (NR - 1) % k == p' "$work/query_images.txt" \
         > "$list"
       ours_on "sequential_register_every_${stride}_from_$phase" "$list" "$work/ours_every_${stride}_from_$phase" ||
         return 1
-      awk -v k="$stride" -v p="$phase" 'NR > 1 && (NR - 1) % k == p { print $1 }' \
-          "$work/query_images.txt" \
-        | awk 'NR == FNR { keep[$1] = 1; next } !/^#/ && ($1 in keep)' - \
-          "$work/ours_every_${stride}_from_$phase/trajectory.txt" >> "$pooled"
+      phase_poses "$work/query_images.txt" "$stride" "$phase" \
+        "$work/ours_every_${stride}_from_$phase/trajectory.txt" 0 >> "$pooled"
     done
     evaluate_with_single_images "phases_$stride" "$work/query_images.txt" "$pooled" \
       "Ours, 1 frame in ${stride}, every phase" \

@@ -87,6 +87,11 @@ void AddBundleOptions(const std::string& section, RegistrationBundleOptions* opt
   manager->AddDefault(s + "ba_video_point_weight", &options->solver.variable_point_weight,
                       "weight of the observations of the points bundle adjustment refines "
                       "against those of the points it holds");
+  manager->AddDefault(s + "ba_weight_by_keypoint_scale", &options->weight_by_keypoint_scale,
+                      "weight each observation by its keypoint's noise, which grows with its "
+                      "scale s over the image's median: sigma^2 ~ floor^2 + s^2");
+  manager->AddDefault(s + "ba_keypoint_sigma_floor", &options->keypoint_sigma_floor,
+                      "that noise's scale-independent part, in median keypoint scales");
   manager->AddDefault(s + "ba_refine_focal_length", &options->solver.refine_focal_length,
                       "with refine_intrinsics: refine the focal length");
   manager->AddDefault(s + "ba_refine_principal_point", &options->solver.refine_principal_point,

@@ -139,11 +139,6 @@ void AddSequentialRegistrationOptions(SequentialRegistrationOptions* options,
   m.AddDefault(s + "held_pose_uses_video_points", &o.held_pose_uses_video_points,
                "a held pose's refinement uses the video's points too (weighted by their "
                "uncertainty; needs weight_by_point_uncertainty)");
-  m.AddDefault(s + "weight_by_keypoint_scale", &o.weight_by_keypoint_scale,
-               "the adjustments weight each observation by its keypoint's noise, which grows "
-               "with its scale s over the image's median: sigma^2 ~ floor^2 + s^2");
-  m.AddDefault(s + "keypoint_sigma_floor", &o.keypoint_sigma_floor,
-               "that noise's scale-independent part, in median keypoint scales");
   m.AddDefault(s + "held_pose_from_reference_ransac", &o.held_pose_from_reference_ransac,
                "a held pose also starts from RANSAC on the reference's correspondences near "
                "the frame's pose when that finds more reference inliers");

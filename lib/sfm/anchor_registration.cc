@@ -351,7 +351,7 @@ AnchorRegistrationSummary RegisterAnchors(const Database& database,
       }
     }
     summary.bundle = AdjustRegisteredFrames(model, registered_ids, is_frozen_point, options.bundle,
-                                            variable_cameras);
+                                            variable_cameras, &features);
     LOG(INFO) << "anchor bundle adjustment: " << summary.bundle.solve.BriefReport() << "; "
               << summary.bundle.num_filtered_observations << " observations filtered";
     // A new point whose anchor observations the adjustment filtered is left

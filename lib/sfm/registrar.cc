@@ -581,28 +581,9 @@ void SequentialRegistrar::LocalBundleAdjustment() {
   const point3D_t max_input = state_.max_input_point3D_id;
   const RegistrationBundleSummary result = AdjustRegisteredFrames(
       model_, window, [max_input](point3D_t id) { return id <= max_input; }, bundle, {},
-      ObservationSigma());
+      &features_);
   ++state_.num_local_bundle_adjustments;
   VLOG(1) << "windowed BA over " << window.size() << " frames: " << result.solve.BriefReport();
-}
-
-BundleAdjustmentConfig::ObservationSigma SequentialRegistrar::ObservationSigma() {
-  if (!options_.weight_by_keypoint_scale) return {};
-  auto scales =
-      std::make_shared<std::unordered_map<image_t, std::shared_ptr<const std::vector<double>>>>();
-  const double floor_squared = options_.keypoint_sigma_floor * options_.keypoint_sigma_floor;
-  return [this, scales, floor_squared](image_t image_id, point2D_t point2D_idx) {
-    auto it = scales->find(image_id);
-    if (it == scales->end()) {
-      it = scales->emplace(image_id, features_.RelativeKeypointScales(image_id)).first;
-    }
-    if (point2D_idx >= it->second->size()) {
-      ThrowError("sequential registration: observation ", point2D_idx, " of image ", image_id,
-                 " lies beyond its ", it->second->size(), " keypoints in the database");
-    }
-    const double scale = (*it->second)[point2D_idx];
-    return std::sqrt((floor_squared + scale * scale) / (floor_squared + 1.0));
-  };
 }
 
 void SequentialRegistrar::FinalBundleAdjustment() {
@@ -639,7 +620,7 @@ void SequentialRegistrar::FinalBundleAdjustment() {
         if (options_.final_ba_refines_reference_points) return false;
         return options_.final_ba_refines_anchor_points ? IsReferencePoint(id) : id <= max_input;
       },
-      bundle, variable_cameras, ObservationSigma());
+      bundle, variable_cameras, &features_);
   summary_.final_ba_time_s = timer.ElapsedSeconds();
   LOG(INFO) << "final bundle adjustment over " << registered.size()
             << " frames: " << summary_.final_bundle.solve.BriefReport() << "; "

@@ -314,10 +314,6 @@ class SequentialRegistrar {
   std::vector<Eigen::Matrix2d> InlierWeights(const Camera& camera, const Rigid3d& cam_from_world,
                                              const std::vector<Correspondence2D3D>& correspondences,
                                              const std::vector<char>& trusted);
-  // Each observation's keypoint noise for the adjustments, from its relative
-  // scale (empty without weight_by_keypoint_scale); holds each image's
-  // scales for the solve.
-  BundleAdjustmentConfig::ObservationSigma ObservationSigma();
   void RecordComputedMatches(size_t index, const std::vector<CandidateMatches>& matches);
   // Nearest registered frame before (step -1) or after (+1) `index` within
   // max_temporal_gap, if any.

@@ -1,6 +1,9 @@
 #include "sfm/registration_bundle.h"
 
+#include <cmath>
+#include <memory>
 #include <tuple>
+#include <unordered_map>
 #include <unordered_set>
 
 #include "estimators/triangulation.h"
@@ -13,18 +16,44 @@ namespace anchorloc {
 bool RegistrationBundleOptions::Check() const {
   CHECK_OPTION_NESTED(solver);
   CHECK_OPTION_GT(max_reproj_error_px, 0);
+  CHECK_OPTION_GE(keypoint_sigma_floor, 0.0);
   return true;
 }
+
+namespace {
+
+// sqrt((floor^2 + s^2) / (floor^2 + 1)) for each observation's relative
+// keypoint scale s; each image's scales are read once for the solve.
+BundleAdjustmentConfig::ObservationSigma KeypointScaleSigma(FeatureCache* features, double floor) {
+  auto scales =
+      std::make_shared<std::unordered_map<image_t, std::shared_ptr<const std::vector<double>>>>();
+  const double floor_squared = floor * floor;
+  return [features, scales, floor_squared](image_t image_id, point2D_t point2D_idx) {
+    auto it = scales->find(image_id);
+    if (it == scales->end()) {
+      it = scales->emplace(image_id, features->RelativeKeypointScales(image_id)).first;
+    }
+    if (point2D_idx >= it->second->size()) {
+      ThrowError("bundle adjustment: observation ", point2D_idx, " of image ", image_id,
+                 " lies beyond its ", it->second->size(), " keypoints in the database");
+    }
+    const double scale = (*it->second)[point2D_idx];
+    return std::sqrt((floor_squared + scale * scale) / (floor_squared + 1.0));
+  };
+}
+
+}  // namespace
 
 RegistrationBundleSummary AdjustRegisteredFrames(
     Reconstruction* reconstruction, const std::vector<image_t>& image_ids,
     const std::function<bool(point3D_t)>& is_frozen_point, const RegistrationBundleOptions& options,
-    const std::vector<camera_t>& variable_cameras,
-    const BundleAdjustmentConfig::ObservationSigma& observation_sigma) {
+    const std::vector<camera_t>& variable_cameras, FeatureCache* features) {
   ThrowIfInvalid(options, "RegistrationBundleOptions");
   RegistrationBundleSummary summary;
   BundleAdjustmentConfig config;
-  config.SetObservationSigma(observation_sigma);
+  if (options.weight_by_keypoint_scale && features != nullptr) {
+    config.SetObservationSigma(KeypointScaleSigma(features, options.keypoint_sigma_floor));
+  }
   for (const camera_t camera_id : variable_cameras) config.SetVariableIntrinsics(camera_id);
   for (const image_t image_id : image_ids) {
     const Image& image = reconstruction->GetImage(image_id);

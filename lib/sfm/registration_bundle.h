@@ -11,6 +11,7 @@
 
 #include "estimators/bundle_adjustment.h"
 #include "scene/reconstruction.h"
+#include "sfm/feature_cache.h"
 #include "util/types.h"
 
 namespace anchorloc {
@@ -22,6 +23,17 @@ struct RegistrationBundleOptions {
   // (pixels) are unlinked after the solve; new points left with fewer than
   // two observations are deleted.
   double max_reproj_error_px = 4.0;
+  // Each observation's residual divided by its keypoint's position noise:
+  // sigma^2 proportional to keypoint_sigma_floor^2 + s^2, s its scale over the
+  // image's median (FeatureCache::RelativeKeypointScales), 1 at s = 1. A DoG
+  // keypoint is located to a fraction of its scale (Zeisl et al.,
+  // "Estimation of Location Uncertainty for Scale Invariant Feature Points",
+  // BMVC 2009); the reference's own residuals on the Strecha scenes grow so,
+  // with a floor of 0.7 median scales (fountain-P11: 0.16 px at s = 0.7, 0.24
+  // at 1.1, 0.56 above 3; docs/benchmark.md section 4, session 31). Needs the
+  // keypoints (AdjustRegisteredFrames' `features`).
+  bool weight_by_keypoint_scale = true;
+  double keypoint_sigma_floor = 0.7;
 
   RegistrationBundleOptions() {
     solver.loss_function_type = BundleAdjustmentOptions::LossFunctionType::kCauchy;
@@ -51,13 +63,13 @@ struct RegistrationBundleSummary {
 // Throws anchorloc::Error if an image is missing or the options are invalid.
 // Cameras in `variable_cameras` get refined intrinsics (the groups that
 // options.solver.refine_* select); the caller must not list a camera that a
-// reference image uses. observation_sigma (if set) weighs each observation
-// (BundleAdjustmentConfig::SetObservationSigma).
+// reference image uses. With options.weight_by_keypoint_scale, `features`
+// (the database's keypoints of every image the problem holds) weighs each
+// observation; null: all alike.
 RegistrationBundleSummary AdjustRegisteredFrames(
     Reconstruction* reconstruction, const std::vector<image_t>& image_ids,
     const std::function<bool(point3D_t)>& is_frozen_point, const RegistrationBundleOptions& options,
-    const std::vector<camera_t>& variable_cameras = {},
-    const BundleAdjustmentConfig::ObservationSigma& observation_sigma = {});
+    const std::vector<camera_t>& variable_cameras = {}, FeatureCache* features = nullptr);
 
 // Unlinks observations in `image_ids` whose reprojection error exceeds
 // max_error_px and deletes non-frozen points left with fewer than two

@@ -12,7 +12,6 @@ bool SequentialRegistrationOptions::Check() const {
   CHECK_OPTION_GE(bridge_window_frames, bridge_min_frames);
   CHECK_OPTION_GE(bridge_max_side_gap, 1.0);
   CHECK_OPTION_GE(bridge_max_matches_per_pair, 8);
-  CHECK_OPTION_GE(keypoint_sigma_floor, 0.0);
   CHECK_OPTION_GE(bridge_min_end_inliers, 0);
   CHECK_OPTION_GE(turn_max_speed_depth_ratio, 0.0);
   CHECK_OPTION_GE(turn_min_frames, 1);

@@ -97,17 +97,6 @@ struct SequentialRegistrationOptions {
   // the wide-baseline photo series and costs the drive).
   bool weight_by_point_uncertainty = false;
   bool held_pose_uses_video_points = false;
-  // The windowed and final adjustments weight each observation by its
-  // keypoint's position noise: sigma^2 proportional to
-  // keypoint_sigma_floor^2 + s^2, s its scale over the image's median
-  // (FeatureCache::RelativeKeypointScales), 1 at s = 1. A DoG keypoint is
-  // located to a fraction of its scale (Zeisl et al., "Estimation of
-  // Location Uncertainty for Scale Invariant Feature Points", BMVC 2009);
-  // the reference's own residuals on the Strecha scenes grow so, with a floor
-  // of 0.7 median scales (fountain-P11: 0.16 px at s = 0.7, 0.24 at 1.1,
-  // 0.56 above 3; docs/benchmark.md section 4, session 31).
-  bool weight_by_keypoint_scale = true;
-  double keypoint_sigma_floor = 0.7;
   // A frame with at least min_num_reference_inliers correspondences to the
   // reference's points within prior_gate_radius_px of its pose also gets a
   // pose from RANSAC on those alone; the held pose is refined from whichever

@@ -408,9 +408,9 @@ std::vector<std::string> SharedOptions() {
   for (const char* name :
        {"triangulate", "min_tri_angle_deg", "max_tri_reproj_error_px", "max_link_error_px",
         "link_partner_keypoints", "ba_max_reproj_error_px", "ba_loss_scale_px",
-        "ba_video_point_weight", "ba_refine_focal_length", "ba_refine_principal_point",
-        "ba_refine_extra_params", "num_threads", "intrinsics_from_reference", "refine_intrinsics",
-        "feature_cache_size"}) {
+        "ba_video_point_weight", "ba_weight_by_keypoint_scale", "ba_keypoint_sigma_floor",
+        "ba_refine_focal_length", "ba_refine_principal_point", "ba_refine_extra_params",
+        "num_threads", "intrinsics_from_reference", "refine_intrinsics", "feature_cache_size"}) {
     names.push_back(name);
   }
   return names;
@@ -455,8 +455,6 @@ TEST(RegistrationCommands, HelpListsEveryOptionWithItsDefault) {
                            "min_num_reference_inliers",
                            "weight_by_point_uncertainty",
                            "held_pose_uses_video_points",
-                           "weight_by_keypoint_scale",
-                           "keypoint_sigma_floor",
                            "held_pose_from_reference_ransac",
                            "max_num_computed_triangulation_pairs",
                            "local_ba_interval",

@@ -640,21 +640,30 @@ TEST(RegistrationState, RoundTripsThroughTextAndRejectsCorruption) {
   }
 }
 
+// Anchors at query frames 10 to 13, moved off their registered poses so that
+// an adjustment has work to do; their ids in `ids`.
+Reconstruction PerturbedAnchors(const test::RingScene& scene, const Reconstruction& registered,
+                                std::vector<image_t>* ids) {
+  Reconstruction model = registered;
+  for (const int i : {10, 11, 12, 13}) {
+    Image& image = model.GetImage(scene.query_ids[i]);
+    image.cam_from_world.translation += Eigen::Vector3d(0.3, -0.2, 0.1);
+    ids->push_back(image.image_id);
+  }
+  return model;
+}
+
+point3D_t MaxPoint3DId(const Reconstruction& reconstruction) {
+  point3D_t max_id = 0;
+  for (const point3D_t id : reconstruction.Point3DIds()) max_id = std::max(max_id, id);
+  return max_id;
+}
+
 TEST_F(RingRegistration, WindowedBundleAdjustmentKeepsTheReferenceBitIdentical) {
   const Database database = Database::Open(*dir_ / "database.db");
-  Reconstruction model = WithAnchors(database, {10, 11, 12, 13});
-  // Perturb the anchors so the solve has work to do.
   std::vector<image_t> ids;
-  for (const int i : {10, 11, 12, 13}) {
-    Image& image = model.GetImage(scene_->query_ids[i]);
-    image.cam_from_world.translation += Eigen::Vector3d(0.3, -0.2, 0.1);
-    ids.push_back(image.image_id);
-  }
-  const point3D_t max_reference = [&] {
-    point3D_t max_id = 0;
-    for (const point3D_t id : scene_->reference.Point3DIds()) max_id = std::max(max_id, id);
-    return max_id;
-  }();
+  Reconstruction model = PerturbedAnchors(*scene_, WithAnchors(database, {10, 11, 12, 13}), &ids);
+  const point3D_t max_reference = MaxPoint3DId(scene_->reference);
   const RegistrationBundleSummary summary = AdjustRegisteredFrames(
       &model, ids, [&](point3D_t id) { return id <= max_reference; }, RegistrationBundleOptions());
   ASSERT_TRUE(summary.solve.IsUsable());
@@ -663,6 +672,59 @@ TEST_F(RingRegistration, WindowedBundleAdjustmentKeepsTheReferenceBitIdentical) 
   ExpectReferenceBitIdentical(scene_->reference, model);
   const Errors errors = PositionErrors(*scene_, model, {scene_->query_names[10]});
   EXPECT_LT(errors.max, 0.1);  // mm: the perturbation is undone
+}
+
+TEST_F(RingRegistration, KeypointScalesWeighTheAdjustment) {
+  // The adjustment above with the database's keypoints. The ring's database
+  // stores no shapes (every keypoint at its image's median scale), which
+  // gives the unweighted poses bit for bit. A copy in which every third
+  // keypoint is 4 times the others' scale gives those observations a
+  // weight of (0.7^2 + 1) / (0.7^2 + 16) = 0.09 and other poses, still within
+  // 0.1 mm of the truth.
+  const Database database = Database::Open(*dir_ / "database.db");
+  std::vector<image_t> ids;
+  const Reconstruction start =
+      PerturbedAnchors(*scene_, WithAnchors(database, {10, 11, 12, 13}), &ids);
+  const point3D_t max_reference = MaxPoint3DId(scene_->reference);
+  auto adjust = [&](FeatureCache* features) {
+    Reconstruction model = start;
+    EXPECT_TRUE(AdjustRegisteredFrames(
+                    &model, ids, [&](point3D_t id) { return id <= max_reference; },
+                    RegistrationBundleOptions(), {}, features)
+                    .solve.IsUsable());
+    return model;
+  };
+  const Reconstruction unweighted = adjust(nullptr);
+  FeatureCache without_shapes(&database, 64);
+  const Reconstruction alike = adjust(&without_shapes);
+
+  test::RingScene shaped = *scene_;
+  for (auto& [image_id, keypoints] : shaped.keypoints) {
+    keypoints.affine.setZero(keypoints.xy.rows(), 4);
+    for (Eigen::Index i = 0; i < keypoints.xy.rows(); ++i) {
+      const float scale = i % 3 == 0 ? 8.0f : 2.0f;
+      keypoints.affine.row(i) << scale, 0.0f, 0.0f, scale;
+    }
+  }
+  test::TempDir shaped_dir("ring_registration_shapes");
+  test::WriteRingDatabase(shaped, shaped_dir / "database.db");
+  const Database shaped_database = Database::Open(shaped_dir / "database.db");
+  FeatureCache with_shapes(&shaped_database, 64);
+  const Reconstruction weighted = adjust(&with_shapes);
+
+  double largest_change = 0.0;
+  for (const image_t id : ids) {
+    const Rigid3d& a = unweighted.GetImage(id).cam_from_world;
+    EXPECT_EQ(a.translation, alike.GetImage(id).cam_from_world.translation);
+    EXPECT_EQ(a.rotation.coeffs(), alike.GetImage(id).cam_from_world.rotation.coeffs());
+    largest_change = std::max(
+        largest_change,
+        (ProjectionCenter(a) - ProjectionCenter(weighted.GetImage(id).cam_from_world)).norm());
+  }
+  std::cout << "weighted poses moved up to " << largest_change << " mm\n";
+  EXPECT_GT(largest_change, 1e-6);
+  ExpectReferenceBitIdentical(scene_->reference, weighted);
+  EXPECT_LT(PositionErrors(*scene_, weighted, {scene_->query_names[10]}).max, 0.1);
 }
 
 }  // namespace
