@@ -15,6 +15,7 @@
 #include "sfm/motion_model.h"
 #include "sfm/registration_bundle.h"
 #include "sfm/registration_checkpoint.h"
+#include "sfm/registration_common.h"
 #include "sfm/ring_registration_checks.h"
 #include "sfm/ring_scene.h"
 #include "sfm/sequential_registration.h"
@@ -651,12 +652,6 @@ Reconstruction PerturbedAnchors(const test::RingScene& scene, const Reconstructi
     ids->push_back(image.image_id);
   }
   return model;
-}
-
-point3D_t MaxPoint3DId(const Reconstruction& reconstruction) {
-  point3D_t max_id = 0;
-  for (const point3D_t id : reconstruction.Point3DIds()) max_id = std::max(max_id, id);
-  return max_id;
 }
 
 TEST_F(RingRegistration, WindowedBundleAdjustmentKeepsTheReferenceBitIdentical) {
