@@ -21,7 +21,13 @@
 #      (each query frame with every reference image: retrieval is not what is
 #      measured here) and query x query within --overlap frames of the query;
 #   3. the reference: colmap point_triangulator at the true reference poses
-#      (a copy of the database; the intrinsics stay as given);
+#      (a copy of the database; the intrinsics stay as given); with
+#      --reference_model mapper instead colmap mapper on the reference images
+#      alone (intrinsics as given; the largest model), aligned to their true
+#      centres by colmap model_aligner (a robust similarity; inliers within
+#      --alignment_max_error_mm, by default 5% of the median distance between
+#      consecutive reference centres), as a user builds a reference from
+#      earlier footage and a few known positions;
 #   4. ours: anchor_register on the first query frame (matched with its
 #      verified partners), then sequential_register over the query;
 #      single_image_register; scripts/baseline_colmap.sh's image_registrator
@@ -46,6 +52,7 @@
 #          [--max_num_features N] [--num_threads N] [--build_dir DIR]
 #          [--thresholds T1,T2,T3] [--ours_options "--SequentialRegistration.x v ..."]
 #          [--reference_gap F1:F2] [--reuse 1]
+#          [--reference_model true_poses|mapper] [--alignment_max_error_mm E]
 # Defaults: every sequence folder of DATA_DIR, --output_path
 # ./benchmark_real, --overlap 10, colmap's 8192
 # features, 2 threads, --build_dir build, error thresholds 10,100,1000 mm.
@@ -75,6 +82,8 @@ ours_options=""
 thresholds=10,100,1000
 reuse=0
 reference_gap=""
+reference_model=true_poses
+alignment_max_error_mm=""
 while [[ $# -gt 0 ]]; do
   case "$1" in
     --output_path) output="$2"; shift 2 ;;
@@ -88,6 +97,8 @@ while [[ $# -gt 0 ]]; do
     --thresholds) thresholds="$2"; shift 2 ;;
     --reuse) reuse="$2"; shift 2 ;;
     --reference_gap) reference_gap="$2"; shift 2 ;;
+    --reference_model) reference_model="$2"; shift 2 ;;
+    --alignment_max_error_mm) alignment_max_error_mm="$2"; shift 2 ;;
     *) echo "benchmark_real.sh: unknown option $1 (see -h)" >&2; exit 2 ;;
   esac
 done
@@ -95,6 +106,20 @@ if [[ -n "$reference_gap" ]] &&
    ! awk -v g="$reference_gap" 'BEGIN { n = split(g, f, ":"); exit !(n == 2 && f[1] ~ /^[0-9.]+$/ && f[2] ~ /^[0-9.]+$/ && f[1] + 0 < f[2] + 0 && f[2] + 0 <= 1) }'; then
   echo "benchmark_real.sh: --reference_gap '$reference_gap' is not F1:F2 with 0 <= F1 < F2 <= 1" >&2
   exit 2
+fi
+if [[ "$reference_model" != true_poses && "$reference_model" != mapper ]]; then
+  echo "benchmark_real.sh: --reference_model '$reference_model' is neither true_poses nor mapper" >&2
+  exit 2
+fi
+if [[ -n "$alignment_max_error_mm" ]] &&
+   ! awk -v e="$alignment_max_error_mm" 'BEGIN { exit !(e ~ /^[0-9.]+$/ && e + 0 > 0) }'; then
+  echo "benchmark_real.sh: --alignment_max_error_mm '$alignment_max_error_mm' is not a positive number" >&2
+  exit 2
+fi
+if [[ "$reference_model" == true_poses ]]; then
+  reference_description="true poses, point_triangulator"
+else
+  reference_description="colmap mapper, aligned to the true centres"
 fi
 bin="$build_dir/commands"
 for command in anchor_register sequential_register single_image_register evaluate_trajectory; do
@@ -112,6 +137,8 @@ if [[ -z "$sequences" ]]; then
 fi
 export QT_QPA_PLATFORM=offscreen
 colmap_bin="${COLMAP:-colmap}"
+# shellcheck source=scripts/colmap_functions.sh
+source "$root/scripts/colmap_functions.sh"
 mkdir -p "$output"
 output="$(cd "$output" && pwd)"
 report="$output/benchmark_real.md"
@@ -262,6 +289,42 @@ evaluate_with_single_images() {
   } >> "$report"
 }
 
+# The reference of --reference_model mapper in $work/reference: colmap mapper
+# on the reference images of $work/reference_work/database.db, its largest
+# model aligned to the images' true centres ($1/ground_truth.txt).
+mapper_reference() {
+  mkdir -p "$work/reference_work/sparse"
+  step reference_mapper "$colmap_bin" mapper --database_path "$work/reference_work/database.db" \
+    --image_path "$work/images" --image_list_path "$work/reference_images.txt" \
+    --output_path "$work/reference_work/sparse" --Mapper.num_threads "$num_threads" \
+    --Mapper.ba_refine_focal_length 0 --Mapper.ba_refine_principal_point 0 \
+    --Mapper.ba_refine_extra_params 0 || return 1
+  local count model
+  read -r count model <<< "$(largest_model "$work/reference_work/sparse")"
+  [[ -n "$model" ]] || count=0
+  if (( count < 3 )); then
+    early_failure="colmap mapper registered $count of the reference images in one model; model_aligner needs 3"
+    echo "benchmark_real.sh: $sequence: $early_failure" >&2
+    return 1
+  fi
+  awk 'NR == FNR { keep[$1] = 1; next } !/^#/ && ($1 in keep) { print $1, $2, $3, $4 }' \
+    "$work/reference_images.txt" "$1/ground_truth.txt" > "$work/reference_positions.txt"
+  local max_error="$alignment_max_error_mm"
+  if [[ -z "$max_error" ]]; then
+    # 5% of the median step between consecutive reference centres.
+    max_error=$(awk 'NR > 1 { print sqrt(($2 - x) ^ 2 + ($3 - y) ^ 2 + ($4 - z) ^ 2) }
+                     { x = $2; y = $3; z = $4 }' "$work/reference_positions.txt" | sort -g \
+      | awk '{ d[NR] = $1 } END { m = NR % 2 ? d[(NR + 1) / 2] : (d[NR / 2] + d[NR / 2 + 1]) / 2
+                                  printf "%.6g", 0.05 * m }')
+  fi
+  echo "$count images in colmap mapper's largest model; alignment inliers within $max_error mm" \
+    > "$work/reference_model.txt"
+  step model_aligner "$colmap_bin" model_aligner --input_path "$model" \
+    --output_path "$work/reference" --ref_images_path "$work/reference_positions.txt" \
+    --ref_is_gps 0 --alignment_type custom --robust_alignment 1 \
+    --robust_alignment_max_error "$max_error" || return 1
+}
+
 run_sequence() {
   local seq_dir="$data_dir/$sequence"
   for required in images camera.txt ground_truth.txt; do
@@ -298,17 +361,30 @@ run_sequence() {
     -v want=0 "$split" <<< "$all_images")
   num_reference=$(grep -c . <<< "$reference_images")
   if [[ "$num_reference" -lt 2 ]]; then
-    early_failure="the split leaves $num_reference reference image(s); point_triangulator needs 2 (a smaller --reference_gap or --reference_step)"
+    early_failure="the split leaves $num_reference reference image(s); the reference needs 2 (a smaller --reference_gap or --reference_step)"
     echo "benchmark_real.sh: $sequence: $early_failure" >&2
     return 1
   fi
-  # The marker holds the reference list it was built from: another split
-  # needs other matches and another reference.
-  local reusing=0
-  if [[ "$reuse" == 1 && -f "$work/prepared" ]] &&
-     [[ "$(cat "$work/prepared")" == "$reference_images" ]]; then
-    reusing=1
+  # The marker holds the reference list it was built from (another split
+  # needs other matches) and, but for true poses, the kind of reference
+  # (another kind keeps the matches and builds the reference again).
+  local reusing=0 reusing_matches=0
+  local prepared_as="$reference_images"
+  if [[ "$reference_model" != true_poses ]]; then
+    prepared_as="$prepared_as
+reference_model $reference_model ${alignment_max_error_mm:-auto}"
+  fi
+  if [[ "$reuse" == 1 && -f "$work/prepared" ]]; then
+    if [[ "$(grep -v '^reference_model ' "$work/prepared")" == "$reference_images" ]]; then
+      reusing_matches=1
+      [[ "$(cat "$work/prepared")" == "$prepared_as" ]] && reusing=1
+    fi
+  fi
+  if [[ "$reusing" == 1 ]]; then
     echo "benchmark_real.sh: $sequence: reusing the features, matches and reference in $work" >&2
+  elif [[ "$reusing_matches" == 1 ]]; then
+    echo "benchmark_real.sh: $sequence: reusing the features and matches in $work; building the reference again" >&2
+    rm -rf "$work/reference" "$work/baselines_done" "$work/prepared"
   else
     if [[ "$reuse" == 1 && -f "$work/prepared" ]]; then
       echo "benchmark_real.sh: $sequence: $work was prepared for another split; preparing again" >&2
@@ -327,7 +403,7 @@ run_sequence() {
   params="$(echo "$params" | tr ' ' ',')"
 
   local database="$work/database.db"
-  if [[ "$reusing" == 0 ]]; then
+  if [[ "$reusing_matches" == 0 ]]; then
     # 2. Features and matches.
     step feature_extractor "$colmap_bin" feature_extractor --database_path "$database" \
       --image_path "$work/images" --ImageReader.camera_model "$model" \
@@ -347,8 +423,9 @@ run_sequence() {
     step matches_importer "$colmap_bin" matches_importer --database_path "$database" \
       --match_list_path "$work/pairs.txt" --match_type pairs --SiftMatching.use_gpu 0 \
       --SiftMatching.num_threads "$num_threads" || return 1
-
-    # 3. The reference at the true poses.
+  fi
+  if [[ "$reusing" == 0 ]]; then
+    # 3. The reference: at the true poses, or colmap mapper's aligned.
     mkdir -p "$work/truth_input" "$work/reference_work"
     echo "1 $model $width $height ${params//,/ }" > "$work/truth_input/cameras.txt"
     : > "$work/truth_input/points3D.txt"
@@ -359,11 +436,15 @@ run_sequence() {
       > "$work/truth_input/images.txt" || return 1
     cp "$database" "$work/reference_work/database.db"
     mkdir -p "$work/reference"
-    step point_triangulator "$colmap_bin" point_triangulator \
-      --database_path "$work/reference_work/database.db" --image_path "$work/images" \
-      --input_path "$work/truth_input" --output_path "$work/reference" || return 1
+    if [[ "$reference_model" == true_poses ]]; then
+      step point_triangulator "$colmap_bin" point_triangulator \
+        --database_path "$work/reference_work/database.db" --image_path "$work/images" \
+        --input_path "$work/truth_input" --output_path "$work/reference" || return 1
+    else
+      mapper_reference "$seq_dir" || return 1
+    fi
     rm -rf "$work/reference_work"
-    cp "$work/reference_images.txt" "$work/prepared"
+    echo "$prepared_as" > "$work/prepared"
   fi
 
   # 4. The methods.
@@ -401,7 +482,7 @@ run_sequence() {
   {
     echo "## $sequence"
     echo
-    echo "$(wc -l < "$work/reference_images.txt") reference images (1 in ${k}, true poses, point_triangulator), $num_query query frames; features a frame (mean): $(sqlite3 "$database" "SELECT CAST(AVG(rows) AS INT) FROM keypoints;"); ours: sequential_register $seconds s wall ($(cpu_of sequential_register) s CPU), $fps frames/s (single_image_register $single_fps frames/s); anchor_register $(wall_of anchor_register) s."
+    echo "$(wc -l < "$work/reference_images.txt") reference images (1 in ${k}, $reference_description), $num_query query frames; features a frame (mean): $(sqlite3 "$database" "SELECT CAST(AVG(rows) AS INT) FROM keypoints;"); ours: sequential_register $seconds s wall ($(cpu_of sequential_register) s CPU), $fps frames/s (single_image_register $single_fps frames/s); anchor_register $(wall_of anchor_register) s."
     echo
     table_of "$work/logs/evaluate.log"
     echo

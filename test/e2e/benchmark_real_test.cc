@@ -4,8 +4,13 @@
 // registers every query frame; the every-phase runs of 1 frame in 2 and in 3
 // give each query frame once, from the run of its phase; a sequence folder
 // without its camera is reported as failed and the run exits non-zero; the
-// data folder is only read.
+// data folder is only read. Run again with --reference_model mapper and
+// --reuse 1, the same features and matches give a reference that colmap's
+// mapper built and model_aligner placed by the true centres of its images,
+// and ours and single_image_register register every query frame against it;
+// an unknown reference model is refused.
 #include <algorithm>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
@@ -141,6 +146,65 @@ TEST(BenchmarkReal, RunsEveryMethodAndEveryPhaseOnASequenceWithTruth) {
   EXPECT_EQ(phase[0], query[0]);
   EXPECT_EQ(phase[1], query[2]);
   EXPECT_EQ(phase[6], query[17]);
+
+  // The reference of colmap's mapper, on the features and matches of the
+  // run above.
+  const test::CommandResult mapper = test::RunCommand(
+      StrCat("bash ", Quote(test::SourceRoot() / "scripts" / "benchmark_real.sh"), " ", Quote(data),
+             " --output_path ", Quote(output), " --build_dir ", Quote(build_dir),
+             " --sequences chamber --reuse 1 --reference_model mapper 2>&1"));
+  ASSERT_EQ(mapper.exit_code, 0) << mapper.output;
+  EXPECT_NE(mapper.output.find("chamber: reusing the features and matches"), std::string::npos)
+      << mapper.output;
+  EXPECT_EQ(HashTree(data), data_before);
+  std::ifstream mapper_report_file(output / "benchmark_real.md");
+  const std::string mapper_report((std::istreambuf_iterator<char>(mapper_report_file)),
+                                  std::istreambuf_iterator<char>());
+  EXPECT_NE(mapper_report.find("10 reference images (1 in 3, colmap mapper, aligned to the true "
+                               "centres), 20 query frames"),
+            std::string::npos)
+      << mapper_report;
+  // The reference is what colmap's mapper made of the reference images. It
+  // is not deterministic, and it is not the truth here: on this probe's
+  // nearly straight path a similarity from the camera centres leaves the roll
+  // about the path free, and the mapper folds some images onto the next
+  // swirler (median centre errors 0.1 to 16 mm, rotations 4 to 80 degrees,
+  // seen). So the errors are not bounded; the note and the model must agree.
+  const std::vector<std::string> reference_note = ReadLines(work / "reference_model.txt");
+  ASSERT_EQ(reference_note.size(), 1u);
+  size_t num_aligned = 0;
+  double max_alignment_error = 0.0;
+  ASSERT_EQ(std::sscanf(reference_note[0].c_str(),
+                        "%zu images in colmap mapper's largest model; alignment inliers within %lf",
+                        &num_aligned, &max_alignment_error),
+            2)
+      << reference_note[0];
+  EXPECT_GT(max_alignment_error, 0.0);
+  const Reconstruction mapper_reference = ReadReconstruction(work / "reference");
+  EXPECT_EQ(mapper_reference.NumImages(), num_aligned);
+  EXPECT_GE(num_aligned, 3u);
+  // Every query frame registered by ours (all, every phase of 1 in 3) and by
+  // single_image_register.
+  for (const fs::path& estimate :
+       {work / "ours" / "trajectory.txt", work / "ours_phases_3.txt", work / "single_image"}) {
+    SCOPED_TRACE(estimate.string());
+    std::vector<std::string> frames = ReadTrajectory(estimate).Names();
+    std::vector<std::string> registered_query;
+    for (const std::string& name : query) {
+      if (std::find(frames.begin(), frames.end(), name) != frames.end()) {
+        registered_query.push_back(name);
+      }
+    }
+    EXPECT_EQ(registered_query, query);
+  }
+
+  const test::CommandResult unknown = test::RunCommand(
+      StrCat("bash ", Quote(test::SourceRoot() / "scripts" / "benchmark_real.sh"), " ", Quote(data),
+             " --output_path ", Quote(dir / "unknown"), " --reference_model sfm 2>&1"));
+  EXPECT_EQ(unknown.exit_code, 2) << unknown.output;
+  EXPECT_NE(unknown.output.find("--reference_model 'sfm' is neither true_poses nor mapper"),
+            std::string::npos)
+      << unknown.output;
 }
 
 }  // namespace
