@@ -21,10 +21,14 @@
 #      (each query frame with every reference image: retrieval is not what is
 #      measured here) and query x query within --overlap frames of the query;
 #   3. the reference: colmap point_triangulator at the true reference poses
-#      (a copy of the database; the intrinsics stay as given); with
-#      --reference_model mapper instead colmap mapper on the reference images
-#      alone (intrinsics as given; the largest model), aligned to their true
-#      centres by colmap model_aligner (a robust similarity; inliers within
+#      (a copy of the database), then colmap bundle_adjuster with those poses
+#      constant to refine the focal lengths (--reference_intrinsics refined,
+#      the default: the calibration that fits the reference images at their
+#      true poses; "given" keeps camera.txt's). Every method uses the
+#      reference's camera. With --reference_model mapper instead colmap
+#      mapper on the reference images alone (refining the focal lengths
+#      unless "given"; its largest model), aligned to their true centres by
+#      colmap model_aligner (a robust similarity; inliers within
 #      --alignment_max_error_mm, by default 5% of the median distance between
 #      consecutive reference centres), as a user builds a reference from
 #      earlier footage and a few known positions;
@@ -53,6 +57,7 @@
 #          [--thresholds T1,T2,T3] [--ours_options "--SequentialRegistration.x v ..."]
 #          [--reference_gap F1:F2] [--reuse 1]
 #          [--reference_model true_poses|mapper] [--alignment_max_error_mm E]
+#          [--reference_intrinsics auto|refined|given]
 # Defaults: every sequence folder of DATA_DIR, --output_path
 # ./benchmark_real, --overlap 10, colmap's 8192
 # features, 2 threads, --build_dir build, error thresholds 10,100,1000 mm.
@@ -83,6 +88,7 @@ thresholds=10,100,1000
 reuse=0
 reference_gap=""
 reference_model=true_poses
+reference_intrinsics=auto
 alignment_max_error_mm=""
 while [[ $# -gt 0 ]]; do
   case "$1" in
@@ -98,6 +104,7 @@ while [[ $# -gt 0 ]]; do
     --reuse) reuse="$2"; shift 2 ;;
     --reference_gap) reference_gap="$2"; shift 2 ;;
     --reference_model) reference_model="$2"; shift 2 ;;
+    --reference_intrinsics) reference_intrinsics="$2"; shift 2 ;;
     --alignment_max_error_mm) alignment_max_error_mm="$2"; shift 2 ;;
     *) echo "benchmark_real.sh: unknown option $1 (see -h)" >&2; exit 2 ;;
   esac
@@ -111,15 +118,15 @@ if [[ "$reference_model" != true_poses && "$reference_model" != mapper ]]; then
   echo "benchmark_real.sh: --reference_model '$reference_model' is neither true_poses nor mapper" >&2
   exit 2
 fi
+if [[ "$reference_intrinsics" != auto && "$reference_intrinsics" != refined &&
+      "$reference_intrinsics" != given ]]; then
+  echo "benchmark_real.sh: --reference_intrinsics '$reference_intrinsics' is not auto, refined or given" >&2
+  exit 2
+fi
 if [[ -n "$alignment_max_error_mm" ]] &&
    ! awk -v e="$alignment_max_error_mm" 'BEGIN { exit !(e ~ /^[0-9.]+$/ && e + 0 > 0) }'; then
   echo "benchmark_real.sh: --alignment_max_error_mm '$alignment_max_error_mm' is not a positive number" >&2
   exit 2
-fi
-if [[ "$reference_model" == true_poses ]]; then
-  reference_description="true poses, point_triangulator"
-else
-  reference_description="colmap mapper, aligned to the true centres"
 fi
 bin="$build_dir/commands"
 for command in anchor_register sequential_register single_image_register evaluate_trajectory; do
@@ -289,15 +296,73 @@ evaluate_with_single_images() {
   } >> "$report"
 }
 
+# RMS reprojection error (px) after colmap bundle_adjuster, from its log $1.
+final_cost_of() { sed -n 's/^ *Final cost *: *\([0-9.e+-]*\) \[px\].*/\1/p' "$1" | tail -1; }
+
+# The true-pose reference in $work/reference from point_triangulator's in
+# $work/reference_work/triangulated. The focal lengths that fit the
+# reference's observations best at its true poses (bundle_adjuster, the
+# poses constant, the points free) are kept with --reference_intrinsics
+# refined, and with auto if they lower the RMS reprojection error by a tenth
+# against the points alone adjusted: a calibration that disagrees with the
+# true poses (KITTI_sequence_2: 0.57 -> 0.38 px), not noise (the Strecha
+# scenes: 1 to 3%). The choice and both errors go to
+# $work/reference_intrinsics.txt.
+refine_reference_intrinsics() {
+  description="true poses, point_triangulator"
+  if [[ "$reference_intrinsics" == given ]]; then
+    cp "$work/reference_work/triangulated"/* "$work/reference/"
+    echo "as given" > "$work/reference_intrinsics.txt"
+    return
+  fi
+  local refined="$work/reference_work/refined" points_only="$work/reference_work/points_only"
+  mkdir -p "$refined" "$points_only"
+  step reference_points "$colmap_bin" bundle_adjuster \
+    --input_path "$work/reference_work/triangulated" --output_path "$points_only" \
+    --BundleAdjustment.refine_extrinsics 0 --BundleAdjustment.refine_focal_length 0 \
+    --BundleAdjustment.refine_principal_point 0 --BundleAdjustment.refine_extra_params 0 ||
+    return 1
+  step reference_intrinsics "$colmap_bin" bundle_adjuster \
+    --input_path "$work/reference_work/triangulated" --output_path "$refined" \
+    --BundleAdjustment.refine_extrinsics 0 --BundleAdjustment.refine_focal_length 1 \
+    --BundleAdjustment.refine_principal_point 0 --BundleAdjustment.refine_extra_params 0 ||
+    return 1
+  local points_px refined_px
+  points_px=$(final_cost_of "$work/logs/reference_points.log")
+  refined_px=$(final_cost_of "$work/logs/reference_intrinsics.log")
+  if [[ -z "$points_px" || -z "$refined_px" ]]; then
+    early_failure="no final cost in colmap bundle_adjuster's log ($work/logs/reference_intrinsics.log)"
+    echo "benchmark_real.sh: $sequence: $early_failure" >&2
+    return 1
+  fi
+  if [[ "$reference_intrinsics" == refined ]] ||
+     awk -v a="$refined_px" -v b="$points_px" 'BEGIN { exit !(a <= 0.9 * b) }'; then
+    cp "$refined"/* "$work/reference/"
+    description="$description, focal lengths refined"
+    echo "focal lengths refined: RMS reprojection error $refined_px px (the points alone adjusted: $points_px px)" \
+      > "$work/reference_intrinsics.txt"
+  else
+    cp "$work/reference_work/triangulated"/* "$work/reference/"
+    echo "as given: refined focal lengths give $refined_px px, the points alone adjusted $points_px px" \
+      > "$work/reference_intrinsics.txt"
+  fi
+}
+
 # The reference of --reference_model mapper in $work/reference: colmap mapper
 # on the reference images of $work/reference_work/database.db, its largest
 # model aligned to the images' true centres ($1/ground_truth.txt).
 mapper_reference() {
   mkdir -p "$work/reference_work/sparse"
+  description="colmap mapper, aligned to the true centres"
+  local refine_focal=0
+  if [[ "$reference_intrinsics" != given ]]; then
+    refine_focal=1
+    description="$description, focal lengths refined"
+  fi
   step reference_mapper "$colmap_bin" mapper --database_path "$work/reference_work/database.db" \
     --image_path "$work/images" --image_list_path "$work/reference_images.txt" \
     --output_path "$work/reference_work/sparse" --Mapper.num_threads "$num_threads" \
-    --Mapper.ba_refine_focal_length 0 --Mapper.ba_refine_principal_point 0 \
+    --Mapper.ba_refine_focal_length "$refine_focal" --Mapper.ba_refine_principal_point 0 \
     --Mapper.ba_refine_extra_params 0 || return 1
   local count model
   read -r count model <<< "$(largest_model "$work/reference_work/sparse")"
@@ -366,14 +431,11 @@ run_sequence() {
     return 1
   fi
   # The marker holds the reference list it was built from (another split
-  # needs other matches) and, but for true poses, the kind of reference
-  # (another kind keeps the matches and builds the reference again).
+  # needs other matches) and the kind of reference (another kind keeps the
+  # matches and builds the reference again).
   local reusing=0 reusing_matches=0
-  local prepared_as="$reference_images"
-  if [[ "$reference_model" != true_poses ]]; then
-    prepared_as="$prepared_as
-reference_model $reference_model ${alignment_max_error_mm:-auto}"
-  fi
+  local prepared_as="$reference_images
+reference_model $reference_model ${alignment_max_error_mm:-auto} intrinsics $reference_intrinsics"
   if [[ "$reuse" == 1 && -f "$work/prepared" ]]; then
     if [[ "$(grep -v '^reference_model ' "$work/prepared")" == "$reference_images" ]]; then
       reusing_matches=1
@@ -424,6 +486,8 @@ reference_model $reference_model ${alignment_max_error_mm:-auto}"
       --match_list_path "$work/pairs.txt" --match_type pairs --SiftMatching.use_gpu 0 \
       --SiftMatching.num_threads "$num_threads" || return 1
   fi
+  # What the reference is, for the report (set by the functions building it).
+  local description=""
   if [[ "$reusing" == 0 ]]; then
     # 3. The reference: at the true poses, or colmap mapper's aligned.
     mkdir -p "$work/truth_input" "$work/reference_work"
@@ -437,13 +501,16 @@ reference_model $reference_model ${alignment_max_error_mm:-auto}"
     cp "$database" "$work/reference_work/database.db"
     mkdir -p "$work/reference"
     if [[ "$reference_model" == true_poses ]]; then
+      mkdir -p "$work/reference_work/triangulated"
       step point_triangulator "$colmap_bin" point_triangulator \
         --database_path "$work/reference_work/database.db" --image_path "$work/images" \
-        --input_path "$work/truth_input" --output_path "$work/reference" || return 1
+        --input_path "$work/truth_input" --output_path "$work/reference_work/triangulated" || return 1
+      refine_reference_intrinsics || return 1
     else
       mapper_reference "$seq_dir" || return 1
     fi
     rm -rf "$work/reference_work"
+    echo "$description" > "$work/reference_description.txt"
     echo "$prepared_as" > "$work/prepared"
   fi
 
@@ -482,7 +549,7 @@ reference_model $reference_model ${alignment_max_error_mm:-auto}"
   {
     echo "## $sequence"
     echo
-    echo "$(wc -l < "$work/reference_images.txt") reference images (1 in ${k}, $reference_description), $num_query query frames; features a frame (mean): $(sqlite3 "$database" "SELECT CAST(AVG(rows) AS INT) FROM keypoints;"); ours: sequential_register $seconds s wall ($(cpu_of sequential_register) s CPU), $fps frames/s (single_image_register $single_fps frames/s); anchor_register $(wall_of anchor_register) s."
+    echo "$(wc -l < "$work/reference_images.txt") reference images (1 in ${k}, $(cat "$work/reference_description.txt" 2>/dev/null || echo "$reference_model")), $num_query query frames; features a frame (mean): $(sqlite3 "$database" "SELECT CAST(AVG(rows) AS INT) FROM keypoints;"); ours: sequential_register $seconds s wall ($(cpu_of sequential_register) s CPU), $fps frames/s (single_image_register $single_fps frames/s); anchor_register $(wall_of anchor_register) s."
     echo
     table_of "$work/logs/evaluate.log"
     echo

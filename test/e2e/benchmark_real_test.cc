@@ -7,9 +7,12 @@
 // data folder is only read. Run again with --reference_model mapper and
 // --reuse 1, the same features and matches give a reference that colmap's
 // mapper built and model_aligner placed by the true centres of its images,
-// and ours and single_image_register register every query frame against it;
-// an unknown reference model is refused.
+// and ours and single_image_register register every query frame against it.
+// The reference keeps camera.txt's camera, which refined focal lengths fit
+// hardly better; with --reference_intrinsics refined they are taken; an
+// unknown reference model or intrinsics mode is refused.
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -140,6 +143,29 @@ TEST(BenchmarkReal, RunsEveryMethodAndEveryPhaseOnASequenceWithTruth) {
     }
     EXPECT_LT(Median(errors), 0.2);
   }
+  // The rendered camera is the true one: refined focal lengths fit the
+  // reference little better than its points alone adjusted, so it stays.
+  const auto expect_reference_camera = [&](double focal_tolerance) {
+    const Reconstruction reference = ReadReconstruction(work / "reference");
+    ASSERT_EQ(reference.NumCameras(), 1u);
+    const Camera& used = reference.GetCamera(reference.CameraIds()[0]);
+    ASSERT_EQ(used.model_id, camera.model_id);
+    ASSERT_EQ(used.params.size(), camera.params.size());
+    const std::vector<size_t> focal = camera.FocalLengthIdxs();
+    for (size_t i = 0; i < camera.params.size(); ++i) {
+      const bool is_focal = std::find(focal.begin(), focal.end(), i) != focal.end();
+      EXPECT_NEAR(used.params[i], camera.params[i],
+                  (is_focal ? focal_tolerance : 1e-9) * std::max(1.0, std::abs(camera.params[i])))
+          << i;
+    }
+  };
+  expect_reference_camera(1e-9);
+  {
+    const std::vector<std::string> choice = ReadLines(work / "reference_intrinsics.txt");
+    ASSERT_EQ(choice.size(), 1u);
+    EXPECT_EQ(choice[0].find("as given: refined focal lengths give "), 0u) << choice[0];
+  }
+
   // Each phase's run leads with the anchor and holds its own frames.
   const std::vector<std::string> phase = ReadLines(work / "query_every_3_from_2.txt");
   ASSERT_EQ(phase.size(), 7u);  // the anchor and query frames 2, 5, ..., 17
@@ -161,7 +187,7 @@ TEST(BenchmarkReal, RunsEveryMethodAndEveryPhaseOnASequenceWithTruth) {
   const std::string mapper_report((std::istreambuf_iterator<char>(mapper_report_file)),
                                   std::istreambuf_iterator<char>());
   EXPECT_NE(mapper_report.find("10 reference images (1 in 3, colmap mapper, aligned to the true "
-                               "centres), 20 query frames"),
+                               "centres, focal lengths refined), 20 query frames"),
             std::string::npos)
       << mapper_report;
   // The reference is what colmap's mapper made of the reference images. It
@@ -198,6 +224,30 @@ TEST(BenchmarkReal, RunsEveryMethodAndEveryPhaseOnASequenceWithTruth) {
     EXPECT_EQ(registered_query, query);
   }
 
+  // Refined focal lengths whatever they gain: within 0.1% of the rendered
+  // camera's (0.01% seen), the rest as given.
+  const test::CommandResult refined = test::RunCommand(
+      StrCat("bash ", Quote(test::SourceRoot() / "scripts" / "benchmark_real.sh"), " ", Quote(data),
+             " --output_path ", Quote(output), " --build_dir ", Quote(build_dir),
+             " --sequences chamber --reuse 1 --reference_intrinsics refined 2>&1"));
+  ASSERT_EQ(refined.exit_code, 0) << refined.output;
+  std::ifstream refined_report_file(output / "benchmark_real.md");
+  const std::string refined_report((std::istreambuf_iterator<char>(refined_report_file)),
+                                   std::istreambuf_iterator<char>());
+  EXPECT_NE(refined_report.find("10 reference images (1 in 3, true poses, point_triangulator, "
+                                "focal lengths refined), 20 query frames"),
+            std::string::npos)
+      << refined_report;
+  expect_reference_camera(1e-3);
+
+  const test::CommandResult bad_intrinsics = test::RunCommand(
+      StrCat("bash ", Quote(test::SourceRoot() / "scripts" / "benchmark_real.sh"), " ", Quote(data),
+             " --output_path ", Quote(dir / "unknown"), " --reference_intrinsics fixed 2>&1"));
+  EXPECT_EQ(bad_intrinsics.exit_code, 2) << bad_intrinsics.output;
+  EXPECT_NE(
+      bad_intrinsics.output.find("--reference_intrinsics 'fixed' is not auto, refined or given"),
+      std::string::npos)
+      << bad_intrinsics.output;
   const test::CommandResult unknown = test::RunCommand(
       StrCat("bash ", Quote(test::SourceRoot() / "scripts" / "benchmark_real.sh"), " ", Quote(data),
              " --output_path ", Quote(dir / "unknown"), " --reference_model sfm 2>&1"));
