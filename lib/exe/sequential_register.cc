@@ -142,6 +142,12 @@ void AddSequentialRegistrationOptions(SequentialRegistrationOptions* options,
   m.AddDefault(s + "held_pose_from_reference_ransac", &o.held_pose_from_reference_ransac,
                "a held pose also starts from RANSAC on the reference's correspondences near "
                "the frame's pose when that finds more reference inliers");
+  m.AddDefault(s + "correct_drift_on_reacquisition", &o.correct_drift_on_reacquisition,
+               "a frame the reference alone re-acquires spreads its correction over the "
+               "frames tracked since the reference last held one, and their points");
+  m.AddDefault(s + "drift_max_reference_share", &o.drift_max_reference_share,
+               "a re-acquisition: the pose over all correspondences kept at most this share "
+               "of the reference-alone pose's reference inliers");
   m.AddDefault(s + "triangulate", &o.triangulate, "triangulate new points with temporal frames");
   m.AddDefault(s + "triangulate_with_reference", &o.triangulate_with_reference,
                "new points also from matches with spatial reference candidates (their poses "

@@ -7,6 +7,8 @@
 
 #include <glog/logging.h>
 
+#include "sfm/drift_correction.h"
+#include "sfm/registration_bundle.h"
 #include "sfm/registration_common.h"
 #include "util/error.h"
 #include "util/option_check.h"
@@ -404,7 +406,13 @@ bool SequentialRegistrar::RegisterFrame(size_t index, Mode mode, RegistrationMet
     const long root = mode == Mode::kRelocalize || attempt.far_retry || attempt.far_track
                           ? static_cast<long>(index)
                           : PriorRoot(index, mode);
+    std::vector<image_t> corrected;
+    if (mode == Mode::kTrack && attempt.drifted_cam_from_world &&
+        options_.correct_drift_on_reacquisition) {
+      corrected = CorrectDrift(index, root, &attempt);
+    }
     Commit(index, &attempt);
+    if (!corrected.empty()) AdjustCorrectedFrames(corrected);
     state_.frames[index].track_root = root;
     record.registered = true;
     record.method = method;
@@ -525,6 +533,85 @@ void SequentialRegistrar::Restore(Snapshot snapshot) {
   // into it point (the frame count never changes).
   state_ = snapshot.state;
   summary_ = std::move(snapshot.summary);
+}
+
+std::vector<image_t> SequentialRegistrar::CorrectDrift(size_t index, long root, Attempt* attempt) {
+  // The frames behind `index` in pass order, back to the first the
+  // reference holds (over gaps the motion prior spans).
+  const long step = -direction_;
+  std::vector<image_t> segment;
+  std::optional<image_t> start;
+  int gap = 0;
+  for (long i = static_cast<long>(index) + step;
+       i >= 0 && i < static_cast<long>(state_.frames.size()); i += step) {
+    const FrameState& frame = state_.frames[static_cast<size_t>(i)];
+    if (!frame.registered) {
+      if (++gap > options_.max_temporal_gap) break;
+      continue;
+    }
+    gap = 0;
+    if (frame.track_root != root) break;
+    const image_t image_id = images_[static_cast<size_t>(i)].image_id;
+    if (frame.anchor || frame.held || HeldByReference(image_id)) {
+      start = image_id;
+      break;
+    }
+    segment.push_back(image_id);
+  }
+  const std::string& name = state_.frames[index].record.name;
+  if (!start || segment.empty()) {
+    VLOG(1) << name << ": re-acquired by the reference, no held frame behind to correct from";
+    return {};
+  }
+  std::reverse(segment.begin(), segment.end());
+  const DriftCorrection correction =
+      SpreadDriftCorrection(*start, segment, *attempt->drifted_cam_from_world,
+                            attempt->estimate.cam_from_world, state_.max_input_point3D_id, model_);
+  // The reference's points the corrected frames see again (their drifted
+  // poses left them), from their verified matches with reference images.
+  size_t num_relinked = 0;
+  for (const image_t image_id : segment) {
+    const size_t frame = frame_of_image_.at(image_id);
+    std::vector<Correspondence2D3D> reference;
+    for (const Correspondence2D3D& c : PooledCorrespondences(frame)) {
+      if (c.from_reference_image && IsReferencePoint(c.point3D_id)) reference.push_back(c);
+    }
+    const Attempt relinked =
+        AttemptAtPose(frame, model_->GetImage(image_id).cam_from_world, std::move(reference));
+    num_relinked +=
+        LinkPoseInliers(model_, image_id, relinked.correspondences, relinked.estimate.inlier_mask);
+  }
+  VLOG(1) << name << ": " << num_relinked << " reference observations linked again";
+  // The frame's inliers among the moved points, at its re-acquired pose.
+  const size_t num_before = attempt->estimate.num_inliers;
+  Attempt moved =
+      AttemptAtPose(index, attempt->estimate.cam_from_world, std::move(attempt->correspondences));
+  attempt->correspondences = std::move(moved.correspondences);
+  attempt->estimate.inlier_mask = std::move(moved.estimate.inlier_mask);
+  attempt->estimate.num_inliers = moved.estimate.num_inliers;
+  attempt->estimate.mean_reproj_error_px = moved.estimate.mean_reproj_error_px;
+  FrameRecord& record = state_.frames[index].record;
+  record.num_inliers = attempt->estimate.num_inliers;
+  record.mean_reproj_error_px = attempt->estimate.mean_reproj_error_px;
+  LOG(INFO) << name << ": re-acquired by the reference " << correction.shift
+            << " (model units) and " << correction.rotation_deg
+            << " deg from its tracked pose; the correction spread over the "
+            << correction.num_images << " frames since " << model_->GetImage(*start).name << " and "
+            << correction.num_points << " points; " << num_before << " -> " << record.num_inliers
+            << " inliers";
+  return segment;
+}
+
+void SequentialRegistrar::AdjustCorrectedFrames(const std::vector<image_t>& segment) {
+  RegistrationBundleOptions bundle = options_.bundle;
+  bundle.solver.max_num_iterations = options_.local_ba_max_iterations;
+  bundle.solver.max_outside_observations_per_point = options_.local_ba_max_outside_observations;
+  const point3D_t max_input = state_.max_input_point3D_id;
+  const RegistrationBundleSummary result = AdjustRegisteredFrames(
+      model_, segment, [max_input](point3D_t id) { return id <= max_input; }, bundle, {},
+      &features_);
+  VLOG(1) << "adjusted the " << segment.size()
+          << " corrected frames: " << result.solve.BriefReport();
 }
 
 void SequentialRegistrar::Commit(size_t index, Attempt* attempt) {

@@ -58,6 +58,9 @@ class SequentialRegistrar {
     // Tracking from a frame more than bridge_window_frames back
     // (far_tracking_starts_track).
     bool far_track = false;
+    // The pose over all correspondences, where the reference alone
+    // re-acquired the frame (correct_drift_on_reacquisition).
+    std::optional<Rigid3d> drifted_cam_from_world;
   };
 
   // Passes and adjustments (registrar.cc).
@@ -104,6 +107,14 @@ class SequentialRegistrar {
   Snapshot TakeSnapshot() const;
   void Restore(Snapshot snapshot);
   void Commit(size_t index, Attempt* attempt);
+  // Before a re-acquired frame `index` on the track `root` commits: its
+  // correction spread over the frames tracked to it since the last one the
+  // reference held, an anchor or a held frame (SpreadDriftCorrection); its
+  // inliers counted again at its pose. Returns the frames moved.
+  std::vector<image_t> CorrectDrift(size_t index, long root, Attempt* attempt);
+  // After the re-acquired frame commits: the frames CorrectDrift moved are
+  // adjusted, the frame and the reference constant.
+  void AdjustCorrectedFrames(const std::vector<image_t>& segment);
   // True for a point of the reference (not one anchor_register or this run
   // triangulated): ids up to max_reference_point3D_id.
   bool IsReferencePoint(point3D_t point3D_id) const;

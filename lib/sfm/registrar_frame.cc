@@ -356,6 +356,7 @@ SequentialRegistrar::Attempt SequentialRegistrar::EstimatePose(size_t index, Mod
       trusted[i] = static_cast<char>(c.from_reference_image && IsReferencePoint(c.point3D_id));
     }
     FramePoseEstimate held = *estimate;
+    std::optional<Rigid3d> drifted;
     if (options_.held_pose_from_reference_ransac) {
       // Near the pose found: a copy of a repeated part lies far from it, a
       // misplaced anchor's pull a few pixels.
@@ -372,6 +373,10 @@ SequentialRegistrar::Attempt SequentialRegistrar::EstimatePose(size_t index, Mod
       if (num_start > num_held) {
         VLOG(1) << record.name << ": the reference alone gives a pose with " << num_start
                 << " reference inliers (against " << num_held << ")";
+        if (static_cast<double>(num_held) <=
+            options_.drift_max_reference_share * static_cast<double>(num_start)) {
+          drifted = estimate->cam_from_world;
+        }
         held = std::move(*start);
       }
     }
@@ -385,6 +390,7 @@ SequentialRegistrar::Attempt SequentialRegistrar::EstimatePose(size_t index, Mod
                                options_.weight_by_point_uncertainty ? &weights : nullptr) &&
         held.num_inliers >= pose_options.min_num_inliers && plausible(held)) {
       estimate = std::move(held);
+      attempt.drifted_cam_from_world = drifted;
     }
   }
   record.num_inliers = estimate->num_inliers;

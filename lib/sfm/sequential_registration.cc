@@ -47,6 +47,8 @@ bool SequentialRegistrationOptions::Check() const {
   CHECK_OPTION_GE(min_gated_inlier_share, 0);
   CHECK_OPTION_LE(min_gated_inlier_share, 1);
   CHECK_OPTION_GE(min_num_reference_inliers, 0);
+  CHECK_OPTION_GE(drift_max_reference_share, 0.0);
+  CHECK_OPTION_LE(drift_max_reference_share, 1.0);
   CHECK_OPTION_NESTED(triangulation);
   CHECK_OPTION_GE(max_num_computed_triangulation_pairs, 0);
   CHECK_OPTION_GE(local_ba_interval, 1);

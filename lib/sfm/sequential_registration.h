@@ -105,6 +105,16 @@ struct SequentialRegistrationOptions {
   // inliers are then only those a wrong pose still explains
   // (docs/benchmark.md section 4, session 24).
   bool held_pose_from_reference_ransac = true;
+  // A tracked frame that the reference alone re-acquires (the pose above from
+  // the reference's RANSAC, where the pose over all correspondences kept at
+  // most drift_max_reference_share of its reference inliers) shows how far
+  // the video's points drifted since the last frame the reference held. That
+  // correction is spread over the frames between by the path travelled, the
+  // points they observe with it (SpreadDriftCorrection), and those frames are
+  // adjusted before the frame commits: it then links the video's points it
+  // would otherwise leave, and the final adjustment starts near the answer.
+  bool correct_drift_on_reacquisition = true;
+  double drift_max_reference_share = 0.5;
 
   // New points from matches with the temporal frames (angle >= 1.5 deg,
   // reprojection <= 4 px).

@@ -456,6 +456,8 @@ TEST(RegistrationCommands, HelpListsEveryOptionWithItsDefault) {
                            "weight_by_point_uncertainty",
                            "held_pose_uses_video_points",
                            "held_pose_from_reference_ransac",
+                           "correct_drift_on_reacquisition",
+                           "drift_max_reference_share",
                            "max_num_computed_triangulation_pairs",
                            "local_ba_interval",
                            "local_ba_window",
