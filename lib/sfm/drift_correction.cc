@@ -21,12 +21,11 @@ DriftCorrection SpreadDriftCorrection(image_t start, const std::vector<image_t>&
                                       const Rigid3d& reacquired_cam_from_world,
                                       point3D_t max_frozen_point3D_id, Reconstruction* model) {
   DriftCorrection result;
-  const Rigid3d corrected_from_world =
-      reacquired_cam_from_world.Inverse() * tracked_cam_from_world;
+  const Rigid3d corrected_from_world = reacquired_cam_from_world.Inverse() * tracked_cam_from_world;
   const Eigen::Vector3d pivot = ProjectionCenter(tracked_cam_from_world);
   result.shift = (ProjectionCenter(reacquired_cam_from_world) - pivot).norm();
-  result.rotation_deg = corrected_from_world.rotation.angularDistance(
-                            Eigen::Quaterniond::Identity()) * 180.0 / M_PI;
+  result.rotation_deg =
+      corrected_from_world.rotation.angularDistance(Eigen::Quaterniond::Identity()) * 180.0 / M_PI;
   if (segment.empty()) return result;
   for (const image_t image_id : segment) {
     if (!model->ExistsImage(image_id)) ThrowError("drift correction: no image ", image_id);

@@ -22,7 +22,8 @@ struct DriftCorrection {
 };
 
 // The world motion that takes the re-acquired frame's tracked pose to its
-// re-acquired pose, `correction_from_world`, applied in part to `segment`:
+// re-acquired pose (corrected_from_world = reacquired^-1 * tracked), applied
+// in part to `segment`:
 // the registered images tracked from `start` (which stays) up to the frame,
 // in tracking order. An image's share is the path from `start`'s centre
 // through the segment's centres to its own, over the path on to the tracked

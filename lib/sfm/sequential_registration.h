@@ -110,9 +110,9 @@ struct SequentialRegistrationOptions {
   // most drift_max_reference_share of its reference inliers) shows how far
   // the video's points drifted since the last frame the reference held. That
   // correction is spread over the frames between by the path travelled, the
-  // points they observe with it (SpreadDriftCorrection), and those frames are
-  // adjusted before the frame commits: it then links the video's points it
-  // would otherwise leave, and the final adjustment starts near the answer.
+  // points they observe with it (SpreadDriftCorrection); the frame then links
+  // the video's points it would otherwise leave, and after it commits those
+  // frames are adjusted (docs/benchmark.md section 4, session 32).
   bool correct_drift_on_reacquisition = true;
   double drift_max_reference_share = 0.5;
 

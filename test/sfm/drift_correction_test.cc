@@ -93,9 +93,8 @@ TEST(SpreadDriftCorrection, ATurnedTrackIsMostlyUndone) {
   std::vector<Rigid3d> truth, drifted;
   for (int k = 0; k <= kNumSegment + 1; ++k) {
     const Rigid3d true_pose = PoseAt(Eigen::Vector3d(k, 0, 0), rotation);
-    const Eigen::Quaterniond turn(
-        Eigen::AngleAxisd(k * M_PI / 180.0, Eigen::Vector3d::UnitY()));
-    // world_from_drifted_world turns about the start's centre (the origin).
+    const Eigen::Quaterniond turn(Eigen::AngleAxisd(k * M_PI / 180.0, Eigen::Vector3d::UnitY()));
+    // drifted_from_world turns about the start's centre (the origin).
     const Rigid3d drifted_from_world(turn, Eigen::Vector3d::Zero());
     truth.push_back(true_pose);
     drifted.push_back(true_pose * drifted_from_world);
@@ -118,8 +117,9 @@ TEST(SpreadDriftCorrection, ATurnedTrackIsMostlyUndone) {
 }
 
 TEST(SpreadDriftCorrection, PartialCorrectionMovesThePivotByItsShare) {
-  const Rigid3d full(Eigen::Quaterniond(Eigen::AngleAxisd(0.4, Eigen::Vector3d(1, 2, 3).normalized())),
-                     Eigen::Vector3d(0.5, -1, 2));
+  const Rigid3d full(
+      Eigen::Quaterniond(Eigen::AngleAxisd(0.4, Eigen::Vector3d(1, 2, 3).normalized())),
+      Eigen::Vector3d(0.5, -1, 2));
   const Eigen::Vector3d pivot(3, 1, -2);
   const Eigen::Vector3d x(-1, 4, 7);
   EXPECT_LT((PartialCorrection(full, pivot, 0.0) * x - x).norm(), 1e-12);
