@@ -8,7 +8,6 @@
 #include <glog/logging.h>
 
 #include "sfm/drift_correction.h"
-#include "sfm/registration_bundle.h"
 #include "sfm/registration_common.h"
 #include "util/error.h"
 #include "util/option_check.h"
@@ -412,7 +411,11 @@ bool SequentialRegistrar::RegisterFrame(size_t index, Mode mode, RegistrationMet
       corrected = CorrectDrift(index, root, &attempt);
     }
     Commit(index, &attempt);
-    if (!corrected.empty()) AdjustCorrectedFrames(corrected);
+    if (!corrected.empty()) {
+      const RegistrationBundleSummary adjusted = AdjustWindow(corrected);
+      VLOG(1) << "adjusted the " << corrected.size()
+              << " corrected frames: " << adjusted.solve.BriefReport();
+    }
     state_.frames[index].track_root = root;
     record.registered = true;
     record.method = method;
@@ -602,16 +605,14 @@ std::vector<image_t> SequentialRegistrar::CorrectDrift(size_t index, long root, 
   return segment;
 }
 
-void SequentialRegistrar::AdjustCorrectedFrames(const std::vector<image_t>& segment) {
+RegistrationBundleSummary SequentialRegistrar::AdjustWindow(const std::vector<image_t>& frames) {
   RegistrationBundleOptions bundle = options_.bundle;
   bundle.solver.max_num_iterations = options_.local_ba_max_iterations;
   bundle.solver.max_outside_observations_per_point = options_.local_ba_max_outside_observations;
   const point3D_t max_input = state_.max_input_point3D_id;
-  const RegistrationBundleSummary result = AdjustRegisteredFrames(
-      model_, segment, [max_input](point3D_t id) { return id <= max_input; }, bundle, {},
+  return AdjustRegisteredFrames(
+      model_, frames, [max_input](point3D_t id) { return id <= max_input; }, bundle, {},
       &features_);
-  VLOG(1) << "adjusted the " << segment.size()
-          << " corrected frames: " << result.solve.BriefReport();
 }
 
 void SequentialRegistrar::Commit(size_t index, Attempt* attempt) {
@@ -662,13 +663,7 @@ void SequentialRegistrar::LocalBundleAdjustment() {
     }
   }
   if (window.empty()) return;
-  RegistrationBundleOptions bundle = options_.bundle;
-  bundle.solver.max_num_iterations = options_.local_ba_max_iterations;
-  bundle.solver.max_outside_observations_per_point = options_.local_ba_max_outside_observations;
-  const point3D_t max_input = state_.max_input_point3D_id;
-  const RegistrationBundleSummary result = AdjustRegisteredFrames(
-      model_, window, [max_input](point3D_t id) { return id <= max_input; }, bundle, {},
-      &features_);
+  const RegistrationBundleSummary result = AdjustWindow(window);
   ++state_.num_local_bundle_adjustments;
   VLOG(1) << "windowed BA over " << window.size() << " frames: " << result.solve.BriefReport();
 }

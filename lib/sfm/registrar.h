@@ -17,6 +17,7 @@
 #include "sfm/motion_model.h"
 #include "sfm/pair_index.h"
 #include "sfm/reference_index.h"
+#include "sfm/registration_bundle.h"
 #include "sfm/registration_checkpoint.h"
 #include "sfm/sequential_registration.h"
 #include "util/timer.h"
@@ -112,9 +113,11 @@ class SequentialRegistrar {
   // reference held, an anchor or a held frame (SpreadDriftCorrection); its
   // inliers counted again at its pose. Returns the frames moved.
   std::vector<image_t> CorrectDrift(size_t index, long root, Attempt* attempt);
-  // After the re-acquired frame commits: the frames CorrectDrift moved are
-  // adjusted, the frame and the reference constant.
-  void AdjustCorrectedFrames(const std::vector<image_t>& segment);
+  // Adjusts the poses of `frames` (those of the others constant) and the
+  // points of this run they see, within the windowed adjustment's bounds:
+  // the windowed adjustment, and after a re-acquired frame commits the frames
+  // CorrectDrift moved.
+  RegistrationBundleSummary AdjustWindow(const std::vector<image_t>& frames);
   // True for a point of the reference (not one anchor_register or this run
   // triangulated): ids up to max_reference_point3D_id.
   bool IsReferencePoint(point3D_t point3D_id) const;
