@@ -90,16 +90,22 @@ TEST(BenchmarkReal, RunsEveryMethodAndEveryPhaseOnASequenceWithTruth) {
 
   const fs::path output = dir / "out";
   const fs::path build_dir = test::CommandPath("sequential_register").parent_path().parent_path();
-  const test::CommandResult result = test::RunCommand(
-      StrCat("bash ", Quote(test::SourceRoot() / "scripts" / "benchmark_real.sh"), " ", Quote(data),
-             " --output_path ", Quote(output), " --build_dir ", Quote(build_dir),
-             " --sequences chamber,no_camera --max_num_features 1024 2>&1"));
+  // The script on `data` into `out` with `options`; and the report it wrote.
+  const auto benchmark = [&](const fs::path& out, const std::string& options) {
+    return test::RunCommand(StrCat(
+        "bash ", Quote(test::SourceRoot() / "scripts" / "benchmark_real.sh"), " ", Quote(data),
+        " --output_path ", Quote(out), " --build_dir ", Quote(build_dir), " ", options, " 2>&1"));
+  };
+  const auto read_report = [&] {
+    std::ifstream file(output / "benchmark_real.md");
+    return std::string((std::istreambuf_iterator<char>(file)), std::istreambuf_iterator<char>());
+  };
+  const test::CommandResult result =
+      benchmark(output, "--sequences chamber,no_camera --max_num_features 1024");
   EXPECT_EQ(result.exit_code, 1) << result.output;  // no_camera fails, chamber runs
   EXPECT_EQ(HashTree(data), data_before);
 
-  std::ifstream report_file(output / "benchmark_real.md");
-  const std::string report((std::istreambuf_iterator<char>(report_file)),
-                           std::istreambuf_iterator<char>());
+  const std::string report = read_report();
   EXPECT_NE(report.find(StrCat("## no_camera: failed: ",
                                (data / "no_camera" / "camera.txt").string(), " is missing")),
             std::string::npos)
@@ -175,17 +181,13 @@ TEST(BenchmarkReal, RunsEveryMethodAndEveryPhaseOnASequenceWithTruth) {
 
   // The reference of colmap's mapper, on the features and matches of the
   // run above.
-  const test::CommandResult mapper = test::RunCommand(
-      StrCat("bash ", Quote(test::SourceRoot() / "scripts" / "benchmark_real.sh"), " ", Quote(data),
-             " --output_path ", Quote(output), " --build_dir ", Quote(build_dir),
-             " --sequences chamber --reuse 1 --reference_model mapper 2>&1"));
+  const test::CommandResult mapper =
+      benchmark(output, "--sequences chamber --reuse 1 --reference_model mapper");
   ASSERT_EQ(mapper.exit_code, 0) << mapper.output;
   EXPECT_NE(mapper.output.find("chamber: reusing the features and matches"), std::string::npos)
       << mapper.output;
   EXPECT_EQ(HashTree(data), data_before);
-  std::ifstream mapper_report_file(output / "benchmark_real.md");
-  const std::string mapper_report((std::istreambuf_iterator<char>(mapper_report_file)),
-                                  std::istreambuf_iterator<char>());
+  const std::string mapper_report = read_report();
   EXPECT_NE(mapper_report.find("10 reference images (1 in 3, colmap mapper, aligned to the true "
                                "centres, focal lengths refined), 20 query frames"),
             std::string::npos)
@@ -226,31 +228,24 @@ TEST(BenchmarkReal, RunsEveryMethodAndEveryPhaseOnASequenceWithTruth) {
 
   // Refined focal lengths whatever they gain: within 0.1% of the rendered
   // camera's (0.01% seen), the rest as given.
-  const test::CommandResult refined = test::RunCommand(
-      StrCat("bash ", Quote(test::SourceRoot() / "scripts" / "benchmark_real.sh"), " ", Quote(data),
-             " --output_path ", Quote(output), " --build_dir ", Quote(build_dir),
-             " --sequences chamber --reuse 1 --reference_intrinsics refined 2>&1"));
+  const test::CommandResult refined =
+      benchmark(output, "--sequences chamber --reuse 1 --reference_intrinsics refined");
   ASSERT_EQ(refined.exit_code, 0) << refined.output;
-  std::ifstream refined_report_file(output / "benchmark_real.md");
-  const std::string refined_report((std::istreambuf_iterator<char>(refined_report_file)),
-                                   std::istreambuf_iterator<char>());
+  const std::string refined_report = read_report();
   EXPECT_NE(refined_report.find("10 reference images (1 in 3, true poses, point_triangulator, "
                                 "focal lengths refined), 20 query frames"),
             std::string::npos)
       << refined_report;
   expect_reference_camera(1e-3);
 
-  const test::CommandResult bad_intrinsics = test::RunCommand(
-      StrCat("bash ", Quote(test::SourceRoot() / "scripts" / "benchmark_real.sh"), " ", Quote(data),
-             " --output_path ", Quote(dir / "unknown"), " --reference_intrinsics fixed 2>&1"));
+  const test::CommandResult bad_intrinsics =
+      benchmark(dir / "unknown", "--reference_intrinsics fixed");
   EXPECT_EQ(bad_intrinsics.exit_code, 2) << bad_intrinsics.output;
   EXPECT_NE(
       bad_intrinsics.output.find("--reference_intrinsics 'fixed' is not auto, refined or given"),
       std::string::npos)
       << bad_intrinsics.output;
-  const test::CommandResult unknown = test::RunCommand(
-      StrCat("bash ", Quote(test::SourceRoot() / "scripts" / "benchmark_real.sh"), " ", Quote(data),
-             " --output_path ", Quote(dir / "unknown"), " --reference_model sfm 2>&1"));
+  const test::CommandResult unknown = benchmark(dir / "unknown", "--reference_model sfm");
   EXPECT_EQ(unknown.exit_code, 2) << unknown.output;
   EXPECT_NE(unknown.output.find("--reference_model 'sfm' is neither true_poses nor mapper"),
             std::string::npos)
