@@ -22,9 +22,10 @@
 #      measured here) and query x query within --overlap frames of the query;
 #   3. the reference: colmap point_triangulator at the true reference poses
 #      (a copy of the database), then colmap bundle_adjuster with those poses
-#      constant to refine the focal lengths (--reference_intrinsics refined,
-#      the default: the calibration that fits the reference images at their
-#      true poses; "given" keeps camera.txt's). Every method uses the
+#      constant refines the focal lengths, kept if they lower the reference's
+#      RMS reprojection error by a tenth or more against its points alone
+#      adjusted (--reference_intrinsics auto, the default; "refined" keeps
+#      them always, "given" never: camera.txt's). Every method uses the
 #      reference's camera. With --reference_model mapper instead colmap
 #      mapper on the reference images alone (refining the focal lengths
 #      unless "given"; its largest model), aligned to their true centres by
@@ -306,7 +307,7 @@ final_cost_of() { sed -n 's/^ *Final cost *: *\([0-9.e+-]*\) \[px\].*/\1/p' "$1"
 # refined, and with auto if they lower the RMS reprojection error by a tenth
 # against the points alone adjusted: a calibration that disagrees with the
 # true poses (KITTI_sequence_2: 0.57 -> 0.38 px), not noise (the Strecha
-# scenes: 1 to 3%). The choice and both errors go to
+# scenes: 0.1 to 3.2%). The choice and both errors go to
 # $work/reference_intrinsics.txt.
 refine_reference_intrinsics() {
   description="true poses, point_triangulator"
@@ -446,7 +447,8 @@ reference_model $reference_model ${alignment_max_error_mm:-auto} intrinsics $ref
     echo "benchmark_real.sh: $sequence: reusing the features, matches and reference in $work" >&2
   elif [[ "$reusing_matches" == 1 ]]; then
     echo "benchmark_real.sh: $sequence: reusing the features and matches in $work; building the reference again" >&2
-    rm -rf "$work/reference" "$work/baselines_done" "$work/prepared"
+    rm -rf "$work/reference" "$work/baselines_done" "$work/prepared" \
+      "$work/reference_description.txt" "$work/reference_intrinsics.txt" "$work/reference_model.txt"
   else
     if [[ "$reuse" == 1 && -f "$work/prepared" ]]; then
       echo "benchmark_real.sh: $sequence: $work was prepared for another split; preparing again" >&2
