@@ -32,21 +32,19 @@ DriftCorrection SpreadDriftCorrection(image_t start, const std::vector<image_t>&
   }
   if (!model->ExistsImage(start)) ThrowError("drift correction: no start image ", start);
 
-  // The path from the start through the segment to the tracked centre.
-  std::vector<double> path(segment.size());
+  // Each image's path from the start, over the path on to the tracked centre.
+  std::unordered_map<image_t, double> share_of_image;
   Eigen::Vector3d previous = ProjectionCenter(model->GetImage(start).cam_from_world);
   double length = 0.0;
-  for (size_t i = 0; i < segment.size(); ++i) {
-    const Eigen::Vector3d center = ProjectionCenter(model->GetImage(segment[i]).cam_from_world);
+  for (const image_t image_id : segment) {
+    const Eigen::Vector3d center = ProjectionCenter(model->GetImage(image_id).cam_from_world);
     length += (center - previous).norm();
-    path[i] = length;
+    share_of_image[image_id] = length;
     previous = center;
   }
   length += (pivot - previous).norm();
   if (!(length > 0.0)) return result;
-
-  std::unordered_map<image_t, double> share_of_image;
-  for (size_t i = 0; i < segment.size(); ++i) share_of_image[segment[i]] = path[i] / length;
+  for (auto& [image_id, share] : share_of_image) share /= length;
 
   // The points first, from their observers' shares; then the poses.
   std::unordered_set<point3D_t> seen;

@@ -541,20 +541,13 @@ void SequentialRegistrar::Restore(Snapshot snapshot) {
 std::vector<image_t> SequentialRegistrar::CorrectDrift(size_t index, long root, Attempt* attempt) {
   // The frames behind `index` in pass order, back to the first the
   // reference holds (over gaps the motion prior spans).
-  const long step = -direction_;
   std::vector<image_t> segment;
   std::optional<image_t> start;
-  int gap = 0;
-  for (long i = static_cast<long>(index) + step;
-       i >= 0 && i < static_cast<long>(state_.frames.size()); i += step) {
-    const FrameState& frame = state_.frames[static_cast<size_t>(i)];
-    if (!frame.registered) {
-      if (++gap > options_.max_temporal_gap) break;
-      continue;
-    }
-    gap = 0;
+  for (std::optional<size_t> i = NearestRegistered(index, -direction_, options_.max_temporal_gap);
+       i; i = NearestRegistered(*i, -direction_, options_.max_temporal_gap)) {
+    const FrameState& frame = state_.frames[*i];
     if (frame.track_root != root) break;
-    const image_t image_id = images_[static_cast<size_t>(i)].image_id;
+    const image_t image_id = images_[*i].image_id;
     if (frame.anchor || frame.held || HeldByReference(image_id)) {
       start = image_id;
       break;
