@@ -40,7 +40,8 @@
 #   5. evaluate_trajectory --alignment none on the query frames (report in
 #      OUTPUT/SEQ/report; the truth checked against the database's verified
 #      matches: the frames whose true pose disagrees with their images are
-#      listed under the table), and each method's median over the frames every
+#      listed under the table, and each method's poses are checked against
+#      the same matches), and each method's median over the frames every
 #      method registered; then ours again on every 2nd and 3rd query frame
 #      (the single-image methods are evaluated on the same frames;
 #      OUTPUT/SEQ/report_every_K), and on each of the K ways to take every

@@ -194,7 +194,15 @@ void WriteMetricsJson(const std::vector<EstimateEvaluation>& evaluations,
            << "}";
     }
     json << "],\n";
-    json << "      \"num_wrong\": " << summary.num_wrong << "\n    }";
+    json << "      \"num_wrong\": " << summary.num_wrong;
+    if (e < inputs.estimate_match_checks.size()) {
+      const EstimateMatchCheck& match = inputs.estimate_match_checks[e];
+      json << ",\n      \"match_check\": {\"num_frames\": " << match.num_frames
+           << ", \"median_error_px\": " << JsonNumber(match.median_error_px)
+           << ", \"truth_median_error_px\": " << JsonNumber(match.truth_median_error_px)
+           << ", \"num_below_truth\": " << match.num_below_truth << "}";
+    }
+    json << "\n    }";
   }
   json << "\n  ]\n}\n";
   WriteFile(path, json.str());
@@ -272,6 +280,22 @@ void WriteReportMarkdown(const std::vector<EstimateEvaluation>& evaluations,
        << " images (even the best pair above " << ThresholdText(check.max_error_px) << " px)"
        << (disagreeing.empty() ? "" : ": errors against their truth are not the estimates' own")
        << ".\n";
+    if (!inputs.estimate_match_checks.empty()) {
+      md << "\nEach estimate's poses against the same matches (its registered frames at "
+            "their estimated poses, every other frame at its true pose), over the frames "
+            "it registered. A frame the images explain better at the estimated pose "
+            "than at the true one has part of its measured error in the truth.\n\n"
+         << "| Estimate | Frames | Median pair error at its poses [px] | At the true poses "
+            "[px] | Frames explained better than by the truth |\n"
+         << "| --- | ---: | ---: | ---: | ---: |\n";
+      for (size_t e = 0; e < inputs.estimate_match_checks.size() && e < evaluations.size(); ++e) {
+        const EstimateMatchCheck& match = inputs.estimate_match_checks[e];
+        md << "| " << EscapeMarkdownCell(evaluations[e].label) << " | "
+           << FormatCount(match.num_frames) << " | " << FormatValue(match.median_error_px, 3)
+           << " | " << FormatValue(match.truth_median_error_px, 3) << " | "
+           << FormatCount(match.num_below_truth) << " |\n";
+      }
+    }
     if (!disagreeing.empty()) {
       md << "\n| Frame | Best pair error [px] | Best partner | Median pair error [px] | Pairs |\n"
          << "| --- | ---: | --- | ---: | ---: |\n";

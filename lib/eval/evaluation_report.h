@@ -22,6 +22,9 @@ struct EvaluationInputs {
   size_t num_excluded_reference_frames = 0;  // frames dropped as reference images
   std::string database_path;                 // empty if not given
   std::optional<TruthCheck> truth_check;     // the truth against database_path's matches
+  // With truth_check: each estimate's poses against the same matches, in
+  // the evaluations' order.
+  std::vector<EstimateMatchCheck> estimate_match_checks;
 };
 
 // Formats a count with thousands separators: 2247 -> "2,247".

@@ -199,6 +199,7 @@ EstimateEvaluation EvaluateEstimate(const Trajectory& truth, const Trajectory& e
       if (!frame.registered) continue;
       const Rigid3d aligned =
           TransformCamFromWorld(truth_from_estimate, *estimate.Find(frame.name));
+      frame.aligned_cam_from_world = aligned;
       frame.aligned_center = ProjectionCenter(aligned);
       if (!frame.has_truth) continue;
       const Rigid3d& truth_pose = *truth.Find(frame.name);

@@ -70,7 +70,9 @@ struct FrameEvaluation {
   // Set when registered, with truth and the alignment succeeded; else NaN.
   double position_error_mm = std::numeric_limits<double>::quiet_NaN();
   double rotation_error_deg = std::numeric_limits<double>::quiet_NaN();
-  // Aligned camera centre in truth world units; valid when registered and aligned.
+  // Aligned pose (cam_from_world in the truth's world frame and units) and
+  // its camera centre; valid when registered and aligned.
+  Rigid3d aligned_cam_from_world;
   Eigen::Vector3d aligned_center = Eigen::Vector3d::Zero();
 };
 

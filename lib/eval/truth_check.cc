@@ -136,4 +136,47 @@ TruthCheck CheckTruthAgainstMatches(const Database& database, const Trajectory& 
   return check;
 }
 
+EstimateMatchCheck CheckEstimateAgainstMatches(
+    const Database& database, const Trajectory& truth, const TruthCheck& truth_check,
+    const EstimateEvaluation& evaluation, const TruthCheckOptions& options, bool by_base_name,
+    const std::unordered_map<std::string, Camera>* truth_cameras) {
+  std::unordered_map<std::string, const Rigid3d*> estimated;
+  if (evaluation.alignment.success) {
+    for (const FrameEvaluation& frame : evaluation.frames) {
+      if (frame.registered && frame.has_truth) {
+        estimated[frame.name] = &frame.aligned_cam_from_world;
+      }
+    }
+  }
+  EstimateMatchCheck result;
+  if (estimated.empty()) return result;
+  Trajectory posed;
+  for (const std::string& name : truth.Names()) {
+    const auto it = estimated.find(name);
+    posed.Add(name, it != estimated.end() ? *it->second : *truth.Find(name));
+  }
+  const TruthCheck check =
+      CheckTruthAgainstMatches(database, posed, options, by_base_name, truth_cameras);
+
+  std::unordered_map<std::string, double> truth_error;
+  for (const FrameTruthCheck& frame : truth_check.frames) {
+    truth_error[frame.name] = frame.median_pair_error_px;
+  }
+  std::vector<double> errors;
+  std::vector<double> truth_errors;
+  for (const FrameTruthCheck& frame : check.frames) {
+    const auto at_truth = truth_error.find(frame.name);
+    if (!estimated.count(frame.name) || at_truth == truth_error.end()) continue;
+    errors.push_back(frame.median_pair_error_px);
+    truth_errors.push_back(at_truth->second);
+    if (frame.median_pair_error_px < at_truth->second) ++result.num_below_truth;
+  }
+  result.num_frames = errors.size();
+  if (!errors.empty()) {
+    result.median_error_px = Median(std::move(errors));
+    result.truth_median_error_px = Median(std::move(truth_errors));
+  }
+  return result;
+}
+
 }  // namespace anchorloc

@@ -2,6 +2,7 @@
 // verified matches of its image, or every error measured against it is off.
 #pragma once
 
+#include <limits>
 #include <string>
 #include <unordered_map>
 #include <vector>
@@ -12,6 +13,7 @@
 namespace anchorloc {
 
 class Database;
+struct EstimateEvaluation;
 
 struct TruthCheckOptions {
   // A frame disagrees with its images if even its best-agreeing verified pair
@@ -60,5 +62,31 @@ struct TruthCheck {
 TruthCheck CheckTruthAgainstMatches(
     const Database& database, const Trajectory& truth, const TruthCheckOptions& options,
     bool by_base_name, const std::unordered_map<std::string, Camera>* truth_cameras = nullptr);
+
+// An estimate's poses against the same matches as its truth. Where the
+// images agree better with the estimated pose than with the true one, part
+// of the error measured against the truth is the truth's own.
+struct EstimateMatchCheck {
+  // Evaluated frames the estimate registered (aligned, with truth) that have
+  // a usable pair at both poses.
+  size_t num_frames = 0;
+  // The median over those frames of each frame's median pair error
+  // (FrameTruthCheck::median_pair_error_px), px, at the estimate's poses and
+  // at the true poses.
+  double median_error_px = std::numeric_limits<double>::quiet_NaN();
+  double truth_median_error_px = std::numeric_limits<double>::quiet_NaN();
+  // Frames whose median pair error is lower at the estimated pose.
+  size_t num_below_truth = 0;
+};
+
+// Checks `truth` with every frame `evaluation` registered and aligned at its
+// aligned pose (the other frames, the reference images among them, at their
+// true poses; every frame measured with its truth camera, as in
+// CheckTruthAgainstMatches), and compares each such frame with `truth_check`,
+// the truth's own check of the same database and options.
+EstimateMatchCheck CheckEstimateAgainstMatches(
+    const Database& database, const Trajectory& truth, const TruthCheck& truth_check,
+    const EstimateEvaluation& evaluation, const TruthCheckOptions& options, bool by_base_name,
+    const std::unordered_map<std::string, Camera>* truth_cameras = nullptr);
 
 }  // namespace anchorloc

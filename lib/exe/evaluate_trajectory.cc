@@ -190,11 +190,13 @@ int RunEvaluateTrajectory(int argc, char** argv) {
               << " frames; errors in mm, one model unit taken as " << options.mm_per_unit
               << " mm (--Evaluation.mm_per_unit)";
     EvaluationInputs inputs;
+    std::optional<Database> database;
+    // A truth model's calibrated cameras, by the truth's names; a TUM truth
+    // has none, and the database's cameras are used.
+    std::unordered_map<std::string, Camera> truth_cameras;
     if (!database_path.empty()) {
       inputs.database_path = database_path;
-      // A truth model's calibrated cameras, by the truth's names; a TUM truth
-      // has none, and the database's cameras are used.
-      std::unordered_map<std::string, Camera> truth_cameras;
+      database = Database::Open(database_path);
       if (truth_model) {
         for (const image_t image_id : truth_model->ImageIds()) {
           const Image& image = truth_model->GetImage(image_id);
@@ -202,8 +204,8 @@ int RunEvaluateTrajectory(int argc, char** argv) {
               truth_model->GetCamera(image.camera_id);
         }
       }
-      inputs.truth_check = CheckTruthAgainstMatches(
-          Database::Open(database_path), truth, truth_check_options, by_base_name, &truth_cameras);
+      inputs.truth_check = CheckTruthAgainstMatches(*database, truth, truth_check_options,
+                                                    by_base_name, &truth_cameras);
       const std::vector<const FrameTruthCheck*> disagreeing = inputs.truth_check->Disagreeing();
       LOG(INFO) << "ground truth against " << database_path << ": "
                 << inputs.truth_check->frames.size() << " frames in "
@@ -258,6 +260,16 @@ int RunEvaluateTrajectory(int argc, char** argv) {
       }
       const std::string hint = FrameMismatchHint(truth, estimate, frames, options, evaluation);
       if (!hint.empty()) LOG(WARNING) << labels[e] << ": " << hint;
+      if (inputs.truth_check) {
+        inputs.estimate_match_checks.push_back(
+            CheckEstimateAgainstMatches(*database, truth, *inputs.truth_check, evaluation,
+                                        truth_check_options, by_base_name, &truth_cameras));
+        const EstimateMatchCheck& match = inputs.estimate_match_checks.back();
+        LOG(INFO) << labels[e] << " against the matches: median pair Sampson error "
+                  << match.median_error_px << " px at its poses, " << match.truth_median_error_px
+                  << " px at the true poses of the same " << match.num_frames
+                  << " frames; lower on " << match.num_below_truth;
+      }
       const AlignmentResult& alignment_result = evaluation.alignment;
       std::string alignment_text = "no alignment";
       if (alignment_result.type != AlignmentType::kNone) {

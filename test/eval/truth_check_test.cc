@@ -1,15 +1,19 @@
 // CheckTruthAgainstMatches on a database written here (eval_test_util.h's
 // arc: 8 cameras around 300 points, keypoints with 0.3 px noise). The true
 // poses agree with its matches; one turned by a few degrees about its centre,
-// its rotation inverted, or a wrong truth camera, does not.
+// its rotation inverted, or a wrong truth camera, does not. An estimate's
+// poses are checked against the same matches as the truth's.
 #include "eval/truth_check.h"
 
+#include <cmath>
 #include <string>
 #include <unordered_map>
+#include <vector>
 
 #include <gtest/gtest.h>
 
 #include "eval/eval_test_util.h"
+#include "eval/trajectory_evaluation.h"
 #include "scene/database.h"
 #include "support/test_support.h"
 #include "util/error.h"
@@ -121,6 +125,77 @@ TEST_F(TruthCheckTest, RefusesInvalidOptions) {
   options.min_num_matches = 0;
   EXPECT_THROW(CheckTruthAgainstMatches(database, test::ArcTrajectory(kNumImages), options, false),
                Error);
+}
+
+// The arc's frames `frames` evaluated in `estimate` as `alignment` says.
+EstimateEvaluation EvaluateOnArc(const Trajectory& truth, const Trajectory& estimate,
+                                 const std::vector<int>& frames, AlignmentType alignment) {
+  std::vector<std::string> names;
+  for (const int i : frames) names.push_back(test::FrameName(i));
+  EvaluationOptions options;
+  options.alignment = alignment;
+  return EvaluateEstimate(truth, estimate, names, options, "estimate");
+}
+
+TEST_F(TruthCheckTest, AnEstimateAtTheTruePosesAgreesAsTheTruthDoes) {
+  const Database database = Database::Open(dir_ / "database.db");
+  const Trajectory truth = test::ArcTrajectory(kNumImages);
+  const TruthCheck truth_check = CheckTruthAgainstMatches(database, truth, {}, false);
+  // The truth itself, and the truth in another world frame brought back by
+  // a sim3 alignment (to 1e-9 px: rounding).
+  const EstimateMatchCheck same = CheckEstimateAgainstMatches(
+      database, truth, truth_check, EvaluateOnArc(truth, truth, {1, 2, 4, 5}, AlignmentType::kNone),
+      {}, false);
+  EXPECT_EQ(same.num_frames, 4u);
+  EXPECT_EQ(same.median_error_px, same.truth_median_error_px);
+  EXPECT_EQ(same.num_below_truth, 0u);
+  EXPECT_GT(same.median_error_px, 0.05);
+  const Trajectory moved = test::TransformTrajectory(
+      truth, 2.5, Eigen::Quaterniond(Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized())),
+      Eigen::Vector3d(4, -1, 9));
+  const EstimateMatchCheck aligned = CheckEstimateAgainstMatches(
+      database, truth, truth_check, EvaluateOnArc(truth, moved, {1, 2, 4, 5}, AlignmentType::kSim3),
+      {}, false);
+  EXPECT_EQ(aligned.num_frames, 4u);
+  EXPECT_NEAR(aligned.median_error_px, same.median_error_px, 1e-9);
+}
+
+TEST_F(TruthCheckTest, TheImagesExplainAnEstimateBetterThanATruthTurnedOffThem) {
+  const Database database = Database::Open(dir_ / "database.db");
+  // The truth of frame 3 turned by 0.5 degrees; the estimate holds the
+  // poses the keypoints were made at.
+  const Trajectory truth = TruthWith(
+      3, test::TurnedAboutItsCentre(test::ArcCamFromWorld(3), 0.5, Eigen::Vector3d(1, 2, 0)));
+  const TruthCheck truth_check = CheckTruthAgainstMatches(database, truth, {}, false);
+  EXPECT_TRUE(truth_check.Disagreeing().empty());  // 0.5 degrees stay below 2 px
+  const EstimateMatchCheck check = CheckEstimateAgainstMatches(
+      database, truth, truth_check,
+      EvaluateOnArc(truth, test::ArcTrajectory(kNumImages), {3}, AlignmentType::kNone), {}, false);
+  ASSERT_EQ(check.num_frames, 1u);
+  EXPECT_EQ(check.num_below_truth, 1u);
+  // 0.3 px keypoint noise: about 0.2 px at the right pose; 0.5 degrees at
+  // 400 px move the points by 3.5 px, some of it across the epipolar lines.
+  EXPECT_LT(check.median_error_px, 0.3);
+  EXPECT_GT(check.truth_median_error_px, check.median_error_px + 0.3);
+}
+
+TEST_F(TruthCheckTest, AnEstimateIsCheckedOnTheFramesItRegistered) {
+  const Database database = Database::Open(dir_ / "database.db");
+  const Trajectory truth = test::ArcTrajectory(kNumImages);
+  const TruthCheck truth_check = CheckTruthAgainstMatches(database, truth, {}, false);
+  Trajectory partial;
+  for (const int i : {0, 2, 3, 6}) partial.Add(test::FrameName(i), test::ArcCamFromWorld(i));
+  EXPECT_EQ(CheckEstimateAgainstMatches(
+                database, truth, truth_check,
+                EvaluateOnArc(truth, partial, {1, 2, 3, 4, 5}, AlignmentType::kNone), {}, false)
+                .num_frames,
+            2u);
+  // A sim3 alignment on two common frames fails: nothing is checked.
+  const EstimateMatchCheck unaligned = CheckEstimateAgainstMatches(
+      database, truth, truth_check,
+      EvaluateOnArc(truth, partial, {1, 2, 3, 4, 5}, AlignmentType::kSim3), {}, false);
+  EXPECT_EQ(unaligned.num_frames, 0u);
+  EXPECT_TRUE(std::isnan(unaligned.median_error_px));
 }
 
 }  // namespace

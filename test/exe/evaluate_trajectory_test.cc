@@ -3,6 +3,7 @@
 #include "exe/evaluate_trajectory.h"
 
 #include <fstream>
+#include <regex>
 
 #include <gtest/gtest.h>
 
@@ -222,6 +223,17 @@ TEST(EvaluateTrajectory, ChecksTheTruthAgainstTheDatabase) {
   EXPECT_NE(json.find("\"disagreeing_frames\": [{\"name\": \"" + test::FrameName(5) + "\""),
             std::string::npos)
       << json;
+  // The estimate (the poses the keypoints were made at) explains the images
+  // better than the truth does: frame 5 at least, and the median over frames.
+  std::smatch match;
+  ASSERT_TRUE(std::regex_search(
+      json, match,
+      std::regex("\"match_check\": \\{\"num_frames\": 8, \"median_error_px\": ([0-9.e-]+), "
+                 "\"truth_median_error_px\": ([0-9.e-]+), \"num_below_truth\": ([0-9]+)\\}")))
+      << json;
+  EXPECT_LT(std::stod(match[1]), std::stod(match[2]));
+  EXPECT_GE(std::stoi(match[3]), 1);
+  EXPECT_NE(report.find("| estimate | 8 | ", section), std::string::npos) << report;
   // A higher threshold lets it pass; without a database there is no check.
   const std::string lenient = report_of(
       "lenient",
