@@ -254,10 +254,10 @@ common_medians() {
     }' "$1"
 }
 
-# The truth check of evaluate_trajectory's report.md $1: its section's lines
-# (a blank line after them).
-truth_check_of() {
-  awk '/^## Ground truth against the matches/ { on = 1; getline; next } /^## / { on = 0 } on' "$1"
+# The lines of section $2 of evaluate_trajectory's report.md $1 (its
+# heading left out; nothing if the report has no such section).
+section_of() {
+  awk -v title="## $2" '$0 == title { on = 1; getline; next } /^## / { on = 0 } on' "$1"
 }
 
 # The lines of TRAJECTORY for the query frames of one phase of 1 in STRIDE
@@ -558,7 +558,8 @@ reference_model $reference_model ${alignment_max_error_mm:-auto} intrinsics $ref
     echo
     common_medians "$work/report/errors.csv"
     echo
-    truth_check_of "$work/report/report.md"
+    section_of "$work/report/report.md" "Agreement between the estimates"
+    section_of "$work/report/report.md" "Ground truth against the matches"
   } >> "$report"
   local stride
   for stride in 2 3; do

@@ -117,6 +117,55 @@ std::string FormatResultsTable(const std::vector<EstimateEvaluation>& evaluation
   return table.str();
 }
 
+std::string FormatAgreementTable(const std::vector<EstimateEvaluation>& evaluations,
+                                 const EvaluationOptions& options, size_t* num_frames) {
+  if (num_frames != nullptr) *num_frames = 0;
+  if (evaluations.size() < 2) return "";
+  const size_t num_evaluated = evaluations.front().frames.size();
+  std::vector<size_t> common;
+  for (size_t f = 0; f < num_evaluated; ++f) {
+    bool measured = true;
+    for (const EstimateEvaluation& evaluation : evaluations) {
+      if (evaluation.frames.size() != num_evaluated ||
+          evaluation.frames[f].name != evaluations.front().frames[f].name) {
+        return "";
+      }
+      measured = measured && !std::isnan(evaluation.frames[f].position_error_mm);
+    }
+    if (measured) common.push_back(f);
+  }
+  if (common.empty()) return "";
+  if (num_frames != nullptr) *num_frames = common.size();
+  std::ostringstream table;
+  table << "| Estimate | Truth |";
+  for (const EstimateEvaluation& evaluation : evaluations) {
+    table << ' ' << EscapeMarkdownCell(evaluation.label) << " |";
+  }
+  table << "\n| --- | ---: |";
+  for (size_t e = 0; e < evaluations.size(); ++e) table << " ---: |";
+  table << '\n';
+  for (const EstimateEvaluation& row : evaluations) {
+    std::vector<double> errors;
+    for (const size_t f : common) errors.push_back(row.frames[f].position_error_mm);
+    table << "| " << EscapeMarkdownCell(row.label) << " | " << FormatValue(Median(errors), 2)
+          << " |";
+    for (const EstimateEvaluation& column : evaluations) {
+      if (&column == &row) {
+        table << " - |";
+        continue;
+      }
+      std::vector<double> distances;
+      for (const size_t f : common) {
+        distances.push_back((row.frames[f].aligned_center - column.frames[f].aligned_center).norm() *
+                            options.mm_per_unit);
+      }
+      table << ' ' << FormatValue(Median(distances), 2) << " |";
+    }
+    table << '\n';
+  }
+  return table.str();
+}
+
 void WriteMetricsJson(const std::vector<EstimateEvaluation>& evaluations,
                       const EvaluationOptions& options, const EvaluationInputs& inputs,
                       const std::filesystem::path& path) {
@@ -266,6 +315,18 @@ void WriteReportMarkdown(const std::vector<EstimateEvaluation>& evaluations,
        << " | " << (alignment.success ? "yes" : "no") << " | "
        << FormatCount(alignment.num_common_frames) << " | " << FormatCount(alignment.num_inliers)
        << " | " << FormatValue(alignment.truth_from_estimate_world.scale, 6) << " |\n";
+  }
+  size_t num_agreement_frames = 0;
+  const std::string agreement = FormatAgreementTable(evaluations, options, &num_agreement_frames);
+  if (!agreement.empty()) {
+    md << "\n## Agreement between the estimates\n\n"
+       << "Median distance between the camera centres of two estimates, mm, over the "
+       << FormatCount(num_agreement_frames)
+       << (num_agreement_frames == 1 ? " frame" : " frames")
+       << " every estimate measured; Truth: each estimate's median error on them. "
+          "Estimates that lie much closer to each other than to the truth share most of the "
+          "error measured against it.\n\n"
+       << agreement;
   }
   if (inputs.truth_check) {
     const TruthCheck& check = *inputs.truth_check;

@@ -40,6 +40,15 @@ std::string FormatValue(double value, int decimals);
 std::string FormatResultsTable(const std::vector<EstimateEvaluation>& evaluations,
                                const EvaluationOptions& options);
 
+// How close the estimates lie to each other: over the frames every estimate
+// measured (registered, with truth, aligned), each pair's median distance
+// between their aligned camera centres, mm, and each estimate's median error
+// on those frames (column "Truth"). A markdown table, one row per estimate,
+// and the number of frames through `num_frames`; "" with fewer than two
+// estimates, evaluations of different frame lists, or no frame in common.
+std::string FormatAgreementTable(const std::vector<EstimateEvaluation>& evaluations,
+                                 const EvaluationOptions& options, size_t* num_frames = nullptr);
+
 // Writes metrics.json: inputs, options, the truth check (if inputs hold one)
 // and each estimate's alignment and summary.
 void WriteMetricsJson(const std::vector<EstimateEvaluation>& evaluations,

@@ -98,7 +98,55 @@ TEST(EvaluationReport, WritesJsonCsvAndMarkdown) {
 
   const std::string md = ReadFileContents(dir / "report.md");
   EXPECT_NE(md.find(FormatResultsTable(evaluations, options)), std::string::npos);
+  EXPECT_NE(md.find("## Agreement between the estimates"), std::string::npos);
+  EXPECT_NE(md.find(FormatAgreementTable(evaluations, options)), std::string::npos);
   EXPECT_NE(md.find("![plot.png](plot.png)"), std::string::npos);
+}
+
+// The truth shifted by `shift` (mm, world) at every frame but `missing`.
+Trajectory Shifted(const Trajectory& truth, const Eigen::Vector3d& shift, int missing = -1) {
+  Trajectory shifted;
+  for (int i = 0; i < static_cast<int>(truth.Size()); ++i) {
+    if (i == missing) continue;
+    Rigid3d world_from_cam = truth.Find(test::FrameName(i))->Inverse();
+    world_from_cam.translation += shift;
+    shifted.Add(test::FrameName(i), world_from_cam.Inverse());
+  }
+  return shifted;
+}
+
+TEST(EvaluationReport, AgreementTableGivesTheDistancesBetweenEstimates) {
+  const EvaluationOptions options;
+  const Trajectory truth = test::MakeHelixTrajectory(10);
+  const auto frames = SelectEvaluationFrames(truth, {}, {});
+  const std::vector<EstimateEvaluation> evaluations = {
+      EvaluateEstimate(truth, Shifted(truth, {2, 0, 0}), frames, options, "A"),
+      EvaluateEstimate(truth, Shifted(truth, {2.5, 0, 0}), frames, options, "B"),
+      EvaluateEstimate(truth, Shifted(truth, {0, -1, 0}, 9), frames, options, "C")};
+  size_t num_frames = 0;
+  const std::string table = FormatAgreementTable(evaluations, options, &num_frames);
+  EXPECT_EQ(num_frames, 9u);  // C lacks frame 9
+  const std::vector<std::string> lines = StringSplit(StringTrim(table), "\n");
+  ASSERT_EQ(lines.size(), 5u) << table;
+  EXPECT_EQ(lines[0], "| Estimate | Truth | A | B | C |");
+  // |A - B| = 0.5, |A - C| = sqrt(5), |B - C| = sqrt(7.25) (2.69).
+  EXPECT_EQ(lines[2], "| A | 2.00 | - | 0.50 | 2.24 |");
+  EXPECT_EQ(lines[3], "| B | 2.50 | 0.50 | - | 2.69 |");
+  EXPECT_EQ(lines[4], "| C | 1.00 | 2.24 | 2.69 | - |");
+  // In metres the distances are scaled like the errors.
+  EvaluationOptions metres;
+  metres.mm_per_unit = 1000;
+  const std::vector<EstimateEvaluation> in_metres = {
+      EvaluateEstimate(truth, Shifted(truth, {0.002, 0, 0}), frames, metres, "A"),
+      EvaluateEstimate(truth, Shifted(truth, {0.0025, 0, 0}), frames, metres, "B")};
+  EXPECT_NE(FormatAgreementTable(in_metres, metres).find("| A | 2.00 | - | 0.50 |"),
+            std::string::npos);
+  // One estimate, or evaluations of different frames: no table.
+  EXPECT_EQ(FormatAgreementTable({evaluations[0]}, options), "");
+  const std::vector<std::string> fewer(frames.begin(), frames.begin() + 5);
+  EXPECT_EQ(FormatAgreementTable(
+                {evaluations[0], EvaluateEstimate(truth, truth, fewer, options, "D")}, options),
+            "");
 }
 
 }  // namespace
