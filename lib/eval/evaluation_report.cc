@@ -156,8 +156,9 @@ std::string FormatAgreementTable(const std::vector<EstimateEvaluation>& evaluati
       }
       std::vector<double> distances;
       for (const size_t f : common) {
-        distances.push_back((row.frames[f].aligned_center - column.frames[f].aligned_center).norm() *
-                            options.mm_per_unit);
+        distances.push_back(
+            (row.frames[f].aligned_center - column.frames[f].aligned_center).norm() *
+            options.mm_per_unit);
       }
       table << ' ' << FormatValue(Median(distances), 2) << " |";
     }
@@ -321,8 +322,7 @@ void WriteReportMarkdown(const std::vector<EstimateEvaluation>& evaluations,
   if (!agreement.empty()) {
     md << "\n## Agreement between the estimates\n\n"
        << "Median distance between the camera centres of two estimates, mm, over the "
-       << FormatCount(num_agreement_frames)
-       << (num_agreement_frames == 1 ? " frame" : " frames")
+       << FormatCount(num_agreement_frames) << (num_agreement_frames == 1 ? " frame" : " frames")
        << " every estimate measured; Truth: each estimate's median error on them. "
           "Estimates that lie much closer to each other than to the truth share most of the "
           "error measured against it.\n\n"
