@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cmath>
 #include <unordered_map>
+#include <unordered_set>
 
 #include "eval/trajectory_evaluation.h"
 #include "geometry/epipolar.h"
@@ -138,22 +139,22 @@ TruthCheck CheckTruthAgainstMatches(const Database& database, const Trajectory& 
 
 EstimateMatchCheck CheckEstimateAgainstMatches(
     const Database& database, const Trajectory& truth, const TruthCheck& truth_check,
-    const EstimateEvaluation& evaluation, const TruthCheckOptions& options, bool by_base_name,
+    const Trajectory& estimate, const EstimateEvaluation& evaluation,
+    const TruthCheckOptions& options, bool by_base_name,
     const std::unordered_map<std::string, Camera>* truth_cameras) {
-  std::unordered_map<std::string, const Rigid3d*> estimated;
-  if (evaluation.alignment.success) {
-    for (const FrameEvaluation& frame : evaluation.frames) {
-      if (frame.registered && frame.has_truth) {
-        estimated[frame.name] = &frame.aligned_cam_from_world;
-      }
-    }
-  }
   EstimateMatchCheck result;
-  if (estimated.empty()) return result;
+  std::unordered_set<std::string> evaluated;
+  for (const FrameEvaluation& frame : evaluation.frames) {
+    if (frame.registered && frame.has_truth) evaluated.insert(frame.name);
+  }
+  if (!evaluation.alignment.success || evaluated.empty()) return result;
   Trajectory posed;
   for (const std::string& name : truth.Names()) {
-    const auto it = estimated.find(name);
-    posed.Add(name, it != estimated.end() ? *it->second : *truth.Find(name));
+    const Rigid3d* estimated = estimate.Find(name);
+    posed.Add(name, estimated != nullptr
+                        ? TransformCamFromWorld(evaluation.alignment.truth_from_estimate_world,
+                                                *estimated)
+                        : *truth.Find(name));
   }
   const TruthCheck check =
       CheckTruthAgainstMatches(database, posed, options, by_base_name, truth_cameras);
@@ -166,10 +167,11 @@ EstimateMatchCheck CheckEstimateAgainstMatches(
   std::vector<double> truth_errors;
   for (const FrameTruthCheck& frame : check.frames) {
     const auto at_truth = truth_error.find(frame.name);
-    if (!estimated.count(frame.name) || at_truth == truth_error.end()) continue;
+    if (!evaluated.count(frame.name) || at_truth == truth_error.end()) continue;
     errors.push_back(frame.median_pair_error_px);
     truth_errors.push_back(at_truth->second);
-    if (frame.median_pair_error_px < at_truth->second) ++result.num_below_truth;
+    // Lower beyond rounding (the aligned poses are recomputed).
+    if (frame.median_pair_error_px < at_truth->second - 1e-9) ++result.num_below_truth;
   }
   result.num_frames = errors.size();
   if (!errors.empty()) {

@@ -75,18 +75,23 @@ struct EstimateMatchCheck {
   // at the true poses.
   double median_error_px = std::numeric_limits<double>::quiet_NaN();
   double truth_median_error_px = std::numeric_limits<double>::quiet_NaN();
-  // Frames whose median pair error is lower at the estimated pose.
+  // Frames whose median pair error is lower at the estimated pose (by more
+  // than 1e-9 px, rounding).
   size_t num_below_truth = 0;
 };
 
-// Checks `truth` with every frame `evaluation` registered and aligned at its
-// aligned pose (the other frames, the reference images among them, at their
-// true poses; every frame measured with its truth camera, as in
-// CheckTruthAgainstMatches), and compares each such frame with `truth_check`,
-// the truth's own check of the same database and options.
+// Checks `truth` with every frame that `estimate` holds at its pose there,
+// aligned as `evaluation` (of `estimate`) was (the reference images too, so a
+// reference of its own world frame, a mapper's, is checked as the estimate
+// has it; the frames the estimate lacks at their true poses; every frame with
+// its truth camera, as in CheckTruthAgainstMatches). Each evaluated frame the
+// estimate registered is compared with `truth_check`, the truth's own check
+// of the same database and options. Nothing is checked if the alignment
+// failed.
 EstimateMatchCheck CheckEstimateAgainstMatches(
     const Database& database, const Trajectory& truth, const TruthCheck& truth_check,
-    const EstimateEvaluation& evaluation, const TruthCheckOptions& options, bool by_base_name,
+    const Trajectory& estimate, const EstimateEvaluation& evaluation,
+    const TruthCheckOptions& options, bool by_base_name,
     const std::unordered_map<std::string, Camera>* truth_cameras = nullptr);
 
 }  // namespace anchorloc

@@ -262,7 +262,7 @@ int RunEvaluateTrajectory(int argc, char** argv) {
       if (!hint.empty()) LOG(WARNING) << labels[e] << ": " << hint;
       if (inputs.truth_check) {
         inputs.estimate_match_checks.push_back(
-            CheckEstimateAgainstMatches(*database, truth, *inputs.truth_check, evaluation,
+            CheckEstimateAgainstMatches(*database, truth, *inputs.truth_check, estimate, evaluation,
                                         truth_check_options, by_base_name, &truth_cameras));
         const EstimateMatchCheck& match = inputs.estimate_match_checks.back();
         LOG(INFO) << labels[e] << " against the matches: median pair Sampson error "

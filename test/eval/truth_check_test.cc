@@ -127,35 +127,37 @@ TEST_F(TruthCheckTest, RefusesInvalidOptions) {
                Error);
 }
 
-// The arc's frames `frames` evaluated in `estimate` as `alignment` says.
-EstimateEvaluation EvaluateOnArc(const Trajectory& truth, const Trajectory& estimate,
-                                 const std::vector<int>& frames, AlignmentType alignment) {
+// `estimate` checked against the arc's matches, evaluated on the arc's
+// frames `frames` and aligned as `alignment` says.
+EstimateMatchCheck CheckOnArc(const Database& database, const Trajectory& truth,
+                              const Trajectory& estimate, const std::vector<int>& frames,
+                              AlignmentType alignment) {
   std::vector<std::string> names;
   for (const int i : frames) names.push_back(test::FrameName(i));
   EvaluationOptions options;
   options.alignment = alignment;
-  return EvaluateEstimate(truth, estimate, names, options, "estimate");
+  const EstimateEvaluation evaluation = EvaluateEstimate(truth, estimate, names, options, "e");
+  return CheckEstimateAgainstMatches(database, truth,
+                                     CheckTruthAgainstMatches(database, truth, {}, false), estimate,
+                                     evaluation, {}, false);
 }
 
 TEST_F(TruthCheckTest, AnEstimateAtTheTruePosesAgreesAsTheTruthDoes) {
   const Database database = Database::Open(dir_ / "database.db");
   const Trajectory truth = test::ArcTrajectory(kNumImages);
-  const TruthCheck truth_check = CheckTruthAgainstMatches(database, truth, {}, false);
   // The truth itself, and the truth in another world frame brought back by
   // a sim3 alignment (to 1e-9 px: rounding).
-  const EstimateMatchCheck same = CheckEstimateAgainstMatches(
-      database, truth, truth_check, EvaluateOnArc(truth, truth, {1, 2, 4, 5}, AlignmentType::kNone),
-      {}, false);
+  const EstimateMatchCheck same =
+      CheckOnArc(database, truth, truth, {1, 2, 4, 5}, AlignmentType::kNone);
   EXPECT_EQ(same.num_frames, 4u);
-  EXPECT_EQ(same.median_error_px, same.truth_median_error_px);
+  EXPECT_NEAR(same.median_error_px, same.truth_median_error_px, 1e-12);
   EXPECT_EQ(same.num_below_truth, 0u);
   EXPECT_GT(same.median_error_px, 0.05);
   const Trajectory moved = test::TransformTrajectory(
       truth, 2.5, Eigen::Quaterniond(Eigen::AngleAxisd(0.7, Eigen::Vector3d(1, 2, 3).normalized())),
       Eigen::Vector3d(4, -1, 9));
-  const EstimateMatchCheck aligned = CheckEstimateAgainstMatches(
-      database, truth, truth_check, EvaluateOnArc(truth, moved, {1, 2, 4, 5}, AlignmentType::kSim3),
-      {}, false);
+  const EstimateMatchCheck aligned =
+      CheckOnArc(database, truth, moved, {1, 2, 4, 5}, AlignmentType::kSim3);
   EXPECT_EQ(aligned.num_frames, 4u);
   EXPECT_NEAR(aligned.median_error_px, same.median_error_px, 1e-9);
 }
@@ -166,34 +168,52 @@ TEST_F(TruthCheckTest, TheImagesExplainAnEstimateBetterThanATruthTurnedOffThem) 
   // poses the keypoints were made at.
   const Trajectory truth = TruthWith(
       3, test::TurnedAboutItsCentre(test::ArcCamFromWorld(3), 0.5, Eigen::Vector3d(1, 2, 0)));
-  const TruthCheck truth_check = CheckTruthAgainstMatches(database, truth, {}, false);
-  EXPECT_TRUE(truth_check.Disagreeing().empty());  // 0.5 degrees stay below 2 px
-  const EstimateMatchCheck check = CheckEstimateAgainstMatches(
-      database, truth, truth_check,
-      EvaluateOnArc(truth, test::ArcTrajectory(kNumImages), {3}, AlignmentType::kNone), {}, false);
+  EXPECT_TRUE(CheckTruthAgainstMatches(database, truth, {}, false)
+                  .Disagreeing()
+                  .empty());  // 0.5 degrees stay below 2 px
+  const EstimateMatchCheck check =
+      CheckOnArc(database, truth, test::ArcTrajectory(kNumImages), {3}, AlignmentType::kNone);
   ASSERT_EQ(check.num_frames, 1u);
   EXPECT_EQ(check.num_below_truth, 1u);
   // 0.3 px keypoint noise: about 0.2 px at the right pose; 0.5 degrees at
-  // 400 px move the points by 3.5 px, some of it across the epipolar lines.
+  // 400 px move the points by 3.5 px, some of it across the epipolar lines
+  // (1.09 px came out).
   EXPECT_LT(check.median_error_px, 0.3);
   EXPECT_GT(check.truth_median_error_px, check.median_error_px + 0.3);
+}
+
+TEST_F(TruthCheckTest, AnEstimateIsCheckedWithItsOwnReferenceImages) {
+  const Database database = Database::Open(dir_ / "database.db");
+  const Trajectory truth = test::ArcTrajectory(kNumImages);
+  // The whole arc in a world frame of its own (a mapper's model), not
+  // aligned: its frames agree with each other as the truth's do.
+  const Trajectory moved = test::TransformTrajectory(
+      truth, 0.4, Eigen::Quaterniond(Eigen::AngleAxisd(1.2, Eigen::Vector3d(0, 1, 1).normalized())),
+      Eigen::Vector3d(-3, 2, 1));
+  const EstimateMatchCheck own =
+      CheckOnArc(database, truth, moved, {1, 2, 4, 5}, AlignmentType::kNone);
+  EXPECT_EQ(own.num_frames, 4u);
+  EXPECT_NEAR(own.median_error_px, own.truth_median_error_px, 1e-9);
+  // Without its reference images (0, 3, 6, 7) the evaluated frames meet the
+  // true poses of the others: hundreds of pixels off.
+  Trajectory queries;
+  for (const int i : {1, 2, 4, 5}) queries.Add(test::FrameName(i), *moved.Find(test::FrameName(i)));
+  const EstimateMatchCheck mixed =
+      CheckOnArc(database, truth, queries, {1, 2, 4, 5}, AlignmentType::kNone);
+  EXPECT_EQ(mixed.num_frames, 4u);
+  EXPECT_GT(mixed.median_error_px, 10.0);
 }
 
 TEST_F(TruthCheckTest, AnEstimateIsCheckedOnTheFramesItRegistered) {
   const Database database = Database::Open(dir_ / "database.db");
   const Trajectory truth = test::ArcTrajectory(kNumImages);
-  const TruthCheck truth_check = CheckTruthAgainstMatches(database, truth, {}, false);
   Trajectory partial;
   for (const int i : {0, 2, 3, 6}) partial.Add(test::FrameName(i), test::ArcCamFromWorld(i));
-  EXPECT_EQ(CheckEstimateAgainstMatches(
-                database, truth, truth_check,
-                EvaluateOnArc(truth, partial, {1, 2, 3, 4, 5}, AlignmentType::kNone), {}, false)
-                .num_frames,
+  EXPECT_EQ(CheckOnArc(database, truth, partial, {1, 2, 3, 4, 5}, AlignmentType::kNone).num_frames,
             2u);
   // A sim3 alignment on two common frames fails: nothing is checked.
-  const EstimateMatchCheck unaligned = CheckEstimateAgainstMatches(
-      database, truth, truth_check,
-      EvaluateOnArc(truth, partial, {1, 2, 3, 4, 5}, AlignmentType::kSim3), {}, false);
+  const EstimateMatchCheck unaligned =
+      CheckOnArc(database, truth, partial, {1, 2, 3, 4, 5}, AlignmentType::kSim3);
   EXPECT_EQ(unaligned.num_frames, 0u);
   EXPECT_TRUE(std::isnan(unaligned.median_error_px));
 }
