@@ -342,10 +342,11 @@ void WriteReportMarkdown(const std::vector<EstimateEvaluation>& evaluations,
        << (disagreeing.empty() ? "" : ": errors against their truth are not the estimates' own")
        << ".\n";
     if (!inputs.estimate_match_checks.empty()) {
-      md << "\nEach estimate's poses against the same matches (its registered frames at "
-            "their estimated poses, every other frame at its true pose), over the frames "
-            "it registered. A frame the images explain better at the estimated pose "
-            "than at the true one has part of its measured error in the truth.\n\n"
+      md << "\nEach estimate's poses against the same matches (every frame it holds at its "
+            "pose there, its reference images too; the frames it lacks at their true "
+            "poses), over the evaluated frames it registered. A frame the images explain "
+            "better at the estimated pose than at the true one has part of its measured "
+            "error in the truth.\n\n"
          << "| Estimate | Frames | Median pair error at its poses [px] | At the true poses "
             "[px] | Frames explained better than by the truth |\n"
          << "| --- | ---: | ---: | ---: | ---: |\n";
