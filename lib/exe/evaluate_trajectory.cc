@@ -249,7 +249,15 @@ int RunEvaluateTrajectory(int argc, char** argv) {
 
     std::vector<EstimateEvaluation> evaluations;
     for (size_t e = 0; e < estimate_paths.size(); ++e) {
-      Trajectory estimate = ReadTrajectory(estimate_paths[e]);
+      // A model folder is read once: its poses, and its cameras, with which
+      // its poses are checked against the matches (the truth's elsewhere).
+      std::optional<Reconstruction> estimate_model;
+      if (fs::is_directory(estimate_paths[e], error)) {
+        estimate_model = ReadReconstruction(estimate_paths[e]);
+      }
+      Trajectory estimate = estimate_model
+                                ? TrajectoryFromReconstruction(*estimate_model, estimate_paths[e])
+                                : ReadTrajectory(estimate_paths[e]);
       if (by_base_name) estimate = WithBaseNames(estimate, estimate_paths[e]);
       evaluations.push_back(EvaluateEstimate(truth, estimate, frames, options, labels[e]));
       const EstimateEvaluation& evaluation = evaluations.back();
@@ -261,9 +269,17 @@ int RunEvaluateTrajectory(int argc, char** argv) {
       const std::string hint = FrameMismatchHint(truth, estimate, frames, options, evaluation);
       if (!hint.empty()) LOG(WARNING) << labels[e] << ": " << hint;
       if (inputs.truth_check) {
+        std::unordered_map<std::string, Camera> estimate_cameras = truth_cameras;
+        if (estimate_model) {
+          for (const image_t image_id : estimate_model->ImageIds()) {
+            const Image& image = estimate_model->GetImage(image_id);
+            estimate_cameras.insert_or_assign(by_base_name ? BaseName(image.name) : image.name,
+                                              estimate_model->GetCamera(image.camera_id));
+          }
+        }
         inputs.estimate_match_checks.push_back(
             CheckEstimateAgainstMatches(*database, truth, *inputs.truth_check, estimate, evaluation,
-                                        truth_check_options, by_base_name, &truth_cameras));
+                                        truth_check_options, by_base_name, &estimate_cameras));
         const EstimateMatchCheck& match = inputs.estimate_match_checks.back();
         LOG(INFO) << labels[e] << " against the matches: median pair Sampson error "
                   << match.median_error_px << " px at its poses, " << match.truth_median_error_px

@@ -234,6 +234,39 @@ TEST(EvaluateTrajectory, ChecksTheTruthAgainstTheDatabase) {
   EXPECT_LT(std::stod(match[1]), std::stod(match[2]));
   EXPECT_GE(std::stoi(match[3]), 1);
   EXPECT_NE(report.find("| estimate | 8 | ", section), std::string::npos) << report;
+  // A model folder's poses are checked with its own cameras. Frame 3 alone
+  // evaluated: with the database's focal length (400 px) it agrees as in the
+  // TUM estimate; a model giving it a camera of 300 px does not (its rays a
+  // third wider than its partners').
+  for (const double focal : {400.0, 300.0}) {
+    Reconstruction model = test::MakeReconstruction(estimate);
+    model.GetCamera(1).params = {400, 400, 320, 240};
+    Camera frame_camera = model.GetCamera(1);
+    frame_camera.camera_id = 2;
+    frame_camera.params = {focal, focal, 320, 240};
+    model.AddCamera(frame_camera);
+    model.GetImage(4).camera_id = 2;  // frame 3 (ids from 1)
+    const fs::path model_dir = dir / ("model_" + std::to_string(static_cast<int>(focal)));
+    fs::create_directories(model_dir);
+    WriteReconstructionBinary(model, model_dir);
+  }
+  std::ofstream(dir / "frame_3.txt") << test::FrameName(3) << "\n";
+  const auto match_median = [](const std::string& metrics, const std::string& label) {
+    std::smatch found;
+    const std::regex pattern("\"label\": \"" + label +
+                             "\"[^]*?\"match_check\": \\{\"num_frames\": 1, "
+                             "\"median_error_px\": ([0-9.e-]+)");
+    return std::regex_search(metrics, found, pattern) ? std::stod(found[1]) : -1.0;
+  };
+  report_of("models",
+            {"--database_path", (dir / "database.db").string(), "--estimate_path",
+             (dir / "model_400").string(), "--estimate_path", (dir / "model_300").string(),
+             "--image_list_path", (dir / "frame_3.txt").string()});
+  const std::string models_json = ReadFileContents(dir / "models" / "metrics.json");
+  const double agreeing = match_median(models_json, "model_400");
+  EXPECT_GT(agreeing, 0.0) << models_json;
+  EXPECT_LT(agreeing, 0.4) << models_json;
+  EXPECT_GT(match_median(models_json, "model_300"), 2.0) << models_json;
   // A higher threshold lets it pass; without a database there is no check.
   const std::string lenient = report_of(
       "lenient",
