@@ -543,7 +543,8 @@ reference_model $reference_model ${alignment_max_error_mm:-auto} intrinsics $ref
                    "--estimate_path" "$work/colmap/mapper_fix_existing" "--label" "colmap mapper, fixed reference")
   step evaluate "$bin/evaluate_trajectory" --ground_truth_path "$seq_dir/ground_truth.txt" \
     --image_list_path "$work/query_images.txt" --alignment none --Evaluation.thresholds "$thresholds" \
-    --output_path "$work/report" --overwrite 1 --database_path "$database" "${evaluated[@]}" || return 1
+    --output_path "$work/report" --overwrite 1 --database_path "$database" \
+    --reference_path "$work/reference" "${evaluated[@]}" || return 1
   local seconds fps
   seconds=$(wall_of sequential_register)
   fps=$(awk -v n="$num_query" -v s="$seconds" 'BEGIN { printf "%.1f", n / s }')

@@ -119,7 +119,8 @@ int RunEvaluateTrajectory(int argc, char** argv) {
                        "frame not in --reference_path)");
     manager.AddDefault("reference_path", &reference_path,
                        "reference model whose images are excluded from the evaluation (images "
-                       "a mapper left out of it are not: give --image_list_path instead)");
+                       "a mapper left out of it are not: give --image_list_path instead); its "
+                       "cameras calibrate the truth check of a TUM truth");
     manager.AddDefault("alignment", &alignment,
                        "none | se3 | sim3: how each estimate is aligned to the truth");
     manager.AddDefault("name_match", &name_match,
@@ -190,9 +191,16 @@ int RunEvaluateTrajectory(int argc, char** argv) {
               << " frames; errors in mm, one model unit taken as " << options.mm_per_unit
               << " mm (--Evaluation.mm_per_unit)";
     EvaluationInputs inputs;
+    // A reference model folder is read once: its images are excluded, and
+    // its cameras calibrate the truth check where the truth has none.
+    std::optional<Reconstruction> reference_model;
+    if (!reference_path.empty() && fs::is_directory(reference_path, error)) {
+      reference_model = ReadReconstruction(reference_path);
+    }
     std::optional<Database> database;
-    // A truth model's calibrated cameras, by the truth's names; a TUM truth
-    // has none, and the database's cameras are used.
+    // The cameras of the truth check, by the truth's names: a truth model's
+    // calibrated cameras; for a TUM truth the reference model's (by the
+    // database's camera ids: the query shares them), else the database's.
     std::unordered_map<std::string, Camera> truth_cameras;
     if (!database_path.empty()) {
       inputs.database_path = database_path;
@@ -202,6 +210,13 @@ int RunEvaluateTrajectory(int argc, char** argv) {
           const Image& image = truth_model->GetImage(image_id);
           truth_cameras[by_base_name ? BaseName(image.name) : image.name] =
               truth_model->GetCamera(image.camera_id);
+        }
+      } else if (reference_model) {
+        for (const DatabaseImage& image : database->ReadAllImages()) {
+          if (reference_model->ExistsCamera(image.camera_id)) {
+            truth_cameras[by_base_name ? BaseName(image.name) : image.name] =
+                reference_model->GetCamera(image.camera_id);
+          }
         }
       }
       inputs.truth_check = CheckTruthAgainstMatches(*database, truth, truth_check_options,
@@ -222,7 +237,9 @@ int RunEvaluateTrajectory(int argc, char** argv) {
     }
     std::unordered_set<std::string> excluded;
     if (!reference_path.empty()) {
-      const Trajectory reference = ReadTrajectory(reference_path);
+      const Trajectory reference =
+          reference_model ? TrajectoryFromReconstruction(*reference_model, reference_path)
+                          : ReadTrajectory(reference_path);
       for (const std::string& name : reference.Names()) {
         excluded.insert(by_base_name ? BaseName(name) : name);
       }

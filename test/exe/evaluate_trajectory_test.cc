@@ -267,6 +267,31 @@ TEST(EvaluateTrajectory, ChecksTheTruthAgainstTheDatabase) {
   EXPECT_GT(agreeing, 0.0) << models_json;
   EXPECT_LT(agreeing, 0.4) << models_json;
   EXPECT_GT(match_median(models_json, "model_300"), 2.0) << models_json;
+  // A TUM truth is checked with the --reference_path model's cameras (by the
+  // database's camera id): one with its principal point 150 px off moves
+  // every pair's rays off the true epipolar geometry (1.49 px against 0.2
+  // with the database's camera).
+  Trajectory reference_frames;
+  for (const int i : {0, 7}) {
+    reference_frames.Add(test::FrameName(i), *estimate.Find(test::FrameName(i)));
+  }
+  Reconstruction reference = test::MakeReconstruction(reference_frames);
+  reference.GetCamera(1).params = {400, 400, 320, 90};
+  fs::create_directories(dir / "reference");
+  WriteReconstructionBinary(reference, dir / "reference");
+  report_of("with_reference", {"--database_path", (dir / "database.db").string(),
+                               "--reference_path", (dir / "reference").string()});
+  const std::string reference_json = ReadFileContents(dir / "with_reference" / "metrics.json");
+  const auto best_pair_median = [](const std::string& metrics) {
+    std::smatch found;
+    return std::regex_search(metrics, found,
+                             std::regex("\"median_best_pair_error_px\": ([0-9.e-]+)"))
+               ? std::stod(found[1])
+               : -1.0;
+  };
+  EXPECT_GT(best_pair_median(reference_json), 1.0) << reference_json;
+  EXPECT_GT(best_pair_median(json), 0.0);
+  EXPECT_LT(best_pair_median(json), 0.4) << json;
   // A higher threshold lets it pass; without a database there is no check.
   const std::string lenient = report_of(
       "lenient",
