@@ -141,7 +141,7 @@ EstimateMatchCheck CheckEstimateAgainstMatches(
     const Database& database, const Trajectory& truth, const TruthCheck& truth_check,
     const Trajectory& estimate, const EstimateEvaluation& evaluation,
     const TruthCheckOptions& options, bool by_base_name,
-    const std::unordered_map<std::string, Camera>* truth_cameras) {
+    const std::unordered_map<std::string, Camera>* cameras) {
   EstimateMatchCheck result;
   std::unordered_set<std::string> evaluated;
   for (const FrameEvaluation& frame : evaluation.frames) {
@@ -157,7 +157,7 @@ EstimateMatchCheck CheckEstimateAgainstMatches(
                         : *truth.Find(name));
   }
   const TruthCheck check =
-      CheckTruthAgainstMatches(database, posed, options, by_base_name, truth_cameras);
+      CheckTruthAgainstMatches(database, posed, options, by_base_name, cameras);
 
   std::unordered_map<std::string, double> truth_error;
   for (const FrameTruthCheck& frame : truth_check.frames) {

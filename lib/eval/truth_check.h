@@ -81,17 +81,18 @@ struct EstimateMatchCheck {
 };
 
 // Checks `truth` with every frame that `estimate` holds at its pose there,
-// aligned as `evaluation` (of `estimate`) was (the reference images too, so a
-// reference of its own world frame, a mapper's, is checked as the estimate
-// has it; the frames the estimate lacks at their true poses; every frame with
-// its truth camera, as in CheckTruthAgainstMatches). Each evaluated frame the
-// estimate registered is compared with `truth_check`, the truth's own check
-// of the same database and options. Nothing is checked if the alignment
-// failed.
+// aligned as `evaluation` (of `estimate`) was: the reference images too, so a
+// reference of its own world frame (a mapper's) is checked as the estimate
+// has it; the frames the estimate lacks at their true poses. Each frame is
+// measured with its camera in `cameras` (by truth name; the estimate's
+// calibration), else the database's, as in CheckTruthAgainstMatches. Each
+// evaluated frame the estimate registered is compared with `truth_check`,
+// the truth's own check of the same database and options. Nothing is
+// checked if the alignment failed.
 EstimateMatchCheck CheckEstimateAgainstMatches(
     const Database& database, const Trajectory& truth, const TruthCheck& truth_check,
     const Trajectory& estimate, const EstimateEvaluation& evaluation,
     const TruthCheckOptions& options, bool by_base_name,
-    const std::unordered_map<std::string, Camera>* truth_cameras = nullptr);
+    const std::unordered_map<std::string, Camera>* cameras = nullptr);
 
 }  // namespace anchorloc
