@@ -280,12 +280,14 @@ ours_on() {
 }
 
 # Evaluates estimate $3 (labelled $4) and the single-image methods on the
-# frames of list $2 as step evaluate_$1 (report in $work/report_$1), and adds
-# the table, headed $5, to the report.
+# frames of list $2 as step evaluate_$1 (report in $work/report_$1, with the
+# checks against the matches), and adds the table, headed $5, and how far
+# the methods lie apart to the report.
 evaluate_with_single_images() {
   step "evaluate_$1" "$bin/evaluate_trajectory" --ground_truth_path "$seq_dir/ground_truth.txt" \
     --image_list_path "$2" --alignment none --Evaluation.thresholds "$thresholds" \
-    --output_path "$work/report_$1" --overwrite 1 --estimate_path "$3" --label "$4" \
+    --output_path "$work/report_$1" --overwrite 1 --database_path "$work/database.db" \
+    --reference_path "$work/reference" --estimate_path "$3" --label "$4" \
     --estimate_path "$work/single_image" --label "single_image_register" \
     --estimate_path "$work/colmap/image_registrator" --label "colmap image_registrator" || return 1
   {
@@ -295,6 +297,7 @@ evaluate_with_single_images() {
     echo
     common_medians "$work/report_$1/errors.csv"
     echo
+    section_of "$work/report_$1/report.md" "Agreement between the estimates"
   } >> "$report"
 }
 
