@@ -301,55 +301,21 @@ evaluate_with_single_images() {
   } >> "$report"
 }
 
-# RMS reprojection error (px) after colmap bundle_adjuster, from its log $1.
-final_cost_of() { sed -n 's/^ *Final cost *: *\([0-9.e+-]*\) \[px\].*/\1/p' "$1" | tail -1; }
-
 # The true-pose reference in $work/reference from point_triangulator's in
-# $work/reference_work/triangulated. The focal lengths that fit the
-# reference's observations best at its true poses (bundle_adjuster, the
-# poses constant, the points free) are kept with --reference_intrinsics
-# refined, and with auto if they lower the RMS reprojection error by a tenth
-# against the points alone adjusted: a calibration that disagrees with the
-# true poses (KITTI_sequence_2: 0.57 -> 0.38 px), not noise (the Strecha
-# scenes: 0.1 to 3.2%). The choice and both errors go to
-# $work/reference_intrinsics.txt.
+# $work/reference_work/triangulated, its focal lengths refined or not as
+# --reference_intrinsics says (scripts/refine_reference_intrinsics.sh: with
+# auto if refining them at the true poses lowers the reference's RMS
+# reprojection error by a tenth, a calibration that disagrees with the poses,
+# KITTI_sequence_2: 0.57 -> 0.38 px, not noise, the Strecha scenes: 0.1 to
+# 3.2%). The choice and both errors go to $work/reference_intrinsics.txt.
 refine_reference_intrinsics() {
   description="true poses, point_triangulator"
-  if [[ "$reference_intrinsics" == given ]]; then
-    cp "$work/reference_work/triangulated"/* "$work/reference/"
-    echo "as given" > "$work/reference_intrinsics.txt"
-    return
-  fi
-  local refined="$work/reference_work/refined" points_only="$work/reference_work/points_only"
-  mkdir -p "$refined" "$points_only"
-  step reference_points "$colmap_bin" bundle_adjuster \
-    --input_path "$work/reference_work/triangulated" --output_path "$points_only" \
-    --BundleAdjustment.refine_extrinsics 0 --BundleAdjustment.refine_focal_length 0 \
-    --BundleAdjustment.refine_principal_point 0 --BundleAdjustment.refine_extra_params 0 ||
-    return 1
-  step reference_intrinsics "$colmap_bin" bundle_adjuster \
-    --input_path "$work/reference_work/triangulated" --output_path "$refined" \
-    --BundleAdjustment.refine_extrinsics 0 --BundleAdjustment.refine_focal_length 1 \
-    --BundleAdjustment.refine_principal_point 0 --BundleAdjustment.refine_extra_params 0 ||
-    return 1
-  local points_px refined_px
-  points_px=$(final_cost_of "$work/logs/reference_points.log")
-  refined_px=$(final_cost_of "$work/logs/reference_intrinsics.log")
-  if [[ -z "$points_px" || -z "$refined_px" ]]; then
-    early_failure="no final cost in colmap bundle_adjuster's log ($work/logs/reference_intrinsics.log)"
-    echo "benchmark_real.sh: $sequence: $early_failure" >&2
-    return 1
-  fi
-  if [[ "$reference_intrinsics" == refined ]] ||
-     awk -v a="$refined_px" -v b="$points_px" 'BEGIN { exit !(a <= 0.9 * b) }'; then
-    cp "$refined"/* "$work/reference/"
+  step reference_intrinsics env COLMAP="$colmap_bin" "$root/scripts/refine_reference_intrinsics.sh" \
+    --input_path "$work/reference_work/triangulated" --output_path "$work/reference_work/chosen" \
+    --mode "$reference_intrinsics" --report_path "$work/reference_intrinsics.txt" || return 1
+  cp "$work/reference_work/chosen"/* "$work/reference/"
+  if grep -q '^focal lengths refined' "$work/reference_intrinsics.txt"; then
     description="$description, focal lengths refined"
-    echo "focal lengths refined: RMS reprojection error $refined_px px (the points alone adjusted: $points_px px)" \
-      > "$work/reference_intrinsics.txt"
-  else
-    cp "$work/reference_work/triangulated"/* "$work/reference/"
-    echo "as given: refined focal lengths give $refined_px px, the points alone adjusted $points_px px" \
-      > "$work/reference_intrinsics.txt"
   fi
 }
 

@@ -11,6 +11,8 @@
 // The reference keeps camera.txt's camera, which refined focal lengths fit
 // hardly better; with --reference_intrinsics refined they are taken; an
 // unknown reference model or intrinsics mode is refused.
+// scripts/refine_reference_intrinsics.sh, which makes that choice, gives back
+// the rendered focal lengths of a reference whose camera is 3% off.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -170,6 +172,48 @@ TEST(BenchmarkReal, RunsEveryMethodAndEveryPhaseOnASequenceWithTruth) {
     const std::vector<std::string> choice = ReadLines(work / "reference_intrinsics.txt");
     ASSERT_EQ(choice.size(), 1u);
     EXPECT_EQ(choice[0].find("as given: refined focal lengths give "), 0u) << choice[0];
+  }
+  // scripts/refine_reference_intrinsics.sh by itself. On the reference with
+  // its focal lengths 3% too long, refining them lowers the RMS error far
+  // more than a tenth (auto takes them), and gives back the rendered ones
+  // (to 0.1%, seen 0.01%); on the reference as it is, the model is kept bit
+  // for bit. The inputs are only read; a bad mode or an existing output
+  // exits 2.
+  {
+    const fs::path script = test::SourceRoot() / "scripts" / "refine_reference_intrinsics.sh";
+    const auto refine = [&](const fs::path& input, const fs::path& out, const std::string& extra) {
+      return test::RunCommand(StrCat("bash ", Quote(script), " --input_path ", Quote(input),
+                                     " --output_path ", Quote(out), " ", extra, " 2>&1"));
+    };
+    Reconstruction off = ReadReconstruction(work / "reference");
+    for (const size_t i : camera.FocalLengthIdxs()) {
+      off.GetCamera(off.CameraIds()[0]).params[i] *= 1.03;
+    }
+    fs::create_directories(dir / "focal_off");
+    WriteReconstructionBinary(off, dir / "focal_off");
+    const auto off_before = HashTree(dir / "focal_off");
+    const test::CommandResult refined = refine(dir / "focal_off", dir / "refined_off", "");
+    ASSERT_EQ(refined.exit_code, 0) << refined.output;
+    EXPECT_NE(refined.output.find("focal lengths refined: RMS reprojection error "),
+              std::string::npos)
+        << refined.output;
+    EXPECT_EQ(HashTree(dir / "focal_off"), off_before);
+    const Reconstruction back = ReadReconstruction(dir / "refined_off");
+    for (const size_t i : camera.FocalLengthIdxs()) {
+      EXPECT_NEAR(back.GetCamera(back.CameraIds()[0]).params[i], camera.params[i],
+                  1e-3 * camera.params[i])
+          << i;
+    }
+    const test::CommandResult kept =
+        refine(work / "reference", dir / "kept", "--report_path " + Quote(dir / "kept.txt"));
+    ASSERT_EQ(kept.exit_code, 0) << kept.output;
+    const std::vector<std::string> kept_line = ReadLines(dir / "kept.txt");
+    ASSERT_EQ(kept_line.size(), 1u);
+    EXPECT_EQ(kept_line[0].find("as given: refined focal lengths give "), 0u) << kept_line[0];
+    EXPECT_EQ(HashTree(dir / "kept"), HashTree(work / "reference"));
+    EXPECT_EQ(refine(work / "reference", dir / "bad", "--mode fixed").exit_code, 2);
+    EXPECT_FALSE(fs::exists(dir / "bad"));
+    EXPECT_EQ(refine(work / "reference", dir / "kept", "").exit_code, 2);  // exists
   }
 
   // Each phase's run leads with the anchor and holds its own frames.
