@@ -76,7 +76,7 @@ add_subdirectory(commands)
 install(PROGRAMS scripts/build_reference.sh scripts/reference_labels.sh
                  scripts/baseline_colmap.sh scripts/prepare_real_data.sh
                  scripts/localize_images.sh scripts/make_reference_dir.sh
-                 scripts/batch_localize.sh
+                 scripts/batch_localize.sh scripts/refine_reference_intrinsics.sh
         DESTINATION ${CMAKE_INSTALL_DATADIR}/anchorloc/scripts)
 # Sourced by build_reference.sh and localize_images.sh from their folder.
 install(FILES scripts/colmap_functions.sh DESTINATION ${CMAKE_INSTALL_DATADIR}/anchorloc/scripts)

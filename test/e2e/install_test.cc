@@ -52,9 +52,9 @@ TEST(Install, PrefixHoldsCommandsScriptsAndDocsThatRun) {
   }
   EXPECT_TRUE(
       fs::is_regular_file(prefix / "share" / "anchorloc" / "scripts" / "colmap_functions.sh"));
-  for (const char* script :
-       {"localize_images.sh", "build_reference.sh", "reference_labels.sh", "baseline_colmap.sh",
-        "prepare_real_data.sh", "make_reference_dir.sh", "batch_localize.sh"}) {
+  for (const char* script : {"localize_images.sh", "build_reference.sh", "reference_labels.sh",
+                             "baseline_colmap.sh", "prepare_real_data.sh", "make_reference_dir.sh",
+                             "batch_localize.sh", "refine_reference_intrinsics.sh"}) {
     const fs::path path = prefix / "share" / "anchorloc" / "scripts" / script;
     EXPECT_TRUE(fs::is_regular_file(path)) << path;
     EXPECT_EQ(fs::status(path).permissions() & fs::perms::owner_exec, fs::perms::owner_exec)
