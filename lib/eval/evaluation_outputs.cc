@@ -8,6 +8,9 @@ void WriteEvaluationOutputs(const std::filesystem::path& folder, const Trajector
                             const EvaluationInputs& inputs) {
   WriteMetricsJson(evaluations, options, inputs, folder / kMetricsFile);
   WriteErrorsCsv(evaluations, folder / kErrorsFile);
+  if (!inputs.estimate_match_checks.empty()) {
+    WriteMatchCheckCsv(evaluations, inputs, folder / kMatchCheckFile);
+  }
   WriteTrajectoryPlot(truth, evaluations, options, plot_options, folder / kTrajectoryPlotFile);
   WriteErrorByFramePlot(evaluations, options, folder / kErrorByFramePlotFile);
   WriteCumulativeErrorPlot(evaluations, options, folder / kCumulativePlotFile);

@@ -274,6 +274,19 @@ void WriteErrorsCsv(const std::vector<EstimateEvaluation>& evaluations,
   WriteFile(path, csv.str());
 }
 
+void WriteMatchCheckCsv(const std::vector<EstimateEvaluation>& evaluations,
+                        const EvaluationInputs& inputs, const std::filesystem::path& path) {
+  std::ostringstream csv;
+  csv << "estimate,image_name,median_pair_error_px,truth_median_pair_error_px\n";
+  for (size_t e = 0; e < inputs.estimate_match_checks.size() && e < evaluations.size(); ++e) {
+    for (const FrameMatchCheck& frame : inputs.estimate_match_checks[e].frames) {
+      csv << CsvField(evaluations[e].label) << ',' << CsvField(frame.name) << ','
+          << CsvNumber(frame.error_px) << ',' << CsvNumber(frame.truth_error_px) << '\n';
+    }
+  }
+  WriteFile(path, csv.str());
+}
+
 void WriteReportMarkdown(const std::vector<EstimateEvaluation>& evaluations,
                          const EvaluationOptions& options, const EvaluationInputs& inputs,
                          const std::vector<std::string>& plot_files,

@@ -60,6 +60,12 @@ void WriteMetricsJson(const std::vector<EstimateEvaluation>& evaluations,
 void WriteErrorsCsv(const std::vector<EstimateEvaluation>& evaluations,
                     const std::filesystem::path& path);
 
+// Writes match_check.csv: one row per estimate and evaluated frame it
+// registered, its median pair Sampson error at the estimate's poses and at
+// the true poses (inputs.estimate_match_checks; only the header without).
+void WriteMatchCheckCsv(const std::vector<EstimateEvaluation>& evaluations,
+                        const EvaluationInputs& inputs, const std::filesystem::path& path);
+
 // Writes report.md: inputs, the table, alignment details, the truth check
 // (if inputs hold one) and the plots
 // (PNG files named in `plot_files`, relative to the report).

@@ -163,15 +163,24 @@ EstimateMatchCheck CheckEstimateAgainstMatches(
   for (const FrameTruthCheck& frame : truth_check.frames) {
     truth_error[frame.name] = frame.median_pair_error_px;
   }
+  std::unordered_map<std::string, double> estimate_error;
+  for (const FrameTruthCheck& frame : check.frames) {
+    estimate_error[frame.name] = frame.median_pair_error_px;
+  }
   std::vector<double> errors;
   std::vector<double> truth_errors;
-  for (const FrameTruthCheck& frame : check.frames) {
+  for (const FrameEvaluation& frame : evaluation.frames) {
+    const auto at_estimate = estimate_error.find(frame.name);
     const auto at_truth = truth_error.find(frame.name);
-    if (!evaluated.count(frame.name) || at_truth == truth_error.end()) continue;
-    errors.push_back(frame.median_pair_error_px);
+    if (!evaluated.count(frame.name) || at_estimate == estimate_error.end() ||
+        at_truth == truth_error.end()) {
+      continue;
+    }
+    result.frames.push_back({frame.name, at_estimate->second, at_truth->second});
+    errors.push_back(at_estimate->second);
     truth_errors.push_back(at_truth->second);
     // Lower beyond rounding (the aligned poses are recomputed).
-    if (frame.median_pair_error_px < at_truth->second - 1e-9) ++result.num_below_truth;
+    if (at_estimate->second < at_truth->second - 1e-9) ++result.num_below_truth;
   }
   result.num_frames = errors.size();
   if (!errors.empty()) {

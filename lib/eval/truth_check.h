@@ -66,7 +66,18 @@ TruthCheck CheckTruthAgainstMatches(
 // An estimate's poses against the same matches as its truth. Where the
 // images agree better with the estimated pose than with the true one, part
 // of the error measured against the truth is the truth's own.
+// One evaluated frame of an estimate against the matches.
+struct FrameMatchCheck {
+  std::string name;
+  // The frame's median pair error (FrameTruthCheck::median_pair_error_px),
+  // px, at the estimate's poses and at the true poses.
+  double error_px = 0;
+  double truth_error_px = 0;
+};
+
 struct EstimateMatchCheck {
+  // The frames below, in the evaluation's order.
+  std::vector<FrameMatchCheck> frames;
   // Evaluated frames the estimate registered (aligned, with truth) that have
   // a usable pair at both poses.
   size_t num_frames = 0;

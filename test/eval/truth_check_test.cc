@@ -175,6 +175,10 @@ TEST_F(TruthCheckTest, TheImagesExplainAnEstimateBetterThanATruthTurnedOffThem) 
       CheckOnArc(database, truth, test::ArcTrajectory(kNumImages), {3}, AlignmentType::kNone);
   ASSERT_EQ(check.num_frames, 1u);
   EXPECT_EQ(check.num_below_truth, 1u);
+  ASSERT_EQ(check.frames.size(), 1u);
+  EXPECT_EQ(check.frames[0].name, test::FrameName(3));
+  EXPECT_EQ(check.frames[0].error_px, check.median_error_px);
+  EXPECT_EQ(check.frames[0].truth_error_px, check.truth_median_error_px);
   // 0.3 px keypoint noise: about 0.2 px at the right pose; 0.5 degrees at
   // 400 px move the points by 3.5 px, some of it across the epipolar lines
   // (1.09 px came out).
@@ -209,8 +213,12 @@ TEST_F(TruthCheckTest, AnEstimateIsCheckedOnTheFramesItRegistered) {
   const Trajectory truth = test::ArcTrajectory(kNumImages);
   Trajectory partial;
   for (const int i : {0, 2, 3, 6}) partial.Add(test::FrameName(i), test::ArcCamFromWorld(i));
-  EXPECT_EQ(CheckOnArc(database, truth, partial, {1, 2, 3, 4, 5}, AlignmentType::kNone).num_frames,
-            2u);
+  const EstimateMatchCheck registered =
+      CheckOnArc(database, truth, partial, {1, 2, 3, 4, 5}, AlignmentType::kNone);
+  EXPECT_EQ(registered.num_frames, 2u);
+  ASSERT_EQ(registered.frames.size(), 2u);  // in the evaluation's order
+  EXPECT_EQ(registered.frames[0].name, test::FrameName(2));
+  EXPECT_EQ(registered.frames[1].name, test::FrameName(3));
   // A sim3 alignment on two common frames fails: nothing is checked.
   const EstimateMatchCheck unaligned =
       CheckOnArc(database, truth, partial, {1, 2, 3, 4, 5}, AlignmentType::kSim3);

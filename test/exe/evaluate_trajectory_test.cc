@@ -234,6 +234,14 @@ TEST(EvaluateTrajectory, ChecksTheTruthAgainstTheDatabase) {
   EXPECT_LT(std::stod(match[1]), std::stod(match[2]));
   EXPECT_GE(std::stoi(match[3]), 1);
   EXPECT_NE(report.find("| estimate | 8 | ", section), std::string::npos) << report;
+  // match_check.csv: a row per frame; frame 5 explained better at the estimate.
+  const std::vector<std::string> csv = ReadLines(dir / "checked" / "match_check.csv");
+  ASSERT_EQ(csv.size(), 1u + 8);
+  EXPECT_EQ(csv[0], "estimate,image_name,median_pair_error_px,truth_median_pair_error_px");
+  const std::vector<std::string> frame_5 = StringSplit(csv[6], ",");
+  ASSERT_EQ(frame_5.size(), 4u) << csv[6];
+  EXPECT_EQ(frame_5[1], test::FrameName(5));
+  EXPECT_LT(std::stod(frame_5[2]), std::stod(frame_5[3])) << csv[6];
   // A model folder's poses are checked with its own cameras. Frame 3 alone
   // evaluated: with the database's focal length (400 px) it agrees as in the
   // TUM estimate; a model giving it a camera of 300 px does not (its rays a
@@ -298,6 +306,7 @@ TEST(EvaluateTrajectory, ChecksTheTruthAgainstTheDatabase) {
       {"--database_path", (dir / "database.db").string(), "--TruthCheck.max_error_px", "1000"});
   EXPECT_NE(lenient.find("- 0 frames disagree"), std::string::npos);
   EXPECT_EQ(report_of("unchecked", {}).find("## Ground truth against"), std::string::npos);
+  EXPECT_FALSE(fs::exists(dir / "unchecked" / "match_check.csv"));
 }
 
 TEST(EvaluateTrajectory, BadArgumentsFail) {
