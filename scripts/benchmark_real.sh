@@ -21,11 +21,12 @@
 #      (each query frame with every reference image: retrieval is not what is
 #      measured here) and query x query within --overlap frames of the query;
 #   3. the reference: colmap point_triangulator at the true reference poses
-#      (a copy of the database), then colmap bundle_adjuster with those poses
-#      constant refines the focal lengths, kept if they lower the reference's
-#      RMS reprojection error by a tenth or more against its points alone
-#      adjusted (--reference_intrinsics auto, the default; "refined" keeps
-#      them always, "given" never: camera.txt's). Every method uses the
+#      (a copy of the database), then scripts/refine_reference_intrinsics.sh:
+#      colmap bundle_adjuster with those poses constant refines the focal
+#      lengths, kept if they lower the reference's RMS reprojection error by
+#      a tenth or more against its points alone adjusted
+#      (--reference_intrinsics auto, the default; "refined" keeps them
+#      always, "given" never: camera.txt's). Every method uses the
 #      reference's camera. With --reference_model mapper instead colmap
 #      mapper on the reference images alone (refining the focal lengths
 #      unless "given"; its largest model), aligned to their true centres by
