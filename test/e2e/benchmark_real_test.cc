@@ -176,7 +176,7 @@ TEST(BenchmarkReal, RunsEveryMethodAndEveryPhaseOnASequenceWithTruth) {
   // scripts/refine_reference_intrinsics.sh by itself. On the reference with
   // its focal lengths 3% too long, refining them lowers the RMS error far
   // more than a tenth (auto takes them), and gives back the rendered ones
-  // (to 0.1%, seen 0.01%); on the reference as it is, the model is kept bit
+  // (to 0.1%); on the reference as it is, the model is kept bit
   // for bit. The inputs are only read; a bad mode or an existing output
   // exits 2.
   {
