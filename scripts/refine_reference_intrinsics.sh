@@ -93,16 +93,17 @@ fi
 
 if [[ "$keep" == refined ]]; then
   # The focal lengths that changed, from the text form of both models.
-  for model in input refined; do
-    source_path="$input"
-    [[ "$model" == refined ]] && source_path="$work/refined"
-    "$colmap_bin" model_converter --input_path "$source_path" --output_path "$work/text_$model" \
-      --output_type TXT > "$work/convert_$model.log" 2>&1 || {
+  # to_text MODEL NAME: MODEL as text into $work/text_NAME.
+  to_text() {
+    "$colmap_bin" model_converter --input_path "$1" --output_path "$work/text_$2" \
+      --output_type TXT > "$work/convert_$2.log" 2>&1 || {
       echo "refine_reference_intrinsics.sh: colmap model_converter failed:" >&2
-      tail -n 20 "$work/convert_$model.log" >&2
+      tail -n 20 "$work/convert_$2.log" >&2
       exit 1
     }
-  done
+  }
+  to_text "$input" input
+  to_text "$work/refined" refined
   # A camera line: ID MODEL WIDTH HEIGHT PARAMS; the focal lengths lead the
   # parameters (one for SIMPLE_* and RADIAL models, two for the others).
   focal_changes=$(awk '

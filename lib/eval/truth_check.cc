@@ -3,7 +3,6 @@
 #include <algorithm>
 #include <cmath>
 #include <unordered_map>
-#include <unordered_set>
 
 #include "eval/trajectory_evaluation.h"
 #include "geometry/epipolar.h"
@@ -143,11 +142,13 @@ EstimateMatchCheck CheckEstimateAgainstMatches(
     const TruthCheckOptions& options, bool by_base_name,
     const std::unordered_map<std::string, Camera>* cameras) {
   EstimateMatchCheck result;
-  std::unordered_set<std::string> evaluated;
-  for (const FrameEvaluation& frame : evaluation.frames) {
-    if (frame.registered && frame.has_truth) evaluated.insert(frame.name);
+  const auto is_checked = [](const FrameEvaluation& frame) {
+    return frame.registered && frame.has_truth;
+  };
+  if (!evaluation.alignment.success ||
+      std::none_of(evaluation.frames.begin(), evaluation.frames.end(), is_checked)) {
+    return result;
   }
-  if (!evaluation.alignment.success || evaluated.empty()) return result;
   Trajectory posed;
   for (const std::string& name : truth.Names()) {
     const Rigid3d* estimated = estimate.Find(name);
@@ -172,7 +173,7 @@ EstimateMatchCheck CheckEstimateAgainstMatches(
   for (const FrameEvaluation& frame : evaluation.frames) {
     const auto at_estimate = estimate_error.find(frame.name);
     const auto at_truth = truth_error.find(frame.name);
-    if (!evaluated.count(frame.name) || at_estimate == estimate_error.end() ||
+    if (!is_checked(frame) || at_estimate == estimate_error.end() ||
         at_truth == truth_error.end()) {
       continue;
     }

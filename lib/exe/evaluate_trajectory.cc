@@ -54,6 +54,30 @@ std::vector<double> ParseThresholds(const std::string& text) {
   return thresholds;
 }
 
+// The model of a COLMAP model folder, read once (its poses and cameras); none
+// for a TUM file.
+std::optional<Reconstruction> ReadModelIfFolder(const std::string& path) {
+  std::error_code error;
+  if (!fs::is_directory(path, error)) return std::nullopt;
+  return ReadReconstruction(path);
+}
+
+// The poses at `path`: those of `model` if it was read from it, else the TUM
+// file's.
+Trajectory PosesOf(const std::optional<Reconstruction>& model, const std::string& path) {
+  return model ? TrajectoryFromReconstruction(*model, path) : ReadTrajectory(path);
+}
+
+// Sets each image's camera in `model` into `cameras`, by the image's name
+// (its base name with by_base_name).
+void SetCamerasByName(const Reconstruction& model, bool by_base_name,
+                      std::unordered_map<std::string, Camera>* cameras) {
+  for (const image_t image_id : model.ImageIds()) {
+    const Image& image = model.GetImage(image_id);
+    (*cameras)[by_base_name ? BaseName(image.name) : image.name] = model.GetCamera(image.camera_id);
+  }
+}
+
 // The default label of an estimate: its folder or file name (a trailing
 // numeric model folder such as sparse/0 takes its parent's name too).
 std::string DefaultLabel(const std::string& path) {
@@ -179,13 +203,8 @@ int RunEvaluateTrajectory(int argc, char** argv) {
 
     // A truth model folder is read once: its poses, and its calibrated cameras
     // for the truth check.
-    std::optional<Reconstruction> truth_model;
-    std::error_code error;
-    if (fs::is_directory(ground_truth_path, error)) {
-      truth_model = ReadReconstruction(ground_truth_path);
-    }
-    Trajectory truth = truth_model ? TrajectoryFromReconstruction(*truth_model, ground_truth_path)
-                                   : ReadTrajectory(ground_truth_path);
+    const std::optional<Reconstruction> truth_model = ReadModelIfFolder(ground_truth_path);
+    Trajectory truth = PosesOf(truth_model, ground_truth_path);
     if (by_base_name) truth = WithBaseNames(truth, ground_truth_path);
     LOG(INFO) << "ground truth " << ground_truth_path << ": " << truth.Size()
               << " frames; errors in mm, one model unit taken as " << options.mm_per_unit
@@ -193,10 +212,7 @@ int RunEvaluateTrajectory(int argc, char** argv) {
     EvaluationInputs inputs;
     // A reference model folder is read once: its images are excluded, and
     // its cameras calibrate the truth check where the truth has none.
-    std::optional<Reconstruction> reference_model;
-    if (!reference_path.empty() && fs::is_directory(reference_path, error)) {
-      reference_model = ReadReconstruction(reference_path);
-    }
+    const std::optional<Reconstruction> reference_model = ReadModelIfFolder(reference_path);
     std::optional<Database> database;
     // The cameras of the truth check, by the truth's names: a truth model's
     // calibrated cameras; for a TUM truth the reference model's (by the
@@ -206,11 +222,7 @@ int RunEvaluateTrajectory(int argc, char** argv) {
       inputs.database_path = database_path;
       database = Database::Open(database_path);
       if (truth_model) {
-        for (const image_t image_id : truth_model->ImageIds()) {
-          const Image& image = truth_model->GetImage(image_id);
-          truth_cameras[by_base_name ? BaseName(image.name) : image.name] =
-              truth_model->GetCamera(image.camera_id);
-        }
+        SetCamerasByName(*truth_model, by_base_name, &truth_cameras);
       } else if (reference_model) {
         for (const DatabaseImage& image : database->ReadAllImages()) {
           if (reference_model->ExistsCamera(image.camera_id)) {
@@ -237,9 +249,7 @@ int RunEvaluateTrajectory(int argc, char** argv) {
     }
     std::unordered_set<std::string> excluded;
     if (!reference_path.empty()) {
-      const Trajectory reference =
-          reference_model ? TrajectoryFromReconstruction(*reference_model, reference_path)
-                          : ReadTrajectory(reference_path);
+      const Trajectory reference = PosesOf(reference_model, reference_path);
       for (const std::string& name : reference.Names()) {
         excluded.insert(by_base_name ? BaseName(name) : name);
       }
@@ -268,13 +278,8 @@ int RunEvaluateTrajectory(int argc, char** argv) {
     for (size_t e = 0; e < estimate_paths.size(); ++e) {
       // A model folder is read once: its poses, and its cameras, with which
       // its poses are checked against the matches (the truth's elsewhere).
-      std::optional<Reconstruction> estimate_model;
-      if (fs::is_directory(estimate_paths[e], error)) {
-        estimate_model = ReadReconstruction(estimate_paths[e]);
-      }
-      Trajectory estimate = estimate_model
-                                ? TrajectoryFromReconstruction(*estimate_model, estimate_paths[e])
-                                : ReadTrajectory(estimate_paths[e]);
+      const std::optional<Reconstruction> estimate_model = ReadModelIfFolder(estimate_paths[e]);
+      Trajectory estimate = PosesOf(estimate_model, estimate_paths[e]);
       if (by_base_name) estimate = WithBaseNames(estimate, estimate_paths[e]);
       evaluations.push_back(EvaluateEstimate(truth, estimate, frames, options, labels[e]));
       const EstimateEvaluation& evaluation = evaluations.back();
@@ -287,13 +292,7 @@ int RunEvaluateTrajectory(int argc, char** argv) {
       if (!hint.empty()) LOG(WARNING) << labels[e] << ": " << hint;
       if (inputs.truth_check) {
         std::unordered_map<std::string, Camera> estimate_cameras = truth_cameras;
-        if (estimate_model) {
-          for (const image_t image_id : estimate_model->ImageIds()) {
-            const Image& image = estimate_model->GetImage(image_id);
-            estimate_cameras.insert_or_assign(by_base_name ? BaseName(image.name) : image.name,
-                                              estimate_model->GetCamera(image.camera_id));
-          }
-        }
+        if (estimate_model) SetCamerasByName(*estimate_model, by_base_name, &estimate_cameras);
         inputs.estimate_match_checks.push_back(
             CheckEstimateAgainstMatches(*database, truth, *inputs.truth_check, estimate, evaluation,
                                         truth_check_options, by_base_name, &estimate_cameras));
