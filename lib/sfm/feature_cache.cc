@@ -34,43 +34,51 @@ std::shared_ptr<const T> FeatureCache::Get(Lru<T>* lru, image_t image_id, const 
   return value;
 }
 
-FeatureKeypoints FeatureCache::ReadNonEmptyKeypoints(image_t image_id) const {
-  FeatureKeypoints keypoints = database_->ReadKeypoints(image_id);
-  if (keypoints.size() == 0) {
-    ThrowError(database_->path().string(), ": image ", image_id, " (",
-               database_->ReadImage(image_id).name,
-               ") has no keypoints (run colmap feature_extractor on it)");
+namespace {
+
+// Each keypoint's scale over the image's median, clamped to [0.25, 4]; all 1
+// without affine shapes or with a median of 0.
+std::vector<double> RelativeScales(const FeatureKeypoints& keypoints) {
+  std::vector<double> relative(keypoints.size(), 1.0);
+  if (!keypoints.HasAffineShape()) return relative;
+  std::vector<double> scales(keypoints.size());
+  for (size_t i = 0; i < keypoints.size(); ++i) {
+    const auto& a = keypoints.affine.row(static_cast<Eigen::Index>(i));
+    scales[i] =
+        std::sqrt(std::abs(static_cast<double>(a[0]) * a[3] - static_cast<double>(a[1]) * a[2]));
   }
-  return keypoints;
+  std::vector<double> sorted = scales;
+  std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
+  const double median = sorted[sorted.size() / 2];
+  if (!(median > 0.0)) return relative;
+  for (size_t i = 0; i < scales.size(); ++i)
+    relative[i] = std::clamp(scales[i] / median, 0.25, 4.0);
+  return relative;
+}
+
+}  // namespace
+
+std::shared_ptr<const FeatureCache::ImageKeypoints> FeatureCache::GetKeypoints(image_t image_id) {
+  return Get(&keypoints_, image_id, [&] {
+    const FeatureKeypoints keypoints = database_->ReadKeypoints(image_id);
+    if (keypoints.size() == 0) {
+      ThrowError(database_->path().string(), ": image ", image_id, " (",
+                 database_->ReadImage(image_id).name,
+                 ") has no keypoints (run colmap feature_extractor on it)");
+    }
+    return std::make_shared<const ImageKeypoints>(
+        ImageKeypoints{KeypointPositions(keypoints), RelativeScales(keypoints)});
+  });
 }
 
 std::shared_ptr<const KeypointPositionList> FeatureCache::Keypoints(image_t image_id) {
-  return Get(&keypoints_, image_id, [&] {
-    return std::make_shared<const KeypointPositionList>(
-        KeypointPositions(ReadNonEmptyKeypoints(image_id)));
-  });
+  std::shared_ptr<const ImageKeypoints> keypoints = GetKeypoints(image_id);
+  return {keypoints, &keypoints->positions};
 }
 
 std::shared_ptr<const std::vector<double>> FeatureCache::RelativeKeypointScales(image_t image_id) {
-  return Get(&relative_scales_, image_id, [&] {
-    const FeatureKeypoints keypoints = ReadNonEmptyKeypoints(image_id);
-    auto relative = std::make_shared<std::vector<double>>(keypoints.size(), 1.0);
-    if (!keypoints.HasAffineShape()) return std::shared_ptr<const std::vector<double>>(relative);
-    std::vector<double> scales(keypoints.size());
-    for (size_t i = 0; i < keypoints.size(); ++i) {
-      const auto& a = keypoints.affine.row(static_cast<Eigen::Index>(i));
-      scales[i] =
-          std::sqrt(std::abs(static_cast<double>(a[0]) * a[3] - static_cast<double>(a[1]) * a[2]));
-    }
-    std::vector<double> sorted = scales;
-    std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
-    const double median = sorted[sorted.size() / 2];
-    if (!(median > 0.0)) return std::shared_ptr<const std::vector<double>>(relative);
-    for (size_t i = 0; i < scales.size(); ++i) {
-      (*relative)[i] = std::clamp(scales[i] / median, 0.25, 4.0);
-    }
-    return std::shared_ptr<const std::vector<double>>(relative);
-  });
+  std::shared_ptr<const ImageKeypoints> keypoints = GetKeypoints(image_id);
+  return {keypoints, &keypoints->relative_scales};
 }
 
 std::shared_ptr<const FeatureDescriptors> FeatureCache::Descriptors(image_t image_id) {
@@ -91,7 +99,7 @@ std::shared_ptr<const FeatureDescriptors> FeatureCache::Descriptors(image_t imag
 
 size_t FeatureCache::NumKeypoints(image_t image_id) {
   const auto it = keypoints_.entries.find(image_id);
-  if (it != keypoints_.entries.end()) return it->second.value->size();
+  if (it != keypoints_.entries.end()) return it->second.value->positions.size();
   return database_->NumKeypoints(image_id);
 }
 

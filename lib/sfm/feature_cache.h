@@ -57,17 +57,23 @@ class FeatureCache {
     std::unordered_map<image_t, Entry> entries;
   };
 
+  // What one read of an image's keypoints gives.
+  struct ImageKeypoints {
+    KeypointPositionList positions;
+    std::vector<double> relative_scales;
+  };
+
   template <typename T, typename Loader>
   std::shared_ptr<const T> Get(Lru<T>* lru, image_t image_id, const Loader& load);
-  // The database's keypoints of an image; throws if it has none.
-  FeatureKeypoints ReadNonEmptyKeypoints(image_t image_id) const;
+  // The database's keypoints of an image, read once for both of their
+  // forms; throws if it has none.
+  std::shared_ptr<const ImageKeypoints> GetKeypoints(image_t image_id);
 
   const Database* database_;
   size_t capacity_;
   size_t num_reads_ = 0;
-  Lru<KeypointPositionList> keypoints_;
+  Lru<ImageKeypoints> keypoints_;
   Lru<FeatureDescriptors> descriptors_;
-  Lru<std::vector<double>> relative_scales_;
 };
 
 }  // namespace anchorloc

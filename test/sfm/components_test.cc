@@ -130,6 +130,8 @@ TEST(FeatureCache, RelativeKeypointScalesAreOverTheImagesMedianAndClamped) {
   for (size_t i = 0; i < expected.size(); ++i) {
     EXPECT_NEAR((*relative)[i], expected[i], 1e-6) << "keypoint " << i;
   }
+  EXPECT_EQ(cache.Keypoints(1)->size(), scales.size());
+  EXPECT_EQ(cache.NumReads(), 1u);  // one read gives both forms
   for (const double scale : *cache.RelativeKeypointScales(2)) EXPECT_EQ(scale, 1.0);
   EXPECT_THROW(cache.RelativeKeypointScales(7), Error);
 }
