@@ -10,20 +10,6 @@
 #include "util/option_check.h"
 
 namespace anchorloc {
-namespace {
-
-// A database image that is a truth frame, its keypoints in normalized
-// coordinates (read once, at its first pair).
-struct CheckedImage {
-  size_t frame = 0;  // index into the truth's names
-  const Rigid3d* cam_from_world = nullptr;
-  Camera camera;
-  std::vector<Eigen::Vector2d> rays;  // normalized image coordinates
-  bool rays_read = false;
-};
-
-}  // namespace
-
 bool TruthCheckOptions::Check() const {
   CHECK_OPTION_GT(max_error_px, 0);
   CHECK_OPTION_FINITE(max_error_px);
@@ -46,38 +32,81 @@ double TruthCheck::MedianBestPairErrorPx() const {
   return Median(std::move(errors));
 }
 
+TruthFrameMatches ReadTruthFrameMatches(const Database& database, const Trajectory& truth,
+                                        bool by_base_name) {
+  std::unordered_map<camera_t, Camera> cameras;
+  for (Camera& camera : database.ReadAllCameras()) cameras[camera.camera_id] = std::move(camera);
+  std::unordered_map<image_t, TruthFrameMatches::Image> frames;
+  for (const DatabaseImage& image : database.ReadAllImages()) {
+    std::string name = by_base_name ? BaseName(image.name) : image.name;
+    const auto camera = cameras.find(image.camera_id);
+    if (truth.Find(name) == nullptr || camera == cameras.end()) continue;
+    frames[image.image_id] = {std::move(name), camera->second, {}};
+  }
+  TruthFrameMatches matches;
+  for (const ImagePairCount& pair : database.ReadVerifiedImagePairs()) {
+    if (!frames.count(pair.image_id1) || !frames.count(pair.image_id2)) continue;
+    for (const image_t image_id : {pair.image_id1, pair.image_id2}) {
+      if (matches.images.count(image_id)) continue;
+      TruthFrameMatches::Image& image = matches.images[image_id] = frames.at(image_id);
+      const FeatureKeypoints keypoints = database.ReadKeypoints(image_id);
+      image.keypoints.reserve(keypoints.size());
+      for (size_t k = 0; k < keypoints.size(); ++k) {
+        image.keypoints.push_back(keypoints.xy.row(k).cast<double>());
+      }
+    }
+    matches.pairs.push_back(
+        {pair.image_id1, pair.image_id2,
+         database.ReadTwoViewGeometry(pair.image_id1, pair.image_id2).inlier_matches});
+  }
+  return matches;
+}
+
 TruthCheck CheckTruthAgainstMatches(const Database& database, const Trajectory& truth,
                                     const TruthCheckOptions& options, bool by_base_name,
                                     const std::unordered_map<std::string, Camera>* truth_cameras) {
+  return CheckTruthAgainstMatches(ReadTruthFrameMatches(database, truth, by_base_name), truth,
+                                  options, truth_cameras);
+}
+
+TruthCheck CheckTruthAgainstMatches(const TruthFrameMatches& matches, const Trajectory& truth,
+                                    const TruthCheckOptions& options,
+                                    const std::unordered_map<std::string, Camera>* truth_cameras) {
   ThrowIfInvalid(options, "TruthCheckOptions");
   std::unordered_map<std::string, size_t> frame_of_name;
-  for (size_t f = 0; f < truth.Names().size(); ++f) frame_of_name[truth.Names()[f]] = f;
+  for (size_t f = 0; f < truth.Size(); ++f) frame_of_name[truth.Names()[f]] = f;
 
-  std::unordered_map<camera_t, Camera> cameras;
-  for (Camera& camera : database.ReadAllCameras()) cameras[camera.camera_id] = std::move(camera);
+  // Each image's frame, pose and camera, and its keypoints in normalized
+  // coordinates (at its first pair).
+  struct CheckedImage {
+    size_t frame = 0;
+    const Rigid3d* cam_from_world = nullptr;
+    const Camera* camera = nullptr;
+    std::vector<Eigen::Vector2d> rays;
+    bool rays_made = false;
+  };
   std::unordered_map<image_t, CheckedImage> images;
-  for (const DatabaseImage& image : database.ReadAllImages()) {
-    const auto frame = frame_of_name.find(by_base_name ? BaseName(image.name) : image.name);
-    const auto camera = cameras.find(image.camera_id);
-    if (frame == frame_of_name.end() || camera == cameras.end()) continue;
-    CheckedImage& checked = images[image.image_id];
+  for (const auto& [image_id, image] : matches.images) {
+    const auto frame = frame_of_name.find(image.frame_name);
+    if (frame == frame_of_name.end()) continue;
+    CheckedImage& checked = images[image_id];
     checked.frame = frame->second;
-    checked.cam_from_world = truth.Find(frame->first);
-    checked.camera = camera->second;
+    checked.cam_from_world = truth.Find(image.frame_name);
+    checked.camera = &image.camera;
     if (truth_cameras != nullptr) {
-      const auto truth_camera = truth_cameras->find(frame->first);
-      if (truth_camera != truth_cameras->end()) checked.camera = truth_camera->second;
+      const auto truth_camera = truth_cameras->find(image.frame_name);
+      if (truth_camera != truth_cameras->end()) checked.camera = &truth_camera->second;
     }
   }
   auto rays_of = [&](image_t image_id) -> const std::vector<Eigen::Vector2d>& {
     CheckedImage& image = images.at(image_id);
-    if (!image.rays_read) {
-      const FeatureKeypoints keypoints = database.ReadKeypoints(image_id);
+    const std::vector<Eigen::Vector2d>& keypoints = matches.images.at(image_id).keypoints;
+    if (!image.rays_made) {
       image.rays.reserve(keypoints.size());
-      for (size_t k = 0; k < keypoints.size(); ++k) {
-        image.rays.push_back(image.camera.CamFromImg(keypoints.xy.row(k).cast<double>()));
+      for (const Eigen::Vector2d& keypoint : keypoints) {
+        image.rays.push_back(image.camera->CamFromImg(keypoint));
       }
-      image.rays_read = true;
+      image.rays_made = true;
     }
     return image.rays;
   };
@@ -85,8 +114,8 @@ TruthCheck CheckTruthAgainstMatches(const Database& database, const Trajectory& 
   std::vector<std::vector<std::pair<double, size_t>>> pair_errors(truth.Size());
   TruthCheck check;
   check.max_error_px = options.max_error_px;
-  for (const ImagePairCount& pair : database.ReadVerifiedImagePairs()) {
-    if (pair.count < static_cast<size_t>(options.min_num_matches)) continue;
+  for (const TruthFrameMatches::Pair& pair : matches.pairs) {
+    if (pair.inlier_matches.rows() < options.min_num_matches) continue;
     if (!images.count(pair.image_id1) || !images.count(pair.image_id2)) continue;
     const CheckedImage& image1 = images.at(pair.image_id1);
     const CheckedImage& image2 = images.at(pair.image_id2);
@@ -98,17 +127,16 @@ TruthCheck CheckTruthAgainstMatches(const Database& database, const Trajectory& 
         EssentialMatrixFromPoses(*image1.cam_from_world, *image2.cam_from_world);
     const std::vector<Eigen::Vector2d>& rays1 = rays_of(pair.image_id1);
     const std::vector<Eigen::Vector2d>& rays2 = rays_of(pair.image_id2);
-    const FeatureMatches matches =
-        database.ReadTwoViewGeometry(pair.image_id1, pair.image_id2).inlier_matches;
+    const FeatureMatches& inliers = pair.inlier_matches;
     const double focal_px =
-        0.5 * (image1.camera.MeanFocalLength() + image2.camera.MeanFocalLength());
+        0.5 * (image1.camera->MeanFocalLength() + image2.camera->MeanFocalLength());
     std::vector<double> errors;
-    errors.reserve(matches.rows());
-    for (Eigen::Index m = 0; m < matches.rows(); ++m) {
-      if (matches(m, 0) >= rays1.size() || matches(m, 1) >= rays2.size()) continue;
+    errors.reserve(inliers.rows());
+    for (Eigen::Index m = 0; m < inliers.rows(); ++m) {
+      if (inliers(m, 0) >= rays1.size() || inliers(m, 1) >= rays2.size()) continue;
       // A match at the epipoles of both images has no finite error.
       const double squared =
-          SampsonSquaredError(essential, rays1[matches(m, 0)], rays2[matches(m, 1)]);
+          SampsonSquaredError(essential, rays1[inliers(m, 0)], rays2[inliers(m, 1)]);
       if (!std::isfinite(squared)) continue;
       errors.push_back(focal_px * std::sqrt(squared));
     }
@@ -137,10 +165,9 @@ TruthCheck CheckTruthAgainstMatches(const Database& database, const Trajectory& 
 }
 
 EstimateMatchCheck CheckEstimateAgainstMatches(
-    const Database& database, const Trajectory& truth, const TruthCheck& truth_check,
+    const TruthFrameMatches& matches, const Trajectory& truth, const TruthCheck& truth_check,
     const Trajectory& estimate, const EstimateEvaluation& evaluation,
-    const TruthCheckOptions& options, bool by_base_name,
-    const std::unordered_map<std::string, Camera>* cameras) {
+    const TruthCheckOptions& options, const std::unordered_map<std::string, Camera>* cameras) {
   EstimateMatchCheck result;
   const auto is_checked = [](const FrameEvaluation& frame) {
     return frame.registered && frame.has_truth;
@@ -157,8 +184,7 @@ EstimateMatchCheck CheckEstimateAgainstMatches(
                                                 *estimated)
                         : *truth.Find(name));
   }
-  const TruthCheck check =
-      CheckTruthAgainstMatches(database, posed, options, by_base_name, cameras);
+  const TruthCheck check = CheckTruthAgainstMatches(matches, posed, options, cameras);
 
   std::unordered_map<std::string, double> truth_error;
   for (const FrameTruthCheck& frame : truth_check.frames) {

@@ -7,8 +7,12 @@
 #include <unordered_map>
 #include <vector>
 
+#include <Eigen/Core>
+
 #include "eval/trajectory.h"
 #include "scene/camera.h"
+#include "scene/feature_types.h"
+#include "util/types.h"
 
 namespace anchorloc {
 
@@ -50,15 +54,43 @@ struct TruthCheck {
   double MedianBestPairErrorPx() const;
 };
 
-// For every verified pair of `database` (at least min_num_matches inliers)
-// whose two images are truth frames: the median, over its inlier matches, of
-// the Sampson distance to the epipolar geometry of the truth's relative pose
-// (Hartley and Zisserman, Multiple View Geometry, 2nd ed., Sec. 11.4.3),
-// measured in normalized coordinates and scaled by the pair's mean focal
-// length. Images pair with truth frames by name (by_base_name: by the name
-// without folders). Pairs of coincident true centres are left out. A frame
-// in `truth_cameras` (by its truth name) is measured with that camera (a
-// truth model's calibrated intrinsics), the others with the database's.
+// The verified matches of a database between images that are truth frames,
+// read once for any number of checks.
+struct TruthFrameMatches {
+  struct Image {
+    std::string frame_name;                  // the truth's name of the image
+    Camera camera;                           // the database's
+    std::vector<Eigen::Vector2d> keypoints;  // pixels
+  };
+  struct Pair {
+    image_t image_id1 = 0;
+    image_t image_id2 = 0;
+    FeatureMatches inlier_matches;
+  };
+  // The images of at least one pair below.
+  std::unordered_map<image_t, Image> images;
+  std::vector<Pair> pairs;
+};
+
+// Reads the verified pairs of `database` whose two images are frames of
+// `truth` (by name; by_base_name: by the name without folders), with those
+// images' keypoints and cameras.
+TruthFrameMatches ReadTruthFrameMatches(const Database& database, const Trajectory& truth,
+                                        bool by_base_name);
+
+// For every verified pair of `matches` (at least min_num_matches inliers):
+// the median, over its inlier matches, of the Sampson distance to the
+// epipolar geometry of the truth's relative pose (Hartley and Zisserman,
+// Multiple View Geometry, 2nd ed., Sec. 11.4.3), measured in normalized
+// coordinates and scaled by the pair's mean focal length. Pairs of
+// coincident true centres are left out, and images that are not frames of
+// `truth`. A frame in `truth_cameras` (by its truth name) is measured with
+// that camera (a truth model's calibrated intrinsics), the others with the
+// database's.
+TruthCheck CheckTruthAgainstMatches(
+    const TruthFrameMatches& matches, const Trajectory& truth, const TruthCheckOptions& options,
+    const std::unordered_map<std::string, Camera>* truth_cameras = nullptr);
+// The same, reading the matches from `database` (ReadTruthFrameMatches).
 TruthCheck CheckTruthAgainstMatches(
     const Database& database, const Trajectory& truth, const TruthCheckOptions& options,
     bool by_base_name, const std::unordered_map<std::string, Camera>* truth_cameras = nullptr);
@@ -98,12 +130,12 @@ struct EstimateMatchCheck {
 // measured with its camera in `cameras` (by truth name; the estimate's
 // calibration), else the database's, as in CheckTruthAgainstMatches. Each
 // evaluated frame the estimate registered is compared with `truth_check`,
-// the truth's own check of the same database and options. Nothing is
+// the truth's own check of the same matches and options. Nothing is
 // checked if the alignment failed.
 EstimateMatchCheck CheckEstimateAgainstMatches(
-    const Database& database, const Trajectory& truth, const TruthCheck& truth_check,
+    const TruthFrameMatches& matches, const Trajectory& truth, const TruthCheck& truth_check,
     const Trajectory& estimate, const EstimateEvaluation& evaluation,
-    const TruthCheckOptions& options, bool by_base_name,
+    const TruthCheckOptions& options,
     const std::unordered_map<std::string, Camera>* cameras = nullptr);
 
 }  // namespace anchorloc

@@ -213,26 +213,29 @@ int RunEvaluateTrajectory(int argc, char** argv) {
     // A reference model folder is read once: its images are excluded, and
     // its cameras calibrate the truth check where the truth has none.
     const std::optional<Reconstruction> reference_model = ReadModelIfFolder(reference_path);
-    std::optional<Database> database;
+    // The database's verified matches between truth frames, read once for
+    // the truth's check and each estimate's.
+    std::optional<TruthFrameMatches> truth_matches;
     // The cameras of the truth check, by the truth's names: a truth model's
     // calibrated cameras; for a TUM truth the reference model's (by the
     // database's camera ids: the query shares them), else the database's.
     std::unordered_map<std::string, Camera> truth_cameras;
     if (!database_path.empty()) {
       inputs.database_path = database_path;
-      database = Database::Open(database_path);
+      const Database database = Database::Open(database_path);
       if (truth_model) {
         SetCamerasByName(*truth_model, by_base_name, &truth_cameras);
       } else if (reference_model) {
-        for (const DatabaseImage& image : database->ReadAllImages()) {
+        for (const DatabaseImage& image : database.ReadAllImages()) {
           if (reference_model->ExistsCamera(image.camera_id)) {
             truth_cameras[by_base_name ? BaseName(image.name) : image.name] =
                 reference_model->GetCamera(image.camera_id);
           }
         }
       }
-      inputs.truth_check = CheckTruthAgainstMatches(*database, truth, truth_check_options,
-                                                    by_base_name, &truth_cameras);
+      truth_matches = ReadTruthFrameMatches(database, truth, by_base_name);
+      inputs.truth_check =
+          CheckTruthAgainstMatches(*truth_matches, truth, truth_check_options, &truth_cameras);
       const std::vector<const FrameTruthCheck*> disagreeing = inputs.truth_check->Disagreeing();
       LOG(INFO) << "ground truth against " << database_path << ": "
                 << inputs.truth_check->frames.size() << " frames in "
@@ -294,8 +297,8 @@ int RunEvaluateTrajectory(int argc, char** argv) {
         std::unordered_map<std::string, Camera> estimate_cameras = truth_cameras;
         if (estimate_model) SetCamerasByName(*estimate_model, by_base_name, &estimate_cameras);
         inputs.estimate_match_checks.push_back(
-            CheckEstimateAgainstMatches(*database, truth, *inputs.truth_check, estimate, evaluation,
-                                        truth_check_options, by_base_name, &estimate_cameras));
+            CheckEstimateAgainstMatches(*truth_matches, truth, *inputs.truth_check, estimate,
+                                        evaluation, truth_check_options, &estimate_cameras));
         const EstimateMatchCheck& match = inputs.estimate_match_checks.back();
         LOG(INFO) << labels[e] << " against the matches: median pair Sampson error "
                   << match.median_error_px << " px at its poses, " << match.truth_median_error_px

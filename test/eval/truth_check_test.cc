@@ -137,9 +137,9 @@ EstimateMatchCheck CheckOnArc(const Database& database, const Trajectory& truth,
   EvaluationOptions options;
   options.alignment = alignment;
   const EstimateEvaluation evaluation = EvaluateEstimate(truth, estimate, names, options, "e");
-  return CheckEstimateAgainstMatches(database, truth,
-                                     CheckTruthAgainstMatches(database, truth, {}, false), estimate,
-                                     evaluation, {}, false);
+  const TruthFrameMatches matches = ReadTruthFrameMatches(database, truth, false);
+  return CheckEstimateAgainstMatches(matches, truth, CheckTruthAgainstMatches(matches, truth, {}),
+                                     estimate, evaluation, {});
 }
 
 TEST_F(TruthCheckTest, AnEstimateAtTheTruePosesAgreesAsTheTruthDoes) {
