@@ -570,7 +570,7 @@ std::vector<image_t> SequentialRegistrar::CorrectDrift(size_t index, long root, 
     const size_t frame = frame_of_image_.at(image_id);
     std::vector<Correspondence2D3D> reference;
     for (const Correspondence2D3D& c : PooledCorrespondences(frame)) {
-      if (c.from_reference_image && IsReferencePoint(c.point3D_id)) reference.push_back(c);
+      if (IsReferenceCorrespondence(c)) reference.push_back(c);
     }
     const Attempt relinked =
         AttemptAtPose(frame, model_->GetImage(image_id).cam_from_world, std::move(reference));
@@ -625,6 +625,11 @@ void SequentialRegistrar::Commit(size_t index, Attempt* attempt) {
 
 bool SequentialRegistrar::IsReferencePoint(point3D_t point3D_id) const {
   return point3D_id <= state_.max_reference_point3D_id;
+}
+
+bool SequentialRegistrar::IsReferenceCorrespondence(
+    const Correspondence2D3D& correspondence) const {
+  return correspondence.from_reference_image && IsReferencePoint(correspondence.point3D_id);
 }
 
 point3D_t SequentialRegistrar::MaxProposedPoint3DId(image_t image_id) const {

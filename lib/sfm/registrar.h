@@ -121,6 +121,9 @@ class SequentialRegistrar {
   // True for a point of the reference (not one anchor_register or this run
   // triangulated): ids up to max_reference_point3D_id.
   bool IsReferencePoint(point3D_t point3D_id) const;
+  // True for a match with a reference image that reaches a reference point:
+  // what a held pose is refined on.
+  bool IsReferenceCorrespondence(const Correspondence2D3D& correspondence) const;
   // The largest point id a match with `image_id` may propose: a reference
   // image proposes only the points the model had before the run, not the new
   // ones it joined (triangulate_with_reference), which the frames that made

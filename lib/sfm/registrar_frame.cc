@@ -352,8 +352,7 @@ SequentialRegistrar::Attempt SequentialRegistrar::EstimatePose(size_t index, Mod
   if (options_.min_num_reference_inliers > 0) {
     std::vector<char> trusted(attempt.correspondences.size());
     for (size_t i = 0; i < trusted.size(); ++i) {
-      const Correspondence2D3D& c = attempt.correspondences[i];
-      trusted[i] = static_cast<char>(c.from_reference_image && IsReferencePoint(c.point3D_id));
+      trusted[i] = static_cast<char>(IsReferenceCorrespondence(attempt.correspondences[i]));
     }
     FramePoseEstimate held = *estimate;
     std::optional<Rigid3d> drifted;
