@@ -13,13 +13,16 @@
 // unknown reference model or intrinsics mode is refused.
 // scripts/refine_reference_intrinsics.sh, which makes that choice, gives back
 // the rendered focal lengths of a reference whose camera is 3% off.
+// scripts/benchmark_real_repeats.sh gives the spread of two runs.
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <gtest/gtest.h>
@@ -33,6 +36,7 @@
 #include "support/test_support.h"
 #include "util/error.h"
 #include "util/file.h"
+#include "util/string.h"
 
 namespace anchorloc {
 namespace {
@@ -54,44 +58,50 @@ std::vector<std::pair<std::string, uint64_t>> HashTree(const fs::path& folder) {
   return hashes;
 }
 
-TEST(BenchmarkReal, RunsEveryMethodAndEveryPhaseOnASequenceWithTruth) {
+// The chamber sequence in `sequence`: the test preset's query/000000.png ...
+// as 000000.png ..., its camera.txt and ground_truth.txt. Returns the truth
+// and the rendered camera.
+std::pair<Trajectory, Camera> WriteChamberSequence(const fs::path& sequence) {
   const fs::path dataset = test::TestPresetDataset();
-  test::TempDir dir("benchmark_real_e2e");
-  const fs::path data = dir / "data";
-  const fs::path sequence = data / "chamber";
   fs::create_directories(sequence / "images");
-
-  // The sequence: query/000000.png ... as 000000.png ..., the camera, the truth.
   const Reconstruction truth_model = ReadReconstruction(dataset / "ground_truth");
   const Trajectory truth_all = TrajectoryFromReconstruction(truth_model);
   Trajectory truth;
-  std::vector<std::string> names;
   for (size_t i = 0; i < kNumImages; ++i) {
     const std::string name = StrCat(std::string(i < 10 ? "00000" : "0000"), i, ".png");
     const Rigid3d* cam_from_world = truth_all.Find("query/" + name);
-    ASSERT_NE(cam_from_world, nullptr) << name;
+    if (cam_from_world == nullptr) ThrowError(dataset, ": no query/", name);
     truth.Add(name, *cam_from_world);
-    names.push_back(name);
     fs::copy_file(dataset / "images" / "query" / name, sequence / "images" / name);
   }
   WriteTumTrajectory(truth, sequence / "ground_truth.txt");
   const Image* first = truth_model.FindImageWithName("query/000000.png");
-  ASSERT_NE(first, nullptr);
-  const Camera& camera = truth_model.GetCamera(first->camera_id);
-  {
-    std::ofstream camera_file(sequence / "camera.txt");
-    camera_file.precision(17);
-    camera_file << CameraModelName(camera.model_id) << ' ' << camera.width << ' ' << camera.height;
-    for (const double param : camera.params) camera_file << ' ' << param;
-    camera_file << '\n';
-  }
+  if (first == nullptr) ThrowError(dataset, ": no query/000000.png");
+  const Camera camera = truth_model.GetCamera(first->camera_id);
+  std::ofstream camera_file(sequence / "camera.txt");
+  camera_file.precision(17);
+  camera_file << CameraModelName(camera.model_id) << ' ' << camera.width << ' ' << camera.height;
+  for (const double param : camera.params) camera_file << ' ' << param;
+  camera_file << '\n';
+  return {truth, camera};
+}
+
+fs::path BuildDir() { return test::CommandPath("sequential_register").parent_path().parent_path(); }
+
+TEST(BenchmarkReal, RunsEveryMethodAndEveryPhaseOnASequenceWithTruth) {
+  test::TempDir dir("benchmark_real_e2e");
+  const fs::path data = dir / "data";
+  const fs::path sequence = data / "chamber";
+  const std::pair<Trajectory, Camera> chamber = WriteChamberSequence(sequence);
+  const Trajectory& truth = chamber.first;
+  const Camera& camera = chamber.second;
   // A second sequence without its camera.
   fs::create_directories(data / "no_camera" / "images");
   fs::copy_file(sequence / "ground_truth.txt", data / "no_camera" / "ground_truth.txt");
   const auto data_before = HashTree(data);
 
   const fs::path output = dir / "out";
-  const fs::path build_dir = test::CommandPath("sequential_register").parent_path().parent_path();
+  const fs::path build_dir = BuildDir();
   // The script on `data` into `out` with `options`; and the report it wrote.
   const auto benchmark = [&](const fs::path& out, const std::string& options) {
     return test::RunCommand(StrCat(
@@ -294,6 +304,70 @@ TEST(BenchmarkReal, RunsEveryMethodAndEveryPhaseOnASequenceWithTruth) {
   EXPECT_NE(unknown.output.find("--reference_model 'sfm' is neither true_poses nor mapper"),
             std::string::npos)
       << unknown.output;
+}
+
+// scripts/benchmark_real_repeats.sh: two runs of the benchmark from scratch,
+// each with its own database, and their spread: a row per sampling, ours'
+// medians within the bound above, every frame registered in both runs. Run
+// again, the completed runs are kept; other options on the same output, and
+// --reuse, are refused.
+TEST(BenchmarkReal, RepeatsReportEachCellsSpreadOverRunsFromScratch) {
+  test::TempDir dir("benchmark_real_repeats");
+  const fs::path data = dir / "data";
+  WriteChamberSequence(data / "chamber");
+  const fs::path output = dir / "out";
+  const auto repeats = [&](const std::string& options) {
+    return test::RunCommand(
+        StrCat("bash ", Quote(test::SourceRoot() / "scripts" / "benchmark_real_repeats.sh"), " ",
+               Quote(data), " --output_path ", Quote(output), " --build_dir ", Quote(BuildDir()),
+               " ", options, " 2>&1"));
+  };
+  const std::string options = "--repeats 2 --sequences chamber --max_num_features 1024";
+  const test::CommandResult result = repeats(options);
+  ASSERT_EQ(result.exit_code, 0) << result.output;
+  for (const char* run : {"run_1", "run_2"}) {
+    EXPECT_TRUE(fs::exists(output / run / "complete")) << run;
+    EXPECT_TRUE(fs::exists(output / run / "chamber" / "database.db")) << run;
+  }
+  const std::vector<std::string> lines = ReadLines(output / "repeats.md");
+  std::vector<std::string> rows;
+  for (const std::string& line : lines) {
+    if (line.rfind("| chamber |", 0) == 0) rows.push_back(line);
+  }
+  ASSERT_EQ(rows.size(), 3u) << result.output;
+  const std::vector<std::string> samplings = {"all", "1 in 2, every phase", "1 in 3, every phase"};
+  for (size_t r = 0; r < rows.size(); ++r) {
+    SCOPED_TRACE(rows[r]);
+    // | chamber | sampling | frames | least / median / greatest | best ... |
+    // at most | as many |
+    std::vector<std::string> cells;
+    std::stringstream row(rows[r]);
+    for (std::string cell; std::getline(row, cell, '|');) cells.push_back(StringTrim(cell));
+    ASSERT_EQ(cells.size(), 8u);
+    EXPECT_EQ(cells[2].rfind(samplings[r], 0), 0u);
+    EXPECT_EQ(cells[3].rfind("20", 0), 0u);
+    double least = 0, median = 0, greatest = 0;
+    ASSERT_EQ(std::sscanf(cells[4].c_str(), "%lf / %lf / %lf", &least, &median, &greatest), 3);
+    // Two runs: the median is their mean (to the table's 0.01 mm).
+    EXPECT_LE(least, greatest);
+    EXPECT_NEAR(median, 0.5 * (least + greatest), 0.0051);
+    EXPECT_GT(least, 0.0);
+    EXPECT_LT(greatest, 0.2);  // the bound of the test above
+    EXPECT_NE(cells[5].find("(single_image_register"), std::string::npos);
+    EXPECT_EQ(cells[7].rfind("2 of 2", 0), 0u);
+  }
+  EXPECT_NE(result.output.find("| chamber | all |"), std::string::npos);
+
+  const test::CommandResult again = repeats(options);
+  EXPECT_EQ(again.exit_code, 0) << again.output;
+  EXPECT_NE(again.output.find("run 2 of 2 completed before; kept"), std::string::npos)
+      << again.output;
+  EXPECT_EQ(ReadLines(output / "repeats.md"), lines);
+  const test::CommandResult other = repeats("--repeats 2 --sequences chamber");
+  EXPECT_EQ(other.exit_code, 2);
+  EXPECT_NE(other.output.find("holds runs made with other options"), std::string::npos)
+      << other.output;
+  EXPECT_EQ(repeats(options + " --reuse 1").exit_code, 2);
 }
 
 }  // namespace
