@@ -51,8 +51,9 @@ std::vector<double> RelativeScales(const FeatureKeypoints& keypoints) {
   std::nth_element(sorted.begin(), sorted.begin() + sorted.size() / 2, sorted.end());
   const double median = sorted[sorted.size() / 2];
   if (!(median > 0.0)) return relative;
-  for (size_t i = 0; i < scales.size(); ++i)
+  for (size_t i = 0; i < scales.size(); ++i) {
     relative[i] = std::clamp(scales[i] / median, 0.25, 4.0);
+  }
   return relative;
 }
 
