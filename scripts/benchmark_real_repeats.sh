@@ -11,8 +11,9 @@
 # OUTPUT/repeats.md has ours' median position error over the runs (least /
 # median / greatest), the best baseline's (the lowest median of the other
 # methods in each run), in how many runs ours' median is at most the best
-# baseline's, and in how many ours registers at least as many frames as every
-# baseline. The table is printed too.
+# baseline's, on how many frames (over the runs) ours is closer to the truth
+# than that run's best baseline, and in how many runs ours registers at least
+# as many frames as every baseline. The table is printed too.
 #
 # Resumable: a run that completed (OUTPUT/run_K/complete) is kept; one that
 # was interrupted goes on with benchmark_real.sh --reuse 1 (the steps it
@@ -89,10 +90,43 @@ results_of() {
     }' "$1"
 }
 
-# "ours_median best_median best_label ours_at_most_best registers_as_many"
-# for report.md $1 (ours: the row whose label starts with "Ours").
+# "closer compared" for errors.csv $1: the frames that ours and the method
+# labelled $2 registered (with truth), and how many of them ours has closer
+# to the truth. The first field is quoted where it holds a comma.
+closer_of() {
+  awk -v best="$2" '
+    function parse(line,   end, rest) {
+      if (substr(line, 1, 1) == "\"") {
+        end = index(substr(line, 2), "\"")
+        label = substr(line, 2, end - 1)
+        rest = substr(line, end + 3)
+      } else {
+        end = index(line, ",")
+        label = substr(line, 1, end - 1)
+        rest = substr(line, end + 1)
+      }
+      split(rest, field, ",")
+    }
+    NR == 1 { n = split($0, header, ","); for (i = 2; i <= n; ++i) column[header[i]] = i - 1; next }
+    {
+      parse($0)
+      if (field[column["registered"]] != 1 || field[column["has_truth"]] != 1) next
+      name = field[column["image_name"]]
+      if (label ~ /^Ours/) ours[name] = field[column["position_error_mm"]]
+      else if (label == best) other[name] = field[column["position_error_mm"]]
+    }
+    END {
+      for (name in ours) if (name in other) { ++compared; if (ours[name] + 0 < other[name] + 0) ++closer }
+      printf "%d %d\n", closer, compared
+    }' "$1"
+}
+
+# "ours_median best_median best_label ours_at_most_best registers_as_many
+# closer compared" for report.md $1 (ours: the row whose label starts with
+# "Ours"; closer and compared: closer_of the best baseline).
 cell_of() {
-  results_of "$1" | awk -F'|' '
+  local cell
+  cell=$(results_of "$1" | awk -F'|' '
     $1 ~ /^Ours/ { ours = $3; ours_registered = $2; next }
     {
       if ($2 + 0 > most_registered) most_registered = $2 + 0
@@ -104,7 +138,8 @@ cell_of() {
       at_most = (ours != "-" && (best == "" || ours + 0 <= best + 0)) ? 1 : 0
       printf "%s %s %s %d %d\n", ours, (best == "" ? "-" : best), (best_label == "" ? "-" : best_label),
              at_most, (ours_registered + 0 >= most_registered) ? 1 : 0
-    }'
+    }') || return 1
+  echo "$cell $(closer_of "$(dirname "$1")/errors.csv" "$(awk '{ print $3 }' <<< "$cell" | tr '~' ' ')")"
 }
 
 # "least / median / greatest" of the numbers on stdin ('-' are left out).
@@ -128,9 +163,10 @@ summary="$output/repeats.md.tmp-$$"
   fi
   echo "Median position errors in mm over each run's evaluated frames: least / median / greatest over the runs."
   echo "Best baseline: in each run the lowest median of the other methods (the methods that gave it, and how often)."
+  echo "Frames closer: over the runs, the frames both ours and that run's best baseline registered, and on how many ours' error is lower."
   echo
-  echo "| sequence | sampling | frames | ours | best baseline | ours at most the best baseline | ours registers at least as many |"
-  echo "|---|---|---:|---|---|---:|---:|"
+  echo "| sequence | sampling | frames | ours | best baseline | ours at most the best baseline | frames ours has closer than the best baseline | ours registers at least as many |"
+  echo "|---|---|---:|---|---|---:|---:|---:|"
   for sequence_dir in "$output"/run_1/*/; do
     sequence="$(basename "$sequence_dir")"
     [[ -f "$sequence_dir/report/report.md" ]] || continue
@@ -147,10 +183,11 @@ summary="$output/repeats.md.tmp-$$"
       num_runs=$(grep -c . <<< "$cells")
       ours=$(awk 'NF { print $1 }' <<< "$cells" | spread)
       best=$(awk 'NF { print $2 }' <<< "$cells" | spread)
-      best_by=$(awk 'NF && $3 != "-" { n[$3]++ } END { for (l in n) printf "%s%s %d", (s++ ? ", " : ""), l, n[l] }' <<< "$cells" | tr '~' ' ')
+      best_by=$(awk 'NF && $3 != "-" { n[$3]++ } END { for (l in n) printf "%s%s: %d", (s++ ? ", " : ""), l, n[l] }' <<< "$cells" | tr '~' ' ')
       at_most=$(awk 'NF { s += $4 } END { print s + 0 }' <<< "$cells")
       as_many=$(awk 'NF { s += $5 } END { print s + 0 }' <<< "$cells")
-      echo "| $sequence | ${kind#*:} | ${frames:--} | $ours | $best ($best_by) | $at_most of $num_runs | $as_many of $num_runs |"
+      closer=$(awk 'NF { c += $6; n += $7 } END { printf "%d of %d", c, n }' <<< "$cells")
+      echo "| $sequence | ${kind#*:} | ${frames:--} | $ours | $best ($best_by) | $at_most of $num_runs | $closer | $as_many of $num_runs |"
     done
   done
 } > "$summary"

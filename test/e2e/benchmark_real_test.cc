@@ -339,11 +339,11 @@ TEST(BenchmarkReal, RepeatsReportEachCellsSpreadOverRunsFromScratch) {
   for (size_t r = 0; r < rows.size(); ++r) {
     SCOPED_TRACE(rows[r]);
     // | chamber | sampling | frames | least / median / greatest | best ... |
-    // at most | as many |
+    // at most | closer | as many |
     std::vector<std::string> cells;
     std::stringstream row(rows[r]);
     for (std::string cell; std::getline(row, cell, '|');) cells.push_back(StringTrim(cell));
-    ASSERT_EQ(cells.size(), 8u);
+    ASSERT_EQ(cells.size(), 9u);
     EXPECT_EQ(cells[2].rfind(samplings[r], 0), 0u);
     EXPECT_EQ(cells[3].rfind("20", 0), 0u);
     double least = 0, median = 0, greatest = 0;
@@ -353,8 +353,14 @@ TEST(BenchmarkReal, RepeatsReportEachCellsSpreadOverRunsFromScratch) {
     EXPECT_NEAR(median, 0.5 * (least + greatest), 0.0051);
     EXPECT_GT(least, 0.0);
     EXPECT_LT(greatest, 0.2);  // the bound of the test above
-    EXPECT_NE(cells[5].find("(single_image_register"), std::string::npos);
-    EXPECT_EQ(cells[7].rfind("2 of 2", 0), 0u);
+    EXPECT_NE(cells[5].find("(single_image_register: "), std::string::npos);
+    // Each run compares its 20 query frames with the best baseline's.
+    int closer = -1, compared = -1;
+    ASSERT_EQ(std::sscanf(cells[7].c_str(), "%d of %d", &closer, &compared), 2);
+    EXPECT_EQ(compared, 40);
+    EXPECT_GE(closer, 0);
+    EXPECT_LE(closer, compared);
+    EXPECT_EQ(cells[8], "2 of 2");
   }
   EXPECT_NE(result.output.find("| chamber | all |"), std::string::npos);
 
