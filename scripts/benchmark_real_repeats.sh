@@ -176,7 +176,11 @@ summary="$output/repeats.md.tmp-$$"
       for ((k = 1; k <= repeats; ++k)); do
         report="$output/run_$k/$sequence/$folder/report.md"
         [[ -f "$report" ]] || continue
-        cells+="$(cell_of "$report")"$'\n'
+        if ! cell=$(cell_of "$report"); then
+          echo "benchmark_real_repeats.sh: $report has no row for ours" >&2
+          exit 1
+        fi
+        cells+="$cell"$'\n'
       done
       [[ -n "$cells" ]] || continue
       frames=$(sed -n 's/^- Evaluated frames: \([0-9]*\).*/\1/p' "$sequence_dir/$folder/report.md")
