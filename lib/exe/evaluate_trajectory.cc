@@ -222,18 +222,16 @@ int RunEvaluateTrajectory(int argc, char** argv) {
     std::unordered_map<std::string, Camera> truth_cameras;
     if (!database_path.empty()) {
       inputs.database_path = database_path;
-      const Database database = Database::Open(database_path);
+      truth_matches = ReadTruthFrameMatches(Database::Open(database_path), truth, by_base_name);
       if (truth_model) {
         SetCamerasByName(*truth_model, by_base_name, &truth_cameras);
       } else if (reference_model) {
-        for (const DatabaseImage& image : database.ReadAllImages()) {
-          if (reference_model->ExistsCamera(image.camera_id)) {
-            truth_cameras[by_base_name ? BaseName(image.name) : image.name] =
-                reference_model->GetCamera(image.camera_id);
+        for (const auto& [image_id, image] : truth_matches->images) {
+          if (reference_model->ExistsCamera(image.camera.camera_id)) {
+            truth_cameras[image.frame_name] = reference_model->GetCamera(image.camera.camera_id);
           }
         }
       }
-      truth_matches = ReadTruthFrameMatches(database, truth, by_base_name);
       inputs.truth_check =
           CheckTruthAgainstMatches(*truth_matches, truth, truth_check_options, &truth_cameras);
       const std::vector<const FrameTruthCheck*> disagreeing = inputs.truth_check->Disagreeing();
