@@ -92,28 +92,17 @@ results_of() {
 
 # "closer compared" for errors.csv $1: the frames that ours and the method
 # labelled $2 registered (with truth), and how many of them ours has closer
-# to the truth. The first field is quoted where it holds a comma.
+# to the truth. A label may hold commas: it is every field before the seven
+# that follow it (as benchmark_real.sh's common_medians reads the file).
 closer_of() {
-  awk -v best="$2" '
-    function parse(line,   end, rest) {
-      if (substr(line, 1, 1) == "\"") {
-        end = index(substr(line, 2), "\"")
-        label = substr(line, 2, end - 1)
-        rest = substr(line, end + 3)
-      } else {
-        end = index(line, ",")
-        label = substr(line, 1, end - 1)
-        rest = substr(line, end + 1)
-      }
-      split(rest, field, ",")
-    }
-    NR == 1 { n = split($0, header, ","); for (i = 2; i <= n; ++i) column[header[i]] = i - 1; next }
-    {
-      parse($0)
-      if (field[column["registered"]] != 1 || field[column["has_truth"]] != 1) next
-      name = field[column["image_name"]]
-      if (label ~ /^Ours/) ours[name] = field[column["position_error_mm"]]
-      else if (label == best) other[name] = field[column["position_error_mm"]]
+  awk -F, -v best="$2" 'NR > 1 {
+      label = $1
+      for (i = 2; i <= NF - 7; ++i) label = label "," $i
+      gsub(/^"|"$/, "", label)
+      # image_name, has_truth, registered, position_error_mm
+      if ($(NF - 4) != 1 || $(NF - 3) != 1) next
+      if (label ~ /^Ours/) ours[$(NF - 5)] = $(NF - 1)
+      else if (label == best) other[$(NF - 5)] = $(NF - 1)
     }
     END {
       for (name in ours) if (name in other) { ++compared; if (ours[name] + 0 < other[name] + 0) ++closer }
