@@ -89,8 +89,8 @@ for seed in ${seeds//,/ }; do
     --Query.frame_rate_hz "$(awk -v n="$num_frames" 'BEGIN { printf "%.9g", n * 15 / 80 }')" \
     --Query.sweep_deg "$sweep_deg" --Query.out_and_back 0 --Query.num_pauses 0 \
     --Db1.num_frames 3 --Db1.num_pauses 0 --Db2.num_frames 3 --Db2.num_pauses 0 \
-    > "$tmp.log" 2>&1 || { cat "$tmp.log" >&2; rm -f "$tmp.log"; exit 1; }
-  rm -f "$tmp.log"
+    > "$tmp/render.log" 2>&1 || { cat "$tmp/render.log" >&2; exit 1; }
+  rm -f "$tmp/render.log"
   mkdir -p "$tmp/images"
   cp "$tmp"/render/images/query/*.png "$tmp/images/"
   # COLMAP text model -> camera.txt and ground_truth.txt. images.txt: a line
