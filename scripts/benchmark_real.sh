@@ -360,6 +360,22 @@ mapper_reference() {
     --output_path "$work/reference" --ref_images_path "$work/reference_positions.txt" \
     --ref_is_gps 0 --alignment_type custom --robust_alignment 1 \
     --robust_alignment_max_error "$max_error" || return 1
+  # The aligned images against their true centres: colmap's mapper can place
+  # one wrong (on a copy of a repeated part, say), and the alignment's robust
+  # fit leaves it where it is. Such images are named in the report, as the
+  # cells near them measure a wrong reference.
+  step reference_check "$bin/evaluate_trajectory" --ground_truth_path "$1/ground_truth.txt" \
+    --estimate_path "$work/reference" --label reference --alignment none \
+    --output_path "$work/reference_work/check" || return 1
+  # errors.csv: estimate, frame_index, image_name, has_truth, registered,
+  # alignment_inlier, position_error_mm, rotation_error_deg.
+  awk -F, -v bound="$max_error" '
+    NR > 1 && $5 == 1 {
+      ++n
+      if ($7 > bound) { list = list (k++ ? ", " : ": ") sprintf("%s %.3g mm, %.3g deg", $3, $7, $8) }
+    }
+    END { printf "%d of the %d aligned reference images lie beyond %s mm of their true centres%s\n", k, n, bound, list }' \
+    "$work/reference_work/check/errors.csv" >> "$work/reference_model.txt"
 }
 
 run_sequence() {
@@ -525,6 +541,11 @@ reference_model $reference_model ${alignment_max_error_mm:-auto} intrinsics $ref
     echo
     echo "$(wc -l < "$work/reference_images.txt") reference images (1 in ${k}, $(cat "$work/reference_description.txt" 2>/dev/null || echo "$reference_model")), $num_query query frames; features a frame (mean): $(sqlite3 "$database" "SELECT CAST(AVG(rows) AS INT) FROM keypoints;"); ours: sequential_register $seconds s wall ($(cpu_of sequential_register) s CPU), $fps frames/s (single_image_register $single_fps frames/s); anchor_register $(wall_of anchor_register) s."
     echo
+    # The mapper reference's images beyond the alignment's bound.
+    if [[ "$reference_model" == mapper && -f "$work/reference_model.txt" ]]; then
+      echo "Reference: $(sed -n 2p "$work/reference_model.txt")."
+      echo
+    fi
     table_of "$work/logs/evaluate.log"
     echo
     common_medians "$work/report/errors.csv"

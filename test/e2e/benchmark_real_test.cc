@@ -253,7 +253,7 @@ TEST(BenchmarkReal, RunsEveryMethodAndEveryPhaseOnASequenceWithTruth) {
   // swirler (median centre errors 0.1 to 16 mm, rotations 4 to 80 degrees,
   // seen). So the errors are not bounded; the note and the model must agree.
   const std::vector<std::string> reference_note = ReadLines(work / "reference_model.txt");
-  ASSERT_EQ(reference_note.size(), 1u);
+  ASSERT_EQ(reference_note.size(), 2u);
   size_t num_aligned = 0;
   double max_alignment_error = 0.0;
   ASSERT_EQ(std::sscanf(reference_note[0].c_str(),
@@ -265,6 +265,22 @@ TEST(BenchmarkReal, RunsEveryMethodAndEveryPhaseOnASequenceWithTruth) {
   const Reconstruction mapper_reference = ReadReconstruction(work / "reference");
   EXPECT_EQ(mapper_reference.NumImages(), num_aligned);
   EXPECT_GE(num_aligned, 3u);
+  // The second line counts the images beyond that bound of their true
+  // centres, as the model and the truth give them, and the report shows it.
+  size_t num_beyond = 0;
+  for (const image_t image_id : mapper_reference.ImageIds()) {
+    const Image& image = mapper_reference.GetImage(image_id);
+    const Rigid3d* true_cam_from_world = truth.Find(image.name);
+    ASSERT_NE(true_cam_from_world, nullptr) << image.name;
+    const double distance =
+        (ProjectionCenter(image.cam_from_world) - ProjectionCenter(*true_cam_from_world)).norm();
+    num_beyond += distance > max_alignment_error ? 1 : 0;
+  }
+  const std::string beyond_note =
+      StrCat(num_beyond, " of the ", num_aligned, " aligned reference images lie beyond ");
+  EXPECT_EQ(reference_note[1].rfind(beyond_note, 0), 0u) << reference_note[1];
+  EXPECT_NE(mapper_report.find("Reference: " + reference_note[1] + "."), std::string::npos)
+      << mapper_report;
   // Every query frame registered by ours (all, every phase of 1 in 3) and by
   // single_image_register.
   for (const fs::path& estimate :

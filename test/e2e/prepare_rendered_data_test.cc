@@ -30,16 +30,15 @@ constexpr int kNumFrames = 7;
 
 test::CommandResult PrepareRenderedData(const fs::path& output, const std::string& options) {
   const fs::path build_dir = test::CommandPath("synthesize_inspection").parent_path().parent_path();
-  return test::RunCommand(StrCat("bash ",
-                                 Quote(test::SourceRoot() / "scripts" / "prepare_rendered_data.sh"),
-                                 " --output_path ", Quote(output), " --build_dir ",
-                                 Quote(build_dir), " ", options, " 2>&1"));
+  return test::RunCommand(StrCat(
+      "bash ", Quote(test::SourceRoot() / "scripts" / "prepare_rendered_data.sh"),
+      " --output_path ", Quote(output), " --build_dir ", Quote(build_dir), " ", options, " 2>&1"));
 }
 
 TEST(PrepareRenderedData, WritesTheQueryPassAtItsRenderedPoses) {
   test::TempDir dir("prepare_rendered_data");
-  const std::string options = StrCat("--seeds 4 --num_frames ", kNumFrames,
-                                     " --width 160 --height 120 --reference_step 2");
+  const std::string options =
+      StrCat("--seeds 4 --num_frames ", kNumFrames, " --width 160 --height 120 --reference_step 2");
   const test::CommandResult result = PrepareRenderedData(dir / "data", options);
   ASSERT_EQ(result.exit_code, 0) << result.output;
   const fs::path folder = dir / "data" / "rendered-s4";
@@ -74,8 +73,8 @@ TEST(PrepareRenderedData, WritesTheQueryPassAtItsRenderedPoses) {
               test::HashFile(dir / "again" / "images" / "query" / name));
     if (i == 0) {
       const Camera& camera = truth.GetCamera(image->camera_id);
-      const std::string expected = StrCat(CameraModelName(camera.model_id), ' ', camera.width, ' ',
-                                    camera.height);
+      const std::string expected =
+          StrCat(CameraModelName(camera.model_id), ' ', camera.width, ' ', camera.height);
       const std::vector<std::string> line = SplitWhitespace(ReadLines(folder / "camera.txt")[0]);
       ASSERT_EQ(line.size(), 3 + camera.params.size());
       EXPECT_EQ(StrCat(line[0], ' ', line[1], ' ', line[2]), expected);
@@ -106,13 +105,12 @@ TEST(PrepareRenderedData, WritesTheQueryPassAtItsRenderedPoses) {
 
 TEST(PrepareRenderedData, RefusesBadArgumentsAndWritesNothing) {
   test::TempDir dir("prepare_rendered_data_bad");
-  for (const char* options : {"--seeds 1,x", "--num_frames 3 --reference_step 3",
-                              "--width 0", "--overwrite 2", "--frames 5"}) {
+  for (const char* options : {"--seeds 1,x", "--num_frames 3 --reference_step 3", "--width 0",
+                              "--overwrite 2", "--frames 5"}) {
     SCOPED_TRACE(options);
     const test::CommandResult result = PrepareRenderedData(dir / "data", options);
     EXPECT_EQ(result.exit_code, 2) << result.output;
-    EXPECT_NE(result.output.find("prepare_rendered_data.sh: "), std::string::npos)
-        << result.output;
+    EXPECT_NE(result.output.find("prepare_rendered_data.sh: "), std::string::npos) << result.output;
     EXPECT_FALSE(fs::exists(dir / "data"));
   }
   // A value synthesize_inspection refuses: its message, no sequence, no
