@@ -33,7 +33,9 @@
 #      colmap model_aligner (a robust similarity; inliers within
 #      --alignment_max_error_mm, by default 5% of the median distance between
 #      consecutive reference centres), as a user builds a reference from
-#      earlier footage and a few known positions;
+#      earlier footage and a few known positions; the report names the
+#      aligned images beyond that bound of their true centres (the mapper
+#      can place one on a copy of a repeated part);
 #   4. ours: anchor_register on the first query frame (matched with its
 #      verified partners), then sequential_register over the query;
 #      single_image_register; scripts/baseline_colmap.sh's image_registrator
@@ -43,7 +45,10 @@
 #      matches: the frames whose true pose disagrees with their images are
 #      listed under the table, and each method's poses are checked against
 #      the same matches), and each method's median over the frames every
-#      method registered; then ours again on every 2nd and 3rd query frame
+#      method registered, with ours against each of them frame by frame
+#      (evaluate_trajectory's paired comparison: the frames ours is closer
+#      on, the error ratio, how often a bootstrap over the frames keeps the
+#      medians' order); then ours again on every 2nd and 3rd query frame
 #      (the single-image methods are evaluated on the same frames;
 #      OUTPUT/SEQ/report_every_K), and on each of the K ways to take every
 #      K-th frame (from the 1st, 2nd, ... query frame; the anchor, the first
@@ -299,6 +304,7 @@ evaluate_with_single_images() {
     common_medians "$work/report_$1/errors.csv"
     echo
     section_of "$work/report_$1/report.md" "Agreement between the estimates"
+    section_of "$work/report_$1/report.md" "Paired comparison"
   } >> "$report"
 }
 
@@ -551,6 +557,7 @@ reference_model $reference_model ${alignment_max_error_mm:-auto} intrinsics $ref
     common_medians "$work/report/errors.csv"
     echo
     section_of "$work/report/report.md" "Agreement between the estimates"
+    section_of "$work/report/report.md" "Paired comparison"
     section_of "$work/report/report.md" "Ground truth against the matches"
   } >> "$report"
   local stride

@@ -6,6 +6,7 @@
 #include <iomanip>
 #include <sstream>
 
+#include "eval/paired_comparison.h"
 #include "util/error.h"
 #include "util/string.h"
 
@@ -117,10 +118,13 @@ std::string FormatResultsTable(const std::vector<EstimateEvaluation>& evaluation
   return table.str();
 }
 
-std::string FormatAgreementTable(const std::vector<EstimateEvaluation>& evaluations,
-                                 const EvaluationOptions& options, size_t* num_frames) {
-  if (num_frames != nullptr) *num_frames = 0;
-  if (evaluations.size() < 2) return "";
+namespace {
+
+// The indices of the frames every estimate measured; empty with fewer than
+// two estimates or evaluations of different frame lists.
+std::vector<size_t> FramesEveryEstimateMeasured(
+    const std::vector<EstimateEvaluation>& evaluations) {
+  if (evaluations.size() < 2) return {};
   const size_t num_evaluated = evaluations.front().frames.size();
   std::vector<size_t> common;
   for (size_t f = 0; f < num_evaluated; ++f) {
@@ -128,12 +132,21 @@ std::string FormatAgreementTable(const std::vector<EstimateEvaluation>& evaluati
     for (const EstimateEvaluation& evaluation : evaluations) {
       if (evaluation.frames.size() != num_evaluated ||
           evaluation.frames[f].name != evaluations.front().frames[f].name) {
-        return "";
+        return {};
       }
       measured = measured && !std::isnan(evaluation.frames[f].position_error_mm);
     }
     if (measured) common.push_back(f);
   }
+  return common;
+}
+
+}  // namespace
+
+std::string FormatAgreementTable(const std::vector<EstimateEvaluation>& evaluations,
+                                 const EvaluationOptions& options, size_t* num_frames) {
+  if (num_frames != nullptr) *num_frames = 0;
+  const std::vector<size_t> common = FramesEveryEstimateMeasured(evaluations);
   if (common.empty()) return "";
   if (num_frames != nullptr) *num_frames = common.size();
   std::ostringstream table;
@@ -163,6 +176,44 @@ std::string FormatAgreementTable(const std::vector<EstimateEvaluation>& evaluati
       table << ' ' << FormatValue(Median(distances), 2) << " |";
     }
     table << '\n';
+  }
+  return table.str();
+}
+
+std::string FormatPairedComparisonTable(const std::vector<EstimateEvaluation>& evaluations,
+                                        const PairedComparisonOptions& options,
+                                        size_t* num_frames) {
+  if (num_frames != nullptr) *num_frames = 0;
+  const std::vector<size_t> common = FramesEveryEstimateMeasured(evaluations);
+  if (common.empty()) return "";
+  if (num_frames != nullptr) *num_frames = common.size();
+  const auto errors_of = [&](const EstimateEvaluation& evaluation) {
+    std::vector<double> errors;
+    for (const size_t f : common) errors.push_back(evaluation.frames[f].position_error_mm);
+    return errors;
+  };
+  std::vector<std::vector<double>> others;
+  for (size_t e = 1; e < evaluations.size(); ++e) others.push_back(errors_of(evaluations[e]));
+  const PairedComparisons result = ComparePaired(errors_of(evaluations.front()), others, options);
+  const std::string interval_label =
+      FormatValue(100.0 * (1.0 - options.interval_outside_share), 0) + "% interval";
+  std::ostringstream table;
+  table << "| Against | Frames " << EscapeMarkdownCell(evaluations.front().label)
+        << " is closer on | Error ratio (geometric mean) | " << interval_label
+        << " | Resamples with its median at most theirs |\n"
+        << "| --- | ---: | ---: | ---: | ---: |\n";
+  for (size_t k = 0; k < result.against.size(); ++k) {
+    const PairedComparison& comparison = result.against[k];
+    table << "| " << EscapeMarkdownCell(evaluations[k + 1].label) << " | "
+          << FormatCount(comparison.num_first_closer) << " of "
+          << FormatCount(comparison.num_frames) << " | " << FormatValue(comparison.error_ratio, 3)
+          << " | " << FormatValue(comparison.error_ratio_low, 3) << " to "
+          << FormatValue(comparison.error_ratio_high, 3) << " | "
+          << FormatValue(100.0 * comparison.median_at_most_share, 1) << "% |\n";
+  }
+  if (result.against.size() > 1) {
+    table << "| every other estimate | | | | "
+          << FormatValue(100.0 * result.median_at_most_all_share, 1) << "% |\n";
   }
   return table.str();
 }
@@ -340,6 +391,23 @@ void WriteReportMarkdown(const std::vector<EstimateEvaluation>& evaluations,
           "Estimates that lie much closer to each other than to the truth share most of the "
           "error measured against it.\n\n"
        << agreement;
+  }
+  size_t num_paired_frames = 0;
+  const std::string paired =
+      FormatPairedComparisonTable(evaluations, PairedComparisonOptions(), &num_paired_frames);
+  if (!paired.empty()) {
+    const PairedComparisonOptions defaults;
+    md << "\n## Paired comparison\n\n"
+       << EscapeMarkdownCell(evaluations.front().label) << " against each other estimate over the "
+       << FormatCount(num_paired_frames) << (num_paired_frames == 1 ? " frame" : " frames")
+       << " every estimate measured: on how many its position error is the smaller, the "
+          "geometric mean of the frames' error ratios (below 1: closer), and, over "
+       << FormatCount(static_cast<size_t>(defaults.num_resamples))
+       << " bootstrap resamples of those frames (fixed seed), the ratio's interval and how "
+          "often its median error is at most the other's. A median over few frames moves "
+          "with the frames drawn: a share well away from both 0% and 100% says the medians' "
+          "order is not settled by these frames.\n\n"
+       << paired;
   }
   if (inputs.truth_check) {
     const TruthCheck& check = *inputs.truth_check;

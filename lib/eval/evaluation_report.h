@@ -7,6 +7,7 @@
 #include <string>
 #include <vector>
 
+#include "eval/paired_comparison.h"
 #include "eval/trajectory_evaluation.h"
 #include "eval/truth_check.h"
 
@@ -48,6 +49,15 @@ std::string FormatResultsTable(const std::vector<EstimateEvaluation>& evaluation
 // estimates, evaluations of different frame lists, or no frame in common.
 std::string FormatAgreementTable(const std::vector<EstimateEvaluation>& evaluations,
                                  const EvaluationOptions& options, size_t* num_frames = nullptr);
+
+// The first estimate against each other one over the frames every estimate
+// measured (ComparePaired): frames it is closer on, the error ratio and its
+// bootstrap interval, the share of resamples with its median at most the
+// other's, and at most every other's. A markdown table and the number of
+// frames through `num_frames`; "" where FormatAgreementTable gives "".
+std::string FormatPairedComparisonTable(const std::vector<EstimateEvaluation>& evaluations,
+                                        const PairedComparisonOptions& options,
+                                        size_t* num_frames = nullptr);
 
 // Writes metrics.json: inputs, options, the truth check (if inputs hold one)
 // and each estimate's alignment and summary.

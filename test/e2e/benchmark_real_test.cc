@@ -128,7 +128,9 @@ TEST(BenchmarkReal, RunsEveryMethodAndEveryPhaseOnASequenceWithTruth) {
         "| colmap mapper, fixed reference", "One query frame in 2 (10 frames)",
         "One query frame in 3 (7 frames)",
         "One query frame in 2, each of the 2 phases (20 frames, each from the run of its phase)",
-        "One query frame in 3, each of the 3 phases (20 frames, each from the run of its phase)"}) {
+        "One query frame in 3, each of the 3 phases (20 frames, each from the run of its phase)",
+        "| Against | Frames Ours is closer on | Error ratio (geometric mean) | 95% interval |",
+        "| Against | Frames Ours, 1 frame in 3, every phase is closer on |"}) {
     EXPECT_NE(report.find(section), std::string::npos) << section << "\n" << report;
   }
 

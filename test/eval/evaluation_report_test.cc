@@ -100,6 +100,9 @@ TEST(EvaluationReport, WritesJsonCsvAndMarkdown) {
   EXPECT_NE(md.find(FormatResultsTable(evaluations, options)), std::string::npos);
   EXPECT_NE(md.find("## Agreement between the estimates"), std::string::npos);
   EXPECT_NE(md.find(FormatAgreementTable(evaluations, options)), std::string::npos);
+  EXPECT_NE(md.find("## Paired comparison"), std::string::npos);
+  EXPECT_NE(md.find(FormatPairedComparisonTable(evaluations, PairedComparisonOptions())),
+            std::string::npos);
   EXPECT_NE(md.find("![plot.png](plot.png)"), std::string::npos);
 }
 
@@ -147,6 +150,34 @@ TEST(EvaluationReport, AgreementTableGivesTheDistancesBetweenEstimates) {
   EXPECT_EQ(FormatAgreementTable(
                 {evaluations[0], EvaluateEstimate(truth, truth, fewer, options, "D")}, options),
             "");
+}
+
+TEST(EvaluationReport, PairedComparisonTableComparesTheFirstEstimateWithEachOther) {
+  const EvaluationOptions options;
+  const Trajectory truth = test::MakeHelixTrajectory(10);
+  const auto frames = SelectEvaluationFrames(truth, {}, {});
+  // A is 1 mm off everywhere, B 2 mm, C 0.5 mm (and lacks frame 9).
+  const std::vector<EstimateEvaluation> evaluations = {
+      EvaluateEstimate(truth, Shifted(truth, {1, 0, 0}), frames, options, "A"),
+      EvaluateEstimate(truth, Shifted(truth, {0, 2, 0}), frames, options, "B"),
+      EvaluateEstimate(truth, Shifted(truth, {0, 0, 0.5}, 9), frames, options, "C")};
+  size_t num_frames = 0;
+  const std::string table =
+      FormatPairedComparisonTable(evaluations, PairedComparisonOptions(), &num_frames);
+  EXPECT_EQ(num_frames, 9u);
+  const std::vector<std::string> lines = StringSplit(StringTrim(table), "\n");
+  ASSERT_EQ(lines.size(), 5u) << table;
+  EXPECT_EQ(lines[0],
+            "| Against | Frames A is closer on | Error ratio (geometric mean) | 95% interval | "
+            "Resamples with its median at most theirs |");
+  // Every frame's ratio is the same, so is every resample's.
+  EXPECT_EQ(lines[2], "| B | 9 of 9 | 0.500 | 0.500 to 0.500 | 100.0% |");
+  EXPECT_EQ(lines[3], "| C | 0 of 9 | 2.000 | 2.000 to 2.000 | 0.0% |");
+  EXPECT_EQ(lines[4], "| every other estimate | | | | 0.0% |");
+  // Two estimates: no "every other" row; one: no table.
+  const std::string two = FormatPairedComparisonTable({evaluations[0], evaluations[1]}, {});
+  EXPECT_EQ(StringSplit(StringTrim(two), "\n").size(), 3u) << two;
+  EXPECT_EQ(FormatPairedComparisonTable({evaluations[0]}, {}), "");
 }
 
 }  // namespace
