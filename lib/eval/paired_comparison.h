@@ -14,8 +14,11 @@ namespace anchorloc {
 
 struct PairedComparisonOptions {
   // Bootstrap resamples of the frames (each the same number of frames,
-  // drawn with replacement, the same frames for every method).
-  int num_resamples = 2000;
+  // drawn with replacement, the same frames for every method). A share's
+  // standard error is at most 0.5 percentage points with 10,000 (on
+  // Herz-Jesus-P8's 5 frames 2,000 gave 51.2%, 10,000 49.5% and 200,000
+  // 48.2%, where the 3,125 resamples there are give 48.1%).
+  int num_resamples = 10000;
   // Seeds the resampling: the same inputs give the same figures.
   uint64_t seed = 1;
   // Share of the resampled error ratios outside the interval, half on each
