@@ -12,8 +12,11 @@
 # median / greatest), the best baseline's (the lowest median of the other
 # methods in each run), in how many runs ours' median is at most the best
 # baseline's, on how many frames (over the runs) ours is closer to the truth
-# than that run's best baseline, and in how many runs ours registers at least
-# as many frames as every baseline. The table is printed too.
+# than that run's best baseline, in how many runs ours registers at least as
+# many frames as every baseline, and the chance of the cell over the runs
+# (least / median / greatest): in each run's report, the share of bootstrap
+# resamples of the frames in which ours' median is at most every baseline's
+# (evaluate_trajectory's paired comparison). The table is printed too.
 #
 # Resumable: a run that completed (OUTPUT/run_K/complete) is kept; one that
 # was interrupted goes on with benchmark_real.sh --reuse 1 (the steps it
@@ -111,8 +114,10 @@ closer_of() {
 }
 
 # "ours_median best_median best_label ours_at_most_best registers_as_many
-# closer compared" for report.md $1 (ours: the row whose label starts with
-# "Ours"; closer and compared: closer_of the best baseline).
+# closer compared chance" for report.md $1 (ours: the row whose label starts
+# with "Ours"; closer and compared: closer_of the best baseline; chance: the
+# paired comparison's share of bootstrap resamples with ours' median at most
+# every other method's, percent, or '-').
 cell_of() {
   local cell
   cell=$(results_of "$1" | awk -F'|' '
@@ -128,16 +133,19 @@ cell_of() {
       printf "%s %s %s %d %d\n", ours, (best == "" ? "-" : best), (best_label == "" ? "-" : best_label),
              at_most, (ours_registered + 0 >= most_registered) ? 1 : 0
     }') || return 1
-  echo "$cell $(closer_of "$(dirname "$1")/errors.csv" "$(awk '{ print $3 }' <<< "$cell" | tr '~' ' ')")"
+  local chance
+  chance=$(awk -F'|' '$2 == " every other estimate " { v = $6; gsub(/[ %]/, "", v); print v; exit }' "$1")
+  echo "$cell $(closer_of "$(dirname "$1")/errors.csv" "$(awk '{ print $3 }' <<< "$cell" | tr '~' ' ')") ${chance:--}"
 }
 
-# "least / median / greatest" of the numbers on stdin ('-' are left out).
+# "least / median / greatest" of the numbers on stdin ('-' are left out),
+# each written with the printf format $1 (default %.2f).
 spread() {
-  grep -v '^-$' | sort -g | awk '{ v[NR] = $1 }
+  grep -v '^-$' | sort -g | awk -v f="${1:-%.2f}" '{ v[NR] = $1 }
     END {
       if (NR == 0) { print "-"; exit }
       m = (NR % 2) ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2
-      printf "%.2f / %.2f / %.2f\n", v[1], m, v[NR]
+      printf f " / " f " / " f "\n", v[1], m, v[NR]
     }'
 }
 
@@ -153,9 +161,10 @@ summary="$output/repeats.md.tmp-$$"
   echo "Median position errors in mm over each run's evaluated frames: least / median / greatest over the runs."
   echo "Best baseline: in each run the lowest median of the other methods (the methods that gave it, and how often)."
   echo "Frames closer: over the runs, the frames both ours and that run's best baseline registered, and on how many ours' error is lower."
+  echo "Chance of the cell: in each run's report (evaluate_trajectory's paired comparison), the share of bootstrap resamples of the frames in which ours' median is at most every baseline's; least / median / greatest over the runs."
   echo
-  echo "| sequence | sampling | frames | ours | best baseline | ours at most the best baseline | frames ours has closer than the best baseline | ours registers at least as many |"
-  echo "|---|---|---:|---|---|---:|---:|---:|"
+  echo "| sequence | sampling | frames | ours | best baseline | ours at most the best baseline | frames ours has closer than the best baseline | ours registers at least as many | chance of the cell |"
+  echo "|---|---|---:|---|---|---:|---:|---:|---:|"
   for sequence_dir in "$output"/run_1/*/; do
     sequence="$(basename "$sequence_dir")"
     [[ -f "$sequence_dir/report/report.md" ]] || continue
@@ -180,7 +189,8 @@ summary="$output/repeats.md.tmp-$$"
       at_most=$(awk 'NF { s += $4 } END { print s + 0 }' <<< "$cells")
       as_many=$(awk 'NF { s += $5 } END { print s + 0 }' <<< "$cells")
       closer=$(awk 'NF { c += $6; n += $7 } END { printf "%d of %d", c, n }' <<< "$cells")
-      echo "| $sequence | ${kind#*:} | ${frames:--} | $ours | $best ($best_by) | $at_most of $num_runs | $closer | $as_many of $num_runs |"
+      chance=$(awk 'NF { print $8 }' <<< "$cells" | spread "%.1f%%")
+      echo "| $sequence | ${kind#*:} | ${frames:--} | $ours | $best ($best_by) | $at_most of $num_runs | $closer | $as_many of $num_runs | $chance |"
     done
   done
 } > "$summary"

@@ -41,8 +41,8 @@ PairedComparisons ComparePaired(const std::vector<double>& first,
   const size_t num_frames = first.size();
   for (size_t k = 0; k < others.size(); ++k) {
     if (others[k].size() != num_frames) {
-      ThrowError("ComparePaired: method ", k + 1, " has ", others[k].size(),
-                 " errors, the first ", num_frames);
+      ThrowError("ComparePaired: method ", k + 1, " has ", others[k].size(), " errors, the first ",
+                 num_frames);
     }
   }
   const auto check_error = [](double error) {

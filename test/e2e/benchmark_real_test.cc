@@ -361,7 +361,7 @@ TEST(BenchmarkReal, RepeatsReportEachCellsSpreadOverRunsFromScratch) {
     std::vector<std::string> cells;
     std::stringstream row(rows[r]);
     for (std::string cell; std::getline(row, cell, '|');) cells.push_back(StringTrim(cell));
-    ASSERT_EQ(cells.size(), 9u);
+    ASSERT_EQ(cells.size(), 10u);
     EXPECT_EQ(cells[2].rfind(samplings[r], 0), 0u);
     EXPECT_EQ(cells[3].rfind("20", 0), 0u);
     double least = 0, median = 0, greatest = 0;
@@ -379,6 +379,31 @@ TEST(BenchmarkReal, RepeatsReportEachCellsSpreadOverRunsFromScratch) {
     EXPECT_GE(closer, 0);
     EXPECT_LE(closer, compared);
     EXPECT_EQ(cells[8], "2 of 2");
+    // The chance of the cell, from each run's paired comparison: shares.
+    double least_chance = -1, median_chance = -1, greatest_chance = -1;
+    ASSERT_EQ(std::sscanf(cells[9].c_str(), "%lf%% / %lf%% / %lf%%", &least_chance, &median_chance,
+                          &greatest_chance),
+              3)
+        << cells[9];
+    // The least and the greatest of the two runs' reports (one decimal).
+    const char* folders[] = {"report", "report_phases_2", "report_phases_3"};
+    std::vector<double> run_chances;
+    for (const char* run : {"run_1", "run_2"}) {
+      for (const std::string& line :
+           ReadLines(output / run / "chamber" / folders[r] / "report.md")) {
+        if (line.rfind("| every other estimate |", 0) != 0) continue;
+        // "| every other estimate | | | | 12.5% |": the fifth cell.
+        const std::vector<std::string> parts = StringSplit(line, "|");
+        ASSERT_GE(parts.size(), 6u) << line;
+        run_chances.push_back(std::stod(StringTrim(parts[5])));
+      }
+    }
+    ASSERT_EQ(run_chances.size(), 2u);
+    EXPECT_NEAR(least_chance, std::min(run_chances[0], run_chances[1]), 0.051);
+    EXPECT_NEAR(greatest_chance, std::max(run_chances[0], run_chances[1]), 0.051);
+    EXPECT_NEAR(median_chance, 0.5 * (run_chances[0] + run_chances[1]), 0.051);
+    EXPECT_GE(least_chance, 0.0);
+    EXPECT_LE(greatest_chance, 100.0);
   }
   EXPECT_NE(result.output.find("| chamber | all |"), std::string::npos);
 
