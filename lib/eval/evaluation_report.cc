@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <fstream>
 #include <iomanip>
+#include <optional>
 #include <sstream>
 
 #include "eval/paired_comparison.h"
@@ -141,6 +142,25 @@ std::vector<size_t> FramesEveryEstimateMeasured(
   return common;
 }
 
+// ComparePaired of the first estimate with the others over the frames every
+// estimate measured; nullopt where there are none.
+std::optional<PairedComparisons> CompareOverCommonFrames(
+    const std::vector<EstimateEvaluation>& evaluations, const PairedComparisonOptions& options,
+    size_t* num_frames) {
+  *num_frames = 0;
+  const std::vector<size_t> common = FramesEveryEstimateMeasured(evaluations);
+  if (common.empty()) return std::nullopt;
+  *num_frames = common.size();
+  const auto errors_of = [&](const EstimateEvaluation& evaluation) {
+    std::vector<double> errors;
+    for (const size_t f : common) errors.push_back(evaluation.frames[f].position_error_mm);
+    return errors;
+  };
+  std::vector<std::vector<double>> others;
+  for (size_t e = 1; e < evaluations.size(); ++e) others.push_back(errors_of(evaluations[e]));
+  return ComparePaired(errors_of(evaluations.front()), others, options);
+}
+
 }  // namespace
 
 std::string FormatAgreementTable(const std::vector<EstimateEvaluation>& evaluations,
@@ -183,18 +203,12 @@ std::string FormatAgreementTable(const std::vector<EstimateEvaluation>& evaluati
 std::string FormatPairedComparisonTable(const std::vector<EstimateEvaluation>& evaluations,
                                         const PairedComparisonOptions& options,
                                         size_t* num_frames) {
-  if (num_frames != nullptr) *num_frames = 0;
-  const std::vector<size_t> common = FramesEveryEstimateMeasured(evaluations);
-  if (common.empty()) return "";
-  if (num_frames != nullptr) *num_frames = common.size();
-  const auto errors_of = [&](const EstimateEvaluation& evaluation) {
-    std::vector<double> errors;
-    for (const size_t f : common) errors.push_back(evaluation.frames[f].position_error_mm);
-    return errors;
-  };
-  std::vector<std::vector<double>> others;
-  for (size_t e = 1; e < evaluations.size(); ++e) others.push_back(errors_of(evaluations[e]));
-  const PairedComparisons result = ComparePaired(errors_of(evaluations.front()), others, options);
+  size_t num_common = 0;
+  const std::optional<PairedComparisons> compared =
+      CompareOverCommonFrames(evaluations, options, &num_common);
+  if (num_frames != nullptr) *num_frames = num_common;
+  if (!compared) return "";
+  const PairedComparisons& result = *compared;
   const std::string interval_label =
       FormatValue(100.0 * (1.0 - options.interval_outside_share), 0) + "% interval";
   std::ostringstream table;
@@ -305,7 +319,28 @@ void WriteMetricsJson(const std::vector<EstimateEvaluation>& evaluations,
     }
     json << "\n    }";
   }
-  json << "\n  ]\n}\n";
+  json << "\n  ]";
+  const PairedComparisonOptions paired_options;
+  size_t num_paired_frames = 0;
+  if (const std::optional<PairedComparisons> paired =
+          CompareOverCommonFrames(evaluations, paired_options, &num_paired_frames)) {
+    json << ",\n  \"paired_comparison\": {\"first\": " << JsonString(evaluations.front().label)
+         << ", \"num_frames\": " << num_paired_frames
+         << ", \"num_resamples\": " << paired_options.num_resamples
+         << ", \"median_at_most_all_share\": " << JsonNumber(paired->median_at_most_all_share)
+         << ", \"against\": [";
+    for (size_t k = 0; k < paired->against.size(); ++k) {
+      const PairedComparison& comparison = paired->against[k];
+      json << (k > 0 ? ", " : "") << "{\"label\": " << JsonString(evaluations[k + 1].label)
+           << ", \"num_first_closer\": " << comparison.num_first_closer
+           << ", \"error_ratio\": " << JsonNumber(comparison.error_ratio)
+           << ", \"error_ratio_low\": " << JsonNumber(comparison.error_ratio_low)
+           << ", \"error_ratio_high\": " << JsonNumber(comparison.error_ratio_high)
+           << ", \"median_at_most_share\": " << JsonNumber(comparison.median_at_most_share) << "}";
+    }
+    json << "]}";
+  }
+  json << "\n}\n";
   WriteFile(path, json.str());
 }
 

@@ -3,7 +3,9 @@
 #include <gtest/gtest.h>
 
 #include "eval/eval_test_util.h"
+#include "eval/paired_comparison.h"
 #include "support/test_support.h"
+#include "util/error.h"
 #include "util/file.h"
 #include "util/string.h"
 
@@ -86,6 +88,24 @@ TEST(EvaluationReport, WritesJsonCsvAndMarkdown) {
   EXPECT_NE(json.find("\"mean_position_error_mm\": 3.15"), std::string::npos);
   EXPECT_NE(json.find("{\"threshold_mm\": 2, \"count\": 9, \"percent\": 90}"), std::string::npos);
   EXPECT_EQ(json.find("nan"), std::string::npos);
+  // Partial against Noisy on the 8 frames both measured, as ComparePaired
+  // gives it on their errors.
+  std::vector<double> partial_errors, noisy_errors;
+  for (size_t f = 0; f < 8; ++f) {
+    partial_errors.push_back(evaluations[0].frames[f].position_error_mm);
+    noisy_errors.push_back(evaluations[1].frames[f].position_error_mm);
+  }
+  const PairedComparisons paired = ComparePaired(partial_errors, {noisy_errors});
+  EXPECT_NE(json.find("\"paired_comparison\": {\"first\": \"Partial\", \"num_frames\": 8, "
+                      "\"num_resamples\": 10000, \"median_at_most_all_share\": " +
+                      JsonNumber(paired.median_at_most_all_share)),
+            std::string::npos)
+      << json;
+  EXPECT_NE(json.find(StrCat("{\"label\": \"Noisy, with comma\", \"num_first_closer\": ",
+                             paired.against[0].num_first_closer, ", \"error_ratio\": ",
+                             JsonNumber(paired.against[0].error_ratio), ", \"error_ratio_low\": ")),
+            std::string::npos)
+      << json;
 
   const std::vector<std::string> csv = ReadLines(dir / "errors.csv");
   ASSERT_EQ(csv.size(), 1u + 2 * 10);
