@@ -142,25 +142,6 @@ std::vector<size_t> FramesEveryEstimateMeasured(
   return common;
 }
 
-// ComparePaired of the first estimate with the others over the frames every
-// estimate measured; nullopt where there are none.
-std::optional<PairedComparisons> CompareOverCommonFrames(
-    const std::vector<EstimateEvaluation>& evaluations, const PairedComparisonOptions& options,
-    size_t* num_frames) {
-  *num_frames = 0;
-  const std::vector<size_t> common = FramesEveryEstimateMeasured(evaluations);
-  if (common.empty()) return std::nullopt;
-  *num_frames = common.size();
-  const auto errors_of = [&](const EstimateEvaluation& evaluation) {
-    std::vector<double> errors;
-    for (const size_t f : common) errors.push_back(evaluation.frames[f].position_error_mm);
-    return errors;
-  };
-  std::vector<std::vector<double>> others;
-  for (size_t e = 1; e < evaluations.size(); ++e) others.push_back(errors_of(evaluations[e]));
-  return ComparePaired(errors_of(evaluations.front()), others, options);
-}
-
 }  // namespace
 
 std::string FormatAgreementTable(const std::vector<EstimateEvaluation>& evaluations,
@@ -200,17 +181,26 @@ std::string FormatAgreementTable(const std::vector<EstimateEvaluation>& evaluati
   return table.str();
 }
 
+std::optional<PairedComparisonReport> ComparePairedOverCommonFrames(
+    const std::vector<EstimateEvaluation>& evaluations, const PairedComparisonOptions& options) {
+  const std::vector<size_t> common = FramesEveryEstimateMeasured(evaluations);
+  if (common.empty()) return std::nullopt;
+  const auto errors_of = [&](const EstimateEvaluation& evaluation) {
+    std::vector<double> errors;
+    for (const size_t f : common) errors.push_back(evaluation.frames[f].position_error_mm);
+    return errors;
+  };
+  std::vector<std::vector<double>> others;
+  for (size_t e = 1; e < evaluations.size(); ++e) others.push_back(errors_of(evaluations[e]));
+  return PairedComparisonReport{options, common.size(),
+                                ComparePaired(errors_of(evaluations.front()), others, options)};
+}
+
 std::string FormatPairedComparisonTable(const std::vector<EstimateEvaluation>& evaluations,
-                                        const PairedComparisonOptions& options,
-                                        size_t* num_frames) {
-  size_t num_common = 0;
-  const std::optional<PairedComparisons> compared =
-      CompareOverCommonFrames(evaluations, options, &num_common);
-  if (num_frames != nullptr) *num_frames = num_common;
-  if (!compared) return "";
-  const PairedComparisons& result = *compared;
+                                        const PairedComparisonReport& report) {
+  const PairedComparisons& result = report.comparisons;
   const std::string interval_label =
-      FormatValue(100.0 * (1.0 - options.interval_outside_share), 0) + "% interval";
+      FormatValue(100.0 * (1.0 - report.options.interval_outside_share), 0) + "% interval";
   std::ostringstream table;
   table << "| Against | Frames " << EscapeMarkdownCell(evaluations.front().label)
         << " is closer on | Error ratio (geometric mean) | " << interval_label
@@ -320,17 +310,15 @@ void WriteMetricsJson(const std::vector<EstimateEvaluation>& evaluations,
     json << "\n    }";
   }
   json << "\n  ]";
-  const PairedComparisonOptions paired_options;
-  size_t num_paired_frames = 0;
-  if (const std::optional<PairedComparisons> paired =
-          CompareOverCommonFrames(evaluations, paired_options, &num_paired_frames)) {
+  if (inputs.paired_comparison) {
+    const PairedComparisonReport& paired = *inputs.paired_comparison;
     json << ",\n  \"paired_comparison\": {\"first\": " << JsonString(evaluations.front().label)
-         << ", \"num_frames\": " << num_paired_frames
-         << ", \"num_resamples\": " << paired_options.num_resamples
-         << ", \"median_at_most_all_share\": " << JsonNumber(paired->median_at_most_all_share)
-         << ", \"against\": [";
-    for (size_t k = 0; k < paired->against.size(); ++k) {
-      const PairedComparison& comparison = paired->against[k];
+         << ", \"num_frames\": " << paired.num_frames
+         << ", \"num_resamples\": " << paired.options.num_resamples
+         << ", \"median_at_most_all_share\": "
+         << JsonNumber(paired.comparisons.median_at_most_all_share) << ", \"against\": [";
+    for (size_t k = 0; k < paired.comparisons.against.size(); ++k) {
+      const PairedComparison& comparison = paired.comparisons.against[k];
       json << (k > 0 ? ", " : "") << "{\"label\": " << JsonString(evaluations[k + 1].label)
            << ", \"num_first_closer\": " << comparison.num_first_closer
            << ", \"error_ratio\": " << JsonNumber(comparison.error_ratio)
@@ -427,22 +415,19 @@ void WriteReportMarkdown(const std::vector<EstimateEvaluation>& evaluations,
           "error measured against it.\n\n"
        << agreement;
   }
-  size_t num_paired_frames = 0;
-  const std::string paired =
-      FormatPairedComparisonTable(evaluations, PairedComparisonOptions(), &num_paired_frames);
-  if (!paired.empty()) {
-    const PairedComparisonOptions defaults;
+  if (inputs.paired_comparison) {
+    const PairedComparisonReport& paired = *inputs.paired_comparison;
     md << "\n## Paired comparison\n\n"
        << EscapeMarkdownCell(evaluations.front().label) << " against each other estimate over the "
-       << FormatCount(num_paired_frames) << (num_paired_frames == 1 ? " frame" : " frames")
+       << FormatCount(paired.num_frames) << (paired.num_frames == 1 ? " frame" : " frames")
        << " every estimate measured: on how many its position error is the smaller, the "
           "geometric mean of the frames' error ratios (below 1: closer), and, over "
-       << FormatCount(static_cast<size_t>(defaults.num_resamples))
+       << FormatCount(static_cast<size_t>(paired.options.num_resamples))
        << " bootstrap resamples of those frames (fixed seed), the ratio's interval and how "
           "often its median error is at most the other's. A median over few frames moves "
           "with the frames drawn: a share well away from both 0% and 100% says the medians' "
           "order is not settled by these frames.\n\n"
-       << paired;
+       << FormatPairedComparisonTable(evaluations, paired);
   }
   if (inputs.truth_check) {
     const TruthCheck& check = *inputs.truth_check;

@@ -13,6 +13,14 @@
 
 namespace anchorloc {
 
+// The first estimate against each other one over the frames every estimate
+// measured (ComparePairedOverCommonFrames), for report.md and metrics.json.
+struct PairedComparisonReport {
+  PairedComparisonOptions options;
+  size_t num_frames = 0;
+  PairedComparisons comparisons;
+};
+
 // Where the evaluated data came from, recorded in the reports.
 struct EvaluationInputs {
   std::string ground_truth_path;
@@ -26,6 +34,9 @@ struct EvaluationInputs {
   // With truth_check: each estimate's poses against the same matches, in
   // the evaluations' order.
   std::vector<EstimateMatchCheck> estimate_match_checks;
+  // The paired comparison of the evaluations, computed once for both reports
+  // (none: no section and no metrics.json entry).
+  std::optional<PairedComparisonReport> paired_comparison;
 };
 
 // Formats a count with thousands separators: 2247 -> "2,247".
@@ -50,14 +61,18 @@ std::string FormatResultsTable(const std::vector<EstimateEvaluation>& evaluation
 std::string FormatAgreementTable(const std::vector<EstimateEvaluation>& evaluations,
                                  const EvaluationOptions& options, size_t* num_frames = nullptr);
 
-// The first estimate against each other one over the frames every estimate
-// measured (ComparePaired): frames it is closer on, the error ratio and its
-// bootstrap interval, the share of resamples with its median at most the
-// other's, and at most every other's. A markdown table and the number of
-// frames through `num_frames`; "" where FormatAgreementTable gives "".
+// ComparePaired of the first estimate with each other one over the frames
+// every estimate measured; nullopt where FormatAgreementTable gives "".
+std::optional<PairedComparisonReport> ComparePairedOverCommonFrames(
+    const std::vector<EstimateEvaluation>& evaluations,
+    const PairedComparisonOptions& options = PairedComparisonOptions());
+
+// `report` of `evaluations` as a markdown table, a row per other estimate:
+// frames the first is closer on, the error ratio and its bootstrap interval,
+// the share of resamples with its median at most the other's; and a row for
+// at most every other's.
 std::string FormatPairedComparisonTable(const std::vector<EstimateEvaluation>& evaluations,
-                                        const PairedComparisonOptions& options,
-                                        size_t* num_frames = nullptr);
+                                        const PairedComparisonReport& report);
 
 // Writes metrics.json: inputs, options, the truth check (if inputs hold one)
 // and each estimate's alignment and summary.

@@ -325,6 +325,7 @@ int RunEvaluateTrajectory(int argc, char** argv) {
       inputs.image_list_path = image_list_path;
       inputs.reference_path = reference_path;
       inputs.num_truth_frames = truth.Size();
+      inputs.paired_comparison = ComparePairedOverCommonFrames(evaluations);
       WriteEvaluationOutputs(output->path(), truth, evaluations, options, plot_options, inputs);
       output->Commit();
       LOG(INFO) << "wrote " << output->final_path().string();

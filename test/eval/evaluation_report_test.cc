@@ -1,5 +1,7 @@
 #include "eval/evaluation_report.h"
 
+#include <optional>
+
 #include <gtest/gtest.h>
 
 #include "eval/eval_test_util.h"
@@ -78,6 +80,8 @@ TEST(EvaluationReport, WritesJsonCsvAndMarkdown) {
   inputs.ground_truth_path = "gt \"model\"";
   inputs.estimate_paths = {"a", "b"};
   inputs.num_truth_frames = 10;
+  inputs.paired_comparison = ComparePairedOverCommonFrames(evaluations);
+  ASSERT_TRUE(inputs.paired_comparison.has_value());
   WriteMetricsJson(evaluations, options, inputs, dir / "metrics.json");
   WriteErrorsCsv(evaluations, dir / "errors.csv");
   WriteReportMarkdown(evaluations, options, inputs, {"plot.png"}, dir / "report.md");
@@ -121,8 +125,14 @@ TEST(EvaluationReport, WritesJsonCsvAndMarkdown) {
   EXPECT_NE(md.find("## Agreement between the estimates"), std::string::npos);
   EXPECT_NE(md.find(FormatAgreementTable(evaluations, options)), std::string::npos);
   EXPECT_NE(md.find("## Paired comparison"), std::string::npos);
-  EXPECT_NE(md.find(FormatPairedComparisonTable(evaluations, PairedComparisonOptions())),
+  EXPECT_NE(md.find(FormatPairedComparisonTable(evaluations, *inputs.paired_comparison)),
             std::string::npos);
+  // Without the comparison, neither report has it.
+  inputs.paired_comparison.reset();
+  WriteMetricsJson(evaluations, options, inputs, dir / "metrics.json");
+  WriteReportMarkdown(evaluations, options, inputs, {"plot.png"}, dir / "report.md");
+  EXPECT_EQ(ReadFileContents(dir / "metrics.json").find("paired_comparison"), std::string::npos);
+  EXPECT_EQ(ReadFileContents(dir / "report.md").find("## Paired comparison"), std::string::npos);
   EXPECT_NE(md.find("![plot.png](plot.png)"), std::string::npos);
 }
 
@@ -181,10 +191,10 @@ TEST(EvaluationReport, PairedComparisonTableComparesTheFirstEstimateWithEachOthe
       EvaluateEstimate(truth, Shifted(truth, {1, 0, 0}), frames, options, "A"),
       EvaluateEstimate(truth, Shifted(truth, {0, 2, 0}), frames, options, "B"),
       EvaluateEstimate(truth, Shifted(truth, {0, 0, 0.5}, 9), frames, options, "C")};
-  size_t num_frames = 0;
-  const std::string table =
-      FormatPairedComparisonTable(evaluations, PairedComparisonOptions(), &num_frames);
-  EXPECT_EQ(num_frames, 9u);
+  const std::optional<PairedComparisonReport> report = ComparePairedOverCommonFrames(evaluations);
+  ASSERT_TRUE(report.has_value());
+  EXPECT_EQ(report->num_frames, 9u);  // C lacks frame 9
+  const std::string table = FormatPairedComparisonTable(evaluations, *report);
   const std::vector<std::string> lines = StringSplit(StringTrim(table), "\n");
   ASSERT_EQ(lines.size(), 5u) << table;
   EXPECT_EQ(lines[0],
@@ -195,9 +205,11 @@ TEST(EvaluationReport, PairedComparisonTableComparesTheFirstEstimateWithEachOthe
   EXPECT_EQ(lines[3], "| C | 0 of 9 | 2.000 | 2.000 to 2.000 | 0.0% |");
   EXPECT_EQ(lines[4], "| every other estimate | | | | 0.0% |");
   // Two estimates: no "every other" row; one: no table.
-  const std::string two = FormatPairedComparisonTable({evaluations[0], evaluations[1]}, {});
+  const std::vector<EstimateEvaluation> first_two = {evaluations[0], evaluations[1]};
+  const std::string two =
+      FormatPairedComparisonTable(first_two, *ComparePairedOverCommonFrames(first_two));
   EXPECT_EQ(StringSplit(StringTrim(two), "\n").size(), 3u) << two;
-  EXPECT_EQ(FormatPairedComparisonTable({evaluations[0]}, {}), "");
+  EXPECT_FALSE(ComparePairedOverCommonFrames({evaluations[0]}).has_value());
 }
 
 }  // namespace
